@@ -1,7 +1,8 @@
-//! Allan deviation kernels on 10⁶ rate samples: octave and log:100 overlapping ADEV (the
-//! compute part of `bench/allan_vs_allantools.py`, without reading the file).
+//! Allan deviation kernels on 10⁶ and 10⁷ rate samples: octave and log:100 overlapping ADEV
+//! (the compute part of `bench/allan_vs_allantools.py`, without reading the file; the 10⁷ group
+//! is that script's size).
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use imucal::allan::{analyse, Options, TauGrid};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -21,17 +22,23 @@ fn rate(n: usize) -> Vec<f64> {
 }
 
 fn bench(c: &mut Criterion) {
-    let y = rate(1_000_000);
-    let mut g = c.benchmark_group("oadev_1e6");
-    g.sample_size(10);
-    for (name, grid) in [("octave", TauGrid::Octave), ("log100", TauGrid::Log(100))] {
-        let mut opts = Options::new(0.01);
-        opts.grid = grid;
-        g.bench_function(name, |b| {
-            b.iter(|| analyse(vec![y.clone()], &opts, &|| {}).map(|r| r.tau.len()))
-        });
+    for (group, n) in [("oadev_1e6", 1_000_000), ("oadev_1e7", 10_000_000)] {
+        let y = rate(n);
+        let mut g = c.benchmark_group(group);
+        g.sample_size(10);
+        for (name, grid) in [("octave", TauGrid::Octave), ("log100", TauGrid::Log(100))] {
+            let mut opts = Options::new(0.01);
+            opts.grid = grid;
+            g.bench_function(name, |b| {
+                b.iter_batched(
+                    || vec![y.clone()],
+                    |cols| analyse(cols, &opts, &|| {}).map(|r| r.tau.len()),
+                    BatchSize::LargeInput,
+                )
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, bench);

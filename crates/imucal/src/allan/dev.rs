@@ -110,51 +110,250 @@ pub struct DevPoint {
 }
 
 /// Converts rate samples to phase in place: `y[0..N]` becomes `x[0..=N]` with `x[0] = 0`
-/// and `x[k] = τ0·Σ_{i<k} (y[i] − ȳ)`.
+/// and `x[k] = τ0·Σ_{i<k} (y[i] − ȳ)`, on all cores ([`rate_to_phase_threads`] with
+/// `available_parallelism`; the result does not depend on the thread count).
+pub fn rate_to_phase(y: &mut Vec<f64>, tau0: f64) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    rate_to_phase_threads(y, tau0, threads);
+}
+
+/// Samples per block of the blocked prefix sum in [`rate_to_phase_threads`] (128 KiB).
+pub const PHASE_BLOCK: usize = 1 << 14;
+
+/// [`rate_to_phase`] on `threads` workers (0 or 1: the calling thread only).
 ///
 /// Removing the mean rate `ȳ` changes no deviation (all are blind to a linear phase) but keeps
 /// the phase small, so the differences the kernels take lose no digits to a large gyro bias.
-/// The running sum is compensated (Kahan–Babuška), so 10⁷ samples integrate to full precision.
 /// The vector grows by one element (`reserve_exact`: no doubling of memory).
-pub fn rate_to_phase(y: &mut Vec<f64>, tau0: f64) {
+///
+/// Precision: every sum is compensated (Kahan–Babuška: the exact rounding error of each
+/// addition, from Knuth's TwoSum, is kept in a second accumulator), so each phase sample carries
+/// the error of one rounding of the running sum plus `O(N ε²)·Σ|y − ȳ|`, not the `O(N ε)` of
+/// a plain running sum: 10⁷ samples integrate to full precision.
+///
+/// Method (a blocked two-pass prefix sum over fixed blocks of [`PHASE_BLOCK`] samples, so the
+/// arithmetic, and the result, is the same for any thread count):
+/// 1. the mean `ȳ`: each block's compensated sum (eight interleaved lanes, so it vectorises),
+///    the block sums combined compensated in block order;
+/// 2. each block's compensated total of the residuals `r = y − ȳ`, the same way;
+/// 3. a sequential compensated scan of those totals gives the exact-to-`ε²` state
+///    `(sum, compensation)` at the start of every block;
+/// 4. each block fills its phase by a compensated running sum that starts from its carried
+///    state (four blocks interleaved per worker, so the additions' latency overlaps).
+///
+/// Steps 1, 2 and 4 split the blocks into `threads` contiguous runs.
+pub fn rate_to_phase_threads(y: &mut Vec<f64>, tau0: f64, threads: usize) {
     let n = y.len();
+    let blocks = n.div_ceil(PHASE_BLOCK);
+    let threads = threads.clamp(1, blocks.max(1));
     let mean = if n == 0 {
         0.0
     } else {
-        neumaier_sum(y) / n as f64
+        let sums = block_sums(y, 0.0, threads);
+        sums.iter().fold(Comp::ZERO, |a, &b| a.merge(b)).total() / n as f64
     };
-    y.reserve_exact(1);
-    y.push(0.0);
-    let mut sum = 0.0f64;
-    let mut comp = 0.0f64;
-    let mut prev = 0.0f64;
-    for v in y.iter_mut() {
-        let r = *v - mean;
-        *v = prev;
-        let t = sum + r;
-        if sum.abs() >= r.abs() {
-            comp += (sum - t) + r;
-        } else {
-            comp += (r - t) + sum;
+    let totals = block_sums(y, mean, threads);
+    let mut starts = Vec::with_capacity(blocks);
+    let mut carry = Comp::ZERO;
+    for &t in &totals {
+        starts.push(carry);
+        carry = carry.merge(t);
+    }
+    let per = blocks.div_ceil(threads);
+    let fill = |data: &mut [f64], starts: &[Comp]| {
+        let mut blk = data.chunks_mut(PHASE_BLOCK).zip(starts);
+        loop {
+            let group: Vec<(&mut [f64], &Comp)> = blk.by_ref().take(FILL_LANES).collect();
+            if group.is_empty() {
+                break;
+            }
+            fill_blocks(group, mean, tau0);
         }
-        sum = t;
-        prev = (sum + comp) * tau0;
+    };
+    if threads == 1 {
+        fill(y, &starts);
+    } else {
+        std::thread::scope(|s| {
+            for (data, st) in y.chunks_mut(per * PHASE_BLOCK).zip(starts.chunks(per)) {
+                s.spawn(move || fill(data, st));
+            }
+        });
+    }
+    y.reserve_exact(1);
+    y.push(carry.total() * tau0);
+}
+
+/// Blocks the phase fill of [`rate_to_phase_threads`] interleaves on one worker.
+const FILL_LANES: usize = 4;
+
+/// A compensated sum: `s + c` approximates the exact sum, `c` collecting the exact rounding
+/// error of every addition to `s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Comp {
+    s: f64,
+    c: f64,
+}
+
+impl Comp {
+    const ZERO: Comp = Comp { s: 0.0, c: 0.0 };
+
+    /// Adds `v`: TwoSum gives the exact error of `s + v` without a branch.
+    #[inline(always)]
+    fn add(self, v: f64) -> Comp {
+        let t = self.s + v;
+        let z = t - self.s;
+        Comp {
+            s: t,
+            c: self.c + ((self.s - (t - z)) + (v - z)),
+        }
+    }
+
+    /// Adds another compensated sum.
+    #[inline(always)]
+    fn merge(self, o: Comp) -> Comp {
+        let r = self.add(o.s);
+        Comp {
+            s: r.s,
+            c: r.c + o.c,
+        }
+    }
+
+    #[inline(always)]
+    fn total(self) -> f64 {
+        self.s + self.c
     }
 }
 
-fn neumaier_sum(v: &[f64]) -> f64 {
-    let mut sum = 0.0f64;
-    let mut comp = 0.0f64;
-    for &x in v {
-        let t = sum + x;
-        if sum.abs() >= x.abs() {
-            comp += (sum - t) + x;
-        } else {
-            comp += (x - t) + sum;
+/// The compensated sum of `v[i] − shift` over each [`PHASE_BLOCK`] block of `v`, in block order,
+/// on `threads` workers.
+fn block_sums(v: &[f64], shift: f64, threads: usize) -> Vec<Comp> {
+    let blocks = v.len().div_ceil(PHASE_BLOCK);
+    let mut out = vec![Comp::ZERO; blocks];
+    let run = |v: &[f64], out: &mut [Comp]| {
+        for (b, o) in v.chunks(PHASE_BLOCK).zip(out.iter_mut()) {
+            *o = block_sum(b, shift);
         }
-        sum = t;
+    };
+    if threads <= 1 {
+        run(v, &mut out);
+    } else {
+        let per = blocks.div_ceil(threads);
+        std::thread::scope(|s| {
+            for (vv, oo) in v.chunks(per * PHASE_BLOCK).zip(out.chunks_mut(per)) {
+                s.spawn(move || run(vv, oo));
+            }
+        });
     }
-    sum + comp
+    out
+}
+
+/// Compensated `Σ (v[i] − shift)`: sixteen lanes (element `i` to lane `i mod 16`, so the
+/// additions' latency overlaps), combined in lane order, then the tail. On x86-64 CPUs with AVX2
+/// the lanes run four wide (same arithmetic, same result).
+fn block_sum(v: &[f64], shift: f64) -> Comp {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        return unsafe { block_sum_avx2(v, shift) };
+    }
+    block_sum_portable(v, shift)
+}
+
+/// [`block_sum`] in plain Rust.
+fn block_sum_portable(v: &[f64], shift: f64) -> Comp {
+    let full = v.len() - v.len() % LANES;
+    let mut s = [0.0f64; LANES];
+    let mut c = [0.0f64; LANES];
+    for ch in v[..full].chunks_exact(LANES) {
+        for l in 0..LANES {
+            let x = ch[l] - shift;
+            let t = s[l] + x;
+            let z = t - s[l];
+            c[l] += (s[l] - (t - z)) + (x - z);
+            s[l] = t;
+        }
+    }
+    block_sum_finish(&s, &c, &v[full..], shift)
+}
+
+/// The lanes of [`block_sum`] merged in order, then the tail added.
+fn block_sum_finish(s: &[f64; LANES], c: &[f64; LANES], tail: &[f64], shift: f64) -> Comp {
+    let lanes = s.iter().zip(c).map(|(&s, &c)| Comp { s, c });
+    let tot = lanes.fold(Comp::ZERO, Comp::merge);
+    tail.iter().fold(tot, |t, &x| t.add(x - shift))
+}
+
+/// [`block_sum`], four AVX2 vectors of four lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_sum_avx2(v: &[f64], shift: f64) -> Comp {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+    let full = v.len() - v.len() % LANES;
+    let sh = _mm256_set1_pd(shift);
+    let mut s: [__m256d; 4] = [_mm256_setzero_pd(); 4];
+    let mut c: [__m256d; 4] = [_mm256_setzero_pd(); 4];
+    let mut i = 0;
+    while i < full {
+        for (k, (sk, ck)) in s.iter_mut().zip(c.iter_mut()).enumerate() {
+            // SAFETY: i + 4k + 4 <= full <= v.len().
+            let x = _mm256_sub_pd(unsafe { _mm256_loadu_pd(v.as_ptr().add(i + 4 * k)) }, sh);
+            let t = _mm256_add_pd(*sk, x);
+            let z = _mm256_sub_pd(t, *sk);
+            let e = _mm256_add_pd(_mm256_sub_pd(*sk, _mm256_sub_pd(t, z)), _mm256_sub_pd(x, z));
+            *ck = _mm256_add_pd(*ck, e);
+            *sk = t;
+        }
+        i += LANES;
+    }
+    let mut ls = [0.0f64; LANES];
+    let mut lc = [0.0f64; LANES];
+    for k in 0..4 {
+        // SAFETY: each array has room for 4 values at 4k (k < 4).
+        unsafe {
+            _mm256_storeu_pd(ls.as_mut_ptr().add(4 * k), s[k]);
+            _mm256_storeu_pd(lc.as_mut_ptr().add(4 * k), c[k]);
+        }
+    }
+    block_sum_finish(&ls, &lc, &v[full..], shift)
+}
+
+/// Writes the phase of each block of `group` (exclusive compensated running sum of
+/// `v − mean`, times `tau0`, from the block's carried state). Up to [`FILL_LANES`] blocks of equal
+/// length run interleaved; the arithmetic per block is the same either way.
+fn fill_blocks(group: Vec<(&mut [f64], &Comp)>, mean: f64, tau0: f64) {
+    let len = group.first().map_or(0, |g| g.0.len());
+    let same = group.iter().all(|g| g.0.len() == len);
+    match <[(&mut [f64], &Comp); FILL_LANES]>::try_from(group) {
+        Ok(four) if same => {
+            let mut st = four.each_ref().map(|g| *g.1);
+            let [d0, d1, d2, d3] = four.map(|g| g.0);
+            let rows = d0.iter_mut().zip(d1.iter_mut()).zip(d2.iter_mut()).zip(d3);
+            for (((p0, p1), p2), p3) in rows {
+                for (p, st) in [p0, p1, p2, p3].into_iter().zip(st.iter_mut()) {
+                    let r = *p - mean;
+                    *p = st.total() * tau0;
+                    *st = st.add(r);
+                }
+            }
+        }
+        Ok(four) => four
+            .into_iter()
+            .for_each(|(d, st)| fill_one(d, *st, mean, tau0)),
+        Err(few) => few
+            .into_iter()
+            .for_each(|(d, st)| fill_one(d, *st, mean, tau0)),
+    }
+}
+
+fn fill_one(data: &mut [f64], mut st: Comp, mean: f64, tau0: f64) {
+    for v in data.iter_mut() {
+        let r = *v - mean;
+        *v = st.total() * tau0;
+        st = st.add(r);
+    }
 }
 
 /// Computes deviation `kind` at averaging factor `m` from phase `x` (spacing `tau0` s).
@@ -220,98 +419,202 @@ fn sum_sq_second_diff(x: &[f64], m: usize, stride: usize) -> (f64, usize) {
     }
 }
 
-/// `Σ_i (c[i] − 2b[i] + a[i])²` over equal-length slices, four independent accumulators
-/// (so the loop vectorises).
+/// Independent accumulators of [`sq_second_diff`] and [`block_sum`]: four AVX2 vectors, so the
+/// additions' 4-cycle latency is not the limit.
+const LANES: usize = 16;
+
+/// `Σ_i (c[i] − 2b[i] + a[i])²` over equal-length slices, element `i` accumulated in lane
+/// `i mod 16`, the lanes summed pairwise, then the tail. On x86-64 CPUs with AVX2 the lanes run
+/// four wide; the arithmetic (`2b` as `b + b`, no fused multiply-add), and so the result, is the
+/// same as the portable path's.
 fn sq_second_diff(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut ia = a.chunks_exact(4);
-    let mut ib = b.chunks_exact(4);
-    let mut ic = c.chunks_exact(4);
-    for ((pa, pb), pc) in (&mut ia).zip(&mut ib).zip(&mut ic) {
-        for k in 0..4 {
-            let d = pc[k] - 2.0 * pb[k] + pa[k];
+    let n = a.len().min(b.len()).min(c.len());
+    let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        return unsafe { sq_second_diff_avx2(a, b, c) };
+    }
+    sq_second_diff_portable(a, b, c)
+}
+
+/// [`sq_second_diff`] on equal-length slices, in plain Rust.
+fn sq_second_diff_portable(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let full = a.len() - a.len() % LANES;
+    let mut acc = [0.0f64; LANES];
+    for ((pa, pb), pc) in a[..full]
+        .chunks_exact(LANES)
+        .zip(b[..full].chunks_exact(LANES))
+        .zip(c[..full].chunks_exact(LANES))
+    {
+        for k in 0..LANES {
+            let d = pc[k] - (pb[k] + pb[k]) + pa[k];
             acc[k] += d * d;
         }
     }
-    let mut tail = 0.0;
-    for ((&va, &vb), &vc) in ia
-        .remainder()
-        .iter()
-        .zip(ib.remainder())
-        .zip(ic.remainder())
-    {
-        let d = vc - 2.0 * vb + va;
-        tail += d * d;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    sq_second_diff_finish(acc, &a[full..], &b[full..], &c[full..])
 }
 
-/// Overlapping Allan deviation at every `m` of `ms` in one tiled sweep: the phase is walked
-/// in blocks of 32768 samples and every tau is accumulated over a block while it is in cache, so
-/// the short taus cost one pass over memory together instead of one each. `threads` workers
-/// take contiguous halves (thirds...) of the record. Entries are `None` where `m` is invalid.
-pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize], threads: usize) -> Vec<Option<DevPoint>> {
-    const BLOCK: usize = 32_768;
-    let valid: Vec<bool> = ms
-        .iter()
-        .map(|&m| m >= 1 && m <= Kind::Oadev.max_m(x.len()))
-        .collect();
-    let terms = |m: usize| x.len() - 2 * m;
-    let n_max = ms
-        .iter()
-        .zip(&valid)
-        .filter(|(_, v)| **v)
-        .map(|(&m, _)| terms(m))
-        .max()
-        .unwrap_or(0);
-    let blocks = n_max.div_ceil(BLOCK);
-    let threads = threads.clamp(1, blocks.max(1));
-    let per = blocks.div_ceil(threads);
-    let sweep = |b0: usize, b1: usize| -> Vec<f64> {
-        let mut sums = vec![0.0f64; ms.len()];
-        for blk in b0..b1 {
-            let lo = blk * BLOCK;
-            for (k, &m) in ms.iter().enumerate() {
-                if !valid[k] {
-                    continue;
-                }
-                let hi = ((blk + 1) * BLOCK).min(terms(m));
-                if lo < hi {
-                    sums[k] +=
-                        sq_second_diff(&x[lo..hi], &x[lo + m..hi + m], &x[lo + 2 * m..hi + 2 * m]);
-                }
-            }
+/// The lanes of [`sq_second_diff`] summed pairwise, plus the tail terms.
+fn sq_second_diff_finish(mut acc: [f64; LANES], a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let mut tail = 0.0;
+    for ((&va, &vb), &vc) in a.iter().zip(b).zip(c) {
+        let d = vc - (vb + vb) + va;
+        tail += d * d;
+    }
+    let mut w = LANES;
+    while w > 1 {
+        w /= 2;
+        for k in 0..w {
+            acc[k] += acc[k + w];
         }
-        sums
+    }
+    acc[0] + tail
+}
+
+/// [`sq_second_diff`] on equal-length slices, four AVX2 vectors of four lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sq_second_diff_avx2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_setzero_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
     };
-    let parts: Vec<Vec<f64>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let sweep = &sweep;
-                s.spawn(move || sweep((t * per).min(blocks), ((t + 1) * per).min(blocks)))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    });
+    let n = a.len();
+    let full = n - n % LANES;
+    let mut acc: [__m256d; 4] = [_mm256_setzero_pd(); 4];
+    let mut i = 0;
+    while i < full {
+        for (v, s) in acc.iter_mut().enumerate() {
+            let o = i + 4 * v;
+            // SAFETY: o + 4 <= full <= n = a.len() = b.len() = c.len().
+            let (xa, xb, xc) = unsafe {
+                (
+                    _mm256_loadu_pd(a.as_ptr().add(o)),
+                    _mm256_loadu_pd(b.as_ptr().add(o)),
+                    _mm256_loadu_pd(c.as_ptr().add(o)),
+                )
+            };
+            let d = _mm256_add_pd(_mm256_sub_pd(xc, _mm256_add_pd(xb, xb)), xa);
+            *s = _mm256_add_pd(*s, _mm256_mul_pd(d, d));
+        }
+        i += LANES;
+    }
+    let mut lanes = [0.0f64; LANES];
+    for (v, s) in acc.iter().enumerate() {
+        // SAFETY: lanes has room for 4 values at 4v (v < 4).
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr().add(4 * v), *s) };
+    }
+    sq_second_diff_finish(lanes, &a[full..], &b[full..], &c[full..])
+}
+
+/// Samples per block of [`oadev_many`]'s tiled sweep (64 KiB of phase per stream).
+pub const SWEEP_BLOCK: usize = 8192;
+
+/// Blocks per unit of work (and per partial sum) of [`oadev_many`].
+const CHUNK_BLOCKS: usize = 16;
+
+/// Most partial sums (chunks × taus) [`oadev_many`] holds at once (8 MiB); more taus than this
+/// allows are swept in groups.
+const MAX_PARTIALS: usize = 1 << 20;
+
+/// Overlapping Allan deviation at every `m` of `ms` in one tiled sweep, on `threads` workers.
+/// Entries are `None` where `m` is invalid.
+///
+/// The phase is walked in blocks of [`SWEEP_BLOCK`] samples and, inside a block, every tau is
+/// accumulated in ascending `m` while the block's streams are in cache. The term
+/// `x[i+2m] − 2x[i+m] + x[i]` reads streams at offsets 0, m and 2m; for octave taus
+/// (m = 2^k) the offset-2m stream of one tau is the offset-m stream of the next, so a block
+/// reads K + 2 distinct streams for K taus (not 3K) from memory, each once, and the rest from
+/// L1/L2. Other grids share the offset-0 stream and whatever offsets coincide.
+///
+/// Work is split into fixed chunks of [`CHUNK_BLOCKS`] blocks taken by the workers in turn;
+/// each chunk's sum per tau is kept and the chunks are added in order, so the result is the
+/// same, to the last bit, for any thread count. Extra memory: one `f64` per (chunk, tau), at
+/// most 8 MiB (no copy of `x`).
+pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize], threads: usize) -> Vec<Option<DevPoint>> {
+    let max_m = Kind::Oadev.max_m(x.len());
+    let mut order: Vec<usize> = (0..ms.len())
+        .filter(|&k| ms[k] >= 1 && ms[k] <= max_m)
+        .collect();
+    order.sort_by_key(|&k| ms[k]);
+    let terms = |m: usize| x.len() - 2 * m;
+    let chunk = SWEEP_BLOCK * CHUNK_BLOCKS;
+    let chunks = order.first().map_or(0, |&k| terms(ms[k]).div_ceil(chunk));
+    let group = (MAX_PARTIALS / chunks.max(1)).max(1);
+    let mut sums = vec![0.0f64; ms.len()];
+    for g in order.chunks(group) {
+        let gms: Vec<usize> = g.iter().map(|&k| ms[k]).collect();
+        let partials = chunk_partials(x, &gms, chunks, threads);
+        for (j, &k) in g.iter().enumerate() {
+            sums[k] = partials.iter().map(|row| row[j]).sum();
+        }
+    }
     ms.iter()
         .enumerate()
         .map(|(k, &m)| {
-            if !valid[k] {
+            if m < 1 || m > max_m {
                 return None;
             }
-            let sum: f64 = parts.iter().filter_map(|p| p.get(k)).sum();
             let n = terms(m);
             let tau = m as f64 * tau0;
             Some(DevPoint {
                 m,
-                dev: (sum / (2.0 * tau * tau * n as f64)).sqrt(),
+                dev: (sums[k] / (2.0 * tau * tau * n as f64)).sqrt(),
                 n,
             })
         })
         .collect()
+}
+
+/// The sum of squared second differences of every chunk (row) at every `m` of `ms` (ascending,
+/// valid), the chunks taken in turn by `threads` workers.
+fn chunk_partials(x: &[f64], ms: &[usize], chunks: usize, threads: usize) -> Vec<Vec<f64>> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let c = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if c >= chunks {
+                return done;
+            }
+            let mut row = vec![0.0f64; ms.len()];
+            chunk_sums(x, ms, c * CHUNK_BLOCKS, &mut row);
+            done.push((c, row));
+        }
+    };
+    let threads = threads.clamp(1, chunks.max(1));
+    let done: Vec<(usize, Vec<f64>)> = if threads == 1 {
+        work()
+    } else {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        })
+    };
+    let mut rows = vec![Vec::new(); chunks];
+    for (c, row) in done {
+        rows[c] = row;
+    }
+    rows
+}
+
+/// Adds, for every `m` of `ms`, the squared second differences of the terms in blocks
+/// `blk0 .. blk0 + CHUNK_BLOCKS` to `row`, block by block, ascending `m` inside a block.
+fn chunk_sums(x: &[f64], ms: &[usize], blk0: usize, row: &mut [f64]) {
+    for blk in blk0..blk0 + CHUNK_BLOCKS {
+        let lo = blk * SWEEP_BLOCK;
+        for (slot, &m) in row.iter_mut().zip(ms) {
+            let hi = (lo + SWEEP_BLOCK).min(x.len() - 2 * m);
+            if lo >= hi {
+                break;
+            }
+            *slot += sq_second_diff(&x[lo..hi], &x[lo + m..hi + m], &x[lo + 2 * m..hi + 2 * m]);
+        }
+    }
 }
 
 /// `Σ (x[i+3m] − 3x[i+2m] + 3x[i+m] − x[i])²` over `i = 0, s, 2s, …` with `i + 3m < N`.
@@ -450,6 +753,164 @@ mod tests {
         assert!(deviation(Kind::Hdev, &x, 1.0, 4).is_none());
         assert!(deviation(Kind::Oadev, &x, 1.0, 0).is_none());
         assert!(deviation(Kind::Totdev, &[1.0, 2.0], 1.0, 1).is_none());
+    }
+
+    /// The straightforward sequential integration (Neumaier mean, then one compensated running
+    /// sum), as a reference for the blocked parallel one.
+    fn sequential_phase(y: &[f64], tau0: f64) -> Vec<f64> {
+        let neumaier = |s: f64, c: f64, v: f64| {
+            let t = s + v;
+            let e = if s.abs() >= v.abs() {
+                (s - t) + v
+            } else {
+                (v - t) + s
+            };
+            (t, c + e)
+        };
+        let (s, c) = y.iter().fold((0.0, 0.0), |(s, c), &v| neumaier(s, c, v));
+        let mean = if y.is_empty() {
+            0.0
+        } else {
+            (s + c) / y.len() as f64
+        };
+        let mut out = vec![0.0];
+        let (mut s, mut c) = (0.0, 0.0);
+        for &v in y {
+            (s, c) = neumaier(s, c, v - mean);
+            out.push((s + c) * tau0);
+        }
+        out
+    }
+
+    /// A pseudo-random rate with a large bias and a random walk (a splitmix generator, so the
+    /// test needs no crate).
+    fn biased_rate(n: usize, seed: u64) -> Vec<f64> {
+        let mut state = seed;
+        let mut walk = 0.0;
+        (0..n)
+            .map(|_| {
+                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                let u = (z ^ (z >> 31)) as f64 / u64::MAX as f64 - 0.5;
+                walk += 1e-3 * u;
+                250.0 + u + walk
+            })
+            .collect()
+    }
+
+    #[test]
+    fn blocked_phase_matches_sequential_integration() {
+        let b = PHASE_BLOCK;
+        for n in [0, 1, 17, b - 1, b, b + 1, 4 * b, 4 * b + 3, 9 * b + 5] {
+            let y = biased_rate(n, n as u64);
+            let want = sequential_phase(&y, 0.01);
+            let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let mut first: Option<Vec<f64>> = None;
+            for threads in [1, 2, 3] {
+                let mut x = y.clone();
+                rate_to_phase_threads(&mut x, 0.01, threads);
+                assert_eq!(x.len(), n + 1);
+                for (i, (a, w)) in x.iter().zip(&want).enumerate() {
+                    assert!((a - w).abs() <= 1e-12 * scale, "n={n} t={threads} i={i}");
+                }
+                // The same bits for every thread count.
+                match &first {
+                    None => first = Some(x),
+                    Some(f) => assert_eq!(f, &x, "n={n} threads={threads}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn blocked_phase_is_exact_on_integers() {
+        // Integers whose sum is a multiple of n: the mean and every partial sum are exact, so
+        // the blocked and the sequential integration must agree to the bit.
+        for n in [5, PHASE_BLOCK, 6 * PHASE_BLOCK + 7] {
+            let mut y: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1009) as f64).collect();
+            let partial: f64 = y[..n - 1].iter().sum();
+            y[n - 1] = (partial / n as f64).ceil() * n as f64 - partial;
+            let want = sequential_phase(&y, 0.5);
+            for threads in [1, 2, 3] {
+                let mut x = y.clone();
+                rate_to_phase_threads(&mut x, 0.5, threads);
+                assert_eq!(x, want, "n={n} threads={threads}");
+            }
+            assert_eq!(*want.last().unwrap_or(&1.0), 0.0);
+        }
+    }
+
+    #[test]
+    fn simd_kernels_equal_portable_ones() {
+        let y = biased_rate(1000, 7);
+        let (a, b, c) = (&y[..977], &y[5..982], &y[10..987]);
+        let naive: f64 = (0..977).map(|i| (c[i] - 2.0 * b[i] + a[i]).powi(2)).sum();
+        let p = sq_second_diff_portable(a, b, c);
+        assert!((p - naive).abs() <= 1e-12 * naive);
+        assert_eq!(sq_second_diff(a, b, c), p);
+        let naive: f64 = y.iter().map(|v| v - 200.0).sum();
+        let q = block_sum_portable(&y[..999], 200.0);
+        let want = naive - (y[999] - 200.0);
+        assert!((q.total() - want).abs() <= 1e-12 * want.abs());
+        assert_eq!(block_sum(&y[..999], 200.0), q);
+    }
+
+    /// The overlapping ADEV sum written out term by term, for `x` of length `n`.
+    fn naive_oadev(x: &[f64], tau0: f64, m: usize) -> f64 {
+        let n = x.len() - 2 * m;
+        let s: f64 = (0..n)
+            .map(|i| (x[i + 2 * m] - 2.0 * x[i + m] + x[i]).powi(2))
+            .sum();
+        let tau = m as f64 * tau0;
+        (s / (2.0 * tau * tau * n as f64)).sqrt()
+    }
+
+    #[test]
+    fn octave_sweep_matches_single_tau_kernel() {
+        // An odd length spanning several chunks and a partial one.
+        let len = 2 * SWEEP_BLOCK * CHUNK_BLOCKS + 3 * SWEEP_BLOCK + 1235;
+        let mut x = biased_rate(len - 1, 3);
+        rate_to_phase_threads(&mut x, 0.1, 1);
+        let max_m = Kind::Oadev.max_m(len);
+        let octave: Vec<usize> = std::iter::successors(Some(1usize), |m| Some(m * 2))
+            .take_while(|&m| m <= max_m)
+            .collect();
+        let odd = vec![
+            max_m,
+            3,
+            1,
+            max_m - 1,
+            7777,
+            5,
+            2 * SWEEP_BLOCK + 1,
+            0,
+            max_m + 1,
+        ];
+        for ms in [octave, odd] {
+            let mut first = None;
+            for threads in [1, 2, 3] {
+                let many = oadev_many(&x, 0.1, &ms, threads);
+                for (k, &m) in ms.iter().enumerate() {
+                    let one = deviation(Kind::Oadev, &x, 0.1, m);
+                    match (many[k], one) {
+                        (Some(a), Some(b)) => {
+                            assert_eq!((a.m, a.n), (b.m, b.n));
+                            assert!((a.dev - b.dev).abs() <= 1e-12 * b.dev, "m={m}");
+                            let naive = naive_oadev(&x, 0.1, m);
+                            assert!((b.dev - naive).abs() <= 1e-12 * naive, "m={m}");
+                        }
+                        (a, b) => assert_eq!(a, b, "m={m}"),
+                    }
+                }
+                // The same bits for every thread count.
+                match &first {
+                    None => first = Some(many),
+                    Some(f) => assert_eq!(f, &many, "threads={threads}"),
+                }
+            }
+        }
     }
 
     #[test]

@@ -174,19 +174,17 @@ pub fn analyse(
 ) -> Result<AllanResult> {
     let n_phase = check(&columns, opts)?;
     let ms = taus::factors(&opts.grid, opts.kind, n_phase, opts.tau0)?;
-    if opts.input == InputKind::Rate {
-        // One integration per axis, in parallel.
-        std::thread::scope(|s| {
-            for c in columns.iter_mut() {
-                s.spawn(|| dev::rate_to_phase(c, opts.tau0));
-            }
-        });
-    }
     let threads = if opts.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         opts.threads
     };
+    if opts.input == InputKind::Rate {
+        // Each axis integrated on all workers (the result does not depend on their number).
+        for c in columns.iter_mut() {
+            dev::rate_to_phase_threads(c, opts.tau0, threads);
+        }
+    }
     let jobs: Vec<(usize, usize)> = (0..columns.len())
         .flat_map(|a| (0..ms.len()).map(move |t| (a, t)))
         .collect();
