@@ -247,7 +247,7 @@ fn block_sums(v: &[f64], shift: f64, threads: usize) -> Vec<Comp> {
     out
 }
 
-/// Compensated `Σ (v[i] − shift)`: sixteen lanes (element `i` to lane `i mod 16`, so the
+/// Compensated `Σ (v[i] − shift)`: [`LANES`] lanes (element `i` to lane `i mod 16`, so the
 /// additions' latency overlaps), combined in lane order, then the tail. On x86-64 CPUs with AVX2
 /// the lanes run four wide (same arithmetic, same result).
 fn block_sum(v: &[f64], shift: f64) -> Comp {
@@ -419,21 +419,27 @@ fn sum_sq_second_diff(x: &[f64], m: usize, stride: usize) -> (f64, usize) {
     }
 }
 
-/// Independent accumulators of [`sq_second_diff`] and [`block_sum`]: four AVX2 vectors, so the
-/// additions' 4-cycle latency is not the limit.
+/// Independent accumulators of the portable [`sq_second_diff`] and of [`block_sum`] (four AVX2
+/// vectors, so the additions' 4-cycle latency is not the limit).
 const LANES: usize = 16;
 
-/// `Σ_i (c[i] − 2b[i] + a[i])²` over equal-length slices, element `i` accumulated in lane
-/// `i mod 16`, the lanes summed pairwise, then the tail. On x86-64 CPUs with AVX2 the lanes run
-/// four wide; the arithmetic (`2b` as `b + b`, no fused multiply-add), and so the result, is the
-/// same as the portable path's.
+/// `Σ_i (c[i] − 2b[i] + a[i])²` over equal-length slices.
+///
+/// Element `i` is accumulated in lane `i mod 16` of 16 independent accumulators, which are summed
+/// pairwise at the end, then the tail terms are added. On x86-64 CPUs with AVX2 and FMA the lanes
+/// run as four vectors of four and `d² + acc` is one fused multiply-add; elsewhere it is a
+/// separate multiply and add. The two paths agree to about 10⁻¹⁵ relative, so on one CPU the
+/// result is fixed, across CPUs it may differ in the last bits.
 fn sq_second_diff(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     let n = a.len().min(b.len()).min(c.len());
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
-        return unsafe { sq_second_diff_avx2(a, b, c) };
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            return unsafe { sq_second_diff_avx2(a, b, c) };
+        }
     }
     sq_second_diff_portable(a, b, c)
 }
@@ -448,21 +454,21 @@ fn sq_second_diff_portable(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
         .zip(c[..full].chunks_exact(LANES))
     {
         for k in 0..LANES {
-            let d = pc[k] - (pb[k] + pb[k]) + pa[k];
+            let d = pc[k] - 2.0 * pb[k] + pa[k];
             acc[k] += d * d;
         }
     }
-    sq_second_diff_finish(acc, &a[full..], &b[full..], &c[full..])
+    sq_second_diff_finish(&mut acc, &a[full..], &b[full..], &c[full..])
 }
 
 /// The lanes of [`sq_second_diff`] summed pairwise, plus the tail terms.
-fn sq_second_diff_finish(mut acc: [f64; LANES], a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+fn sq_second_diff_finish(acc: &mut [f64], a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     let mut tail = 0.0;
     for ((&va, &vb), &vc) in a.iter().zip(b).zip(c) {
-        let d = vc - (vb + vb) + va;
+        let d = vc - 2.0 * vb + va;
         tail += d * d;
     }
-    let mut w = LANES;
+    let mut w = acc.len();
     while w > 1 {
         w /= 2;
         for k in 0..w {
@@ -472,16 +478,19 @@ fn sq_second_diff_finish(mut acc: [f64; LANES], a: &[f64], b: &[f64], c: &[f64])
     acc[0] + tail
 }
 
-/// [`sq_second_diff`] on equal-length slices, four AVX2 vectors of four lanes.
+/// [`sq_second_diff`] on equal-length slices: four AVX2 vectors of four lanes, fused
+/// multiply-add.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn sq_second_diff_avx2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_setzero_pd,
-        _mm256_storeu_pd, _mm256_sub_pd,
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_set1_pd,
+        _mm256_setzero_pd, _mm256_storeu_pd,
     };
+    const L: usize = 16;
     let n = a.len();
-    let full = n - n % LANES;
+    let full = n - n % L;
+    let minus2 = _mm256_set1_pd(-2.0);
     let mut acc: [__m256d; 4] = [_mm256_setzero_pd(); 4];
     let mut i = 0;
     while i < full {
@@ -495,21 +504,21 @@ unsafe fn sq_second_diff_avx2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
                     _mm256_loadu_pd(c.as_ptr().add(o)),
                 )
             };
-            let d = _mm256_add_pd(_mm256_sub_pd(xc, _mm256_add_pd(xb, xb)), xa);
-            *s = _mm256_add_pd(*s, _mm256_mul_pd(d, d));
+            let d = _mm256_add_pd(_mm256_fmadd_pd(minus2, xb, xc), xa);
+            *s = _mm256_fmadd_pd(d, d, *s);
         }
-        i += LANES;
+        i += L;
     }
-    let mut lanes = [0.0f64; LANES];
+    let mut lanes = [0.0f64; L];
     for (v, s) in acc.iter().enumerate() {
         // SAFETY: lanes has room for 4 values at 4v (v < 4).
         unsafe { _mm256_storeu_pd(lanes.as_mut_ptr().add(4 * v), *s) };
     }
-    sq_second_diff_finish(lanes, &a[full..], &b[full..], &c[full..])
+    sq_second_diff_finish(&mut lanes, &a[full..], &b[full..], &c[full..])
 }
 
-/// Samples per block of [`oadev_many`]'s tiled sweep (64 KiB of phase per stream).
-pub const SWEEP_BLOCK: usize = 8192;
+/// Samples per block of [`oadev_many`]'s tiled sweep (32 KiB of phase per stream).
+pub const SWEEP_BLOCK: usize = 4096;
 
 /// Blocks per unit of work (and per partial sum) of [`oadev_many`].
 const CHUNK_BLOCKS: usize = 16;
@@ -849,7 +858,15 @@ mod tests {
         let naive: f64 = (0..977).map(|i| (c[i] - 2.0 * b[i] + a[i]).powi(2)).sum();
         let p = sq_second_diff_portable(a, b, c);
         assert!((p - naive).abs() <= 1e-12 * naive);
-        assert_eq!(sq_second_diff(a, b, c), p);
+        let fast = sq_second_diff(a, b, c);
+        assert!((fast - p).abs() <= 1e-14 * p, "{fast} {p}");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            let v = unsafe { sq_second_diff_avx2(a, b, c) };
+            assert!((v - p).abs() <= 1e-14 * p, "{v} {p}");
+        }
         let naive: f64 = y.iter().map(|v| v - 200.0).sum();
         let q = block_sum_portable(&y[..999], 200.0);
         let want = naive - (y[999] - 200.0);
