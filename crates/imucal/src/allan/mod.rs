@@ -135,7 +135,12 @@ fn check(columns: &[Vec<f64>], opts: &Options) -> Result<usize> {
                 first.len()
             )));
         }
-        if let Some(i) = c.iter().position(|v| !v.is_finite()) {
+        // A branch-free pass (it vectorises); the position only on failure.
+        let all_finite = c.iter().fold(true, |ok, v| ok & v.is_finite());
+        if let Some(i) = (!all_finite)
+            .then(|| c.iter().position(|v| !v.is_finite()))
+            .flatten()
+        {
             return Err(Error::Input(format!(
                 "axis {}, sample {}: {} is not a finite number",
                 a + 1,
