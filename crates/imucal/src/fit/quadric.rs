@@ -21,8 +21,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen, Vector3};
 use crate::core::mat3::{Mat3, Vec3};
 use crate::error::{Error, Result};
 
-/// Samples processed together, one per SIMD-friendly lane.
-const LANES: usize = 8;
+/// Lanes of one vector register (four f64 with AVX2).
+const W: usize = 4;
+/// Samples gathered, shifted and transposed before one block of accumulation (a multiple of
+/// [`W`]; small enough to stay in the L1 cache).
+const BLOCK: usize = 256;
 /// Power sums of degree 1 to 4 in three variables.
 const SUMS: usize = 34;
 
@@ -78,36 +81,249 @@ const DESIGN: [([u8; 3], f64); 10] = [
     ([0, 0, 0], 1.0),
 ];
 
-type Lane = [f64; LANES];
+type Lane = [f64; W];
 
+/// Adds the lanes of each accumulator into `out` (pairwise, a fixed order).
 #[inline(always)]
-fn mul(a: &Lane, b: &Lane) -> Lane {
-    let mut o = [0.0; LANES];
-    for l in 0..LANES {
-        o[l] = a[l] * b[l];
+fn fold(acc: &[Lane], out: &mut [f64]) {
+    for (o, a) in out.iter_mut().zip(acc) {
+        *o += (a[0] + a[1]) + (a[2] + a[3]);
     }
-    o
 }
 
+/// Adds the 34 power sums of one block (shifted samples in SoA form) to `out`, in the order
+/// of [`EXPONENTS`].
+///
+/// Four sweeps over the block, each with at most ten accumulators of `W` lanes, so that the
+/// accumulators stay in vector registers (34 at once would not fit and would go through
+/// memory on every sample). Each lane sums every `W`-th sample, each product of two monomials
+/// is added with one fused multiply-add, so every build (portable or AVX2 + FMA) does the same
+/// arithmetic and gets the same bits.
 #[inline(always)]
-fn add_to(acc: &mut Lane, v: &Lane) {
-    for l in 0..LANES {
-        acc[l] += v[l];
+fn block_sums(b: &[[f64; BLOCK]; 3], out: &mut [f64; SUMS]) {
+    let (xs, _) = b[0].as_chunks::<W>();
+    let (ys, _) = b[1].as_chunks::<W>();
+    let (zs, _) = b[2].as_chunks::<W>();
+    let lanes = || xs.iter().zip(ys).zip(zs).map(|((x, y), z)| (x, y, z));
+    let mut a = [[0.0; W]; 9];
+    for (x, y, z) in lanes() {
+        for l in 0..W {
+            let (x, y, z) = (x[l], y[l], z[l]);
+            a[0][l] += x;
+            a[1][l] += y;
+            a[2][l] += z;
+            a[3][l] = x.mul_add(x, a[3][l]);
+            a[4][l] = x.mul_add(y, a[4][l]);
+            a[5][l] = x.mul_add(z, a[5][l]);
+            a[6][l] = y.mul_add(y, a[6][l]);
+            a[7][l] = y.mul_add(z, a[7][l]);
+            a[8][l] = z.mul_add(z, a[8][l]);
+        }
+    }
+    fold(&a, &mut out[0..9]);
+    let mut a = [[0.0; W]; 10];
+    for (x, y, z) in lanes() {
+        for l in 0..W {
+            let (x, y, z) = (x[l], y[l], z[l]);
+            let (xx, xy, xz, yy, yz, zz) = (x * x, x * y, x * z, y * y, y * z, z * z);
+            a[0][l] = xx.mul_add(x, a[0][l]);
+            a[1][l] = xx.mul_add(y, a[1][l]);
+            a[2][l] = xx.mul_add(z, a[2][l]);
+            a[3][l] = xy.mul_add(y, a[3][l]);
+            a[4][l] = xy.mul_add(z, a[4][l]);
+            a[5][l] = xz.mul_add(z, a[5][l]);
+            a[6][l] = yy.mul_add(y, a[6][l]);
+            a[7][l] = yy.mul_add(z, a[7][l]);
+            a[8][l] = yz.mul_add(z, a[8][l]);
+            a[9][l] = zz.mul_add(z, a[9][l]);
+        }
+    }
+    fold(&a, &mut out[9..19]);
+    let mut a = [[0.0; W]; 8];
+    for (x, y, z) in lanes() {
+        for l in 0..W {
+            let (x, y, z) = (x[l], y[l], z[l]);
+            let (xx, xy, xz, yy, yz, zz) = (x * x, x * y, x * z, y * y, y * z, z * z);
+            a[0][l] = xx.mul_add(xx, a[0][l]);
+            a[1][l] = xx.mul_add(xy, a[1][l]);
+            a[2][l] = xx.mul_add(xz, a[2][l]);
+            a[3][l] = xx.mul_add(yy, a[3][l]);
+            a[4][l] = xx.mul_add(yz, a[4][l]);
+            a[5][l] = xx.mul_add(zz, a[5][l]);
+            a[6][l] = xy.mul_add(yy, a[6][l]);
+            a[7][l] = xy.mul_add(yz, a[7][l]);
+        }
+    }
+    fold(&a, &mut out[19..27]);
+    let mut a = [[0.0; W]; 7];
+    for (x, y, z) in lanes() {
+        for l in 0..W {
+            let (x, y, z) = (x[l], y[l], z[l]);
+            let (xy, xz, yy, yz, zz) = (x * y, x * z, y * y, y * z, z * z);
+            a[0][l] = xy.mul_add(zz, a[0][l]);
+            a[1][l] = xz.mul_add(zz, a[1][l]);
+            a[2][l] = yy.mul_add(yy, a[2][l]);
+            a[3][l] = yy.mul_add(yz, a[3][l]);
+            a[4][l] = yy.mul_add(zz, a[4][l]);
+            a[5][l] = yz.mul_add(zz, a[5][l]);
+            a[6][l] = zz.mul_add(zz, a[6][l]);
+        }
+    }
+    fold(&a, &mut out[27..34]);
+}
+
+/// [`block_sums`] with AVX2 and FMA intrinsics: the same arithmetic in the same order (lane
+/// `l` of each accumulator sums samples `l, l + 4, …`, the same products, the same fused
+/// multiply-adds), so the result is bit for bit the portable one's.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn block_sums_avx2(b: &[[f64; BLOCK]; 3], out: &mut [f64; SUMS]) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_mul_pd,
+    };
+    use std::arch::x86_64::{_mm256_setzero_pd, _mm256_storeu_pd};
+    let [xs, ys, zs] = b;
+    let load = |s: &[f64; BLOCK], i: usize| -> __m256d {
+        // SAFETY: `i + W <= BLOCK` (the loops below step `i` by `W` up to `BLOCK`), so the
+        // four lanes read lie inside `s`; loadu has no alignment requirement.
+        unsafe { _mm256_loadu_pd(s.as_ptr().add(i)) }
+    };
+    let fold_into = |acc: &[__m256d], out: &mut [f64]| {
+        for (o, a) in out.iter_mut().zip(acc) {
+            let mut l = [0.0; W];
+            // SAFETY: `l` holds four f64, as many as one vector; storeu needs no alignment.
+            unsafe { _mm256_storeu_pd(l.as_mut_ptr(), *a) };
+            *o += (l[0] + l[1]) + (l[2] + l[3]);
+        }
+    };
+    let (add, mul, fma) = (_mm256_add_pd, _mm256_mul_pd, _mm256_fmadd_pd);
+    let mut a = [_mm256_setzero_pd(); 9];
+    for i in (0..BLOCK).step_by(W) {
+        let (x, y, z) = (load(xs, i), load(ys, i), load(zs, i));
+        a[0] = add(a[0], x);
+        a[1] = add(a[1], y);
+        a[2] = add(a[2], z);
+        a[3] = fma(x, x, a[3]);
+        a[4] = fma(x, y, a[4]);
+        a[5] = fma(x, z, a[5]);
+        a[6] = fma(y, y, a[6]);
+        a[7] = fma(y, z, a[7]);
+        a[8] = fma(z, z, a[8]);
+    }
+    fold_into(&a, &mut out[0..9]);
+    let mut a = [_mm256_setzero_pd(); 10];
+    for i in (0..BLOCK).step_by(W) {
+        let (x, y, z) = (load(xs, i), load(ys, i), load(zs, i));
+        let (xx, xy, xz) = (mul(x, x), mul(x, y), mul(x, z));
+        a[0] = fma(xx, x, a[0]);
+        a[1] = fma(xx, y, a[1]);
+        a[2] = fma(xx, z, a[2]);
+        a[3] = fma(xy, y, a[3]);
+        a[4] = fma(xy, z, a[4]);
+        a[5] = fma(xz, z, a[5]);
+        let (yy, yz, zz) = (mul(y, y), mul(y, z), mul(z, z));
+        a[6] = fma(yy, y, a[6]);
+        a[7] = fma(yy, z, a[7]);
+        a[8] = fma(yz, z, a[8]);
+        a[9] = fma(zz, z, a[9]);
+    }
+    fold_into(&a, &mut out[9..19]);
+    let mut a = [_mm256_setzero_pd(); 8];
+    for i in (0..BLOCK).step_by(W) {
+        let (x, y, z) = (load(xs, i), load(ys, i), load(zs, i));
+        let (xx, xy) = (mul(x, x), mul(x, y));
+        a[0] = fma(xx, xx, a[0]);
+        a[1] = fma(xx, xy, a[1]);
+        a[2] = fma(xx, mul(x, z), a[2]);
+        a[3] = fma(xx, mul(y, y), a[3]);
+        a[4] = fma(xx, mul(y, z), a[4]);
+        a[5] = fma(xx, mul(z, z), a[5]);
+        a[6] = fma(xy, mul(y, y), a[6]);
+        a[7] = fma(xy, mul(y, z), a[7]);
+    }
+    fold_into(&a, &mut out[19..27]);
+    let mut a = [_mm256_setzero_pd(); 7];
+    for i in (0..BLOCK).step_by(W) {
+        let (x, y, z) = (load(xs, i), load(ys, i), load(zs, i));
+        let (yy, yz, zz) = (mul(y, y), mul(y, z), mul(z, z));
+        a[0] = fma(mul(x, y), zz, a[0]);
+        a[1] = fma(mul(x, z), zz, a[1]);
+        a[2] = fma(yy, yy, a[2]);
+        a[3] = fma(yy, yz, a[3]);
+        a[4] = fma(yy, zz, a[4]);
+        a[5] = fma(yz, zz, a[5]);
+        a[6] = fma(zz, zz, a[6]);
+    }
+    fold_into(&a, &mut out[27..34]);
+}
+
+/// Shifts one block of samples by `o` into the coordinate-major block, with AVX2: three
+/// loads and six shuffles per four samples instead of twelve scalar moves.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn transpose_avx2(samples: &[Vec3; BLOCK], o: Vec3, block: &mut [[f64; BLOCK]; 3]) {
+    use std::arch::x86_64::{
+        _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_set1_pd, _mm256_shuffle_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+    let flat = samples.as_flattened();
+    let (ox, oy, oz) = (
+        _mm256_set1_pd(o[0]),
+        _mm256_set1_pd(o[1]),
+        _mm256_set1_pd(o[2]),
+    );
+    let [bx, by, bz] = block;
+    for k in 0..BLOCK / W {
+        // SAFETY: `flat` holds 3·BLOCK values and `12k + 12 <= 3·BLOCK`; each block row holds
+        // BLOCK values and `4k + 4 <= BLOCK`. loadu/storeu need no alignment.
+        unsafe {
+            let p = flat.as_ptr().add(12 * k);
+            // a = x0 y0 z0 x1, b = y1 z1 x2 y2, c = z2 x3 y3 z3.
+            let (a, b, c) = (
+                _mm256_loadu_pd(p),
+                _mm256_loadu_pd(p.add(4)),
+                _mm256_loadu_pd(p.add(8)),
+            );
+            let lo = _mm256_permute2f128_pd::<0x30>(a, b); // x0 y0 x2 y2
+            let mid = _mm256_permute2f128_pd::<0x21>(a, c); // z0 x1 z2 x3
+            let hi = _mm256_permute2f128_pd::<0x30>(b, c); // y1 z1 y3 z3
+            let x = _mm256_shuffle_pd::<0b1010>(lo, mid);
+            let y = _mm256_shuffle_pd::<0b0101>(lo, hi);
+            let z = _mm256_shuffle_pd::<0b1010>(mid, hi);
+            _mm256_storeu_pd(bx.as_mut_ptr().add(W * k), _mm256_sub_pd(x, ox));
+            _mm256_storeu_pd(by.as_mut_ptr().add(W * k), _mm256_sub_pd(y, oy));
+            _mm256_storeu_pd(bz.as_mut_ptr().add(W * k), _mm256_sub_pd(z, oz));
+        }
+    }
+}
+
+/// Asks the CPU to start loading `vs` into cache (so the next block's memory traffic overlaps
+/// this block's arithmetic). A hint only: no effect on results.
+#[cfg(target_arch = "x86_64")]
+fn prefetch(vs: &[Vec3]) {
+    use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+    let flat = vs.as_flattened();
+    for k in (0..flat.len()).step_by(8) {
+        // SAFETY: `k < flat.len()`, so the address is inside `vs`; prefetching never faults.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(flat.as_ptr().add(k).cast()) };
     }
 }
 
 /// Streaming accumulator of the quadric scatter matrix `S = Σ d(x − origin) d(x − origin)ᵀ`.
 ///
-/// `push` one sample at a time (from a row iterator) or `extend` a slice (faster: it fills
-/// vector lanes directly). Units: whatever the samples are in; the fitted ellipsoid is in the
-/// same units.
+/// `push` one sample at a time (from a row iterator) or `extend` a slice (faster). Samples are
+/// gathered into blocks of 256 and accumulated block by block, so the sums are the same
+/// whichever way the samples arrive. Units: whatever the samples are in; the fitted ellipsoid
+/// is in the same units.
 #[derive(Debug, Clone)]
 pub struct Scatter {
     origin: Vec3,
+    /// Samples whose blocks have been accumulated into `sums`.
     count: u64,
-    sums: [Lane; SUMS],
-    pending: [Lane; 3],
-    pending_len: usize,
+    sums: [f64; SUMS],
+    /// The current block: shifted samples by coordinate, `len` of them filled.
+    block: Box<[[f64; BLOCK]; 3]>,
+    len: usize,
 }
 
 impl Scatter {
@@ -117,9 +333,9 @@ impl Scatter {
         Scatter {
             origin,
             count: 0,
-            sums: [[0.0; LANES]; SUMS],
-            pending: [[0.0; LANES]; 3],
-            pending_len: 0,
+            sums: [0.0; SUMS],
+            block: Box::new([[0.0; BLOCK]; 3]),
+            len: 0,
         }
     }
 
@@ -130,149 +346,110 @@ impl Scatter {
 
     /// Samples accumulated.
     pub fn count(&self) -> u64 {
-        self.count + self.pending_len as u64
+        self.count + self.len as u64
     }
 
-    #[inline(always)]
-    fn accumulate(&mut self, x: &Lane, y: &Lane, z: &Lane) {
-        let xx = mul(x, x);
-        let xy = mul(x, y);
-        let xz = mul(x, z);
-        let yy = mul(y, y);
-        let yz = mul(y, z);
-        let zz = mul(z, z);
-        let terms: [Lane; SUMS] = [
-            *x,
-            *y,
-            *z,
-            xx,
-            xy,
-            xz,
-            yy,
-            yz,
-            zz,
-            mul(&xx, x),
-            mul(&xx, y),
-            mul(&xx, z),
-            mul(&xy, y),
-            mul(&xy, z),
-            mul(&xz, z),
-            mul(&yy, y),
-            mul(&yy, z),
-            mul(&yz, z),
-            mul(&zz, z),
-            mul(&xx, &xx),
-            mul(&xx, &xy),
-            mul(&xx, &xz),
-            mul(&xx, &yy),
-            mul(&xx, &yz),
-            mul(&xx, &zz),
-            mul(&xy, &yy),
-            mul(&xy, &yz),
-            mul(&xy, &zz),
-            mul(&xz, &zz),
-            mul(&yy, &yy),
-            mul(&yy, &yz),
-            mul(&yy, &zz),
-            mul(&yz, &zz),
-            mul(&zz, &zz),
-        ];
-        for (acc, t) in self.sums.iter_mut().zip(terms.iter()) {
-            add_to(acc, t);
+    /// Accumulates the full block.
+    fn flush(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            unsafe { block_sums_avx2(&self.block, &mut self.sums) };
+            self.count += BLOCK as u64;
+            self.len = 0;
+            return;
         }
+        block_sums(&self.block, &mut self.sums);
+        self.count += BLOCK as u64;
+        self.len = 0;
     }
 
     /// Adds one sample.
     #[inline]
     pub fn push(&mut self, v: Vec3) {
-        let l = self.pending_len;
-        for ((lane, x), o) in self.pending.iter_mut().zip(v).zip(self.origin) {
-            lane[l] = x - o;
+        for (c, (x, o)) in self.block.iter_mut().zip(v.iter().zip(self.origin)) {
+            c[self.len] = x - o;
         }
-        self.pending_len += 1;
-        if self.pending_len == LANES {
-            let [x, y, z] = self.pending;
-            self.accumulate(&x, &y, &z);
-            self.count += LANES as u64;
-            self.pending_len = 0;
+        self.len += 1;
+        if self.len == BLOCK {
+            self.flush();
         }
     }
 
-    /// Adds every sample of a slice. On x86-64 CPUs with AVX2 the lanes run four wide (the
-    /// arithmetic, and so the result, is the same as the portable path's).
-    pub fn extend(&mut self, samples: &[Vec3]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { self.extend_avx2(samples) };
-            return;
-        }
-        self.extend_portable(samples);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn extend_avx2(&mut self, samples: &[Vec3]) {
-        self.extend_portable(samples);
-    }
-
-    #[inline(always)]
-    fn extend_portable(&mut self, samples: &[Vec3]) {
-        let mut rest = samples;
-        while self.pending_len != 0 && !rest.is_empty() {
-            self.push(rest[0]);
-            rest = &rest[1..];
-        }
-        let chunks = rest.chunks_exact(LANES);
-        let tail = chunks.remainder();
+    /// Copies `vs` (at most the room left in the block) into the block, shifted.
+    fn fill(&mut self, vs: &[Vec3]) {
         let o = self.origin;
-        for chunk in chunks {
-            let mut x = [0.0; LANES];
-            let mut y = [0.0; LANES];
-            let mut z = [0.0; LANES];
-            for l in 0..LANES {
-                x[l] = chunk[l][0] - o[0];
-                y[l] = chunk[l][1] - o[1];
-                z[l] = chunk[l][2] - o[2];
+        let at = self.len;
+        let [bx, by, bz] = &mut *self.block;
+        for (k, v) in vs.iter().enumerate() {
+            bx[at + k] = v[0] - o[0];
+            by[at + k] = v[1] - o[1];
+            bz[at + k] = v[2] - o[2];
+        }
+        self.len += vs.len();
+        if self.len == BLOCK {
+            self.flush();
+        }
+    }
+
+    /// Adds every sample of a slice (on x86-64 with AVX2 the blocks are transposed and
+    /// accumulated four lanes wide; the arithmetic, and so the result, is the same as the
+    /// portable path's).
+    pub fn extend(&mut self, samples: &[Vec3]) {
+        let mut rest = samples;
+        if self.len > 0 {
+            let (now, later) = rest.split_at((BLOCK - self.len).min(rest.len()));
+            self.fill(now);
+            rest = later;
+        }
+        let mut blocks = rest.chunks_exact(BLOCK);
+        for (i, blk) in (&mut blocks).enumerate() {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let blk: &[Vec3; BLOCK] = blk.try_into().expect("chunks_exact gives BLOCK");
+                // SAFETY: the CPU supports AVX2, checked just above.
+                unsafe { transpose_avx2(blk, self.origin, &mut self.block) };
+                if let Some(next) = rest.get((i + 1) * BLOCK..(i + 2) * BLOCK) {
+                    prefetch(next);
+                }
+                self.len = BLOCK;
+                self.flush();
+                continue;
             }
-            self.accumulate(&x, &y, &z);
+            self.fill(blk);
         }
-        self.count += (rest.len() - tail.len()) as u64;
-        for v in tail {
-            self.push(*v);
-        }
+        self.fill(blocks.remainder());
     }
 
     /// Merges another accumulator with the same origin (for parallel accumulation).
     pub fn merge(&mut self, other: &Scatter) {
         assert_eq!(self.origin, other.origin, "scatter origins differ");
         for (a, b) in self.sums.iter_mut().zip(other.sums.iter()) {
-            add_to(a, b);
+            *a += b;
         }
         self.count += other.count;
-        let n = other.pending_len;
-        for l in 0..n {
+        for l in 0..other.len {
             self.push([
-                other.pending[0][l] + other.origin[0],
-                other.pending[1][l] + other.origin[1],
-                other.pending[2][l] + other.origin[2],
+                other.block[0][l] + other.origin[0],
+                other.block[1][l] + other.origin[1],
+                other.block[2][l] + other.origin[2],
             ]);
         }
     }
 
     /// The power sums `Σ xⁱ yʲ zᵏ` by exponent (including pending samples), and the count.
     fn power_sums(&self) -> (Vec<([u8; 3], f64)>, f64) {
-        let mut out: Vec<([u8; 3], f64)> = EXPONENTS
-            .iter()
-            .zip(self.sums.iter())
-            .map(|(e, lane)| (*e, lane.iter().sum()))
-            .collect();
-        for l in 0..self.pending_len {
-            let (x, y, z) = (self.pending[0][l], self.pending[1][l], self.pending[2][l]);
-            for (e, s) in out.iter_mut() {
-                *s += x.powi(e[0].into()) * y.powi(e[1].into()) * z.powi(e[2].into());
+        let mut sums = self.sums;
+        if self.len > 0 {
+            // The partial block, zero-padded: a zero sample adds nothing to any power sum.
+            let mut tail = self.block.clone();
+            for c in tail.iter_mut() {
+                c[self.len..].fill(0.0);
             }
+            block_sums(&tail, &mut sums);
         }
+        let out = EXPONENTS.iter().copied().zip(sums).collect();
         (out, self.count() as f64)
     }
 
@@ -570,9 +747,85 @@ mod tests {
         for p in &pts {
             slow.push(*p);
         }
-        let (m1, m2) = (fast.matrix(500.0), slow.matrix(500.0));
-        assert!((&m1 - &m2).amax() <= 1e-12 * m1.amax());
+        // Both go through the same blocks, so the sums agree to the bit.
+        assert_eq!(fast.matrix(500.0), slow.matrix(500.0));
         assert_eq!(fast.count(), 1003);
+        let mut split = Scatter::new(pts[0]);
+        split.extend(&pts[..100]);
+        split.extend(&pts[100..700]);
+        split.extend(&pts[700..]);
+        assert_eq!(fast.matrix(500.0), split.matrix(500.0));
+    }
+
+    /// The power sums against `Σ xⁱ yʲ zᵏ` evaluated term by term with `powi`.
+    #[test]
+    fn power_sums_match_direct_evaluation() {
+        let a = [[0.01, 0.001, 0.0], [0.001, 0.012, 0.0], [0.0, 0.0, 0.009]];
+        let pts = on_ellipsoid(&a, [7.0, -3.0, 2.0], 1003);
+        let origin = [6.5, -2.0, 1.0];
+        let mut sc = Scatter::new(origin);
+        sc.extend(&pts);
+        let (sums, n) = sc.power_sums();
+        assert_eq!(n, 1003.0);
+        for (e, got) in sums {
+            let want: f64 = pts
+                .iter()
+                .map(|p| {
+                    let d = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+                    (0..3).map(|k| d[k].powi(e[k].into())).product::<f64>()
+                })
+                .sum();
+            let scale: f64 = pts
+                .iter()
+                .map(|p| {
+                    let d = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+                    (0..3)
+                        .map(|k| d[k].abs().powi(e[k].into()))
+                        .product::<f64>()
+                })
+                .sum();
+            assert!(
+                (got - want).abs() <= 1e-13 * scale,
+                "{e:?}: {got} vs {want}"
+            );
+        }
+    }
+
+    /// The AVX2 kernel and the portable one agree to the bit on an arbitrary block.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_kernel_equals_portable() {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            eprintln!("no AVX2+FMA on this CPU: nothing to compare");
+            return;
+        }
+        let mut state: u64 = 12345;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2000.0 - 1000.0
+        };
+        let samples: Vec<Vec3> = (0..BLOCK).map(|_| [next(), next(), next()]).collect();
+        let origin = [3.0, -5.0, 11.0];
+        let mut fast_block = [[0.0; BLOCK]; 3];
+        let blk: &[Vec3; BLOCK] = samples.as_slice().try_into().unwrap();
+        // SAFETY: AVX2 and FMA are present, checked above.
+        unsafe { transpose_avx2(blk, origin, &mut fast_block) };
+        let mut slow_block = [[0.0; BLOCK]; 3];
+        for (k, v) in samples.iter().enumerate() {
+            for c in 0..3 {
+                slow_block[c][k] = v[c] - origin[c];
+            }
+        }
+        assert_eq!(fast_block, slow_block);
+        let (mut fast, mut slow) = ([0.0; SUMS], [0.0; SUMS]);
+        // SAFETY: as above.
+        unsafe { block_sums_avx2(&fast_block, &mut fast) };
+        block_sums(&slow_block, &mut slow);
+        assert_eq!(fast, slow);
     }
 
     #[test]

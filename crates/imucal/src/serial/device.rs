@@ -172,14 +172,14 @@ impl Tumble {
 
     /// The next sample's nine counts: accel, gyro, mag.
     fn next(&mut self) -> [i64; 9] {
-        if self.k % self.per_second == 0 {
+        if self.k.is_multiple_of(self.per_second) {
             for w in &mut self.w {
                 *w = self.rng.random_range(-1.0..=1.0);
             }
         }
         self.k += 1;
         self.r = mat_mul(&self.r, &rodrigues(self.w.map(|w| w * self.dt)));
-        if self.k % 1024 == 0 {
+        if self.k.is_multiple_of(1024) {
             orthonormalize(&mut self.r);
         }
         let g_body = mat_t_vec(&self.r, [0.0, 0.0, 1.0]);
