@@ -537,7 +537,7 @@ const MAX_PARTIALS: usize = 1 << 20;
 /// reads K + 2 distinct streams for K taus (not 3K) from memory, each once, and the rest from
 /// L1/L2. Other grids share the offset-0 stream and whatever offsets coincide.
 ///
-/// Work is split into fixed chunks of [`CHUNK_BLOCKS`] blocks taken by the workers in turn;
+/// Work is split into fixed chunks of 16 blocks taken by the workers in turn;
 /// each chunk's sum per tau is kept and the chunks are added in order, so the result is the
 /// same, to the last bit, for any thread count. Extra memory: one `f64` per (chunk, tau), at
 /// most 8 MiB (no copy of `x`).
@@ -548,17 +548,7 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize], threads: usize) -> Vec<Opt
         .collect();
     order.sort_by_key(|&k| ms[k]);
     let terms = |m: usize| x.len() - 2 * m;
-    let chunk = SWEEP_BLOCK * CHUNK_BLOCKS;
-    let chunks = order.first().map_or(0, |&k| terms(ms[k]).div_ceil(chunk));
-    let group = (MAX_PARTIALS / chunks.max(1)).max(1);
-    let mut sums = vec![0.0f64; ms.len()];
-    for g in order.chunks(group) {
-        let gms: Vec<usize> = g.iter().map(|&k| ms[k]).collect();
-        let partials = chunk_partials(x, &gms, chunks, threads);
-        for (j, &k) in g.iter().enumerate() {
-            sums[k] = partials.iter().map(|row| row[j]).sum();
-        }
-    }
+    let sums = oadev_sums(x, ms, &order, threads, MAX_PARTIALS);
     ms.iter()
         .enumerate()
         .map(|(k, &m)| {
@@ -574,6 +564,31 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize], threads: usize) -> Vec<Opt
             })
         })
         .collect()
+}
+
+/// `Σ (x[i+2m] − 2x[i+m] + x[i])²` for `ms[k]`, `k` in `order` (valid, ascending `m`), at index
+/// `k` of the result (0 elsewhere), holding at most `max_partials` chunk sums at once.
+fn oadev_sums(
+    x: &[f64],
+    ms: &[usize],
+    order: &[usize],
+    threads: usize,
+    max_partials: usize,
+) -> Vec<f64> {
+    let chunk = SWEEP_BLOCK * CHUNK_BLOCKS;
+    let chunks = order
+        .first()
+        .map_or(0, |&k| (x.len() - 2 * ms[k]).div_ceil(chunk));
+    let group = (max_partials / chunks.max(1)).max(1);
+    let mut sums = vec![0.0f64; ms.len()];
+    for g in order.chunks(group) {
+        let gms: Vec<usize> = g.iter().map(|&k| ms[k]).collect();
+        let partials = chunk_partials(x, &gms, chunks, threads);
+        for (j, &k) in g.iter().enumerate() {
+            sums[k] = partials.iter().map(|row| row[j]).sum();
+        }
+    }
+    sums
 }
 
 /// The sum of squared second differences of every chunk (row) at every `m` of `ms` (ascending,
@@ -927,6 +942,27 @@ mod tests {
                     Some(f) => assert_eq!(f, &many, "threads={threads}"),
                 }
             }
+        }
+    }
+
+    #[test]
+    fn tau_groups_give_the_same_sums() {
+        // With room for only a few partial sums the taus are swept in groups; every tau's sum
+        // is the same chunk-ordered sum either way.
+        let len = 3 * SWEEP_BLOCK * CHUNK_BLOCKS + 999;
+        let mut x = biased_rate(len - 1, 11);
+        rate_to_phase_threads(&mut x, 0.1, 1);
+        let ms = [9000, 1, 2, 64, 4096, 40_000, 3, 98_000];
+        let mut order: Vec<usize> = (0..ms.len()).collect();
+        order.sort_by_key(|&k| ms[k]);
+        let one = oadev_sums(&x, &ms, &order, 2, MAX_PARTIALS);
+        for cap in [1, 5, 9] {
+            assert_eq!(oadev_sums(&x, &ms, &order, 2, cap), one, "cap={cap}");
+        }
+        for (k, &m) in ms.iter().enumerate() {
+            let want =
+                naive_oadev(&x, 1.0, m).powi(2) * 2.0 * (m * m) as f64 * (len - 2 * m) as f64;
+            assert!((one[k] - want).abs() <= 1e-12 * want, "m={m}");
         }
     }
 
