@@ -67,14 +67,29 @@ impl Running {
             lo = lo.min(x);
             hi = hi.max(x);
         }
-        let na = self.n as f64;
-        self.n += xs.len() as u64;
+        self.merge(&Running {
+            n: xs.len() as u64,
+            mean: mean_b,
+            m2: m2_b,
+            min: lo,
+            max: hi,
+        });
+    }
+
+    /// Adds everything `other` has seen (Chan, Golub & LeVeque's merge, as in
+    /// [`Running::push_block`]), so parts of a sequence can be accumulated in parallel.
+    pub fn merge(&mut self, other: &Running) {
+        if other.n == 0 {
+            return;
+        }
+        let (na, nb) = (self.n as f64, other.n as f64);
+        self.n += other.n;
         let n = self.n as f64;
-        let delta = mean_b - self.mean;
+        let delta = other.mean - self.mean;
         self.mean += delta * (nb / n);
-        self.m2 += m2_b + delta * delta * (na * nb / n);
-        self.min = self.min.min(lo);
-        self.max = self.max.max(hi);
+        self.m2 += other.m2 + delta * delta * (na * nb / n);
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
     }
 
     /// Number of values seen.
@@ -139,6 +154,22 @@ pub fn norm_stats(samples: &[[f64; 3]]) -> MeanStd {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn merged_halves_equal_one_pass() {
+        let xs: Vec<f64> = (0..1001).map(|i| 1e6 + f64::from(i % 37) * 0.25).collect();
+        let mut whole = Running::new();
+        xs.iter().for_each(|x| whole.push(*x));
+        let (mut left, mut right) = (Running::new(), Running::new());
+        xs[..400].iter().for_each(|x| left.push(*x));
+        right.push_block(&xs[400..]);
+        left.merge(&right);
+        left.merge(&Running::new());
+        assert_eq!(left.count(), 1001);
+        assert!((left.mean() - whole.mean()).abs() < 1e-9);
+        assert!((left.std() - whole.std()).abs() < 1e-9 * whole.std());
+        assert_eq!((left.min(), left.max()), (1e6, 1e6 + 9.0));
+    }
 
     #[test]
     fn matches_closed_form() {

@@ -8,13 +8,15 @@
 //!   5 % of the in-plane spread, i.e. the sensor tilted by less than about 3° out of one
 //!   rotation plane) and on a line when `√λ₂ < 0.05 √λ₁`;
 //! * both hemispheres (for models with per-axis gains): about a sphere-fit centre, at least
-//!   2 % of the sample directions must lie more than 10° beyond the equator opposite the mean
-//!   direction, else one side of the sensor never faced the field;
+//!   2 % of the sample directions must lie more than 10° beyond the equator opposite the
+//!   direction of the samples' mean (the side the data leans to), else one side of the sensor
+//!   never faced the field;
 //! * no saturated samples (a component at the sensor's full-scale limit).
 
 use nalgebra::{Matrix3, SymmetricEigen};
 
-use crate::core::mat3::{self, Vec3};
+use super::parallel::par_sum;
+use crate::core::mat3::{self, Mat3, Vec3};
 use crate::error::{Error, Result};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -39,16 +41,23 @@ pub fn check_spread(samples: &[Vec3]) -> Result<()> {
         mean = mat3::add(mean, *v);
     }
     mean = mat3::scale(mean, 1.0 / n);
-    let mut cov = Matrix3::zeros();
+    let mut cov = [[0.0; 3]; 3];
     for v in samples {
         let d = mat3::sub(*v, mean);
         for i in 0..3 {
             for j in 0..3 {
-                cov[(i, j)] += d[i] * d[j];
+                cov[i][j] += d[i] * d[j] / n;
             }
         }
     }
-    let eig = SymmetricEigen::new(cov / n);
+    check_spread_moments(mean, &cov)
+}
+
+/// [`check_spread`] from the samples' mean and covariance (`1/N`), when a pass over the data
+/// has already computed them.
+pub fn check_spread_moments(mean: Vec3, cov: &Mat3) -> Result<()> {
+    let cov = Matrix3::from_fn(|i, j| cov[i][j]);
+    let eig = SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
     let l: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i].max(0.0)).collect();
@@ -89,30 +98,33 @@ pub fn check_spread(samples: &[Vec3]) -> Result<()> {
 }
 
 /// Fails when the sample directions about `centre` cover only one hemisphere; the message
-/// says which sensor axis never pointed the other way and what to rotate about.
-pub fn check_hemispheres(samples: &[Vec3], centre: Vec3) -> Result<()> {
-    let dirs: Vec<Vec3> = samples
-        .iter()
-        .filter_map(|v| {
-            let d = mat3::sub(*v, centre);
-            let n = mat3::norm(d);
-            (n > 0.0).then(|| mat3::scale(d, 1.0 / n))
-        })
-        .collect();
-    let mut m = [0.0; 3];
-    for d in &dirs {
-        m = mat3::add(m, *d);
-    }
+/// says which sensor axis never pointed the other way and what to rotate about. `mean` is the
+/// samples' mean: the data leans from `centre` towards it, and the check counts the samples
+/// well on the other side. One pass, on every core, without square roots.
+pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<()> {
+    let m = mat3::sub(mean, centre);
     let mn = mat3::norm(m);
-    if mn == 0.0 {
+    if mn.is_nan() || mn <= 0.0 {
         return Ok(());
     }
     let m = mat3::scale(m, 1.0 / mn);
-    let far = dirs
-        .iter()
-        .filter(|d| mat3::dot(**d, m) < -(10f64.to_radians().sin()))
-        .count();
-    if far as f64 >= 0.02 * dirs.len() as f64 {
+    // `d̂·m < −sin 10°` without a square root: `d·m < 0` and `(d·m)² > sin²10° |d|²`.
+    let sin2 = 10f64.to_radians().sin().powi(2);
+    let (far, count) = par_sum(
+        samples,
+        |xs| {
+            xs.iter().fold((0usize, 0usize), |(far, count), x| {
+                let d = mat3::sub(*x, centre);
+                let (t, dd) = (mat3::dot(d, m), mat3::dot(d, d));
+                (
+                    far + usize::from(t < 0.0 && t * t > sin2 * dd),
+                    count + usize::from(dd > 0.0),
+                )
+            })
+        },
+        |a, b| (a.0 + b.0, a.1 + b.1),
+    );
+    if far as f64 >= 0.02 * count as f64 {
         return Ok(());
     }
     let (k, _) = (0..3)
@@ -128,7 +140,7 @@ pub fn check_hemispheres(samples: &[Vec3], centre: Vec3) -> Result<()> {
          {ax} cannot be separated; rotate the sensor about its {r0} or {r1} axis until its \
          {other}{ax} side has faced the field too, and record again",
         ax = AXES[k],
-        n = dirs.len(),
+        n = count,
         r0 = rot[0],
         r1 = rot[1],
     )))

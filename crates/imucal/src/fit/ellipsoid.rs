@@ -37,11 +37,15 @@
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, SymmetricEigen};
+use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
 
 use super::coverage;
+use std::borrow::Cow;
+
 use super::lm::{self, Normal};
+use super::parallel::par_sum;
 use super::quadric::{self, QuadricShape, Scatter};
+use super::radial;
 use crate::calfile::{CalibrationFile, Quality};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
@@ -209,24 +213,11 @@ struct Frame {
 }
 
 impl Frame {
-    fn of(samples: &[Vec3]) -> Frame {
-        let n = samples.len() as f64;
-        let mut o = [0.0; 3];
-        for v in samples {
-            o = mat3::add(o, *v);
-        }
-        o = mat3::scale(o, 1.0 / n);
-        let ms: f64 = samples
-            .iter()
-            .map(|v| {
-                let d = mat3::sub(*v, o);
-                mat3::dot(d, d)
-            })
-            .sum::<f64>()
-            / n;
+    /// The frame of samples with mean `origin` and covariance `cov` (`1/N`).
+    fn of_moments(origin: Vec3, cov: &Mat3) -> Frame {
         Frame {
-            origin: o,
-            scale: ms.sqrt(),
+            origin,
+            scale: (cov[0][0] + cov[1][1] + cov[2][2]).max(0.0).sqrt(),
         }
     }
 
@@ -295,7 +286,10 @@ impl EllipsoidFit {
 /// [`Error::Input`] on invalid options.
 pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
     check_options(opts)?;
-    if samples.iter().flatten().any(|v| !v.is_finite()) {
+    // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
+    // which huge finite values can also give, needs the sample-by-sample look.
+    let total = par_sum(samples, sum, mat3::add);
+    if !total.iter().all(|v| v.is_finite()) && samples.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::Input(
             "a sample is NaN or infinite; remove it from the log".into(),
         ));
@@ -338,10 +332,15 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
             }
         }
     }
-    let mut used = select(samples, &kept);
-    let (mut unit, mut iterations) = solve(&used, opts)?;
+    let (mut used, known_total): (Cow<[Vec3]>, _) = if kept.iter().all(|k| *k) {
+        (Cow::Borrowed(samples), Some(total))
+    } else {
+        (Cow::Owned(select(samples, &kept)), None)
+    };
+    let mut solved = solve(&used, opts, known_total)?;
     let mut rejected_residual = 0;
     if let Some(sig) = opts.reject_sigma {
+        let unit = solved.unit;
         let res: Vec<f64> = used.iter().map(|x| radial(&unit, *x)).collect();
         let ms = mean_std(res.iter().copied());
         let mut it = res.iter();
@@ -353,23 +352,18 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
             }
         }
         if rejected_residual > 0 {
-            used = select(samples, &kept);
-            (unit, iterations) = solve(&used, opts)?;
+            used = Cow::Owned(select(samples, &kept));
+            solved = solve(&used, opts, None)?;
         }
     }
+    let unit = solved.unit;
     let field = match opts.field {
         Field::Value(f) => f,
         Field::Auto => mat3::det(&unit.a).cbrt().recip(),
     };
     let matrix = unit.a.map(|r| r.map(|v| v * field));
-    let frame = Frame::of(&used);
-    let (offset_std, matrix_std_unit) = uncertainty(&used, &frame, &unit, opts.model)?;
-    let after: Vec<f64> = used
-        .iter()
-        .map(|x| mat3::norm(mat3::mul_vec(&matrix, mat3::sub(*x, unit.b))))
-        .collect();
-    let residual_rms =
-        (after.iter().map(|n| (n - field).powi(2)).sum::<f64>() / after.len() as f64).sqrt();
+    let (offset_std, matrix_std_unit) = uncertainty(&used, &solved, opts.model)?;
+    let (norm_before, norm_after, sq_residual) = norms(&used, &matrix, unit.b, field);
     Ok(EllipsoidFit {
         model: opts.model,
         method: opts.method,
@@ -382,13 +376,72 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
         rejected_prefilter,
         rejected_residual,
         kept,
-        residual_rms,
-        norm_before: mean_std(used.iter().map(|v| mat3::norm(*v))),
-        norm_after: mean_std(after.iter().copied()),
+        residual_rms: (sq_residual / used.len() as f64).sqrt(),
+        norm_before,
+        norm_after,
         offset_std,
         matrix_std: matrix_std_unit.map(|r| r.map(|v| v * field.abs())),
-        iterations,
+        iterations: solved.iterations,
     })
+}
+
+/// Sums for the norms before and after calibration, shifted by a reference close to their
+/// mean (so that the variance `(S₂ − S₁²/N)/(N − 1)` loses no digits): `before` by the first
+/// sample's norm, `after` by the field (its shifted square sum is then the residual sum).
+#[derive(Clone, Copy)]
+struct Norms {
+    n: f64,
+    before: (f64, f64),
+    after: (f64, f64),
+}
+
+impl Norms {
+    fn mean_std(n: f64, reference: f64, (s1, s2): (f64, f64)) -> MeanStd {
+        let var = if n > 1.0 {
+            ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0)
+        } else {
+            0.0
+        };
+        MeanStd {
+            mean: reference + s1 / n,
+            std: var.sqrt(),
+        }
+    }
+}
+
+/// One pass (on every core) for the quality figures of calibration `matrix`, `offset`:
+/// the norms before (`|x|`, mean and N − 1 std), after (`|M(x − b)|`) and `Σ (|M(x − b)| − F)²`.
+fn norms(samples: &[Vec3], matrix: &Mat3, offset: Vec3, field: f64) -> (MeanStd, MeanStd, f64) {
+    let reference = samples.first().map_or(0.0, |x| mat3::norm(*x));
+    let part = |xs: &[Vec3]| {
+        let mut q = Norms {
+            n: xs.len() as f64,
+            before: (0.0, 0.0),
+            after: (0.0, 0.0),
+        };
+        for x in xs {
+            let b = mat3::norm(*x) - reference;
+            let a = mat3::norm(mat3::mul_vec(matrix, mat3::sub(*x, offset))) - field;
+            q.before = (q.before.0 + b, q.before.1 + b * b);
+            q.after = (q.after.0 + a, q.after.1 + a * a);
+        }
+        q
+    };
+    let add = |x: (f64, f64), y: (f64, f64)| (x.0 + y.0, x.1 + y.1);
+    let q = par_sum(samples, part, |x, y| Norms {
+        n: x.n + y.n,
+        before: add(x.before, y.before),
+        after: add(x.after, y.after),
+    });
+    (
+        Norms::mean_std(q.n, reference, q.before),
+        Norms::mean_std(q.n, field, q.after),
+        q.after.1,
+    )
+}
+
+fn sum(xs: &[Vec3]) -> Vec3 {
+    xs.iter().fold([0.0; 3], |s, v| mat3::add(s, *v))
 }
 
 fn check_options(opts: &FitOptions) -> Result<()> {
@@ -432,19 +485,56 @@ fn radial(unit: &Unit, x: Vec3) -> f64 {
     mat3::norm(mat3::mul_vec(&unit.a, mat3::sub(x, unit.b))) - 1.0
 }
 
-/// Coverage checks, then the method's unit-sphere solution and its iteration count.
-fn solve(samples: &[Vec3], opts: &FitOptions) -> Result<(Unit, usize)> {
+/// A unit-sphere solution with what produced it.
+struct Solved {
+    unit: Unit,
+    /// Course: as asked; ml: Levenberg–Marquardt iterations; linear: 0.
+    iterations: usize,
+    /// The frame the solution was computed in.
+    frame: Frame,
+    /// The normal equations at (or one negligible step from) the solution, when the method
+    /// computed them (ml).
+    normal: Option<Normal>,
+}
+
+/// Coverage checks, then the method's unit-sphere solution.
+///
+/// One pass gives the mean (unless the caller has the samples' `total` already), one more the
+/// quadric scatter (both on every core); the spread
+/// check, the frame and the algebraic fits (the sphere for the hemisphere check, the model's
+/// shape for `linear` and as the start of `ml`) all come from that scatter.
+fn solve(samples: &[Vec3], opts: &FitOptions, total: Option<Vec3>) -> Result<Solved> {
     coverage::check_count(samples.len(), opts.model.params(), opts.model.name())?;
-    coverage::check_spread(samples)?;
-    let frame = Frame::of(samples);
+    let total = total.unwrap_or_else(|| par_sum(samples, sum, mat3::add));
+    let mean = mat3::scale(total, 1.0 / samples.len() as f64);
+    let scatter = par_sum(
+        samples,
+        |c| {
+            let mut sc = Scatter::new(mean);
+            sc.extend(c);
+            sc
+        },
+        |mut a, b| {
+            a.merge(&b);
+            a
+        },
+    );
+    let (_, cov) = scatter.moments();
+    coverage::check_spread_moments(mean, &cov)?;
+    let frame = Frame::of_moments(mean, &cov);
     if opts.model != Model::Sphere {
-        let sphere = linear(samples, &frame, QuadricShape::Sphere)?;
-        coverage::check_hemispheres(samples, sphere.b)?;
+        let sphere = linear(&scatter, QuadricShape::Sphere)?;
+        coverage::check_hemispheres(samples, mean, sphere.b)?;
     }
-    let (unit, iterations) = match opts.method {
-        Method::Linear => (linear(samples, &frame, opts.model.shape())?, 0),
-        Method::Course(k) => (course(samples, &frame, opts.model, k)?, k),
-        Method::Ml => ml(samples, &frame, opts.model)?,
+    let (unit, iterations, normal) = match opts.method {
+        Method::Linear => (linear(&scatter, opts.model.shape())?, 0, None),
+        Method::Course(k) => (course(samples, &frame, opts.model, k)?, k, None),
+        Method::Ml => {
+            let start = linear(&scatter, opts.model.shape())
+                .or_else(|_| linear(&scatter, QuadricShape::Sphere))?;
+            let (unit, iterations, normal) = ml(samples, &frame, &start, opts.model);
+            (unit, iterations, Some(normal))
+        }
     };
     let finite = unit
         .a
@@ -459,13 +549,16 @@ fn solve(samples: &[Vec3], opts: &FitOptions) -> Result<(Unit, usize)> {
                 .into(),
         ));
     }
-    Ok((unit, iterations))
+    Ok(Solved {
+        unit,
+        iterations,
+        frame,
+        normal,
+    })
 }
 
-fn linear(samples: &[Vec3], frame: &Frame, shape: QuadricShape) -> Result<Unit> {
-    let mut sc = Scatter::new(frame.origin);
-    sc.extend(samples);
-    let e = quadric::fit(&sc, shape)?;
+fn linear(scatter: &Scatter, shape: QuadricShape) -> Result<Unit> {
+    let e = quadric::fit(scatter, shape)?;
     Ok(Unit {
         a: e.matrix,
         b: e.centre,
@@ -577,173 +670,31 @@ fn symmetric_part_of(a: &Mat3) -> Mat3 {
     [0, 1, 2].map(|i| [0, 1, 2].map(|j| 0.5 * (s[(i, j)] + s[(j, i)])))
 }
 
-/// Parameters `θ` of each model in frame coordinates: the free entries of `a`, then `b`.
-fn pack(model: Model, a: &Mat3, b: Vec3) -> Vec<f64> {
-    let mut t = match model {
-        Model::Sphere => vec![(a[0][0] + a[1][1] + a[2][2]) / 3.0],
-        Model::Diag => vec![a[0][0], a[1][1], a[2][2]],
-        Model::Full => vec![a[0][0], a[1][1], a[2][2], a[1][2], a[0][2], a[0][1]],
-    };
-    t.extend_from_slice(&b);
-    t
-}
-
-fn unpack(model: Model, t: &[f64]) -> (Mat3, Vec3) {
-    let a = match model {
-        Model::Sphere => [[t[0], 0.0, 0.0], [0.0, t[0], 0.0], [0.0, 0.0, t[0]]],
-        Model::Diag => [[t[0], 0.0, 0.0], [0.0, t[1], 0.0], [0.0, 0.0, t[2]]],
-        Model::Full => [[t[0], t[5], t[4]], [t[5], t[1], t[3]], [t[4], t[3], t[2]]],
-    };
-    let k = t.len() - 3;
-    (a, [t[k], t[k + 1], t[k + 2]])
-}
-
-/// The radial residual `|a(u − b)| − 1` and its gradient with respect to `θ`.
-#[inline(always)]
-fn row<const P: usize>(a: &Mat3, b: Vec3, u: Vec3) -> (f64, [f64; P]) {
-    let d = mat3::sub(u, b);
-    let y = mat3::mul_vec(a, d);
-    let n = mat3::norm(y);
-    let w = if n > 0.0 {
-        mat3::scale(y, 1.0 / n)
-    } else {
-        [0.0; 3]
-    };
-    let mut j = [0.0; P];
-    match P {
-        4 => j[0] = mat3::dot(w, d),
-        6 => {
-            for k in 0..3 {
-                j[k] = w[k] * d[k];
-            }
-        }
-        _ => {
-            for k in 0..3 {
-                j[k] = w[k] * d[k];
-            }
-            j[3] = w[1] * d[2] + w[2] * d[1];
-            j[4] = w[0] * d[2] + w[2] * d[0];
-            j[5] = w[0] * d[1] + w[1] * d[0];
-        }
-    }
-    let aw = mat3::mul_vec(a, w);
-    for k in 0..3 {
-        j[P - 3 + k] = -aw[k];
-    }
-    (n - 1.0, j)
-}
-
-/// Samples per thread below which accumulation stays on one thread.
-const PARALLEL_MIN: usize = 100_000;
-
-fn threads_for(n: usize) -> usize {
-    if n < 2 * PARALLEL_MIN {
-        return 1;
-    }
-    std::thread::available_parallelism().map_or(1, |t| t.get().min(n / PARALLEL_MIN))
-}
-
-/// Splits `u` over threads, runs `f` on each part and sums what they return.
-fn par_sum<T: Send>(u: &[Vec3], f: impl Fn(&[Vec3]) -> T + Sync, add: impl Fn(T, T) -> T) -> T {
-    let t = threads_for(u.len());
-    if t == 1 {
-        return f(u);
-    }
-    let chunk = u.len().div_ceil(t);
-    std::thread::scope(|s| {
-        let handles: Vec<_> = u.chunks(chunk).map(|c| s.spawn(|| f(c))).collect();
-        let mut parts = handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
-        let first = parts.next().unwrap_or_else(|| f(&[]));
-        parts.fold(first, add)
-    })
-}
-
-fn normal_p<const P: usize>(model: Model, u: &[Vec3], theta: &[f64]) -> Normal {
-    let (a, b) = unpack(model, theta);
-    let part = |chunk: &[Vec3]| {
-        let mut jtj = [[0.0; P]; P];
-        let mut jtr = [0.0; P];
-        let mut cost = 0.0;
-        for x in chunk {
-            let (r, j) = row::<P>(&a, b, *x);
-            cost += r * r;
-            for p in 0..P {
-                jtr[p] += j[p] * r;
-                for q in p..P {
-                    jtj[p][q] += j[p] * j[q];
-                }
-            }
-        }
-        (jtj, jtr, cost)
-    };
-    let (jtj, jtr, cost) = par_sum(u, part, |mut x, y| {
-        for p in 0..P {
-            x.1[p] += y.1[p];
-            for q in 0..P {
-                x.0[p][q] += y.0[p][q];
-            }
-        }
-        x.2 += y.2;
-        x
-    });
-    Normal {
-        jtj: DMatrix::from_fn(P, P, |p, q| if p <= q { jtj[p][q] } else { jtj[q][p] }),
-        jtr: DVector::from_column_slice(&jtr),
-        cost,
-    }
-}
-
-fn normal(model: Model, u: &[Vec3], theta: &[f64]) -> Normal {
-    match model {
-        Model::Sphere => normal_p::<4>(model, u, theta),
-        Model::Diag => normal_p::<6>(model, u, theta),
-        Model::Full => normal_p::<9>(model, u, theta),
-    }
-}
-
-fn cost(model: Model, u: &[Vec3], theta: &[f64]) -> f64 {
-    let (a, b) = unpack(model, theta);
-    par_sum(
-        u,
-        |c| {
-            c.iter()
-                .map(|x| {
-                    let r = mat3::norm(mat3::mul_vec(&a, mat3::sub(*x, b))) - 1.0;
-                    r * r
-                })
-                .sum::<f64>()
-        },
-        |x, y| x + y,
-    )
-}
-
-fn ml(samples: &[Vec3], frame: &Frame, model: Model) -> Result<(Unit, usize)> {
-    let start = linear(samples, frame, model.shape())
-        .or_else(|_| linear(samples, frame, QuadricShape::Sphere))?;
-    let u: Vec<Vec3> = samples.iter().map(|x| frame.normalise(*x)).collect();
-    let (a0, b0) = frame.unit_to_u(&start);
-    let theta0 = pack(model, &a0, b0);
+/// Levenberg–Marquardt on the radial residual from `start`, in frame coordinates; returns
+/// the solution, the iterations and the final normal equations.
+fn ml(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usize, Normal) {
+    let (a0, b0) = frame.unit_to_u(start);
     let sol = lm::minimise(
-        theta0,
-        |t| normal(model, &u, t),
-        |t| cost(model, &u, t),
+        radial::pack(model, &a0, b0),
+        |t| radial::normal(model, samples, frame.origin, frame.scale, t),
         200,
     );
-    let (a, b) = unpack(model, &sol.theta);
-    Ok((frame.unit_to_x(&a, b), sol.iterations))
+    let (a, b) = radial::unpack(model, &sol.theta);
+    (frame.unit_to_x(&a, b), sol.iterations, sol.normal)
 }
 
 /// Standard errors of `b` (input units) and of the unit-sphere `a` (1/input units) from
-/// `σ² (JᵀJ)⁻¹` at `unit`.
-fn uncertainty(samples: &[Vec3], frame: &Frame, unit: &Unit, model: Model) -> Result<(Vec3, Mat3)> {
-    let u: Vec<Vec3> = samples.iter().map(|x| frame.normalise(*x)).collect();
-    let (a, b) = frame.unit_to_u(unit);
-    let theta = pack(model, &a, b);
-    let ne = normal(model, &u, &theta);
+/// `σ² (JᵀJ)⁻¹` at the solution (the normal equations `ml` ended with, else one more pass).
+fn uncertainty(samples: &[Vec3], solved: &Solved, model: Model) -> Result<(Vec3, Mat3)> {
+    let frame = &solved.frame;
+    let (a, b) = frame.unit_to_u(&solved.unit);
+    let theta = radial::pack(model, &a, b);
+    let ne = match &solved.normal {
+        Some(ne) => ne.clone(),
+        None => radial::normal(model, samples, frame.origin, frame.scale, &theta),
+    };
     let p = theta.len();
-    let dof = (u.len() - p) as f64;
+    let dof = (samples.len() - p) as f64;
     let sigma2 = ne.cost / dof;
     let not_determined = || {
         Error::Degenerate(

@@ -5,6 +5,12 @@
 //! stored: memory is `O(p²)` for `p` parameters whatever the number of residuals.
 //! Steps solve `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr` (Marquardt's scaling) by Cholesky; `λ` shrinks
 //! tenfold after a step that lowers the cost and grows tenfold after one that does not.
+//!
+//! Each trial step costs one pass (the normal equations at the trial point, which become the
+//! current ones when the step is accepted). The local quadratic model predicts what a step
+//! gains, `Δ = −(δᵀJᵀr + ½ δᵀJᵀJ δ)`; when that is below `1e-15` of the cost the step is taken
+//! without another pass and the minimisation ends: the parameters move by a negligible
+//! fraction of their standard errors (`(δ/σ)² ≈ 2·10⁻¹⁵·N` for `N` residuals).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -24,23 +30,21 @@ pub struct Normal {
 pub struct Solution {
     /// Parameters at the minimum.
     pub theta: Vec<f64>,
-    /// Normal equations at `theta` (for the covariance `σ² (JᵀJ)⁻¹`).
+    /// Normal equations at `theta` or, when the last step was taken on the model's prediction
+    /// alone, at the point one negligible step before it (for the covariance `σ² (JᵀJ)⁻¹`).
     pub normal: Normal,
-    /// Gauss–Newton iterations taken.
+    /// Steps taken.
     pub iterations: usize,
 }
 
-/// Minimises `Σ r(θ)²` from `theta0`.
+/// Relative gain, predicted or achieved, below which the minimisation stops.
+const TOLERANCE: f64 = 1e-15;
+
+/// Minimises `Σ r(θ)²` from `theta0`, `normal(θ)` giving the normal equations at `θ`.
 ///
-/// `normal(θ)` returns the normal equations, `cost(θ)` only `Σ r²` (cheaper, for trial
-/// steps). Stops when a step lowers the cost by less than `1e-15` relatively, when no step
-/// lowers it any more, or after `max_iter` iterations.
-pub fn minimise(
-    theta0: Vec<f64>,
-    normal: impl Fn(&[f64]) -> Normal,
-    cost: impl Fn(&[f64]) -> f64,
-    max_iter: usize,
-) -> Solution {
+/// Stops when a step is predicted (or found) to lower the cost by less than `1e-15`
+/// relatively, when no step lowers it any more, or after `max_iter` iterations.
+pub fn minimise(theta0: Vec<f64>, normal: impl Fn(&[f64]) -> Normal, max_iter: usize) -> Solution {
     let p = theta0.len();
     let mut theta = theta0;
     let mut ne = normal(&theta);
@@ -62,13 +66,20 @@ pub fn minimise(
             };
             let delta = chol.solve(&(-&ne.jtr));
             let trial: Vec<f64> = theta.iter().zip(delta.iter()).map(|(t, d)| t + d).collect();
-            let c = cost(&trial);
-            if c.is_finite() && c < ne.cost {
-                let gain = (ne.cost - c) / ne.cost.max(1e-300);
+            let predicted = -(delta.dot(&ne.jtr) + 0.5 * (&ne.jtj * &delta).dot(&delta));
+            if predicted.is_finite() && predicted <= TOLERANCE * ne.cost {
+                if trial.iter().all(|t| t.is_finite()) {
+                    theta = trial;
+                }
+                break 'outer;
+            }
+            let next = normal(&trial);
+            if next.cost.is_finite() && next.cost < ne.cost {
+                let gain = (ne.cost - next.cost) / ne.cost.max(1e-300);
                 theta = trial;
-                ne = normal(&theta);
+                ne = next;
                 lambda = (lambda * 0.1).max(1e-12);
-                if gain < 1e-15 {
+                if gain < TOLERANCE {
                     break 'outer;
                 }
                 break;
@@ -103,11 +114,7 @@ mod tests {
                 cost: r[0] * r[0] + r[1] * r[1],
             }
         };
-        let cost = |t: &[f64]| {
-            let r = res(t);
-            r[0] * r[0] + r[1] * r[1]
-        };
-        let s = minimise(vec![-1.2, 1.0], normal, cost, 200);
+        let s = minimise(vec![-1.2, 1.0], normal, 200);
         assert!((s.theta[0] - 1.0).abs() < 1e-9, "{:?}", s.theta);
         assert!((s.theta[1] - 1.0).abs() < 1e-9, "{:?}", s.theta);
     }

@@ -5,4 +5,6 @@ pub mod ellipse;
 pub mod ellipsoid;
 pub mod lm;
 pub mod naive;
+mod parallel;
 pub mod quadric;
+mod radial;

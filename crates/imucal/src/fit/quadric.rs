@@ -453,6 +453,25 @@ impl Scatter {
         (out, self.count() as f64)
     }
 
+    /// Mean (sample units) and covariance (`1/N` denominator, squared sample units) of the
+    /// samples, from the power sums of degree one and two.
+    pub fn moments(&self) -> (Vec3, Mat3) {
+        let (sums, n) = self.power_sums();
+        let get = |e: [u8; 3]| sums.iter().find(|(k, _)| *k == e).map_or(0.0, |(_, s)| *s) / n;
+        let m = [get([1, 0, 0]), get([0, 1, 0]), get([0, 0, 1])];
+        let mut cov = [[0.0; 3]; 3];
+        for (i, row) in cov.iter_mut().enumerate() {
+            for (j, c) in row.iter_mut().enumerate() {
+                let mut e = [0u8; 3];
+                e[i] += 1;
+                e[j] += 1;
+                *c = get(e) - m[i] * m[j];
+            }
+        }
+        let o = self.origin;
+        ([o[0] + m[0], o[1] + m[1], o[2] + m[2]], cov)
+    }
+
     /// The 10×10 scatter matrix in coordinates `(x − origin) / scale`.
     pub fn matrix(&self, scale: f64) -> DMatrix<f64> {
         let (sums, n) = self.power_sums();

@@ -1,0 +1,58 @@
+//! Splitting a pass over the samples across the machine's cores.
+
+/// Samples per thread below which a pass stays on one thread (starting a thread costs about
+/// as much as a pass over this many samples).
+const PARALLEL_MIN: usize = 100_000;
+
+/// Threads a pass over `n` samples uses: one per core, at least [`PARALLEL_MIN`] samples each.
+pub(crate) fn threads_for(n: usize) -> usize {
+    if n < 2 * PARALLEL_MIN {
+        return 1;
+    }
+    std::thread::available_parallelism().map_or(1, |t| t.get().min(n / PARALLEL_MIN))
+}
+
+/// Splits `items` into one contiguous part per thread, runs `f` on each part and combines what
+/// they return with `add`, in part order (so the result depends only on the thread count).
+pub(crate) fn par_sum<I: Sync, T: Send>(
+    items: &[I],
+    f: impl Fn(&[I]) -> T + Sync,
+    add: impl Fn(T, T) -> T,
+) -> T {
+    let t = threads_for(items.len());
+    if t == 1 {
+        return f(items);
+    }
+    let chunk = items.len().div_ceil(t);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = items.chunks(chunk).map(|c| s.spawn(|| f(c))).collect();
+        let mut parts = handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        let first = parts.next().unwrap_or_else(|| f(&[]));
+        parts.fold(first, add)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_every_item_once_in_order() {
+        let v: Vec<u64> = (0..1_000_003).collect();
+        let total = par_sum(&v, |c| c.iter().sum::<u64>(), |a, b| a + b);
+        assert_eq!(total, 1_000_003 * 1_000_002 / 2);
+        // Concatenating the parts gives back the input: nothing lost, nothing reordered.
+        let joined = par_sum(
+            &v,
+            |c| c.to_vec(),
+            |mut a, b| {
+                a.extend(b);
+                a
+            },
+        );
+        assert_eq!(joined, v);
+        assert_eq!(par_sum(&v[..10], |c| c.len(), |a, b| a + b), 10);
+    }
+}
