@@ -8,7 +8,7 @@ Generates a tumble log (raw counts, CSV, seeded), then times
      residual |A (x - b)| - 1 with the analytic Jacobian (symmetric A, 9 parameters),
 and prints both wall times, the ratio and the largest differences between the two results.
 
-Usage: bench/fit_vs_scipy.py [--n SAMPLES] [--imucal PATH] [--keep FILE]
+Usage: bench/fit_vs_scipy.py [--n SAMPLES] [--imucal PATH] [--keep FILE] [--repeat K]
 Needs: numpy, scipy (pip install numpy scipy); a release build of imucal
 (cargo build --release -p imucal-cli).
 """
@@ -16,6 +16,7 @@ Needs: numpy, scipy (pip install numpy scipy); a release build of imucal
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -111,6 +112,7 @@ def main():
     ap.add_argument("--n", type=int, default=1_000_000, help="samples (default 1e6)")
     ap.add_argument("--imucal", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "imucal"))
     ap.add_argument("--keep", help="write the generated log here and keep it")
+    ap.add_argument("--repeat", type=int, default=5, help="imucal runs (scipy runs half as many; default 5)")
     args = ap.parse_args()
     if not os.path.exists(args.imucal):
         sys.exit(f"{args.imucal} not found: cargo build --release -p imucal-cli")
@@ -121,28 +123,33 @@ def main():
         path = tmp.name
         tmp.close()
     generate(path, args.n)
+    cmd = [args.imucal, "--json", "fit", path, "--sensor", "accel", "--method", "ml", "--model", "full", "--field", "auto"]
     try:
-        t = time.perf_counter()
-        out = subprocess.run(
-            [args.imucal, "--json", "fit", path, "--sensor", "accel", "--method", "ml", "--model", "full", "--field", "auto"],
-            check=True,
-            capture_output=True,
-        )
-        t_imucal = time.perf_counter() - t
+        # Each side runs several times on the same file; the median is reported (one run of
+        # either can be slowed by whatever else the machine is doing).
+        imucal_times = []
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            out = subprocess.run(cmd, check=True, capture_output=True)
+            imucal_times.append(time.perf_counter() - t)
         r = json.loads(out.stdout)
-
-        t = time.perf_counter()
-        x, reader = read_csv(path)
-        t_read = time.perf_counter() - t
-        m, b, field = scipy_fit(x)
-        t_scipy = time.perf_counter() - t
+        scipy_times, read_times = [], []
+        for _ in range(max(1, args.repeat // 2)):
+            t = time.perf_counter()
+            x, reader = read_csv(path)
+            read_times.append(time.perf_counter() - t)
+            m, b, field = scipy_fit(x)
+            scipy_times.append(time.perf_counter() - t)
     finally:
         if tmp is not None:
             os.unlink(path)
+    t_imucal = statistics.median(imucal_times)
+    t_scipy = statistics.median(scipy_times)
+    t_read = statistics.median(read_times)
 
     print(f"samples            {args.n}")
-    print(f"imucal fit (ml)    {t_imucal:8.3f} s")
-    print(f"numpy/scipy        {t_scipy:8.3f} s   ({reader} + least_squares(method='lm', analytic jac))")
+    print(f"imucal fit (ml)    {t_imucal:8.3f} s   (median of {len(imucal_times)} runs; all: {', '.join(f'{v:.3f}' for v in imucal_times)})")
+    print(f"numpy/scipy        {t_scipy:8.3f} s   (median of {len(scipy_times)} runs; {reader} + least_squares(method='lm', analytic jac))")
     print(f"  of which reading {t_read:8.3f} s, fitting {t_scipy - t_read:.3f} s (compare the criterion ml benchmark for imucal's in-memory fit)")
     print(f"ratio              {t_scipy / t_imucal:8.1f}x  (end to end)")
     print(f"max |offset diff|  {np.max(np.abs(np.array(r['offset']) - b)):.3e} LSB")
