@@ -133,7 +133,7 @@ pub const PHASE_BLOCK: usize = 1 << 14;
 ///
 /// Method (a blocked two-pass prefix sum over fixed blocks of [`PHASE_BLOCK`] samples, so the
 /// arithmetic, and the result, is the same for any thread count):
-/// 1. the mean `ȳ`: each block's compensated sum (eight interleaved lanes, so it vectorises),
+/// 1. the mean `ȳ`: each block's compensated sum (sixteen interleaved lanes, so it vectorises),
 ///    the block sums combined compensated in block order;
 /// 2. each block's compensated total of the residuals `r = y − ȳ`, the same way;
 /// 3. a sequential compensated scan of those totals gives the exact-to-`ε²` state
