@@ -1,5 +1,7 @@
 //! Reader throughput: bytes per second through the streaming reader on a 9-column integer
-//! CSV (the shape of a 9-DoF IMU log), the whole-table reader, and the number parser alone.
+//! CSV (the shape of a 9-DoF IMU log), the whole-table reader, `read_path` of the file
+//! `bench/fit_vs_scipy.py` reads (10^6 rows of three integers, 17 MB), and the number parser
+//! alone.
 //!
 //! Run: `cargo bench -p imucal --bench reader`.
 
@@ -7,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use imucal::io::number::parse_number;
-use imucal::io::{for_each_row, read_bytes, ReadOptions};
+use imucal::io::{for_each_row, read_bytes, read_path, ReadOptions};
 
 /// `rows` lines of nine signed integers in IMU ranges, from a fixed LCG (no I/O, no rand).
 fn imu_csv(rows: usize) -> Vec<u8> {
@@ -24,6 +26,41 @@ fn imu_csv(rows: usize) -> Vec<u8> {
         }
     }
     out
+}
+
+/// `rows` lines of three integers of about the spread of `round(normal(0, 9000))` (the fit
+/// benchmark's tumble file): uniform in ±24000 from a fixed LCG, about 17 bytes a line.
+fn fit_csv(rows: usize) -> Vec<u8> {
+    let mut x: u64 = 1;
+    let mut out = Vec::with_capacity(rows * 18);
+    for _ in 0..rows {
+        for c in 0..3 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = ((x >> 33) % 48001) as i64 - 24000;
+            out.extend_from_slice(v.to_string().as_bytes());
+            out.push(if c == 2 { b'\n' } else { b',' });
+        }
+    }
+    out
+}
+
+/// `read_path` of a 10^6 x 3 integer CSV written to a temporary directory (page cache warm).
+fn read_path_fit_file(c: &mut Criterion) {
+    let data = fit_csv(1_000_000);
+    let dir = std::env::temp_dir().join(format!("imucal-reader-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("fit1e6.csv");
+    std::fs::write(&path, &data).unwrap();
+    let mut g = c.benchmark_group("read_path");
+    g.throughput(Throughput::Bytes(data.len() as u64));
+    g.sample_size(20);
+    g.bench_function("1e6 x 3 int csv", |b| {
+        b.iter(|| black_box(read_path(&path, &ReadOptions::default()).unwrap().rows()))
+    });
+    g.finish();
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn reader(c: &mut Criterion) {
@@ -74,5 +111,5 @@ fn reader(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, reader);
+criterion_group!(benches, read_path_fit_file, reader);
 criterion_main!(benches);

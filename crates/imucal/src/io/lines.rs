@@ -61,7 +61,7 @@ fn zero_bytes(x: u64) -> u64 {
 
 /// Position of the first `\n` or `\r` in `s`, eight bytes at a time.
 #[inline]
-fn find_eol(s: &[u8]) -> Option<usize> {
+pub(crate) fn find_eol(s: &[u8]) -> Option<usize> {
     let mut chunks = s.chunks_exact(8);
     let mut at = 0;
     for c in &mut chunks {
@@ -119,6 +119,17 @@ impl<R: Read> LineReader<R> {
     /// Lines returned so far (the number of the last line).
     pub fn line_number(&self) -> usize {
         self.line
+    }
+
+    /// Gives up line splitting: the bytes read but not yet returned as lines, the reader
+    /// (positioned after them) and whether it has ended. `line_number`, `endings` and `bom`
+    /// are read before calling this.
+    pub(crate) fn into_rest(self) -> (Vec<u8>, R, bool) {
+        (
+            self.buf[self.start..self.end].to_vec(),
+            self.inner,
+            self.eof,
+        )
     }
 
     fn fill(&mut self) -> Result<(), LineError> {

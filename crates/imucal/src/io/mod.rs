@@ -8,15 +8,18 @@
 //!
 //! The parts: [`lines`] splits bytes into lines (LF, CRLF, CR), [`line`] parses one line,
 //! [`number`] parses one field, [`detect`] finds the layout, [`matlab`] reads `.m` scripts,
-//! `stream` serves rows and `reader` collects them.
+//! `stream` serves rows and `reader` collects them (the body of a delimited log in parallel
+//! blocks: `blocks`, `parallel`).
 
 mod atomic;
+mod blocks;
 pub mod detect;
 pub mod inspect;
 pub mod line;
 pub mod lines;
 pub mod matlab;
 pub mod number;
+mod parallel;
 mod reader;
 mod stream;
 mod table;

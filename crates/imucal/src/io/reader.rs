@@ -4,7 +4,8 @@ use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
-use super::stream::RowReader;
+use super::parallel::{read_rest, BLOCK};
+use super::stream::{Row, RowReader};
 use super::table::{ReadOptions, Table};
 use crate::error::{Error, Result};
 
@@ -35,21 +36,52 @@ pub fn read_bytes(name: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Table>
 }
 
 /// Reads a whole log from any reader into columns; `name` is used in messages.
+///
+/// The layout sample is read row by row; the rest of a delimited log is parsed in blocks of
+/// whole lines on two threads ([`super::parallel`]), with exactly the result of reading it
+/// row by row.
 pub fn read_from<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Result<Table> {
+    read_with(name, reader, opts, Some(BLOCK))
+}
+
+/// [`read_from`] with blocks of `block` bytes after the sample, or row by row (`None`).
+pub(super) fn read_with<R: Read>(
+    name: &str,
+    reader: R,
+    opts: &ReadOptions,
+    block: Option<usize>,
+) -> Result<Table> {
     let mut rr = RowReader::new(name, reader, opts)?;
     let names = rr.names().to_vec();
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut time: Vec<f64> = Vec::new();
     let timed = opts.time_column.is_some() || opts.rate_hz.is_some();
-    while let Some(row) = rr.next_row()? {
+    let mut push = |row: Row| {
         for (c, v) in columns.iter_mut().zip(row.values) {
             c.push(*v);
         }
         if let Some(t) = row.time_s {
             time.push(t);
         }
+    };
+    while block.is_none() || rr.sample_pending() {
+        match rr.next_row()? {
+            Some(row) => push(row),
+            None => break,
+        }
     }
-    let report = rr.finish()?;
+    let report = match block {
+        None => rr.finish()?,
+        Some(size) => match rr.into_handoff() {
+            Ok(h) => read_rest(h, &mut columns, &mut time, size)?,
+            Err(mut rest) => {
+                while let Some(row) = rest.next_row()? {
+                    push(row);
+                }
+                rest.finish()?
+            }
+        },
+    };
     Ok(Table {
         source: name.to_string(),
         names,

@@ -10,8 +10,8 @@ use std::collections::VecDeque;
 use std::io::Read;
 
 use super::detect::{detect, Layout};
-use super::line::{parse_line, parse_simple, Sep};
-use super::lines::{LineError, LineReader, MAX_LINE};
+use super::line::{parse_line, parse_simple, Fault, Sep};
+use super::lines::{Endings, LineError, LineReader, MAX_LINE};
 use super::matlab::{is_array_start, parse_matlab, MatFile};
 use super::table::{ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
@@ -60,7 +60,48 @@ pub struct RowReader<R> {
     done: bool,
 }
 
-fn line_error(name: &str, e: LineError) -> Error {
+/// What one text line of a delimited log is.
+pub(super) enum LineKind {
+    /// A row of the file's width; its values are in `raw`.
+    Data,
+    /// Blank (whitespace and separators only).
+    Blank,
+    /// Numbers, but not as many as the file's rows have.
+    Width(usize),
+    /// Not a row of numbers.
+    Bad(Fault),
+}
+
+/// Classifies `line` for a layout of `width` values separated by `sep`, filling `raw`.
+#[inline]
+pub(super) fn classify(line: &[u8], sep: Sep, width: usize, raw: &mut Vec<f64>) -> LineKind {
+    if let Some(c) = sep.byte() {
+        if parse_simple(line, c, width, raw) {
+            return LineKind::Data;
+        }
+    }
+    match parse_line(line, sep, raw, None) {
+        Ok(0) => LineKind::Blank,
+        Ok(n) if n == width => LineKind::Data,
+        Ok(n) => LineKind::Width(n),
+        Err(f) => LineKind::Bad(f),
+    }
+}
+
+/// Why a line of `n` values is skipped in a file whose rows have `width`.
+pub(super) fn width_reason(n: usize, width: usize) -> String {
+    format!(
+        "{n} value{} where the file's rows have {width}",
+        if n == 1 { "" } else { "s" },
+    )
+}
+
+/// The error for a skipped line in strict mode.
+pub(super) fn strict_error(name: &str, line: usize, reason: &str) -> Error {
+    ReadError::new(name, Some(line), format!("{reason} (--strict)")).into()
+}
+
+pub(super) fn line_error(name: &str, e: LineError) -> Error {
     match e {
         LineError::Io(e) => Error::io(name, e),
         LineError::TooLong { line } => ReadError::new(
@@ -75,7 +116,7 @@ fn line_error(name: &str, e: LineError) -> Error {
     }
 }
 
-fn cut(line: &[u8]) -> String {
+pub(super) fn cut(line: &[u8]) -> String {
     String::from_utf8_lossy(&line[..line.len().min(160)])
         .chars()
         .map(|c| if c.is_control() { '\u{fffd}' } else { c })
@@ -276,9 +317,7 @@ impl<R: Read> RowReader<R> {
 
     fn skip(&mut self, line: usize, reason: String, text: &[u8]) -> Result<()> {
         if self.opts.strict {
-            return Err(
-                ReadError::new(&self.name, Some(line), format!("{reason} (--strict)")).into(),
-            );
+            return Err(strict_error(&self.name, line, &reason));
         }
         self.report.skipped += 1;
         if self.report.skipped_lines.len() < SKIPPED_KEPT {
@@ -330,24 +369,14 @@ impl<R: Read> RowReader<R> {
                             }
                         },
                     };
-                    if let Some(c) = layout.sep.byte() {
-                        if parse_simple(line, c, layout.width, &mut self.raw) {
-                            return Ok(Some(lineno));
+                    match classify(line, layout.sep, layout.width, &mut self.raw) {
+                        LineKind::Data => return Ok(Some(lineno)),
+                        LineKind::Blank => continue,
+                        LineKind::Width(n) => {
+                            (lineno, Some((width_reason(n, layout.width), line.to_vec())))
                         }
-                    }
-                    match parse_line(line, layout.sep, &mut self.raw, None) {
-                        Ok(0) => continue,
-                        Ok(n) if n == layout.width => return Ok(Some(lineno)),
-                        Ok(n) => {
-                            let reason = format!(
-                                "{n} value{} where the file's rows have {}",
-                                if n == 1 { "" } else { "s" },
-                                layout.width
-                            );
-                            (lineno, Some((reason, line.to_vec())))
-                        }
-                        Err(_) if Some(lineno) == layout.header_line => continue,
-                        Err(f) => (
+                        LineKind::Bad(_) if Some(lineno) == layout.header_line => continue,
+                        LineKind::Bad(f) => (
                             lineno,
                             Some((format!("not data: {}", f.describe()), line.to_vec())),
                         ),
@@ -407,17 +436,42 @@ impl<R: Read> RowReader<R> {
     }
 
     fn empty_error(&self) -> ReadError {
-        if self.report.leading_zero_rows > 0 {
-            return ReadError::new(
-                &self.name,
-                None,
-                format!(
-                    "all {} data rows are zero (a sensor that never became ready?); --keep-zeros reads them anyway",
-                    self.report.leading_zero_rows
-                ),
-            );
+        empty_error(&self.name, &self.report)
+    }
+
+    /// Whether lines of the layout sample are still to be served.
+    pub(super) fn sample_pending(&self) -> bool {
+        matches!(&self.src, Source::Text { replay, .. } if !replay.is_empty())
+    }
+
+    /// Hands the rest of a text input over to the block reader ([`super::parallel`]), once
+    /// the sample has been served; gives the reader back for a MATLAB file, at the end of the
+    /// input or while the sample is pending.
+    pub(super) fn into_handoff(self) -> std::result::Result<Handoff<R>, Box<Self>> {
+        if self.done || self.sample_pending() {
+            return Err(Box::new(self));
         }
-        ReadError::new(&self.name, None, "no data rows")
+        let Source::Text { lines, layout, .. } = self.src else {
+            return Err(Box::new(self));
+        };
+        let (line, endings, bom) = (lines.line_number(), lines.endings, lines.bom);
+        let (pending, inner, eof) = lines.into_rest();
+        Ok(Handoff {
+            name: self.name,
+            pending,
+            inner,
+            eof,
+            line,
+            endings,
+            bom,
+            sep: layout.sep,
+            width: layout.width,
+            picked: self.picked,
+            time_idx: self.time_idx,
+            opts: self.opts,
+            report: self.report,
+            at_start: self.at_start,
+        })
     }
 
     /// Reads to the end (if not there yet) and returns the report.
@@ -425,6 +479,53 @@ impl<R: Read> RowReader<R> {
         while self.next_row()?.is_some() {}
         Ok(self.report)
     }
+}
+
+/// A text input's state after the rows served so far, for [`super::parallel`] to go on.
+pub(super) struct Handoff<R> {
+    /// The input's name.
+    pub name: String,
+    /// Bytes read past the last line served.
+    pub pending: Vec<u8>,
+    /// The reader, after `pending`.
+    pub inner: R,
+    /// Whether `inner` has ended.
+    pub eof: bool,
+    /// Lines served so far.
+    pub line: usize,
+    /// Their endings.
+    pub endings: Endings,
+    /// Whether the input began with a byte-order mark.
+    pub bom: bool,
+    /// The layout's separator.
+    pub sep: Sep,
+    /// The layout's values per row.
+    pub width: usize,
+    /// Selected columns (0-based).
+    pub picked: Vec<usize>,
+    /// The time column (0-based).
+    pub time_idx: Option<usize>,
+    /// The options read with.
+    pub opts: ReadOptions,
+    /// The report so far.
+    pub report: ReadReport,
+    /// Whether every row so far had all selected values zero.
+    pub at_start: bool,
+}
+
+/// The error for an input without data rows.
+pub(super) fn empty_error(name: &str, report: &ReadReport) -> ReadError {
+    if report.leading_zero_rows > 0 {
+        return ReadError::new(
+            name,
+            None,
+            format!(
+                "all {} data rows are zero (a sensor that never became ready?); --keep-zeros reads them anyway",
+                report.leading_zero_rows
+            ),
+        );
+    }
+    ReadError::new(name, None, "no data rows")
 }
 
 fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadError {

@@ -1,0 +1,605 @@
+//! Reading the body of a delimited log on two cores, with exactly the sequential result.
+//!
+//! After [`super::stream::RowReader`] has detected the layout and served its sample, the rest
+//! of the input is cut into blocks of whole lines ([`super::blocks`]). A helper thread parses
+//! every other block while the calling thread reads and parses the ones in between; each
+//! block becomes a [`Parsed`]: the selected columns (× scale) and time values of its data
+//! rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
+//! of them (block-relative line numbers) and the first line that stops the read (a line over
+//! [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in file order, which
+//! applies everything that depends on what came before: absolute line numbers, the leading
+//! all-zero rows, the global list of skipped lines, the first error, rate-derived times.
+//!
+//! A line is classified exactly as the sequential reader does it (the same
+//! [`super::stream::classify`]); the common row of plain integers is first tried by a fused
+//! parser that finds the line's end while reading its numbers and gives the same bits as
+//! [`super::line::parse_simple`]. The header row is always inside the detection sample, so
+//! no block holds it.
+
+use std::io::Read;
+use std::sync::mpsc;
+
+use super::blocks::{Block, BlockReader};
+use super::line::Sep;
+use super::lines::{find_eol, Endings, LineError, MAX_LINE};
+use super::stream::{
+    classify, cut, empty_error, line_error, strict_error, width_reason, Handoff, LineKind,
+};
+use super::table::{ReadReport, SkippedLine, SKIPPED_KEPT};
+use crate::error::{Error, Result};
+
+/// Bytes per block: large enough that handing blocks between threads costs nothing, small
+/// enough that the two block buffers and their parsed values stay a few MiB.
+pub(super) const BLOCK: usize = 1 << 20;
+
+/// How one block is parsed.
+struct Ctx<'a> {
+    sep: Sep,
+    width: usize,
+    picked: &'a [usize],
+    time_idx: Option<usize>,
+    scale: f64,
+    time_scale: f64,
+    strict: bool,
+}
+
+/// A line that ends the read.
+enum Stop {
+    /// Longer than [`MAX_LINE`].
+    TooLong,
+    /// Skipped under `strict`, with the reason.
+    Strict(String),
+}
+
+/// One parsed block (buffers are reused from block to block).
+#[derive(Default)]
+struct Parsed {
+    cols: Vec<Vec<f64>>,
+    time: Vec<f64>,
+    lines: usize,
+    endings: Endings,
+    skipped: usize,
+    kept: Vec<SkippedLine>,
+    stop: Option<(usize, Stop)>,
+}
+
+/// The fused parser for a row of `width` plain integers of at most 15 digits separated by
+/// `sep` (spaces around fields allowed), starting at `t[i]`. Fills `raw[..width]` and returns
+/// where the line's text ends (at `\n`, `\r` or the end of `t`), `None` for any other line.
+/// Every line it accepts is one [`super::line::parse_simple`] accepts, with the same values.
+#[inline]
+fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    let n = t.len();
+    let width = raw.len();
+    for (k, slot) in raw.iter_mut().enumerate() {
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        let neg = i < n && t[i] == b'-';
+        i += usize::from(neg || (i < n && t[i] == b'+'));
+        let digits = i;
+        let mut m: u64 = 0;
+        while i < n {
+            let d = t[i].wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        if i == digits || i - digits > 15 {
+            return None;
+        }
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        // `m < 10^15` is exact; the sign bit alone gives `-x` (and `-0.0` for `-0`).
+        *slot = f64::from_bits((m as f64).to_bits() | (u64::from(neg) << 63));
+        if k + 1 < width {
+            if i >= n || t[i] != sep {
+                return None;
+            }
+            i += 1;
+        }
+    }
+    (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
+}
+
+/// Parses the block `t` (whole lines; the last may be unterminated) into `out`.
+fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
+    out.cols.resize_with(cx.picked.len(), Vec::new);
+    out.cols.iter_mut().for_each(Vec::clear);
+    out.time.clear();
+    out.kept.clear();
+    out.endings = Endings::default();
+    out.skipped = 0;
+    out.stop = None;
+    let n = t.len();
+    let sep = cx.sep.byte();
+    let mut fast = vec![0.0; cx.width];
+    let mut raw = Vec::with_capacity(cx.width);
+    let mut pos = 0;
+    let mut line = 0;
+    while pos < n {
+        line += 1;
+        let fused = sep.and_then(|c| int_row(t, pos, c, &mut fast));
+        let end = fused.unwrap_or_else(|| pos + find_eol(&t[pos..]).unwrap_or(n - pos));
+        let next = if end == n {
+            n
+        } else if t[end] == b'\n' {
+            out.endings.lf += 1;
+            end + 1
+        } else if end + 1 < n && t[end + 1] == b'\n' {
+            out.endings.crlf += 1;
+            end + 2
+        } else {
+            out.endings.cr += 1;
+            end + 1
+        };
+        if end - pos > MAX_LINE {
+            out.stop = Some((line, Stop::TooLong));
+            break;
+        }
+        let text = &t[pos..end];
+        pos = next;
+        let values: &[f64] = if fused.is_some() {
+            &fast
+        } else {
+            let reason = match classify(text, cx.sep, cx.width, &mut raw) {
+                LineKind::Data => None,
+                LineKind::Blank => continue,
+                LineKind::Width(k) => Some(width_reason(k, cx.width)),
+                LineKind::Bad(f) => Some(format!("not data: {}", f.describe())),
+            };
+            if let Some(reason) = reason {
+                if cx.strict {
+                    out.stop = Some((line, Stop::Strict(reason)));
+                    break;
+                }
+                out.skipped += 1;
+                if out.kept.len() < SKIPPED_KEPT {
+                    out.kept.push(SkippedLine {
+                        line,
+                        reason,
+                        text: cut(text),
+                    });
+                }
+                continue;
+            }
+            &raw
+        };
+        for (col, &c) in out.cols.iter_mut().zip(cx.picked) {
+            col.push(values[c] * cx.scale);
+        }
+        if let Some(c) = cx.time_idx {
+            out.time.push(values[c] * cx.time_scale);
+        }
+    }
+    out.lines = line;
+}
+
+/// The in-order merge of parsed blocks into the table's columns and the report.
+struct Merge<'a> {
+    name: &'a str,
+    report: ReadReport,
+    at_start: bool,
+    keep_zeros: bool,
+    timed: bool,
+    line: usize,
+    endings: Endings,
+    columns: &'a mut [Vec<f64>],
+    time: &'a mut Vec<f64>,
+}
+
+impl Merge<'_> {
+    fn add(&mut self, p: &Parsed) -> Result<()> {
+        let room = SKIPPED_KEPT - self.report.skipped_lines.len();
+        self.report
+            .skipped_lines
+            .extend(p.kept.iter().take(room).map(|s| SkippedLine {
+                line: self.line + s.line,
+                ..s.clone()
+            }));
+        self.report.skipped += p.skipped;
+        match &p.stop {
+            Some((l, Stop::TooLong)) => {
+                return Err(line_error(
+                    self.name,
+                    LineError::TooLong {
+                        line: self.line + l,
+                    },
+                ))
+            }
+            Some((l, Stop::Strict(reason))) => {
+                return Err(strict_error(self.name, self.line + l, reason))
+            }
+            None => {}
+        }
+        self.line += p.lines;
+        self.endings.lf += p.endings.lf;
+        self.endings.crlf += p.endings.crlf;
+        self.endings.cr += p.endings.cr;
+        let rows = p.cols.first().map_or(0, Vec::len);
+        let mut from = 0;
+        if self.at_start {
+            let zeros = (0..rows)
+                .take_while(|&r| p.cols.iter().all(|c| c[r] == 0.0))
+                .count();
+            self.report.leading_zero_rows += zeros;
+            self.at_start = zeros == rows;
+            if !self.keep_zeros && zeros > 0 {
+                self.report.zeros_dropped = true;
+                from = zeros;
+            }
+        }
+        for (c, pc) in self.columns.iter_mut().zip(&p.cols) {
+            c.extend_from_slice(&pc[from..]);
+        }
+        if self.timed {
+            self.time.extend_from_slice(&p.time[from..]);
+        }
+        self.report.data_rows += rows - from;
+        Ok(())
+    }
+}
+
+/// The error when the helper thread is gone (it panicked; the scope re-raises the panic).
+fn helper_gone(name: &str) -> Error {
+    Error::io(name, std::io::Error::other("block parser thread stopped"))
+}
+
+/// Reads the rest of the input after `h` into `columns` (and `time`: the time column's
+/// values, or `row / rate` for every row when a rate is given) in blocks of about `block`
+/// bytes; returns the finished report. Uses a second thread when there is more than one block.
+pub(super) fn read_rest<R: Read>(
+    h: Handoff<R>,
+    columns: &mut [Vec<f64>],
+    time: &mut Vec<f64>,
+    block: usize,
+) -> Result<ReadReport> {
+    let name = h.name.as_str();
+    let cx = Ctx {
+        sep: h.sep,
+        width: h.width,
+        picked: &h.picked,
+        time_idx: h.time_idx,
+        scale: h.opts.scale,
+        time_scale: h.opts.time_scale,
+        strict: h.opts.strict,
+    };
+    let mut merge = Merge {
+        name,
+        report: h.report,
+        at_start: h.at_start,
+        keep_zeros: h.opts.keep_zeros,
+        timed: h.time_idx.is_some(),
+        line: h.line,
+        endings: h.endings,
+        columns,
+        time,
+    };
+    let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
+    let io = |e| Error::io(name, e);
+    let mut ours = Block::new();
+    let mut theirs = Block::new();
+    let mut parsed = Parsed::default();
+    if reader.next_block(&mut theirs).map_err(io)? {
+        match reader.next_block(&mut ours) {
+            Ok(true) => two_threads(&cx, &mut merge, &mut reader, theirs, ours)?,
+            last => {
+                parse_block(theirs.text(), &cx, &mut parsed);
+                merge.add(&parsed)?;
+                last.map_err(io)?;
+            }
+        }
+    }
+    if let Some(hz) = h.opts.rate_hz {
+        let n = merge.report.data_rows;
+        let have = merge.time.len();
+        merge.time.extend((have..n).map(|i| i as f64 / hz));
+    }
+    let mut report = merge.report;
+    report.lines = merge.line;
+    report.line_endings = merge.endings.describe().into();
+    report.bom = h.bom;
+    if report.data_rows == 0 {
+        return Err(empty_error(name, &report).into());
+    }
+    Ok(report)
+}
+
+/// The two-thread loop: `first` (the next block in file order) goes to the helper, `second`
+/// (the one after it) is parsed here; then the helper gets the next block while the two
+/// results are merged, and so on.
+fn two_threads<R: Read>(
+    cx: &Ctx,
+    merge: &mut Merge,
+    reader: &mut BlockReader<R>,
+    first: Block,
+    second: Block,
+) -> Result<()> {
+    let name = merge.name;
+    let io = |e| Error::io(name, e);
+    std::thread::scope(|s| {
+        let (job_tx, job_rx) = mpsc::channel::<(Block, Parsed)>();
+        let (done_tx, done_rx) = mpsc::channel::<(Block, Parsed)>();
+        s.spawn(move || {
+            for (block, mut parsed) in job_rx {
+                parse_block(block.text(), cx, &mut parsed);
+                if done_tx.send((block, parsed)).is_err() {
+                    break;
+                }
+            }
+        });
+        job_tx
+            .send((first, Parsed::default()))
+            .map_err(|_| helper_gone(name))?;
+        let mut ours = second;
+        let mut parsed = Parsed::default();
+        let mut spare = Parsed::default();
+        loop {
+            parse_block(ours.text(), cx, &mut parsed);
+            let (mut block, theirs) = done_rx.recv().map_err(|_| helper_gone(name))?;
+            let next = reader.next_block(&mut block);
+            if let Ok(true) = next {
+                job_tx
+                    .send((block, std::mem::take(&mut spare)))
+                    .map_err(|_| helper_gone(name))?;
+            }
+            merge.add(&theirs)?;
+            merge.add(&parsed)?;
+            spare = theirs;
+            match next {
+                Err(e) => return Err(io(e)),
+                Ok(false) => return Ok(()),
+                Ok(true) => {}
+            }
+            match reader.next_block(&mut ours) {
+                Ok(true) => {}
+                last => {
+                    let (_, theirs) = done_rx.recv().map_err(|_| helper_gone(name))?;
+                    merge.add(&theirs)?;
+                    return last.map(|_| ()).map_err(io);
+                }
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::reader::read_with;
+    use super::*;
+    use crate::io::{ColumnSel, ReadOptions, Table};
+
+    /// A small deterministic generator (64-bit LCG, high bits).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            self.0 >> 33
+        }
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+        fn chance(&mut self, percent: u64) -> bool {
+            self.below(100) < percent
+        }
+    }
+
+    /// A reader that serves at most `k` bytes per call, and fails after `fail_at` bytes.
+    struct Trickle<'a> {
+        rest: &'a [u8],
+        k: usize,
+        fail_at: Option<usize>,
+        served: usize,
+    }
+
+    impl Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let mut n = self.rest.len().min(self.k).min(out.len());
+            if let Some(f) = self.fail_at {
+                if self.served >= f {
+                    return Err(std::io::Error::other("disk on fire"));
+                }
+                n = n.min(f - self.served);
+            }
+            out[..n].copy_from_slice(&self.rest[..n]);
+            self.rest = &self.rest[n..];
+            self.served += n;
+            Ok(n)
+        }
+    }
+
+    /// A messy log: optional BOM, banners and header, `zeros` leading zero rows, then rows
+    /// with `bad` percent of junk (blank lines, text, short and long rows, NaN, quoted and
+    /// labelled fields, decimals, NUL bytes, integers too long to be exact) among the rows
+    /// from `clean` on, each line ended by LF, CRLF or CR at random.
+    fn messy(
+        g: &mut Lcg,
+        width: usize,
+        sep: &str,
+        zeros: usize,
+        rows: (usize, usize),
+        bad: u64,
+    ) -> Vec<u8> {
+        let (clean, rows) = rows;
+        let mut t = String::new();
+        let endings = ["\n", "\r\n", "\r"];
+        let ending_mix = g.below(4);
+        let end = |g: &mut Lcg, t: &mut String| {
+            let e = match ending_mix {
+                0..=2 => endings[ending_mix as usize],
+                _ => endings[g.below(3) as usize],
+            };
+            t.push_str(e);
+        };
+        if g.chance(30) {
+            t.push('\u{feff}');
+        }
+        for _ in 0..g.below(3) {
+            t.push_str("=~=~= PuTTY log =~=~=");
+            end(g, &mut t);
+        }
+        if g.chance(50) {
+            let names: Vec<String> = (0..width).map(|i| format!("c{i}x")).collect();
+            t.push_str(&names.join(sep));
+            end(g, &mut t);
+        }
+        let row = |g: &mut Lcg, zero: bool| -> String {
+            (0..width)
+                .map(|_| {
+                    if zero {
+                        return if g.chance(10) { "-0" } else { "0" }.to_string();
+                    }
+                    let v = g.below(60001) as i64 - 30000;
+                    match g.below(10) {
+                        0 => format!("{v}.{}", g.below(1000)),
+                        1 => format!(" {v} "),
+                        2 => format!("+{v}"),
+                        _ => v.to_string(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(sep)
+        };
+        for _ in 0..zeros {
+            t.push_str(&row(g, true));
+            end(g, &mut t);
+        }
+        for r in 0..rows {
+            if r >= clean && g.chance(bad) {
+                let junk = match g.below(11) {
+                    0 => String::new(),
+                    1 => "   ".into(),
+                    2 => "sensor reset!".into(),
+                    3 => row(g, false) + sep + "7",
+                    4 if width > 1 => (0..width - 1)
+                        .map(|i| i.to_string())
+                        .collect::<Vec<_>>()
+                        .join(sep),
+                    5 => row(g, false).replacen('1', "NaN", 1) + sep + "NaN",
+                    6 => format!("\"{}\"{sep}", row(g, false)),
+                    7 => "1\0\0\u{1}".into(),
+                    8 => row(g, true),
+                    9 => {
+                        let long = format!("{}{}{}", g.next(), g.next(), g.next());
+                        let rest = row(g, false);
+                        let tail = rest.split_once(sep).map(|x| x.1).filter(|_| width > 1);
+                        tail.map_or(long.clone(), |t| format!("{long}{sep}{t}"))
+                    }
+                    _ => format!("{}{sep}", row(g, false)),
+                };
+                t.push_str(&junk);
+            } else {
+                t.push_str(&row(g, false));
+            }
+            end(g, &mut t);
+        }
+        if g.chance(40) {
+            t.push_str(&row(g, false));
+        }
+        t.into_bytes()
+    }
+
+    /// Everything a read returns, with values as bits, or the error and its exit code.
+    fn outcome(r: crate::error::Result<Table>) -> String {
+        match r {
+            Err(e) => format!("error {} {e}", e.exit_code()),
+            Ok(t) => {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                format!(
+                    "{} {:?} {:?} {:?} {:?}",
+                    t.source,
+                    t.names,
+                    t.columns.iter().map(|c| bits(c)).collect::<Vec<_>>(),
+                    t.time_s.as_deref().map(bits),
+                    t.report
+                )
+            }
+        }
+    }
+
+    fn options(g: &mut Lcg, width: usize) -> ReadOptions {
+        let mut o = ReadOptions {
+            keep_zeros: g.chance(20),
+            strict: g.chance(15),
+            scale: [1.0, 0.5, 1.0 / 16384.0][g.below(3) as usize],
+            ..ReadOptions::default()
+        };
+        match g.below(4) {
+            0 if width > 1 => {
+                o.time_column = Some(ColumnSel::Index(1));
+                o.time_scale = 0.001;
+            }
+            1 => o.rate_hz = Some(100.0),
+            _ => {}
+        }
+        if width > 2 && g.chance(30) {
+            o.columns = Some(vec![ColumnSel::Index(width), ColumnSel::Index(2)]);
+        }
+        o
+    }
+
+    #[test]
+    fn blocks_give_exactly_the_row_by_row_result() {
+        let mut g = Lcg(2026);
+        let seps = [",", ";", "\t", " ", ", "];
+        let mut parallel_reads = 0;
+        for case in 0..120 {
+            let width = 1 + g.below(4) as usize;
+            let sep = seps[g.below(seps.len() as u64) as usize];
+            let zeros = match g.below(5) {
+                0 => 1000 + g.below(400) as usize,
+                1 => g.below(5) as usize,
+                _ => 0,
+            };
+            let rows = if g.chance(5) {
+                0
+            } else {
+                900 + g.below(400) as usize
+            };
+            let clean = if g.chance(50) {
+                1000 + g.below(300) as usize
+            } else {
+                0
+            };
+            let bad = [0, 1, 5, 30][g.below(4) as usize];
+            let text = messy(&mut g, width, sep, zeros, (clean, rows), bad);
+            let mut opts = options(&mut g, width);
+            let want = outcome(read_with("m.csv", &text[..], &opts, None));
+            for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
+                let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
+                let src = Trickle {
+                    rest: &text,
+                    k,
+                    fail_at: None,
+                    served: 0,
+                };
+                let got = outcome(read_with("m.csv", src, &opts, Some(block)));
+                assert_eq!(got, want, "case {case} block {block} read size {k}");
+                parallel_reads += 1;
+            }
+            // A read error part way: the same lines are used (a strict error before the
+            // failure wins), then the same error.
+            opts.strict = g.chance(70);
+            for _ in 0..4 {
+                let fail_at = g.below(text.len() as u64 + 1) as usize;
+                let failing = |k| Trickle {
+                    rest: &text,
+                    k,
+                    fail_at: Some(fail_at),
+                    served: 0,
+                };
+                let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None));
+                let got = outcome(read_with("m.csv", failing(1 << 16), &opts, Some(64)));
+                assert_eq!(got, want, "case {case} failing at {fail_at}");
+            }
+        }
+        assert_eq!(parallel_reads, 1200);
+    }
+}
