@@ -17,7 +17,7 @@
 //! no block holds it.
 
 use std::io::Read;
-use std::sync::mpsc;
+use std::sync::{mpsc, Condvar, Mutex};
 
 use super::blocks::{Block, BlockReader};
 use super::line::Sep;
@@ -63,6 +63,32 @@ struct Parsed {
     stop: Option<(usize, Stop)>,
 }
 
+const LOW_NIBBLES: u64 = 0x0f0f_0f0f_0f0f_0f0f;
+const BIT4: u64 = 0x1010_1010_1010_1010;
+
+/// The leading decimal digits of the eight bytes at `t[i..]`: how many (0 to 8) and their
+/// value, without a branch per digit; `None` when fewer than eight bytes are left.
+///
+/// A byte is a digit when its high nibble is 3 and its low nibble at most 9 (`lo + 6` does
+/// not reach bit 4); each test stays inside its byte. The value is the classic SWAR
+/// conversion of eight digits (most significant first) after shifting the digits to the top,
+/// which reads the bytes below them as leading zeros.
+#[inline]
+fn digits8(t: &[u8], i: usize) -> Option<(u64, usize)> {
+    let w = u64::from_le_bytes(t.get(i..i + 8)?.try_into().ok()?);
+    let lo = w & LOW_NIBBLES;
+    let hi = (w & !LOW_NIBBLES) ^ 0x3030_3030_3030_3030;
+    let bad = (hi | hi >> 1 | hi >> 2 | hi >> 3 | (lo + 0x0606_0606_0606_0606)) & BIT4;
+    let d = (bad.trailing_zeros() / 8) as usize;
+    if d == 0 {
+        return Some((0, 0));
+    }
+    let v = lo << (8 * (8 - d));
+    let v = (v.wrapping_mul(10 * 256 + 1) >> 8) & 0x00ff_00ff_00ff_00ff;
+    let v = (v.wrapping_mul(100 * 65536 + 1) >> 16) & 0x0000_ffff_0000_ffff;
+    Some((v.wrapping_mul(10000 * (1 << 32) + 1) >> 32, d))
+}
+
 /// The fused parser for a row of `width` plain integers of at most 15 digits separated by
 /// `sep` (spaces around fields allowed), starting at `t[i]`. Fills `raw[..width]` and returns
 /// where the line's text ends (at `\n`, `\r` or the end of `t`), `None` for any other line.
@@ -79,6 +105,27 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
         i += usize::from(neg || (i < n && t[i] == b'+'));
         let digits = i;
         let mut m: u64 = 0;
+        if let Some((v, d)) = digits8(t, i) {
+            m = v;
+            i += d;
+            if d < 8 {
+                // The byte after the digits is already known not to be one.
+                if d == 0 {
+                    return None;
+                }
+                while i < n && t[i] == b' ' {
+                    i += 1;
+                }
+                *slot = f64::from_bits((m as f64).to_bits() | (u64::from(neg) << 63));
+                if k + 1 < width {
+                    if i >= n || t[i] != sep {
+                        return None;
+                    }
+                    i += 1;
+                }
+                continue;
+            }
+        }
         while i < n {
             let d = t[i].wrapping_sub(b'0');
             if d > 9 {
@@ -267,7 +314,7 @@ pub(super) fn read_rest<R: Read>(
         time_scale: h.opts.time_scale,
         strict: h.opts.strict,
     };
-    let mut merge = Merge {
+    let merge = Merge {
         name,
         report: h.report,
         at_start: h.at_start,
@@ -283,9 +330,14 @@ pub(super) fn read_rest<R: Read>(
     let mut ours = Block::new();
     let mut theirs = Block::new();
     let mut parsed = Parsed::default();
+    let mut merge = merge;
     if reader.next_block(&mut theirs).map_err(io)? {
         match reader.next_block(&mut ours) {
-            Ok(true) => two_threads(&cx, &mut merge, &mut reader, theirs, ours)?,
+            Ok(true) => {
+                let (back, done) = two_threads(&cx, merge, &mut reader, theirs, ours);
+                merge = back;
+                done?;
+            }
             last => {
                 parse_block(theirs.text(), &cx, &mut parsed);
                 merge.add(&parsed)?;
@@ -308,62 +360,126 @@ pub(super) fn read_rest<R: Read>(
     Ok(report)
 }
 
-/// The two-thread loop: `first` (the next block in file order) goes to the helper, `second`
-/// (the one after it) is parsed here; then the helper gets the next block while the two
-/// results are merged, and so on.
-fn two_threads<R: Read>(
+/// The merge, shared by the two threads: blocks are merged strictly in file order (`next` is
+/// the sequence number of the block whose turn it is); the first error stops the read.
+struct Turns<'a> {
+    merge: Merge<'a>,
+    next: usize,
+    error: Option<Error>,
+}
+
+/// Waits for block `seq`'s turn, then merges it (or records the error in its place).
+/// Returns whether the read goes on.
+fn commit(turns: &(Mutex<Turns>, Condvar), seq: usize, block: Result<&Parsed>) -> bool {
+    let (lock, cv) = turns;
+    let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+    while t.next != seq && t.error.is_none() {
+        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
+    }
+    if t.error.is_some() {
+        return false;
+    }
+    if let Err(e) = block.and_then(|p| t.merge.add(p)) {
+        t.error = Some(e);
+    }
+    t.next += 1;
+    cv.notify_all();
+    t.error.is_none()
+}
+
+/// The two-thread read: blocks in file order are numbered; the helper parses and merges the
+/// even ones, this thread reads every block and parses and merges the odd ones. Each thread
+/// merges its own block as soon as the one before it is merged, so the copying into the
+/// columns is shared too. Gives the merge back with the outcome.
+fn two_threads<'a, R: Read>(
     cx: &Ctx,
-    merge: &mut Merge,
+    merge: Merge<'a>,
     reader: &mut BlockReader<R>,
     first: Block,
     second: Block,
-) -> Result<()> {
+) -> (Merge<'a>, Result<()>) {
     let name = merge.name;
     let io = |e| Error::io(name, e);
+    let turns = (
+        Mutex::new(Turns {
+            merge,
+            next: 0,
+            error: None,
+        }),
+        Condvar::new(),
+    );
     std::thread::scope(|s| {
-        let (job_tx, job_rx) = mpsc::channel::<(Block, Parsed)>();
-        let (done_tx, done_rx) = mpsc::channel::<(Block, Parsed)>();
+        let (job_tx, job_rx) = mpsc::channel::<(usize, Block, Parsed)>();
+        let (free_tx, free_rx) = mpsc::channel::<(Block, Parsed)>();
+        let turns = &turns;
         s.spawn(move || {
-            for (block, mut parsed) in job_rx {
+            let _stop = StopOnPanic(turns);
+            for (seq, block, mut parsed) in job_rx {
                 parse_block(block.text(), cx, &mut parsed);
-                if done_tx.send((block, parsed)).is_err() {
+                let go = commit(turns, seq, Ok(&parsed));
+                // The reader may be done and gone; the buffers are then simply dropped.
+                let _ = free_tx.send((block, parsed));
+                if !go {
                     break;
                 }
             }
         });
-        job_tx
-            .send((first, Parsed::default()))
-            .map_err(|_| helper_gone(name))?;
-        let mut ours = second;
+        let mut sent = job_tx.send((0, first, Parsed::default())).is_ok();
+        let (mut ours, mut our_seq, mut seq) = (second, 1, 2);
         let mut parsed = Parsed::default();
-        let mut spare = Parsed::default();
-        loop {
+        while sent {
             parse_block(ours.text(), cx, &mut parsed);
-            let (mut block, theirs) = done_rx.recv().map_err(|_| helper_gone(name))?;
-            let next = reader.next_block(&mut block);
-            if let Ok(true) = next {
-                job_tx
-                    .send((block, std::mem::take(&mut spare)))
-                    .map_err(|_| helper_gone(name))?;
+            let (mut block, spare) = free_rx
+                .try_recv()
+                .unwrap_or_else(|_| (Block::new(), Parsed::default()));
+            let ahead = reader.next_block(&mut block);
+            if let Ok(true) = ahead {
+                sent = job_tx.send((seq, block, spare)).is_ok();
+                seq += 1;
             }
-            merge.add(&theirs)?;
-            merge.add(&parsed)?;
-            spare = theirs;
+            if !commit(turns, our_seq, Ok(&parsed)) {
+                return;
+            }
+            let next = match ahead {
+                Ok(true) => reader.next_block(&mut ours),
+                other => other,
+            };
             match next {
-                Err(e) => return Err(io(e)),
-                Ok(false) => return Ok(()),
-                Ok(true) => {}
-            }
-            match reader.next_block(&mut ours) {
-                Ok(true) => {}
-                last => {
-                    let (_, theirs) = done_rx.recv().map_err(|_| helper_gone(name))?;
-                    merge.add(&theirs)?;
-                    return last.map(|_| ()).map_err(io);
+                Ok(true) => {
+                    our_seq = seq;
+                    seq += 1;
+                }
+                Ok(false) => return,
+                Err(e) => {
+                    commit(turns, seq, Err(io(e)));
+                    return;
                 }
             }
         }
-    })
+        commit(turns, seq, Err(helper_gone(name)));
+    });
+    let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
+    let done = match t.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    };
+    (t.merge, done)
+}
+
+/// Ends the read if the helper thread panics, so that the other thread never waits for a
+/// turn that cannot come (the scope then re-raises the panic).
+struct StopOnPanic<'a, 'b>(&'a (Mutex<Turns<'b>>, Condvar));
+
+impl Drop for StopOnPanic<'_, '_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let (lock, cv) = self.0;
+            let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+            let name = t.merge.name;
+            t.error.get_or_insert_with(|| helper_gone(name));
+            cv.notify_all();
+        }
+    }
 }
 
 #[cfg(test)]
