@@ -30,7 +30,7 @@ use crate::error::{Error, Result};
 
 /// Bytes per block: large enough that handing blocks between threads costs nothing, small
 /// enough that the two block buffers and their parsed values stay a few MiB.
-pub(super) const BLOCK: usize = 1 << 20;
+pub(super) const BLOCK: usize = 256 << 10;
 
 /// How one block is parsed.
 struct Ctx<'a> {
@@ -225,21 +225,21 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.lines = line;
 }
 
-/// The in-order merge of parsed blocks into the table's columns and the report.
-struct Merge<'a> {
-    name: &'a str,
+/// The in-order bookkeeping of parsed blocks: line numbers, endings, skipped lines, errors,
+/// the leading all-zero rows, the row count.
+struct Merge {
+    name: String,
     report: ReadReport,
     at_start: bool,
     keep_zeros: bool,
-    timed: bool,
     line: usize,
     endings: Endings,
-    columns: &'a mut [Vec<f64>],
-    time: &'a mut Vec<f64>,
 }
 
-impl Merge<'_> {
-    fn add(&mut self, p: &Parsed) -> Result<()> {
+impl Merge {
+    /// Accounts for block `p`; returns the first of its rows to keep (rows before it are
+    /// leading zeros to drop), or the error the block ends the read with.
+    fn account(&mut self, p: &Parsed) -> Result<usize> {
         let room = SKIPPED_KEPT - self.report.skipped_lines.len();
         self.report
             .skipped_lines
@@ -251,14 +251,14 @@ impl Merge<'_> {
         match &p.stop {
             Some((l, Stop::TooLong)) => {
                 return Err(line_error(
-                    self.name,
+                    &self.name,
                     LineError::TooLong {
                         line: self.line + l,
                     },
                 ))
             }
             Some((l, Stop::Strict(reason))) => {
-                return Err(strict_error(self.name, self.line + l, reason))
+                return Err(strict_error(&self.name, self.line + l, reason))
             }
             None => {}
         }
@@ -266,7 +266,7 @@ impl Merge<'_> {
         self.endings.lf += p.endings.lf;
         self.endings.crlf += p.endings.crlf;
         self.endings.cr += p.endings.cr;
-        let rows = p.cols.first().map_or(0, Vec::len);
+        let rows = p.rows();
         let mut from = 0;
         if self.at_start {
             let zeros = (0..rows)
@@ -279,15 +279,130 @@ impl Merge<'_> {
                 from = zeros;
             }
         }
-        for (c, pc) in self.columns.iter_mut().zip(&p.cols) {
-            c.extend_from_slice(&pc[from..]);
-        }
-        if self.timed {
-            self.time.extend_from_slice(&p.time[from..]);
-        }
         self.report.data_rows += rows - from;
-        Ok(())
+        Ok(from)
     }
+}
+
+impl Parsed {
+    fn rows(&self) -> usize {
+        self.cols.first().map_or(0, Vec::len)
+    }
+}
+
+/// Where merged rows go.
+enum Sink<'a> {
+    /// Appended to the columns (and time), under the merge lock.
+    Grow {
+        columns: &'a mut [Vec<f64>],
+        time: Option<&'a mut Vec<f64>>,
+    },
+    /// Room for at least the rest of the input, taken block by block and filled outside the
+    /// lock, so that both threads copy (and fault in fresh pages) at once. Rows beyond the
+    /// room (a file that grew while being read) go to `over`.
+    Room {
+        columns: Vec<&'a mut [f64]>,
+        time: Option<&'a mut [f64]>,
+        over: Vec<Vec<f64>>,
+        over_time: Vec<f64>,
+    },
+}
+
+/// Slices of the room for one block's rows: one per column, then the time.
+type Slots<'a> = (Vec<&'a mut [f64]>, Option<&'a mut [f64]>);
+
+impl<'a> Sink<'a> {
+    /// Stores rows `from..` of `p`: appends them, or hands back the room to copy them into.
+    fn place(&mut self, p: &Parsed, from: usize) -> Option<Slots<'a>> {
+        let n = p.rows() - from;
+        match self {
+            Sink::Grow { columns, time } => {
+                for (c, pc) in columns.iter_mut().zip(&p.cols) {
+                    c.extend_from_slice(&pc[from..]);
+                }
+                if let Some(t) = time {
+                    t.extend_from_slice(&p.time[from..]);
+                }
+                None
+            }
+            Sink::Room {
+                columns,
+                time,
+                over,
+                over_time,
+            } => {
+                let fits = columns.first().is_some_and(|c| c.len() >= n) && over[0].is_empty();
+                if !fits {
+                    for (c, pc) in over.iter_mut().zip(&p.cols) {
+                        c.extend_from_slice(&pc[from..]);
+                    }
+                    if time.is_some() {
+                        over_time.extend_from_slice(&p.time[from..]);
+                    }
+                    return None;
+                }
+                let cols = columns
+                    .iter_mut()
+                    .map(|c| {
+                        let (mine, rest) = std::mem::take(c).split_at_mut(n);
+                        *c = rest;
+                        mine
+                    })
+                    .collect();
+                let t = time.as_mut().map(|t| {
+                    let (mine, rest) = std::mem::take(t).split_at_mut(n);
+                    *t = rest;
+                    mine
+                });
+                Some((cols, t))
+            }
+        }
+    }
+}
+
+/// The merge, shared by the threads: blocks are merged strictly in file order (`next` is the
+/// sequence number of the block whose turn it is); the first error stops the read.
+struct Turns<'a> {
+    merge: Merge,
+    sink: Sink<'a>,
+    next: usize,
+    error: Option<Error>,
+}
+
+type Shared<'a> = (Mutex<Turns<'a>>, Condvar);
+
+/// Waits for block `seq`'s turn, then merges it (or records the error in its place).
+/// Returns whether the read goes on.
+fn commit(turns: &Shared, seq: usize, block: Result<&Parsed>) -> bool {
+    let (lock, cv) = turns;
+    let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+    while t.next != seq && t.error.is_none() {
+        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
+    }
+    if t.error.is_some() {
+        return false;
+    }
+    t.next += 1;
+    let (p, from) = match block.and_then(|p| t.merge.account(p).map(|from| (p, from))) {
+        Ok(placed) => placed,
+        Err(e) => {
+            t.error = Some(e);
+            cv.notify_all();
+            return false;
+        }
+    };
+    let slots = t.sink.place(p, from);
+    drop(t);
+    cv.notify_all();
+    if let Some((cols, time)) = slots {
+        for (dst, src) in cols.into_iter().zip(&p.cols) {
+            dst.copy_from_slice(&src[from..]);
+        }
+        if let Some(dst) = time {
+            dst.copy_from_slice(&p.time[from..]);
+        }
+    }
+    true
 }
 
 /// The error when the helper thread is gone (it panicked; the scope re-raises the panic).
@@ -295,14 +410,31 @@ fn helper_gone(name: &str) -> Error {
     Error::io(name, std::io::Error::other("block parser thread stopped"))
 }
 
+/// The most data rows `bytes` bytes of text can hold: a row of `width` values takes at least
+/// `2 width - 1` bytes and a line end (but the last).
+fn max_rows(bytes: u64, width: usize) -> usize {
+    usize::try_from((bytes + 1) / (2 * width as u64)).unwrap_or(usize::MAX)
+}
+
+/// Columns with room for `extra` more rows that the system gives as untouched zero pages
+/// (so only the rows written are ever resident), the rows so far copied in front.
+fn with_room(v: &[f64], extra: usize) -> Vec<f64> {
+    let mut out = vec![0.0; v.len() + extra];
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
 /// Reads the rest of the input after `h` into `columns` (and `time`: the time column's
 /// values, or `row / rate` for every row when a rate is given) in blocks of about `block`
 /// bytes; returns the finished report. Uses a second thread when there is more than one block.
+/// `size` is the input's total size in bytes when known (a file): the columns are then sized
+/// for the most rows the rest can hold, and both threads fill them at once.
 pub(super) fn read_rest<R: Read>(
     h: Handoff<R>,
     columns: &mut [Vec<f64>],
     time: &mut Vec<f64>,
     block: usize,
+    size: Option<u64>,
 ) -> Result<ReadReport> {
     let name = h.name.as_str();
     let cx = Ctx {
@@ -315,40 +447,83 @@ pub(super) fn read_rest<R: Read>(
         strict: h.opts.strict,
     };
     let merge = Merge {
-        name,
+        name: name.to_string(),
         report: h.report,
         at_start: h.at_start,
         keep_zeros: h.opts.keep_zeros,
-        timed: h.time_idx.is_some(),
         line: h.line,
         endings: h.endings,
-        columns,
-        time,
     };
+    let timed = h.time_idx.is_some();
+    let start = columns.first().map_or(0, Vec::len);
+    let room = size.map(|s| {
+        let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
+        max_rows(rest, h.width)
+    });
+    if let Some(extra) = room {
+        for c in columns.iter_mut() {
+            *c = with_room(c, extra);
+        }
+        if timed {
+            *time = with_room(time, extra);
+        }
+    }
     let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
-    let io = |e| Error::io(name, e);
-    let mut ours = Block::new();
-    let mut theirs = Block::new();
-    let mut parsed = Parsed::default();
-    let mut merge = merge;
-    if reader.next_block(&mut theirs).map_err(io)? {
-        match reader.next_block(&mut ours) {
-            Ok(true) => {
-                let (back, done) = two_threads(&cx, merge, &mut reader, theirs, ours);
-                merge = back;
-                done?;
-            }
-            last => {
-                parse_block(theirs.text(), &cx, &mut parsed);
-                merge.add(&parsed)?;
-                last.map_err(io)?;
-            }
+    let (merge, filled, over, over_time, outcome) = {
+        let sink = match room {
+            None => Sink::Grow {
+                columns: &mut *columns,
+                time: timed.then_some(&mut *time),
+            },
+            Some(_) => Sink::Room {
+                columns: columns.iter_mut().map(|c| &mut c[start..]).collect(),
+                time: timed.then(|| &mut time[start..]),
+                over: vec![Vec::new(); h.picked.len()],
+                over_time: Vec::new(),
+            },
+        };
+        let turns: Shared = (
+            Mutex::new(Turns {
+                merge,
+                sink,
+                next: 0,
+                error: None,
+            }),
+            Condvar::new(),
+        );
+        read_blocks(&cx, &turns, &mut reader);
+        let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
+        let outcome = match t.error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        };
+        let (over, over_time) = match t.sink {
+            Sink::Grow { .. } => (Vec::new(), Vec::new()),
+            Sink::Room {
+                over, over_time, ..
+            } => (over, over_time),
+        };
+        let filled = t.merge.report.data_rows;
+        (t.merge, filled, over, over_time, outcome)
+    };
+    outcome?;
+    if room.is_some() {
+        // Rows placed in the room so far; the rest, if any, are in `over`.
+        let placed = filled - start - over.first().map_or(0, Vec::len);
+        for (c, o) in columns.iter_mut().zip(&over) {
+            c.truncate(start + placed);
+            c.extend_from_slice(o);
+            c.shrink_to_fit();
+        }
+        if timed {
+            time.truncate(start + placed);
+            time.extend_from_slice(&over_time);
+            time.shrink_to_fit();
         }
     }
     if let Some(hz) = h.opts.rate_hz {
-        let n = merge.report.data_rows;
-        let have = merge.time.len();
-        merge.time.extend((have..n).map(|i| i as f64 / hz));
+        let have = time.len();
+        time.extend((have..filled).map(|i| i as f64 / hz));
     }
     let mut report = merge.report;
     report.lines = merge.line;
@@ -360,58 +535,63 @@ pub(super) fn read_rest<R: Read>(
     Ok(report)
 }
 
-/// The merge, shared by the two threads: blocks are merged strictly in file order (`next` is
-/// the sequence number of the block whose turn it is); the first error stops the read.
-struct Turns<'a> {
-    merge: Merge<'a>,
-    next: usize,
-    error: Option<Error>,
-}
-
-/// Waits for block `seq`'s turn, then merges it (or records the error in its place).
-/// Returns whether the read goes on.
-fn commit(turns: &(Mutex<Turns>, Condvar), seq: usize, block: Result<&Parsed>) -> bool {
-    let (lock, cv) = turns;
-    let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
-    while t.next != seq && t.error.is_none() {
-        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
+/// Reads and merges every block: on this thread alone when the input is one block, else with
+/// a helper thread. The outcome is in `turns`.
+fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
+    let name = turns
+        .0
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .merge
+        .name
+        .clone();
+    let io = |e| Error::io(&name, e);
+    let mut first = Block::new();
+    let mut second = Block::new();
+    match reader.next_block(&mut first) {
+        Ok(true) => {}
+        Ok(false) => return,
+        Err(e) => {
+            commit(turns, 0, Err(io(e)));
+            return;
+        }
     }
-    if t.error.is_some() {
-        return false;
+    match reader.next_block(&mut second) {
+        Ok(true) => two_threads(cx, turns, reader, first, second),
+        last => {
+            let mut parsed = Parsed::default();
+            parse_block(first.text(), cx, &mut parsed);
+            if commit(turns, 0, Ok(&parsed)) {
+                if let Err(e) = last {
+                    commit(turns, 1, Err(io(e)));
+                }
+            }
+        }
     }
-    if let Err(e) = block.and_then(|p| t.merge.add(p)) {
-        t.error = Some(e);
-    }
-    t.next += 1;
-    cv.notify_all();
-    t.error.is_none()
 }
 
 /// The two-thread read: blocks in file order are numbered; the helper parses and merges the
 /// even ones, this thread reads every block and parses and merges the odd ones. Each thread
-/// merges its own block as soon as the one before it is merged, so the copying into the
-/// columns is shared too. Gives the merge back with the outcome.
-fn two_threads<'a, R: Read>(
+/// merges its own block as soon as the one before it is merged, and copies its rows into the
+/// columns after that, at the same time as the other thread works.
+fn two_threads<R: Read>(
     cx: &Ctx,
-    merge: Merge<'a>,
+    turns: &Shared,
     reader: &mut BlockReader<R>,
     first: Block,
     second: Block,
-) -> (Merge<'a>, Result<()>) {
-    let name = merge.name;
-    let io = |e| Error::io(name, e);
-    let turns = (
-        Mutex::new(Turns {
-            merge,
-            next: 0,
-            error: None,
-        }),
-        Condvar::new(),
-    );
+) {
+    let name = turns
+        .0
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .merge
+        .name
+        .clone();
+    let io = |e| Error::io(&name, e);
     std::thread::scope(|s| {
         let (job_tx, job_rx) = mpsc::channel::<(usize, Block, Parsed)>();
         let (free_tx, free_rx) = mpsc::channel::<(Block, Parsed)>();
-        let turns = &turns;
         s.spawn(move || {
             let _stop = StopOnPanic(turns);
             for (seq, block, mut parsed) in job_rx {
@@ -456,27 +636,22 @@ fn two_threads<'a, R: Read>(
                 }
             }
         }
-        commit(turns, seq, Err(helper_gone(name)));
+        commit(turns, seq, Err(helper_gone(&name)));
     });
-    let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
-    let done = match t.error {
-        Some(e) => Err(e),
-        None => Ok(()),
-    };
-    (t.merge, done)
 }
 
 /// Ends the read if the helper thread panics, so that the other thread never waits for a
 /// turn that cannot come (the scope then re-raises the panic).
-struct StopOnPanic<'a, 'b>(&'a (Mutex<Turns<'b>>, Condvar));
+struct StopOnPanic<'a, 'b>(&'a Shared<'b>);
 
 impl Drop for StopOnPanic<'_, '_> {
     fn drop(&mut self) {
         if std::thread::panicking() {
             let (lock, cv) = self.0;
             let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
-            let name = t.merge.name;
-            t.error.get_or_insert_with(|| helper_gone(name));
+            if t.error.is_none() {
+                t.error = Some(helper_gone(&t.merge.name));
+            }
             cv.notify_all();
         }
     }
@@ -687,7 +862,7 @@ mod tests {
             let bad = [0, 1, 5, 30][g.below(4) as usize];
             let text = messy(&mut g, width, sep, zeros, (clean, rows), bad);
             let mut opts = options(&mut g, width);
-            let want = outcome(read_with("m.csv", &text[..], &opts, None));
+            let want = outcome(read_with("m.csv", &text[..], &opts, None, None));
             for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
                 let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
                 let src = Trickle {
@@ -696,7 +871,11 @@ mod tests {
                     fail_at: None,
                     served: 0,
                 };
-                let got = outcome(read_with("m.csv", src, &opts, Some(block)));
+                // The size sizes the columns: exact (a file), none (a pipe), too small (a
+                // file that grew while read) all give the same table.
+                let size = [Some(text.len() as u64), None, Some(text.len() as u64 / 3)]
+                    [g.below(3) as usize];
+                let got = outcome(read_with("m.csv", src, &opts, Some(block), size));
                 assert_eq!(got, want, "case {case} block {block} read size {k}");
                 parallel_reads += 1;
             }
@@ -711,8 +890,14 @@ mod tests {
                     fail_at: Some(fail_at),
                     served: 0,
                 };
-                let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None));
-                let got = outcome(read_with("m.csv", failing(1 << 16), &opts, Some(64)));
+                let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None, None));
+                let got = outcome(read_with(
+                    "m.csv",
+                    failing(1 << 16),
+                    &opts,
+                    Some(64),
+                    Some(text.len() as u64),
+                ));
                 assert_eq!(got, want, "case {case} failing at {fail_at}");
             }
         }

@@ -27,12 +27,20 @@ pub fn open_path(path: &Path) -> Result<(String, Box<dyn Read>)> {
 /// Reads a log from a path (`-` for standard input).
 pub fn read_path(path: &Path, opts: &ReadOptions) -> Result<Table> {
     let (name, reader) = open_path(path)?;
-    read_from(&name, reader, opts)
+    let size = if path.as_os_str() == "-" {
+        None
+    } else {
+        std::fs::metadata(path)
+            .ok()
+            .filter(|m| m.is_file())
+            .map(|m| m.len())
+    };
+    read_with(&name, reader, opts, Some(BLOCK), size)
 }
 
 /// Reads a log held in memory; `name` is used in messages.
 pub fn read_bytes(name: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Table> {
-    read_from(name, bytes, opts)
+    read_with(name, bytes, opts, Some(BLOCK), Some(bytes.len() as u64))
 }
 
 /// Reads a whole log from any reader into columns; `name` is used in messages.
@@ -41,15 +49,17 @@ pub fn read_bytes(name: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Table>
 /// whole lines on two threads ([`super::parallel`]), with exactly the result of reading it
 /// row by row.
 pub fn read_from<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Result<Table> {
-    read_with(name, reader, opts, Some(BLOCK))
+    read_with(name, reader, opts, Some(BLOCK), None)
 }
 
-/// [`read_from`] with blocks of `block` bytes after the sample, or row by row (`None`).
+/// [`read_from`] with blocks of `block` bytes after the sample, or row by row (`None`);
+/// `size` is the input's size in bytes if known (it sizes the columns; any size is correct).
 pub(super) fn read_with<R: Read>(
     name: &str,
     reader: R,
     opts: &ReadOptions,
     block: Option<usize>,
+    size: Option<u64>,
 ) -> Result<Table> {
     let mut rr = RowReader::new(name, reader, opts)?;
     let names = rr.names().to_vec();
@@ -72,8 +82,8 @@ pub(super) fn read_with<R: Read>(
     }
     let report = match block {
         None => rr.finish()?,
-        Some(size) => match rr.into_handoff() {
-            Ok(h) => read_rest(h, &mut columns, &mut time, size)?,
+        Some(block_size) => match rr.into_handoff() {
+            Ok(h) => read_rest(h, &mut columns, &mut time, block_size, size)?,
             Err(mut rest) => {
                 while let Some(row) = rest.next_row()? {
                     push(row);

@@ -455,9 +455,11 @@ impl<R: Read> RowReader<R> {
             return Err(Box::new(self));
         };
         let (line, endings, bom) = (lines.line_number(), lines.endings, lines.bom);
+        let read = lines.bytes;
         let (pending, inner, eof) = lines.into_rest();
         Ok(Handoff {
             name: self.name,
+            read,
             pending,
             inner,
             eof,
@@ -485,6 +487,8 @@ impl<R: Read> RowReader<R> {
 pub(super) struct Handoff<R> {
     /// The input's name.
     pub name: String,
+    /// Bytes read from the input so far.
+    pub read: u64,
     /// Bytes read past the last line served.
     pub pending: Vec<u8>,
     /// The reader, after `pending`.
