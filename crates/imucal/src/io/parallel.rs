@@ -903,4 +903,49 @@ mod tests {
         }
         assert_eq!(parallel_reads, 1200);
     }
+
+    #[test]
+    fn a_line_over_a_mebibyte_is_refused_at_its_number() {
+        let rows: String = (0..1500).map(|i| format!("{i},{},7\n", i % 13)).collect();
+        for (long, tail) in [
+            (MAX_LINE + 1, "\n1,2,3\n"),
+            (MAX_LINE + 5000, ""),
+            (MAX_LINE, "\r\n1,2,3"),
+        ] {
+            let mut text = rows.clone().into_bytes();
+            text.extend(std::iter::repeat_n(b'5', long));
+            text.extend_from_slice(tail.as_bytes());
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..ReadOptions::default()
+                };
+                let want = outcome(read_with("l.csv", &text[..], &opts, None, None));
+                if long > MAX_LINE {
+                    assert!(
+                        want.contains("l.csv:1501: line longer than 1 MiB"),
+                        "{want}"
+                    );
+                }
+                for block in [64, 4096, BLOCK] {
+                    let size = Some(text.len() as u64);
+                    let got = outcome(read_with("l.csv", &text[..], &opts, Some(block), size));
+                    assert_eq!(got, want, "line of {long} bytes, block {block}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_row_bound_holds_for_the_densest_rows() {
+        // `0,0,0\n` repeated, the last line unterminated: the most rows a text can hold.
+        for width in 1..6 {
+            let line = vec!["0"; width].join(",");
+            for rows in [1, 2, 10, 1000] {
+                let text = vec![line.as_str(); rows].join("\n");
+                assert_eq!(max_rows(text.len() as u64, width), rows, "{width} {rows}");
+                assert_eq!(max_rows(text.len() as u64 + 1, width), rows);
+            }
+        }
+    }
 }
