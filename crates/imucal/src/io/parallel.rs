@@ -105,26 +105,10 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
         i += usize::from(neg || (i < n && t[i] == b'+'));
         let digits = i;
         let mut m: u64 = 0;
+        // Eight bytes at once, then byte by byte for longer runs (and near the block's end).
         if let Some((v, d)) = digits8(t, i) {
             m = v;
             i += d;
-            if d < 8 {
-                // The byte after the digits is already known not to be one.
-                if d == 0 {
-                    return None;
-                }
-                while i < n && t[i] == b' ' {
-                    i += 1;
-                }
-                *slot = f64::from_bits((m as f64).to_bits() | (u64::from(neg) << 63));
-                if k + 1 < width {
-                    if i >= n || t[i] != sep {
-                        return None;
-                    }
-                    i += 1;
-                }
-                continue;
-            }
         }
         while i < n {
             let d = t[i].wrapping_sub(b'0');
@@ -659,6 +643,7 @@ impl Drop for StopOnPanic<'_, '_> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::line::parse_simple;
     use super::super::reader::read_with;
     use super::*;
     use crate::io::{ColumnSel, ReadOptions, Table};
@@ -947,5 +932,48 @@ mod tests {
                 assert_eq!(max_rows(text.len() as u64 + 1, width), rows);
             }
         }
+    }
+
+    #[test]
+    fn fused_rows_agree_with_the_simple_parser() {
+        // Random lines over digits and the bytes next to them in value or in the eight-byte
+        // test (`/`, `:`, 0xb0-0xb9, 0x30 + 16, separators, signs, spaces, ends), cut to any
+        // length: every line `int_row` accepts, `parse_simple` accepts with the same bits,
+        // and digit runs read eight at a time give a byte loop's value.
+        let alphabet: &[u8] = b"0123456789000111-+ ,,;./:\t\n\r\xb0\xb5\xb9\x40\x3a\x2f\xff";
+        let mut g = Lcg(99);
+        let (mut accepted, mut fast, mut slow) = (0, vec![0.0; 3], Vec::new());
+        for _ in 0..200_000 {
+            let len = g.below(40) as usize;
+            let line: Vec<u8> = (0..len)
+                .map(|_| {
+                    if g.chance(70) {
+                        b'0' + g.below(10) as u8
+                    } else {
+                        alphabet[g.below(alphabet.len() as u64) as usize]
+                    }
+                })
+                .collect();
+            for i in 0..line.len().min(3) {
+                if let Some((v, d)) = digits8(&line, i) {
+                    let run = line[i..].iter().take(8).take_while(|b| b.is_ascii_digit());
+                    assert_eq!(d, run.clone().count(), "{line:?}");
+                    let want = run.fold(0u64, |m, b| m * 10 + u64::from(b - b'0'));
+                    assert_eq!(v, want, "{line:?}");
+                }
+            }
+            for width in 1..4 {
+                let raw = &mut fast[..width];
+                if let Some(end) = int_row(&line, 0, b',', raw) {
+                    accepted += 1;
+                    let text = &line[..end];
+                    assert!(end == line.len() || matches!(line[end], b'\n' | b'\r'));
+                    assert!(parse_simple(text, b',', width, &mut slow), "{line:?}");
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(raw), bits(&slow), "{line:?}");
+                }
+            }
+        }
+        assert!(accepted > 10_000, "{accepted}");
     }
 }
