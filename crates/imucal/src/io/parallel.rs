@@ -124,8 +124,9 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
         while i < n && t[i] == b' ' {
             i += 1;
         }
-        // `m < 10^15` is exact; the sign bit alone gives `-x` (and `-0.0` for `-0`).
-        *slot = f64::from_bits((m as f64).to_bits() | (u64::from(neg) << 63));
+        // `m < 10^15` is exact (and converts in one instruction as an `i64`); the sign bit
+        // alone gives `-x` (and `-0.0` for `-0`).
+        *slot = f64::from_bits(((m as i64) as f64).to_bits() | (u64::from(neg) << 63));
         if k + 1 < width {
             if i >= n || t[i] != sep {
                 return None;
