@@ -59,6 +59,22 @@ fn read_path_fit_file(c: &mut Criterion) {
     g.bench_function("1e6 x 3 int csv", |b| {
         b.iter(|| black_box(read_path(&path, &ReadOptions::default()).unwrap().rows()))
     });
+    // The same file row by row into three columns: what `read_path` did before it parsed
+    // blocks on two threads, measured alongside it (the machine's load varies).
+    g.bench_function("1e6 x 3 int csv, row by row", |b| {
+        b.iter(|| {
+            let file = std::fs::File::open(&path).unwrap();
+            let mut cols = vec![Vec::new(); 3];
+            for_each_row("bench", file, &ReadOptions::default(), |row| {
+                for (c, v) in cols.iter_mut().zip(row.values) {
+                    c.push(*v);
+                }
+                Ok(())
+            })
+            .unwrap();
+            black_box(cols)
+        })
+    });
     g.finish();
     std::fs::remove_dir_all(&dir).unwrap();
 }
