@@ -9,6 +9,9 @@
 //! [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in file order, which
 //! applies everything that depends on what came before: absolute line numbers, the leading
 //! all-zero rows, the global list of skipped lines, the first error, rate-derived times.
+//! Each thread merges its own block when its turn comes; when the input's size is known the
+//! columns are sized up front for the most rows it can hold, so each thread then copies its
+//! rows into its own slice of them without holding the lock.
 //!
 //! A line is classified exactly as the sequential reader does it (the same
 //! [`super::stream::classify`]); the common row of plain integers is first tried by a fused
