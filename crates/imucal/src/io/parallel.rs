@@ -1,0 +1,983 @@
+//! Reading the body of a delimited log on two cores, with exactly the sequential result.
+//!
+//! After [`super::stream::RowReader`] has detected the layout and served its sample, the rest
+//! of the input is cut into blocks of whole lines ([`super::blocks`]). A helper thread parses
+//! every other block while the calling thread reads and parses the ones in between; each
+//! block becomes a [`Parsed`]: the selected columns (× scale) and time values of its data
+//! rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
+//! of them (block-relative line numbers) and the first line that stops the read (a line over
+//! [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in file order, which
+//! applies everything that depends on what came before: absolute line numbers, the leading
+//! all-zero rows, the global list of skipped lines, the first error, rate-derived times.
+//! Each thread merges its own block when its turn comes; when the input's size is known the
+//! columns are sized up front for the most rows it can hold, so each thread then copies its
+//! rows into its own slice of them without holding the lock.
+//!
+//! A line is classified exactly as the sequential reader does it (the same
+//! [`super::stream::classify`]); the common row of plain integers is first tried by a fused
+//! parser that finds the line's end while reading its numbers and gives the same bits as
+//! [`super::line::parse_simple`]. The header row is always inside the detection sample, so
+//! no block holds it.
+
+use std::io::Read;
+use std::sync::{mpsc, Condvar, Mutex};
+
+use super::blocks::{Block, BlockReader};
+use super::line::Sep;
+use super::lines::{find_eol, Endings, LineError, MAX_LINE};
+use super::stream::{
+    classify, cut, empty_error, line_error, strict_error, width_reason, Handoff, LineKind,
+};
+use super::table::{ReadReport, SkippedLine, SKIPPED_KEPT};
+use crate::error::{Error, Result};
+
+/// Bytes per block: large enough that handing blocks between threads costs nothing, small
+/// enough that the two block buffers and their parsed values stay a few MiB.
+pub(super) const BLOCK: usize = 256 << 10;
+
+/// How one block is parsed.
+struct Ctx<'a> {
+    sep: Sep,
+    width: usize,
+    picked: &'a [usize],
+    time_idx: Option<usize>,
+    scale: f64,
+    time_scale: f64,
+    strict: bool,
+}
+
+/// A line that ends the read.
+enum Stop {
+    /// Longer than [`MAX_LINE`].
+    TooLong,
+    /// Skipped under `strict`, with the reason.
+    Strict(String),
+}
+
+/// One parsed block (buffers are reused from block to block).
+#[derive(Default)]
+struct Parsed {
+    cols: Vec<Vec<f64>>,
+    time: Vec<f64>,
+    lines: usize,
+    endings: Endings,
+    skipped: usize,
+    kept: Vec<SkippedLine>,
+    stop: Option<(usize, Stop)>,
+}
+
+const LOW_NIBBLES: u64 = 0x0f0f_0f0f_0f0f_0f0f;
+const BIT4: u64 = 0x1010_1010_1010_1010;
+
+/// The leading decimal digits of the eight bytes at `t[i..]`: how many (0 to 8) and their
+/// value, without a branch per digit; `None` when fewer than eight bytes are left.
+///
+/// A byte is a digit when its high nibble is 3 and its low nibble at most 9 (`lo + 6` does
+/// not reach bit 4); each test stays inside its byte. The value is the classic SWAR
+/// conversion of eight digits (most significant first) after shifting the digits to the top,
+/// which reads the bytes below them as leading zeros.
+#[inline]
+fn digits8(t: &[u8], i: usize) -> Option<(u64, usize)> {
+    let w = u64::from_le_bytes(t.get(i..i + 8)?.try_into().ok()?);
+    let lo = w & LOW_NIBBLES;
+    let hi = (w & !LOW_NIBBLES) ^ 0x3030_3030_3030_3030;
+    let bad = (hi | hi >> 1 | hi >> 2 | hi >> 3 | (lo + 0x0606_0606_0606_0606)) & BIT4;
+    let d = (bad.trailing_zeros() / 8) as usize;
+    if d == 0 {
+        return Some((0, 0));
+    }
+    let v = lo << (8 * (8 - d));
+    let v = (v.wrapping_mul(10 * 256 + 1) >> 8) & 0x00ff_00ff_00ff_00ff;
+    let v = (v.wrapping_mul(100 * 65536 + 1) >> 16) & 0x0000_ffff_0000_ffff;
+    Some((v.wrapping_mul(10000 * (1 << 32) + 1) >> 32, d))
+}
+
+/// The fused parser for a row of `width` plain integers of at most 15 digits separated by
+/// `sep` (spaces around fields allowed), starting at `t[i]`. Fills `raw[..width]` and returns
+/// where the line's text ends (at `\n`, `\r` or the end of `t`), `None` for any other line.
+/// Every line it accepts is one [`super::line::parse_simple`] accepts, with the same values.
+#[inline]
+fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    let n = t.len();
+    let width = raw.len();
+    for (k, slot) in raw.iter_mut().enumerate() {
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        let neg = i < n && t[i] == b'-';
+        i += usize::from(neg || (i < n && t[i] == b'+'));
+        let digits = i;
+        let mut m: u64 = 0;
+        // Eight bytes at once, then byte by byte for longer runs (and near the block's end).
+        if let Some((v, d)) = digits8(t, i) {
+            m = v;
+            i += d;
+        }
+        while i < n {
+            let d = t[i].wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        if i == digits || i - digits > 15 {
+            return None;
+        }
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        // `m < 10^15` is exact (and converts in one instruction as an `i64`); the sign bit
+        // alone gives `-x` (and `-0.0` for `-0`).
+        *slot = f64::from_bits(((m as i64) as f64).to_bits() | (u64::from(neg) << 63));
+        if k + 1 < width {
+            if i >= n || t[i] != sep {
+                return None;
+            }
+            i += 1;
+        }
+    }
+    (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
+}
+
+/// Parses the block `t` (whole lines; the last may be unterminated) into `out`.
+fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
+    out.cols.resize_with(cx.picked.len(), Vec::new);
+    out.cols.iter_mut().for_each(Vec::clear);
+    out.time.clear();
+    out.kept.clear();
+    out.endings = Endings::default();
+    out.skipped = 0;
+    out.stop = None;
+    let n = t.len();
+    let sep = cx.sep.byte();
+    let mut fast = vec![0.0; cx.width];
+    let mut raw = Vec::with_capacity(cx.width);
+    let mut pos = 0;
+    let mut line = 0;
+    while pos < n {
+        line += 1;
+        let fused = sep.and_then(|c| int_row(t, pos, c, &mut fast));
+        let end = fused.unwrap_or_else(|| pos + find_eol(&t[pos..]).unwrap_or(n - pos));
+        let next = if end == n {
+            n
+        } else if t[end] == b'\n' {
+            out.endings.lf += 1;
+            end + 1
+        } else if end + 1 < n && t[end + 1] == b'\n' {
+            out.endings.crlf += 1;
+            end + 2
+        } else {
+            out.endings.cr += 1;
+            end + 1
+        };
+        if end - pos > MAX_LINE {
+            out.stop = Some((line, Stop::TooLong));
+            break;
+        }
+        let text = &t[pos..end];
+        pos = next;
+        let values: &[f64] = if fused.is_some() {
+            &fast
+        } else {
+            let reason = match classify(text, cx.sep, cx.width, &mut raw) {
+                LineKind::Data => None,
+                LineKind::Blank => continue,
+                LineKind::Width(k) => Some(width_reason(k, cx.width)),
+                LineKind::Bad(f) => Some(format!("not data: {}", f.describe())),
+            };
+            if let Some(reason) = reason {
+                if cx.strict {
+                    out.stop = Some((line, Stop::Strict(reason)));
+                    break;
+                }
+                out.skipped += 1;
+                if out.kept.len() < SKIPPED_KEPT {
+                    out.kept.push(SkippedLine {
+                        line,
+                        reason,
+                        text: cut(text),
+                    });
+                }
+                continue;
+            }
+            &raw
+        };
+        for (col, &c) in out.cols.iter_mut().zip(cx.picked) {
+            col.push(values[c] * cx.scale);
+        }
+        if let Some(c) = cx.time_idx {
+            out.time.push(values[c] * cx.time_scale);
+        }
+    }
+    out.lines = line;
+}
+
+/// The in-order bookkeeping of parsed blocks: line numbers, endings, skipped lines, errors,
+/// the leading all-zero rows, the row count.
+struct Merge {
+    name: String,
+    report: ReadReport,
+    at_start: bool,
+    keep_zeros: bool,
+    line: usize,
+    endings: Endings,
+}
+
+impl Merge {
+    /// Accounts for block `p`; returns the first of its rows to keep (rows before it are
+    /// leading zeros to drop), or the error the block ends the read with.
+    fn account(&mut self, p: &Parsed) -> Result<usize> {
+        let room = SKIPPED_KEPT - self.report.skipped_lines.len();
+        self.report
+            .skipped_lines
+            .extend(p.kept.iter().take(room).map(|s| SkippedLine {
+                line: self.line + s.line,
+                ..s.clone()
+            }));
+        self.report.skipped += p.skipped;
+        match &p.stop {
+            Some((l, Stop::TooLong)) => {
+                return Err(line_error(
+                    &self.name,
+                    LineError::TooLong {
+                        line: self.line + l,
+                    },
+                ))
+            }
+            Some((l, Stop::Strict(reason))) => {
+                return Err(strict_error(&self.name, self.line + l, reason))
+            }
+            None => {}
+        }
+        self.line += p.lines;
+        self.endings.lf += p.endings.lf;
+        self.endings.crlf += p.endings.crlf;
+        self.endings.cr += p.endings.cr;
+        let rows = p.rows();
+        let mut from = 0;
+        if self.at_start {
+            let zeros = (0..rows)
+                .take_while(|&r| p.cols.iter().all(|c| c[r] == 0.0))
+                .count();
+            self.report.leading_zero_rows += zeros;
+            self.at_start = zeros == rows;
+            if !self.keep_zeros && zeros > 0 {
+                self.report.zeros_dropped = true;
+                from = zeros;
+            }
+        }
+        self.report.data_rows += rows - from;
+        Ok(from)
+    }
+}
+
+impl Parsed {
+    fn rows(&self) -> usize {
+        self.cols.first().map_or(0, Vec::len)
+    }
+}
+
+/// Where merged rows go.
+enum Sink<'a> {
+    /// Appended to the columns (and time), under the merge lock.
+    Grow {
+        columns: &'a mut [Vec<f64>],
+        time: Option<&'a mut Vec<f64>>,
+    },
+    /// Room for at least the rest of the input, taken block by block and filled outside the
+    /// lock, so that both threads copy (and fault in fresh pages) at once. Rows beyond the
+    /// room (a file that grew while being read) go to `over`.
+    Room {
+        columns: Vec<&'a mut [f64]>,
+        time: Option<&'a mut [f64]>,
+        over: Vec<Vec<f64>>,
+        over_time: Vec<f64>,
+    },
+}
+
+/// Slices of the room for one block's rows: one per column, then the time.
+type Slots<'a> = (Vec<&'a mut [f64]>, Option<&'a mut [f64]>);
+
+impl<'a> Sink<'a> {
+    /// Stores rows `from..` of `p`: appends them, or hands back the room to copy them into.
+    fn place(&mut self, p: &Parsed, from: usize) -> Option<Slots<'a>> {
+        let n = p.rows() - from;
+        match self {
+            Sink::Grow { columns, time } => {
+                for (c, pc) in columns.iter_mut().zip(&p.cols) {
+                    c.extend_from_slice(&pc[from..]);
+                }
+                if let Some(t) = time {
+                    t.extend_from_slice(&p.time[from..]);
+                }
+                None
+            }
+            Sink::Room {
+                columns,
+                time,
+                over,
+                over_time,
+            } => {
+                let fits = columns.first().is_some_and(|c| c.len() >= n) && over[0].is_empty();
+                if !fits {
+                    for (c, pc) in over.iter_mut().zip(&p.cols) {
+                        c.extend_from_slice(&pc[from..]);
+                    }
+                    if time.is_some() {
+                        over_time.extend_from_slice(&p.time[from..]);
+                    }
+                    return None;
+                }
+                let cols = columns
+                    .iter_mut()
+                    .map(|c| {
+                        let (mine, rest) = std::mem::take(c).split_at_mut(n);
+                        *c = rest;
+                        mine
+                    })
+                    .collect();
+                let t = time.as_mut().map(|t| {
+                    let (mine, rest) = std::mem::take(t).split_at_mut(n);
+                    *t = rest;
+                    mine
+                });
+                Some((cols, t))
+            }
+        }
+    }
+}
+
+/// The merge, shared by the threads: blocks are merged strictly in file order (`next` is the
+/// sequence number of the block whose turn it is); the first error stops the read.
+struct Turns<'a> {
+    merge: Merge,
+    sink: Sink<'a>,
+    next: usize,
+    error: Option<Error>,
+}
+
+type Shared<'a> = (Mutex<Turns<'a>>, Condvar);
+
+/// Waits for block `seq`'s turn, then merges it (or records the error in its place).
+/// Returns whether the read goes on.
+fn commit(turns: &Shared, seq: usize, block: Result<&Parsed>) -> bool {
+    let (lock, cv) = turns;
+    let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+    while t.next != seq && t.error.is_none() {
+        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
+    }
+    if t.error.is_some() {
+        return false;
+    }
+    t.next += 1;
+    let (p, from) = match block.and_then(|p| t.merge.account(p).map(|from| (p, from))) {
+        Ok(placed) => placed,
+        Err(e) => {
+            t.error = Some(e);
+            cv.notify_all();
+            return false;
+        }
+    };
+    let slots = t.sink.place(p, from);
+    drop(t);
+    cv.notify_all();
+    if let Some((cols, time)) = slots {
+        for (dst, src) in cols.into_iter().zip(&p.cols) {
+            dst.copy_from_slice(&src[from..]);
+        }
+        if let Some(dst) = time {
+            dst.copy_from_slice(&p.time[from..]);
+        }
+    }
+    true
+}
+
+/// The error when the helper thread is gone (it panicked; the scope re-raises the panic).
+fn helper_gone(name: &str) -> Error {
+    Error::io(name, std::io::Error::other("block parser thread stopped"))
+}
+
+/// The most data rows `bytes` bytes of text can hold: a row of `width` values takes at least
+/// `2 width - 1` bytes and a line end (but the last).
+fn max_rows(bytes: u64, width: usize) -> usize {
+    usize::try_from((bytes + 1) / (2 * width as u64)).unwrap_or(usize::MAX)
+}
+
+/// Columns with room for `extra` more rows that the system gives as untouched zero pages
+/// (so only the rows written are ever resident), the rows so far copied in front.
+fn with_room(v: &[f64], extra: usize) -> Vec<f64> {
+    let mut out = vec![0.0; v.len() + extra];
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
+/// Reads the rest of the input after `h` into `columns` (and `time`: the time column's
+/// values, or `row / rate` for every row when a rate is given) in blocks of about `block`
+/// bytes; returns the finished report. Uses a second thread when there is more than one block.
+/// `size` is the input's total size in bytes when known (a file): the columns are then sized
+/// for the most rows the rest can hold, and both threads fill them at once.
+pub(super) fn read_rest<R: Read>(
+    h: Handoff<R>,
+    columns: &mut [Vec<f64>],
+    time: &mut Vec<f64>,
+    block: usize,
+    size: Option<u64>,
+) -> Result<ReadReport> {
+    let name = h.name.as_str();
+    let cx = Ctx {
+        sep: h.sep,
+        width: h.width,
+        picked: &h.picked,
+        time_idx: h.time_idx,
+        scale: h.opts.scale,
+        time_scale: h.opts.time_scale,
+        strict: h.opts.strict,
+    };
+    let merge = Merge {
+        name: name.to_string(),
+        report: h.report,
+        at_start: h.at_start,
+        keep_zeros: h.opts.keep_zeros,
+        line: h.line,
+        endings: h.endings,
+    };
+    let timed = h.time_idx.is_some();
+    let start = columns.first().map_or(0, Vec::len);
+    let room = size.map(|s| {
+        let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
+        max_rows(rest, h.width)
+    });
+    if let Some(extra) = room {
+        for c in columns.iter_mut() {
+            *c = with_room(c, extra);
+        }
+        if timed {
+            *time = with_room(time, extra);
+        }
+    }
+    let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
+    let (merge, filled, over, over_time, outcome) = {
+        let sink = match room {
+            None => Sink::Grow {
+                columns: &mut *columns,
+                time: timed.then_some(&mut *time),
+            },
+            Some(_) => Sink::Room {
+                columns: columns.iter_mut().map(|c| &mut c[start..]).collect(),
+                time: timed.then(|| &mut time[start..]),
+                over: vec![Vec::new(); h.picked.len()],
+                over_time: Vec::new(),
+            },
+        };
+        let turns: Shared = (
+            Mutex::new(Turns {
+                merge,
+                sink,
+                next: 0,
+                error: None,
+            }),
+            Condvar::new(),
+        );
+        read_blocks(&cx, &turns, &mut reader);
+        let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
+        let outcome = match t.error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        };
+        let (over, over_time) = match t.sink {
+            Sink::Grow { .. } => (Vec::new(), Vec::new()),
+            Sink::Room {
+                over, over_time, ..
+            } => (over, over_time),
+        };
+        let filled = t.merge.report.data_rows;
+        (t.merge, filled, over, over_time, outcome)
+    };
+    outcome?;
+    if room.is_some() {
+        // Rows placed in the room so far; the rest, if any, are in `over`.
+        let placed = filled - start - over.first().map_or(0, Vec::len);
+        for (c, o) in columns.iter_mut().zip(&over) {
+            c.truncate(start + placed);
+            c.extend_from_slice(o);
+            c.shrink_to_fit();
+        }
+        if timed {
+            time.truncate(start + placed);
+            time.extend_from_slice(&over_time);
+            time.shrink_to_fit();
+        }
+    }
+    if let Some(hz) = h.opts.rate_hz {
+        let have = time.len();
+        time.extend((have..filled).map(|i| i as f64 / hz));
+    }
+    let mut report = merge.report;
+    report.lines = merge.line;
+    report.line_endings = merge.endings.describe().into();
+    report.bom = h.bom;
+    if report.data_rows == 0 {
+        return Err(empty_error(name, &report).into());
+    }
+    Ok(report)
+}
+
+/// Reads and merges every block: on this thread alone when the input is one block, else with
+/// a helper thread. The outcome is in `turns`.
+fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
+    let name = turns
+        .0
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .merge
+        .name
+        .clone();
+    let io = |e| Error::io(&name, e);
+    let mut first = Block::new();
+    let mut second = Block::new();
+    match reader.next_block(&mut first) {
+        Ok(true) => {}
+        Ok(false) => return,
+        Err(e) => {
+            commit(turns, 0, Err(io(e)));
+            return;
+        }
+    }
+    match reader.next_block(&mut second) {
+        Ok(true) => two_threads(cx, turns, reader, first, second),
+        last => {
+            let mut parsed = Parsed::default();
+            parse_block(first.text(), cx, &mut parsed);
+            if commit(turns, 0, Ok(&parsed)) {
+                if let Err(e) = last {
+                    commit(turns, 1, Err(io(e)));
+                }
+            }
+        }
+    }
+}
+
+/// The two-thread read: blocks in file order are numbered; the helper parses and merges the
+/// even ones, this thread reads every block and parses and merges the odd ones. Each thread
+/// merges its own block as soon as the one before it is merged, and copies its rows into the
+/// columns after that, at the same time as the other thread works.
+fn two_threads<R: Read>(
+    cx: &Ctx,
+    turns: &Shared,
+    reader: &mut BlockReader<R>,
+    first: Block,
+    second: Block,
+) {
+    let name = turns
+        .0
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .merge
+        .name
+        .clone();
+    let io = |e| Error::io(&name, e);
+    std::thread::scope(|s| {
+        let (job_tx, job_rx) = mpsc::channel::<(usize, Block, Parsed)>();
+        let (free_tx, free_rx) = mpsc::channel::<(Block, Parsed)>();
+        s.spawn(move || {
+            let _stop = StopOnPanic(turns);
+            for (seq, block, mut parsed) in job_rx {
+                parse_block(block.text(), cx, &mut parsed);
+                let go = commit(turns, seq, Ok(&parsed));
+                // The reader may be done and gone; the buffers are then simply dropped.
+                let _ = free_tx.send((block, parsed));
+                if !go {
+                    break;
+                }
+            }
+        });
+        let mut sent = job_tx.send((0, first, Parsed::default())).is_ok();
+        let (mut ours, mut our_seq, mut seq) = (second, 1, 2);
+        let mut parsed = Parsed::default();
+        while sent {
+            parse_block(ours.text(), cx, &mut parsed);
+            let (mut block, spare) = free_rx
+                .try_recv()
+                .unwrap_or_else(|_| (Block::new(), Parsed::default()));
+            let ahead = reader.next_block(&mut block);
+            if let Ok(true) = ahead {
+                sent = job_tx.send((seq, block, spare)).is_ok();
+                seq += 1;
+            }
+            if !commit(turns, our_seq, Ok(&parsed)) {
+                return;
+            }
+            let next = match ahead {
+                Ok(true) => reader.next_block(&mut ours),
+                other => other,
+            };
+            match next {
+                Ok(true) => {
+                    our_seq = seq;
+                    seq += 1;
+                }
+                Ok(false) => return,
+                Err(e) => {
+                    commit(turns, seq, Err(io(e)));
+                    return;
+                }
+            }
+        }
+        commit(turns, seq, Err(helper_gone(&name)));
+    });
+}
+
+/// Ends the read if the helper thread panics, so that the other thread never waits for a
+/// turn that cannot come (the scope then re-raises the panic).
+struct StopOnPanic<'a, 'b>(&'a Shared<'b>);
+
+impl Drop for StopOnPanic<'_, '_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let (lock, cv) = self.0;
+            let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+            if t.error.is_none() {
+                t.error = Some(helper_gone(&t.merge.name));
+            }
+            cv.notify_all();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::line::parse_simple;
+    use super::super::reader::read_with;
+    use super::*;
+    use crate::io::{ColumnSel, ReadOptions, Table};
+
+    /// A small deterministic generator (64-bit LCG, high bits).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            self.0 >> 33
+        }
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+        fn chance(&mut self, percent: u64) -> bool {
+            self.below(100) < percent
+        }
+    }
+
+    /// A reader that serves at most `k` bytes per call, and fails after `fail_at` bytes.
+    struct Trickle<'a> {
+        rest: &'a [u8],
+        k: usize,
+        fail_at: Option<usize>,
+        served: usize,
+    }
+
+    impl Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let mut n = self.rest.len().min(self.k).min(out.len());
+            if let Some(f) = self.fail_at {
+                if self.served >= f {
+                    return Err(std::io::Error::other("disk on fire"));
+                }
+                n = n.min(f - self.served);
+            }
+            out[..n].copy_from_slice(&self.rest[..n]);
+            self.rest = &self.rest[n..];
+            self.served += n;
+            Ok(n)
+        }
+    }
+
+    /// A messy log: optional BOM, banners and header, `zeros` leading zero rows, then rows
+    /// with `bad` percent of junk (blank lines, text, short and long rows, NaN, quoted and
+    /// labelled fields, decimals, NUL bytes, integers too long to be exact) among the rows
+    /// from `clean` on, each line ended by LF, CRLF or CR at random.
+    fn messy(
+        g: &mut Lcg,
+        width: usize,
+        sep: &str,
+        zeros: usize,
+        rows: (usize, usize),
+        bad: u64,
+    ) -> Vec<u8> {
+        let (clean, rows) = rows;
+        let mut t = String::new();
+        let endings = ["\n", "\r\n", "\r"];
+        let ending_mix = g.below(4);
+        let end = |g: &mut Lcg, t: &mut String| {
+            let e = match ending_mix {
+                0..=2 => endings[ending_mix as usize],
+                _ => endings[g.below(3) as usize],
+            };
+            t.push_str(e);
+        };
+        if g.chance(30) {
+            t.push('\u{feff}');
+        }
+        for _ in 0..g.below(3) {
+            t.push_str("=~=~= PuTTY log =~=~=");
+            end(g, &mut t);
+        }
+        if g.chance(50) {
+            let names: Vec<String> = (0..width).map(|i| format!("c{i}x")).collect();
+            t.push_str(&names.join(sep));
+            end(g, &mut t);
+        }
+        let row = |g: &mut Lcg, zero: bool| -> String {
+            (0..width)
+                .map(|_| {
+                    if zero {
+                        return if g.chance(10) { "-0" } else { "0" }.to_string();
+                    }
+                    let v = g.below(60001) as i64 - 30000;
+                    match g.below(10) {
+                        0 => format!("{v}.{}", g.below(1000)),
+                        1 => format!(" {v} "),
+                        2 => format!("+{v}"),
+                        _ => v.to_string(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(sep)
+        };
+        for _ in 0..zeros {
+            t.push_str(&row(g, true));
+            end(g, &mut t);
+        }
+        for r in 0..rows {
+            if r >= clean && g.chance(bad) {
+                let junk = match g.below(11) {
+                    0 => String::new(),
+                    1 => "   ".into(),
+                    2 => "sensor reset!".into(),
+                    3 => row(g, false) + sep + "7",
+                    4 if width > 1 => (0..width - 1)
+                        .map(|i| i.to_string())
+                        .collect::<Vec<_>>()
+                        .join(sep),
+                    5 => row(g, false).replacen('1', "NaN", 1) + sep + "NaN",
+                    6 => format!("\"{}\"{sep}", row(g, false)),
+                    7 => "1\0\0\u{1}".into(),
+                    8 => row(g, true),
+                    9 => {
+                        let long = format!("{}{}{}", g.next(), g.next(), g.next());
+                        let rest = row(g, false);
+                        let tail = rest.split_once(sep).map(|x| x.1).filter(|_| width > 1);
+                        tail.map_or(long.clone(), |t| format!("{long}{sep}{t}"))
+                    }
+                    _ => format!("{}{sep}", row(g, false)),
+                };
+                t.push_str(&junk);
+            } else {
+                t.push_str(&row(g, false));
+            }
+            end(g, &mut t);
+        }
+        if g.chance(40) {
+            t.push_str(&row(g, false));
+        }
+        t.into_bytes()
+    }
+
+    /// Everything a read returns, with values as bits, or the error and its exit code.
+    fn outcome(r: crate::error::Result<Table>) -> String {
+        match r {
+            Err(e) => format!("error {} {e}", e.exit_code()),
+            Ok(t) => {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                format!(
+                    "{} {:?} {:?} {:?} {:?}",
+                    t.source,
+                    t.names,
+                    t.columns.iter().map(|c| bits(c)).collect::<Vec<_>>(),
+                    t.time_s.as_deref().map(bits),
+                    t.report
+                )
+            }
+        }
+    }
+
+    fn options(g: &mut Lcg, width: usize) -> ReadOptions {
+        let mut o = ReadOptions {
+            keep_zeros: g.chance(20),
+            strict: g.chance(15),
+            scale: [1.0, 0.5, 1.0 / 16384.0][g.below(3) as usize],
+            ..ReadOptions::default()
+        };
+        match g.below(4) {
+            0 if width > 1 => {
+                o.time_column = Some(ColumnSel::Index(1));
+                o.time_scale = 0.001;
+            }
+            1 => o.rate_hz = Some(100.0),
+            _ => {}
+        }
+        if width > 2 && g.chance(30) {
+            o.columns = Some(vec![ColumnSel::Index(width), ColumnSel::Index(2)]);
+        }
+        o
+    }
+
+    #[test]
+    fn blocks_give_exactly_the_row_by_row_result() {
+        let mut g = Lcg(2026);
+        let seps = [",", ";", "\t", " ", ", "];
+        let mut parallel_reads = 0;
+        for case in 0..120 {
+            let width = 1 + g.below(4) as usize;
+            let sep = seps[g.below(seps.len() as u64) as usize];
+            let zeros = match g.below(5) {
+                0 => 1000 + g.below(400) as usize,
+                1 => g.below(5) as usize,
+                _ => 0,
+            };
+            let rows = if g.chance(5) {
+                0
+            } else {
+                900 + g.below(400) as usize
+            };
+            let clean = if g.chance(50) {
+                1000 + g.below(300) as usize
+            } else {
+                0
+            };
+            let bad = [0, 1, 5, 30][g.below(4) as usize];
+            let text = messy(&mut g, width, sep, zeros, (clean, rows), bad);
+            let mut opts = options(&mut g, width);
+            let want = outcome(read_with("m.csv", &text[..], &opts, None, None));
+            for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
+                let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
+                let src = Trickle {
+                    rest: &text,
+                    k,
+                    fail_at: None,
+                    served: 0,
+                };
+                // The size sizes the columns: exact (a file), none (a pipe), too small (a
+                // file that grew while read) all give the same table.
+                let size = [Some(text.len() as u64), None, Some(text.len() as u64 / 3)]
+                    [g.below(3) as usize];
+                let got = outcome(read_with("m.csv", src, &opts, Some(block), size));
+                assert_eq!(got, want, "case {case} block {block} read size {k}");
+                parallel_reads += 1;
+            }
+            // A read error part way: the same lines are used (a strict error before the
+            // failure wins), then the same error.
+            opts.strict = g.chance(70);
+            for _ in 0..4 {
+                let fail_at = g.below(text.len() as u64 + 1) as usize;
+                let failing = |k| Trickle {
+                    rest: &text,
+                    k,
+                    fail_at: Some(fail_at),
+                    served: 0,
+                };
+                let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None, None));
+                let got = outcome(read_with(
+                    "m.csv",
+                    failing(1 << 16),
+                    &opts,
+                    Some(64),
+                    Some(text.len() as u64),
+                ));
+                assert_eq!(got, want, "case {case} failing at {fail_at}");
+            }
+        }
+        assert_eq!(parallel_reads, 1200);
+    }
+
+    #[test]
+    fn a_line_over_a_mebibyte_is_refused_at_its_number() {
+        let rows: String = (0..1500).map(|i| format!("{i},{},7\n", i % 13)).collect();
+        for (long, tail) in [
+            (MAX_LINE + 1, "\n1,2,3\n"),
+            (MAX_LINE + 5000, ""),
+            (MAX_LINE, "\r\n1,2,3"),
+        ] {
+            let mut text = rows.clone().into_bytes();
+            text.extend(std::iter::repeat_n(b'5', long));
+            text.extend_from_slice(tail.as_bytes());
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..ReadOptions::default()
+                };
+                let want = outcome(read_with("l.csv", &text[..], &opts, None, None));
+                if long > MAX_LINE {
+                    assert!(
+                        want.contains("l.csv:1501: line longer than 1 MiB"),
+                        "{want}"
+                    );
+                }
+                for block in [64, 4096, BLOCK] {
+                    let size = Some(text.len() as u64);
+                    let got = outcome(read_with("l.csv", &text[..], &opts, Some(block), size));
+                    assert_eq!(got, want, "line of {long} bytes, block {block}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_row_bound_holds_for_the_densest_rows() {
+        // `0,0,0\n` repeated, the last line unterminated: the most rows a text can hold.
+        for width in 1..6 {
+            let line = vec!["0"; width].join(",");
+            for rows in [1, 2, 10, 1000] {
+                let text = vec![line.as_str(); rows].join("\n");
+                assert_eq!(max_rows(text.len() as u64, width), rows, "{width} {rows}");
+                assert_eq!(max_rows(text.len() as u64 + 1, width), rows);
+            }
+        }
+    }
+
+    #[test]
+    fn fused_rows_agree_with_the_simple_parser() {
+        // Random lines over digits and the bytes next to them in value or in the eight-byte
+        // test (`/`, `:`, 0xb0-0xb9, 0x30 + 16, separators, signs, spaces, ends), cut to any
+        // length: every line `int_row` accepts, `parse_simple` accepts with the same bits,
+        // and digit runs read eight at a time give a byte loop's value.
+        let alphabet: &[u8] = b"0123456789000111-+ ,,;./:\t\n\r\xb0\xb5\xb9\x40\x3a\x2f\xff";
+        let mut g = Lcg(99);
+        let (mut accepted, mut fast, mut slow) = (0, vec![0.0; 3], Vec::new());
+        for _ in 0..200_000 {
+            let len = g.below(40) as usize;
+            let line: Vec<u8> = (0..len)
+                .map(|_| {
+                    if g.chance(70) {
+                        b'0' + g.below(10) as u8
+                    } else {
+                        alphabet[g.below(alphabet.len() as u64) as usize]
+                    }
+                })
+                .collect();
+            for i in 0..line.len().min(3) {
+                if let Some((v, d)) = digits8(&line, i) {
+                    let run = line[i..].iter().take(8).take_while(|b| b.is_ascii_digit());
+                    assert_eq!(d, run.clone().count(), "{line:?}");
+                    let want = run.fold(0u64, |m, b| m * 10 + u64::from(b - b'0'));
+                    assert_eq!(v, want, "{line:?}");
+                }
+            }
+            for width in 1..4 {
+                let raw = &mut fast[..width];
+                if let Some(end) = int_row(&line, 0, b',', raw) {
+                    accepted += 1;
+                    let text = &line[..end];
+                    assert!(end == line.len() || matches!(line[end], b'\n' | b'\r'));
+                    assert!(parse_simple(text, b',', width, &mut slow), "{line:?}");
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(raw), bits(&slow), "{line:?}");
+                }
+            }
+        }
+        assert!(accepted > 10_000, "{accepted}");
+    }
+}
