@@ -174,17 +174,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let saturation_counts = match (args.saturation, &args.input.profile) {
         (Some(l), _) => Some(l),
         (None, Some(name)) => Profile::find(name).map(|p| f64::from((1u32 << (p.bits - 1)) - 1)),
-        (None, None) => {
-            let inv = 1.0 / scale;
-            let raw_ints = samples.iter().flatten().all(|v| {
-                let r = v * inv;
-                // Distance to the nearest integer from the truncated part (a cast is much
-                // cheaper than `round`, and this runs on every value).
-                let f = (r - f64::from(r as i32)).abs();
-                (-32768.0..=32767.0).contains(&r) && f.min(1.0 - f) < 1e-6
-            });
-            raw_ints.then_some(32767.0)
-        }
+        (None, None) => imucal::fit::coverage::raw_16bit_counts(&samples, scale).then_some(32767.0),
     };
     let model = match args.model {
         ModelArg::Sphere => Model::Sphere,

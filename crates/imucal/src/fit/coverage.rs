@@ -149,19 +149,47 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
 /// Counts samples with any component at or beyond `limit` in magnitude (input units), and
 /// per axis.
 pub fn count_saturated(samples: &[Vec3], limit: f64) -> (usize, [usize; 3]) {
-    let mut per_axis = [0usize; 3];
-    let mut total = 0;
-    for v in samples {
-        let mut any = false;
-        for k in 0..3 {
-            if v[k].abs() >= limit {
-                per_axis[k] += 1;
-                any = true;
+    let part = |xs: &[Vec3]| {
+        let mut per_axis = [0usize; 3];
+        let mut total = 0;
+        for v in xs {
+            let hit = v.map(|c| c.abs() >= limit);
+            for k in 0..3 {
+                per_axis[k] += usize::from(hit[k]);
             }
+            total += usize::from(hit[0] | hit[1] | hit[2]);
         }
-        total += usize::from(any);
-    }
-    (total, per_axis)
+        (total, per_axis)
+    };
+    par_sum(samples, part, |a, b| {
+        (
+            a.0 + b.0,
+            [a.1[0] + b.1[0], a.1[1] + b.1[1], a.1[2] + b.1[2]],
+        )
+    })
+}
+
+/// Whether every component divided by `scale` is an integer (within 1e-6) in the signed
+/// 16-bit range `−32768…32767`: the raw counts of a 16-bit sensor, whose full-scale limit is
+/// then ±32767. One pass, on every core.
+pub fn raw_16bit_counts(samples: &[Vec3], scale: f64) -> bool {
+    // Rounding to the nearest integer by adding and removing 1.5·2⁵² (exact for |r| < 2⁵¹):
+    // no library call, so the loop vectorises. NaN and ±inf fail every comparison.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let inv = 1.0 / scale;
+    par_sum(
+        samples,
+        |xs| {
+            xs.chunks(1024).all(|c| {
+                c.iter().flatten().fold(true, |ok, v| {
+                    let r = v * inv;
+                    let near = (r - ((r + ROUND) - ROUND)).abs() < 1e-6;
+                    ok & near & (-32768.0..=32767.0).contains(&r)
+                })
+            })
+        },
+        |a, b| a & b,
+    )
 }
 
 /// The error for `count` saturated samples out of `n`.
@@ -190,5 +218,20 @@ mod tests {
             [0.0, -32768.0, 0.0],
         ];
         assert_eq!(count_saturated(&s, 32767.0), (2, [1, 1, 1]));
+    }
+
+    #[test]
+    fn raw_counts_are_recognised() {
+        let counts = [[1.0, -32768.0, 32767.0], [0.0, 5.0, -7.0]];
+        assert!(raw_16bit_counts(&counts, 1.0));
+        let g: Vec<Vec3> = counts.iter().map(|v| v.map(|c| c / 16384.0)).collect();
+        assert!(raw_16bit_counts(&g, 1.0 / 16384.0));
+        assert!(!raw_16bit_counts(&g, 1.0));
+        assert!(!raw_16bit_counts(&[[0.5, 0.0, 0.0]], 1.0));
+        assert!(!raw_16bit_counts(&[[32768.0, 0.0, 0.0]], 1.0));
+        assert!(!raw_16bit_counts(&[[-32769.0, 0.0, 0.0]], 1.0));
+        assert!(!raw_16bit_counts(&[[f64::NAN, 0.0, 0.0]], 1.0));
+        assert!(!raw_16bit_counts(&[[f64::INFINITY, 0.0, 0.0]], 1.0));
+        assert!(raw_16bit_counts(&[[3.0000001, 0.0, 0.0]], 1.0));
     }
 }

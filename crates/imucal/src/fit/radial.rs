@@ -156,59 +156,70 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     let flat = xs[..whole].as_flattened();
     // 45 entries of the upper triangle of JᵀJ, then 9 of Jᵀr, then Σ r².
     let mut acc = [zero; 55];
-    for k in 0..whole / 4 {
-        // SAFETY: `flat` holds 3·whole values and 12k + 12 <= 3·whole; loadu needs no
-        // alignment. The prefetch (a hint, which never faults) asks for the samples 32 steps
-        // ahead, so memory traffic overlaps this arithmetic; `wrapping_add` keeps the address
-        // computation defined past the end.
-        let (p, q, r) = unsafe {
-            let ptr = flat.as_ptr().add(12 * k);
-            _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(12 * 32).cast());
-            (
-                _mm256_loadu_pd(ptr),
-                _mm256_loadu_pd(ptr.add(4)),
-                _mm256_loadu_pd(ptr.add(8)),
-            )
-        };
-        // p = x0 y0 z0 x1, q = y1 z1 x2 y2, r = z2 x3 y3 z3: transpose to x, y, z.
-        let lo = _mm256_permute2f128_pd::<0x30>(p, q);
-        let mid = _mm256_permute2f128_pd::<0x21>(p, r);
-        let hi = _mm256_permute2f128_pd::<0x30>(q, r);
-        let x = [
-            _mm256_shuffle_pd::<0b1010>(lo, mid),
-            _mm256_shuffle_pd::<0b0101>(lo, hi),
-            _mm256_shuffle_pd::<0b1010>(mid, hi),
-        ];
-        let d = [0, 1, 2].map(|i| mul(_mm256_sub_pd(x[i], c[i]), inv_s));
-        let y = [0, 1, 2].map(|i| fma(a[i][0], d[0], fma(a[i][1], d[1], mul(a[i][2], d[2]))));
-        let n = _mm256_sqrt_pd(fma(y[0], y[0], fma(y[1], y[1], mul(y[2], y[2]))));
-        // 1/|y|, and 0 where |y| = 0 (as the portable path's w = 0).
-        let inv_n = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(n, zero), _mm256_div_pd(one, n));
-        let w = y.map(|v| mul(v, inv_n));
-        let aw = [0, 1, 2].map(|i| fma(a[i][0], w[0], fma(a[i][1], w[1], mul(a[i][2], w[2]))));
-        let j: [__m256d; 9] = [
-            mul(w[0], d[0]),
-            mul(w[1], d[1]),
-            mul(w[2], d[2]),
-            fma(w[1], d[2], mul(w[2], d[1])),
-            fma(w[0], d[2], mul(w[2], d[0])),
-            fma(w[0], d[1], mul(w[1], d[0])),
-            _mm256_sub_pd(zero, aw[0]),
-            _mm256_sub_pd(zero, aw[1]),
-            _mm256_sub_pd(zero, aw[2]),
-        ];
-        let res = _mm256_sub_pd(n, one);
-        let mut i = 0;
-        for p in 0..9 {
-            for q in p..9 {
-                acc[i] = fma(j[p], j[q], acc[i]);
-                i += 1;
-            }
+    // Two phases per block of STEPS × 4 samples: first every sample's gradient row and
+    // residual (the square roots and divisions of the block are independent of each other, so
+    // they overlap instead of each stalling the long accumulation that follows), then the
+    // accumulation of the block's rows.
+    const STEPS: usize = 32;
+    let mut rows = [[zero; 10]; STEPS];
+    for block in flat.chunks(12 * STEPS) {
+        let steps = block.len() / 12;
+        for (k, row) in rows.iter_mut().enumerate().take(steps) {
+            // SAFETY: `block` holds 12·steps values and 12k + 12 <= 12·steps; loadu needs no
+            // alignment. The prefetch (a hint, which never faults) asks for the samples 32
+            // steps ahead, so memory traffic overlaps this arithmetic; `wrapping_add` keeps
+            // the address computation defined past the end.
+            let (p, q, r) = unsafe {
+                let ptr = block.as_ptr().add(12 * k);
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(12 * 32).cast());
+                (
+                    _mm256_loadu_pd(ptr),
+                    _mm256_loadu_pd(ptr.add(4)),
+                    _mm256_loadu_pd(ptr.add(8)),
+                )
+            };
+            // p = x0 y0 z0 x1, q = y1 z1 x2 y2, r = z2 x3 y3 z3: transpose to x, y, z.
+            let lo = _mm256_permute2f128_pd::<0x30>(p, q);
+            let mid = _mm256_permute2f128_pd::<0x21>(p, r);
+            let hi = _mm256_permute2f128_pd::<0x30>(q, r);
+            let x = [
+                _mm256_shuffle_pd::<0b1010>(lo, mid),
+                _mm256_shuffle_pd::<0b0101>(lo, hi),
+                _mm256_shuffle_pd::<0b1010>(mid, hi),
+            ];
+            let d = [0, 1, 2].map(|i| mul(_mm256_sub_pd(x[i], c[i]), inv_s));
+            let y = [0, 1, 2].map(|i| fma(a[i][0], d[0], fma(a[i][1], d[1], mul(a[i][2], d[2]))));
+            let n = _mm256_sqrt_pd(fma(y[0], y[0], fma(y[1], y[1], mul(y[2], y[2]))));
+            // 1/|y|, and 0 where |y| = 0 (as the portable path's w = 0).
+            let inv_n = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(n, zero), _mm256_div_pd(one, n));
+            let w = y.map(|v| mul(v, inv_n));
+            let aw = [0, 1, 2].map(|i| fma(a[i][0], w[0], fma(a[i][1], w[1], mul(a[i][2], w[2]))));
+            *row = [
+                mul(w[0], d[0]),
+                mul(w[1], d[1]),
+                mul(w[2], d[2]),
+                fma(w[1], d[2], mul(w[2], d[1])),
+                fma(w[0], d[2], mul(w[2], d[0])),
+                fma(w[0], d[1], mul(w[1], d[0])),
+                _mm256_sub_pd(zero, aw[0]),
+                _mm256_sub_pd(zero, aw[1]),
+                _mm256_sub_pd(zero, aw[2]),
+                _mm256_sub_pd(n, one),
+            ];
         }
-        for p in 0..9 {
-            acc[45 + p] = fma(j[p], res, acc[45 + p]);
+        let rows = &rows[..steps];
+        tile::<0>(rows, &mut acc);
+        tile::<1>(rows, &mut acc);
+        tile::<2>(rows, &mut acc);
+        tile::<3>(rows, &mut acc);
+        tile::<4>(rows, &mut acc);
+        tile::<5>(rows, &mut acc);
+        tile::<6>(rows, &mut acc);
+        tile::<7>(rows, &mut acc);
+        tile::<8>(rows, &mut acc);
+        for row in rows {
+            acc[54] = fma(row[9], row[9], acc[54]);
         }
-        acc[54] = fma(res, res, acc[54]);
     }
     let lanes = |v: __m256d| {
         let mut l = [0.0; 4];
@@ -227,6 +238,35 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     }
     s.cost = lanes(acc[54]);
     s.add(sums_portable::<9>(pt, &xs[whole..]))
+}
+
+/// Adds the block's products `J_P·J_q` (`q = P…8`) and `J_P·r` to their accumulators in
+/// `acc` (the layout of [`sums_full_avx2`]): at most ten accumulators, held in registers over
+/// the whole block instead of going through memory for every sample.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn tile<const P: usize>(
+    rows: &[[std::arch::x86_64::__m256d; 10]],
+    acc: &mut [std::arch::x86_64::__m256d; 55],
+) {
+    use std::arch::x86_64::_mm256_fmadd_pd;
+    // Index of (P, P) in the row-major upper triangle.
+    let base = 9 * P - P * P.saturating_sub(1) / 2;
+    let mut t = [acc[0]; 10];
+    for q in P..9 {
+        t[q - P] = acc[base + q - P];
+    }
+    t[9 - P] = acc[45 + P];
+    for row in rows {
+        for q in P..10 {
+            t[q - P] = _mm256_fmadd_pd(row[P], row[q], t[q - P]);
+        }
+    }
+    for q in P..9 {
+        acc[base + q - P] = t[q - P];
+    }
+    acc[45 + P] = t[9 - P];
 }
 
 /// The full model's sums over part of the samples, with the fastest kernel the CPU runs.

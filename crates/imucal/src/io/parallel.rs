@@ -404,6 +404,21 @@ fn max_rows(bytes: u64, width: usize) -> usize {
     usize::try_from((bytes + 1) / (2 * width as u64)).unwrap_or(usize::MAX)
 }
 
+/// Rows to make room for in the rest of the input (`rest` bytes), from the mean length of the
+/// `lines` lines (`served` bytes) read so far: a quarter more, and a few thousand rows, for
+/// lines that run shorter; never more than [`max_rows`]. Rows beyond the estimate go through
+/// the overflow buffer (correct, one more copy), and the room never grows far past what the
+/// rows need, so a huge file cannot ask for more memory than its columns will take.
+fn expected_rows(rest: u64, served: u64, lines: usize, width: usize) -> usize {
+    let bound = max_rows(rest, width);
+    if lines == 0 || served == 0 {
+        return bound.min(1 << 16);
+    }
+    let per_line = served as f64 / lines as f64;
+    let estimate = (rest as f64 / per_line * 1.25) as usize + 4096;
+    estimate.min(bound)
+}
+
 /// Columns with room for `extra` more rows that the system gives as untouched zero pages
 /// (so only the rows written are ever resident), the rows so far copied in front.
 fn with_room(v: &[f64], extra: usize) -> Vec<f64> {
@@ -446,7 +461,8 @@ pub(super) fn read_rest<R: Read>(
     let start = columns.first().map_or(0, Vec::len);
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
-        max_rows(rest, h.width)
+        let served = h.read.saturating_sub(h.pending.len() as u64);
+        expected_rows(rest, served, h.line, h.width)
     });
     if let Some(extra) = room {
         for c in columns.iter_mut() {
@@ -923,6 +939,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_room_follows_the_lines_seen() {
+        // 1e6 lines of ~17 bytes seen, 170 MB left: about 1.25e7 rows, not the bound of 8.5e7.
+        let r = expected_rows(170_000_000, 17_000_000, 1_000_000, 1);
+        assert!((12_500_000..=12_600_000).contains(&r), "{r}");
+        assert_eq!(
+            expected_rows(100, 17_000_000, 1_000_000, 3),
+            max_rows(100, 3)
+        );
+        assert_eq!(expected_rows(1 << 40, 0, 0, 1), 1 << 16);
     }
 
     #[test]

@@ -204,9 +204,26 @@ impl Table {
                 self.names.join(", ")
             )));
         }
-        Ok((0..self.rows())
-            .map(|i| [self.columns[0][i], self.columns[1][i], self.columns[2][i]])
-            .collect())
+        let [x, y, z] = [&self.columns[0], &self.columns[1], &self.columns[2]];
+        let mut out = vec![[0.0; 3]; self.rows()];
+        // Two halves at once on a large table: the copy (and the kernel's first touch of each
+        // fresh page) is then split over two cores.
+        let fill = |out: &mut [[f64; 3]], at: usize| {
+            for (k, v) in out.iter_mut().enumerate() {
+                *v = [x[at + k], y[at + k], z[at + k]];
+            }
+        };
+        let half = out.len() / 2;
+        if half < 100_000 || std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+            fill(&mut out, 0);
+        } else {
+            let (a, b) = out.split_at_mut(half);
+            std::thread::scope(|s| {
+                s.spawn(|| fill(b, half));
+                fill(a, 0);
+            });
+        }
+        Ok(out)
     }
 }
 
