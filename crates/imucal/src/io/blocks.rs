@@ -121,18 +121,7 @@ impl<R: Read> BlockReader<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A reader that returns at most `k` bytes per call.
-    struct Trickle<'a>(&'a [u8], usize);
-
-    impl Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let n = self.0.len().min(self.1).min(out.len());
-            out[..n].copy_from_slice(&self.0[..n]);
-            self.0 = &self.0[n..];
-            Ok(n)
-        }
-    }
+    use crate::io::trickle::Trickle;
 
     #[test]
     fn blocks_end_at_certain_line_ends_and_cover_the_input() {
@@ -140,7 +129,7 @@ mod tests {
         for size in [1, 2, 3, 5, 64, 1000] {
             for k in [1, 2, 3, 7, 100] {
                 for pending in 0..4 {
-                    let rest = Trickle(&text[pending..], k);
+                    let rest = Trickle::new(&text[pending..], k);
                     let mut r = BlockReader::new(text[..pending].to_vec(), rest, false, size);
                     let mut b = Block::new();
                     let mut all = Vec::new();

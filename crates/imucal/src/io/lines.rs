@@ -236,21 +236,10 @@ impl<R: Read> LineReader<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A reader that returns at most `k` bytes per call, to exercise buffer boundaries.
-    struct Trickle<'a>(&'a [u8], usize);
-
-    impl Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let n = self.0.len().min(self.1).min(out.len());
-            out[..n].copy_from_slice(&self.0[..n]);
-            self.0 = &self.0[n..];
-            Ok(n)
-        }
-    }
+    use crate::io::trickle::Trickle;
 
     fn all(bytes: &[u8], k: usize) -> (Vec<String>, Endings, bool) {
-        let mut r = LineReader::new(Trickle(bytes, k));
+        let mut r = LineReader::new(Trickle::new(bytes, k));
         let mut out = Vec::new();
         while let Some((n, l)) = r.next_line().unwrap() {
             assert_eq!(n, out.len() + 1);

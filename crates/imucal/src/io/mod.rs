@@ -23,6 +23,8 @@ mod parallel;
 mod reader;
 mod stream;
 mod table;
+#[cfg(test)]
+mod trickle;
 
 pub use atomic::{write_atomic, AtomicFile};
 pub use reader::{open_path, read_bytes, read_from, read_path};

@@ -539,16 +539,21 @@ pub(super) fn read_rest<R: Read>(
     Ok(report)
 }
 
-/// Reads and merges every block: on this thread alone when the input is one block, else with
-/// a helper thread. The outcome is in `turns`.
-fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
-    let name = turns
+/// The input's name, as used in messages.
+fn source_name(turns: &Shared) -> String {
+    turns
         .0
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .merge
         .name
-        .clone();
+        .clone()
+}
+
+/// Reads and merges every block: on this thread alone when the input is one block, else with
+/// a helper thread. The outcome is in `turns`.
+fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
+    let name = source_name(turns);
     let io = |e| Error::io(&name, e);
     let mut first = Block::new();
     let mut second = Block::new();
@@ -585,13 +590,7 @@ fn two_threads<R: Read>(
     first: Block,
     second: Block,
 ) {
-    let name = turns
-        .0
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .merge
-        .name
-        .clone();
+    let name = source_name(turns);
     let io = |e| Error::io(&name, e);
     std::thread::scope(|s| {
         let (job_tx, job_rx) = mpsc::channel::<(usize, Block, Parsed)>();
@@ -666,6 +665,7 @@ mod tests {
     use super::super::line::parse_simple;
     use super::super::reader::read_with;
     use super::*;
+    use crate::io::trickle::Trickle;
     use crate::io::{ColumnSel, ReadOptions, Table};
 
     /// A small deterministic generator (64-bit LCG, high bits).
@@ -684,30 +684,6 @@ mod tests {
         }
         fn chance(&mut self, percent: u64) -> bool {
             self.below(100) < percent
-        }
-    }
-
-    /// A reader that serves at most `k` bytes per call, and fails after `fail_at` bytes.
-    struct Trickle<'a> {
-        rest: &'a [u8],
-        k: usize,
-        fail_at: Option<usize>,
-        served: usize,
-    }
-
-    impl Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let mut n = self.rest.len().min(self.k).min(out.len());
-            if let Some(f) = self.fail_at {
-                if self.served >= f {
-                    return Err(std::io::Error::other("disk on fire"));
-                }
-                n = n.min(f - self.served);
-            }
-            out[..n].copy_from_slice(&self.rest[..n]);
-            self.rest = &self.rest[n..];
-            self.served += n;
-            Ok(n)
         }
     }
 
@@ -870,12 +846,7 @@ mod tests {
             let want = outcome(read_with("m.csv", &text[..], &opts, None, None));
             for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
                 let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
-                let src = Trickle {
-                    rest: &text,
-                    k,
-                    fail_at: None,
-                    served: 0,
-                };
+                let src = Trickle::new(&text, k);
                 // The size sizes the columns: exact (a file), none (a pipe), too small (a
                 // file that grew while read) all give the same table.
                 let size = [Some(text.len() as u64), None, Some(text.len() as u64 / 3)]
@@ -889,12 +860,7 @@ mod tests {
             opts.strict = g.chance(70);
             for _ in 0..4 {
                 let fail_at = g.below(text.len() as u64 + 1) as usize;
-                let failing = |k| Trickle {
-                    rest: &text,
-                    k,
-                    fail_at: Some(fail_at),
-                    served: 0,
-                };
+                let failing = |k| Trickle::failing(&text, k, fail_at);
                 let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None, None));
                 let got = outcome(read_with(
                     "m.csv",
