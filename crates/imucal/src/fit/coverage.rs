@@ -33,29 +33,9 @@ pub fn check_count(n: usize, params: usize, model: &str) -> Result<()> {
 }
 
 /// Fails when the samples are constant, on a line or in a plane; the message names the axis
-/// the user rotated about and the ones still needed.
-pub fn check_spread(samples: &[Vec3]) -> Result<()> {
-    let n = samples.len() as f64;
-    let mut mean = [0.0; 3];
-    for v in samples {
-        mean = mat3::add(mean, *v);
-    }
-    mean = mat3::scale(mean, 1.0 / n);
-    let mut cov = [[0.0; 3]; 3];
-    for v in samples {
-        let d = mat3::sub(*v, mean);
-        for i in 0..3 {
-            for j in 0..3 {
-                cov[i][j] += d[i] * d[j] / n;
-            }
-        }
-    }
-    check_spread_moments(mean, &cov)
-}
-
-/// [`check_spread`] from the samples' mean and covariance (`1/N`), when a pass over the data
-/// has already computed them.
-pub fn check_spread_moments(mean: Vec3, cov: &Mat3) -> Result<()> {
+/// the user rotated about and the ones still needed. Takes the samples' mean and covariance
+/// (`1/N`), which the fit's scatter pass has already computed ([`super::quadric::Scatter::moments`]).
+pub fn check_spread(mean: Vec3, cov: &Mat3) -> Result<()> {
     let cov = Matrix3::from_fn(|i, j| cov[i][j]);
     let eig = SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];

@@ -520,7 +520,7 @@ fn solve(samples: &[Vec3], opts: &FitOptions, total: Option<Vec3>) -> Result<Sol
         },
     );
     let (_, cov) = scatter.moments();
-    coverage::check_spread_moments(mean, &cov)?;
+    coverage::check_spread(mean, &cov)?;
     let frame = Frame::of_moments(mean, &cov);
     if opts.model != Model::Sphere {
         let sphere = linear(&scatter, QuadricShape::Sphere)?;

@@ -5,7 +5,7 @@
 const PARALLEL_MIN: usize = 100_000;
 
 /// Threads a pass over `n` samples uses: one per core, at least [`PARALLEL_MIN`] samples each.
-pub(crate) fn threads_for(n: usize) -> usize {
+fn threads_for(n: usize) -> usize {
     if n < 2 * PARALLEL_MIN {
         return 1;
     }
