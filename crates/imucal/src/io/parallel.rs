@@ -104,8 +104,10 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
         while i < n && t[i] == b' ' {
             i += 1;
         }
-        let neg = i < n && t[i] == b'-';
-        i += usize::from(neg || (i < n && t[i] == b'+'));
+        // The sign without a branch (half the numbers of a log are negative, at random).
+        let c = t.get(i).copied().unwrap_or(0);
+        let neg = c == b'-';
+        i += usize::from(neg | (c == b'+'));
         let digits = i;
         let mut m: u64 = 0;
         // Eight bytes at once, then byte by byte for longer runs (and near the block's end).
