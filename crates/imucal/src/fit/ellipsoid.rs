@@ -500,9 +500,9 @@ struct Solved {
 /// Coverage checks, then the method's unit-sphere solution.
 ///
 /// One pass gives the mean (unless the caller has the samples' `total` already), one more the
-/// quadric scatter (both on every core); the spread
-/// check, the frame and the algebraic fits (the sphere for the hemisphere check, the model's
-/// shape for `linear` and as the start of `ml`) all come from that scatter.
+/// quadric scatter (both on every core); the spread check, the frame and the algebraic fits
+/// (the sphere for the hemisphere check, the model's shape for `linear` and as the start of
+/// `ml`) all come from that scatter.
 fn solve(samples: &[Vec3], opts: &FitOptions, total: Option<Vec3>) -> Result<Solved> {
     coverage::check_count(samples.len(), opts.model.params(), opts.model.name())?;
     let total = total.unwrap_or_else(|| par_sum(samples, sum, mat3::add));
