@@ -88,7 +88,9 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
         return Ok(());
     }
     let m = mat3::scale(m, 1.0 / mn);
-    // `d̂·m < −sin 10°` without a square root: `d·m < 0` and `(d·m)² > sin²10° |d|²`.
+    // `d̂·m < −sin 10°` without a square root: `d·m < 0` and `(d·m)² > sin²10° |d|²`, both
+    // tests always made (`&`, not `&&`: the sign is a coin toss on a tumble, a branch on it
+    // mispredicts half the time and made this pass three times slower).
     let sin2 = 10f64.to_radians().sin().powi(2);
     let (far, count) = par_sum(
         samples,
@@ -97,7 +99,7 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
                 let d = mat3::sub(*x, centre);
                 let (t, dd) = (mat3::dot(d, m), mat3::dot(d, d));
                 (
-                    far + usize::from(t < 0.0 && t * t > sin2 * dd),
+                    far + usize::from((t < 0.0) & (t * t > sin2 * dd)),
                     count + usize::from(dd > 0.0),
                 )
             })

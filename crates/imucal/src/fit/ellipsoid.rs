@@ -670,14 +670,19 @@ fn symmetric_part_of(a: &Mat3) -> Mat3 {
     [0, 1, 2].map(|i| [0, 1, 2].map(|j| 0.5 * (s[(i, j)] + s[(j, i)])))
 }
 
+/// Levenberg–Marquardt's last step is below this many standard errors of every parameter.
+const LAST_STEP_STANDARD_ERRORS: f64 = 1e-3;
+
 /// Levenberg–Marquardt on the radial residual from `start`, in frame coordinates; returns
 /// the solution, the iterations and the final normal equations.
 fn ml(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usize, Normal) {
     let (a0, b0) = frame.unit_to_u(start);
+    let dof = samples.len().saturating_sub(model.params());
     let sol = lm::minimise(
         radial::pack(model, &a0, b0),
         |t| radial::normal(model, samples, frame.origin, frame.scale, t),
         200,
+        lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof),
     );
     let (a, b) = radial::unpack(model, &sol.theta);
     (frame.unit_to_x(&a, b), sol.iterations, sol.normal)

@@ -7,10 +7,13 @@
 //! tenfold after a step that lowers the cost and grows tenfold after one that does not.
 //!
 //! Each trial step costs one pass (the normal equations at the trial point, which become the
-//! current ones when the step is accepted). The local quadratic model predicts what a step
-//! gains, `Δ = −(δᵀJᵀr + ½ δᵀJᵀJ δ)`; when that is below `1e-15` of the cost the step is taken
-//! without another pass and the minimisation ends: the parameters move by a negligible
-//! fraction of their standard errors (`(δ/σ)² ≈ 2·10⁻¹⁵·N` for `N` residuals).
+//! current ones when the step is accepted). At every point the undamped Gauss–Newton step
+//! `δ = −(JᵀJ)⁻¹Jᵀr` is predicted by the local quadratic model to gain
+//! `Δ = ½ (Jᵀr)ᵀ(JᵀJ)⁻¹Jᵀr`; since `δᵀJᵀJδ = 2Δ`, the step measured in standard errors
+//! (`σ² = Σr²/dof`, covariance `σ²(JᵀJ)⁻¹`) is `(δ/σ)² = 2Δ·dof/Σr²`, which bounds every
+//! single parameter's step in units of its own standard error. When `Δ/Σr²` is below the
+//! caller's tolerance the step is taken without another pass and the minimisation ends; a
+//! caller that wants steps below `ε` standard errors passes `ε²/(2·dof)` ([`tolerance_for`]).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -37,14 +40,32 @@ pub struct Solution {
     pub iterations: usize,
 }
 
-/// Relative gain, predicted or achieved, below which the minimisation stops.
-const TOLERANCE: f64 = 1e-15;
+/// The relative gain tolerance for [`minimise`] that stops once the Gauss–Newton step is
+/// below `steps` standard errors, for a fit with `dof` degrees of freedom (residuals minus
+/// parameters): `steps² / (2·dof)`.
+pub fn tolerance_for(steps: f64, dof: usize) -> f64 {
+    steps * steps / (2.0 * dof.max(1) as f64)
+}
+
+/// The Gauss–Newton step at `ne` and the gain the quadratic model predicts for it,
+/// `½ (Jᵀr)ᵀ(JᵀJ)⁻¹Jᵀr`; `None` when `JᵀJ` is not positive definite.
+fn gauss_newton(ne: &Normal) -> Option<(DVector<f64>, f64)> {
+    let delta = ne.jtj.clone().cholesky()?.solve(&(-&ne.jtr));
+    let gain = -0.5 * delta.dot(&ne.jtr);
+    Some((delta, gain))
+}
 
 /// Minimises `Σ r(θ)²` from `theta0`, `normal(θ)` giving the normal equations at `θ`.
 ///
-/// Stops when a step is predicted (or found) to lower the cost by less than `1e-15`
-/// relatively, when no step lowers it any more, or after `max_iter` iterations.
-pub fn minimise(theta0: Vec<f64>, normal: impl Fn(&[f64]) -> Normal, max_iter: usize) -> Solution {
+/// Stops when the Gauss–Newton step is predicted to lower the cost by at most `tolerance`
+/// relatively (the step is then taken), when an accepted step lowered it by less than that,
+/// when no step lowers it any more, or after `max_iter` iterations.
+pub fn minimise(
+    theta0: Vec<f64>,
+    normal: impl Fn(&[f64]) -> Normal,
+    max_iter: usize,
+    tolerance: f64,
+) -> Solution {
     let p = theta0.len();
     let mut theta = theta0;
     let mut ne = normal(&theta);
@@ -52,6 +73,15 @@ pub fn minimise(theta0: Vec<f64>, normal: impl Fn(&[f64]) -> Normal, max_iter: u
     let mut iterations = 0;
     'outer: while iterations < max_iter {
         iterations += 1;
+        if let Some((delta, gain)) = gauss_newton(&ne) {
+            if gain.is_finite() && gain <= tolerance * ne.cost {
+                let trial: Vec<f64> = theta.iter().zip(delta.iter()).map(|(t, d)| t + d).collect();
+                if trial.iter().all(|t| t.is_finite()) {
+                    theta = trial;
+                }
+                break;
+            }
+        }
         loop {
             let mut h = ne.jtj.clone();
             for i in 0..p {
@@ -66,20 +96,13 @@ pub fn minimise(theta0: Vec<f64>, normal: impl Fn(&[f64]) -> Normal, max_iter: u
             };
             let delta = chol.solve(&(-&ne.jtr));
             let trial: Vec<f64> = theta.iter().zip(delta.iter()).map(|(t, d)| t + d).collect();
-            let predicted = -(delta.dot(&ne.jtr) + 0.5 * (&ne.jtj * &delta).dot(&delta));
-            if predicted.is_finite() && predicted <= TOLERANCE * ne.cost {
-                if trial.iter().all(|t| t.is_finite()) {
-                    theta = trial;
-                }
-                break 'outer;
-            }
             let next = normal(&trial);
             if next.cost.is_finite() && next.cost < ne.cost {
                 let gain = (ne.cost - next.cost) / ne.cost.max(1e-300);
                 theta = trial;
                 ne = next;
                 lambda = (lambda * 0.1).max(1e-12);
-                if gain < TOLERANCE {
+                if gain < tolerance {
                     break 'outer;
                 }
                 break;
@@ -114,8 +137,64 @@ mod tests {
                 cost: r[0] * r[0] + r[1] * r[1],
             }
         };
-        let s = minimise(vec![-1.2, 1.0], normal, 200);
+        let s = minimise(vec![-1.2, 1.0], normal, 200, 1e-20);
         assert!((s.theta[0] - 1.0).abs() < 1e-9, "{:?}", s.theta);
         assert!((s.theta[1] - 1.0).abs() < 1e-9, "{:?}", s.theta);
+    }
+
+    /// y = a·exp(−b·t) + noise, started half a standard error (in the covariance metric)
+    /// from the minimum: a tolerance for 0.6 standard errors takes the Gauss–Newton step at
+    /// once (one pass) and lands on the minimum; one for 0.4 needs more passes.
+    #[test]
+    fn stops_on_the_step_in_standard_errors() {
+        let n = 2000;
+        let mut seed = 12345u64;
+        let data: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let t = i as f64 / 200.0;
+                (t, 3.0 * (-0.7 * t).exp() + 0.05 * u)
+            })
+            .collect();
+        let passes = std::cell::Cell::new(0);
+        let normal = |th: &[f64]| {
+            passes.set(passes.get() + 1);
+            let mut jtj = DMatrix::zeros(2, 2);
+            let mut jtr = DVector::zeros(2);
+            let mut cost = 0.0;
+            for &(t, y) in &data {
+                let e = (-th[1] * t).exp();
+                let r = th[0] * e - y;
+                let j = [e, -th[0] * t * e];
+                for a in 0..2 {
+                    jtr[a] += j[a] * r;
+                    for b in 0..2 {
+                        jtj[(a, b)] += j[a] * j[b];
+                    }
+                }
+                cost += r * r;
+            }
+            Normal { jtj, jtr, cost }
+        };
+        let best = minimise(vec![1.0, 0.3], normal, 200, 0.0);
+        assert!((best.theta[0] - 3.0).abs() < 0.01 && (best.theta[1] - 0.7).abs() < 0.01);
+        let sigma = (best.normal.cost / (n - 2) as f64).sqrt();
+        // Along the first parameter, (δ/σ)² = δ² (JᵀJ)₀₀ / σ².
+        let half = 0.5 * sigma / best.normal.jtj[(0, 0)].sqrt();
+        let start = vec![best.theta[0] + half, best.theta[1]];
+        passes.set(0);
+        let once = minimise(start.clone(), normal, 200, tolerance_for(0.6, n - 2));
+        assert_eq!(passes.get(), 1);
+        assert!(
+            (once.theta[0] - best.theta[0]).abs() < 1e-3 * half,
+            "{:?}",
+            once.theta
+        );
+        passes.set(0);
+        minimise(start, normal, 200, tolerance_for(0.4, n - 2));
+        assert!(passes.get() > 1);
     }
 }
