@@ -395,6 +395,69 @@ fn reject_drops_outliers_and_auto_field_keeps_the_radius() {
     assert!((mat3::det(&f.matrix) - 1.0).abs() < 1e-9);
 }
 
+/// The quality figures (norms before and after, residual RMS) are those of the returned
+/// calibration applied to the samples it kept, for every method and model, with the field
+/// given or automatic, with and without rejected samples.
+#[test]
+fn quality_figures_are_those_of_the_calibration_applied() {
+    let m = [
+        [1.03, 0.02, -0.015],
+        [0.02, 0.96, 0.01],
+        [-0.015, 0.01, 1.01],
+    ];
+    let mut x = simulate(&m, [0.08, -0.05, 0.12], 1.0, 0.01, 3001, 11);
+    for k in 0..10 {
+        x[k * 211] = mat3::scale(x[k * 211], 1.2);
+    }
+    let mean_std = |v: &[f64]| {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var.sqrt())
+    };
+    let close = |got: f64, want: f64, what: &str| {
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs(),
+            "{what}: {got} vs {want}"
+        );
+    };
+    for model in [Model::Sphere, Model::Diag, Model::Full] {
+        for method in [Method::Linear, Method::Course(10), Method::Ml] {
+            for (field, reject) in [(Field::Value(2.5), None), (Field::Auto, Some(4.0))] {
+                let o = FitOptions {
+                    reject_sigma: reject,
+                    ..opts(model, method, field)
+                };
+                let f = fit(&x, &o).unwrap();
+                let what = format!("{model:?} {method:?} {field:?} reject {reject:?}");
+                let kept: Vec<Vec3> = x
+                    .iter()
+                    .zip(&f.kept)
+                    .filter(|(_, k)| **k)
+                    .map(|(v, _)| *v)
+                    .collect();
+                assert_eq!(kept.len(), f.samples, "{what}");
+                assert!(reject.is_none() || f.rejected_residual >= 10, "{what}");
+                let before: Vec<f64> = kept.iter().map(|v| mat3::norm(*v)).collect();
+                let after: Vec<f64> = kept
+                    .iter()
+                    .map(|v| mat3::norm(mat3::mul_vec(&f.matrix, mat3::sub(*v, f.offset))))
+                    .collect();
+                let (bm, bs) = mean_std(&before);
+                let (am, as_) = mean_std(&after);
+                let rms = (after.iter().map(|a| (a - f.field).powi(2)).sum::<f64>()
+                    / after.len() as f64)
+                    .sqrt();
+                close(f.norm_before.mean, bm, &format!("{what} before mean"));
+                close(f.norm_before.std, bs, &format!("{what} before std"));
+                close(f.norm_after.mean, am, &format!("{what} after mean"));
+                close(f.norm_after.std, as_, &format!("{what} after std"));
+                close(f.residual_rms, rms, &format!("{what} residual rms"));
+            }
+        }
+    }
+}
+
 fn degenerate(x: &[Vec3], model: Model) -> String {
     match fit(x, &opts(model, Method::Ml, Field::Value(1.0))) {
         Err(Error::Degenerate(m)) => m,

@@ -18,6 +18,7 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use super::parallel::par_sum;
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::error::{Error, Result};
+use crate::stats::MeanStd;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -128,6 +129,121 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
     )))
 }
 
+/// What one pass over the samples (on every core) tells before any fit: their count and sum,
+/// the largest magnitude of each component, and the mean and `N − 1` standard deviation of
+/// their norms `|x|`. A NaN or infinite sample makes the sum non-finite (the magnitudes skip
+/// NaN).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Survey {
+    /// Samples.
+    pub n: usize,
+    /// `Σ x`, per axis (input units).
+    pub sum: Vec3,
+    /// `max |x_k|`, per axis (input units).
+    pub max_abs: Vec3,
+    /// `|x|` (input units).
+    pub norm: MeanStd,
+}
+
+/// One part's sums; the norms are shifted by a reference close to their mean (the first
+/// sample's norm), so that the variance `(S₂ − S₁²/N)/(N − 1)` loses no digits.
+#[derive(Clone, Copy)]
+struct Part {
+    n: usize,
+    sum: Vec3,
+    max_abs: Vec3,
+    norm: (f64, f64),
+}
+
+/// The [`Survey`] of `samples`.
+pub fn survey(samples: &[Vec3]) -> Survey {
+    let reference = samples.first().map_or(0.0, |x| mat3::norm(*x));
+    let p = par_sum(
+        samples,
+        |xs| survey_part(xs, reference),
+        |a, b| Part {
+            n: a.n + b.n,
+            sum: mat3::add(a.sum, b.sum),
+            max_abs: [0, 1, 2].map(|k| greater(a.max_abs[k], b.max_abs[k])),
+            norm: (a.norm.0 + b.norm.0, a.norm.1 + b.norm.1),
+        },
+    );
+    Survey {
+        n: p.n,
+        sum: p.sum,
+        max_abs: p.max_abs,
+        norm: shifted_mean_std(p.n, reference, p.norm),
+    }
+}
+
+/// The mean and `N − 1` standard deviation of `n` values from their sums shifted by
+/// `reference`: `(Σ(v − ref), Σ(v − ref)²)`.
+pub(crate) fn shifted_mean_std(n: usize, reference: f64, (s1, s2): (f64, f64)) -> MeanStd {
+    let n = n as f64;
+    let var = if n > 1.0 {
+        ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0)
+    } else {
+        0.0
+    };
+    MeanStd {
+        mean: reference + if n > 0.0 { s1 / n } else { 0.0 },
+        std: var.sqrt(),
+    }
+}
+
+/// `a` if it is greater, else `b`: one `max` instruction (no NaN handling).
+#[inline]
+fn greater(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// One thread's sums: four samples per step in independent lanes (twelve for the
+/// components, four for the norms), so that the additions and square roots overlap.
+fn survey_part(xs: &[Vec3], reference: f64) -> Part {
+    let (quads, rest) = xs.as_chunks::<4>();
+    let mut sum = [0.0; 12];
+    let mut max = [0.0; 12];
+    let mut s1 = [0.0; 4];
+    let mut s2 = [0.0; 4];
+    for q in quads {
+        for (j, v) in q.as_flattened().iter().enumerate() {
+            sum[j] += v;
+            max[j] = greater(v.abs(), max[j]);
+        }
+        for (l, x) in q.iter().enumerate() {
+            let d = mat3::norm(*x) - reference;
+            s1[l] += d;
+            s2[l] += d * d;
+        }
+    }
+    let mut out = Part {
+        n: xs.len(),
+        sum: [0.0; 3],
+        max_abs: [0.0; 3],
+        norm: (
+            (s1[0] + s1[1]) + (s1[2] + s1[3]),
+            (s2[0] + s2[1]) + (s2[2] + s2[3]),
+        ),
+    };
+    for (j, (s, m)) in sum.iter().zip(&max).enumerate() {
+        out.sum[j % 3] += s;
+        out.max_abs[j % 3] = greater(*m, out.max_abs[j % 3]);
+    }
+    for x in rest {
+        for (k, c) in x.iter().enumerate() {
+            out.sum[k] += c;
+            out.max_abs[k] = greater(c.abs(), out.max_abs[k]);
+        }
+        let d = mat3::norm(*x) - reference;
+        out.norm = (out.norm.0 + d, out.norm.1 + d * d);
+    }
+    out
+}
+
 /// Counts samples with any component at or beyond `limit` in magnitude (input units), and
 /// per axis.
 pub fn count_saturated(samples: &[Vec3], limit: f64) -> (usize, [usize; 3]) {
@@ -162,8 +278,8 @@ pub fn raw_16bit_counts(samples: &[Vec3], scale: f64) -> bool {
     par_sum(
         samples,
         |xs| {
-            xs.chunks(1024).all(|c| {
-                c.iter().flatten().fold(true, |ok, v| {
+            xs.as_flattened().chunks(3072).all(|c| {
+                c.iter().fold(true, |ok, v| {
                     let r = v * inv;
                     let near = (r - ((r + ROUND) - ROUND)).abs() < 1e-6;
                     ok & near & (-32768.0..=32767.0).contains(&r)
@@ -191,6 +307,36 @@ pub fn saturated_error(count: usize, per_axis: [usize; 3], n: usize, limit: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn survey_sums_and_bounds_every_sample() {
+        // 4k + 3 samples: the four-sample steps and the remainder both count.
+        let s: Vec<Vec3> = (0..4003)
+            .map(|i| {
+                let t = i as f64;
+                [t.sin() * 100.0, -t * 0.5, (t * 0.37).cos() * 7.0]
+            })
+            .collect();
+        let got = survey(&s);
+        assert_eq!(got.n, s.len());
+        let norms: Vec<f64> = s.iter().map(|v| mat3::norm(*v)).collect();
+        let direct = crate::stats::mean_std(norms.iter().copied());
+        assert!((got.norm.mean - direct.mean).abs() <= 1e-12 * direct.mean);
+        assert!((got.norm.std - direct.std).abs() <= 1e-10 * direct.std);
+        for k in 0..3 {
+            let sum: f64 = s.iter().map(|v| v[k]).sum();
+            let max = s.iter().map(|v| v[k].abs()).fold(0.0, f64::max);
+            assert!(
+                (got.sum[k] - sum).abs() <= 1e-9 * s.len() as f64,
+                "axis {k}"
+            );
+            assert_eq!(got.max_abs[k], max, "axis {k}");
+        }
+        assert_eq!(got.max_abs[1], 2001.0);
+        let mut bad = s.clone();
+        bad[4001][2] = f64::NAN;
+        assert!(survey(&bad).sum[2].is_nan());
+    }
 
     #[test]
     fn saturation_counts() {

@@ -39,7 +39,7 @@
 
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
 
-use super::coverage;
+use super::coverage::{self, Survey};
 use std::borrow::Cow;
 
 use super::lm::{self, Normal};
@@ -288,7 +288,8 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
     check_options(opts)?;
     // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
     // which huge finite values can also give, needs the sample-by-sample look.
-    let total = par_sum(samples, sum, mat3::add);
+    let survey = coverage::survey(samples);
+    let total = survey.sum;
     if !total.iter().all(|v| v.is_finite()) && samples.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::Input(
             "a sample is NaN or infinite; remove it from the log".into(),
@@ -296,24 +297,24 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
     }
     let mut kept = vec![true; samples.len()];
     let mut rejected_saturated = 0;
-    if let Some(limit) = opts.saturation_limit {
+    // The count needs its own pass only when some component reaches the limit.
+    let reached = |limit: f64| survey.max_abs.iter().any(|m| *m >= limit);
+    if let Some(limit) = opts.saturation_limit.filter(|l| reached(*l)) {
         let (count, per_axis) = coverage::count_saturated(samples, limit);
-        if count > 0 {
-            if !opts.drop_saturated {
-                return Err(coverage::saturated_error(
-                    count,
-                    per_axis,
-                    samples.len(),
-                    limit,
-                ));
-            }
-            for (k, v) in kept.iter_mut().zip(samples) {
-                if v.iter().any(|c| c.abs() >= limit) {
-                    *k = false;
-                }
-            }
-            rejected_saturated = count;
+        if !opts.drop_saturated {
+            return Err(coverage::saturated_error(
+                count,
+                per_axis,
+                samples.len(),
+                limit,
+            ));
         }
+        for (k, v) in kept.iter_mut().zip(samples) {
+            if v.iter().any(|c| c.abs() >= limit) {
+                *k = false;
+            }
+        }
+        rejected_saturated = count;
     }
     let mut rejected_prefilter = 0;
     if let Some(sig) = opts.prefilter_norm_sigma {
@@ -332,12 +333,14 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
             }
         }
     }
-    let (mut used, known_total): (Cow<[Vec3]>, _) = if kept.iter().all(|k| *k) {
-        (Cow::Borrowed(samples), Some(total))
+    let (mut used, mut used_survey): (Cow<[Vec3]>, _) = if kept.iter().all(|k| *k) {
+        (Cow::Borrowed(samples), survey)
     } else {
-        (Cow::Owned(select(samples, &kept)), None)
+        let used = select(samples, &kept);
+        let s = coverage::survey(&used);
+        (Cow::Owned(used), s)
     };
-    let mut solved = solve(&used, opts, known_total)?;
+    let mut solved = solve(&used, opts, &used_survey)?;
     let mut rejected_residual = 0;
     if let Some(sig) = opts.reject_sigma {
         let unit = solved.unit;
@@ -353,7 +356,8 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
         }
         if rejected_residual > 0 {
             used = Cow::Owned(select(samples, &kept));
-            solved = solve(&used, opts, None)?;
+            used_survey = coverage::survey(&used);
+            solved = solve(&used, opts, &used_survey)?;
         }
     }
     let unit = solved.unit;
@@ -362,8 +366,25 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
         Field::Auto => mat3::det(&unit.a).cbrt().recip(),
     };
     let matrix = unit.a.map(|r| r.map(|v| v * field));
-    let (offset_std, matrix_std_unit) = uncertainty(&used, &solved, opts.model)?;
-    let (norm_before, norm_after, sq_residual) = norms(&used, &matrix, unit.b, field);
+    let normal = match solved.normal.take() {
+        Some(ne) => ne,
+        None => {
+            let (a, b) = solved.frame.unit_to_u(&unit);
+            let theta = radial::pack(opts.model, &a, b);
+            let frame = &solved.frame;
+            radial::normal(opts.model, &used, frame.origin, frame.scale, &theta)
+        }
+    };
+    let (offset_std, matrix_std_unit) =
+        uncertainty(&normal, &solved.frame, opts.model, used.len())?;
+    // |M(x − b)| = F·|a(u − b_u)| = F·(1 + r): the norms after calibration and the residuals
+    // are the radial residuals of the normal equations, scaled by the field.
+    let norm_after = coverage::shifted_mean_std(
+        used.len(),
+        field,
+        (field * normal.sum, field * field * normal.cost),
+    );
+    let sq_residual = field * field * normal.cost;
     Ok(EllipsoidFit {
         model: opts.model,
         method: opts.method,
@@ -377,71 +398,12 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
         rejected_residual,
         kept,
         residual_rms: (sq_residual / used.len() as f64).sqrt(),
-        norm_before,
+        norm_before: used_survey.norm,
         norm_after,
         offset_std,
         matrix_std: matrix_std_unit.map(|r| r.map(|v| v * field.abs())),
         iterations: solved.iterations,
     })
-}
-
-/// Sums for the norms before and after calibration, shifted by a reference close to their
-/// mean (so that the variance `(S₂ − S₁²/N)/(N − 1)` loses no digits): `before` by the first
-/// sample's norm, `after` by the field (its shifted square sum is then the residual sum).
-#[derive(Clone, Copy)]
-struct Norms {
-    n: f64,
-    before: (f64, f64),
-    after: (f64, f64),
-}
-
-impl Norms {
-    fn mean_std(n: f64, reference: f64, (s1, s2): (f64, f64)) -> MeanStd {
-        let var = if n > 1.0 {
-            ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0)
-        } else {
-            0.0
-        };
-        MeanStd {
-            mean: reference + s1 / n,
-            std: var.sqrt(),
-        }
-    }
-}
-
-/// One pass (on every core) for the quality figures of calibration `matrix`, `offset`:
-/// the norms before (`|x|`, mean and N − 1 std), after (`|M(x − b)|`) and `Σ (|M(x − b)| − F)²`.
-fn norms(samples: &[Vec3], matrix: &Mat3, offset: Vec3, field: f64) -> (MeanStd, MeanStd, f64) {
-    let reference = samples.first().map_or(0.0, |x| mat3::norm(*x));
-    let part = |xs: &[Vec3]| {
-        let mut q = Norms {
-            n: xs.len() as f64,
-            before: (0.0, 0.0),
-            after: (0.0, 0.0),
-        };
-        for x in xs {
-            let b = mat3::norm(*x) - reference;
-            let a = mat3::norm(mat3::mul_vec(matrix, mat3::sub(*x, offset))) - field;
-            q.before = (q.before.0 + b, q.before.1 + b * b);
-            q.after = (q.after.0 + a, q.after.1 + a * a);
-        }
-        q
-    };
-    let add = |x: (f64, f64), y: (f64, f64)| (x.0 + y.0, x.1 + y.1);
-    let q = par_sum(samples, part, |x, y| Norms {
-        n: x.n + y.n,
-        before: add(x.before, y.before),
-        after: add(x.after, y.after),
-    });
-    (
-        Norms::mean_std(q.n, reference, q.before),
-        Norms::mean_std(q.n, field, q.after),
-        q.after.1,
-    )
-}
-
-fn sum(xs: &[Vec3]) -> Vec3 {
-    xs.iter().fold([0.0; 3], |s, v| mat3::add(s, *v))
 }
 
 fn check_options(opts: &FitOptions) -> Result<()> {
@@ -492,21 +454,18 @@ struct Solved {
     iterations: usize,
     /// The frame the solution was computed in.
     frame: Frame,
-    /// The normal equations at (or one negligible step from) the solution, when the method
-    /// computed them (ml).
+    /// The normal equations at the solution, when the method computed them (ml).
     normal: Option<Normal>,
 }
 
 /// Coverage checks, then the method's unit-sphere solution.
 ///
-/// One pass gives the mean (unless the caller has the samples' `total` already), one more the
-/// quadric scatter (both on every core); the spread check, the frame and the algebraic fits
-/// (the sphere for the hemisphere check, the model's shape for `linear` and as the start of
-/// `ml`) all come from that scatter.
-fn solve(samples: &[Vec3], opts: &FitOptions, total: Option<Vec3>) -> Result<Solved> {
+/// The mean comes from the samples' survey; one pass gives the quadric scatter (on every
+/// core); the spread check, the frame and the algebraic fits (the sphere for the hemisphere
+/// check, the model's shape for `linear` and as the start of `ml`) all come from that scatter.
+fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved> {
     coverage::check_count(samples.len(), opts.model.params(), opts.model.name())?;
-    let total = total.unwrap_or_else(|| par_sum(samples, sum, mat3::add));
-    let mean = mat3::scale(total, 1.0 / samples.len() as f64);
+    let mean = mat3::scale(survey.sum, 1.0 / samples.len() as f64);
     let scatter = par_sum(
         samples,
         |c| {
@@ -688,18 +647,12 @@ fn ml(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usi
     (frame.unit_to_x(&a, b), sol.iterations, sol.normal)
 }
 
-/// Standard errors of `b` (input units) and of the unit-sphere `a` (1/input units) from
-/// `σ² (JᵀJ)⁻¹` at the solution (the normal equations `ml` ended with, else one more pass).
-fn uncertainty(samples: &[Vec3], solved: &Solved, model: Model) -> Result<(Vec3, Mat3)> {
-    let frame = &solved.frame;
-    let (a, b) = frame.unit_to_u(&solved.unit);
-    let theta = radial::pack(model, &a, b);
-    let ne = match &solved.normal {
-        Some(ne) => ne.clone(),
-        None => radial::normal(model, samples, frame.origin, frame.scale, &theta),
-    };
-    let p = theta.len();
-    let dof = (samples.len() - p) as f64;
+/// Standard errors of `b` (input units) and of the unit-sphere `a` (1/input units) of
+/// `model`, from `σ² (JᵀJ)⁻¹` of the normal equations `ne` at the solution (`n` samples,
+/// computed in `frame`).
+fn uncertainty(ne: &Normal, frame: &Frame, model: Model, n: usize) -> Result<(Vec3, Mat3)> {
+    let p = model.params();
+    let dof = (n - p) as f64;
     let sigma2 = ne.cost / dof;
     let not_determined = || {
         Error::Degenerate(
@@ -708,7 +661,12 @@ fn uncertainty(samples: &[Vec3], solved: &Solved, model: Model) -> Result<(Vec3,
                 .into(),
         )
     };
-    let inv = ne.jtj.cholesky().ok_or_else(not_determined)?.inverse();
+    let inv = ne
+        .jtj
+        .clone()
+        .cholesky()
+        .ok_or_else(not_determined)?
+        .inverse();
     let sd = |k: usize| (sigma2 * inv[(k, k)]).max(0.0).sqrt();
     let offset_u = [sd(p - 3), sd(p - 2), sd(p - 1)];
     // An offset uncertain by a tenth of the radius is not a calibration.

@@ -12,8 +12,10 @@
 //! `Δ = ½ (Jᵀr)ᵀ(JᵀJ)⁻¹Jᵀr`; since `δᵀJᵀJδ = 2Δ`, the step measured in standard errors
 //! (`σ² = Σr²/dof`, covariance `σ²(JᵀJ)⁻¹`) is `(δ/σ)² = 2Δ·dof/Σr²`, which bounds every
 //! single parameter's step in units of its own standard error. When `Δ/Σr²` is below the
-//! caller's tolerance the step is taken without another pass and the minimisation ends; a
-//! caller that wants steps below `ε` standard errors passes `ε²/(2·dof)` ([`tolerance_for`]).
+//! caller's tolerance the minimisation ends where it is (every parameter within that fraction
+//! of a standard error of the minimum, and the normal equations in hand belong to the point
+//! returned); a caller that wants that within `ε` standard errors passes `ε²/(2·dof)`
+//! ([`tolerance_for`]).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -26,6 +28,8 @@ pub struct Normal {
     pub jtr: DVector<f64>,
     /// `Σ r²`.
     pub cost: f64,
+    /// `Σ r` (for the residuals' mean; not used by the minimisation).
+    pub sum: f64,
 }
 
 /// The outcome of a minimisation.
@@ -33,8 +37,7 @@ pub struct Normal {
 pub struct Solution {
     /// Parameters at the minimum.
     pub theta: Vec<f64>,
-    /// Normal equations at `theta` or, when the last step was taken on the model's prediction
-    /// alone, at the point one negligible step before it (for the covariance `σ² (JᵀJ)⁻¹`).
+    /// Normal equations at `theta` (for the covariance `σ² (JᵀJ)⁻¹`).
     pub normal: Normal,
     /// Steps taken.
     pub iterations: usize,
@@ -47,19 +50,18 @@ pub fn tolerance_for(steps: f64, dof: usize) -> f64 {
     steps * steps / (2.0 * dof.max(1) as f64)
 }
 
-/// The Gauss–Newton step at `ne` and the gain the quadratic model predicts for it,
+/// The gain the quadratic model predicts for the Gauss–Newton step at `ne`,
 /// `½ (Jᵀr)ᵀ(JᵀJ)⁻¹Jᵀr`; `None` when `JᵀJ` is not positive definite.
-fn gauss_newton(ne: &Normal) -> Option<(DVector<f64>, f64)> {
-    let delta = ne.jtj.clone().cholesky()?.solve(&(-&ne.jtr));
-    let gain = -0.5 * delta.dot(&ne.jtr);
-    Some((delta, gain))
+fn gauss_newton_gain(ne: &Normal) -> Option<f64> {
+    let delta = ne.jtj.clone().cholesky()?.solve(&ne.jtr);
+    Some(0.5 * delta.dot(&ne.jtr))
 }
 
 /// Minimises `Σ r(θ)²` from `theta0`, `normal(θ)` giving the normal equations at `θ`.
 ///
 /// Stops when the Gauss–Newton step is predicted to lower the cost by at most `tolerance`
-/// relatively (the step is then taken), when an accepted step lowered it by less than that,
-/// when no step lowers it any more, or after `max_iter` iterations.
+/// relatively, when an accepted step lowered it by less than that, when no step lowers it
+/// any more, or after `max_iter` iterations.
 pub fn minimise(
     theta0: Vec<f64>,
     normal: impl Fn(&[f64]) -> Normal,
@@ -72,16 +74,10 @@ pub fn minimise(
     let mut lambda = 1e-4;
     let mut iterations = 0;
     'outer: while iterations < max_iter {
-        iterations += 1;
-        if let Some((delta, gain)) = gauss_newton(&ne) {
-            if gain.is_finite() && gain <= tolerance * ne.cost {
-                let trial: Vec<f64> = theta.iter().zip(delta.iter()).map(|(t, d)| t + d).collect();
-                if trial.iter().all(|t| t.is_finite()) {
-                    theta = trial;
-                }
-                break;
-            }
+        if gauss_newton_gain(&ne).is_some_and(|g| g <= tolerance * ne.cost) {
+            break;
         }
+        iterations += 1;
         loop {
             let mut h = ne.jtj.clone();
             for i in 0..p {
@@ -135,6 +131,7 @@ mod tests {
                 jtj: j.transpose() * &j,
                 jtr: j.transpose() * DVector::from_column_slice(&r),
                 cost: r[0] * r[0] + r[1] * r[1],
+                sum: r[0] + r[1],
             }
         };
         let s = minimise(vec![-1.2, 1.0], normal, 200, 1e-20);
@@ -143,8 +140,8 @@ mod tests {
     }
 
     /// y = a·exp(−b·t) + noise, started half a standard error (in the covariance metric)
-    /// from the minimum: a tolerance for 0.6 standard errors takes the Gauss–Newton step at
-    /// once (one pass) and lands on the minimum; one for 0.4 needs more passes.
+    /// from the minimum: a tolerance for 0.6 standard errors stops there at once (one pass);
+    /// one for 0.4 takes steps (more passes) and lands on the minimum.
     #[test]
     fn stops_on_the_step_in_standard_errors() {
         let n = 2000;
@@ -177,7 +174,12 @@ mod tests {
                 }
                 cost += r * r;
             }
-            Normal { jtj, jtr, cost }
+            Normal {
+                jtj,
+                jtr,
+                cost,
+                sum: 0.0,
+            }
         };
         let best = minimise(vec![1.0, 0.3], normal, 200, 0.0);
         assert!((best.theta[0] - 3.0).abs() < 0.01 && (best.theta[1] - 0.7).abs() < 0.01);
@@ -187,14 +189,12 @@ mod tests {
         let start = vec![best.theta[0] + half, best.theta[1]];
         passes.set(0);
         let once = minimise(start.clone(), normal, 200, tolerance_for(0.6, n - 2));
-        assert_eq!(passes.get(), 1);
-        assert!(
-            (once.theta[0] - best.theta[0]).abs() < 1e-3 * half,
-            "{:?}",
-            once.theta
-        );
+        assert_eq!((passes.get(), once.iterations), (1, 0));
+        assert_eq!(once.theta, start);
         passes.set(0);
-        minimise(start, normal, 200, tolerance_for(0.4, n - 2));
+        let more = minimise(start, normal, 200, tolerance_for(0.4, n - 2));
         assert!(passes.get() > 1);
+        let off = (more.theta[0] - best.theta[0]).abs();
+        assert!(off < 1e-3 * half, "{:?}", more.theta);
     }
 }

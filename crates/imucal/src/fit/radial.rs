@@ -11,7 +11,7 @@
 //! With `y = a d` and `w = y/|y|`, the gradient is `∂r/∂a_kk = w_k d_k`, `∂r/∂a_kl = w_k d_l +
 //! w_l d_k` (an off-diagonal entry appears twice in the symmetric `a`) and `∂r/∂b = −a w`.
 //! The parameter vector `θ` of each model holds its free entries of `a`, then `b`
-//! ([`pack`] / [`unpack`]). [`normal`] accumulates `JᵀJ`, `Jᵀr` and `Σ r²` over all samples
+//! ([`pack`] / [`unpack`]). [`normal`] accumulates `JᵀJ`, `Jᵀr`, `Σ r²` and `Σ r` over all samples
 //! without storing the Jacobian, on every core, with an AVX2 + FMA kernel for the full model
 //! where the CPU has one.
 
@@ -54,12 +54,13 @@ struct Point {
     inv_s: f64,
 }
 
-/// `JᵀJ` (upper triangle), `Jᵀr` and `Σ r²` over part of the samples.
+/// `JᵀJ` (upper triangle), `Jᵀr`, `Σ r²` and `Σ r` over part of the samples.
 #[derive(Debug, Clone, Copy)]
 struct Sums<const P: usize> {
     jtj: [[f64; P]; P],
     jtr: [f64; P],
     cost: f64,
+    sum: f64,
 }
 
 impl<const P: usize> Sums<P> {
@@ -68,6 +69,7 @@ impl<const P: usize> Sums<P> {
             jtj: [[0.0; P]; P],
             jtr: [0.0; P],
             cost: 0.0,
+            sum: 0.0,
         }
     }
 
@@ -79,6 +81,7 @@ impl<const P: usize> Sums<P> {
             }
         }
         self.cost += o.cost;
+        self.sum += o.sum;
         self
     }
 }
@@ -124,6 +127,7 @@ fn sums_portable<const P: usize>(pt: &Point, xs: &[Vec3]) -> Sums<P> {
     for x in xs {
         let (r, j) = row::<P>(pt, *x);
         s.cost += r * r;
+        s.sum += r;
         for p in 0..P {
             s.jtr[p] += j[p] * r;
             for q in p..P {
@@ -141,8 +145,8 @@ fn sums_portable<const P: usize>(pt: &Point, xs: &[Vec3]) -> Sums<P> {
 #[target_feature(enable = "avx2,fma")]
 fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     use std::arch::x86_64::{
-        __m256d, _mm256_and_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_fmadd_pd, _mm256_loadu_pd,
-        _mm256_mul_pd, _mm256_permute2f128_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        __m256d, _mm256_add_pd, _mm256_and_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_fmadd_pd,
+        _mm256_loadu_pd, _mm256_mul_pd, _mm256_permute2f128_pd, _mm256_set1_pd, _mm256_setzero_pd,
         _mm256_shuffle_pd, _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm_prefetch,
         _CMP_GT_OQ, _MM_HINT_T0,
     };
@@ -154,8 +158,8 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     let zero = _mm256_setzero_pd();
     let whole = xs.len() / 4 * 4;
     let flat = xs[..whole].as_flattened();
-    // 45 entries of the upper triangle of JᵀJ, then 9 of Jᵀr, then Σ r².
-    let mut acc = [zero; 55];
+    // 45 entries of the upper triangle of JᵀJ, then 9 of Jᵀr, then Σ r² and Σ r.
+    let mut acc = [zero; 56];
     // Two phases per block of STEPS × 4 samples: first every sample's gradient row and
     // residual (the square roots and divisions of the block are independent of each other, so
     // they overlap instead of each stalling the long accumulation that follows), then the
@@ -219,6 +223,7 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
         tile::<8>(rows, &mut acc);
         for row in rows {
             acc[54] = fma(row[9], row[9], acc[54]);
+            acc[55] = _mm256_add_pd(row[9], acc[55]);
         }
     }
     let lanes = |v: __m256d| {
@@ -237,6 +242,7 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
         s.jtr[p] = lanes(acc[45 + p]);
     }
     s.cost = lanes(acc[54]);
+    s.sum = lanes(acc[55]);
     s.add(sums_portable::<9>(pt, &xs[whole..]))
 }
 
@@ -248,7 +254,7 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
 #[inline]
 fn tile<const P: usize>(
     rows: &[[std::arch::x86_64::__m256d; 10]],
-    acc: &mut [std::arch::x86_64::__m256d; 55],
+    acc: &mut [std::arch::x86_64::__m256d; 56],
 ) {
     use std::arch::x86_64::_mm256_fmadd_pd;
     // Index of (P, P) in the row-major upper triangle.
@@ -284,6 +290,7 @@ fn to_normal<const P: usize>(s: Sums<P>) -> Normal {
         jtj: DMatrix::from_fn(P, P, |p, q| if p <= q { s.jtj[p][q] } else { s.jtj[q][p] }),
         jtr: DVector::from_column_slice(&s.jtr),
         cost: s.cost,
+        sum: s.sum,
     }
 }
 
@@ -395,6 +402,10 @@ mod tests {
         };
         close(slow.cost, fast.cost, "cost");
         close(slow.cost, threaded.cost, "threaded cost");
+        close(slow.sum, fast.sum, "sum");
+        close(slow.sum, threaded.sum, "threaded sum");
+        let direct: f64 = xs.iter().map(|x| row::<9>(&pt, *x).0).sum();
+        close(direct, slow.sum, "direct sum");
         for p in 0..9 {
             close(slow.jtr[p], fast.jtr[p], "jtr");
             close(slow.jtr[p], threaded.jtr[p], "threaded jtr");
