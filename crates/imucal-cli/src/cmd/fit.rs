@@ -152,7 +152,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     args.plot.check(&[&args.file])?;
     let read = args.input.read_options(Some(kind))?;
     let scale = read.scale;
-    let table = imucal::io::read_path(&args.file, &read)?;
+    let table = imucal::io::read_path_vec3s(&args.file, &read)?;
     if table.report.skipped > 0 {
         ctx.note(&format!(
             "{}: skipped {} line(s) that are not data (first: line {})",
@@ -161,7 +161,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             table.report.skipped_lines.first().map_or(0, |s| s.line)
         ));
     }
-    let samples = table.vec3s()?;
+    let samples = table.samples;
     let converted = args.input.scale.is_some() || args.input.profile.is_some();
     let field = match args.field.as_deref() {
         Some("auto") => Field::Auto,

@@ -2,14 +2,15 @@
 //!
 //! [`read_path`] reads a log as the user saved it and returns a [`Table`] of the selected
 //! columns in physical units (after `scale`), with a [`ReadReport`] of what was understood and
-//! what was skipped. [`RowReader`] and [`for_each_row`] stream the same rows in constant memory.
+//! what was skipped; [`read_path_vec3s`] reads three selected columns straight into 3-vectors
+//! (a [`Vec3Log`]), the samples a fit takes. [`RowReader`] and [`for_each_row`] stream the same rows in constant memory.
 //! [`write_atomic`] writes outputs so that an interrupted run never leaves a half-written file
 //! in place of a good one.
 //!
 //! The parts: [`lines`] splits bytes into lines (LF, CRLF, CR), [`line`] parses one line,
 //! [`number`] parses one field, [`detect`] finds the layout, [`matlab`] reads `.m` scripts,
-//! `stream` serves rows and `reader` collects them (the body of a delimited log in parallel
-//! blocks: `blocks`, `parallel`).
+//! `stream` serves rows and `reader` collects them into a `store` (the body of a delimited
+//! log in parallel blocks: `blocks`, `parallel`).
 
 mod atomic;
 mod blocks;
@@ -21,15 +22,16 @@ pub mod matlab;
 pub mod number;
 mod parallel;
 mod reader;
+mod store;
 mod stream;
 mod table;
 #[cfg(test)]
 mod trickle;
 
 pub use atomic::{write_atomic, AtomicFile};
-pub use reader::{open_path, read_bytes, read_from, read_path};
+pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedLine, Table,
+    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedLine, Table, Vec3Log,
     SKIPPED_KEPT,
 };

@@ -3,15 +3,15 @@
 //! After [`super::stream::RowReader`] has detected the layout and served its sample, the rest
 //! of the input is cut into blocks of whole lines ([`super::blocks`]). A helper thread parses
 //! every other block while the calling thread reads and parses the ones in between; each
-//! block becomes a [`Parsed`]: the selected columns (× scale) and time values of its data
-//! rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
+//! block becomes a [`Parsed`]: the selected values (× scale, row after row) and time values
+//! of its data rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
 //! of them (block-relative line numbers) and the first line that stops the read (a line over
 //! [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in file order, which
 //! applies everything that depends on what came before: absolute line numbers, the leading
 //! all-zero rows, the global list of skipped lines, the first error, rate-derived times.
 //! Each thread merges its own block when its turn comes; when the input's size is known the
-//! columns are sized up front for the most rows it can hold, so each thread then copies its
-//! rows into its own slice of them without holding the lock.
+//! [`Store`] (columns, or 3-vectors) is sized up front for the rows it is expected to hold,
+//! so each thread then copies its rows into its own part of it without holding the lock.
 //!
 //! A line is classified exactly as the sequential reader does it (the same
 //! [`super::stream::classify`]); the common row of plain integers is first tried by a fused
@@ -25,6 +25,7 @@ use std::sync::{mpsc, Condvar, Mutex};
 use super::blocks::{Block, BlockReader};
 use super::line::Sep;
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
+use super::store::{Room, Store};
 use super::stream::{
     classify, cut, empty_error, line_error, strict_error, width_reason, Handoff, LineKind,
 };
@@ -57,7 +58,10 @@ enum Stop {
 /// One parsed block (buffers are reused from block to block).
 #[derive(Default)]
 struct Parsed {
-    cols: Vec<Vec<f64>>,
+    /// The selected values of the data rows, row after row.
+    values: Vec<f64>,
+    /// Data rows.
+    rows: usize,
     time: Vec<f64>,
     lines: usize,
     endings: Endings,
@@ -144,8 +148,8 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
 
 /// Parses the block `t` (whole lines; the last may be unterminated) into `out`.
 fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
-    out.cols.resize_with(cx.picked.len(), Vec::new);
-    out.cols.iter_mut().for_each(Vec::clear);
+    out.values.clear();
+    out.rows = 0;
     out.time.clear();
     out.kept.clear();
     out.endings = Endings::default();
@@ -205,9 +209,9 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
             }
             &raw
         };
-        for (col, &c) in out.cols.iter_mut().zip(cx.picked) {
-            col.push(values[c] * cx.scale);
-        }
+        out.values
+            .extend(cx.picked.iter().map(|&c| values[c] * cx.scale));
+        out.rows += 1;
         if let Some(c) = cx.time_idx {
             out.time.push(values[c] * cx.time_scale);
         }
@@ -256,11 +260,11 @@ impl Merge {
         self.endings.lf += p.endings.lf;
         self.endings.crlf += p.endings.crlf;
         self.endings.cr += p.endings.cr;
-        let rows = p.rows();
+        let rows = p.rows;
         let mut from = 0;
         if self.at_start {
             let zeros = (0..rows)
-                .take_while(|&r| p.cols.iter().all(|c| c[r] == 0.0))
+                .take_while(|&r| p.row(r).iter().all(|v| *v == 0.0))
                 .count();
             self.report.leading_zero_rows += zeros;
             self.at_start = zeros == rows;
@@ -275,76 +279,78 @@ impl Merge {
 }
 
 impl Parsed {
-    fn rows(&self) -> usize {
-        self.cols.first().map_or(0, Vec::len)
+    /// Values per row.
+    fn width(&self) -> usize {
+        self.values.len().checked_div(self.rows).unwrap_or(0)
+    }
+
+    /// The selected values of row `r`.
+    fn row(&self, r: usize) -> &[f64] {
+        let w = self.width();
+        &self.values[r * w..(r + 1) * w]
+    }
+
+    /// The values of rows `from..`.
+    fn values_from(&self, from: usize) -> &[f64] {
+        &self.values[from * self.width()..]
     }
 }
 
 /// Where merged rows go.
-enum Sink<'a> {
-    /// Appended to the columns (and time), under the merge lock.
+enum Sink<'a, 's> {
+    /// Appended to the store (and time), under the merge lock.
     Grow {
-        columns: &'a mut [Vec<f64>],
+        store: &'a mut Store<'s>,
         time: Option<&'a mut Vec<f64>>,
     },
-    /// Room for at least the rest of the input, taken block by block and filled outside the
-    /// lock, so that both threads copy (and fault in fresh pages) at once. Rows beyond the
-    /// room (a file that grew while being read) go to `over`.
+    /// Room for the rest of the input, taken block by block and filled outside the lock, so
+    /// that both threads copy (and fault in fresh pages) at once. Rows beyond the room (more
+    /// rows than expected, or a file that grew while being read) go to `over`.
     Room {
-        columns: Vec<&'a mut [f64]>,
+        room: Room<'a>,
         time: Option<&'a mut [f64]>,
-        over: Vec<Vec<f64>>,
+        over: Vec<f64>,
+        over_rows: usize,
         over_time: Vec<f64>,
     },
 }
 
-/// Slices of the room for one block's rows: one per column, then the time.
-type Slots<'a> = (Vec<&'a mut [f64]>, Option<&'a mut [f64]>);
+/// Room for one block's rows, and for their times.
+type Slots<'a> = (Room<'a>, Option<&'a mut [f64]>);
 
-impl<'a> Sink<'a> {
+impl<'a> Sink<'a, '_> {
     /// Stores rows `from..` of `p`: appends them, or hands back the room to copy them into.
     fn place(&mut self, p: &Parsed, from: usize) -> Option<Slots<'a>> {
-        let n = p.rows() - from;
+        let n = p.rows - from;
         match self {
-            Sink::Grow { columns, time } => {
-                for (c, pc) in columns.iter_mut().zip(&p.cols) {
-                    c.extend_from_slice(&pc[from..]);
-                }
+            Sink::Grow { store, time } => {
+                store.extend(p.values_from(from));
                 if let Some(t) = time {
                     t.extend_from_slice(&p.time[from..]);
                 }
                 None
             }
             Sink::Room {
-                columns,
+                room,
                 time,
                 over,
+                over_rows,
                 over_time,
             } => {
-                let fits = columns.first().is_some_and(|c| c.len() >= n) && over[0].is_empty();
-                if !fits {
-                    for (c, pc) in over.iter_mut().zip(&p.cols) {
-                        c.extend_from_slice(&pc[from..]);
-                    }
+                if room.rows() < n || *over_rows > 0 {
+                    over.extend_from_slice(p.values_from(from));
+                    *over_rows += n;
                     if time.is_some() {
                         over_time.extend_from_slice(&p.time[from..]);
                     }
                     return None;
                 }
-                let cols = columns
-                    .iter_mut()
-                    .map(|c| {
-                        let (mine, rest) = std::mem::take(c).split_at_mut(n);
-                        *c = rest;
-                        mine
-                    })
-                    .collect();
                 let t = time.as_mut().map(|t| {
                     let (mine, rest) = std::mem::take(t).split_at_mut(n);
                     *t = rest;
                     mine
                 });
-                Some((cols, t))
+                Some((room.take(n), t))
             }
         }
     }
@@ -352,14 +358,14 @@ impl<'a> Sink<'a> {
 
 /// The merge, shared by the threads: blocks are merged strictly in file order (`next` is the
 /// sequence number of the block whose turn it is); the first error stops the read.
-struct Turns<'a> {
+struct Turns<'a, 's> {
     merge: Merge,
-    sink: Sink<'a>,
+    sink: Sink<'a, 's>,
     next: usize,
     error: Option<Error>,
 }
 
-type Shared<'a> = (Mutex<Turns<'a>>, Condvar);
+type Shared<'a, 's> = (Mutex<Turns<'a, 's>>, Condvar);
 
 /// Waits for block `seq`'s turn, then merges it (or records the error in its place).
 /// Returns whether the read goes on.
@@ -384,10 +390,8 @@ fn commit(turns: &Shared, seq: usize, block: Result<&Parsed>) -> bool {
     let slots = t.sink.place(p, from);
     drop(t);
     cv.notify_all();
-    if let Some((cols, time)) = slots {
-        for (dst, src) in cols.into_iter().zip(&p.cols) {
-            dst.copy_from_slice(&src[from..]);
-        }
+    if let Some((room, time)) = slots {
+        room.fill(p.values_from(from));
         if let Some(dst) = time {
             dst.copy_from_slice(&p.time[from..]);
         }
@@ -421,22 +425,22 @@ fn expected_rows(rest: u64, served: u64, lines: usize, width: usize) -> usize {
     estimate.min(bound)
 }
 
-/// Columns with room for `extra` more rows that the system gives as untouched zero pages
-/// (so only the rows written are ever resident), the rows so far copied in front.
+/// `v` with room for `extra` more values that the system gives as untouched zero pages (so
+/// only the values written are ever resident), the values so far copied in front.
 fn with_room(v: &[f64], extra: usize) -> Vec<f64> {
     let mut out = vec![0.0; v.len() + extra];
     out[..v.len()].copy_from_slice(v);
     out
 }
 
-/// Reads the rest of the input after `h` into `columns` (and `time`: the time column's
+/// Reads the rest of the input after `h` into `store` (and `time`: the time column's
 /// values, or `row / rate` for every row when a rate is given) in blocks of about `block`
 /// bytes; returns the finished report. Uses a second thread when there is more than one block.
-/// `size` is the input's total size in bytes when known (a file): the columns are then sized
-/// for the most rows the rest can hold, and both threads fill them at once.
+/// `size` is the input's total size in bytes when known (a file): the store is then sized
+/// for the rows the rest is expected to hold, and both threads fill it at once.
 pub(super) fn read_rest<R: Read>(
     h: Handoff<R>,
-    columns: &mut [Vec<f64>],
+    store: &mut Store,
     time: &mut Vec<f64>,
     block: usize,
     size: Option<u64>,
@@ -460,31 +464,30 @@ pub(super) fn read_rest<R: Read>(
         endings: h.endings,
     };
     let timed = h.time_idx.is_some();
-    let start = columns.first().map_or(0, Vec::len);
+    let start = store.rows();
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
         let served = h.read.saturating_sub(h.pending.len() as u64);
         expected_rows(rest, served, h.line, h.width)
     });
     if let Some(extra) = room {
-        for c in columns.iter_mut() {
-            *c = with_room(c, extra);
-        }
+        store.make_room(extra);
         if timed {
             *time = with_room(time, extra);
         }
     }
     let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
-    let (merge, filled, over, over_time, outcome) = {
+    let (merge, over, over_rows, over_time, outcome) = {
         let sink = match room {
             None => Sink::Grow {
-                columns: &mut *columns,
+                store: &mut *store,
                 time: timed.then_some(&mut *time),
             },
             Some(_) => Sink::Room {
-                columns: columns.iter_mut().map(|c| &mut c[start..]).collect(),
+                room: store.room(start),
                 time: timed.then(|| &mut time[start..]),
-                over: vec![Vec::new(); h.picked.len()],
+                over: Vec::new(),
+                over_rows: 0,
                 over_time: Vec::new(),
             },
         };
@@ -503,26 +506,25 @@ pub(super) fn read_rest<R: Read>(
             Some(e) => Err(e),
             None => Ok(()),
         };
-        let (over, over_time) = match t.sink {
-            Sink::Grow { .. } => (Vec::new(), Vec::new()),
+        let (over, over_rows, over_time) = match t.sink {
+            Sink::Grow { .. } => (Vec::new(), 0, Vec::new()),
             Sink::Room {
-                over, over_time, ..
-            } => (over, over_time),
+                over,
+                over_rows,
+                over_time,
+                ..
+            } => (over, over_rows, over_time),
         };
-        let filled = t.merge.report.data_rows;
-        (t.merge, filled, over, over_time, outcome)
+        (t.merge, over, over_rows, over_time, outcome)
     };
     outcome?;
+    let filled = merge.report.data_rows;
     if room.is_some() {
-        // Rows placed in the room so far; the rest, if any, are in `over`.
-        let placed = filled - start - over.first().map_or(0, Vec::len);
-        for (c, o) in columns.iter_mut().zip(&over) {
-            c.truncate(start + placed);
-            c.extend_from_slice(o);
-            c.shrink_to_fit();
-        }
+        // Rows placed in the room; the rest, if any, are in `over`.
+        let placed = start + (filled - start - over_rows);
+        store.finish_room(placed, &over);
         if timed {
-            time.truncate(start + placed);
+            time.truncate(placed);
             time.extend_from_slice(&over_time);
             time.shrink_to_fit();
         }
@@ -647,9 +649,9 @@ fn two_threads<R: Read>(
 
 /// Ends the read if the helper thread panics, so that the other thread never waits for a
 /// turn that cannot come (the scope then re-raises the panic).
-struct StopOnPanic<'a, 'b>(&'a Shared<'b>);
+struct StopOnPanic<'a, 'b, 'c>(&'a Shared<'b, 'c>);
 
-impl Drop for StopOnPanic<'_, '_> {
+impl Drop for StopOnPanic<'_, '_, '_> {
     fn drop(&mut self) {
         if std::thread::panicking() {
             let (lock, cv) = self.0;
@@ -665,10 +667,10 @@ impl Drop for StopOnPanic<'_, '_> {
 #[cfg(test)]
 mod tests {
     use super::super::line::parse_simple;
-    use super::super::reader::read_with;
+    use super::super::reader::{read_vec3s_with, read_with};
     use super::*;
     use crate::io::trickle::Trickle;
-    use crate::io::{ColumnSel, ReadOptions, Table};
+    use crate::io::{ColumnSel, ReadOptions, Table, Vec3Log};
 
     /// A small deterministic generator (64-bit LCG, high bits).
     struct Lcg(u64);
@@ -798,6 +800,21 @@ mod tests {
         }
     }
 
+    /// [`outcome`] of a read into 3-vectors, as the table of their three columns.
+    fn outcome3(r: crate::error::Result<Vec3Log>) -> String {
+        outcome(r.map(|l| {
+            Table {
+                source: l.source,
+                names: l.names,
+                columns: (0..3)
+                    .map(|k| l.samples.iter().map(|v| v[k]).collect())
+                    .collect(),
+                time_s: l.time_s,
+                report: l.report,
+            }
+        }))
+    }
+
     fn options(g: &mut Lcg, width: usize) -> ReadOptions {
         let mut o = ReadOptions {
             keep_zeros: g.chance(20),
@@ -823,7 +840,7 @@ mod tests {
     fn blocks_give_exactly_the_row_by_row_result() {
         let mut g = Lcg(2026);
         let seps = [",", ";", "\t", " ", ", "];
-        let mut parallel_reads = 0;
+        let (mut parallel_reads, mut threes) = (0, 0);
         for case in 0..120 {
             let width = 1 + g.below(4) as usize;
             let sep = seps[g.below(seps.len() as u64) as usize];
@@ -846,6 +863,16 @@ mod tests {
             let text = messy(&mut g, width, sep, zeros, (clean, rows), bad);
             let mut opts = options(&mut g, width);
             let want = outcome(read_with("m.csv", &text[..], &opts, None, None));
+            // Into 3-vectors: the same table when three columns are selected, else the error.
+            let want3 = outcome3(read_vec3s_with("m.csv", &text[..], &opts, None, None));
+            let three = read_with("m.csv", &text[..], &opts, None, None)
+                .is_ok_and(|t| t.columns.len() == 3);
+            if three {
+                threes += 1;
+                assert_eq!(want3, want, "case {case}");
+            } else if !want.starts_with("error") {
+                assert!(want3.contains("expected 3 columns"), "case {case}: {want3}");
+            }
             for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
                 let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
                 let src = Trickle::new(&text, k);
@@ -855,6 +882,12 @@ mod tests {
                     [g.below(3) as usize];
                 let got = outcome(read_with("m.csv", src, &opts, Some(block), size));
                 assert_eq!(got, want, "case {case} block {block} read size {k}");
+                let src = Trickle::new(&text, k);
+                let got3 = outcome3(read_vec3s_with("m.csv", src, &opts, Some(block), size));
+                assert_eq!(
+                    got3, want3,
+                    "case {case} block {block} read size {k} (3-vectors)"
+                );
                 parallel_reads += 1;
             }
             // A read error part way: the same lines are used (a strict error before the
@@ -875,6 +908,7 @@ mod tests {
             }
         }
         assert_eq!(parallel_reads, 1200);
+        assert!(threes >= 10, "{threes} cases of three columns");
     }
 
     #[test]

@@ -5,8 +5,9 @@ use std::io::Read;
 use std::path::Path;
 
 use super::parallel::{read_rest, BLOCK};
+use super::store::Store;
 use super::stream::{Row, RowReader};
-use super::table::{ReadOptions, Table};
+use super::table::{check_three, ReadOptions, ReadReport, Table, Vec3Log};
 use crate::error::{Error, Result};
 
 /// Opens a path for reading (`-` is standard input); returns the name to use in messages.
@@ -24,18 +25,29 @@ pub fn open_path(path: &Path) -> Result<(String, Box<dyn Read>)> {
     Ok((path.display().to_string(), Box::new(file)))
 }
 
+/// The input's size in bytes when it is a regular file (`-` is standard input: unknown).
+fn file_size(path: &Path) -> Option<u64> {
+    if path.as_os_str() == "-" {
+        return None;
+    }
+    std::fs::metadata(path)
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len())
+}
+
 /// Reads a log from a path (`-` for standard input).
 pub fn read_path(path: &Path, opts: &ReadOptions) -> Result<Table> {
     let (name, reader) = open_path(path)?;
-    let size = if path.as_os_str() == "-" {
-        None
-    } else {
-        std::fs::metadata(path)
-            .ok()
-            .filter(|m| m.is_file())
-            .map(|m| m.len())
-    };
-    read_with(&name, reader, opts, Some(BLOCK), size)
+    read_with(&name, reader, opts, Some(BLOCK), file_size(path))
+}
+
+/// Reads three selected columns of a log from a path (`-` for standard input) as 3-vectors;
+/// an error unless exactly three columns are selected. The same rows, values and report as
+/// [`read_path`] then [`Table::vec3s`], without the columns in between.
+pub fn read_path_vec3s(path: &Path, opts: &ReadOptions) -> Result<Vec3Log> {
+    let (name, reader) = open_path(path)?;
+    read_vec3s_with(&name, reader, opts, Some(BLOCK), file_size(path))
 }
 
 /// Reads a log held in memory; `name` is used in messages.
@@ -61,44 +73,76 @@ pub(super) fn read_with<R: Read>(
     block: Option<usize>,
     size: Option<u64>,
 ) -> Result<Table> {
-    let mut rr = RowReader::new(name, reader, opts)?;
+    let rr = RowReader::new(name, reader, opts)?;
     let names = rr.names().to_vec();
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let (time_s, report) = read_into(rr, &mut Store::Columns(&mut columns), opts, block, size)?;
+    Ok(Table {
+        source: name.to_string(),
+        names,
+        columns,
+        time_s,
+        report,
+    })
+}
+
+/// [`read_with`] into 3-vectors.
+pub(super) fn read_vec3s_with<R: Read>(
+    name: &str,
+    reader: R,
+    opts: &ReadOptions,
+    block: Option<usize>,
+    size: Option<u64>,
+) -> Result<Vec3Log> {
+    let rr = RowReader::new(name, reader, opts)?;
+    let names = rr.names().to_vec();
+    check_three(name, &names)?;
+    let mut samples = Vec::new();
+    let (time_s, report) = read_into(rr, &mut Store::Rows(&mut samples), opts, block, size)?;
+    Ok(Vec3Log {
+        source: name.to_string(),
+        names,
+        samples,
+        time_s,
+        report,
+    })
+}
+
+/// Reads every row of `rr` into `store`; returns the times (when asked for) and the report.
+fn read_into<R: Read>(
+    mut rr: RowReader<R>,
+    store: &mut Store,
+    opts: &ReadOptions,
+    block: Option<usize>,
+    size: Option<u64>,
+) -> Result<(Option<Vec<f64>>, ReadReport)> {
     let mut time: Vec<f64> = Vec::new();
     let timed = opts.time_column.is_some() || opts.rate_hz.is_some();
-    let mut push = |row: Row| {
-        for (c, v) in columns.iter_mut().zip(row.values) {
-            c.push(*v);
-        }
+    let mut push = |store: &mut Store, row: Row| {
+        store.push(row.values);
         if let Some(t) = row.time_s {
             time.push(t);
         }
     };
     while block.is_none() || rr.sample_pending() {
         match rr.next_row()? {
-            Some(row) => push(row),
+            Some(row) => push(store, row),
             None => break,
         }
     }
     let report = match block {
         None => rr.finish()?,
         Some(block_size) => match rr.into_handoff() {
-            Ok(h) => read_rest(h, &mut columns, &mut time, block_size, size)?,
+            Ok(h) => read_rest(h, store, &mut time, block_size, size)?,
             Err(mut rest) => {
                 while let Some(row) = rest.next_row()? {
-                    push(row);
+                    push(store, row);
                 }
                 rest.finish()?
             }
         },
     };
-    Ok(Table {
-        source: name.to_string(),
-        names,
-        columns,
-        time_s: timed.then_some(time),
-        report,
-    })
+    Ok((timed.then_some(time), report))
 }
 
 #[cfg(test)]

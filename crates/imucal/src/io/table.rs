@@ -195,15 +195,9 @@ impl Table {
     }
 
     /// The rows as 3-vectors; an error unless exactly three columns were kept.
+    /// ([`super::read_path_vec3s`] reads them so without the copy.)
     pub fn vec3s(&self) -> Result<Vec<[f64; 3]>> {
-        if self.columns.len() != 3 {
-            return Err(Error::Input(format!(
-                "{}: expected 3 columns (x, y, z) but {} are selected ({}); choose them with --columns",
-                self.source,
-                self.columns.len(),
-                self.names.join(", ")
-            )));
-        }
+        check_three(&self.source, &self.names)?;
         let [x, y, z] = [&self.columns[0], &self.columns[1], &self.columns[2]];
         let mut out = vec![[0.0; 3]; self.rows()];
         // Two halves at once on a large table: the copy (and the kernel's first touch of each
@@ -225,6 +219,34 @@ impl Table {
         }
         Ok(out)
     }
+}
+
+/// The error unless `names` (the selected columns of `source`) are three.
+pub(super) fn check_three(source: &str, names: &[String]) -> Result<()> {
+    if names.len() == 3 {
+        return Ok(());
+    }
+    Err(Error::Input(format!(
+        "{source}: expected 3 columns (x, y, z) but {} are selected ({}); choose them with --columns",
+        names.len(),
+        names.join(", ")
+    )))
+}
+
+/// Three selected columns of a log as one 3-vector per row, in physical units: what
+/// [`Table::vec3s`] gives, read without the columns in between.
+#[derive(Debug, Clone)]
+pub struct Vec3Log {
+    /// The input's name for messages (`<stdin>` for `-`).
+    pub source: String,
+    /// Names of the three kept columns.
+    pub names: Vec<String>,
+    /// One `[x, y, z]` per data row, multiplied by the scale.
+    pub samples: Vec<[f64; 3]>,
+    /// Time of each row in seconds, from the time column or the rate.
+    pub time_s: Option<Vec<f64>>,
+    /// What was understood and skipped.
+    pub report: ReadReport,
 }
 
 /// Why a log could not be read.

@@ -1,0 +1,179 @@
+//! Where the reader puts the values of the rows it keeps: one vector per selected column
+//! ([`Table`](super::Table)), or, for three selected columns, one 3-vector per row
+//! ([`Vec3Log`](super::Vec3Log)), so that a fit gets its samples without a copy.
+
+use crate::core::mat3::Vec3;
+
+/// The reader's destination for kept rows (of as many values as columns, or of three).
+pub(super) enum Store<'a> {
+    /// One vector per selected column.
+    Columns(&'a mut [Vec<f64>]),
+    /// One 3-vector per row (exactly three selected columns).
+    Rows(&'a mut Vec<Vec3>),
+}
+
+impl Store<'_> {
+    /// Rows stored so far.
+    pub(super) fn rows(&self) -> usize {
+        match self {
+            Store::Columns(c) => c.first().map_or(0, Vec::len),
+            Store::Rows(r) => r.len(),
+        }
+    }
+
+    /// Appends one row.
+    pub(super) fn push(&mut self, values: &[f64]) {
+        match self {
+            Store::Columns(cols) => {
+                for (c, v) in cols.iter_mut().zip(values) {
+                    c.push(*v);
+                }
+            }
+            Store::Rows(rows) => rows.push([values[0], values[1], values[2]]),
+        }
+    }
+
+    /// Appends the rows of `values`, row after row.
+    pub(super) fn extend(&mut self, values: &[f64]) {
+        match self {
+            Store::Columns(cols) => {
+                let w = cols.len();
+                for (k, c) in cols.iter_mut().enumerate() {
+                    c.extend(values.iter().skip(k).step_by(w));
+                }
+            }
+            Store::Rows(rows) => {
+                let (whole, _) = values.as_chunks::<3>();
+                rows.extend_from_slice(whole);
+            }
+        }
+    }
+
+    /// Grows the store by `extra` rows of zeros that the system gives as untouched zero pages
+    /// (only the rows then written become resident), the rows so far copied in front.
+    pub(super) fn make_room(&mut self, extra: usize) {
+        match self {
+            Store::Columns(cols) => {
+                for c in cols.iter_mut() {
+                    let mut out = vec![0.0; c.len() + extra];
+                    out[..c.len()].copy_from_slice(c);
+                    *c = out;
+                }
+            }
+            Store::Rows(rows) => {
+                let mut out = vec![[0.0; 3]; rows.len() + extra];
+                out[..rows.len()].copy_from_slice(rows);
+                **rows = out;
+            }
+        }
+    }
+
+    /// The rows from `start` on, to be filled in place.
+    pub(super) fn room(&mut self, start: usize) -> Room<'_> {
+        match self {
+            Store::Columns(cols) => {
+                Room::Columns(cols.iter_mut().map(|c| &mut c[start..]).collect())
+            }
+            Store::Rows(rows) => Room::Rows(&mut rows[start..]),
+        }
+    }
+
+    /// Keeps the first `rows` rows, then appends `over` (row after row) and gives back the
+    /// memory beyond the end.
+    pub(super) fn finish_room(&mut self, rows: usize, over: &[f64]) {
+        match self {
+            Store::Columns(cols) => cols.iter_mut().for_each(|c| c.truncate(rows)),
+            Store::Rows(r) => r.truncate(rows),
+        }
+        self.extend(over);
+        match self {
+            Store::Columns(cols) => cols.iter_mut().for_each(Vec::shrink_to_fit),
+            Store::Rows(r) => r.shrink_to_fit(),
+        }
+    }
+}
+
+/// Rows of a [`Store`] to be filled in place.
+pub(super) enum Room<'a> {
+    /// Per column.
+    Columns(Vec<&'a mut [f64]>),
+    /// Per row.
+    Rows(&'a mut [Vec3]),
+}
+
+impl<'a> Room<'a> {
+    /// Rows left.
+    pub(super) fn rows(&self) -> usize {
+        match self {
+            Room::Columns(c) => c.first().map_or(usize::MAX, |c| c.len()),
+            Room::Rows(r) => r.len(),
+        }
+    }
+
+    /// Takes the first `n` rows (at most [`Room::rows`]) off the front.
+    pub(super) fn take(&mut self, n: usize) -> Room<'a> {
+        match self {
+            Room::Columns(cols) => Room::Columns(
+                cols.iter_mut()
+                    .map(|c| {
+                        let (mine, rest) = std::mem::take(c).split_at_mut(n);
+                        *c = rest;
+                        mine
+                    })
+                    .collect(),
+            ),
+            Room::Rows(rows) => {
+                let (mine, rest) = std::mem::take(rows).split_at_mut(n);
+                *rows = rest;
+                Room::Rows(mine)
+            }
+        }
+    }
+
+    /// Fills the rows with `values`, row after row (as many rows as there are here).
+    pub(super) fn fill(self, values: &[f64]) {
+        match self {
+            Room::Columns(cols) => {
+                let w = cols.len();
+                for (k, c) in cols.into_iter().enumerate() {
+                    for (dst, src) in c.iter_mut().zip(values.iter().skip(k).step_by(w)) {
+                        *dst = *src;
+                    }
+                }
+            }
+            Room::Rows(rows) => rows.as_flattened_mut().copy_from_slice(values),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both layouts hold the same rows through every operation.
+    #[test]
+    fn columns_and_rows_hold_the_same_rows() {
+        let mut cols = vec![Vec::new(); 3];
+        let mut rows = Vec::new();
+        let values: Vec<f64> = (0..30).map(f64::from).collect();
+        for a in [&mut Store::Columns(&mut cols), &mut Store::Rows(&mut rows)] {
+            a.push(&values[..3]);
+            a.extend(&values[3..9]);
+            a.make_room(5);
+            assert_eq!(a.rows(), 8);
+            {
+                let mut room = a.room(3);
+                assert_eq!(room.rows(), 5);
+                room.take(2).fill(&values[9..15]);
+                room.take(1).fill(&values[15..18]);
+            }
+            a.finish_room(6, &values[18..24]);
+            assert_eq!(a.rows(), 8);
+        }
+        let want: Vec<Vec3> = values[..24].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+        assert_eq!(rows, want);
+        for (k, c) in cols.iter().enumerate() {
+            assert_eq!(*c, want.iter().map(|r| r[k]).collect::<Vec<_>>());
+        }
+    }
+}
