@@ -90,10 +90,89 @@ fn digits8(t: &[u8], i: usize) -> Option<(u64, usize)> {
     if d == 0 {
         return Some((0, 0));
     }
+    Some((digit_value(lo, d), d))
+}
+
+/// The value of the `d` (1 to 8) decimal digits whose values are the low nibbles of the
+/// first `d` bytes of `lo` (little-endian, most significant digit first; the other nibbles
+/// of `lo` are digits or zero, and are shifted out).
+#[inline]
+fn digit_value(lo: u64, d: usize) -> u64 {
     let v = lo << (8 * (8 - d));
     let v = (v.wrapping_mul(10 * 256 + 1) >> 8) & 0x00ff_00ff_00ff_00ff;
     let v = (v.wrapping_mul(100 * 65536 + 1) >> 16) & 0x0000_ffff_0000_ffff;
-    Some((v.wrapping_mul(10000 * (1 << 32) + 1) >> 32, d))
+    v.wrapping_mul(10000 * (1 << 32) + 1) >> 32
+}
+
+/// The vector parser for the commonest row: `width` integers of one to eight digits, each
+/// with an optional `-`, separated by `sep` alone, the line (with its `\n` or `\r`) within
+/// the 32 bytes at `t[i..]`. Fills `raw[..width]` and returns where the line's text ends, as
+/// [`int_row`] does; `None` for any other line (which [`int_row`] then tries), or when fewer
+/// than 40 bytes are left.
+///
+/// The 32 bytes are classified at once, 16 at a time (line ends, separators, minus signs,
+/// digits: one bit per byte each), so every field's bounds come from bit masks rather than
+/// from reading the fields one after the other, and the fields' values (eight bytes each, in
+/// bounds within the 40) are computed independently of each other.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn int_row_sse2(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    use std::arch::x86_64::{
+        _mm_cmpeq_epi8, _mm_min_epu8, _mm_movemask_epi8, _mm_set1_epi8, _mm_set_epi64x,
+        _mm_sub_epi8,
+    };
+    let w = t.get(i..i + 40)?;
+    let word = |k: usize| u64::from_le_bytes(w[k..k + 8].try_into().unwrap_or([0; 8]));
+    let halves = [
+        _mm_set_epi64x(word(8) as i64, word(0) as i64),
+        _mm_set_epi64x(word(24) as i64, word(16) as i64),
+    ];
+    // One bit per byte (bit k for w[k]), from a test on each half.
+    macro_rules! mask {
+        (|$h:ident| $test:expr) => {{
+            let [lo, hi] = halves.map(|$h| _mm_movemask_epi8($test) as u32);
+            lo | hi << 16
+        }};
+    }
+    let is = |c: u8| mask!(|h| _mm_cmpeq_epi8(h, _mm_set1_epi8(c as i8)));
+    let ends = is(b'\n') | is(b'\r');
+    if ends == 0 {
+        return None;
+    }
+    let len = ends.trailing_zeros();
+    let inside = (1u32 << len) - 1;
+    let seps = is(sep) & inside;
+    let minus = is(b'-') & inside;
+    let digits = mask!(|h| {
+        let d = _mm_sub_epi8(h, _mm_set1_epi8(b'0' as i8));
+        _mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d)
+    }) & inside;
+    // Field starts: the first byte and the bytes after separators; a sign only there.
+    let starts = (seps << 1 | 1) & inside;
+    if seps | minus | digits != inside || minus & !starts != 0 {
+        return None;
+    }
+    // Each field ends at the next separator or at the line's end (a line with too few
+    // fields runs out of ends: bit 64, which no field reaches).
+    let mut field_ends = u64::from(seps) | 1u64 << len;
+    let mut s = 0;
+    for slot in raw.iter_mut() {
+        let e = field_ends.trailing_zeros() as usize;
+        field_ends &= field_ends.wrapping_sub(1);
+        // `s` is at most 32 (a field that ends at bit 64 fails below).
+        let neg = (u64::from(minus) >> s) & 1;
+        let at = s + neg as usize;
+        let n = e.checked_sub(at)?;
+        if !(1..=8).contains(&n) {
+            return None;
+        }
+        let m = digit_value(word(at) & LOW_NIBBLES, n);
+        *slot = f64::from_bits((m as f64).to_bits() | neg << 63);
+        s = e + 1;
+    }
+    // Too many fields: the last one ended at a separator.
+    (s == len as usize + 1).then_some(i + len as usize)
 }
 
 /// The fused parser for a row of `width` plain integers of at most 15 digits separated by
@@ -146,6 +225,17 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
 }
 
+/// The fused parsers in turn: the vector one where the CPU has it, then [`int_row`].
+#[inline]
+fn fused_row(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of every x86_64 CPU (the target's baseline).
+    if let Some(end) = unsafe { int_row_sse2(t, i, sep, raw) } {
+        return Some(end);
+    }
+    int_row(t, i, sep, raw)
+}
+
 /// Parses the block `t` (whole lines; the last may be unterminated) into `out`.
 fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.values.clear();
@@ -163,7 +253,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     let mut line = 0;
     while pos < n {
         line += 1;
-        let fused = sep.and_then(|c| int_row(t, pos, c, &mut fast));
+        let fused = sep.and_then(|c| fused_row(t, pos, c, &mut fast));
         let end = fused.unwrap_or_else(|| pos + find_eol(&t[pos..]).unwrap_or(n - pos));
         let next = if end == n {
             n
@@ -1009,5 +1099,110 @@ mod tests {
             }
         }
         assert!(accepted > 10_000, "{accepted}");
+    }
+
+    /// The vector row parser: every line it accepts, `parse_simple` accepts with the same
+    /// bits and the same end (random bytes near rows, and rows cut anywhere); and it accepts
+    /// every plain row it is meant for (fields of one to eight digits with an optional `-`,
+    /// the line within 32 bytes), so the fast path is really taken.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_rows_agree_with_the_simple_parser() {
+        let alphabet: &[u8] = b"0123456789-+ ,;./:\t\n\r\xb0\x40\x3a\x2f\x00";
+        let mut g = Lcg(7);
+        let (mut accepted, mut meant, mut raw, mut slow) = (0, 0, vec![0.0; 8], Vec::new());
+        for _ in 0..300_000 {
+            let width = 1 + g.below(7) as usize;
+            let sep = [b',', b';', b'\t'][g.below(3) as usize];
+            // A plain row of `width` integers, then noise over some of its bytes.
+            let mut line = Vec::new();
+            for k in 0..width {
+                if k > 0 {
+                    line.push(sep);
+                }
+                if g.chance(50) {
+                    line.push(b'-');
+                }
+                let most = if g.chance(80) { 5 } else { 10 };
+                for _ in 0..1 + g.below(most) {
+                    line.push(b'0' + g.below(10) as u8);
+                }
+            }
+            line.push([b'\n', b'\r'][g.below(2) as usize]);
+            let plain = line.len() <= 32;
+            let noisy = g.chance(40);
+            if noisy {
+                for _ in 0..1 + g.below(3) {
+                    let at = g.below(line.len() as u64) as usize;
+                    line[at] = alphabet[g.below(alphabet.len() as u64) as usize];
+                }
+            }
+            while line.len() < 40 + g.below(8) as usize {
+                line.push(alphabet[g.below(alphabet.len() as u64) as usize]);
+            }
+            let fields = &mut raw[..width];
+            // SAFETY: SSE2 is part of every x86_64 CPU.
+            let got = unsafe { int_row_sse2(&line, 0, sep, fields) };
+            if !noisy && plain {
+                let digits_ok = line
+                    .split(|b| *b == sep || *b == b'\n' || *b == b'\r')
+                    .take(width)
+                    .all(|f| (1..=8).contains(&f.iter().filter(|b| b.is_ascii_digit()).count()));
+                if digits_ok {
+                    meant += 1;
+                    assert!(got.is_some(), "{line:?}");
+                }
+            }
+            if let Some(end) = got {
+                accepted += 1;
+                assert!(matches!(line[end], b'\n' | b'\r'), "{line:?}");
+                assert!(
+                    parse_simple(&line[..end], sep, width, &mut slow),
+                    "{line:?}"
+                );
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(fields), bits(&slow), "{line:?}");
+            }
+        }
+        assert!(meant > 50_000 && accepted >= meant, "{meant} {accepted}");
+        // Edge cases, each padded to the 40 bytes the parser needs.
+        let cases: [(&str, usize, Option<&[f64]>); 12] = [
+            ("1,-2,3\n", 3, Some(&[1.0, -2.0, 3.0])),
+            (
+                "-0,00000007,12345678\r\n",
+                3,
+                Some(&[-0.0, 7.0, 12345678.0]),
+            ),
+            ("1,2,3\n", 2, None),
+            ("1,2\n", 3, None),
+            ("1,,3\n", 3, None),
+            ("1,-,3\n", 3, None),
+            (",1,2\n", 3, None),
+            ("1,2,\n", 3, None),
+            ("1,123456789\n", 2, None),
+            ("1, 2\n", 2, None),
+            (
+                "11111111,22222222,33333333,4444\n",
+                4,
+                Some(&[11111111.0, 22222222.0, 33333333.0, 4444.0]),
+            ),
+            ("11111111,22222222,33333333,44444\n", 4, None),
+        ];
+        for (text, width, want) in cases {
+            let mut line = text.as_bytes().to_vec();
+            line.resize(48, b'0');
+            let fields = &mut raw[..width];
+            // SAFETY: SSE2 is part of every x86_64 CPU.
+            let got = unsafe { int_row_sse2(&line, 0, b',', fields) };
+            let end = text.find(['\n', '\r']).unwrap();
+            match want {
+                Some(v) => {
+                    assert_eq!(got, Some(end), "{text:?}");
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(fields), bits(v), "{text:?}");
+                }
+                None => assert_eq!(got, None, "{text:?}"),
+            }
+        }
     }
 }
