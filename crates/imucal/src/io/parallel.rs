@@ -25,7 +25,7 @@ use std::sync::{mpsc, Condvar, Mutex};
 use super::blocks::{Block, BlockReader};
 use super::line::Sep;
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
-use super::store::{Room, Store};
+use super::store::{with_room, Room, Store};
 use super::stream::{
     classify, cut, empty_error, line_error, strict_error, width_reason, Handoff, LineKind,
 };
@@ -513,14 +513,6 @@ fn expected_rows(rest: u64, served: u64, lines: usize, width: usize) -> usize {
     let per_line = served as f64 / lines as f64;
     let estimate = (rest as f64 / per_line * 1.25) as usize + 4096;
     estimate.min(bound)
-}
-
-/// `v` with room for `extra` more values that the system gives as untouched zero pages (so
-/// only the values written are ever resident), the values so far copied in front.
-fn with_room(v: &[f64], extra: usize) -> Vec<f64> {
-    let mut out = vec![0.0; v.len() + extra];
-    out[..v.len()].copy_from_slice(v);
-    out
 }
 
 /// Reads the rest of the input after `h` into `store` (and `time`: the time column's

@@ -53,18 +53,8 @@ impl Store<'_> {
     /// (only the rows then written become resident), the rows so far copied in front.
     pub(super) fn make_room(&mut self, extra: usize) {
         match self {
-            Store::Columns(cols) => {
-                for c in cols.iter_mut() {
-                    let mut out = vec![0.0; c.len() + extra];
-                    out[..c.len()].copy_from_slice(c);
-                    *c = out;
-                }
-            }
-            Store::Rows(rows) => {
-                let mut out = vec![[0.0; 3]; rows.len() + extra];
-                out[..rows.len()].copy_from_slice(rows);
-                **rows = out;
-            }
+            Store::Columns(cols) => cols.iter_mut().for_each(|c| *c = with_room(c, extra)),
+            Store::Rows(rows) => **rows = with_room(rows, extra),
         }
     }
 
@@ -91,6 +81,39 @@ impl Store<'_> {
             Store::Rows(r) => r.shrink_to_fit(),
         }
     }
+}
+
+/// `v` with room for `extra` more zeros, which the system gives as untouched zero pages (so
+/// only what is then written becomes resident), huge ones for a large store
+/// ([`prefer_huge_pages`]); the values of `v` are copied in front.
+pub(super) fn with_room<T: Copy + Default>(v: &[T], extra: usize) -> Vec<T> {
+    let mut out = vec![T::default(); v.len() + extra];
+    prefer_huge_pages(&mut out);
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
+/// Asks Linux to back the memory of `v` (when it is at least 4 MiB) with transparent huge
+/// pages, a hint the kernel may ignore: the first write to each 2 MiB then costs one page
+/// fault instead of 512 (in a VM a fault costs a few microseconds, so a 24 MB store filled by
+/// the reader saves about ten milliseconds of CPU).
+fn prefer_huge_pages<T>(v: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let bytes = std::mem::size_of_val(v);
+        if bytes < 4 << 20 {
+            return;
+        }
+        let start = v.as_mut_ptr() as usize;
+        let first = start.next_multiple_of(PAGE);
+        let len = (start + bytes - first) / PAGE * PAGE;
+        // SAFETY: the page range lies inside `v`'s allocation; MADV_HUGEPAGE changes how its
+        // pages are backed, never their contents, and its failure leaves them as they were.
+        unsafe { libc::madvise(first as *mut libc::c_void, len, libc::MADV_HUGEPAGE) };
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 /// Rows of a [`Store`] to be filled in place.
@@ -175,5 +198,15 @@ mod tests {
         for (k, c) in cols.iter().enumerate() {
             assert_eq!(*c, want.iter().map(|r| r[k]).collect::<Vec<_>>());
         }
+    }
+
+    /// A large room (on huge pages where Linux gives them) holds the rows in front and zeros.
+    #[test]
+    fn a_large_room_is_zeros_after_the_rows() {
+        let rows = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]];
+        let room = with_room(&rows, 1 << 20);
+        assert_eq!(room.len(), 2 + (1 << 20));
+        assert_eq!(room[..2], rows);
+        assert!(room[2..].iter().all(|r| *r == [0.0; 3]));
     }
 }
