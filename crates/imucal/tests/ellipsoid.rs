@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use imucal::core::mat3::{self, Mat3, Vec3};
-use imucal::fit::ellipsoid::{fit, EllipsoidFit, Field, FitOptions, Method, Model};
+use imucal::fit::ellipsoid::{fit, EllipsoidFit, Field, FitOptions, Method, Model, Saturation};
 use imucal::io::{read_path, ColumnSel, ReadOptions};
 use imucal::Error;
 use rand::SeedableRng;
@@ -523,7 +523,7 @@ fn degenerate_data_is_refused_with_advice() {
         .count();
     assert!(clipped > 10);
     let o = FitOptions {
-        saturation_limit: Some(32767.0),
+        saturation: Saturation::Limit(32767.0),
         ..opts(Model::Full, Method::Ml, Field::Value(1.0))
     };
     match fit(&x, &o) {
@@ -546,6 +546,23 @@ fn degenerate_data_is_refused_with_advice() {
     .unwrap();
     assert_eq!(f.rejected_saturated, clipped);
     assert!((f.offset[0] - 4000.0).abs() < 5.0, "{:?}", f.offset);
+
+    // Raw16: the same limit for raw counts (times any scale), no limit for other values.
+    let in_g: Vec<Vec3> = x.iter().map(|v| v.map(|c| c / 16384.0)).collect();
+    for (samples, scale) in [(&x, 1.0), (&in_g, 1.0 / 16384.0)] {
+        let raw = FitOptions {
+            saturation: Saturation::Raw16 { scale },
+            ..opts(Model::Full, Method::Ml, Field::Value(1.0))
+        };
+        let e = fit(samples, &raw).unwrap_err().to_string();
+        assert!(e.contains(&format!("{clipped} of 1000 samples")), "{e}");
+    }
+    let not_counts: Vec<Vec3> = x.iter().map(|v| v.map(|c| c + 0.25)).collect();
+    let raw = FitOptions {
+        saturation: Saturation::Raw16 { scale: 1.0 },
+        ..opts(Model::Full, Method::Ml, Field::Value(1.0))
+    };
+    assert!(fit(&not_counts, &raw).is_ok());
 }
 
 #[test]

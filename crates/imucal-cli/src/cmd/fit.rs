@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use imucal::core::{Calibration, SensorKind};
-use imucal::fit::ellipsoid::{self, EllipsoidFit, Field, FitOptions, Method, Model};
+use imucal::fit::ellipsoid::{self, EllipsoidFit, Field, FitOptions, Method, Model, Saturation};
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::profile::Profile;
 use imucal::stats::MeanStd;
@@ -171,10 +171,12 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         None if matches!(kind, SensorKind::Accel) && converted => Field::Value(1.0),
         None => Field::Auto,
     };
-    let saturation_counts = match (args.saturation, &args.input.profile) {
-        (Some(l), _) => Some(l),
-        (None, Some(name)) => Profile::find(name).map(|p| f64::from((1u32 << (p.bits - 1)) - 1)),
-        (None, None) => imucal::fit::coverage::raw_16bit_counts(&samples, scale).then_some(32767.0),
+    let saturation = match (args.saturation, &args.input.profile) {
+        (Some(l), _) => Saturation::Limit(l * scale.abs()),
+        (None, Some(name)) => Profile::find(name).map_or(Saturation::Unknown, |p| {
+            Saturation::Limit(f64::from((1u32 << (p.bits - 1)) - 1) * scale.abs())
+        }),
+        (None, None) => Saturation::Raw16 { scale },
     };
     let model = match args.model {
         ModelArg::Sphere => Model::Sphere,
@@ -192,7 +194,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         field,
         reject_sigma: args.reject,
         prefilter_norm_sigma: args.prefilter_norm,
-        saturation_limit: saturation_counts.map(|c| c * scale.abs()),
+        saturation,
         drop_saturated: args.drop_saturated,
     };
     let fit = ellipsoid::fit(&samples, &opts)

@@ -122,6 +122,23 @@ pub enum Field {
     Auto,
 }
 
+/// When a sample counts as saturated (a component at the sensor's full-scale limit).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Saturation {
+    /// Never (the limit is unknown).
+    #[default]
+    Unknown,
+    /// At a component of at least this magnitude, in input units.
+    Limit(f64),
+    /// At `32767·|scale|`, when the samples are the raw counts of a 16-bit sensor times
+    /// `scale` ([`coverage::raw_16bit_counts`]); never otherwise. The raw-count test runs
+    /// only when some component reaches the limit.
+    Raw16 {
+        /// Input units per count.
+        scale: f64,
+    },
+}
+
 /// What to fit and which samples to use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
@@ -137,9 +154,8 @@ pub struct FitOptions {
     /// Magneto's prefilter: before fitting, drop samples whose norm differs from the mean norm
     /// by more than this many standard deviations (N − 1).
     pub prefilter_norm_sigma: Option<f64>,
-    /// Full-scale limit in input units: a sample with a component of at least this magnitude
-    /// is saturated.
-    pub saturation_limit: Option<f64>,
+    /// Which samples are saturated.
+    pub saturation: Saturation,
     /// Drop saturated samples instead of failing.
     pub drop_saturated: bool,
 }
@@ -152,7 +168,7 @@ impl Default for FitOptions {
             field: Field::Auto,
             reject_sigma: None,
             prefilter_norm_sigma: None,
-            saturation_limit: None,
+            saturation: Saturation::Unknown,
             drop_saturated: false,
         }
     }
@@ -297,9 +313,16 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
     }
     let mut kept = vec![true; samples.len()];
     let mut rejected_saturated = 0;
-    // The count needs its own pass only when some component reaches the limit.
+    // The count (and the raw-count test) need their own passes only when some component
+    // reaches the limit.
     let reached = |limit: f64| survey.max_abs.iter().any(|m| *m >= limit);
-    if let Some(limit) = opts.saturation_limit.filter(|l| reached(*l)) {
+    let limit = match opts.saturation {
+        Saturation::Unknown => None,
+        Saturation::Limit(l) => Some(l),
+        Saturation::Raw16 { scale } => Some(32767.0 * scale.abs())
+            .filter(|l| reached(*l) && coverage::raw_16bit_counts(samples, scale)),
+    };
+    if let Some(limit) = limit.filter(|l| reached(*l)) {
         let (count, per_axis) = coverage::count_saturated(samples, limit);
         if !opts.drop_saturated {
             return Err(coverage::saturated_error(
@@ -425,8 +448,10 @@ fn check_options(opts: &FitOptions) -> Result<()> {
     if let Some(s) = opts.prefilter_norm_sigma {
         positive("--prefilter-norm", s)?;
     }
-    if let Some(s) = opts.saturation_limit {
-        positive("the saturation limit", s)?;
+    match opts.saturation {
+        Saturation::Unknown => {}
+        Saturation::Limit(s) => positive("the saturation limit", s)?,
+        Saturation::Raw16 { scale } => positive("the input scale", scale.abs())?,
     }
     if opts.method == Method::Course(0) {
         return Err(Error::Input("--iterations must be at least 1".into()));
