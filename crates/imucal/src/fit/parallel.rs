@@ -24,13 +24,15 @@ pub(crate) fn par_sum<I: Sync, T: Send>(
         return f(items);
     }
     let chunk = items.len().div_ceil(t);
+    let (first, rest) = items.split_at(chunk.min(items.len()));
+    // The first part on this thread, the others on new ones.
     std::thread::scope(|s| {
-        let handles: Vec<_> = items.chunks(chunk).map(|c| s.spawn(|| f(c))).collect();
-        let mut parts = handles
+        let handles: Vec<_> = rest.chunks(chunk).map(|c| s.spawn(|| f(c))).collect();
+        let mine = f(first);
+        handles
             .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
-        let first = parts.next().unwrap_or_else(|| f(&[]));
-        parts.fold(first, add)
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .fold(mine, add)
     })
 }
 
