@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use imucal::io::number::parse_number;
-use imucal::io::{for_each_row, read_bytes, read_path, ReadOptions};
+use imucal::io::{for_each_row, read_bytes, read_path, read_path_vec3s, ReadOptions};
 
 /// `rows` lines of nine signed integers in IMU ranges, from a fixed LCG (no I/O, no rand).
 fn imu_csv(rows: usize) -> Vec<u8> {
@@ -58,6 +58,17 @@ fn read_path_fit_file(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("1e6 x 3 int csv", |b| {
         b.iter(|| black_box(read_path(&path, &ReadOptions::default()).unwrap().rows()))
+    });
+    // Straight into the 3-vectors a fit takes (what `imucal fit` reads with).
+    g.bench_function("1e6 x 3 int csv, into 3-vectors", |b| {
+        b.iter(|| {
+            black_box(
+                read_path_vec3s(&path, &ReadOptions::default())
+                    .unwrap()
+                    .samples
+                    .len(),
+            )
+        })
     });
     // The same file row by row into three columns: what `read_path` did before it parsed
     // blocks on two threads, measured alongside it (the machine's load varies).
