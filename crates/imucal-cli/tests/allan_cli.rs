@@ -1,7 +1,11 @@
 //! `imucal allan` end to end: JSON fields, Kalibr file, exit codes and messages.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
+
+use common::Dir;
 
 fn imucal(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
@@ -15,17 +19,10 @@ fn imucal(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("imucal_allan_cli_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-/// Three gyro axes (deg/s): a deterministic pseudo-random white noise, 20 000 samples, in a
-/// file of the calling test's own (tests run in parallel: a shared file would be rewritten
-/// while another test reads it).
-fn gyro_file(test: &str) -> PathBuf {
-    let path = tmp(&format!("gyro_{test}.csv"));
+/// Three gyro axes (deg/s): a deterministic pseudo-random white noise, 20 000 samples, in
+/// the calling test's own scratch directory (tests run in parallel).
+fn gyro_file(dir: &Dir) -> PathBuf {
+    let path = dir.path("gyro.csv");
     let mut s = String::from("gx,gy,gz\n");
     let mut state = 12345u64;
     let mut next = || {
@@ -44,8 +41,9 @@ fn gyro_file(test: &str) -> PathBuf {
 
 #[test]
 fn json_fields_and_kalibr() {
-    let f = gyro_file("json");
-    let yaml = tmp("imu.yaml");
+    let dir = Dir::new("json");
+    let f = gyro_file(&dir);
+    let yaml = dir.path("imu.yaml");
     let (code, out, err) = imucal(&[
         "allan",
         f.to_str().unwrap(),
@@ -94,7 +92,8 @@ fn json_fields_and_kalibr() {
 
 #[test]
 fn errors_have_exit_codes_and_say_what_to_do() {
-    let f = gyro_file("errors");
+    let dir = Dir::new("errors");
+    let f = gyro_file(&dir);
     let f = f.to_str().unwrap();
     let (code, _, err) = imucal(&["allan", f]);
     assert_eq!(code, 2);
@@ -111,8 +110,7 @@ fn errors_have_exit_codes_and_say_what_to_do() {
     let (code, _, err) = imucal(&["allan", f, "--rate", "100", "--kind", "fast"]);
     assert_eq!(code, 2);
     assert!(err.contains("oadev"), "{err}");
-    let short = tmp("short.csv");
-    std::fs::write(&short, "1\n2\n3\n").unwrap();
+    let short = dir.file("short.csv", "1\n2\n3\n");
     let (code, _, err) = imucal(&["allan", short.to_str().unwrap(), "--rate", "1"]);
     assert_eq!(code, 3);
     assert!(err.contains("too short"), "{err}");

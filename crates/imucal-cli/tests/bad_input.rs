@@ -1,16 +1,20 @@
 //! The `imucal` binary on bad input: a clear message naming the file, the line and the
 //! reason, exit code 2, never a panic. And on good input through stdin and `--json`.
 
+mod common;
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
-fn scratch(name: &str, bytes: &[u8]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("imucal-bad-input-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+use common::Dir;
+
+/// `bytes` in the file `name` of a scratch directory of its own (removed with the `Dir`).
+fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
+    let dir = Dir::new(name);
+    let p = dir.path(name);
     std::fs::write(&p, bytes).unwrap();
-    p
+    (dir, p)
 }
 
 fn inspect(path: &PathBuf, extra: &[&str]) -> Output {
@@ -25,7 +29,7 @@ fn inspect(path: &PathBuf, extra: &[&str]) -> Output {
 /// Runs `imucal inspect` on `bytes` and checks: exit code 2, no panic, and stderr naming
 /// the file, `line` (when given) and every word of `reason`.
 fn refused(name: &str, bytes: &[u8], extra: &[&str], line: Option<usize>, reason: &[&str]) {
-    let p = scratch(name, bytes);
+    let (_dir, p) = scratch(name, bytes);
     let out = inspect(&p, extra);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{name}: {err}");
@@ -68,7 +72,7 @@ fn nul_bytes() {
     refused("nul.csv", &[0u8; 4096], &[], Some(1), &["binary"]);
     // A NUL run inside a good log is a skipped line; --strict refuses it by line.
     let text = b"1,2,3\n4,5,6\n\0\0\0\0,7\n7,8,9\n";
-    let p = scratch("nul-line.csv", text);
+    let (_dir, p) = scratch("nul-line.csv", text);
     let out = inspect(&p, &["--json"]);
     assert_eq!(out.status.code(), Some(0));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
