@@ -43,6 +43,10 @@ pub struct Solution {
     pub iterations: usize,
 }
 
+/// A relative gain below which an accepted step is no progress at the precision of the sums
+/// (a safeguard: the stop on the Gauss–Newton step comes first on any well-posed fit).
+pub const NO_PROGRESS: f64 = 1e-15;
+
 /// The relative gain tolerance for [`minimise`] that stops once the Gauss–Newton step is
 /// below `steps` standard errors, for a fit with `dof` degrees of freedom (residuals minus
 /// parameters): `steps² / (2·dof)`.
@@ -60,8 +64,8 @@ fn gauss_newton_gain(ne: &Normal) -> Option<f64> {
 /// Minimises `Σ r(θ)²` from `theta0`, `normal(θ)` giving the normal equations at `θ`.
 ///
 /// Stops when the Gauss–Newton step is predicted to lower the cost by at most `tolerance`
-/// relatively, when an accepted step lowered it by less than that, when no step lowers it
-/// any more, or after `max_iter` iterations.
+/// relatively, when an accepted step lowered it by less than [`NO_PROGRESS`], when no step
+/// lowers it any more, or after `max_iter` iterations.
 pub fn minimise(
     theta0: Vec<f64>,
     normal: impl Fn(&[f64]) -> Normal,
@@ -98,7 +102,7 @@ pub fn minimise(
                 theta = trial;
                 ne = next;
                 lambda = (lambda * 0.1).max(1e-12);
-                if gain < tolerance {
+                if gain < NO_PROGRESS {
                     break 'outer;
                 }
                 break;
