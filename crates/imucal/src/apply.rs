@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::calfile::CalibrationFile;
 use crate::core::Calibration;
 use crate::error::{Error, Result};
-use crate::io::{AtomicFile, Table};
+use crate::io::{AtomicFile, Vec3Log};
 use crate::stats::{MeanStd, Running};
 
 /// What [`apply_to_csv`] did.
@@ -91,24 +91,31 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Applies the calibration file `cal` to the raw samples of `table` (three columns, read
-/// without scaling) and writes the CSV to `out` atomically.
+/// Fails ([`Error::Input`]) when `out` is one of `protected` (the same file by another path
+/// too): what [`apply_to_csv`] checks first, for a caller that wants it before reading.
+pub fn refuse_to_overwrite(out: &Path, protected: &[&Path]) -> Result<()> {
+    match protected.iter().find(|p| same_file(out, p)) {
+        Some(p) => Err(Error::Input(format!(
+            "refusing to overwrite {} with the calibrated output; choose another -o",
+            p.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Applies the calibration file `cal` to the raw samples of `log` (read without scaling, by
+/// [`crate::io::read_path_vec3s`]) and writes the CSV to `out` atomically.
 ///
 /// Refuses ([`Error::Input`]) to write over any of `protected` (the input log and the
-/// calibration file), and a table that does not have exactly three columns.
+/// calibration file).
 pub fn apply_to_csv(
     cal: &CalibrationFile,
-    table: &Table,
+    log: &Vec3Log,
     out: &Path,
     protected: &[&Path],
 ) -> Result<ApplySummary> {
-    if let Some(p) = protected.iter().find(|p| same_file(out, p)) {
-        return Err(Error::Input(format!(
-            "refusing to overwrite {} with the calibrated output; choose another -o",
-            p.display()
-        )));
-    }
-    let samples = table.vec3s()?;
+    refuse_to_overwrite(out, protected)?;
+    let samples = &log.samples;
     let calibration = cal.calibration().map_err(|e| Error::CalFile {
         path: out.to_path_buf(),
         message: format!("unusable calibration: {e}"),
@@ -118,8 +125,8 @@ pub fn apply_to_csv(
         &mut f,
         &calibration,
         &cal.output_unit,
-        &samples,
-        table.time_s.as_deref(),
+        samples,
+        log.time_s.as_deref(),
     )
     .map_err(|e| Error::io(out, e))?;
     f.commit()?;
@@ -170,7 +177,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let input = dir.join("in.csv");
         std::fs::write(&input, "1,2,3\n").unwrap();
-        let table = crate::io::read_path(&input, &Default::default()).unwrap();
+        let table = crate::io::read_path_vec3s(&input, &Default::default()).unwrap();
         let cal = CalibrationFile::new(
             SensorKind::Accel,
             "truth",

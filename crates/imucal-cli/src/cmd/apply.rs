@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use imucal::apply::{apply_to_csv, write_csv};
+use imucal::apply::{apply_to_csv, refuse_to_overwrite, write_csv};
 use imucal::calfile::CalibrationFile;
-use imucal::io::read_path;
+use imucal::io::read_path_vec3s;
 
 use crate::args::InputArgs;
 use crate::output::Ctx;
@@ -49,8 +49,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         ));
     }
     let cal = CalibrationFile::read(&args.cal)?;
+    if let Some(out) = &args.output {
+        refuse_to_overwrite(out, &[&args.file, &args.cal])?;
+    }
     let opts = args.input.read_options(cal.sensor_kind())?;
-    let table = read_path(&args.file, &opts)?;
+    let table = read_path_vec3s(&args.file, &opts)?;
     if let Some(w) = table.report.warning(&table.source) {
         ctx.warn(&w);
     }
@@ -60,7 +63,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
                 "--json prints a summary, so the calibrated CSV needs -o FILE".into()
             ));
         }
-        let samples = table.vec3s()?;
+        let samples = &table.samples;
         let calibration = cal.calibration().map_err(|e| imucal::Error::CalFile {
             path: args.cal.clone(),
             message: format!("unusable calibration: {e}"),
@@ -70,7 +73,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             std::io::BufWriter::new(stdout.lock()),
             &calibration,
             &cal.output_unit,
-            &samples,
+            samples,
             table.time_s.as_deref(),
         )
         .map_err(|e| imucal::Error::io("<stdout>", e))?;
