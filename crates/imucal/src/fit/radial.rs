@@ -275,8 +275,150 @@ fn tile<const P: usize>(
     acc[45 + P] = t[9 - P];
 }
 
+/// The full model's accumulation with AVX-512, eight samples per step: [`sums_full_avx2`]'s
+/// two phases and tiles on vectors twice as wide (the remainder goes through
+/// [`sums_portable`]). Only the rounding differs (eight lanes summed separately).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn sums_full_avx512(pt: &Point, xs: &[Vec3]) -> Sums<9> {
+    use std::arch::x86_64::{
+        __m512d, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_fmadd_pd, _mm512_loadu_pd,
+        _mm512_maskz_div_pd, _mm512_mul_pd, _mm512_permutex2var_pd, _mm512_reduce_add_pd,
+        _mm512_set1_pd, _mm512_set_epi64, _mm512_setzero_pd, _mm512_sqrt_pd, _mm512_sub_pd,
+        _mm_prefetch, _CMP_GT_OQ, _MM_HINT_T0,
+    };
+    let (mul, fma) = (_mm512_mul_pd, _mm512_fmadd_pd);
+    let a = pt.a.map(|r| r.map(|v| _mm512_set1_pd(v)));
+    let c = pt.c.map(|v| _mm512_set1_pd(v));
+    let inv_s = _mm512_set1_pd(pt.inv_s);
+    let one = _mm512_set1_pd(1.0);
+    let zero = _mm512_setzero_pd();
+    // Coordinate k of the eight samples in p (values 0-7), q (8-15), r (16-23): values
+    // k, k+3, ..., k+21. The first permutation takes those in p and q (index 8 + j is q[j]),
+    // the second keeps them and takes the rest from r (index 8 + j is r[j]).
+    let from_pq = [0, 1, 2].map(|k: i64| {
+        let i = |j: i64| if k + 3 * j < 16 { k + 3 * j } else { 0 };
+        _mm512_set_epi64(i(7), i(6), i(5), i(4), i(3), i(2), i(1), i(0))
+    });
+    let with_r = [0, 1, 2].map(|k: i64| {
+        let i = |j: i64| {
+            if k + 3 * j < 16 {
+                j
+            } else {
+                8 + k + 3 * j - 16
+            }
+        };
+        _mm512_set_epi64(i(7), i(6), i(5), i(4), i(3), i(2), i(1), i(0))
+    });
+    let whole = xs.len() / 8 * 8;
+    let flat = xs[..whole].as_flattened();
+    // 45 entries of the upper triangle of JᵀJ, then 9 of Jᵀr, then Σ r² and Σ r.
+    let mut acc = [zero; 56];
+    const STEPS: usize = 16;
+    let mut rows = [[zero; 10]; STEPS];
+    for block in flat.chunks(24 * STEPS) {
+        let steps = block.len() / 24;
+        for (k, row) in rows.iter_mut().enumerate().take(steps) {
+            // SAFETY: `block` holds 24·steps values and 24k + 24 <= 24·steps; loadu needs no
+            // alignment. The prefetch (a hint, which never faults) asks for the samples 16
+            // steps ahead; `wrapping_add` keeps the address computation defined past the end.
+            let (p, q, r) = unsafe {
+                let ptr = block.as_ptr().add(24 * k);
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(24 * 16).cast());
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(24 * 16 + 8).cast());
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(24 * 16 + 16).cast());
+                (
+                    _mm512_loadu_pd(ptr),
+                    _mm512_loadu_pd(ptr.add(8)),
+                    _mm512_loadu_pd(ptr.add(16)),
+                )
+            };
+            let x = [0, 1, 2].map(|i| {
+                _mm512_permutex2var_pd(_mm512_permutex2var_pd(p, from_pq[i], q), with_r[i], r)
+            });
+            let d = [0, 1, 2].map(|i| mul(_mm512_sub_pd(x[i], c[i]), inv_s));
+            let y = [0, 1, 2].map(|i| fma(a[i][0], d[0], fma(a[i][1], d[1], mul(a[i][2], d[2]))));
+            let n = _mm512_sqrt_pd(fma(y[0], y[0], fma(y[1], y[1], mul(y[2], y[2]))));
+            // 1/|y|, and 0 where |y| = 0 (as the portable path's w = 0).
+            let inv_n = _mm512_maskz_div_pd(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(n, zero), one, n);
+            let w = y.map(|v| mul(v, inv_n));
+            let aw = [0, 1, 2].map(|i| fma(a[i][0], w[0], fma(a[i][1], w[1], mul(a[i][2], w[2]))));
+            *row = [
+                mul(w[0], d[0]),
+                mul(w[1], d[1]),
+                mul(w[2], d[2]),
+                fma(w[1], d[2], mul(w[2], d[1])),
+                fma(w[0], d[2], mul(w[2], d[0])),
+                fma(w[0], d[1], mul(w[1], d[0])),
+                _mm512_sub_pd(zero, aw[0]),
+                _mm512_sub_pd(zero, aw[1]),
+                _mm512_sub_pd(zero, aw[2]),
+                _mm512_sub_pd(n, one),
+            ];
+        }
+        let rows = &rows[..steps];
+        tile512::<0>(rows, &mut acc);
+        tile512::<1>(rows, &mut acc);
+        tile512::<2>(rows, &mut acc);
+        tile512::<3>(rows, &mut acc);
+        tile512::<4>(rows, &mut acc);
+        tile512::<5>(rows, &mut acc);
+        tile512::<6>(rows, &mut acc);
+        tile512::<7>(rows, &mut acc);
+        tile512::<8>(rows, &mut acc);
+        for row in rows {
+            acc[54] = fma(row[9], row[9], acc[54]);
+            acc[55] = _mm512_add_pd(row[9], acc[55]);
+        }
+    }
+    let lanes = |v: __m512d| _mm512_reduce_add_pd(v);
+    let mut s = Sums::<9>::zero();
+    let mut i = 0;
+    for p in 0..9 {
+        for q in p..9 {
+            s.jtj[p][q] = lanes(acc[i]);
+            i += 1;
+        }
+        s.jtr[p] = lanes(acc[45 + p]);
+    }
+    s.cost = lanes(acc[54]);
+    s.sum = lanes(acc[55]);
+    s.add(sums_portable::<9>(pt, &xs[whole..]))
+}
+
+/// [`tile`] for [`sums_full_avx512`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn tile512<const P: usize>(
+    rows: &[[std::arch::x86_64::__m512d; 10]],
+    acc: &mut [std::arch::x86_64::__m512d; 56],
+) {
+    use std::arch::x86_64::_mm512_fmadd_pd;
+    let base = 9 * P - P * P.saturating_sub(1) / 2;
+    let mut t = [acc[0]; 10];
+    for q in P..9 {
+        t[q - P] = acc[base + q - P];
+    }
+    t[9 - P] = acc[45 + P];
+    for row in rows {
+        for q in P..10 {
+            t[q - P] = _mm512_fmadd_pd(row[P], row[q], t[q - P]);
+        }
+    }
+    for q in P..9 {
+        acc[base + q - P] = t[q - P];
+    }
+    acc[45 + P] = t[9 - P];
+}
+
 /// The full model's sums over part of the samples, with the fastest kernel the CPU runs.
 fn sums_full(pt: &Point, xs: &[Vec3]) -> Sums<9> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F, checked just above.
+        return unsafe { sums_full_avx512(pt, xs) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports AVX2 and FMA, checked just above.
@@ -413,6 +555,31 @@ mod tests {
                 close(slow.jtj[p][q], fast.jtj[p][q], "jtj");
                 close(slow.jtj[p][q], threaded.jtj[(p, q)], "threaded jtj");
                 assert_eq!(threaded.jtj[(p, q)], threaded.jtj[(q, p)]);
+            }
+        }
+        // Each vector kernel the CPU runs, not only the one `sums_full` picks.
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut kernels: Vec<(&str, Sums<9>)> = Vec::new();
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+                kernels.push(("avx2", unsafe { sums_full_avx2(&pt, &xs) }));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                kernels.push(("avx512", unsafe { sums_full_avx512(&pt, &xs) }));
+            }
+            for (name, k) in kernels {
+                close(slow.cost, k.cost, name);
+                close(slow.sum, k.sum, name);
+                for p in 0..9 {
+                    close(slow.jtr[p], k.jtr[p], name);
+                    for q in p..9 {
+                        close(slow.jtj[p][q], k.jtj[p][q], name);
+                    }
+                }
             }
         }
     }
