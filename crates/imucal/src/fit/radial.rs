@@ -150,7 +150,10 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
         _mm256_shuffle_pd, _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm_prefetch,
         _CMP_GT_OQ, _MM_HINT_T0,
     };
-    let (mul, fma) = (_mm256_mul_pd, _mm256_fmadd_pd);
+    // Closures (which the shared generic parts take), with this function's CPU features.
+    let mul = |x: __m256d, y: __m256d| _mm256_mul_pd(x, y);
+    let fma = |x: __m256d, y: __m256d, z: __m256d| _mm256_fmadd_pd(x, y, z);
+    let add = |x: __m256d, y: __m256d| _mm256_add_pd(x, y);
     let a = pt.a.map(|r| r.map(|v| _mm256_set1_pd(v)));
     let c = pt.c.map(|v| _mm256_set1_pd(v));
     let inv_s = _mm256_set1_pd(pt.inv_s);
@@ -198,33 +201,10 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
             let inv_n = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(n, zero), _mm256_div_pd(one, n));
             let w = y.map(|v| mul(v, inv_n));
             let aw = [0, 1, 2].map(|i| fma(a[i][0], w[0], fma(a[i][1], w[1], mul(a[i][2], w[2]))));
-            *row = [
-                mul(w[0], d[0]),
-                mul(w[1], d[1]),
-                mul(w[2], d[2]),
-                fma(w[1], d[2], mul(w[2], d[1])),
-                fma(w[0], d[2], mul(w[2], d[0])),
-                fma(w[0], d[1], mul(w[1], d[0])),
-                _mm256_sub_pd(zero, aw[0]),
-                _mm256_sub_pd(zero, aw[1]),
-                _mm256_sub_pd(zero, aw[2]),
-                _mm256_sub_pd(n, one),
-            ];
+            let neg_aw = aw.map(|v| _mm256_sub_pd(zero, v));
+            *row = gradient_row(w, d, neg_aw, _mm256_sub_pd(n, one), mul, fma);
         }
-        let rows = &rows[..steps];
-        tile::<0>(rows, &mut acc);
-        tile::<1>(rows, &mut acc);
-        tile::<2>(rows, &mut acc);
-        tile::<3>(rows, &mut acc);
-        tile::<4>(rows, &mut acc);
-        tile::<5>(rows, &mut acc);
-        tile::<6>(rows, &mut acc);
-        tile::<7>(rows, &mut acc);
-        tile::<8>(rows, &mut acc);
-        for row in rows {
-            acc[54] = fma(row[9], row[9], acc[54]);
-            acc[55] = _mm256_add_pd(row[9], acc[55]);
-        }
+        accumulate(&rows[..steps], &mut acc, fma, add);
     }
     let lanes = |v: __m256d| {
         let mut l = [0.0; 4];
@@ -232,6 +212,89 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
         unsafe { _mm256_storeu_pd(l.as_mut_ptr(), v) };
         (l[0] + l[1]) + (l[2] + l[3])
     };
+    sums_of(&acc, lanes).add(sums_portable::<9>(pt, &xs[whole..]))
+}
+
+/// One sample lane-vector's gradient row and residual from `w = y/|y|`, `d`, `−a w` and `r`
+/// (the layout of [`row`]: the six entries of `a`, then `b`, then the residual). Generic over
+/// the vector type: `mul` and `fma` are closures made inside each kernel, where its CPU
+/// features are enabled, so one body serves every vector width.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn gradient_row<V: Copy>(
+    w: [V; 3],
+    d: [V; 3],
+    neg_aw: [V; 3],
+    r: V,
+    mul: impl Fn(V, V) -> V,
+    fma: impl Fn(V, V, V) -> V,
+) -> [V; 10] {
+    [
+        mul(w[0], d[0]),
+        mul(w[1], d[1]),
+        mul(w[2], d[2]),
+        fma(w[1], d[2], mul(w[2], d[1])),
+        fma(w[0], d[2], mul(w[2], d[0])),
+        fma(w[0], d[1], mul(w[1], d[0])),
+        neg_aw[0],
+        neg_aw[1],
+        neg_aw[2],
+        r,
+    ]
+}
+
+/// Adds a block's gradient rows into the 56 accumulators (45 of the upper triangle of `JᵀJ`,
+/// 9 of `Jᵀr`, `Σr²`, `Σr`), a tile per parameter ([`tile`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn accumulate<V: Copy>(
+    rows: &[[V; 10]],
+    acc: &mut [V; 56],
+    fma: impl Fn(V, V, V) -> V + Copy,
+    add: impl Fn(V, V) -> V,
+) {
+    tile::<0, V>(rows, acc, fma);
+    tile::<1, V>(rows, acc, fma);
+    tile::<2, V>(rows, acc, fma);
+    tile::<3, V>(rows, acc, fma);
+    tile::<4, V>(rows, acc, fma);
+    tile::<5, V>(rows, acc, fma);
+    tile::<6, V>(rows, acc, fma);
+    tile::<7, V>(rows, acc, fma);
+    tile::<8, V>(rows, acc, fma);
+    for row in rows {
+        acc[54] = fma(row[9], row[9], acc[54]);
+        acc[55] = add(row[9], acc[55]);
+    }
+}
+
+/// Adds the block's products `J_P·J_q` (`q = P…8`) and `J_P·r` to their accumulators in
+/// `acc`: at most ten accumulators, held in registers over the whole block instead of going
+/// through memory for every sample.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn tile<const P: usize, V: Copy>(rows: &[[V; 10]], acc: &mut [V; 56], fma: impl Fn(V, V, V) -> V) {
+    // Index of (P, P) in the row-major upper triangle.
+    let base = 9 * P - P * P.saturating_sub(1) / 2;
+    let mut t = [acc[0]; 10];
+    for q in P..9 {
+        t[q - P] = acc[base + q - P];
+    }
+    t[9 - P] = acc[45 + P];
+    for row in rows {
+        for q in P..10 {
+            t[q - P] = fma(row[P], row[q], t[q - P]);
+        }
+    }
+    for q in P..9 {
+        acc[base + q - P] = t[q - P];
+    }
+    acc[45 + P] = t[9 - P];
+}
+
+/// The sums from the 56 accumulators, each vector's lanes added by `lanes`.
+#[cfg(target_arch = "x86_64")]
+fn sums_of<V: Copy>(acc: &[V; 56], lanes: impl Fn(V) -> f64) -> Sums<9> {
     let mut s = Sums::<9>::zero();
     let mut i = 0;
     for p in 0..9 {
@@ -243,36 +306,7 @@ fn sums_full_avx2(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     }
     s.cost = lanes(acc[54]);
     s.sum = lanes(acc[55]);
-    s.add(sums_portable::<9>(pt, &xs[whole..]))
-}
-
-/// Adds the block's products `J_P·J_q` (`q = P…8`) and `J_P·r` to their accumulators in
-/// `acc` (the layout of [`sums_full_avx2`]): at most ten accumulators, held in registers over
-/// the whole block instead of going through memory for every sample.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-fn tile<const P: usize>(
-    rows: &[[std::arch::x86_64::__m256d; 10]],
-    acc: &mut [std::arch::x86_64::__m256d; 56],
-) {
-    use std::arch::x86_64::_mm256_fmadd_pd;
-    // Index of (P, P) in the row-major upper triangle.
-    let base = 9 * P - P * P.saturating_sub(1) / 2;
-    let mut t = [acc[0]; 10];
-    for q in P..9 {
-        t[q - P] = acc[base + q - P];
-    }
-    t[9 - P] = acc[45 + P];
-    for row in rows {
-        for q in P..10 {
-            t[q - P] = _mm256_fmadd_pd(row[P], row[q], t[q - P]);
-        }
-    }
-    for q in P..9 {
-        acc[base + q - P] = t[q - P];
-    }
-    acc[45 + P] = t[9 - P];
+    s
 }
 
 /// The full model's accumulation with AVX-512, eight samples per step: [`sums_full_avx2`]'s
@@ -287,7 +321,10 @@ fn sums_full_avx512(pt: &Point, xs: &[Vec3]) -> Sums<9> {
         _mm512_set1_pd, _mm512_set_epi64, _mm512_setzero_pd, _mm512_sqrt_pd, _mm512_sub_pd,
         _mm_prefetch, _CMP_GT_OQ, _MM_HINT_T0,
     };
-    let (mul, fma) = (_mm512_mul_pd, _mm512_fmadd_pd);
+    // Closures (which the shared generic parts take), with this function's CPU features.
+    let mul = |x: __m512d, y: __m512d| _mm512_mul_pd(x, y);
+    let fma = |x: __m512d, y: __m512d, z: __m512d| _mm512_fmadd_pd(x, y, z);
+    let add = |x: __m512d, y: __m512d| _mm512_add_pd(x, y);
     let a = pt.a.map(|r| r.map(|v| _mm512_set1_pd(v)));
     let c = pt.c.map(|v| _mm512_set1_pd(v));
     let inv_s = _mm512_set1_pd(pt.inv_s);
@@ -343,73 +380,12 @@ fn sums_full_avx512(pt: &Point, xs: &[Vec3]) -> Sums<9> {
             let inv_n = _mm512_maskz_div_pd(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(n, zero), one, n);
             let w = y.map(|v| mul(v, inv_n));
             let aw = [0, 1, 2].map(|i| fma(a[i][0], w[0], fma(a[i][1], w[1], mul(a[i][2], w[2]))));
-            *row = [
-                mul(w[0], d[0]),
-                mul(w[1], d[1]),
-                mul(w[2], d[2]),
-                fma(w[1], d[2], mul(w[2], d[1])),
-                fma(w[0], d[2], mul(w[2], d[0])),
-                fma(w[0], d[1], mul(w[1], d[0])),
-                _mm512_sub_pd(zero, aw[0]),
-                _mm512_sub_pd(zero, aw[1]),
-                _mm512_sub_pd(zero, aw[2]),
-                _mm512_sub_pd(n, one),
-            ];
+            let neg_aw = aw.map(|v| _mm512_sub_pd(zero, v));
+            *row = gradient_row(w, d, neg_aw, _mm512_sub_pd(n, one), mul, fma);
         }
-        let rows = &rows[..steps];
-        tile512::<0>(rows, &mut acc);
-        tile512::<1>(rows, &mut acc);
-        tile512::<2>(rows, &mut acc);
-        tile512::<3>(rows, &mut acc);
-        tile512::<4>(rows, &mut acc);
-        tile512::<5>(rows, &mut acc);
-        tile512::<6>(rows, &mut acc);
-        tile512::<7>(rows, &mut acc);
-        tile512::<8>(rows, &mut acc);
-        for row in rows {
-            acc[54] = fma(row[9], row[9], acc[54]);
-            acc[55] = _mm512_add_pd(row[9], acc[55]);
-        }
+        accumulate(&rows[..steps], &mut acc, fma, add);
     }
-    let lanes = |v: __m512d| _mm512_reduce_add_pd(v);
-    let mut s = Sums::<9>::zero();
-    let mut i = 0;
-    for p in 0..9 {
-        for q in p..9 {
-            s.jtj[p][q] = lanes(acc[i]);
-            i += 1;
-        }
-        s.jtr[p] = lanes(acc[45 + p]);
-    }
-    s.cost = lanes(acc[54]);
-    s.sum = lanes(acc[55]);
-    s.add(sums_portable::<9>(pt, &xs[whole..]))
-}
-
-/// [`tile`] for [`sums_full_avx512`].
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn tile512<const P: usize>(
-    rows: &[[std::arch::x86_64::__m512d; 10]],
-    acc: &mut [std::arch::x86_64::__m512d; 56],
-) {
-    use std::arch::x86_64::_mm512_fmadd_pd;
-    let base = 9 * P - P * P.saturating_sub(1) / 2;
-    let mut t = [acc[0]; 10];
-    for q in P..9 {
-        t[q - P] = acc[base + q - P];
-    }
-    t[9 - P] = acc[45 + P];
-    for row in rows {
-        for q in P..10 {
-            t[q - P] = _mm512_fmadd_pd(row[P], row[q], t[q - P]);
-        }
-    }
-    for q in P..9 {
-        acc[base + q - P] = t[q - P];
-    }
-    acc[45 + P] = t[9 - P];
+    sums_of(&acc, |v| _mm512_reduce_add_pd(v)).add(sums_portable::<9>(pt, &xs[whole..]))
 }
 
 /// The full model's sums over part of the samples, with the fastest kernel the CPU runs.
