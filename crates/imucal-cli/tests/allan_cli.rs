@@ -1,11 +1,9 @@
 //! `imucal allan` end to end: JSON fields, Kalibr file, exit codes and messages.
 
-mod common;
-
 use std::path::PathBuf;
 use std::process::Command;
 
-use common::Dir;
+use crate::common::Dir;
 
 fn imucal(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_imucal"))

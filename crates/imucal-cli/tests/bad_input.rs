@@ -1,13 +1,11 @@
 //! The `imucal` binary on bad input: a clear message naming the file, the line and the
 //! reason, exit code 2, never a panic. And on good input through stdin and `--json`.
 
-mod common;
-
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
-use common::Dir;
+use crate::common::Dir;
 
 /// `bytes` in the file `name` of a scratch directory of its own (removed with the `Dir`).
 fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {

@@ -4,8 +4,7 @@
 
 use std::process::Output;
 
-mod common;
-use common::{imucal, p, Dir};
+use crate::common::{imucal, p, Dir};
 
 /// A still log of raw counts: a fixed bias plus a deterministic ±1..3 LSB pattern whose mean
 /// is zero over each block of 4 rows (so the bias is known exactly).

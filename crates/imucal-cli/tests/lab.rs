@@ -8,8 +8,7 @@ use std::time::Instant;
 
 use serde_json::Value;
 
-mod common;
-use common::{imucal, p, Dir};
+use crate::common::{imucal, p, Dir};
 
 fn summary(out: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()

@@ -9,8 +9,7 @@ use std::path::Path;
 
 use imucal_testdata::shared_file;
 
-mod common;
-use common::{imucal, p as s, Dir};
+use crate::common::{imucal, p as s, Dir};
 
 /// Writes a file in `d` and returns its path as a string, for argument lists.
 fn file(d: &Dir, name: &str, text: &str) -> String {

@@ -3,12 +3,10 @@
 //! colours actually drawn; an SVG that is well-formed, carries its title and has one element
 //! per data point or series.
 
-mod support;
-
 use std::path::{Path, PathBuf};
 
+use crate::support::demo_data;
 use imucal::plot::{self, palette, Figure, Rgb};
-use support::demo_data;
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("imucal-plot-{}-{name}", std::process::id()));

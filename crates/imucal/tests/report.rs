@@ -1,10 +1,8 @@
 //! The HTML report: one self-contained file with escaped text and inline SVG figures.
 
-mod support;
-
+use crate::support::demo_data;
 use imucal::plot;
 use imucal::report::Report;
-use support::demo_data;
 
 fn demo() -> Report {
     let (t, a) = demo_data::turn(180.7);

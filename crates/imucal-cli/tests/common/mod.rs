@@ -1,19 +1,20 @@
 //! Helpers shared by the CLI tests: a scratch directory and running the `imucal` binary.
-//! Each `tests/*.rs` file is its own crate and uses only some of them.
-#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// A scratch directory, unique to the test crate, the name and the process; removed on drop.
+/// A scratch directory, unique to the name, the process and the call (tests of every module
+/// run in one process, in parallel); removed on drop.
 pub struct Dir(pub PathBuf);
 
 impl Dir {
     pub fn new(name: &str) -> Dir {
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
         let d = std::env::temp_dir().join(format!(
-            "imucal-{}-{name}-{}",
-            env!("CARGO_CRATE_NAME"),
-            std::process::id()
+            "imucal-cli-{name}-{}-{}",
+            std::process::id(),
+            NEXT.fetch_add(1, Ordering::Relaxed)
         ));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();

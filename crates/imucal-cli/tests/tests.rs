@@ -1,0 +1,12 @@
+//! The integration tests of `imucal-cli`, one binary (tests as modules: one link, not one per file).
+
+mod allan_cli;
+mod bad_input;
+mod common;
+mod fit;
+mod fit2d_cli;
+mod gyro_cli;
+mod lab;
+mod plots;
+mod record;
+mod sim_cli;
