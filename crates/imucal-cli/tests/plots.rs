@@ -55,7 +55,7 @@ fn check_png(path: &Path, e: &Expect) {
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
         .read_info()
         .unwrap_or_else(|err| panic!("{}: not a PNG: {err}", path.display()));
-    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of our own size")];
     let info = reader.next_frame(&mut buf).unwrap();
     assert_eq!(
         (info.width, info.height),

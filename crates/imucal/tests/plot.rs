@@ -26,7 +26,7 @@ fn decode_png(path: &Path) -> Image {
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
         .read_info()
         .expect("PNG header decodes");
-    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of our own size")];
     let info = reader.next_frame(&mut buf).expect("PNG data decodes");
     assert_eq!(info.color_type, png::ColorType::Rgb);
     buf.truncate(info.buffer_size());

@@ -72,7 +72,7 @@ mod tests {
         let bytes = encode_rgb(w, h, &rgb);
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = decoder.read_info().expect("valid header");
-        let mut buf = vec![0; reader.output_buffer_size()];
+        let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of our own size")];
         let info = reader.next_frame(&mut buf).expect("valid data");
         assert_eq!((info.width, info.height), (w, h));
         assert_eq!(info.color_type, png::ColorType::Rgb);
