@@ -75,21 +75,7 @@ pub fn write_csv<W: Write>(
     Ok((before.mean_std(), after.mean_std()))
 }
 
-/// Whether two paths name the same existing file (same device and inode on Unix, else the
-/// same canonical path).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-            return ma.dev() == mb.dev() && ma.ino() == mb.ino();
-        }
-    }
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
+pub use crate::io::same_file;
 
 /// Fails ([`Error::Input`]) when `out` is one of `protected` (the same file by another path
 /// too): what [`apply_to_csv`] checks first, for a caller that wants it before reading.

@@ -39,6 +39,32 @@ pub const SCHEMA: &str = "imucal-calibration";
 /// The newest schema version this build reads and the one it writes.
 pub const VERSION: u32 = 1;
 
+/// The ranges [`CalibrationFile::validate`] accepts: wide enough for any sensor's units
+/// (raw counts, g, m/s², µT, gauss, deg/s, rad/s), narrow enough that applying a calibration to
+/// any raw value up to 2⁶³ stays far from overflow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Smallest and largest `input_scale`.
+    pub input_scale: (f64, f64),
+    /// Smallest and largest `field`.
+    pub field: (f64, f64),
+    /// Largest magnitude of a matrix entry.
+    pub matrix: f64,
+    /// Largest magnitude of an offset component.
+    pub offset: f64,
+    /// Largest condition number of the matrix (ratio of its largest to smallest singular value).
+    pub condition: f64,
+}
+
+/// The limits of every calibration file read.
+pub const LIMITS: Limits = Limits {
+    input_scale: (1e-12, 1e6),
+    field: (1e-12, 1e12),
+    matrix: 1e6,
+    offset: 1e12,
+    condition: 1e6,
+};
+
 /// Fit quality figures stored with a calibration; every field is optional.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Quality {
@@ -195,14 +221,96 @@ impl CalibrationFile {
                 file.sensor
             )));
         }
+        file.validate().map_err(err)?;
         file.calibration()
             .map_err(|e| err(format!("unusable calibration: {e}")))?;
         Ok(file)
     }
 
+    /// Checks that the numbers describe a calibration a sensor can have (see [`LIMITS`]),
+    /// naming the field that does not: finite values within the limits, a matrix that does not
+    /// mirror the axes (determinant > 0), is not nearly singular (condition number at most
+    /// [`Limits::condition`]) and, when symmetric (what every ellipsoid fit produces), is
+    /// positive definite.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let l = &LIMITS;
+        let within = |name: &str, v: f64, lo: f64, hi: f64, what: &str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(format!("{name} is {v}: {what} (from {lo:e} to {hi:e})"))
+            }
+        };
+        within(
+            "input_scale",
+            self.input_scale,
+            l.input_scale.0,
+            l.input_scale.1,
+            "it must be a positive unit per raw count, e.g. 6.103515625e-5 for 16384 LSB/g",
+        )?;
+        within(
+            "field",
+            self.field,
+            l.field.0,
+            l.field.1,
+            "it must be the positive magnitude of a calibrated sample, e.g. 1 (g) or 48 (uT)",
+        )?;
+        for (i, row) in self.matrix.iter().enumerate() {
+            for (j, &m) in row.iter().enumerate() {
+                within(
+                    &format!("matrix[{i}][{j}]"),
+                    m,
+                    -l.matrix,
+                    l.matrix,
+                    "matrix entries are gains and must be finite and of sensible size",
+                )?;
+            }
+        }
+        for (i, &b) in self.offset.iter().enumerate() {
+            within(
+                &format!("offset[{i}]"),
+                b,
+                -l.offset,
+                l.offset,
+                "offsets must be finite and of sensible size",
+            )?;
+        }
+        let m = nalgebra::Matrix3::from_fn(|i, j| self.matrix[i][j]);
+        let det = m.determinant();
+        if det.is_nan() || det <= 0.0 {
+            return Err(format!(
+                "matrix has determinant {det:e}: {}; a calibration matrix maps the sensor's axes                  onto themselves and has a positive determinant",
+                if det == 0.0 {
+                    "it is singular"
+                } else {
+                    "it mirrors the axes (a reflection)"
+                }
+            ));
+        }
+        let sv = m.singular_values();
+        let cond = sv.max() / sv.min();
+        if !(cond <= l.condition) {
+            return Err(format!(
+                "matrix is nearly singular (condition number {cond:.3e}, at most {:e}): it would                  amplify noise along one axis by that factor",
+                l.condition
+            ));
+        }
+        let asym = (m - m.transpose()).abs().max();
+        if asym <= 1e-9 * m.abs().max() {
+            let eig = nalgebra::SymmetricEigen::new(m).eigenvalues;
+            if eig.iter().any(|&e| e <= 0.0) {
+                return Err(format!(
+                    "matrix is symmetric but not positive definite (eigenvalues {:.6e}, {:.6e},                      {:.6e}): it turns some directions around, which no ellipsoid fit gives",
+                    eig[0], eig[1], eig[2]
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Reads and validates a calibration file.
     pub fn read(path: &Path) -> Result<CalibrationFile> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_small_file(path, "calibration file")?;
         CalibrationFile::from_json(path, &text)
     }
 

@@ -125,7 +125,7 @@ pub fn compare(reference: &CalibrationFile, cal: &CalibrationFile) -> Result<Com
 /// file. With a calibration file, `sensor` (if given) must match; with a truth file it picks
 /// the entry, and may be omitted when the truth holds a single sensor.
 pub fn load(path: &Path, sensor: Option<SensorKind>) -> Result<CalibrationFile> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::read_small_file(path, "calibration or truth file")?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::CalFile {
         path: path.to_path_buf(),
         message: format!("not valid JSON: {e}"),

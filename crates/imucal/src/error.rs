@@ -38,6 +38,16 @@ pub enum Error {
         message: String,
     },
 
+    /// An input the user named cannot be opened (missing, permission denied): exit code 2,
+    /// like any other input that cannot be used.
+    #[error("{}: cannot read it: {source}", path.display())]
+    Unreadable {
+        /// The input file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+
     /// Reading or writing a file failed at the operating-system level.
     #[error("{}: {source}", path.display())]
     Io {
@@ -50,14 +60,25 @@ pub enum Error {
 
 impl Error {
     /// The process exit code the CLI uses for this error:
-    /// `2` unreadable or invalid input (also clap's code for bad usage),
-    /// `3` data that cannot support the requested analysis,
-    /// `1` operating-system failures.
+    /// `2` bad usage, or an input that cannot be used (missing, unreadable, invalid; also
+    /// clap's code for bad usage), `3` data that cannot support the requested analysis,
+    /// `1` the operating system failed during the run (an output cannot be written, the disk
+    /// is full, a device went away).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Read(_) | Error::Input(_) | Error::CalFile { .. } => 2,
+            Error::Read(_) | Error::Input(_) | Error::CalFile { .. } | Error::Unreadable { .. } => {
+                2
+            }
             Error::Degenerate(_) => 3,
             Error::Io { .. } => 1,
+        }
+    }
+
+    /// An input that cannot be opened ([`Error::Unreadable`]).
+    pub fn unreadable(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
+        Error::Unreadable {
+            path: path.into(),
+            source,
         }
     }
 

@@ -15,7 +15,7 @@ pub fn open_path(path: &Path) -> Result<(String, Box<dyn Read>)> {
     if path.as_os_str() == "-" {
         return Ok(("<stdin>".into(), Box::new(std::io::stdin().lock())));
     }
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = File::open(path).map_err(|e| Error::unreadable(path, e))?;
     if file.metadata().is_ok_and(|m| m.is_dir()) {
         return Err(Error::Input(format!(
             "{} is a directory, not a log file",

@@ -372,7 +372,7 @@ impl Manifest {
     /// is listed in [`Manifest::problems`] and left out).
     pub fn load(dir: &Path) -> Result<Manifest> {
         let path = dir.join(MANIFEST_NAME);
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let text = crate::io::read_small_file(&path, "lab manifest")?;
         Manifest::parse(dir, &path, &text)
     }
 

@@ -145,7 +145,7 @@ impl Truth {
 
     /// Reads a truth file.
     pub fn read(path: &Path) -> Result<Truth> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_small_file(path, "truth file")?;
         Truth::from_json(path, &text)
     }
 }

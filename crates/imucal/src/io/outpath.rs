@@ -1,0 +1,92 @@
+//! Output paths, checked before any work is done: no output names an input, and no two
+//! outputs of one command name the same file (one would silently replace the other).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Whether two paths name the same file: for existing files the same device and inode on
+/// Unix (else the same canonical path); for paths that do not exist yet, the same name in the
+/// same (canonical) directory, so `x.svg` and `./x.svg` collide before either is written.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return ma.dev() == mb.dev() && ma.ino() == mb.ino();
+        }
+    }
+    match (normalised(a), normalised(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// The canonical path of an existing file, or the canonical directory joined with the file
+/// name of one that does not exist yet; `None` when neither can be resolved.
+fn normalised(p: &Path) -> Option<PathBuf> {
+    if let Ok(c) = p.canonicalize() {
+        return Some(c);
+    }
+    let name = p.file_name()?;
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    dir.canonicalize()
+        .ok()
+        .map(|d| d.join(name))
+        .or_else(|| std::path::absolute(p).ok())
+}
+
+/// Fails ([`Error::Input`]) when two of `outputs` (each the option that names it and its
+/// path) are the same file, or when an output is one of `inputs`. Standard input / output
+/// (`-`) is never a file here.
+pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> {
+    let real = |p: &Path| p.as_os_str() != "-";
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        if !real(path) {
+            continue;
+        }
+        if let Some(input) = inputs.iter().find(|q| real(q) && same_file(path, q)) {
+            return Err(Error::Input(format!(
+                "{flag} {} is the input {}; refusing to overwrite it, choose another name",
+                path.display(),
+                input.display()
+            )));
+        }
+        if let Some((other, _)) = outputs[i + 1..]
+            .iter()
+            .find(|(_, q)| real(q) && same_file(path, q))
+        {
+            return Err(Error::Input(format!(
+                "{flag} and {other} both name {}: one output would replace the other; give each its own file",
+                path.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn collisions_by_any_spelling() {
+        let dir = std::env::temp_dir().join(format!("imucal-outpath-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let a = dir.join("x.svg");
+        let b = dir.join(".").join("x.svg");
+        let e = check_outputs(&[("-o", &a), ("--plot", &b)], &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("-o and --plot both name"), "{e}");
+        check_outputs(&[("-o", &a), ("--plot", &dir.join("y.svg"))], &[]).unwrap();
+        std::fs::write(&a, b"in").unwrap();
+        let e = check_outputs(&[("--plot", &b)], &[&a]).unwrap_err().to_string();
+        assert!(e.contains("is the input"), "{e}");
+        check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[]).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
