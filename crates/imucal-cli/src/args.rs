@@ -7,6 +7,13 @@ use clap::Args;
 use imucal::core::SensorKind;
 use imucal::io::{ColumnSel, ReadOptions};
 
+/// Sample rates `--rate` accepts, Hz: one sample in 30 years to a GHz, so that every interval,
+/// tau and frequency derived from it stays a finite number.
+pub const RATE_HZ: (f64, f64) = (1e-9, 1e9);
+
+/// `--time-scale` values accepted, seconds per unit (nanoseconds to years, with margin).
+pub const TIME_SCALE: (f64, f64) = (1e-12, 1e9);
+
 /// How to read an input log: which columns, what units, what time base.
 #[derive(Debug, Clone, Args)]
 pub struct InputArgs {
@@ -61,11 +68,21 @@ impl InputArgs {
     pub fn read_options(&self, kind: Option<SensorKind>) -> Result<ReadOptions> {
         let parse = |s: &str| ColumnSel::parse_list(s).map_err(imucal::Error::Input);
         if let Some(r) = self.rate {
-            if !(r.is_finite() && r > 0.0) {
+            if !(r.is_finite() && (RATE_HZ.0..=RATE_HZ.1).contains(&r)) {
                 bail!(imucal::Error::Input(format!(
-                    "--rate {r} must be a positive number of Hz"
+                    "--rate {r:e}: a sample rate must be between {:e} and {:e} Hz",
+                    RATE_HZ.0, RATE_HZ.1
                 )));
             }
+        }
+        if !(self.time_scale.is_finite()
+            && (TIME_SCALE.0..=TIME_SCALE.1).contains(&self.time_scale))
+        {
+            bail!(imucal::Error::Input(format!(
+                "--time-scale {:e}: seconds per unit of the time column must be between {:e} and {:e} \
+                 (0.001 for milliseconds)",
+                self.time_scale, TIME_SCALE.0, TIME_SCALE.1
+            )));
         }
         Ok(ReadOptions {
             columns: self.columns.as_deref().map(parse).transpose()?,

@@ -3,9 +3,12 @@
 //! This binary only parses arguments, calls the `imucal` library and prints. Results go to
 //! stdout (as JSON with `--json`), progress and warnings to stderr.
 //!
-//! Exit codes: 0 success; 1 operating-system failure (a file cannot be written, a port
-//! vanished); 2 bad usage or unreadable / invalid input; 3 the data cannot support the
-//! requested analysis (too few samples, one-sided coverage, not still...).
+//! Exit codes: 0 success; 1 the operating system failed during the run (an output cannot be
+//! written, the disk is full, standard output is closed, a port vanished); 2 bad usage, or an
+//! input that cannot be used (missing, unreadable, invalid values, a refused output path);
+//! 3 the data cannot support the requested analysis (too few samples, one-sided coverage, not
+//! still...). A signal (Ctrl-C) ends the process as that signal, after removing the temporary
+//! files of unfinished outputs.
 
 mod args;
 mod cmd;
@@ -25,7 +28,7 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "imucal", version, about, long_about, verbatim_doc_comment)]
 #[command(
-    after_help = "Exit codes: 0 ok, 1 OS error, 2 bad usage or input, 3 data cannot support the analysis."
+    after_help = "Exit codes: 0 ok, 1 OS error while running (write failed, disk full, device gone), 2 bad usage or unusable input, 3 data cannot support the analysis."
 )]
 struct Cli {
     /// Print results as one JSON object on stdout (for scripts).
@@ -72,10 +75,14 @@ enum Command {
 }
 
 fn main() {
+    // Without it an interrupted run would only leave a hidden temporary file beside its
+    // output; failing to install it (no pipe left) changes nothing else.
+    let _ = imucal::io::remove_temp_files_on_signals();
     let cli = Cli::parse();
     let ctx = output::Ctx {
         json: cli.json,
         quiet: cli.quiet,
+        stdout_closed: output::stdout_was_closed(),
     };
     let result = match cli.command {
         Command::Inspect(a) => cmd::inspect::run(a, &ctx),

@@ -1,4 +1,13 @@
 //! Printing results and errors, and the exit codes they map to.
+//!
+//! Stderr carries two kinds of message, with the same meaning in every command:
+//! `warning:` something happened to the data or the result that the user must know (lines
+//! skipped, rows or samples dropped, saturation, poor coverage), always shown, also under
+//! `--quiet`; `note:` progress and information (what was read, where a file was written),
+//! hidden by `--quiet`.
+//!
+//! Every failed write to standard output is exit code 1: a closed stdout (`>&-`), a full
+//! disk, and a reader that went away (`| head`; silently, as a program killed by SIGPIPE).
 
 use std::io::Write;
 
@@ -11,9 +20,37 @@ pub struct Ctx {
     pub json: bool,
     /// `--quiet`: no progress or notes on stderr.
     pub quiet: bool,
+    /// Standard output was closed when the program started (see [`stdout_was_closed`]).
+    pub stdout_closed: bool,
 }
 
+/// The reader of standard output went away: exit 1 without a message.
+#[derive(Debug)]
+pub struct StdoutGone;
+
+impl std::fmt::Display for StdoutGone {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output was closed by its reader")
+    }
+}
+
+impl std::error::Error for StdoutGone {}
+
 impl Ctx {
+    /// Standard output, or an error when it was closed before the program started (whatever
+    /// is written there would be lost).
+    pub fn stdout(&self) -> anyhow::Result<std::io::StdoutLock<'static>> {
+        if self.stdout_closed {
+            anyhow::bail!(imucal::Error::io(
+                "standard output",
+                std::io::Error::other(
+                    "it is closed, so the result cannot be printed; redirect it to a file"
+                )
+            ));
+        }
+        Ok(std::io::stdout().lock())
+    }
+
     /// Prints `value` as JSON with `--json`, else the text `human` renders.
     pub fn emit<T: Serialize>(
         &self,
@@ -28,12 +65,9 @@ impl Ctx {
         if !text.ends_with('\n') {
             text.push('\n');
         }
-        let mut out = std::io::stdout().lock();
-        match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-            // The reader went away (`imucal ... | head`): that is not a failure of ours.
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-            other => Ok(other?),
-        }
+        let mut out = self.stdout()?;
+        let r = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+        stdout_result(r)
     }
 
     /// A note on stderr, unless `--quiet`.
@@ -49,13 +83,76 @@ impl Ctx {
     }
 }
 
-/// Prints an error and its causes to stderr and returns the exit code for it.
+/// The error for a failed write to standard output: [`StdoutGone`] for a broken pipe, else
+/// an OS error naming standard output.
+pub fn stdout_result(r: std::io::Result<()>) -> anyhow::Result<()> {
+    match r {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutGone.into()),
+        Err(e) => Err(imucal::Error::io("standard output", e).into()),
+    }
+}
+
+/// Prints an error and its causes to stderr and returns the exit code for it. A cause whose
+/// text is already part of what was printed is not repeated.
 pub fn report_error(err: &anyhow::Error) -> i32 {
-    eprintln!("error: {err}");
+    if err.downcast_ref::<StdoutGone>().is_some() {
+        return 1;
+    }
+    let mut shown = err.to_string();
+    eprintln!("error: {shown}");
     for cause in err.chain().skip(1) {
-        eprintln!("  caused by: {cause}");
+        let text = cause.to_string();
+        if shown.contains(&text) {
+            continue;
+        }
+        eprintln!("  caused by: {text}");
+        shown.push('\n');
+        shown.push_str(&text);
     }
     err.chain()
         .find_map(|e| e.downcast_ref::<imucal::Error>())
         .map_or(1, imucal::Error::exit_code)
+}
+
+/// Whether standard output was closed when the program started (`imucal ... >&-`).
+///
+/// On Unix the Rust runtime reopens a closed descriptor 0, 1 or 2 on `/dev/null`, read-write,
+/// before `main`, so writes would vanish without an error; a shell's `>/dev/null` opens it
+/// write-only, which tells the two apart. Elsewhere: `false`.
+pub fn stdout_was_closed() -> bool {
+    #[cfg(unix)]
+    {
+        unix::stdout_is_runtime_dev_null()
+    }
+    #[cfg(not(unix))]
+    {
+        false
+    }
+}
+
+#[cfg(unix)]
+mod unix {
+    use std::os::unix::fs::MetadataExt;
+
+    /// Descriptor 1 is `/dev/null` opened read-write: what the runtime puts on a closed one.
+    pub fn stdout_is_runtime_dev_null() -> bool {
+        // SAFETY: F_GETFL on descriptor 1 only reads its flags.
+        let flags = unsafe { libc::fcntl(1, libc::F_GETFL) };
+        if flags < 0 {
+            return true;
+        }
+        if flags & libc::O_ACCMODE != libc::O_RDWR {
+            return false;
+        }
+        // SAFETY: a zeroed stat is a valid out-parameter for fstat.
+        let mut st: libc::stat = unsafe { std::mem::zeroed() };
+        // SAFETY: fstat writes into `st`, which lives across the call.
+        if unsafe { libc::fstat(1, &mut st) } != 0 {
+            return true;
+        }
+        let is_char = st.st_mode & libc::S_IFMT == libc::S_IFCHR;
+        std::fs::metadata("/dev/null")
+            .is_ok_and(|null| is_char && null.rdev() == st.st_rdev as u64)
+    }
 }

@@ -77,6 +77,26 @@ pub fn write_csv<W: Write>(
 
 pub use crate::io::same_file;
 
+/// Fails ([`Error::Input`]) when applying `cal` to some sample would not give finite numbers
+/// (a raw value far beyond any sensor's range for this calibration), naming the first such
+/// sample: the calibrated output never holds NaN or infinity.
+pub fn check_finite(cal: &Calibration<f64>, samples: &[[f64; 3]]) -> Result<()> {
+    match samples
+        .iter()
+        .position(|r| !cal.apply(*r).iter().all(|v| v.is_finite()))
+    {
+        None => Ok(()),
+        Some(i) => Err(Error::Input(format!(
+            "sample {} ({}, {}, {}) gives a non-finite calibrated value: it is far beyond the \
+             range this calibration was made for (check --columns and the file)",
+            i + 1,
+            samples[i][0],
+            samples[i][1],
+            samples[i][2]
+        ))),
+    }
+}
+
 /// Fails ([`Error::Input`]) when `out` is one of `protected` (the same file by another path
 /// too): what [`apply_to_csv`] checks first, for a caller that wants it before reading.
 pub fn refuse_to_overwrite(out: &Path, protected: &[&Path]) -> Result<()> {
@@ -106,6 +126,7 @@ pub fn apply_to_csv(
         path: out.to_path_buf(),
         message: format!("unusable calibration: {e}"),
     })?;
+    check_finite(&calibration, samples)?;
     let mut f = AtomicFile::create(out)?;
     let (norm_before, norm_after) = write_csv(
         &mut f,

@@ -11,7 +11,7 @@ use imucal::core::SensorKind;
 use imucal::Error;
 use serde::Serialize;
 
-use crate::args::InputArgs;
+use crate::args::{InputArgs, RATE_HZ};
 use crate::cmd::plotarg::PlotArg;
 use crate::output::Ctx;
 
@@ -75,7 +75,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub kalibr: Option<PathBuf>,
 
-    /// Run `--taus all` even when it is estimated to take more than 10 minutes.
+    /// Run the tau grid (e.g. `--taus all`) even when it is estimated to take more than 10
+    /// minutes.
     #[arg(long)]
     pub force: bool,
 
@@ -135,9 +136,28 @@ struct Output<'a> {
     noise: Vec<Option<&'a NoiseParams>>,
 }
 
+/// The grid as `--taus` spells it, for messages.
+fn grid_name(g: &TauGrid) -> String {
+    match g {
+        TauGrid::Octave => "octave".into(),
+        TauGrid::Decade => "decade".into(),
+        TauGrid::Log(n) => format!("log:{n}"),
+        TauGrid::All => "all".into(),
+        TauGrid::List(v) => format!("with {} listed taus", v.len()),
+    }
+}
+
 /// Runs `imucal allan`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     args.plot.check(&[&args.file])?;
+    let mut outputs = Vec::new();
+    if let Some(p) = &args.kalibr {
+        outputs.push(("--kalibr", p.as_path()));
+    }
+    if let Some(p) = &args.plot.plot {
+        outputs.push(("--plot", p.as_path()));
+    }
+    imucal::io::check_outputs(&outputs, &[&args.file])?;
     let t_read = Instant::now();
     let mut opts_read = args.input.read_options(args.sensor)?;
     // A phase record may well start at 0; only rate logs have sensor start-up zero rows.
@@ -176,16 +196,17 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     };
     let ms = al::plan(samples, &opts)?;
     let axes_n = table.columns.len();
-    if args.taus == TauGrid::All {
+    {
         let cores = if args.threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
             args.threads
         };
         let n_phase = samples + usize::from(args.input_kind == InputKind::Rate);
-        let est = al::taus::all_cost_seconds(args.kind, n_phase) * axes_n as f64 / cores as f64;
+        let est = al::taus::cost_seconds(args.kind, n_phase, &ms) * axes_n as f64 / cores as f64;
         let msg = format!(
-            "--taus all computes {} taus per axis on {samples} samples: about {} on {cores} core(s)",
+            "--taus {} computes {} taus per axis on {samples} samples: about {} on {cores} core(s)",
+            grid_name(&args.taus),
             ms.len(),
             human_duration(est)
         );
@@ -421,7 +442,15 @@ fn interval_from_timestamps(t: &[f64], file: &str) -> Result<f64> {
             "{file}: fewer than two time stamps"
         )));
     }
-    Ok((t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
+    let tau0 = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    let (lo, hi) = (1.0 / RATE_HZ.1, 1.0 / RATE_HZ.0);
+    if !(tau0.is_finite() && (lo..=hi).contains(&tau0)) {
+        bail!(Error::Input(format!(
+            "{file}: the time stamps give a sample interval of {tau0:e} s, outside {lo:e} to \
+             {hi:e} s: check the time column and --time-scale, or give --rate"
+        )));
+    }
+    Ok(tau0)
 }
 
 fn human_duration(s: f64) -> String {

@@ -3,12 +3,14 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use imucal::apply::{apply_to_csv, refuse_to_overwrite, write_csv};
+use std::io::Write;
+
+use imucal::apply::{apply_to_csv, check_finite, refuse_to_overwrite, write_csv};
 use imucal::calfile::CalibrationFile;
 use imucal::io::read_path_vec3s;
 
 use crate::args::InputArgs;
-use crate::output::Ctx;
+use crate::output::{stdout_result, Ctx};
 
 /// Apply a calibration file (from `imucal fit` or `imucal naive`) to a raw log
 ///
@@ -68,15 +70,20 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             path: args.cal.clone(),
             message: format!("unusable calibration: {e}"),
         })?;
-        let stdout = std::io::stdout();
-        let (_, after) = write_csv(
-            std::io::BufWriter::new(stdout.lock()),
+        check_finite(&calibration, samples)?;
+        let mut out = std::io::BufWriter::new(ctx.stdout()?);
+        let written = write_csv(
+            &mut out,
             &calibration,
             &cal.output_unit,
             samples,
             table.time_s.as_deref(),
         )
-        .map_err(|e| imucal::Error::io("<stdout>", e))?;
+        .and_then(|r| out.flush().map(|()| r));
+        let (_, after) = match written {
+            Ok(r) => r,
+            Err(e) => return stdout_result(Err(e)),
+        };
         ctx.note(&format!(
             "{} samples; |v| mean {:.6} std {:.6} {} (field {})",
             samples.len(),

@@ -13,7 +13,7 @@ use imucal::sim::truth::Truth;
 use imucal::sim::tumble;
 use serde::Serialize;
 
-use crate::output::Ctx;
+use crate::output::{stdout_result, Ctx};
 
 /// Arguments of `imucal sim`.
 #[derive(Debug, clap::Args)]
@@ -371,6 +371,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
 }
 
 fn run_gyro(a: GyroArgs, ctx: &Ctx) -> Result<()> {
+    check_outputs(&a.out)?;
     let mut c = imucal::sim::gyro::Config::new(a.duration, a.rate, a.out.seed);
     c.profile = profile(&a.profile)?;
     c.bias_dps = a.bias;
@@ -383,6 +384,7 @@ fn run_gyro(a: GyroArgs, ctx: &Ctx) -> Result<()> {
 }
 
 fn run_turns(a: TurnsArgs, ctx: &Ctx) -> Result<()> {
+    check_outputs(&a.out)?;
     let mut c = imucal::sim::turns::Config::new(a.out.seed);
     c.axis = match a.axis {
         AxisArg::X => 0,
@@ -436,7 +438,13 @@ fn run_six_position(a: SixPositionArgs, ctx: &Ctx) -> Result<()> {
         .iter()
         .map(|p| a.output.join(p.file_name()))
         .collect();
-    for p in paths.iter().chain(std::iter::once(&truth_path)) {
+    let named: Vec<(&str, &Path)> = paths
+        .iter()
+        .map(|p| ("-o", p.as_path()))
+        .chain(std::iter::once(("--truth", truth_path.as_path())))
+        .collect();
+    imucal::io::check_outputs(&named, &[])?;
+    for (_, p) in &named {
         check_new(p, a.force)?;
     }
     for (p, pos) in paths.iter().zip(&d.positions) {
@@ -475,13 +483,31 @@ pub fn profile(name: &str) -> Result<Profile> {
     })
 }
 
-/// Refuses to overwrite an existing file unless `--force`.
+/// Refuses to overwrite an existing regular file unless `--force` (a device or FIFO such as
+/// `/dev/null` is written into, not overwritten).
 fn check_new(path: &Path, force: bool) -> Result<()> {
-    if !force && path.exists() {
+    if !force && std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
         bail!(imucal::Error::Input(format!(
             "{} exists; pass --force to overwrite it",
             path.display()
         )));
+    }
+    Ok(())
+}
+
+/// The checks on a simulator's outputs, before anything is simulated: -o and --truth are two
+/// files, and neither replaces an existing file without --force.
+fn check_outputs(out: &OutputArgs) -> Result<()> {
+    let mut named = Vec::new();
+    if let Some(p) = &out.output {
+        named.push(("-o", p.as_path()));
+    }
+    if let Some(p) = &out.truth {
+        named.push(("--truth", p.as_path()));
+    }
+    imucal::io::check_outputs(&named, &[])?;
+    for (_, p) in named {
+        check_new(p, out.force)?;
     }
     Ok(())
 }
@@ -499,9 +525,7 @@ struct Written<'a> {
 
 /// Writes the CSV (file or stdout) and the truth file, then reports.
 fn finish(out: &OutputArgs, csv: &str, rows: usize, truth: &Truth, ctx: &Ctx) -> Result<()> {
-    for p in [&out.output, &out.truth].into_iter().flatten() {
-        check_new(p, out.force)?;
-    }
+    check_outputs(out)?;
     if out.output.is_none() && ctx.json {
         bail!(imucal::Error::Input(
             "--json reports what was written: give -o FILE for the CSV".into()
@@ -514,13 +538,11 @@ fn finish(out: &OutputArgs, csv: &str, rows: usize, truth: &Truth, ctx: &Ctx) ->
     }
     match &out.output {
         None => {
-            match std::io::stdout().lock().write_all(csv.as_bytes()) {
-                // A reader that stops early (`| head`) is not an error.
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-                r => r
-                    .map_err(|e| imucal::Error::io("standard output", e))
-                    .context("writing the CSV to standard output"),
-            }
+            let mut stdout = ctx.stdout()?;
+            let r = stdout
+                .write_all(csv.as_bytes())
+                .and_then(|()| stdout.flush());
+            stdout_result(r)
         }
         Some(p) => {
             imucal::io::write_atomic(p, csv.as_bytes())
@@ -545,6 +567,7 @@ fn finish(out: &OutputArgs, csv: &str, rows: usize, truth: &Truth, ctx: &Ctx) ->
 }
 
 fn run_tumble(a: TumbleArgs, ctx: &Ctx) -> Result<()> {
+    check_outputs(&a.out)?;
     let model = match a.model {
         ModelArg::Realistic => {
             if a.course_scalar_bias {

@@ -92,6 +92,9 @@ pub fn factors(grid: &TauGrid, kind: Kind, n_phase: usize, tau0: f64) -> Result<
             }
             v
         }
+        // As many taus as asked or more than there are: every one (the cap that keeps
+        // `log:10000000000000` from allocating the request).
+        TauGrid::Log(n) if *n >= max => (1..=max).collect(),
         TauGrid::Log(n) => {
             let lmax = (max as f64).ln();
             let mut v: Vec<usize> = (0..*n)
@@ -137,13 +140,12 @@ pub fn factors(grid: &TauGrid, kind: Kind, n_phase: usize, tau0: f64) -> Result<
     Ok(ms)
 }
 
-/// Estimated single-core seconds for `--taus all` on `n_phase` samples: the kernels run at
-/// roughly 1e9 phase terms per second, and `all` computes about N·m_max·(1 − m_max/N)·… terms;
-/// this uses Σ_m (N − 2m) ≈ N·M − M² for M = m_max.
-pub fn all_cost_seconds(kind: Kind, n_phase: usize) -> f64 {
+/// Estimated single-core seconds to compute the averaging factors `ms` on `n_phase` samples:
+/// the kernels run at roughly 1e9 phase terms per second, and factor `m` costs about
+/// `N − 2m` terms (so `--taus all`, every m up to M, costs about `N·M − M²`).
+pub fn cost_seconds(kind: Kind, n_phase: usize, ms: &[usize]) -> f64 {
     let n = n_phase as f64;
-    let mm = grid_max_m(kind, n_phase) as f64;
-    let terms = n * mm - mm * mm;
+    let terms: f64 = ms.iter().map(|&m| (n - 2.0 * m as f64).max(0.0)).sum();
     let per_term = match kind {
         Kind::Totdev => 4e-9,
         Kind::Mdev | Kind::Tdev => 2e-9,

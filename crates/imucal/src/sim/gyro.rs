@@ -124,13 +124,12 @@ pub(crate) fn samples_for(duration_s: f64, rate_hz: f64, what: &str) -> Result<u
             "{what}: --duration must be a positive number of seconds, got {duration_s}"
         )));
     }
-    let n = (duration_s * rate_hz).round();
-    if n > 1e8 {
-        return Err(Error::Input(format!(
-            "{what}: {n} samples is more than this in-memory simulator writes (1e8, about 6 GB); shorten --duration"
-        )));
-    }
-    Ok((n as usize).max(1))
+    let n = crate::sim::check_rows(
+        what,
+        (duration_s * rate_hz).round(),
+        "shorten --duration or lower --rate",
+    )?;
+    Ok(n.max(1))
 }
 
 /// A gyro of `profile`: scale factors within ±2 %, cross-axis within ±0.5 %, bias `bias`.

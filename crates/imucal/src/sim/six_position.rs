@@ -111,6 +111,11 @@ pub fn generate(c: &Config) -> Result<SixPositionData> {
         ));
     }
     crate::sim::gyro::samples_for(1.0, c.rate_hz, "sim six-position")?;
+    crate::sim::check_rows(
+        "sim six-position",
+        c.samples as f64 * 12.0,
+        "lower --samples (twelve files of --samples rows each)",
+    )?;
     if !(c.tilt_deg.is_finite() && (0.0..45.0).contains(&c.tilt_deg)) {
         return Err(Error::Input(format!(
             "sim six-position: --tilt is a placement error in degrees in [0, 45), got {}",

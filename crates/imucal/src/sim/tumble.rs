@@ -151,6 +151,7 @@ fn validate(c: &Config) -> Result<()> {
     if c.samples == 0 {
         return Err(Error::Input("sim tumble: -n must be at least 1".into()));
     }
+    crate::sim::check_rows("sim tumble", c.samples as f64, "lower -n")?;
     if !(c.rate_hz.is_finite() && c.rate_hz > 0.0) {
         return Err(Error::Input(format!(
             "sim tumble: --rate must be a positive number of Hz, got {}",

@@ -121,6 +121,14 @@ pub fn generate(c: &Config) -> Result<TurnsData> {
     if !(noise.is_finite() && noise >= 0.0) {
         return bad(format!("--noise-density must be ≥ 0, got {noise}"));
     }
+    // Turn length: whole samples, peak 2θ/T ≤ the requested peak.
+    let turn_len_f = ((2.0 * c.angle_deg / c.peak_rate_dps) * c.rate_hz).ceil().max(2.0);
+    crate::sim::check_rows(
+        "sim turns",
+        still as f64 + c.turns as f64 * 2.0 * (turn_len_f + still as f64),
+        "lower --turns, --angle or --still, or raise --peak-rate",
+    )?;
+    let turn_len = turn_len_f as usize;
     let mut rng = SimRng::new(c.seed);
     let e = c
         .scale_error
@@ -138,10 +146,6 @@ pub fn generate(c: &Config) -> Result<TurnsData> {
         saturation: SimSensor::profile_saturation(&c.profile, SensorKind::Gyro),
         field: 1.0,
     };
-    // Turn length: whole samples, peak 2θ/T ≤ the requested peak.
-    let turn_len = ((2.0 * c.angle_deg / c.peak_rate_dps) * c.rate_hz)
-        .ceil()
-        .max(2.0) as usize;
     let period = turn_len as f64 / c.rate_hz;
     let mut rates: Vec<Vec3> = vec![[0.0; 3]; still];
     let mut segments = Vec::new();
