@@ -105,7 +105,7 @@ pub fn compare(reference: &CalibrationFile, cal: &CalibrationFile) -> Result<Com
     let (_, max_n) = maximise(&grid, &norm_err);
     let rms_n = (grid.iter().map(|&u| norm_err(u).powi(2)).sum::<f64>() / grid.len() as f64).sqrt();
     let eye = mat3::IDENTITY;
-    Ok(Comparison {
+    let c = Comparison {
         sensor: reference.sensor.clone(),
         offset_error: mat3::norm(dz) * st,
         offset_error_lsb: mat3::norm(dz),
@@ -118,7 +118,26 @@ pub fn compare(reference: &CalibrationFile, cal: &CalibrationFile) -> Result<Com
         max_angle_error_no_rotation_deg: max_anr.to_degrees(),
         max_norm_error: max_n,
         rms_norm_error: rms_n,
-    })
+    };
+    let figures = [
+        c.offset_error,
+        c.offset_error_lsb,
+        c.matrix_error,
+        c.shape_error,
+        c.rotation_deg,
+        c.max_angle_error_deg,
+        c.max_angle_error_no_rotation_deg,
+        c.max_norm_error,
+        c.rms_norm_error,
+    ];
+    if !figures.iter().chain(&c.worst_direction).all(|x| x.is_finite()) {
+        return Err(Error::Input(format!(
+            "the two {} calibrations are too far apart to compare (a figure is not finite): \
+             check that both take the same raw input (input_scale {} and {})",
+            reference.sensor, reference.input_scale, cal.input_scale
+        )));
+    }
+    Ok(c)
 }
 
 /// Loads the calibration of `sensor` from either a calibration file or a simulator's truth

@@ -149,15 +149,8 @@ fn grid_name(g: &TauGrid) -> String {
 
 /// Runs `imucal allan`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
-    args.plot.check(&[&args.file])?;
-    let mut outputs = Vec::new();
-    if let Some(p) = &args.kalibr {
-        outputs.push(("--kalibr", p.as_path()));
-    }
-    if let Some(p) = &args.plot.plot {
-        outputs.push(("--plot", p.as_path()));
-    }
-    imucal::io::check_outputs(&outputs, &[&args.file])?;
+    args.plot
+        .check(&[&args.file], &[("--kalibr", args.kalibr.as_deref())])?;
     let t_read = Instant::now();
     let mut opts_read = args.input.read_options(args.sensor)?;
     // A phase record may well start at 0; only rate logs have sensor start-up zero rows.
@@ -165,6 +158,9 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     // With --rate the time base is tau0 alone: a time vector per sample would double the memory.
     opts_read.rate_hz = None;
     let table = imucal::io::read_path(&args.file, &opts_read)?;
+    if let Some(w) = table.report.warning(&table.source) {
+        ctx.warn(&w);
+    }
     let samples = table.rows();
     let file = table.source.clone();
     let tau0 = match (args.input.rate, &table.time_s) {

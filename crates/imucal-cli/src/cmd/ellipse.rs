@@ -74,7 +74,8 @@ fn is_matlab(path: &Path) -> bool {
 
 /// Runs the fit.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
-    args.plot.check(&[&args.file])?;
+    args.plot
+        .check(&[&args.file], &[("-o", args.output.as_deref())])?;
     let mut opts = args.input.read_options(None)?;
     let matlab = is_matlab(&args.file);
     match (&args.x, &args.y) {
@@ -134,6 +135,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         ctx.warn(&format!(
             "the corrected radius varies by {:.0}% (std/mean): the points do not lie on one ellipse; check the columns and the log",
             100.0 * fit.norm_after.std / fit.norm_after.mean
+        ));
+    }
+    if fit.coverage_deg < imucal::fit::ellipse::FULL_COVERAGE_DEG {
+        ctx.warn(&format!(
+            "the points cover {:.0} degrees of a turn: the ellipse is extrapolated over a \
+             {:.0}-degree gap; turn the sensor through a full circle for a reliable fit",
+            fit.coverage_deg,
+            360.0 - fit.coverage_deg
         ));
     }
     if let Some(out) = &args.output {

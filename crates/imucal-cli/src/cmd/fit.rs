@@ -149,17 +149,13 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         SensorArg::Accel => SensorKind::Accel,
         SensorArg::Mag => SensorKind::Mag,
     };
-    args.plot.check(&[&args.file])?;
+    args.plot
+        .check(&[&args.file], &[("-o", args.out.output.as_deref())])?;
     let read = args.input.read_options(Some(kind))?;
     let scale = read.scale;
     let table = imucal::io::read_path_vec3s(&args.file, &read)?;
-    if table.report.skipped > 0 {
-        ctx.note(&format!(
-            "{}: skipped {} line(s) that are not data (first: line {})",
-            table.source,
-            table.report.skipped,
-            table.report.skipped_lines.first().map_or(0, |s| s.line)
-        ));
+    if let Some(w) = table.report.warning(&table.source) {
+        ctx.warn(&w);
     }
     let samples = table.samples;
     let converted = args.input.scale.is_some() || args.input.profile.is_some();

@@ -369,7 +369,7 @@ fn drift(a: DriftCmd, ctx: &Ctx) -> Result<()> {
     let inputs: Vec<&Path> = std::iter::once(a.file.as_path())
         .chain(a.bias.bias_from.as_deref())
         .collect();
-    a.plot.check(&inputs)?;
+    a.plot.check(&inputs, &[("-o", a.output.as_deref())])?;
     let u = units(&a.input, ctx);
     let bias = resolve_bias(&a.bias, &a.input, ctx)?;
     let (table, samples) = read_gyro(&a.file, &a.input, ctx)?;
@@ -543,7 +543,7 @@ fn scale(a: ScaleCmd, ctx: &Ctx) -> Result<()> {
         .map(PathBuf::as_path)
         .chain(a.bias.bias_from.as_deref())
         .collect();
-    a.plot.check(&inputs)?;
+    a.plot.check(&inputs, &[])?;
     let u = units(&a.input, ctx);
     let bias = resolve_bias(&a.bias, &a.input, ctx)?;
     match &a.files[..] {

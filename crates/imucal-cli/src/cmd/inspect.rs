@@ -120,7 +120,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         ));
     }
     if r.zeros_dropped {
-        ctx.note(&format!(
+        ctx.warn(&format!(
             "{}: dropped {} leading all-zero row(s); --keep-zeros keeps them",
             r.source, r.leading_zero_rows
         ));

@@ -262,9 +262,10 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
     .flatten()
     .map(|f| split_spec(f).0)
     .collect();
-    a.common
-        .plot
-        .check(&given.iter().map(PathBuf::as_path).collect::<Vec<_>>())?;
+    a.common.plot.check(
+        &given.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+        &[("-o", a.common.output.as_deref())],
+    )?;
     let columns = a
         .column
         .as_deref()
@@ -358,7 +359,9 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
 
 fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
     check_field(a.common.field)?;
-    a.common.plot.check(&[&a.file])?;
+    a.common
+        .plot
+        .check(&[&a.file], &[("-o", a.common.output.as_deref())])?;
     let kind = sensor(&a.common)?;
     let opts = a.input.read_options(kind)?;
     let table = read_path(&a.file, &opts)?;

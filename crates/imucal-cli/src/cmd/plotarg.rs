@@ -17,8 +17,18 @@ pub struct PlotArg {
 }
 
 impl PlotArg {
-    /// Checks the file name before any work is done: a known extension, and none of `inputs`.
-    pub fn check(&self, inputs: &[&Path]) -> Result<()> {
+    /// Checks the output names before any work is done: the plot's extension is known, and
+    /// no output (the plot and the command's other `outputs`, by option) is one of `inputs`
+    /// or the same file as another output.
+    pub fn check(&self, inputs: &[&Path], outputs: &[(&str, Option<&Path>)]) -> Result<()> {
+        let mut all: Vec<(&str, &Path)> = outputs
+            .iter()
+            .filter_map(|(flag, p)| p.map(|p| (*flag, p)))
+            .collect();
+        if let Some(p) = &self.plot {
+            all.push(("--plot", p));
+        }
+        imucal::io::check_outputs(&all, inputs)?;
         let Some(p) = &self.plot else {
             return Ok(());
         };

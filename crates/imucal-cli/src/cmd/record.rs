@@ -67,8 +67,46 @@ pub struct Args {
     pub append: bool,
 }
 
+/// Refuses arguments that would record nothing or into the wrong place: a zero --samples or
+/// --duration, an output that is the port itself, or an output that is not a regular file
+/// (the log is synced to disk as it grows, which a device or FIFO cannot do).
+fn check(args: &Args, duration: Option<std::time::Duration>) -> anyhow::Result<()> {
+    let refuse = |m: String| Err(imucal::Error::Input(m).into());
+    if args.samples == Some(0) {
+        return refuse("--samples 0 would record nothing; give at least 1".into());
+    }
+    if duration.is_some_and(|d| d.is_zero()) {
+        return refuse(format!(
+            "--duration {} would record nothing; give a positive time such as 10s",
+            args.duration.as_deref().unwrap_or("0")
+        ));
+    }
+    if imucal::io::same_file(&args.output, &args.port) {
+        return refuse(format!(
+            "-o {} is the port itself; give a file name for the log, e.g. -o tumble.csv",
+            args.output.display()
+        ));
+    }
+    if let Ok(m) = std::fs::metadata(&args.output) {
+        if !m.is_file() {
+            let kind = if m.is_dir() {
+                "a directory"
+            } else {
+                "a device, FIFO or socket"
+            };
+            return refuse(format!(
+                "-o {} is {kind}; record writes a regular file (synced as it grows): give a file name",
+                args.output.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Records until a limit, Ctrl-C / SIGTERM, or the device's disappearance.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
+    let duration = args.duration.as_deref().map(parse_duration).transpose()?;
+    check(&args, duration)?;
     let columns = match &args.columns {
         Some(c) => {
             let names: Vec<String> = c.split(',').map(|s| s.trim().to_string()).collect();
@@ -96,7 +134,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             OutputMode::CreateNew
         },
         columns,
-        duration: args.duration.as_deref().map(parse_duration).transpose()?,
+        duration,
         samples: args.samples,
         reconnect: args.reconnect,
     };

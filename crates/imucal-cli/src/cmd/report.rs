@@ -56,12 +56,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             args.output.display()
         )));
     }
-    if args.output == args.file || args.output == args.cal {
-        bail!(imucal::Error::Input(format!(
-            "-o {} would overwrite an input",
-            args.output.display()
-        )));
-    }
+    imucal::io::check_outputs(&[("-o", &args.output)], &[&args.file, &args.cal])?;
     let cal = CalibrationFile::read(&args.cal)?;
     let opts = args.input.read_options(cal.sensor_kind())?;
     let table = read_path(&args.file, &opts)?;

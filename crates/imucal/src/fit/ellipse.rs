@@ -92,7 +92,8 @@ pub struct EllipseFit {
     pub matrix: [[f64; 2]; 2],
     /// `t = −M·c`, units of `R`.
     pub translation: [f64; 2],
-    /// Iterations run (`course` only).
+    /// Iterations run (`course` only): as asked, or fewer when the iteration reached its
+    /// fixed point first.
     pub iterations: Option<usize>,
     /// Points used.
     pub samples: usize,
@@ -100,6 +101,83 @@ pub struct EllipseFit {
     pub norm_before: MeanStd,
     /// Norm `|q|` of the corrected points (mean, `N − 1` std), units of `R`.
     pub norm_after: MeanStd,
+    /// How far around the ellipse the points go, degrees: 360 minus the widest angle between
+    /// neighbouring directions (see [`coverage_deg`]), the smaller of the two views: from the
+    /// centre of the points' least-squares circle, and of the corrected points from the fitted
+    /// centre. A fit is refused below [`MIN_COVERAGE_DEG`]; below [`FULL_COVERAGE_DEG`] the
+    /// ellipse is extrapolated over the gap and callers should warn.
+    pub coverage_deg: f64,
+}
+
+/// Most iterations of the course method: each costs one pass over the points, and the
+/// iteration reaches its fixed point long before (it stops there, see [`CONVERGED`]).
+pub const MAX_COURSE_ITERATIONS: usize = 100_000;
+
+/// The course iteration stops when no parameter changed by more than this fraction of the
+/// largest one: a fixed point to rounding, so further iterations return the same numbers.
+pub const CONVERGED: f64 = 1e-14;
+
+/// Coverage below which [`fit_ellipse`] refuses: the points then lie in a half-plane through
+/// the centre of their circle (an arc of at most half a turn), which many ellipses fit about
+/// as well, so the one returned would be an accident of the noise.
+pub const MIN_COVERAGE_DEG: f64 = 180.0;
+
+/// Coverage below which the fitted ellipse is extrapolated over a gap of more than 90°.
+pub const FULL_COVERAGE_DEG: f64 = 270.0;
+
+/// The angular coverage of points (in the centred, scaled frame `us`): 360° minus the widest
+/// gap between neighbouring directions seen from the centre of the algebraic least-squares
+/// circle `x² + y² + D x + E y + F = 0` (Kåsa), centre `(−D/2, −E/2)`.
+///
+/// The circle is checked before any ellipse is fitted because it has three parameters and a
+/// definite curvature: on an arc its centre lies on the concave side, where the arc subtends
+/// about its own angle, while an ellipse fitted to a short noisy arc can shrink onto the
+/// points and see them "all around" from inside. On an eccentric ellipse the circle's centre
+/// can sit off the ellipse's, so after the fit [`fit_ellipse`] also measures the corrected
+/// points from the fitted centre and keeps the smaller coverage. `None` when the circle is
+/// undetermined.
+pub fn coverage_deg(us: &[[f64; 2]]) -> Option<f64> {
+    circle_centre(us).map(|c| directions_coverage(us, c))
+}
+
+fn circle_centre(us: &[[f64; 2]]) -> Option<[f64; 2]> {
+    let mut ata = Matrix3::<f64>::zeros();
+    let mut atb = Vector3::<f64>::zeros();
+    for u in us {
+        let h = Vector3::new(u[0], u[1], 1.0);
+        ata += h * h.transpose();
+        atb -= h * (u[0] * u[0] + u[1] * u[1]);
+    }
+    let sol = ata.lu().solve(&atb)?;
+    let c = [-sol[0] / 2.0, -sol[1] / 2.0];
+    (c[0].is_finite() && c[1].is_finite()).then_some(c)
+}
+
+/// 360° minus the widest gap between neighbouring directions of `us` seen from `c`.
+fn directions_coverage(us: &[[f64; 2]], c: [f64; 2]) -> f64 {
+    let mut ang: Vec<f64> = us
+        .iter()
+        .map(|p| [p[0] - c[0], p[1] - c[1]])
+        .filter(|p| p[0] != 0.0 || p[1] != 0.0)
+        .map(|p| p[1].atan2(p[0]).to_degrees())
+        .collect();
+    if ang.len() < 2 {
+        return 0.0;
+    }
+    ang.sort_by(f64::total_cmp);
+    let wrap = ang[0] + 360.0 - ang[ang.len() - 1];
+    let gap = ang.windows(2).map(|w| w[1] - w[0]).fold(wrap, f64::max);
+    360.0 - gap
+}
+
+fn too_little_coverage(coverage: f64, seen_from: &str) -> Error {
+    Error::Degenerate(format!(
+        "the points cover only {coverage:.0} degrees of a turn (seen from {seen_from}; {:.0} \
+         degrees have no points): an arc this short fits many ellipses about as well, so the \
+         centre and axes would be guesses; record points while turning the sensor through a \
+         full circle in the plane",
+        360.0 - coverage
+    ))
 }
 
 impl EllipseFit {
@@ -155,10 +233,13 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
             "radius {radius} must be a positive, finite number"
         )));
     }
-    if method == (EllipseMethod::Course { iterations: 0 }) {
-        return Err(Error::Input(
-            "the course method needs at least 1 iteration".into(),
-        ));
+    if let EllipseMethod::Course { iterations } = method {
+        if !(1..=MAX_COURSE_ITERATIONS).contains(&iterations) {
+            return Err(Error::Input(format!(
+                "--iterations {iterations}: the course method runs 1 to {MAX_COURSE_ITERATIONS} \
+                 iterations (it stops early once converged, usually within a few hundred)"
+            )));
+        }
     }
     if let Some(i) = points
         .iter()
@@ -181,6 +262,11 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
         )));
     }
     let frame = Frame::of(points)?;
+    let us: Vec<[f64; 2]> = points.iter().map(|p| frame.to_unit(*p)).collect();
+    let coverage = coverage_deg(&us).unwrap_or(0.0);
+    if coverage < MIN_COVERAGE_DEG {
+        return Err(too_little_coverage(coverage, "the centre of their best circle"));
+    }
     let (k, centre, s, matrix, iterations) = match method {
         EllipseMethod::Lab => {
             let (k, c, s) = lab(points, &frame, radius)?;
@@ -194,7 +280,7 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
             (Some(k.to_vec()), c, s, m, None)
         }
         EllipseMethod::Course { iterations } => {
-            let (m, t) = course(points, &frame, radius, iterations)?;
+            let (m, t, run) = course(points, &frame, radius, iterations)?;
             let mm = Matrix2::new(m[0][0], m[0][1], m[1][0], m[1][1]);
             let inv = mm.try_inverse().ok_or_else(|| {
                 Error::Degenerate(
@@ -210,7 +296,7 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
             }
             let st = mm.transpose() * mm;
             let s = [[st[(0, 0)], st[(0, 1)]], [st[(1, 0)], st[(1, 1)]]];
-            (None, [c[0], c[1]], s, m, Some(iterations))
+            (None, [c[0], c[1]], s, m, Some(run))
         }
     };
     let (a, b, angle_deg) = principal(&s);
@@ -236,11 +322,15 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
             mean: f64::NAN,
             std: f64::NAN,
         },
+        coverage_deg: coverage,
     };
-    fit.norm_after = mean_std(points.iter().map(|p| {
-        let q = fit.correct(*p);
-        q[0].hypot(q[1])
-    }));
+    let corrected = fit.correct_all(points);
+    fit.norm_after = mean_std(corrected.iter().map(|q| q[0].hypot(q[1])));
+    let around_fit = directions_coverage(&corrected, [0.0, 0.0]);
+    if around_fit < MIN_COVERAGE_DEG {
+        return Err(too_little_coverage(around_fit, "the fitted ellipse's centre"));
+    }
+    fit.coverage_deg = coverage.min(around_fit);
     Ok(fit)
 }
 
@@ -450,7 +540,7 @@ fn course(
     frame: &Frame,
     radius: f64,
     iterations: usize,
-) -> Result<([[f64; 2]; 2], [f64; 2])> {
+) -> Result<([[f64; 2]; 2], [f64; 2], usize)> {
     let us: Vec<[f64; 2]> = points.iter().map(|p| frame.to_unit(*p)).collect();
     let mut hth = Matrix3::<f64>::zeros();
     for u in &us {
@@ -465,6 +555,7 @@ fn course(
     let (s, mu) = (frame.scale, frame.mean);
     let mut m = [[s, 0.0], [0.0, s]];
     let mut t = mu;
+    let mut run = 0;
     for _ in 0..iterations {
         let mut htq = [[0.0; 2]; 3];
         for (i, u) in us.iter().enumerate() {
@@ -492,8 +583,20 @@ fn course(
             }
         }
         // Rows of P are [Mᵀ; tᵀ].
-        m = [[p[0][0], p[1][0]], [p[0][1], p[1][1]]];
-        t = [p[2][0], p[2][1]];
+        let (m_new, t_new) = ([[p[0][0], p[1][0]], [p[0][1], p[1][1]]], [p[2][0], p[2][1]]);
+        let size = m_new.iter().flatten().chain(&t_new).fold(0.0f64, |a, x| a.max(x.abs()));
+        let change = m_new
+            .iter()
+            .flatten()
+            .zip(m.iter().flatten())
+            .chain(t_new.iter().zip(&t))
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        (m, t) = (m_new, t_new);
+        run += 1;
+        // A fixed point to rounding: more iterations would return the same numbers.
+        if change <= CONVERGED * size {
+            break;
+        }
     }
     // Back to input coordinates: q = M·(p − mean)/scale + t.
     let mp = [[m[0][0] / s, m[0][1] / s], [m[1][0] / s, m[1][1] / s]];
@@ -506,7 +609,7 @@ fn course(
             "the course iteration diverged; record points around the whole ellipse".into(),
         ));
     }
-    Ok((mp, tp))
+    Ok((mp, tp, run))
 }
 
 /// Whether `c` lies within the bounding box of the points.

@@ -276,6 +276,26 @@ impl<R: Read> RowReader<R> {
         if picked.is_empty() {
             return Err(ReadError::new(name, None, "no data columns left to read").into());
         }
+        if let Some((k, &c)) = picked
+            .iter()
+            .enumerate()
+            .find(|(k, c)| picked[..*k].contains(c))
+        {
+            let list = opts.columns.as_ref().map_or(0, Vec::len);
+            return Err(ReadError::new(
+                name,
+                None,
+                format!(
+                    "the selected columns name column {} ({:?}) twice (selectors {} and {} of \
+                     {list}): each axis needs a column of its own; check --columns",
+                    c + 1,
+                    report.file_columns[c],
+                    picked.iter().position(|p| *p == c).map_or(0, |p| p + 1),
+                    k + 1
+                ),
+            )
+            .into());
+        }
         if let Some(hz) = opts.rate_hz {
             if !(hz.is_finite() && hz > 0.0) {
                 return Err(Error::Input(format!("rate {hz} Hz must be positive")));

@@ -79,9 +79,12 @@ pub struct DeviceOptions {
 
 impl DeviceOptions {
     fn check(&self) -> Result<()> {
+        if let Some(link) = &self.link {
+            check_link_free(link)?;
+        }
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 100_000.0) {
             return Err(Error::Input(format!(
-                "--rate {} must be between 0 and 100000 Hz",
+                "--rate {} must be more than 0 and at most 100000 Hz",
                 self.rate_hz
             )));
         }
@@ -351,6 +354,33 @@ impl Pty {
         }
         done
     }
+}
+
+/// Refuses a `--link` path that holds anything but a symbolic link to a terminal device (the
+/// kind this simulator leaves, dangling once its pty is gone): the link is replaced and
+/// finally removed, so a user's file, directory or other link there would be lost.
+fn check_link_free(link: &Path) -> Result<()> {
+    let Ok(meta) = std::fs::symlink_metadata(link) else {
+        return Ok(());
+    };
+    if meta.file_type().is_symlink() {
+        let to = std::fs::read_link(link).map_err(|e| Error::io(link, e))?;
+        if to.starts_with("/dev/") {
+            return Ok(());
+        }
+        return Err(Error::Input(format!(
+            "--link {} is a symbolic link to {}, not one to a pseudo-terminal that imucal sim \
+             device made; remove it or choose another path",
+            link.display(),
+            to.display()
+        )));
+    }
+    let kind = if meta.is_dir() { "a directory" } else { "a file" };
+    Err(Error::Input(format!(
+        "--link {} exists and is {kind}, which the link would replace; remove it or choose \
+         another path",
+        link.display()
+    )))
 }
 
 fn set_link(link: &Path, target: &Path) -> Result<()> {
