@@ -152,7 +152,6 @@ mod unix {
             return true;
         }
         let is_char = st.st_mode & libc::S_IFMT == libc::S_IFCHR;
-        std::fs::metadata("/dev/null")
-            .is_ok_and(|null| is_char && null.rdev() == st.st_rdev as u64)
+        std::fs::metadata("/dev/null").is_ok_and(|null| is_char && null.rdev() == st.st_rdev as u64)
     }
 }

@@ -197,8 +197,8 @@ fn bad_options_and_files() {
         .unwrap();
     assert_eq!(
         out.status.code(),
-        Some(1),
-        "an OS error (missing file) is exit 1"
+        Some(2),
+        "an input that cannot be opened is exit 2"
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/imucal.csv"));
 }

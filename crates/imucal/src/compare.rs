@@ -130,7 +130,11 @@ pub fn compare(reference: &CalibrationFile, cal: &CalibrationFile) -> Result<Com
         c.max_norm_error,
         c.rms_norm_error,
     ];
-    if !figures.iter().chain(&c.worst_direction).all(|x| x.is_finite()) {
+    if !figures
+        .iter()
+        .chain(&c.worst_direction)
+        .all(|x| x.is_finite())
+    {
         return Err(Error::Input(format!(
             "the two {} calibrations are too far apart to compare (a figure is not finite): \
              check that both take the same raw input (input_scale {} and {})",

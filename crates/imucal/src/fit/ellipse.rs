@@ -265,7 +265,10 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
     let us: Vec<[f64; 2]> = points.iter().map(|p| frame.to_unit(*p)).collect();
     let coverage = coverage_deg(&us).unwrap_or(0.0);
     if coverage < MIN_COVERAGE_DEG {
-        return Err(too_little_coverage(coverage, "the centre of their best circle"));
+        return Err(too_little_coverage(
+            coverage,
+            "the centre of their best circle",
+        ));
     }
     let (k, centre, s, matrix, iterations) = match method {
         EllipseMethod::Lab => {
@@ -328,7 +331,10 @@ pub fn fit_ellipse(points: &[[f64; 2]], radius: f64, method: EllipseMethod) -> R
     fit.norm_after = mean_std(corrected.iter().map(|q| q[0].hypot(q[1])));
     let around_fit = directions_coverage(&corrected, [0.0, 0.0]);
     if around_fit < MIN_COVERAGE_DEG {
-        return Err(too_little_coverage(around_fit, "the fitted ellipse's centre"));
+        return Err(too_little_coverage(
+            around_fit,
+            "the fitted ellipse's centre",
+        ));
     }
     fit.coverage_deg = coverage.min(around_fit);
     Ok(fit)
@@ -584,7 +590,11 @@ fn course(
         }
         // Rows of P are [Mᵀ; tᵀ].
         let (m_new, t_new) = ([[p[0][0], p[1][0]], [p[0][1], p[1][1]]], [p[2][0], p[2][1]]);
-        let size = m_new.iter().flatten().chain(&t_new).fold(0.0f64, |a, x| a.max(x.abs()));
+        let size = m_new
+            .iter()
+            .flatten()
+            .chain(&t_new)
+            .fold(0.0f64, |a, x| a.max(x.abs()));
         let change = m_new
             .iter()
             .flatten()

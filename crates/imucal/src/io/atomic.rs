@@ -34,7 +34,9 @@ static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 fn temps() -> MutexGuard<'static, Vec<PathBuf>> {
-    TEMPS.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    TEMPS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// Removes every temporary file of an atomic write still in progress in this process (what
@@ -163,7 +165,12 @@ fn parent_dir(path: &Path) -> PathBuf {
 
 /// Classifies an output path, refusing the ones no output can go to.
 fn classify(path: &Path) -> Result<Existing> {
-    let refuse = |why: String| Err(Error::Input(format!("cannot write {}: {why}", path.display())));
+    let refuse = |why: String| {
+        Err(Error::Input(format!(
+            "cannot write {}: {why}",
+            path.display()
+        )))
+    };
     if path.file_name().is_none() {
         return refuse("not a file name".into());
     }
@@ -341,7 +348,10 @@ mod tests {
         let missing = dir.join("no/such/dir/out.csv");
         let e = AtomicFile::create(&missing).err().unwrap().to_string();
         assert!(
-            e.contains(&format!("{} does not exist", dir.join("no/such/dir").display())),
+            e.contains(&format!(
+                "{} does not exist",
+                dir.join("no/such/dir").display()
+            )),
             "{e}"
         );
         assert!(!e.contains(".tmp"), "{e}");

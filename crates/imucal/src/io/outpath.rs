@@ -84,7 +84,9 @@ mod tests {
         assert!(e.contains("-o and --plot both name"), "{e}");
         check_outputs(&[("-o", &a), ("--plot", &dir.join("y.svg"))], &[]).unwrap();
         std::fs::write(&a, b"in").unwrap();
-        let e = check_outputs(&[("--plot", &b)], &[&a]).unwrap_err().to_string();
+        let e = check_outputs(&[("--plot", &b)], &[&a])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("is the input"), "{e}");
         check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[]).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();

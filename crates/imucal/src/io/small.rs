@@ -69,7 +69,10 @@ mod tests {
         let big = dir.join("big.json");
         std::fs::write(&big, vec![b' '; SMALL_FILE_MAX as usize + 1]).unwrap();
         let e = read_small_file(&big, "calibration file").unwrap_err();
-        assert!(e.to_string().contains("more than a calibration file"), "{e}");
+        assert!(
+            e.to_string().contains("more than a calibration file"),
+            "{e}"
+        );
         let bin = dir.join("bin.json");
         std::fs::write(&bin, b"{\xff}").unwrap();
         let e = read_small_file(&bin, "calibration file").unwrap_err();

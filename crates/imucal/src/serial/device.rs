@@ -375,7 +375,11 @@ fn check_link_free(link: &Path) -> Result<()> {
             to.display()
         )));
     }
-    let kind = if meta.is_dir() { "a directory" } else { "a file" };
+    let kind = if meta.is_dir() {
+        "a directory"
+    } else {
+        "a file"
+    };
     Err(Error::Input(format!(
         "--link {} exists and is {kind}, which the link would replace; remove it or choose \
          another path",

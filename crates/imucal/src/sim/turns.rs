@@ -122,7 +122,9 @@ pub fn generate(c: &Config) -> Result<TurnsData> {
         return bad(format!("--noise-density must be ≥ 0, got {noise}"));
     }
     // Turn length: whole samples, peak 2θ/T ≤ the requested peak.
-    let turn_len_f = ((2.0 * c.angle_deg / c.peak_rate_dps) * c.rate_hz).ceil().max(2.0);
+    let turn_len_f = ((2.0 * c.angle_deg / c.peak_rate_dps) * c.rate_hz)
+        .ceil()
+        .max(2.0);
     crate::sim::check_rows(
         "sim turns",
         still as f64 + c.turns as f64 * 2.0 * (turn_len_f + still as f64),

@@ -1,0 +1,610 @@
+//! The `imucal` binary against a hostile user: each test is one case of issue 13 and checks
+//! the exit code, the key words of the message, that no file of the user's was lost or
+//! changed, and that no temporary file was left behind. Size caps are checked to fail fast
+//! (the cap is tested before anything is allocated, so the process ends at once with a small
+//! footprint instead of aborting on an allocation failure or growing without bound).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{imucal, p, Dir};
+
+/// Exit code, stderr containing every word of `words`, no panic.
+fn expect(out: &Output, code: i32, words: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for w in words {
+        assert!(err.contains(w), "expected {w:?} in: {err}");
+    }
+    err
+}
+
+/// The names in `dir`, sorted: what a test checks for leftovers.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Runs `imucal` and returns its output and wall time.
+fn timed(args: &[&str]) -> (Output, Duration) {
+    let t = Instant::now();
+    let out = imucal(args);
+    (out, t.elapsed())
+}
+
+/// A valid calibration file (identity, raw counts in, `g` out) with `edit` applied to its JSON.
+fn cal_json(edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v = serde_json::json!({
+        "schema": "imucal-calibration",
+        "version": 1,
+        "sensor": "accel",
+        "input_unit": "LSB",
+        "input_scale": 6.103515625e-5,
+        "output_unit": "g",
+        "model": "full",
+        "method": "ml",
+        "matrix": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        "offset": [0.0, 0.0, 0.0],
+        "field": 1.0
+    });
+    edit(&mut v);
+    serde_json::to_string_pretty(&v).unwrap()
+}
+
+/// A small log of raw accelerometer counts around a sphere of 16384.
+fn log_text(rows: usize) -> String {
+    let mut s = String::from("ax,ay,az\n");
+    for i in 0..rows {
+        let a = i as f64 * 0.7;
+        let b = (i as f64 * 0.13).sin() * 1.5;
+        let v = [a.cos() * b.cos(), a.sin() * b.cos(), b.sin()].map(|x| (x * 16384.0).round());
+        s += &format!("{},{},{}\n", v[0], v[1], v[2]);
+    }
+    s
+}
+
+// ---- data loss --------------------------------------------------------------------------
+
+#[cfg(unix)]
+#[test]
+fn output_onto_a_device_writes_into_it_and_keeps_it() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = Dir::new("device");
+    let cal = d.file("cal.json", &cal_json(|_| {}));
+    let log = d.file("log.csv", &log_text(50));
+    let out = imucal(&["apply", "--cal", p(&cal), p(&log), "-o", "/dev/null"]);
+    expect(&out, 0, &[]);
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    if Path::new("/dev/full").exists() {
+        let out = imucal(&["apply", "--cal", p(&cal), p(&log), "-o", "/dev/full"]);
+        expect(&out, 1, &["/dev/full", "space"]);
+        assert!(std::fs::metadata("/dev/full")
+            .unwrap()
+            .file_type()
+            .is_char_device());
+    }
+    assert_eq!(names(&d.0), ["cal.json", "log.csv"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn output_onto_a_fifo_streams_into_it() {
+    use std::io::Read;
+    use std::os::unix::fs::FileTypeExt;
+    let d = Dir::new("fifo");
+    let fifo = d.path("pipe");
+    let st = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(st.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut s = String::new();
+            std::fs::File::open(fifo)
+                .unwrap()
+                .read_to_string(&mut s)
+                .unwrap();
+            s
+        })
+    };
+    let out = imucal(&["sim", "tumble", "-n", "20", "-o", p(&fifo)]);
+    expect(&out, 0, &[]);
+    let text = reader.join().unwrap();
+    assert_eq!(text.lines().count(), 21, "{text}");
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    assert_eq!(names(&d.0), ["pipe"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn sim_device_link_never_replaces_a_users_file() {
+    let d = Dir::new("link");
+    let file = d.file("mine.txt", "precious\n");
+    let out = imucal(&["sim", "device", "--samples", "1", "--link", p(&file)]);
+    expect(&out, 2, &["--link", "exists", "is a file"]);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "precious\n");
+    let sub = d.path("dir");
+    std::fs::create_dir(&sub).unwrap();
+    let out = imucal(&["sim", "device", "--samples", "1", "--link", p(&sub)]);
+    expect(&out, 2, &["is a directory"]);
+    let other = d.path("other-link");
+    std::os::unix::fs::symlink(&file, &other).unwrap();
+    let out = imucal(&["sim", "device", "--samples", "1", "--link", p(&other)]);
+    expect(&out, 2, &["symbolic link to", "mine.txt"]);
+    assert_eq!(std::fs::read_link(&other).unwrap(), file);
+    assert_eq!(names(&d.0), ["dir", "mine.txt", "other-link"]);
+}
+
+// ---- bounded time and memory ----------------------------------------------------------------
+
+#[test]
+fn simulator_sizes_are_capped_before_allocating() {
+    let d = Dir::new("caps");
+    let o = d.path("o.csv");
+    let cases: [&[&str]; 5] = [
+        &["sim", "tumble", "-n", "1000000000000", "-o", p(&o)],
+        &["sim", "tumble", "-n", "100000000", "-o", p(&o)],
+        &[
+            "sim",
+            "six-position",
+            "--samples",
+            "1000000000000",
+            "-o",
+            p(&o),
+        ],
+        &["sim", "turns", "--turns", "1000000000000", "-o", p(&o)],
+        &["sim", "gyro", "--duration", "1e12", "-o", p(&o)],
+    ];
+    for args in cases {
+        let (out, took) = timed(args);
+        expect(&out, 2, &["more than the simulator makes", "rows"]);
+        // Refused before allocating: at once, not after the minutes (or the abort) building
+        // the data would take.
+        assert!(took < Duration::from_secs(20), "{args:?} took {took:?}");
+    }
+    let out = imucal(&["sim", "turns", "--angle", "1e300", "-o", p(&o)]);
+    expect(&out, 2, &["more than the simulator makes"]);
+    assert!(names(&d.0).is_empty());
+}
+
+#[test]
+fn allan_log_taus_are_capped_at_the_distinct_taus() {
+    let d = Dir::new("taus");
+    let mut s = String::new();
+    for i in 0..4000 {
+        s += &format!("{}\n", ((i * 7919) % 101) as f64 - 50.0);
+    }
+    let log = d.file("still.csv", &s);
+    let (out, took) = timed(&[
+        "allan",
+        p(&log),
+        "--rate",
+        "100",
+        "--taus",
+        "log:10000000000000",
+        "--json",
+    ]);
+    expect(&out, 0, &[]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = v["m"].as_array().unwrap();
+    // Every m from 1 to (N - 1) / 4 once: the distinct taus, not 1e13 entries.
+    assert_eq!(m.len(), 4000 / 4 - 1 + 1, "{}", m.len());
+    assert!(m.windows(2).all(|w| w[0].as_u64() < w[1].as_u64()));
+    assert!(took < Duration::from_secs(60), "{took:?}");
+}
+
+#[test]
+fn ellipse_course_iterations_are_capped() {
+    let d = Dir::new("iter");
+    let mut s = String::from("x,y\n");
+    for i in 0..100 {
+        let a = i as f64 * std::f64::consts::TAU / 100.0;
+        s += &format!("{},{}\n", 2.0 * a.cos(), a.sin());
+    }
+    let f = d.file("e.csv", &s);
+    let out = imucal(&[
+        "ellipse",
+        p(&f),
+        "--method",
+        "course",
+        "--iterations",
+        "4000000000",
+    ]);
+    expect(&out, 2, &["--iterations 4000000000", "1 to 100000"]);
+    // Within the cap it stops at its fixed point, long before the iterations asked for.
+    let out = imucal(&[
+        "ellipse",
+        p(&f),
+        "--method",
+        "course",
+        "--iterations",
+        "100000",
+        "--json",
+    ]);
+    expect(&out, 0, &[]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["iterations"].as_u64().unwrap() < 100_000, "{v}");
+}
+
+#[cfg(unix)]
+#[test]
+fn calibration_truth_and_manifest_files_are_capped_and_must_be_files() {
+    let d = Dir::new("small");
+    let log = d.file("log.csv", &log_text(20));
+    let (out, took) = timed(&["apply", "--cal", "/dev/zero", p(&log)]);
+    expect(&out, 2, &["/dev/zero", "device, FIFO or socket"]);
+    assert!(took < Duration::from_secs(10), "{took:?}");
+    let big = d.path("big.json");
+    std::fs::write(&big, vec![b' '; 5 << 20]).unwrap();
+    let out = imucal(&["apply", "--cal", p(&big), p(&log)]);
+    expect(
+        &out,
+        2,
+        &["big.json", "more than a calibration file can be"],
+    );
+    let out = imucal(&["compare", "/dev/zero", p(&big)]);
+    expect(&out, 2, &["/dev/zero", "device"]);
+    let data = d.path("data");
+    std::fs::create_dir(&data).unwrap();
+    std::fs::write(data.join("lab.toml"), vec![b'#'; 5 << 20]).unwrap();
+    let out = imucal(&["lab", "--data", p(&data), "--out", p(&d.path("out"))]);
+    expect(&out, 2, &["lab.toml", "more than a lab manifest"]);
+    assert_eq!(std::fs::metadata(&big).unwrap().len(), 5 << 20);
+}
+
+/// Starts `imucal apply` writing a few million rows to `dir/out.csv` and returns it once its
+/// temporary file exists.
+#[cfg(unix)]
+fn apply_in_progress(d: &Dir) -> std::process::Child {
+    let cal = d.file("cal.json", &cal_json(|_| {}));
+    let log = d.path("big.csv");
+    std::fs::write(&log, "1,2,3\n4,5,6\n".repeat(1_500_000)).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args([
+            "apply",
+            "--cal",
+            p(&cal),
+            p(&log),
+            "-o",
+            p(&d.path("out.csv")),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !names(&d.0).iter().any(|n| n.ends_with(".tmp")) {
+        assert!(t.elapsed() < Duration::from_secs(60), "no temporary file");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child
+}
+
+#[cfg(unix)]
+#[test]
+fn temporary_files_are_removed_on_sigint_and_sigterm() {
+    use std::os::unix::process::ExitStatusExt;
+    for (sig, num) in [("-INT", 2), ("-TERM", 15)] {
+        let d = Dir::new(&format!("signal{num}"));
+        let mut child = apply_in_progress(&d);
+        let st = Command::new("kill")
+            .args([sig, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let status = child.wait().unwrap();
+        assert!(!status.success(), "the write finished before the signal");
+        assert_eq!(status.signal(), Some(num), "{status:?}");
+        assert_eq!(names(&d.0), ["big.csv", "cal.json"], "signal {sig}");
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn temporary_files_are_removed_when_the_disk_is_full() {
+    // A file-size limit makes writes fail as a full disk does (EFBIG, with SIGXFSZ ignored).
+    let d = Dir::new("full");
+    let out_path = d.path("out.csv");
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 64; exec '{}' sim tumble -n 200000 -o '{}'",
+        env!("CARGO_BIN_EXE_imucal"),
+        p(&out_path)
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    expect(&out, 1, &["out.csv"]);
+    assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
+}
+
+#[test]
+fn output_into_a_directory_or_a_missing_one_is_refused_by_name() {
+    let d = Dir::new("outdir");
+    let sub = d.path("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let out = imucal(&["sim", "tumble", "-n", "10", "-o", p(&sub)]);
+    expect(&out, 2, &["is a directory"]);
+    let missing = d.path("nowhere").join("a.csv");
+    let out = imucal(&["sim", "tumble", "-n", "10", "-o", p(&missing)]);
+    let err = expect(&out, 2, &["nowhere", "does not exist"]);
+    assert!(!err.contains(".tmp"), "{err}");
+    assert_eq!(names(&d.0), ["sub"]);
+    assert!(names(&sub).is_empty());
+}
+
+// ---- nonsense in, error out ---------------------------------------------------------------
+
+#[test]
+fn calibration_files_with_absurd_values_are_refused_by_field() {
+    use serde_json::json;
+    let d = Dir::new("calbad");
+    let log = d.file("log.csv", &log_text(30));
+    let cases: Vec<(&str, serde_json::Value, &str)> = vec![
+        (
+            "matrix",
+            json!([[1e300, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+            "matrix[0][0]",
+        ),
+        ("offset", json!([0.0, 1e300, 0.0]), "offset[1]"),
+        ("input_scale", json!(0.0), "input_scale"),
+        ("input_scale", json!(-1.0), "input_scale"),
+        ("field", json!(0.0), "field"),
+        ("field", json!(-9.81), "field"),
+        (
+            "matrix",
+            json!([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+            "reflection",
+        ),
+        (
+            "matrix",
+            json!([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]),
+            "not positive definite",
+        ),
+        (
+            "matrix",
+            json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1e-9]]),
+            "nearly singular",
+        ),
+    ];
+    let good = d.file("good.json", &cal_json(|_| {}));
+    for (key, value, word) in cases {
+        let cal = d.file("bad.json", &cal_json(|v| v[key] = value.clone()));
+        let o = d.path("out.csv");
+        let out = imucal(&["apply", "--cal", p(&cal), p(&log), "-o", p(&o)]);
+        expect(&out, 2, &["bad.json", word]);
+        let out = imucal(&["apply", "--cal", p(&cal), p(&log)]);
+        expect(&out, 2, &[word]);
+        assert!(out.stdout.is_empty(), "apply printed numbers");
+        let out = imucal(&["compare", p(&good), p(&cal)]);
+        expect(&out, 2, &[word]);
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("NaN"));
+        assert!(!o.exists());
+    }
+}
+
+#[test]
+fn apply_never_prints_non_finite_values() {
+    let d = Dir::new("nan");
+    let cal = d.file("cal.json", &cal_json(|v| v["input_scale"] = 1e6.into()));
+    let log = d.file("log.csv", "1,2,3\n1e303,0,0\n");
+    let out = imucal(&["apply", "--cal", p(&cal), p(&log)]);
+    expect(&out, 2, &["sample 2", "non-finite"]);
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn ellipse_on_a_short_arc_is_refused() {
+    let d = Dir::new("arc");
+    let mut s = String::from("x,y\n");
+    let mut x = 7u64;
+    for i in 0..400 {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let noise = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.04;
+        let a = (-23.0 + 46.0 * i as f64 / 399.0f64).to_radians();
+        s += &format!(
+            "{},{}\n",
+            3.0 + 2.0 * a.cos() + noise,
+            -1.0 + a.sin() - noise
+        );
+    }
+    let f = d.file("arc.csv", &s);
+    for method in ["lab", "general"] {
+        let out = imucal(&["ellipse", p(&f), "--method", method]);
+        expect(&out, 3, &["cover only", "degrees", "full circle"]);
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn absurd_sample_rates_are_refused() {
+    let d = Dir::new("rates");
+    let log = d.file("still.csv", &"1\n2\n3\n".repeat(100));
+    for r in ["1e-300", "1e300", "0", "-5", "NaN"] {
+        let out = imucal(&["allan", p(&log), &format!("--rate={r}")]);
+        let err = expect(&out, 2, &["--rate"]);
+        assert!(
+            err.contains("sample rate") || err.contains("positive"),
+            "{err}"
+        );
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("NaN"));
+    }
+    let t = d.file(
+        "t.csv",
+        "0,1\n1e-300,2\n2e-300,3\n3e-300,4\n4e-300,5\n5e-300,6\n",
+    );
+    let out = imucal(&["allan", p(&t), "--time-column", "1", "--columns", "2"]);
+    expect(&out, 2, &["sample interval"]);
+}
+
+#[test]
+fn record_refuses_to_record_nothing_or_into_the_port() {
+    let d = Dir::new("record");
+    let port = d.file("port", "");
+    let o = d.path("o.csv");
+    let out = imucal(&["record", "--port", p(&port), "-o", p(&o), "--samples", "0"]);
+    expect(&out, 2, &["--samples 0", "nothing"]);
+    let out = imucal(&["record", "--port", p(&port), "-o", p(&o), "--duration", "0"]);
+    expect(&out, 2, &["--duration 0", "nothing"]);
+    let out = imucal(&["record", "--port", p(&port), "-o", p(&port), "--force"]);
+    expect(&out, 2, &["the port itself"]);
+    assert_eq!(names(&d.0), ["port"]);
+}
+
+#[test]
+fn two_outputs_naming_one_file_are_refused() {
+    let d = Dir::new("collide");
+    let log = d.file("log.csv", &log_text(400));
+    let x = d.path("x.svg");
+    let out = imucal(&[
+        "fit",
+        p(&log),
+        "--sensor",
+        "accel",
+        "-o",
+        p(&x),
+        "--plot",
+        p(&x),
+    ]);
+    expect(&out, 2, &["-o and --plot both name", "x.svg"]);
+    let a = d.path("a.csv");
+    let a2 = d.0.join(".").join("a.csv");
+    let out = imucal(&["sim", "tumble", "-n", "10", "-o", p(&a), "--truth", p(&a2)]);
+    expect(&out, 2, &["-o and --truth both name"]);
+    let out = imucal(&[
+        "sim",
+        "six-position",
+        "-o",
+        p(&d.path("six")),
+        "--truth",
+        p(&d.path("six/accel_x_plus.csv")),
+    ]);
+    expect(&out, 2, &["both name", "accel_x_plus.csv"]);
+    assert_eq!(names(&d.0), ["log.csv", "six"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_replaced_file_keeps_its_permission_bits() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = Dir::new("mode");
+    let log = d.file("log.csv", &log_text(400));
+    let cal = d.file("cal.json", "old\n");
+    std::fs::set_permissions(&cal, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let out = imucal(&["fit", p(&log), "--sensor", "accel", "-o", p(&cal)]);
+    expect(&out, 0, &[]);
+    let mode = std::fs::metadata(&cal).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o600);
+    assert!(std::fs::read_to_string(&cal)
+        .unwrap()
+        .contains("imucal-calibration"));
+    assert_eq!(names(&d.0), ["cal.json", "log.csv"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_or_broken_stdout_is_exit_1() {
+    let d = Dir::new("stdout");
+    let cal = d.file("cal.json", &cal_json(|_| {}));
+    let log = d.file("log.csv", &log_text(50));
+    let script = format!(
+        "exec '{}' apply --cal '{}' '{}' >&-",
+        env!("CARGO_BIN_EXE_imucal"),
+        p(&cal),
+        p(&log)
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    expect(&out, 1, &["standard output", "closed"]);
+    // Redirected to /dev/null by the shell is not closed: the user asked to discard it.
+    let script = script.replace(">&-", ">/dev/null");
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    expect(&out, 0, &[]);
+    // A reader that goes away: exit 1, without a message.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["sim", "tumble", "-n", "200000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = expect(&out, 1, &[]);
+    assert!(!err.contains("error"), "{err}");
+}
+
+#[test]
+fn dropped_rows_are_a_warning_even_under_quiet() {
+    let d = Dir::new("quiet");
+    let mut text = log_text(400);
+    text += &"NaN,NaN,NaN\n".repeat(40);
+    let log = d.file("log.csv", &text);
+    let out = imucal(&["-q", "fit", p(&log), "--sensor", "accel"]);
+    expect(&out, 0, &["warning:", "skipped 40 lines"]);
+    let zeros = d.file(
+        "zeros.csv",
+        &format!("ax,ay,az\n0,0,0\n0,0,0\n{}", &log_text(400)[9..]),
+    );
+    let out = imucal(&["-q", "inspect", p(&zeros)]);
+    expect(&out, 0, &["warning:", "dropped 2 leading all-zero"]);
+}
+
+#[test]
+fn duplicate_columns_are_named_as_such() {
+    let d = Dir::new("dup");
+    let log = d.file("log.csv", &log_text(400));
+    let out = imucal(&["fit", p(&log), "--sensor", "accel", "--columns", "1,1,1"]);
+    let err = expect(&out, 2, &["column 1", "twice", "--columns"]);
+    assert!(!err.contains("line"), "{err}");
+    let out = imucal(&["fit", p(&log), "--sensor", "accel", "--columns", "ax,ay,1"]);
+    expect(&out, 2, &["twice"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn sim_device_rate_zero_says_what_is_accepted() {
+    let out = imucal(&["sim", "device", "--rate", "0", "--samples", "1"]);
+    let err = expect(&out, 2, &["--rate 0", "more than 0"]);
+    assert!(!err.contains("between 0"), "{err}");
+}
+
+#[test]
+fn causes_do_not_repeat_the_error() {
+    let d = Dir::new("causes");
+    let f = d.file("not-a-dir", "x");
+    let runs: [Vec<PathBuf>; 2] = [vec![f.join("a.csv")], vec![d.path("missing/dir/a.csv")]];
+    for r in &runs {
+        let out = imucal(&["sim", "tumble", "-n", "5", "-o", p(&r[0])]);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_ne!(out.status.code(), Some(0), "{err}");
+        let first = err.lines().next().unwrap().trim_start_matches("error: ");
+        for line in err.lines().filter(|l| l.contains("caused by:")) {
+            let cause = line.trim().trim_start_matches("caused by: ");
+            assert!(!first.contains(cause), "repeated: {err}");
+        }
+    }
+}
+
+#[test]
+fn a_missing_input_file_is_exit_2() {
+    for args in [
+        vec!["inspect", "/nonexistent/imucal.csv"],
+        vec!["fit", "/nonexistent/imucal.csv", "--sensor", "accel"],
+        vec!["apply", "--cal", "/nonexistent/cal.json", "x.csv"],
+        vec!["compare", "/nonexistent/a.json", "/nonexistent/b.json"],
+    ] {
+        let out = imucal(&args);
+        expect(&out, 2, &["/nonexistent/", "cannot read it"]);
+    }
+}
