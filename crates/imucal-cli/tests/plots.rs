@@ -501,10 +501,7 @@ fn bad_plot_names_are_refused_before_any_work() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite"));
     let missing = d.path("no/such/dir/fig.png");
     let o = imucal(&["ellipse", &f, "--plot", s(&missing)]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no/such/dir does not exist"), "{err}");
 }
