@@ -289,7 +289,7 @@ impl CalibrationFile {
         }
         let sv = m.singular_values();
         let cond = sv.max() / sv.min();
-        if !(cond <= l.condition) {
+        if cond.is_nan() || cond > l.condition {
             return Err(format!(
                 "matrix is nearly singular (condition number {cond:.3e}, at most {:e}): it would                  amplify noise along one axis by that factor",
                 l.condition
