@@ -411,7 +411,8 @@ fn bad_inputs_are_clear_errors() {
     assert!(matches!(e, imucal::Error::Input(_)));
     assert!(e.to_string().contains(".png or .svg"), "{e}");
     let e = fig.save(&dir.join("missing/turn.png")).unwrap_err();
-    assert_eq!(e.exit_code(), 1, "{e}");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("missing does not exist"), "{e}");
     let mut tiny = fig.clone();
     tiny.width = 10;
     assert!(matches!(tiny.to_png(), Err(imucal::Error::Input(_))));
