@@ -88,7 +88,11 @@ fn report_is_written_atomically_and_replaces_the_old_file() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
     let e = r.write(&dir.join("no/such/dir/report.html")).unwrap_err();
-    assert_eq!(e.exit_code(), 2, "a missing directory is a bad output path: {e}");
+    assert_eq!(
+        e.exit_code(),
+        2,
+        "a missing directory is a bad output path: {e}"
+    );
     assert!(e.to_string().contains("no/such/dir does not exist"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
