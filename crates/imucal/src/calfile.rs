@@ -369,6 +369,24 @@ mod tests {
         assert_eq!(rfc3339_from_unix(4_102_444_799), "2099-12-31T23:59:59Z");
     }
 
+    /// Found by the `calfile` fuzz target: a value with more digits than an f64 holds must be
+    /// read as the correctly rounded double (serde_json's `float_roundtrip`), so that the file
+    /// written back reads as the same numbers.
+    #[test]
+    fn long_decimals_read_exactly() {
+        let text = r#"{"schema": "imucal-calibration", "version": 1, "sensor": "accel",
+            "input_unit": "LSB", "input_scale": 6.103515625e-5, "output_unit": "g",
+            "model": "fuln", "method": "ml",
+            "matrix": [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.1, 1.0]],
+            "offset": [0.0, 0.0, 0.0],
+            "field": 1.0666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666666}"#;
+        let p = Path::new("fuzz.json");
+        let f = CalibrationFile::from_json(p, text).unwrap();
+        assert_eq!(f.field, "1.0666666666666667".parse::<f64>().unwrap());
+        let back = CalibrationFile::from_json(p, &f.to_json()).unwrap();
+        assert_eq!(back.to_json(), f.to_json());
+    }
+
     #[test]
     fn round_trip_and_version_check() {
         let cal = Calibration::new(
