@@ -75,19 +75,25 @@ pub fn write_csv<W: Write>(
     Ok((before.mean_std(), after.mean_std()))
 }
 
-/// Whether two paths name the same existing file (same device and inode on Unix, else the
-/// same canonical path).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    #[cfg(unix)]
+pub use crate::io::same_file;
+
+/// Fails ([`Error::Input`]) when applying `cal` to some sample would not give finite numbers
+/// (a raw value far beyond any sensor's range for this calibration), naming the first such
+/// sample: the calibrated output never holds NaN or infinity.
+pub fn check_finite(cal: &Calibration<f64>, samples: &[[f64; 3]]) -> Result<()> {
+    match samples
+        .iter()
+        .position(|r| !cal.apply(*r).iter().all(|v| v.is_finite()))
     {
-        use std::os::unix::fs::MetadataExt;
-        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-            return ma.dev() == mb.dev() && ma.ino() == mb.ino();
-        }
-    }
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
+        None => Ok(()),
+        Some(i) => Err(Error::Input(format!(
+            "sample {} ({}, {}, {}) gives a non-finite calibrated value: it is far beyond the \
+             range this calibration was made for (check --columns and the file)",
+            i + 1,
+            samples[i][0],
+            samples[i][1],
+            samples[i][2]
+        ))),
     }
 }
 
@@ -120,6 +126,7 @@ pub fn apply_to_csv(
         path: out.to_path_buf(),
         message: format!("unusable calibration: {e}"),
     })?;
+    check_finite(&calibration, samples)?;
     let mut f = AtomicFile::create(out)?;
     let (norm_before, norm_after) = write_csv(
         &mut f,
