@@ -1,23 +1,32 @@
-//! Layout detection: which separator, how many columns, which line is the header.
+//! Layout detection: which separator, which fields are numeric columns, which line is the
+//! header.
 //!
 //! The reader looks at a sample from the start of the file (the first few hundred kilobytes).
-//! For each candidate separator it parses every sample line and counts the rows of numbers of
-//! the most common width; the separator that explains most lines wins (ties: more columns,
-//! then `,` `;` tab whitespace). The header is the nearest text line before the first data row
-//! with as many fields as the rows have values; labelled fields (`X: 1`) name columns instead.
+//! For each candidate separator it splits every sample line into fields and groups the lines
+//! that hold at least one number by their number of fields. In each large group, a field
+//! that holds a number in fewer than a tenth of the group's lines is a non-data column (a
+//! spacer, a tag, a status word: kept out of the table, its rows kept); the others are the
+//! numeric columns. Each such [`Shape`] is scored by the numbers it reads from the sample (rows
+//! read times numeric columns); the one that reads most wins (ties: more rows, more columns,
+//! then `,` `;` tab whitespace). The
+//! header is the nearest line before the first row, past blank, comment and banner lines,
+//! whose fields look like names; labelled fields (`X: 1`) name columns instead.
 
-use super::line::{has_control, parse_line, text_fields, Sep};
-use super::table::ReadError;
+use super::line::{
+    has_control, is_banner, is_comment, looks_like_name, parse_fields, text_fields, FieldKind, Sep,
+};
+use super::shape::{LineKind, Scratch, Shape};
+use super::table::{ReadError, SkippedColumn};
 
 /// What detection decided.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
-    /// Field separator.
-    pub sep: Sep,
-    /// Values per data row.
-    pub width: usize,
-    /// Column names (`c1`, `c2`, ... when the file names none).
+    /// The rows' separator, fields and numeric columns.
+    pub shape: Shape,
+    /// Names of the numeric columns (`c1`, `c2`, ... by field when the file names none).
     pub names: Vec<String>,
+    /// The non-data columns.
+    pub skipped_columns: Vec<SkippedColumn>,
     /// Whether the columns are named by field labels (`X: -23`).
     pub labelled: bool,
     /// Line of the header row.
@@ -35,48 +44,150 @@ impl Layout {
     }
 }
 
-struct Candidate {
-    sep: Sep,
-    width: usize,
-    fit: usize,
-    numeric: usize,
-    first_fit: Option<usize>,
+/// Lines of one field count that hold at least one number.
+struct Group {
+    fields: usize,
+    lines: usize,
+    /// Per field: lines with a number there, lines with nothing there.
+    numeric: Vec<usize>,
+    empty: Vec<usize>,
+    /// Per field: the first text found there.
+    sample: Vec<Option<String>>,
 }
 
-fn evaluate(sample: &[(usize, Vec<u8>)], sep: Sep) -> Candidate {
-    let mut out = Vec::new();
-    let mut widths: Vec<(usize, usize, usize)> = Vec::new(); // (width, count, first index)
-    let mut numeric = 0;
+struct Candidate {
+    shape: Shape,
+    fit: usize,
+    first_fit: Option<usize>,
+    group: usize,
+}
+
+/// A shape's score on the sample: rows read and the index of the first.
+fn fit(sample: &[(usize, Vec<u8>)], shape: &Shape) -> (usize, Option<usize>) {
+    let mut raw = Vec::new();
+    let mut scratch = Scratch::default();
+    let mut fit = 0;
+    let mut first = None;
     for (i, (_, line)) in sample.iter().enumerate() {
-        if let Ok(n) = parse_line(line, sep, &mut out, None) {
-            if n == 0 {
-                continue;
+        if shape.classify(line, &mut raw, &mut scratch) == LineKind::Data {
+            fit += 1;
+            first.get_or_insert(i);
+        }
+    }
+    (fit, first)
+}
+
+/// Groups the sample's lines by field count for `sep`; returns the groups, largest first,
+/// and the number of lines that are all numbers.
+fn groups(sample: &[(usize, Vec<u8>)], sep: Sep) -> (Vec<Group>, usize) {
+    let mut values = Vec::new();
+    let mut kinds = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
+    let mut numeric_lines = 0;
+    for (_, line) in sample {
+        if is_comment(line) || is_banner(line) {
+            continue;
+        }
+        let n = parse_fields(line, sep, &mut values, &mut kinds, None);
+        let nums = kinds.iter().filter(|&&k| k == FieldKind::Num).count();
+        if n == 0 || nums == 0 {
+            continue;
+        }
+        if nums == n {
+            numeric_lines += 1;
+        }
+        let g = match groups.iter().position(|g| g.fields == n) {
+            Some(i) => &mut groups[i],
+            None => {
+                groups.push(Group {
+                    fields: n,
+                    lines: 0,
+                    numeric: vec![0; n],
+                    empty: vec![0; n],
+                    sample: vec![None; n],
+                });
+                groups.last_mut().expect("just pushed")
             }
-            numeric += 1;
-            match widths.iter_mut().find(|w| w.0 == n) {
-                Some(w) => w.1 += 1,
-                None => widths.push((n, 1, i)),
+        };
+        g.lines += 1;
+        let mut texts: Option<Vec<String>> = None;
+        for (f, k) in kinds.iter().enumerate() {
+            match k {
+                FieldKind::Num => g.numeric[f] += 1,
+                FieldKind::Empty => g.empty[f] += 1,
+                FieldKind::Text(_) if g.sample[f].is_none() => {
+                    let t = texts.get_or_insert_with(|| text_fields(line, sep));
+                    g.sample[f] = t.get(f).cloned();
+                }
+                FieldKind::Text(_) => {}
             }
         }
     }
-    let best = widths.iter().max_by_key(|w| (w.1, w.0)).copied();
-    Candidate {
-        sep,
-        width: best.map_or(0, |w| w.0),
-        fit: best.map_or(0, |w| w.1),
-        numeric,
-        first_fit: best.map(|w| w.2),
+    groups.sort_by_key(|g| std::cmp::Reverse((g.lines, g.fields)));
+    (groups, numeric_lines)
+}
+
+/// The shapes worth scoring for `sep`: from its three largest groups.
+fn candidates(sample: &[(usize, Vec<u8>)], sep: Sep, groups: &[Group]) -> Vec<Candidate> {
+    let mut out = Vec::new();
+    for (gi, g) in groups.iter().enumerate().take(3) {
+        let mut value_of = Vec::with_capacity(g.fields);
+        let mut width = 0;
+        for f in 0..g.fields {
+            if g.numeric[f] * 10 < g.lines {
+                value_of.push(None);
+            } else {
+                value_of.push(Some(width));
+                width += 1;
+            }
+        }
+        if width == 0 {
+            continue;
+        }
+        let shape = if width == g.fields {
+            Shape::plain(sep, width)
+        } else {
+            Shape {
+                sep,
+                width,
+                fields: g.fields,
+                value_of,
+                needed: Vec::new(),
+            }
+        };
+        let (fit, first_fit) = fit(sample, &shape);
+        if fit > 0 {
+            out.push(Candidate {
+                shape,
+                fit,
+                first_fit,
+                group: gi,
+            });
+        }
     }
+    out
+}
+
+/// How well a shape explains the sample: the numbers it reads, then the rows, then the
+/// columns. (A wrong separator can read as many rows, with fewer numbers: `1.5, 2.5, 3.5`
+/// split at spaces is one number and two text fields.)
+fn score(c: &Candidate) -> (usize, usize, usize) {
+    (c.fit * c.shape.width, c.fit, c.shape.width)
 }
 
 /// Decides the layout from sample lines `(line number, bytes)`; `name` is used in messages.
 /// `Ok(None)` means the sample holds no row of numbers (read more, or give up at the end).
 pub fn detect(name: &str, sample: &[(usize, Vec<u8>)]) -> Result<Option<Layout>, ReadError> {
-    let best = [Sep::Comma, Sep::Semicolon, Sep::Tab, Sep::Whitespace]
-        .into_iter()
-        .map(|s| evaluate(sample, s))
-        .max_by_key(|c| (c.fit, c.width, std::cmp::Reverse(c.sep as u8)))
-        .filter(|c| c.fit > 0);
+    let seps = [Sep::Comma, Sep::Semicolon, Sep::Tab, Sep::Whitespace];
+    let per_sep: Vec<(Vec<Group>, usize)> = seps.iter().map(|&s| groups(sample, s)).collect();
+    let mut best: Option<(Candidate, usize)> = None;
+    for (si, &sep) in seps.iter().enumerate() {
+        for c in candidates(sample, sep, &per_sep[si].0) {
+            if best.as_ref().is_none_or(|(b, _)| score(&c) > score(b)) {
+                best = Some((c, si));
+            }
+        }
+    }
     // Binary data: more lines with NUL or control bytes than rows of numbers. A stray run of
     // NULs inside a text log (a serial glitch) is only a skipped line.
     let binary: Vec<usize> = sample
@@ -84,7 +195,7 @@ pub fn detect(name: &str, sample: &[(usize, Vec<u8>)]) -> Result<Option<Layout>,
         .filter(|(_, l)| has_control(l))
         .map(|(n, _)| *n)
         .collect();
-    if !binary.is_empty() && best.as_ref().is_none_or(|b| b.fit <= binary.len()) {
+    if !binary.is_empty() && best.as_ref().is_none_or(|(b, _)| b.fit <= binary.len()) {
         return Err(ReadError::new(
             name,
             Some(binary[0]),
@@ -95,51 +206,87 @@ pub fn detect(name: &str, sample: &[(usize, Vec<u8>)]) -> Result<Option<Layout>,
             ),
         ));
     }
-    let Some(best) = best else {
+    let Some((best, si)) = best else {
         return Ok(None);
     };
-    if best.numeric >= 10 && best.fit * 2 < best.numeric {
+    let (groups, numeric) = (&per_sep[si].0, per_sep[si].1);
+    let shape = &best.shape;
+    if numeric >= 10 && best.fit * 2 < numeric {
         return Err(ReadError::new(
             name,
             None,
             format!(
                 "inconsistent column counts: only {} of the first {} rows of numbers have {} values (separator {}); is this one log?",
                 best.fit,
-                best.numeric,
-                best.width,
-                best.sep.describe()
+                numeric,
+                shape.width,
+                shape.sep.describe()
             ),
         ));
     }
+    let data_fields = shape.data_fields();
     let first = best.first_fit.unwrap_or(0);
-    let mut out = Vec::new();
+    let mut values = Vec::new();
+    let mut kinds = Vec::new();
     let mut labels = Vec::new();
-    let _ = parse_line(&sample[first].1, best.sep, &mut out, Some(&mut labels));
-    let labelled = labels.iter().all(|l| !l.is_empty()) && labels.len() == best.width;
+    parse_fields(
+        &sample[first].1,
+        shape.sep,
+        &mut values,
+        &mut kinds,
+        Some(&mut labels),
+    );
+    let labelled = data_fields
+        .iter()
+        .all(|&f| labels.get(f).is_some_and(|l| !l.is_empty()));
     let mut header_line = None;
+    let mut header: Vec<String> = Vec::new();
     let names = if labelled {
-        labels
+        data_fields.iter().map(|&f| labels[f].clone()).collect()
     } else {
-        let header = sample[..first]
+        let last = data_fields.last().copied().unwrap_or(0);
+        let found = sample[..first]
             .iter()
             .rev()
-            .find(|(_, l)| !l.trim_ascii().is_empty())
+            .find(|(_, l)| !(l.trim_ascii().is_empty() || is_comment(l) || is_banner(l)))
             .and_then(|(n, l)| {
-                let f = text_fields(l, best.sep);
-                (f.len() == best.width && f.iter().all(|s| !s.is_empty())).then_some((*n, f))
+                let f = text_fields(l, shape.sep);
+                let fits = f.len() > last
+                    && f.len() <= shape.fields
+                    && data_fields.iter().all(|&d| looks_like_name(&f[d]));
+                fits.then_some((*n, f))
             });
-        match header {
+        match found {
             Some((n, f)) => {
                 header_line = Some(n);
-                f
+                let names = data_fields.iter().map(|&d| f[d].clone()).collect();
+                header = f;
+                names
             }
-            None => (1..=best.width).map(|i| format!("c{i}")).collect(),
+            None => data_fields.iter().map(|d| format!("c{}", d + 1)).collect(),
         }
     };
+    let group = &groups[best.group];
+    let skipped_columns = (0..shape.fields)
+        .filter(|&f| !shape.is_plain() && shape.value_of[f].is_none())
+        .map(|f| SkippedColumn {
+            field: f + 1,
+            name: header.get(f).filter(|n| !n.is_empty()).cloned(),
+            kind: if group.empty[f] == group.lines {
+                "blank"
+            } else {
+                "text"
+            }
+            .into(),
+            numeric: group.numeric[f],
+            rows: group.lines,
+            sample: group.sample[f].clone().unwrap_or_default(),
+        })
+        .collect();
     Ok(Some(Layout {
-        sep: best.sep,
-        width: best.width,
+        shape: best.shape,
         names,
+        skipped_columns,
         labelled,
         header_line,
     }))
@@ -164,7 +311,10 @@ mod tests {
         )
         .unwrap()
         .unwrap();
-        assert_eq!((l.sep, l.width, l.header_line), (Sep::Comma, 3, Some(2)));
+        assert_eq!(
+            (l.shape.sep, l.shape.width, l.header_line),
+            (Sep::Comma, 3, Some(2))
+        );
         assert_eq!(l.names, ["ax", "ay", "az"]);
         let l = detect(
             "t",
@@ -172,7 +322,7 @@ mod tests {
         )
         .unwrap()
         .unwrap();
-        assert_eq!((l.sep, l.width), (Sep::Whitespace, 3));
+        assert_eq!((l.shape.sep, l.shape.width), (Sep::Whitespace, 3));
         assert_eq!(l.names, ["c1", "c2", "c3"]);
         let l = detect("t", &sample("X: 0, Y: 0, Z: 0\nX: -23, Y: -56, Z: 984\n"))
             .unwrap()
@@ -180,9 +330,9 @@ mod tests {
         assert!(l.labelled);
         assert_eq!(l.names, ["X", "Y", "Z"]);
         let l = detect("t", &sample("1;2\n3;4\n")).unwrap().unwrap();
-        assert_eq!(l.sep, Sep::Semicolon);
+        assert_eq!(l.shape.sep, Sep::Semicolon);
         let l = detect("t", &sample("1\t2\t3\n3\t4\t5\n")).unwrap().unwrap();
-        assert_eq!(l.sep, Sep::Tab);
+        assert_eq!(l.shape.sep, Sep::Tab);
     }
 
     #[test]

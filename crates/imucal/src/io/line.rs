@@ -172,6 +172,61 @@ fn for_fields<'a>(s: &'a [u8], sep: Sep, mut f: impl FnMut(&'a [u8]) -> bool) {
     }
 }
 
+/// What a field holds, before it is taken as a number.
+enum Value {
+    /// A finite number.
+    Num(f64),
+    /// Nothing (after trimming and unquoting).
+    Empty,
+    /// Not a usable number.
+    Bad(NumError),
+}
+
+/// Calls `f` with each field of the already trimmed, non-empty line `s`: its label (if any),
+/// the text of its value (trimmed, unquoted, without the label) and what that value is;
+/// stops when `f` returns `false`. Returns a label left without a value at the end of a
+/// whitespace-separated line (`... Z:`).
+#[inline]
+fn scan_fields<'a>(
+    s: &'a [u8],
+    sep: Sep,
+    mut f: impl FnMut(Option<&'a [u8]>, &'a [u8], Value) -> bool,
+) -> Option<&'a [u8]> {
+    // In whitespace mode a label may stand apart from its value: `X: -23 Y: -56`.
+    let mut pending_label: Option<&[u8]> = None;
+    for_fields(s, sep, |raw| {
+        let t = unquote(trim(raw));
+        if sep == Sep::Whitespace && pending_label.is_none() {
+            if let [head @ .., b':' | b'='] = t {
+                if head.first().is_some_and(u8::is_ascii_alphabetic) {
+                    pending_label = Some(head);
+                    return true;
+                }
+            }
+        }
+        if t.is_empty() {
+            return f(pending_label.take(), t, Value::Empty);
+        }
+        let (label, value) = match pending_label.take() {
+            Some(l) => (Some(l), t),
+            None => match split_label(t) {
+                Some((l, v)) => (Some(l), unquote(v)),
+                None => (None, t),
+            },
+        };
+        let v = match parse_number(value) {
+            Ok(v) => Value::Num(v),
+            Err(e) => Value::Bad(e),
+        };
+        f(label, value, v)
+    });
+    pending_label
+}
+
+fn token(t: &[u8]) -> String {
+    String::from_utf8_lossy(&t[..t.len().min(24)]).into_owned()
+}
+
 /// Parses one line into `out` (cleared first). Returns the number of values: 0 for a blank
 /// line. With `labels`, each field's label (or an empty string) is pushed there.
 pub fn parse_line(
@@ -195,32 +250,10 @@ pub fn parse_line(
     }
     let mut fault = None;
     let mut field = 0usize;
-    // In whitespace mode a label may stand apart from its value: `X: -23 Y: -56`.
-    let mut pending_label: Option<&[u8]> = None;
-    for_fields(s, sep, |raw| {
-        let t = unquote(trim(raw));
-        if sep == Sep::Whitespace && pending_label.is_none() {
-            if let [head @ .., b':' | b'='] = t {
-                if head.first().is_some_and(u8::is_ascii_alphabetic) {
-                    pending_label = Some(head);
-                    return true;
-                }
-            }
-        }
+    let dangling = scan_fields(s, sep, |label, text, v| {
         field += 1;
-        if t.is_empty() {
-            fault = Some(Fault::Empty { field });
-            return false;
-        }
-        let (label, value) = match pending_label.take() {
-            Some(l) => (Some(l), t),
-            None => match split_label(t) {
-                Some((l, v)) => (Some(l), unquote(v)),
-                None => (None, t),
-            },
-        };
-        match parse_number(value) {
-            Ok(v) => {
+        match v {
+            Value::Num(v) => {
                 out.push(v);
                 if let Some(ls) = labels.as_deref_mut() {
                     ls.push(
@@ -229,21 +262,25 @@ pub fn parse_line(
                 }
                 true
             }
-            Err(err) => {
+            Value::Empty => {
+                fault = Some(Fault::Empty { field });
+                false
+            }
+            Value::Bad(err) => {
                 fault = Some(Fault::Bad {
                     field,
                     err,
-                    token: String::from_utf8_lossy(&value[..value.len().min(24)]).into_owned(),
+                    token: token(text),
                 });
                 false
             }
         }
     });
-    if let Some(l) = pending_label {
+    if let Some(l) = dangling {
         fault = fault.or(Some(Fault::Bad {
             field: field + 1,
             err: NumError::NotNumber,
-            token: String::from_utf8_lossy(l).into_owned(),
+            token: token(l),
         }));
     }
     match fault {
@@ -256,6 +293,122 @@ pub fn parse_line(
             }
         }
     }
+}
+
+/// What one field of a line holds (see [`parse_fields`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldKind {
+    /// A finite number.
+    Num,
+    /// Nothing: `1,,3`, `1, ,3`.
+    Empty,
+    /// Text or an unusable number (`imu9`, `NaN`, `1e999`).
+    Text(NumError),
+}
+
+/// Parses every field of a line, going on past fields that are not numbers: `out` gets one
+/// value per field (NaN where the field is not a number), `kinds` what each field holds and,
+/// with `labels`, each field's label (or an empty string). Returns the number of fields: 0
+/// for a blank line; `,,` is one empty field, as [`parse_line`] reports it.
+pub fn parse_fields(
+    line: &[u8],
+    sep: Sep,
+    out: &mut Vec<f64>,
+    kinds: &mut Vec<FieldKind>,
+    mut labels: Option<&mut Vec<String>>,
+) -> usize {
+    out.clear();
+    kinds.clear();
+    if let Some(l) = labels.as_deref_mut() {
+        l.clear();
+    }
+    let s = trim_line(line);
+    if s.is_empty() {
+        if trim(line).is_empty() {
+            return 0;
+        }
+        out.push(f64::NAN);
+        kinds.push(FieldKind::Empty);
+        return 1;
+    }
+    let dangling = scan_fields(s, sep, |label, _, v| {
+        let (x, k) = match v {
+            Value::Num(x) => (x, FieldKind::Num),
+            Value::Empty => (f64::NAN, FieldKind::Empty),
+            Value::Bad(e) => (f64::NAN, FieldKind::Text(e)),
+        };
+        out.push(x);
+        kinds.push(k);
+        if let Some(ls) = labels.as_deref_mut() {
+            ls.push(label.map_or_else(String::new, |l| String::from_utf8_lossy(l).into_owned()));
+        }
+        true
+    });
+    if dangling.is_some() {
+        out.push(f64::NAN);
+        kinds.push(FieldKind::Text(NumError::NotNumber));
+        if let Some(ls) = labels.as_deref_mut() {
+            ls.push(String::new());
+        }
+    }
+    kinds.len()
+}
+
+/// The fault of field `field` (1-based) of `line`, which [`parse_fields`] found to be `kind`
+/// (not [`FieldKind::Num`]); the field's text is looked up again for the message.
+pub fn field_fault(line: &[u8], sep: Sep, field: usize, kind: FieldKind) -> Fault {
+    if has_control(line) {
+        return Fault::Binary;
+    }
+    match kind {
+        FieldKind::Num | FieldKind::Empty => Fault::Empty { field },
+        FieldKind::Text(err) => {
+            let mut at = 0;
+            let mut text: &[u8] = b"";
+            let dangling = scan_fields(trim_line(line), sep, |_, t, _| {
+                at += 1;
+                text = t;
+                at < field
+            });
+            if at < field {
+                text = dangling.unwrap_or(b"");
+            }
+            Fault::Bad {
+                field,
+                err,
+                token: token(text),
+            }
+        }
+    }
+}
+
+/// Whether a line is a comment: its first non-blank character is `#` or `%`.
+pub fn is_comment(line: &[u8]) -> bool {
+    matches!(trim(line).first(), Some(b'#' | b'%'))
+}
+
+/// Whether a line is the banner a terminal program writes at the top of its log: PuTTY's
+/// `=~=~=~= PuTTY log 2021.05.17 13:47:03 =~=~=~=` (possibly followed by separators), a
+/// Tera Term or CoolTerm header.
+pub fn is_banner(line: &[u8]) -> bool {
+    let t = trim(line);
+    if t.windows(4).any(|w| w == b"=~=~") {
+        return true;
+    }
+    let head = &t[..t.len().min(64)];
+    [&b"putty log"[..], b"tera term", b"teraterm", b"coolterm"]
+        .iter()
+        .any(|k| head.windows(k.len()).any(|w| w.eq_ignore_ascii_case(k)))
+}
+
+/// Whether a header field looks like a column name: some letter, no more than 64 bytes, not
+/// a number, and none of the characters of banners and prose markup (`=~<>{}|`).
+pub fn looks_like_name(f: &str) -> bool {
+    !f.is_empty()
+        && f.len() <= 64
+        && f.chars().any(char::is_alphabetic)
+        && !f.contains(['=', '~', '<', '>', '{', '}', '|'])
+        && parse_number(f.as_bytes()).is_err()
 }
 
 /// The fast path for the common row: exactly `width` plain numeric fields separated by the

@@ -22,6 +22,7 @@ pub mod matlab;
 pub mod number;
 mod parallel;
 mod reader;
+mod shape;
 mod store;
 mod stream;
 mod table;
@@ -32,6 +33,6 @@ pub use atomic::{write_atomic, AtomicFile};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedLine, Table, Vec3Log,
-    SKIPPED_KEPT,
+    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine,
+    Table, Vec3Log, SKIPPED_KEPT,
 };

@@ -23,12 +23,10 @@ use std::io::Read;
 use std::sync::{mpsc, Condvar, Mutex};
 
 use super::blocks::{Block, BlockReader};
-use super::line::Sep;
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
+use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
-use super::stream::{
-    classify, cut, empty_error, line_error, strict_error, width_reason, Handoff, LineKind,
-};
+use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
 use super::table::{ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
 
@@ -38,8 +36,7 @@ pub(super) const BLOCK: usize = 256 << 10;
 
 /// How one block is parsed.
 struct Ctx<'a> {
-    sep: Sep,
-    width: usize,
+    shape: &'a Shape,
     picked: &'a [usize],
     time_idx: Option<usize>,
     scale: f64,
@@ -246,9 +243,12 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.skipped = 0;
     out.stop = None;
     let n = t.len();
-    let sep = cx.sep.byte();
-    let mut fast = vec![0.0; cx.width];
-    let mut raw = Vec::with_capacity(cx.width);
+    let shape = cx.shape;
+    // The fused parsers read plain rows only (every field a value).
+    let sep = shape.sep.byte().filter(|_| shape.is_plain());
+    let mut fast = vec![0.0; shape.width];
+    let mut raw = Vec::with_capacity(shape.width);
+    let mut scratch = Scratch::default();
     let mut pos = 0;
     let mut line = 0;
     while pos < n {
@@ -276,11 +276,10 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
         let values: &[f64] = if fused.is_some() {
             &fast
         } else {
-            let reason = match classify(text, cx.sep, cx.width, &mut raw) {
+            let reason = match shape.classify(text, &mut raw, &mut scratch) {
                 LineKind::Data => None,
                 LineKind::Blank => continue,
-                LineKind::Width(k) => Some(width_reason(k, cx.width)),
-                LineKind::Bad(f) => Some(format!("not data: {}", f.describe())),
+                k => shape.reason(&k),
             };
             if let Some(reason) = reason {
                 if cx.strict {
@@ -529,8 +528,7 @@ pub(super) fn read_rest<R: Read>(
 ) -> Result<ReadReport> {
     let name = h.name.as_str();
     let cx = Ctx {
-        sep: h.sep,
-        width: h.width,
+        shape: &h.shape,
         picked: &h.picked,
         time_idx: h.time_idx,
         scale: h.opts.scale,
@@ -550,7 +548,7 @@ pub(super) fn read_rest<R: Read>(
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
         let served = h.read.saturating_sub(h.pending.len() as u64);
-        expected_rows(rest, served, h.line, h.width)
+        expected_rows(rest, served, h.line, h.shape.width)
     });
     if let Some(extra) = room {
         store.make_room(extra);

@@ -10,9 +10,10 @@ use std::collections::VecDeque;
 use std::io::Read;
 
 use super::detect::{detect, Layout};
-use super::line::{parse_line, parse_simple, Fault, Sep};
+use super::line::{is_banner, is_comment, parse_fields, FieldKind, Sep};
 use super::lines::{Endings, LineError, LineReader, MAX_LINE};
 use super::matlab::{is_array_start, parse_matlab, MatFile};
+use super::shape::{LineKind, Scratch, Shape};
 use super::table::{ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
 
@@ -55,45 +56,10 @@ pub struct RowReader<R> {
     names: Vec<String>,
     report: ReadReport,
     raw: Vec<f64>,
+    scratch: Scratch,
     values: Vec<f64>,
     at_start: bool,
     done: bool,
-}
-
-/// What one text line of a delimited log is.
-pub(super) enum LineKind {
-    /// A row of the file's width; its values are in `raw`.
-    Data,
-    /// Blank (whitespace and separators only).
-    Blank,
-    /// Numbers, but not as many as the file's rows have.
-    Width(usize),
-    /// Not a row of numbers.
-    Bad(Fault),
-}
-
-/// Classifies `line` for a layout of `width` values separated by `sep`, filling `raw`.
-#[inline]
-pub(super) fn classify(line: &[u8], sep: Sep, width: usize, raw: &mut Vec<f64>) -> LineKind {
-    if let Some(c) = sep.byte() {
-        if parse_simple(line, c, width, raw) {
-            return LineKind::Data;
-        }
-    }
-    match parse_line(line, sep, raw, None) {
-        Ok(0) => LineKind::Blank,
-        Ok(n) if n == width => LineKind::Data,
-        Ok(n) => LineKind::Width(n),
-        Err(f) => LineKind::Bad(f),
-    }
-}
-
-/// Why a line of `n` values is skipped in a file whose rows have `width`.
-pub(super) fn width_reason(n: usize, width: usize) -> String {
-    format!(
-        "{n} value{} where the file's rows have {width}",
-        if n == 1 { "" } else { "s" },
-    )
 }
 
 /// The error for a skipped line in strict mode.
@@ -116,10 +82,16 @@ pub(super) fn line_error(name: &str, e: LineError) -> Error {
     }
 }
 
+/// A line as quoted in reports: its first 80 characters, a tab as a space (it separates
+/// fields and must stay visible as a gap), other control characters as U+FFFD.
 pub(super) fn cut(line: &[u8]) -> String {
     String::from_utf8_lossy(&line[..line.len().min(160)])
         .chars()
-        .map(|c| if c.is_control() { '\u{fffd}' } else { c })
+        .map(|c| match c {
+            '\t' => ' ',
+            c if c.is_control() => '\u{fffd}',
+            c => c,
+        })
         .take(80)
         .collect()
 }
@@ -164,18 +136,22 @@ impl<R: Read> RowReader<R> {
                 None => return Err(no_numbers(name, &sample, lines.line_number()).into()),
             }
         };
+        let shape = &layout.shape;
         let report = ReadReport {
             format: layout.format().into(),
-            separator: if layout.width == 1 {
+            separator: if shape.fields == 1 {
                 "none (one column)".into()
             } else {
-                layout.sep.describe().into()
+                shape.sep.describe().into()
             },
             file_columns: layout.names.clone(),
+            column_fields: shape.data_fields().iter().map(|f| f + 1).collect(),
+            fields: shape.fields,
+            skipped_columns: layout.skipped_columns.clone(),
             header_line: layout.header_line,
             ..ReadReport::default()
         };
-        let width = layout.width;
+        let width = shape.width;
         let src = Source::Text {
             lines,
             replay: sample.into(),
@@ -204,6 +180,7 @@ impl<R: Read> RowReader<R> {
         let mut report = ReadReport {
             format: "matlab".into(),
             separator: "matlab".into(),
+            column_fields: (1..=names.len()).collect(),
             file_columns: names,
             lines: lines.line_number(),
             line_endings: lines.endings.describe().into(),
@@ -231,20 +208,18 @@ impl<R: Read> RowReader<R> {
 
     fn with_source(
         name: &str,
-        src: Source<R>,
+        mut src: Source<R>,
         report: ReadReport,
         width: usize,
         opts: &ReadOptions,
     ) -> Result<RowReader<R>> {
         let resolve = |sel: &ColumnSel| -> Result<usize> {
             match sel {
-                ColumnSel::Index(i) if *i >= 1 && *i <= width => Ok(i - 1),
-                ColumnSel::Index(i) => Err(ReadError::new(
-                    name,
-                    None,
-                    format!("column {i} requested but rows have {width} values"),
-                )
-                .into()),
+                ColumnSel::Index(i) => report
+                    .column_fields
+                    .iter()
+                    .position(|f| f == i)
+                    .ok_or_else(|| column_error(name, &report, *i).into()),
                 ColumnSel::Name(n) => report
                     .file_columns
                     .iter()
@@ -281,6 +256,9 @@ impl<R: Read> RowReader<R> {
                 return Err(Error::Input(format!("rate {hz} Hz must be positive")));
             }
         }
+        if let Source::Text { layout, .. } = &mut src {
+            layout.shape.need(picked.iter().copied().chain(time_idx));
+        }
         let names = picked
             .iter()
             .map(|&c| report.file_columns[c].clone())
@@ -294,6 +272,7 @@ impl<R: Read> RowReader<R> {
             names,
             report,
             raw: Vec::with_capacity(width),
+            scratch: Scratch::default(),
             values: Vec::with_capacity(width),
             at_start: true,
             done: false,
@@ -369,17 +348,13 @@ impl<R: Read> RowReader<R> {
                             }
                         },
                     };
-                    match classify(line, layout.sep, layout.width, &mut self.raw) {
+                    let kind = layout
+                        .shape
+                        .classify(line, &mut self.raw, &mut self.scratch);
+                    match kind {
                         LineKind::Data => return Ok(Some(lineno)),
-                        LineKind::Blank => continue,
-                        LineKind::Width(n) => {
-                            (lineno, Some((width_reason(n, layout.width), line.to_vec())))
-                        }
-                        LineKind::Bad(_) if Some(lineno) == layout.header_line => continue,
-                        LineKind::Bad(f) => (
-                            lineno,
-                            Some((format!("not data: {}", f.describe()), line.to_vec())),
-                        ),
+                        _ if Some(lineno) == layout.header_line => continue,
+                        k => (lineno, layout.shape.reason(&k).map(|r| (r, line.to_vec()))),
                     }
                 }
             };
@@ -466,8 +441,7 @@ impl<R: Read> RowReader<R> {
             line,
             endings,
             bom,
-            sep: layout.sep,
-            width: layout.width,
+            shape: layout.shape,
             picked: self.picked,
             time_idx: self.time_idx,
             opts: self.opts,
@@ -501,10 +475,8 @@ pub(super) struct Handoff<R> {
     pub endings: Endings,
     /// Whether the input began with a byte-order mark.
     pub bom: bool,
-    /// The layout's separator.
-    pub sep: Sep,
-    /// The layout's values per row.
-    pub width: usize,
+    /// The rows' shape.
+    pub shape: Shape,
     /// Selected columns (0-based).
     pub picked: Vec<usize>,
     /// The time column (0-based).
@@ -532,30 +504,159 @@ pub(super) fn empty_error(name: &str, report: &ReadReport) -> ReadError {
     ReadError::new(name, None, "no data rows")
 }
 
+/// The error for a selected column index that is not a numeric column of the file.
+fn column_error(name: &str, report: &ReadReport, i: usize) -> ReadError {
+    let numeric = || {
+        report
+            .column_fields
+            .iter()
+            .map(|f| f.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    if let Some(c) = report.skipped_columns.iter().find(|c| c.field == i) {
+        return ReadError::new(
+            name,
+            None,
+            format!(
+                "column {i} is not a numeric column: it is {} in {} of the first {} rows (e.g. {:?}); the numeric columns are fields {} (--columns counts the file's fields)",
+                if c.kind == "blank" { "blank" } else { "text" },
+                c.rows - c.numeric,
+                c.rows,
+                c.sample,
+                numeric()
+            ),
+        );
+    }
+    if report.skipped_columns.is_empty() {
+        let width = report.file_columns.len();
+        return ReadError::new(
+            name,
+            None,
+            format!("column {i} requested but rows have {width} values"),
+        );
+    }
+    ReadError::new(
+        name,
+        None,
+        format!(
+            "column {i} requested but rows have {} fields; the numeric columns are fields {}",
+            report.fields,
+            numeric()
+        ),
+    )
+}
+
+/// `51884` as `51,884`.
+fn grouped(n: usize) -> String {
+    let d = n.to_string();
+    let mut out = String::new();
+    for (i, c) in d.chars().enumerate() {
+        if i > 0 && (d.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The error for an input in which no layout reads a row: the field and reason that fail
+/// in most of the lines that hold numbers, not merely the first line.
 fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadError {
-    let first = sample.iter().find(|(_, l)| !l.trim_ascii().is_empty());
-    match first {
-        None => ReadError::new(name, None, "the file is empty (no lines with data)"),
-        Some((n, l)) => {
-            let sep = if l.contains(&b',') {
-                Sep::Comma
+    let text: Vec<&(usize, Vec<u8>)> = sample
+        .iter()
+        .filter(|(_, l)| !(l.trim_ascii().is_empty() || is_comment(l) || is_banner(l)))
+        .collect();
+    let Some(&&(first_line, ref first)) = text.first() else {
+        return ReadError::new(
+            name,
+            None,
+            if sample.iter().all(|(_, l)| l.trim_ascii().is_empty()) {
+                "the file is empty (no lines with data)".to_string()
             } else {
-                Sep::Whitespace
-            };
-            let why = match parse_line(l, sep, &mut Vec::new(), None) {
-                Err(f) => f.describe(),
-                Ok(_) => "no values".into(),
-            };
-            ReadError::new(
-                name,
-                Some(*n),
-                format!(
-                    "no rows of numbers in {lines} lines; the first reads {:?} ({why}); expected numbers separated by , ; tab or spaces",
-                    cut(l)
-                ),
-            )
+                format!("no rows of numbers in {lines} lines: only comments and banners")
+            },
+        );
+    };
+    // The separator under which the lines hold the most numbers.
+    let mut values = Vec::new();
+    let mut kinds = Vec::new();
+    let mut best: Option<(usize, Sep)> = None;
+    for sep in [Sep::Comma, Sep::Semicolon, Sep::Tab, Sep::Whitespace] {
+        let nums: usize = text
+            .iter()
+            .map(|(_, l)| {
+                parse_fields(l, sep, &mut values, &mut kinds, None);
+                kinds.iter().filter(|&&k| k == FieldKind::Num).count()
+            })
+            .sum();
+        if nums > 0 && best.is_none_or(|(b, _)| nums > b) {
+            best = Some((nums, sep));
         }
     }
+    let whole = if sample.len() >= lines {
+        format!("{} lines", grouped(lines))
+    } else {
+        format!("the first {} lines", grouped(sample.len()))
+    };
+    let Some((_, sep)) = best else {
+        return ReadError::new(
+            name,
+            Some(first_line),
+            format!(
+                "no numbers in {whole}; the first reads {:?}; expected numbers separated by , ; tab or spaces",
+                cut(first)
+            ),
+        );
+    };
+    // (field, kind) -> (lines, first line)
+    let mut tally: Vec<((usize, FieldKind), usize, usize)> = Vec::new();
+    let mut with_numbers = 0;
+    for (n, l) in &text {
+        parse_fields(l, sep, &mut values, &mut kinds, None);
+        if !kinds.contains(&FieldKind::Num) {
+            continue;
+        }
+        with_numbers += 1;
+        for (f, &k) in kinds.iter().enumerate() {
+            if k == FieldKind::Num {
+                continue;
+            }
+            match tally.iter_mut().find(|t| t.0 == (f + 1, k)) {
+                Some(t) => t.1 += 1,
+                None => tally.push(((f + 1, k), 1, *n)),
+            }
+        }
+    }
+    let Some(&((field, kind), count, at)) = tally
+        .iter()
+        .max_by_key(|t| (t.1, std::cmp::Reverse(t.0 .0)))
+    else {
+        return ReadError::new(
+            name,
+            Some(first_line),
+            format!("no rows of numbers in {whole}"),
+        );
+    };
+    let what = match kind {
+        FieldKind::Empty | FieldKind::Num => "is empty".to_string(),
+        FieldKind::Text(e) => format!("is {}", e.describe()),
+    };
+    let example = &sample
+        .iter()
+        .find(|(n, _)| *n == at)
+        .map_or(first, |(_, l)| l);
+    ReadError::new(
+        name,
+        Some(at),
+        format!(
+            "no rows of numbers in {whole}: field {field} {what} in {} of {} lines with numbers (separator {}), e.g. {:?}",
+            grouped(count),
+            grouped(with_numbers),
+            sep.describe(),
+            cut(example)
+        ),
+    )
 }
 
 fn select_arrays(

@@ -106,6 +106,25 @@ pub struct ArrayInfo {
     pub line: usize,
 }
 
+/// A column of a delimited log that is not data: blank or text in (nearly) every row, such as
+/// a spacer field (`1, 2, 3, , 4, 5, 6`), a sensor tag (`imu9`) or a status word. Its rows are
+/// kept; the column is left out of the numeric table.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SkippedColumn {
+    /// 1-based field of the file (how `--columns` counts).
+    pub field: usize,
+    /// Its name in the header, if the file has one.
+    pub name: Option<String>,
+    /// `blank` (empty in every row) or `text`.
+    pub kind: String,
+    /// Rows of the layout sample in which it holds a number.
+    pub numeric: usize,
+    /// Rows of the layout sample looked at.
+    pub rows: usize,
+    /// A value it holds, as written (empty for a blank column).
+    pub sample: String,
+}
+
 /// What the reader understood of a file.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct ReadReport {
@@ -113,15 +132,26 @@ pub struct ReadReport {
     pub format: String,
     /// Detected separator: `,`, `;`, `tab`, `whitespace` (or `matlab`).
     pub separator: String,
-    /// Names of all columns in the file (from the header, labels or arrays, else `c1`, ...).
+    /// Names of the file's numeric columns (from the header, labels or arrays, else `c1`,
+    /// ... numbered by field).
     pub file_columns: Vec<String>,
+    /// The 1-based field of the file that holds each of `file_columns` (for MATLAB arrays,
+    /// the column's position); it differs from the position in `file_columns` after a
+    /// skipped column.
+    pub column_fields: Vec<usize>,
+    /// Fields per row in the file, numeric or not (0 for MATLAB scripts).
+    pub fields: usize,
+    /// Columns that are not data (blank or text in every row), left out of the table.
+    pub skipped_columns: Vec<SkippedColumn>,
+    /// The text encoding: `UTF-8` (ASCII included), `UTF-16LE` or `UTF-16BE` (decoded).
+    pub encoding: String,
     /// Line of the header row, if there was one.
     pub header_line: Option<usize>,
     /// Lines in the file (any line ending).
     pub lines: usize,
     /// Line endings: `LF`, `CRLF`, `CR`, `mixed` or `none`.
     pub line_endings: String,
-    /// Whether the file began with a UTF-8 byte-order mark.
+    /// Whether the file began with a byte-order mark (UTF-8, or UTF-16 before decoding).
     pub bom: bool,
     /// Rows of data kept.
     pub data_rows: usize,

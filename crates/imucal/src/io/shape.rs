@@ -1,0 +1,210 @@
+//! The shape of a delimited log's rows, and what each line is under it.
+//!
+//! A [`Shape`] is what detection decided ([`super::detect`]): the separator, the fields per row
+//! and which of them are numeric columns. Most logs are *plain*: every field is a value, and
+//! rows take the fast paths ([`parse_simple`], and the block reader's fused parsers). Some
+//! have non-data columns, blank or text in (nearly) every row (`132,7516,-14652, ,174,183`,
+//! `imu9,12,-40,988`): their rows are parsed field by field and those columns left out.
+//!
+//! [`Shape::classify`] is the one place a line is judged, for the row-by-row reader and the
+//! block reader alike, so both give the same rows, reasons and errors.
+
+use super::line::{
+    field_fault, is_banner, is_comment, parse_fields, parse_line, parse_simple, Fault, FieldKind,
+    Sep,
+};
+
+/// The rows of a delimited log, as detected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape {
+    /// Field separator.
+    pub sep: Sep,
+    /// Values per row (the numeric columns).
+    pub width: usize,
+    /// Fields per row, numeric or not.
+    pub fields: usize,
+    /// For each field, the value it holds (its index among the numeric columns), `None` for
+    /// a non-data column. Empty for a plain shape (every field is a value).
+    pub value_of: Vec<Option<usize>>,
+    /// For each value, whether a row must hold a number there to be kept (a selected or time
+    /// column). Empty: every value is needed.
+    pub needed: Vec<bool>,
+}
+
+/// What one line of a delimited log is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LineKind {
+    /// A row; its values are in the caller's buffer (NaN in columns not needed).
+    Data,
+    /// Blank (whitespace and separators only).
+    Blank,
+    /// A row of another width: `n` values (plain shape) or fields.
+    Width(usize),
+    /// A `#` or `%` comment.
+    Comment,
+    /// A terminal program's banner (PuTTY, Tera Term, CoolTerm).
+    Banner,
+    /// Not a row of numbers.
+    Bad(Fault),
+}
+
+/// Buffers [`Shape::classify`] reuses from line to line.
+#[derive(Debug, Default)]
+pub struct Scratch {
+    values: Vec<f64>,
+    kinds: Vec<FieldKind>,
+}
+
+impl Shape {
+    /// Every one of `width` fields is a value.
+    pub fn plain(sep: Sep, width: usize) -> Shape {
+        Shape {
+            sep,
+            width,
+            fields: width,
+            value_of: Vec::new(),
+            needed: Vec::new(),
+        }
+    }
+
+    /// Whether every field is a value (the fast paths apply).
+    #[inline]
+    pub fn is_plain(&self) -> bool {
+        self.value_of.is_empty()
+    }
+
+    /// The file's 0-based field of each value.
+    pub fn data_fields(&self) -> Vec<usize> {
+        if self.is_plain() {
+            return (0..self.width).collect();
+        }
+        (0..self.fields)
+            .filter(|&f| self.value_of[f].is_some())
+            .collect()
+    }
+
+    /// Marks the values a row needs (`picked` and the time column); the others may hold
+    /// anything.
+    pub fn need(&mut self, values: impl IntoIterator<Item = usize>) {
+        let mut needed = vec![false; self.width];
+        for v in values {
+            needed[v] = true;
+        }
+        self.needed = if needed.iter().all(|&n| n) {
+            Vec::new()
+        } else {
+            needed
+        };
+    }
+
+    fn needs(&self, value: usize) -> bool {
+        self.needed.get(value).is_none_or(|&n| n)
+    }
+
+    /// Classifies `line`, filling `raw` with its values when it is a row.
+    #[inline]
+    pub fn classify(&self, line: &[u8], raw: &mut Vec<f64>, s: &mut Scratch) -> LineKind {
+        if !self.is_plain() {
+            return self.classify_fields(line, raw, s);
+        }
+        if let Some(c) = self.sep.byte() {
+            if parse_simple(line, c, self.width, raw) {
+                return LineKind::Data;
+            }
+        }
+        match parse_line(line, self.sep, raw, None) {
+            Ok(0) => LineKind::Blank,
+            Ok(n) if n == self.width => LineKind::Data,
+            Ok(n) => LineKind::Width(n),
+            Err(f) => {
+                if let Some(k) = special(line) {
+                    return k;
+                }
+                if self.needed.is_empty() || f == Fault::Binary {
+                    return LineKind::Bad(f);
+                }
+                // A bad field in a column not asked for does not reject the row.
+                let n = parse_fields(line, self.sep, &mut s.values, &mut s.kinds, None);
+                if n != self.width {
+                    return LineKind::Bad(f);
+                }
+                raw.clear();
+                for (v, (&x, &k)) in s.values.iter().zip(&s.kinds).enumerate() {
+                    if k != FieldKind::Num && self.needs(v) {
+                        return LineKind::Bad(field_fault(line, self.sep, v + 1, k));
+                    }
+                    raw.push(x);
+                }
+                LineKind::Data
+            }
+        }
+    }
+
+    /// The field-by-field path, for shapes with non-data columns.
+    fn classify_fields(&self, line: &[u8], raw: &mut Vec<f64>, s: &mut Scratch) -> LineKind {
+        if let Some(k) = special(line) {
+            return k;
+        }
+        let n = parse_fields(line, self.sep, &mut s.values, &mut s.kinds, None);
+        if n == 0 {
+            return LineKind::Blank;
+        }
+        let first_bad = s.kinds.iter().position(|&k| k != FieldKind::Num);
+        if !s.kinds.contains(&FieldKind::Num) {
+            let f = first_bad.unwrap_or(0);
+            return LineKind::Bad(field_fault(line, self.sep, f + 1, s.kinds[f]));
+        }
+        // A trailing non-data column may be missing altogether (`1,2,3,` then `1,2,3,ok`).
+        if n > self.fields || self.value_of[n..].iter().any(Option::is_some) {
+            return LineKind::Width(n);
+        }
+        raw.clear();
+        raw.resize(self.width, f64::NAN);
+        for (f, (&x, &k)) in s.values.iter().zip(&s.kinds).enumerate() {
+            let Some(v) = self.value_of[f] else { continue };
+            if k == FieldKind::Num {
+                raw[v] = x;
+            } else if self.needs(v) {
+                return LineKind::Bad(field_fault(line, self.sep, f + 1, k));
+            }
+        }
+        LineKind::Data
+    }
+
+    /// Why a line of kind `k` is skipped; `None` for rows and blank lines.
+    pub fn reason(&self, k: &LineKind) -> Option<String> {
+        match k {
+            LineKind::Data | LineKind::Blank => None,
+            LineKind::Width(n) => Some(if self.is_plain() {
+                format!(
+                    "{n} value{} where the file's rows have {}",
+                    if *n == 1 { "" } else { "s" },
+                    self.width
+                )
+            } else {
+                format!(
+                    "{n} field{} where the file's rows have {}",
+                    if *n == 1 { "" } else { "s" },
+                    self.fields
+                )
+            }),
+            LineKind::Comment => Some("comment".into()),
+            LineKind::Banner => {
+                Some("terminal banner (PuTTY / Tera Term / CoolTerm log header)".into())
+            }
+            LineKind::Bad(f) => Some(format!("not data: {}", f.describe())),
+        }
+    }
+}
+
+/// A comment or a banner line.
+#[inline]
+fn special(line: &[u8]) -> Option<LineKind> {
+    if is_comment(line) {
+        Some(LineKind::Comment)
+    } else if is_banner(line) {
+        Some(LineKind::Banner)
+    } else {
+        None
+    }
+}
