@@ -5,7 +5,10 @@
 //! broken by `;` or newlines, elements by spaces or commas, `...` continuations, `%` and `#`
 //! comments, a trailing `'` transpose) and every scalar assignment (`R = 1;`). Housekeeping
 //! commands (`close`, `clear`, `clc`, `format`, `figure`, `hold`) are ignored; any other
-//! statement is reported as skipped.
+//! statement is skipped and counted, never fatal: expressions (`B = -X.^2;`,
+//! `A = [X Y.^2 ones(len, 1)];`, `X = XYZ(:,1);`), calls, plots, and a literal array that
+//! cannot be read (rows of different lengths, no closing `]`); asking for such an array by
+//! name gives the reason.
 
 use super::line::has_control;
 use super::number::parse_number;
@@ -81,6 +84,8 @@ pub struct MatFile {
     pub scalars: Vec<Scalar>,
     /// Statements that are not data (all of them; the reader keeps the first few).
     pub skipped: Vec<SkippedLine>,
+    /// Array assignments that could not be read as numbers, with the reason.
+    pub broken: Vec<(String, ReadError)>,
     /// Lines in the text.
     pub lines: usize,
 }
@@ -158,6 +163,27 @@ impl Scanner<'_> {
         &self.s[start..self.i]
     }
 
+    /// Skips a bracketed expression starting at an opening bracket, to its matching closing
+    /// bracket (or the end of the text), past comments inside it.
+    fn skip_balanced(&mut self) {
+        let mut depth = 0i32;
+        while let Some(c) = self.peek() {
+            match c {
+                b'[' | b'(' | b'{' => depth += 1,
+                b']' | b')' | b'}' => depth -= 1,
+                b'%' | b'#' => {
+                    self.skip_to_eol();
+                    continue;
+                }
+                _ => {}
+            }
+            self.bump();
+            if depth <= 0 {
+                return;
+            }
+        }
+    }
+
     /// The rest of a statement: up to `;`, `,` or a line end outside brackets and quotes.
     fn statement_rest(&mut self) -> &[u8] {
         let start = self.i;
@@ -208,9 +234,24 @@ pub fn parse_matlab(name: &str, text: &[u8]) -> Result<MatFile, ReadError> {
                     sc.bump();
                     sc.skip_spaces();
                     if sc.peek() == Some(b'[') {
+                        let (at, at_line) = (sc.i, sc.line);
                         sc.bump();
-                        let arr = parse_array(name, &mut sc, &ident, line)?;
-                        out.arrays.push(arr);
+                        match parse_array(name, &mut sc, &ident, line) {
+                            Ok(arr) => out.arrays.push(arr),
+                            Err(e) => {
+                                // Not a numeric literal: skip the whole statement.
+                                sc.i = at;
+                                sc.line = at_line;
+                                sc.skip_balanced();
+                                sc.statement_rest();
+                                out.skipped.push(SkippedLine {
+                                    line,
+                                    reason: e.message.clone(),
+                                    text: text_of(&sc.s[start..sc.i.min(start + 200)]),
+                                });
+                                out.broken.push((ident, e));
+                            }
+                        }
                         continue;
                     }
                     let rhs = sc.statement_rest().trim_ascii();
@@ -326,13 +367,17 @@ fn parse_array(
                 }
                 let tok = &sc.s[start..sc.i];
                 let v = parse_number(tok).map_err(|e| {
+                    let what = if e == super::number::NumError::NotNumber {
+                        "an expression, not a numeric array".to_string()
+                    } else {
+                        e.describe().to_string()
+                    };
                     ReadError::new(
                         name,
                         Some(sc.line),
                         format!(
-                            "array {ident}: element {:?}: {}",
+                            "array {ident}: element {:?}: {what}",
                             text_of(&tok[..tok.len().min(24)]),
-                            e.describe()
                         ),
                     )
                 })?;
@@ -389,15 +434,37 @@ mod tests {
     }
 
     #[test]
-    fn bad_arrays_name_the_line() {
-        let e = parse_matlab("t.m", b"A = [1 2\n3];").unwrap_err();
-        assert_eq!(e.line, Some(2));
-        assert!(e.message.contains("array A"), "{e}");
-        let e = parse_matlab("t.m", b"\nA = [1 2\n3 4\n").unwrap_err();
-        assert_eq!(e.line, Some(2));
-        assert!(e.message.contains("not closed"), "{e}");
-        let e = parse_matlab("t.m", b"A = [1 NaN];").unwrap_err();
-        assert!(e.message.contains("NaN"), "{e}");
+    fn bad_arrays_are_skipped_with_their_reason() {
+        let m = parse_matlab("t.m", b"A = [1 2\n3];\nB = [4 5];").unwrap();
+        assert_eq!(m.arrays.len(), 1);
+        assert_eq!(m.broken[0].0, "A");
+        assert_eq!(m.broken[0].1.line, Some(2));
+        assert!(m.broken[0].1.message.contains("array A"), "{:?}", m.broken);
+        assert_eq!((m.skipped.len(), m.skipped[0].line), (1, 1));
+        let m = parse_matlab("t.m", b"\nA = [1 2\n3 4\n").unwrap();
+        assert!(
+            m.broken[0].1.message.contains("not closed"),
+            "{:?}",
+            m.broken
+        );
+        let m = parse_matlab("t.m", b"A = [1 NaN];").unwrap();
+        assert!(m.broken[0].1.message.contains("NaN"), "{:?}", m.broken);
+    }
+
+    #[test]
+    fn expressions_before_and_after_the_data_are_skipped() {
+        let text = b"% fit\nXYZ = [1 2 3\n4 5 6\n7 8 10];\nX = XYZ(:,1);\nY = XYZ(:,2); Z = XYZ(:,3);\nlen = length(X);\nA = [X Y.^2 Y Z.^2 Z ones(len, 1)];\nB = -X.^2;\nv = A \\ B; % least squares\nplot3(X, Y, Z, 'r.')\nW = [X(1) 2\n 3 4];\nK = [5 6];\n";
+        let m = parse_matlab("t.m", text).unwrap();
+        let names: Vec<&str> = m.arrays.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["XYZ", "K"]);
+        let lines: Vec<usize> = m.skipped.iter().map(|s| s.line).collect();
+        assert_eq!(lines, [5, 6, 6, 7, 8, 9, 10, 11, 12], "{:?}", m.skipped);
+        assert!(
+            m.skipped[4].reason.contains("expression"),
+            "{:?}",
+            m.skipped[4]
+        );
+        assert_eq!(m.array("K").unwrap().line, 14);
     }
 
     #[test]

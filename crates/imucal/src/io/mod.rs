@@ -14,6 +14,7 @@
 
 mod atomic;
 mod blocks;
+pub mod decode;
 pub mod detect;
 pub mod inspect;
 pub mod line;

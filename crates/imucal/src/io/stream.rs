@@ -9,6 +9,7 @@
 use std::collections::VecDeque;
 use std::io::Read;
 
+use super::decode::Decoded;
 use super::detect::{detect, Layout};
 use super::line::{is_banner, is_comment, parse_fields, FieldKind, Sep};
 use super::lines::{Endings, LineError, LineReader, MAX_LINE};
@@ -35,7 +36,7 @@ pub struct Row<'a> {
 
 enum Source<R> {
     Text {
-        lines: LineReader<R>,
+        lines: LineReader<Decoded<R>>,
         replay: VecDeque<(usize, Vec<u8>)>,
         layout: Layout,
     },
@@ -100,7 +101,9 @@ impl<R: Read> RowReader<R> {
     /// Starts reading `reader`; `name` is used in messages. Detects the layout and resolves
     /// the column selection, so names and errors about columns come before any row.
     pub fn new(name: &str, reader: R, opts: &ReadOptions) -> Result<RowReader<R>> {
-        let mut lines = LineReader::new(reader);
+        let decoded = Decoded::new(reader);
+        let encoding = decoded.encoding().describe();
+        let mut lines = LineReader::new(decoded);
         let mut sample: Vec<(usize, Vec<u8>)> = Vec::new();
         let mut bytes = 0usize;
         let mut eof = false;
@@ -116,7 +119,7 @@ impl<R: Read> RowReader<R> {
                 }
             }
             if sample.iter().any(|(_, l)| is_array_start(l)) {
-                return Self::matlab(name, lines, sample, opts);
+                return Self::matlab(name, lines, sample, opts, encoding);
             }
             match detect(name, &sample)? {
                 Some(layout) => break layout,
@@ -148,6 +151,7 @@ impl<R: Read> RowReader<R> {
             column_fields: shape.data_fields().iter().map(|f| f + 1).collect(),
             fields: shape.fields,
             skipped_columns: layout.skipped_columns.clone(),
+            encoding: encoding.into(),
             header_line: layout.header_line,
             ..ReadReport::default()
         };
@@ -162,9 +166,10 @@ impl<R: Read> RowReader<R> {
 
     fn matlab(
         name: &str,
-        mut lines: LineReader<R>,
+        mut lines: LineReader<Decoded<R>>,
         sample: Vec<(usize, Vec<u8>)>,
         opts: &ReadOptions,
+        encoding: &str,
     ) -> Result<RowReader<R>> {
         let mut text = Vec::new();
         for (_, l) in &sample {
@@ -180,6 +185,7 @@ impl<R: Read> RowReader<R> {
         let mut report = ReadReport {
             format: "matlab".into(),
             separator: "matlab".into(),
+            encoding: encoding.into(),
             column_fields: (1..=names.len()).collect(),
             file_columns: names,
             lines: lines.line_number(),
@@ -466,7 +472,7 @@ pub(super) struct Handoff<R> {
     /// Bytes read past the last line served.
     pub pending: Vec<u8>,
     /// The reader, after `pending`.
-    pub inner: R,
+    pub inner: Decoded<R>,
     /// Whether `inner` has ended.
     pub eof: bool,
     /// Lines served so far.
@@ -672,22 +678,28 @@ fn select_arrays(
             .join(", ")
     };
     if m.arrays.is_empty() {
-        return Err(ReadError::new(
-            name,
-            None,
-            "no numeric arrays (name = [ ... ];) in this MATLAB file",
-        )
+        return Err(match m.broken.first() {
+            Some((_, e)) => e.clone(),
+            None => ReadError::new(
+                name,
+                None,
+                "no numeric arrays (name = [ ... ];) in this MATLAB file",
+            ),
+        }
         .into());
     }
     let wanted: Vec<&super::matlab::MatArray> = if let Some(list) = &opts.arrays {
         list.iter()
             .map(|n| {
                 m.array(n).ok_or_else(|| {
-                    Error::from(ReadError::new(
-                        name,
-                        None,
-                        format!("no array named {n:?}; arrays are {}", listing()),
-                    ))
+                    match m.broken.iter().find(|(b, _)| b.eq_ignore_ascii_case(n)) {
+                        Some((_, e)) => Error::from(e.clone()),
+                        None => Error::from(ReadError::new(
+                            name,
+                            None,
+                            format!("no array named {n:?}; arrays are {}", listing()),
+                        )),
+                    }
                 })
             })
             .collect::<Result<_>>()?
