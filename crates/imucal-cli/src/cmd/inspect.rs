@@ -46,16 +46,60 @@ fn text(r: &Inspection) -> String {
     } else {
         format!("separator \"{}\", ", r.separator)
     };
+    let utf8 = r.encoding == "UTF-8" || r.encoding.is_empty();
     s += &format!(
-        "format    {} ({sep}line endings {}{})\n",
+        "format    {} ({sep}line endings {}{}{})\n",
         r.format,
         r.line_endings,
-        if r.bom { ", UTF-8 BOM" } else { "" }
+        if utf8 {
+            String::new()
+        } else {
+            format!(", {} decoded", r.encoding)
+        },
+        match (r.bom, utf8) {
+            (true, true) => ", UTF-8 BOM",
+            (true, false) => ", BOM",
+            _ => "",
+        }
     );
     if let Some(h) = r.header_line {
         s += &format!("header    line {h}\n");
     }
     s += &format!("columns   {}: {}\n", r.columns, r.column_names.join(", "));
+    // Where a skipped column shifts them, both numberings: position among the numeric
+    // columns and the file's field (which --columns takes).
+    let shifted = r.column_fields.iter().enumerate().any(|(i, &f)| f != i + 1);
+    if shifted {
+        s += &format!(
+            "fields    {} per row; --columns counts the file's fields: {}\n",
+            r.fields,
+            r.column_names
+                .iter()
+                .zip(&r.column_fields)
+                .enumerate()
+                .map(|(i, (n, f))| format!("{n} = column {} = field {f}", i + 1))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for c in &r.skipped_columns {
+        s += &format!(
+            "not data  field {}{}: {} in {} of the first {} rows{}; left out, rows kept\n",
+            c.field,
+            c.name
+                .as_ref()
+                .map(|n| format!(" ({n})"))
+                .unwrap_or_default(),
+            c.kind,
+            c.rows - c.numeric,
+            c.rows,
+            if c.sample.is_empty() {
+                String::new()
+            } else {
+                format!(", e.g. {:?}", c.sample)
+            }
+        );
+    }
     s += &format!("rows      {} data rows in {} lines\n", r.rows, r.lines);
     if r.leading_zero_rows > 0 {
         s += &format!(
@@ -85,14 +129,28 @@ fn text(r: &Inspection) -> String {
         .max()
         .unwrap_or(6)
         .max(6);
+    let field = |i: usize| -> String {
+        if shifted {
+            format!(" {:>5}", r.column_fields.get(i).copied().unwrap_or(0))
+        } else {
+            String::new()
+        }
+    };
     s += &format!(
-        "\n{:<w$} {:>8} {:>12} {:>12} {:>12} {:>12}\n",
-        "column", "count", "min", "max", "mean", "std"
+        "\n{:<w$}{} {:>8} {:>12} {:>12} {:>12} {:>12}\n",
+        "column",
+        if shifted { " field" } else { "" },
+        "count",
+        "min",
+        "max",
+        "mean",
+        "std"
     );
-    for c in &r.stats {
+    for (i, c) in r.stats.iter().enumerate() {
         s += &format!(
-            "{:<w$} {:>8} {:>12} {:>12} {:>12} {:>12}\n",
+            "{:<w$}{} {:>8} {:>12} {:>12} {:>12} {:>12}\n",
             c.name,
+            field(i),
             c.count,
             fmt_num(c.min),
             fmt_num(c.max),
@@ -100,10 +158,25 @@ fn text(r: &Inspection) -> String {
             fmt_num(c.std)
         );
     }
-    if !r.notes.is_empty() {
+    if !r.notes.is_empty() || !r.groups.is_empty() {
         s += "\nwhat this looks like:\n";
         for n in &r.notes {
             s += &format!("  - {n}\n");
+        }
+        for g in &r.groups {
+            s += &format!(
+                "  - {}: |v| = {} ± {} ({}); best first:\n",
+                g.columns.join(","),
+                fmt_num(g.norm_mean),
+                fmt_num(g.norm_std),
+                g.motion
+            );
+            if g.guesses.is_empty() {
+                s += "      no known sensor scale matches this norm\n";
+            }
+            for (k, guess) in g.guesses.iter().enumerate() {
+                s += &format!("      {}. {guess}\n", k + 1);
+            }
         }
     }
     s

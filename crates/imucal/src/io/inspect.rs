@@ -12,11 +12,15 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::decode::Decoded;
 use super::matlab::{is_array_start, parse_matlab};
 use super::reader::open_path;
 use super::stream::RowReader;
-use super::table::{ArrayInfo, ReadError, ReadOptions, Scalar, SkippedLine, SKIPPED_KEPT};
+use super::table::{
+    ArrayInfo, ReadError, ReadOptions, Scalar, SkippedColumn, SkippedLine, SKIPPED_KEPT,
+};
 use crate::error::Result;
+use crate::profile::PROFILES;
 use crate::stats::Running;
 
 /// Statistics of one column.
@@ -39,7 +43,8 @@ pub struct ColumnStats {
 /// A column that looks like time stamps.
 #[derive(Debug, Clone, Serialize)]
 pub struct TimeGuess {
-    /// 1-based column index in the file's data columns.
+    /// The file's 1-based field (as `--time-column` takes it); 0 for a time given by
+    /// `--time-column` or `--rate`.
     pub column: usize,
     /// Its name.
     pub name: String,
@@ -64,8 +69,21 @@ pub struct GroupGuess {
     pub axis_spread: f64,
     /// `still`, `rotating` (orientation changes, norm steady) or `varying`.
     pub motion: String,
-    /// Candidate interpretations, most likely first.
+    /// Candidate interpretations, most likely first, each with its reasons.
     pub guesses: Vec<String>,
+    /// The same, with the sensor each names and the score that ranks it.
+    pub ranked: Vec<Guess>,
+}
+
+/// One interpretation of a column triple.
+#[derive(Debug, Clone, Serialize)]
+pub struct Guess {
+    /// `accelerometer`, `gyroscope`, `magnetometer` or `unknown`.
+    pub sensor: String,
+    /// The sum of the clues' weights; higher is more likely.
+    pub score: f64,
+    /// What it is and why, e.g. `gyroscope at 131 LSB/(deg/s): ...; named like a gyroscope`.
+    pub text: String,
 }
 
 /// Everything `imucal inspect` prints.
@@ -79,8 +97,16 @@ pub struct Inspection {
     pub separator: String,
     /// `LF`, `CRLF`, `CR`, `mixed` or `none`.
     pub line_endings: String,
-    /// Whether the file began with a UTF-8 byte-order mark.
+    /// Whether the file began with a byte-order mark.
     pub bom: bool,
+    /// `UTF-8`, `UTF-16LE` or `UTF-16BE` (decoded).
+    pub encoding: String,
+    /// Fields per row in the file (0 for MATLAB scripts).
+    pub fields: usize,
+    /// The file's 1-based field of each described column (as `--columns` counts).
+    pub column_fields: Vec<usize>,
+    /// Columns that are not data (blank or text in every row), left out.
+    pub skipped_columns: Vec<SkippedColumn>,
     /// Lines in the file.
     pub lines: usize,
     /// Line of the header row, if any.
@@ -109,7 +135,7 @@ pub struct Inspection {
     pub arrays: Vec<ArrayInfo>,
     /// MATLAB scalars.
     pub scalars: Vec<Scalar>,
-    /// Plain-language summary lines.
+    /// Plain-language summary lines (the groups' guesses are in `groups`).
     pub notes: Vec<String>,
 }
 
@@ -117,55 +143,161 @@ fn within(x: f64, center: f64, tol: f64) -> bool {
     (x - center).abs() <= tol * center
 }
 
-/// Candidate meanings of a steady vector norm `m` (raw units as logged).
+/// Candidate meanings of a steady vector norm `m` (raw units as logged), best first.
 pub fn norm_guesses(m: f64) -> Vec<String> {
+    norm_candidates(m).into_iter().map(|g| g.text).collect()
+}
+
+/// The sensors and scales a steady norm `m` fits: an accelerometer's 1 g (2 points: the
+/// scales are exact), a magnetometer's Earth field of 20–70 µT (1.5 points: a wide range).
+fn norm_candidates(m: f64) -> Vec<Guess> {
     let mut g = Vec::new();
+    let mut push = |sensor: &str, score: f64, text: String| {
+        g.push(Guess {
+            sensor: sensor.into(),
+            score,
+            text,
+        })
+    };
+    let acc = "accelerometer";
     if within(m, 16384.0, 0.15) {
-        g.push(format!(
+        push(acc, 2.0, format!(
             "accelerometer at 16384 LSB/g (MPU-9250 / ICM-20948 at ±2 g): |a| ≈ {:.3} g; use --profile mpu9250",
             m / 16384.0
         ));
     }
     if within(m, 8192.0, 0.15) {
-        g.push(format!(
-            "accelerometer at 8192 LSB/g (±4 g range): |a| ≈ {:.3} g",
-            m / 8192.0
-        ));
+        push(
+            acc,
+            2.0,
+            format!(
+                "accelerometer at 8192 LSB/g (±4 g range): |a| ≈ {:.3} g",
+                m / 8192.0
+            ),
+        );
     }
     if within(m, 1000.0, 0.15) {
-        g.push(format!(
-            "accelerometer in mg (BNO055 raw, 1 mg/LSB): |a| ≈ {:.3} g; use --profile bno055",
-            m / 1000.0
-        ));
+        push(
+            acc,
+            2.0,
+            format!(
+                "accelerometer in mg (BNO055 raw, 1 mg/LSB): |a| ≈ {:.3} g; use --profile bno055",
+                m / 1000.0
+            ),
+        );
     }
     if within(m, 1.0, 0.15) {
-        g.push(format!(
-            "accelerometer in g (already calibrated): |a| ≈ {m:.3} g"
-        ));
+        push(
+            acc,
+            2.0,
+            format!("accelerometer in g (already calibrated): |a| ≈ {m:.3} g"),
+        );
     }
     if within(m, 9.81, 0.15) {
-        g.push(format!("accelerometer in m/s²: |a| ≈ {m:.2} m/s²"));
+        push(
+            acc,
+            2.0,
+            format!("accelerometer in m/s²: |a| ≈ {m:.2} m/s²"),
+        );
     }
     let earth = |ut: f64| (20.0..=70.0).contains(&ut);
+    let mag = "magnetometer";
     if earth(m * 0.15) {
-        g.push(format!(
+        push(
+            mag,
+            1.5,
+            format!(
             "magnetometer at 0.15 µT/LSB (AK8963 / AK09916): |B| ≈ {:.1} µT; use --profile mpu9250",
             m * 0.15
-        ));
+        ),
+        );
     }
     if earth(m / 16.0) {
-        g.push(format!(
-            "magnetometer at 16 LSB/µT (BNO055 raw): |B| ≈ {:.1} µT; use --profile bno055",
-            m / 16.0
-        ));
+        push(
+            mag,
+            1.5,
+            format!(
+                "magnetometer at 16 LSB/µT (BNO055 raw): |B| ≈ {:.1} µT; use --profile bno055",
+                m / 16.0
+            ),
+        );
     }
     if earth(m) {
-        g.push(format!("magnetometer in µT: |B| ≈ {m:.1} µT"));
+        push(mag, 1.5, format!("magnetometer in µT: |B| ≈ {m:.1} µT"));
     }
     if earth(m / 1000.0) {
-        g.push(format!("magnetometer in nT: |B| ≈ {:.1} µT", m / 1000.0));
+        push(
+            mag,
+            1.5,
+            format!("magnetometer in nT: |B| ≈ {:.1} µT", m / 1000.0),
+        );
     }
     g
+}
+
+/// The noise bandwidth assumed when comparing a still log's scatter with a profile's noise
+/// density (Hz): about half the 50 Hz the lab logs at.
+const NOISE_BANDWIDTH_HZ: f64 = 25.0;
+
+/// Per-axis noise (in raw counts) of each profile's `sensor` at [`NOISE_BANDWIDTH_HZ`].
+fn expected_noise(sensor: &str) -> Vec<(&'static str, f64)> {
+    let bw = NOISE_BANDWIDTH_HZ.sqrt();
+    PROFILES
+        .iter()
+        .filter_map(|p| {
+            let counts = match sensor {
+                "gyroscope" => p.gyro_noise_dps_per_rthz * bw * p.gyro_lsb_per_dps,
+                "accelerometer" => p.accel_noise_ug_per_rthz * 1e-6 * bw * p.accel_lsb_per_g,
+                "magnetometer" => p.mag_noise_ut / p.mag_ut_per_lsb?,
+                _ => return None,
+            };
+            (counts > 0.0).then_some((p.name, counts))
+        })
+        .collect()
+}
+
+/// The noise clue for `sensor`: how close the axes' scatter `noise` (in the log's units,
+/// `scale` per count) is to the nearest profile's, from +1 (equal) down to −1 (a factor of
+/// e² or more apart), and its reason.
+fn noise_clue(sensor: &str, noise: f64, scale: f64) -> Option<(f64, String)> {
+    let (profile, want) = expected_noise(sensor)
+        .into_iter()
+        .map(|(p, c)| (p, c * scale.abs()))
+        .min_by(|a, b| {
+            (noise / a.1)
+                .ln()
+                .abs()
+                .total_cmp(&(noise / b.1).ln().abs())
+        })?;
+    let w = (1.0 - (noise / want).ln().abs()).clamp(-1.0, 1.0);
+    Some((
+        w,
+        format!(
+            "axis noise {noise:.3} against {want:.3} for a {profile} {sensor} at {NOISE_BANDWIDTH_HZ} Hz bandwidth"
+        ),
+    ))
+}
+
+/// `a gyroscope`, `an accelerometer`, `an icm20948 magnetometer`.
+fn with_article(what: &str) -> String {
+    let vowel = what.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {what}", if vowel { "an" } else { "a" })
+}
+
+/// Which sensor a name suggests: `acc`, `gyr`, `mag`, or a one-letter prefix before the axis
+/// (`ax`, `gy`, `mz`).
+fn named_sensor(name: &str) -> Option<&'static str> {
+    let l = name.to_ascii_lowercase();
+    let short = |c: char| l.len() <= 3 && l.starts_with(c) && l.ends_with(['x', 'y', 'z']);
+    if l.contains("gyr") || short('g') {
+        Some("gyroscope")
+    } else if l.contains("acc") || short('a') {
+        Some("accelerometer")
+    } else if l.contains("mag") || short('m') {
+        Some("magnetometer")
+    } else {
+        None
+    }
 }
 
 /// Rows buffered (column by column) before their statistics are taken: one division per
@@ -179,6 +311,9 @@ struct Acc {
     increasing: bool,
     first: f64,
     last: f64,
+    /// Sum of squared differences of successive values, and their number.
+    diff_sq: f64,
+    diffs: u64,
 }
 
 impl Acc {
@@ -190,7 +325,18 @@ impl Acc {
             increasing: true,
             first: f64::NAN,
             last: f64::NAN,
+            diff_sq: 0.0,
+            diffs: 0,
         }
+    }
+
+    /// How white the column's scatter is: the standard deviation of successive differences
+    /// over `√2 σ` (about 1 for independent noise, near 0 for smooth motion).
+    fn whiteness(&self) -> f64 {
+        if self.diffs == 0 {
+            return 0.0;
+        }
+        (self.diff_sq / self.diffs as f64).sqrt() / (std::f64::consts::SQRT_2 * self.run.std())
     }
 
     /// Adds the next values of the column, in order.
@@ -201,7 +347,15 @@ impl Acc {
         if !self.seen {
             self.seen = true;
             self.first = head;
+        } else {
+            self.diff_sq += (head - self.prev) * (head - self.prev);
+            self.diffs += 1;
         }
+        self.diff_sq += xs
+            .windows(2)
+            .map(|w| (w[1] - w[0]) * (w[1] - w[0]))
+            .sum::<f64>();
+        self.diffs += xs.len() as u64 - 1;
         if self.increasing {
             self.increasing = head > self.prev && xs.windows(2).all(|w| w[1] > w[0]);
         }
@@ -230,7 +384,9 @@ pub fn inspect_path(path: &Path, opts: &ReadOptions) -> Result<Inspection> {
 
 /// Inspects a log from any reader; `name` is used in messages.
 pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Result<Inspection> {
-    let mut buf = BufReader::with_capacity(256 * 1024, reader);
+    let decoded = Decoded::new(reader);
+    let encoding = decoded.encoding().describe();
+    let mut buf = BufReader::with_capacity(256 * 1024, decoded);
     let head = buf.fill_buf().map_err(|e| crate::Error::io(name, e))?;
     let matlab_unselected = opts.arrays.is_none()
         && opts.columns.is_none()
@@ -238,10 +394,11 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             .split(|&b| b == b'\n' || b == b'\r')
             .any(is_array_start);
     if matlab_unselected {
-        return inspect_matlab(name, buf, opts);
+        return inspect_matlab(name, buf, opts, encoding);
     }
     let mut rr = RowReader::new(name, buf, opts)?;
     let names = rr.names().to_vec();
+    let fields = rr.fields();
     let mut acc: Vec<Acc> = names.iter().map(|_| Acc::new()).collect();
     let mut time = Acc::new();
     // Candidate x,y,z triples: by name (`Accel_x`, `Accel_y`, `Accel_z` wherever they sit),
@@ -309,13 +466,12 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             .enumerate()
             .filter(|(i, a)| (a.increasing || named(&names[*i])) && a.run.count() > 2)
             .max_by_key(|(i, _)| (named(&names[*i]), std::cmp::Reverse(*i)));
-        pick.map(|(i, a)| time_of(i + 1, &names[i], a, false))
+        pick.map(|(i, a)| time_of(fields[i], &names[i], a, false))
     };
-    let data_idx: Vec<usize> = (0..names.len())
-        .filter(|i| time_guess.as_ref().is_none_or(|t| t.column != i + 1))
-        .collect();
+    let is_time = |i: usize| time_guess.as_ref().is_some_and(|t| t.column == fields[i]);
+    let data_idx: Vec<usize> = (0..names.len()).filter(|&i| !is_time(i)).collect();
     let mut groups = Vec::new();
-    let after_time = time_guess.as_ref().is_some_and(|t| t.column == 1);
+    let after_time = is_time(0);
     for (cols, n) in candidates.iter().zip(&norms) {
         if cols.iter().any(|c| !data_idx.contains(c)) {
             continue;
@@ -326,25 +482,24 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         let mut g = group_guess(
             cols.iter().map(|&c| names[c].clone()).collect(),
             n,
-            cols.iter().map(|&c| acc[c].run.std()).fold(0.0, f64::max),
+            &cols.map(|c| (acc[c].run.mean(), acc[c].run.std(), acc[c].whiteness())),
+            opts.scale,
+            name,
         );
-        let label = names[cols[0]].to_ascii_lowercase();
-        for (key, what) in [
-            ("acc", "an accelerometer"),
-            ("gyr", "a gyroscope"),
-            ("mag", "a magnetometer"),
-        ] {
-            if label.contains(key) {
-                g.guesses.insert(0, format!("named like {what}"));
-            }
-        }
         if cols
             .iter()
             .all(|&c| acc[c].run.min() >= 0.0 && (20_000.0..45_000.0).contains(&acc[c].run.mean()))
         {
-            g.guesses.insert(
+            let text = "unsigned counts centred near 32768 (offset binary, e.g. Xsens raw): the norm means little before the offset is removed".to_string();
+            let top = g.ranked.first().map_or(0.0, |r| r.score);
+            g.guesses.insert(0, text.clone());
+            g.ranked.insert(
                 0,
-                "unsigned counts centred near 32768 (offset binary, e.g. Xsens raw): the norm means little before the offset is removed".into(),
+                Guess {
+                    sensor: "unknown".into(),
+                    score: top + 1.0,
+                    text,
+                },
             );
         }
         groups.push(g);
@@ -382,26 +537,16 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             t.column, t.name, t.hint
         ));
     }
-    for g in &groups {
-        notes.push(format!(
-            "{}: |v| = {:.4} ± {:.4} ({}); {}",
-            g.columns.join(","),
-            g.norm_mean,
-            g.norm_std,
-            g.motion,
-            if g.guesses.is_empty() {
-                "no known sensor scale matches this norm".to_string()
-            } else {
-                g.guesses.join(" | or ")
-            }
-        ));
-    }
     Ok(Inspection {
         source: name.to_string(),
         format: report.format.clone(),
         separator: report.separator.clone(),
         line_endings: report.line_endings.clone(),
         bom: report.bom,
+        encoding: encoding.into(),
+        fields: report.fields,
+        column_fields: fields,
+        skipped_columns: report.skipped_columns.clone(),
         lines: report.lines,
         header_line: report.header_line,
         rows,
@@ -456,14 +601,36 @@ fn time_of(column: usize, name: &str, a: &Acc, given: bool) -> TimeGuess {
         format!("named like time but not strictly increasing; {rate:.4} rows per unit on average")
     } else {
         let mut h = format!("strictly increasing, {rate:.4} rows per unit");
-        if plausible(rate) {
-            h += &format!("; {rate:.2} Hz if in seconds (--time-column {column})");
-        }
-        if plausible(rate * 1000.0) && rate * 1000.0 <= 2000.0 {
-            h += &format!(
-                "; {:.2} Hz if in milliseconds (--time-column {column} --time-scale 0.001)",
-                rate * 1000.0
-            );
+        // The unit that gives a plausible rate; a column named in a unit is taken at its word.
+        let lower = name.to_ascii_lowercase();
+        let units: [(&str, f64, &str, &[&str]); 4] = [
+            ("seconds", 1.0, "", &["(s)", "_s", "sec"]),
+            (
+                "milliseconds",
+                1e-3,
+                " --time-scale 0.001",
+                &["(ms)", "_ms", "milli"],
+            ),
+            (
+                "microseconds",
+                1e-6,
+                " --time-scale 1e-6",
+                &["(us)", "_us", "µs", "micro"],
+            ),
+            (
+                "nanoseconds",
+                1e-9,
+                " --time-scale 1e-9",
+                &["(ns)", "_ns", "nano"],
+            ),
+        ];
+        for (unit, per, flag, marks) in units {
+            let hz = rate / per;
+            let named = marks.iter().any(|m| lower.contains(m));
+            let usual = plausible(hz) && (per == 1.0 || hz <= 2000.0 || named);
+            if usual || named {
+                h += &format!("; {hz:.2} Hz if in {unit} (--time-column {column}{flag})");
+            }
         }
         h
     };
@@ -476,8 +643,20 @@ fn time_of(column: usize, name: &str, a: &Acc, given: bool) -> TimeGuess {
     }
 }
 
-fn group_guess(columns: Vec<String>, n: &Running, axis_std_max: f64) -> GroupGuess {
+/// What a column triple looks like, from every clue: the norm against each sensor's scale,
+/// whether the axes are zero-mean noise (a still gyroscope), the still scatter against each
+/// profile's noise, a plausible gyro bias, and the column and file names. Guesses are ranked
+/// by the sum of their clues' weights, each with its reasons.
+fn group_guess(
+    columns: Vec<String>,
+    n: &Running,
+    axes: &[(f64, f64, f64)],
+    scale: f64,
+    source: &str,
+) -> GroupGuess {
     let m = n.mean();
+    let axis_std_max = axes.iter().map(|a| a.1).fold(0.0, f64::max);
+    let noise = axes.iter().map(|a| a.1).sum::<f64>() / axes.len().max(1) as f64;
     let spread = axis_std_max / m;
     let rel = n.std() / m;
     let motion = if spread < 0.05 {
@@ -489,35 +668,102 @@ fn group_guess(columns: Vec<String>, n: &Running, axis_std_max: f64) -> GroupGue
     };
     // Uncalibrated magnetometers (hard-iron offsets) and tumbles with hand motion have
     // unsteady norms, so the scale table is consulted up to a 40% spread of the norm.
-    let mut guesses = if rel < 0.4 {
-        norm_guesses(m)
+    let mut ranked = if rel < 0.4 {
+        norm_candidates(m)
     } else {
         Vec::new()
     };
+    // Zero-mean axes whose scatter is white noise (a tumbling sensor's axes are zero-mean
+    // too, but they change smoothly from sample to sample).
+    let zero_mean = motion != "rotating"
+        && rel >= 0.25
+        && axes
+            .iter()
+            .all(|&(mean, std, white)| mean.abs() <= 3.0 * std && white >= 0.5);
+    if motion == "still" || zero_mean {
+        let mut text = if zero_mean && motion != "still" {
+            "a still gyroscope: every axis is zero-mean noise around a small bias (a still accelerometer or magnetometer reads gravity or the field)".to_string()
+        } else {
+            format!(
+                "a still gyroscope whose bias is {m:.0} counts ({:.2} deg/s at 131 LSB/(deg/s), {:.2} at 16)",
+                m / 131.0,
+                m / 16.0
+            )
+        };
+        let mut score = if zero_mean { 2.5 } else { 1.0 };
+        if (m * scale.abs() / 131.0) < 10.0 || (m * scale.abs() / 16.0) < 10.0 {
+            score += 0.5;
+            text += "; a bias under 10 deg/s is usual";
+        }
+        ranked.push(Guess {
+            sensor: "gyroscope".into(),
+            score,
+            text,
+        });
+    }
     if motion == "still" {
-        guesses.push(format!(
-            "a still gyroscope whose bias is {m:.0} counts ({:.2} deg/s at 131 LSB/(deg/s), {:.2} at 16)",
-            m / 131.0,
-            m / 16.0
-        ));
+        for g in &mut ranked {
+            if let Some((w, why)) = noise_clue(&g.sensor, noise, scale) {
+                g.score += w;
+                g.text += &format!("; {why}");
+            }
+        }
     }
     if rel >= 0.15 {
-        guesses.push(format!(
-            "the norm is not steady (std {:.0}% of the mean): a gyroscope (counts; 131 LSB/(deg/s) for MPU-9250, 16 for BNO055), a magnetometer with a large offset, or an accelerometer under motion",
-            100.0 * rel
-        ));
+        ranked.push(Guess {
+            sensor: "unknown".into(),
+            score: 0.5,
+            text: format!(
+                "the norm is not steady (std {:.0}% of the mean): a gyroscope (counts; 131 LSB/(deg/s) for MPU-9250, 16 for BNO055), a magnetometer with a large offset, or an accelerometer under motion",
+                100.0 * rel
+            ),
+        });
     }
+    let file = Path::new(source)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let by_columns = columns.first().and_then(|c| named_sensor(c));
+    // A file name counts when it names one sensor (`GYRO_DATA.csv`, not `AccelMag.csv`).
+    let lower = file.to_ascii_lowercase();
+    let keys = ["gyr", "acc", "mag"]
+        .iter()
+        .filter(|k| lower.contains(*k))
+        .count();
+    let by_file = named_sensor(&file).filter(|_| keys == 1);
+    for (named, weight, what) in [(by_columns, 3.0, "columns"), (by_file, 2.0, "file")] {
+        let Some(sensor) = named else { continue };
+        let why = format!("{what} named like {}", with_article(sensor));
+        match ranked.iter_mut().find(|g| g.sensor == sensor) {
+            Some(g) => {
+                g.score += weight;
+                g.text += &format!("; {why}");
+            }
+            None => ranked.push(Guess {
+                sensor: sensor.into(),
+                score: weight,
+                text: why,
+            }),
+        }
+    }
+    ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
     GroupGuess {
         columns,
         norm_mean: m,
         norm_std: n.std(),
         axis_spread: spread,
         motion: motion.into(),
-        guesses,
+        guesses: ranked.iter().map(|g| g.text.clone()).collect(),
+        ranked,
     }
 }
 
-fn inspect_matlab<R: Read>(name: &str, mut r: R, opts: &ReadOptions) -> Result<Inspection> {
+fn inspect_matlab<R: Read>(
+    name: &str,
+    mut r: R,
+    opts: &ReadOptions,
+    encoding: &str,
+) -> Result<Inspection> {
     let mut text = Vec::new();
     r.read_to_end(&mut text)
         .map_err(|e| crate::Error::io(name, e))?;
@@ -541,13 +787,13 @@ fn inspect_matlab<R: Read>(name: &str, mut r: R, opts: &ReadOptions) -> Result<I
     for a in &m.arrays {
         let cols = a.columns();
         let names = a.column_names();
-        let mut runs: Vec<Running> = Vec::new();
+        let mut accs: Vec<Acc> = Vec::new();
         for (c, n) in cols.iter().zip(&names) {
             let mut acc = Acc::new();
             let scaled: Vec<f64> = c.iter().map(|v| v * opts.scale).collect();
             acc.push_block(&scaled);
             stats.push(acc.stats(n));
-            runs.push(acc.run);
+            accs.push(acc);
         }
         if cols.len() == 3 {
             let mut norm = Running::new();
@@ -555,11 +801,11 @@ fn inspect_matlab<R: Read>(name: &str, mut r: R, opts: &ReadOptions) -> Result<I
                 let v: Vec<f64> = cols.iter().map(|c| c[i] * opts.scale).collect();
                 norm.push((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
             }
-            groups.push(group_guess(
-                names.clone(),
-                &norm,
-                runs.iter().map(Running::std).fold(0.0, f64::max),
-            ));
+            let axes: Vec<(f64, f64, f64)> = accs
+                .iter()
+                .map(|a| (a.run.mean(), a.run.std(), a.whiteness()))
+                .collect();
+            groups.push(group_guess(names.clone(), &norm, &axes, opts.scale, name));
         }
         notes.push(format!(
             "array {} (line {}): {} x {}",
@@ -590,6 +836,10 @@ fn inspect_matlab<R: Read>(name: &str, mut r: R, opts: &ReadOptions) -> Result<I
         }
         .into(),
         bom: text.starts_with(&[0xef, 0xbb, 0xbf]),
+        encoding: encoding.into(),
+        fields: 0,
+        column_fields: (1..=stats.len()).collect(),
+        skipped_columns: Vec::new(),
         lines: m.lines,
         header_line: None,
         rows,

@@ -290,6 +290,14 @@ impl<R: Read> RowReader<R> {
         &self.names
     }
 
+    /// The file's 1-based field of each selected column (as `--columns` counts them).
+    pub fn fields(&self) -> Vec<usize> {
+        self.picked
+            .iter()
+            .map(|&c| self.report.column_fields[c])
+            .collect()
+    }
+
     /// The report so far (complete after [`RowReader::next_row`] returned `None`).
     pub fn report(&self) -> &ReadReport {
         &self.report
