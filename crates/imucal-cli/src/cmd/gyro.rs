@@ -148,7 +148,9 @@ struct Units {
     csv_angle: &'static str,
 }
 
-fn units(input: &InputArgs, ctx: &Ctx) -> Units {
+/// The units of the values: deg/s with --profile or --scale; else raw counts (LSB) when
+/// `counts` (every value read is a whole number), else the input's own units.
+fn units(input: &InputArgs, ctx: &Ctx, counts: bool) -> Units {
     if input.scale.is_some() || input.profile.is_some() {
         Units {
             rate: "deg/s",
@@ -156,6 +158,18 @@ fn units(input: &InputArgs, ctx: &Ctx) -> Units {
             per_hour: "deg/h",
             csv_rate: "dps",
             csv_angle: "deg",
+        }
+    } else if !counts {
+        ctx.note(
+            "no --profile or --scale and the values are not whole counts: results are in the \
+             input's units (angles input units*s); give --scale to convert to deg/s",
+        );
+        Units {
+            rate: "input units",
+            angle: "input units*s",
+            per_hour: "input units*s/h",
+            csv_rate: "input",
+            csv_angle: "input_s",
         }
     } else {
         ctx.note(
@@ -245,9 +259,14 @@ struct BiasOut<'a> {
     still: &'a Stillness,
 }
 
+/// Whether every value of a table is a whole number (raw counts).
+fn whole_counts(t: &Table) -> bool {
+    t.columns.iter().flatten().all(|v| v.fract() == 0.0)
+}
+
 fn bias(a: BiasCmd, ctx: &Ctx) -> Result<()> {
-    let u = units(&a.input, ctx);
     let (table, est, verdict) = estimate(&a.file, &a.input, ctx)?;
+    let u = units(&a.input, ctx, whole_counts(&table));
     if expected_noise(&a.input, &est).is_none() && a.input.profile.is_some() {
         ctx.note("give --rate HZ (or --time-column) to compare the noise with the datasheet");
     }
@@ -370,9 +389,9 @@ fn drift(a: DriftCmd, ctx: &Ctx) -> Result<()> {
         .chain(a.bias.bias_from.as_deref())
         .collect();
     a.plot.check(&inputs)?;
-    let u = units(&a.input, ctx);
     let bias = resolve_bias(&a.bias, &a.input, ctx)?;
     let (table, samples) = read_gyro(&a.file, &a.input, ctx)?;
+    let u = units(&a.input, ctx, whole_counts(&table));
     let t = time_base(&table, &a.input, ctx)?;
     let d = gyro::drift(&table.source, &samples, t, bias)?;
     a.plot.save(ctx, || {
@@ -544,7 +563,7 @@ fn scale(a: ScaleCmd, ctx: &Ctx) -> Result<()> {
         .chain(a.bias.bias_from.as_deref())
         .collect();
     a.plot.check(&inputs)?;
-    let u = units(&a.input, ctx);
+    let u = units(&a.input, ctx, true);
     let bias = resolve_bias(&a.bias, &a.input, ctx)?;
     match &a.files[..] {
         [one] => {
