@@ -117,7 +117,70 @@ const CASES: &[Case] = &[
     case("lab/xingyuzhou_2020_MPU9250/part8_tumble_mag_2min.csv", 4683, 3, 1, 0, &[129.0, 285.0, -75.0], &[34.0, 246.0, -398.0]),
     case("magnetometer/icm20948_acc.csv", 300, 3, 0, 0, &[-1416.0, 6632.0, 15360.0], &[-15472.0, 4296.0, -1664.0]),
     case("magnetometer/icm20948_mag.csv", 300, 3, 0, 0, &[-231.0, 29.0, 161.0], &[155.0, -88.0, -142.0]),
+    // Two `#` comment lines, then 1001 phase values of which the first is 0.
+    case("allan/PHASE.DAT", 1000, 1, 2, 1, &[8.511601033439709e-02], &[9.908740494779522e-14]),
+    // Three `#` comment lines, the header `index,phase,freq`, ten rows; the last, `9,0.00000,`,
+    // has no freq (9 values, as its comment says).
+    case("allan/nbs14_10point.csv", 9, 3, 4, 0, &[0.0, 0.0, 892.0], &[8.0, 111.88889, 677.0]),
+    // Whitespace-separated, time in column 1 (see xsens_matrices_with_time).
+    case("multiposition/xsens_acc.txt", 51175, 4, 0, 0, &[0.02984, 33108.0, 33329.0, 36429.0], &[511.718, 35290.0, 35137.0, 27631.0]),
+    case("multiposition/xsens_gyro.txt", 51175, 4, 0, 0, &[0.02984, 32786.0, 32429.0, 32499.0], &[511.718, 48789.0, 17563.0, 13676.0]),
 ];
+
+/// MATLAB scripts, read by the tests below (`matlab_*`); and the files under the shared
+/// directory that are not logs but reference results (tool outputs, calibration files).
+const OTHER_FILES: &[&str] = &[
+    "PROVENANCE.tsv",
+    "lab/EllipseXYData.m",
+    "lab/jakerevino_2022_BNO055/AccelMagXYZData.m",
+    "lab/jakerevino_2022_BNO055/AccelerometerXYZData.m",
+    "lab/jakerevino_2022_BNO055/MagnetometerXYZData.m",
+    "lab/jakerevino_2022_BNO055/RotationalXYZData.m",
+    "allan/PHASE_stable32_adev.txt",
+    "allan/PHASE_stable32_oadev.txt",
+    "lab/course_reference_outputs.txt",
+    "magnetometer/icm20948_acc_magneto.lis",
+    "magnetometer/icm20948_mag_magneto.lis",
+    "multiposition/xsens_acc_imu_tk.calib",
+    "multiposition/xsens_gyro_imu_tk.calib",
+];
+
+/// Every file of the shared directory is a case above or listed in [`OTHER_FILES`]: a real
+/// log added there fails this test until its expected rows and columns are written down.
+#[test]
+fn every_shared_file_is_covered() {
+    let Some(root) =
+        shared_file("PROVENANCE.tsv").and_then(|p| p.parent().map(|d| d.to_path_buf()))
+    else {
+        return;
+    };
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&root, &mut files);
+    let missing: Vec<String> = files
+        .iter()
+        .map(|p| {
+            p.strip_prefix(&root)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/")
+        })
+        .filter(|rel| !CASES.iter().any(|c| c.path == rel) && !OTHER_FILES.contains(&rel.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "shared files without an expected reading: {missing:?}"
+    );
+}
 
 fn row(t: &Table, i: usize) -> Vec<f64> {
     t.columns.iter().map(|c| c[i]).collect()
