@@ -124,8 +124,9 @@ impl Shape {
                     return LineKind::Bad(f);
                 }
                 // A bad field in a column not asked for does not reject the row.
+                // Trailing empty fields are trimmed away: they may be missing when not needed.
                 let n = parse_fields(line, self.sep, &mut s.values, &mut s.kinds, None);
-                if n != self.width {
+                if n > self.width || (n..self.width).any(|v| self.needs(v)) {
                     return LineKind::Bad(f);
                 }
                 raw.clear();
@@ -135,6 +136,7 @@ impl Shape {
                     }
                     raw.push(x);
                 }
+                raw.resize(self.width, f64::NAN);
                 LineKind::Data
             }
         }
@@ -154,8 +156,8 @@ impl Shape {
             let f = first_bad.unwrap_or(0);
             return LineKind::Bad(field_fault(line, self.sep, f + 1, s.kinds[f]));
         }
-        // A trailing non-data column may be missing altogether (`1,2,3,` then `1,2,3,ok`).
-        if n > self.fields || self.value_of[n..].iter().any(Option::is_some) {
+        // A trailing non-data (or unneeded) column may be missing (`1,2,3,` then `1,2,3,ok`).
+        if n > self.fields || self.value_of[n..].iter().flatten().any(|&v| self.needs(v)) {
             return LineKind::Width(n);
         }
         raw.clear();

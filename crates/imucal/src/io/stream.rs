@@ -592,20 +592,18 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
             },
         );
     };
-    // The separator under which the lines hold the most numbers.
+    // The separator under which the lines hold the most numbers (else the most fields).
     let mut values = Vec::new();
     let mut kinds = Vec::new();
-    let mut best: Option<(usize, Sep)> = None;
+    let mut best: Option<((usize, usize), Sep)> = None;
     for sep in [Sep::Comma, Sep::Semicolon, Sep::Tab, Sep::Whitespace] {
-        let nums: usize = text
-            .iter()
-            .map(|(_, l)| {
-                parse_fields(l, sep, &mut values, &mut kinds, None);
-                kinds.iter().filter(|&&k| k == FieldKind::Num).count()
-            })
-            .sum();
-        if nums > 0 && best.is_none_or(|(b, _)| nums > b) {
-            best = Some((nums, sep));
+        let mut score = (0, 0);
+        for (_, l) in &text {
+            score.1 += parse_fields(l, sep, &mut values, &mut kinds, None);
+            score.0 += kinds.iter().filter(|&&k| k == FieldKind::Num).count();
+        }
+        if best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, sep));
         }
     }
     let whole = if sample.len() >= lines {
@@ -617,18 +615,20 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
         return ReadError::new(
             name,
             Some(first_line),
-            format!(
-                "no numbers in {whole}; the first reads {:?}; expected numbers separated by , ; tab or spaces",
-                cut(first)
-            ),
+            format!("no rows of numbers in {whole}"),
         );
     };
+    // Among the lines with numbers, if any (else all), the commonest fault.
+    let any_numbers = text.iter().any(|(_, l)| {
+        parse_fields(l, sep, &mut values, &mut kinds, None);
+        kinds.contains(&FieldKind::Num)
+    });
     // (field, kind) -> (lines, first line)
     let mut tally: Vec<((usize, FieldKind), usize, usize)> = Vec::new();
     let mut with_numbers = 0;
     for (n, l) in &text {
         parse_fields(l, sep, &mut values, &mut kinds, None);
-        if !kinds.contains(&FieldKind::Num) {
+        if any_numbers && !kinds.contains(&FieldKind::Num) {
             continue;
         }
         with_numbers += 1;
@@ -664,9 +664,14 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
         name,
         Some(at),
         format!(
-            "no rows of numbers in {whole}: field {field} {what} in {} of {} lines with numbers (separator {}), e.g. {:?}",
+            "no rows of numbers in {whole}: field {field} {what} in {} of {} {} (separator {}), e.g. {:?}",
             grouped(count),
             grouped(with_numbers),
+            if any_numbers {
+                "lines that hold numbers"
+            } else {
+                "lines"
+            },
             sep.describe(),
             cut(example)
         ),

@@ -1,0 +1,431 @@
+//! The classes of real log the reader must read the first time (issue "Read every real log
+//! the first time"), each on a file this test writes: spacer and text columns, the reason
+//! when nothing reads, terminal banners, MATLAB scripts with expressions, `#` / `%`
+//! comments, UTF-16, and `--strict`.
+//!
+//! Each file is 3000 rows, longer than the reader's layout sample (1000 lines), so the rows
+//! after it go through the two-core block reader (`read_path`); the same file is also read
+//! row by row (`for_each_row`, as `inspect` reads) and both must agree. Expected rows and
+//! column means come from the generator's own integers (exact sums, divided once).
+
+use std::path::{Path, PathBuf};
+
+use imucal::io::inspect::inspect_path;
+use imucal::io::{for_each_row, open_path, read_path, ColumnSel, ReadOptions, Table};
+
+const ROWS: usize = 3000;
+
+/// Row `i`'s six values: integers of both signs, different per column.
+fn values(i: usize) -> [i64; 6] {
+    let i = i as i64;
+    [
+        i % 101 - 50,
+        (i * 7) % 23,
+        -(i % 13),
+        16000 + i % 17,
+        (i * 3) % 29 - 14,
+        i % 5,
+    ]
+}
+
+/// The mean of column `c` over rows `rows` (exact: integer sum, one division).
+fn mean(rows: impl Iterator<Item = usize> + Clone, c: usize) -> f64 {
+    let n = rows.clone().count();
+    rows.map(|i| values(i)[c]).sum::<i64>() as f64 / n as f64
+}
+
+fn col_mean(t: &Table, c: usize) -> f64 {
+    t.columns[c].iter().sum::<f64>() / t.rows() as f64
+}
+
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str, bytes: &[u8]) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("imucal-classes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        Scratch(p)
+    }
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+        if let Some(d) = self.0.parent() {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+}
+
+/// Reads a file both ways; checks they agree (values bit for bit, report) and returns the
+/// table.
+fn read_both(p: &Path, opts: &ReadOptions) -> Table {
+    let t = read_path(p, opts).unwrap_or_else(|e| panic!("{e}"));
+    let (name, input) = open_path(p).unwrap();
+    let mut rows: Vec<Vec<u64>> = Vec::new();
+    let report = for_each_row(&name, input, opts, |r| {
+        rows.push(r.values.iter().map(|v| v.to_bits()).collect());
+        Ok(())
+    })
+    .unwrap();
+    let parallel: Vec<Vec<u64>> = (0..t.rows())
+        .map(|i| t.columns.iter().map(|c| c[i].to_bits()).collect())
+        .collect();
+    assert_eq!(rows, parallel, "{}: row by row vs blocks", p.display());
+    assert_eq!(
+        format!("{report:?}"),
+        format!("{:?}", t.report),
+        "{}: reports",
+        p.display()
+    );
+    t
+}
+
+fn strict() -> ReadOptions {
+    ReadOptions {
+        strict: true,
+        ..ReadOptions::default()
+    }
+}
+
+#[test]
+fn a_spacer_column_in_every_row() {
+    // Firmware's "%d, %d, %d, , %d, %d, %d", with and without a header naming the groups.
+    for header in [true, false] {
+        let mut text = String::new();
+        if header {
+            text += "ax, ay, az, , gx, gy, gz\n";
+        }
+        for i in 0..ROWS {
+            let v = values(i);
+            text += &format!(
+                "{}, {}, {}, , {}, {}, {}\n",
+                v[0], v[1], v[2], v[3], v[4], v[5]
+            );
+        }
+        let f = Scratch::new("spacer.csv", text.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        assert_eq!((t.rows(), t.columns.len()), (ROWS, 6));
+        for c in 0..6 {
+            assert_eq!(col_mean(&t, c), mean(0..ROWS, c), "column {c}");
+        }
+        let r = &t.report;
+        assert_eq!(r.skipped, 0);
+        assert_eq!(
+            (r.fields, r.column_fields.clone()),
+            (7, vec![1, 2, 3, 5, 6, 7])
+        );
+        assert_eq!(r.skipped_columns.len(), 1);
+        assert_eq!(
+            (
+                r.skipped_columns[0].field,
+                r.skipped_columns[0].kind.as_str()
+            ),
+            (4, "blank")
+        );
+        let names = if header {
+            vec!["ax", "ay", "az", "gx", "gy", "gz"]
+        } else {
+            vec!["c1", "c2", "c3", "c5", "c6", "c7"]
+        };
+        assert_eq!(t.names, names);
+        // --columns counts the file's fields: 5,6,7 is the second group.
+        let g = read_both(
+            f.path(),
+            &ReadOptions {
+                columns: Some(ColumnSel::parse_list("5,6,7").unwrap()),
+                ..ReadOptions::default()
+            },
+        );
+        assert_eq!(g.columns, t.columns[3..].to_vec());
+        let e = read_path(
+            f.path(),
+            &ReadOptions {
+                columns: Some(ColumnSel::parse_list("4").unwrap()),
+                ..ReadOptions::default()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("column 4 is not a numeric column") && e.contains("1,2,3,5,6,7"),
+            "{e}"
+        );
+        // Spacer rows are data: --strict reads them.
+        assert_eq!(read_both(f.path(), &strict()).rows(), ROWS);
+    }
+}
+
+#[test]
+fn text_columns_in_every_row() {
+    // A MAC address, a sensor tag, three values and a status word.
+    let mut text = String::new();
+    for i in 0..ROWS {
+        let v = values(i);
+        let status = if i % 4 == 0 { "OK" } else { "CAL" };
+        text += &format!(
+            "00:1A:7D:DA:71:13,imu9,{},{},{},{status}\r\n",
+            v[0], v[3], v[5]
+        );
+    }
+    let f = Scratch::new("tagged.csv", text.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!((t.rows(), t.columns.len()), (ROWS, 3));
+    assert_eq!(t.names, ["c3", "c4", "c5"]);
+    for (k, c) in [0, 3, 5].into_iter().enumerate() {
+        assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
+    }
+    let skipped: Vec<(usize, String, String)> = t
+        .report
+        .skipped_columns
+        .iter()
+        .map(|c| (c.field, c.kind.clone(), c.sample.clone()))
+        .collect();
+    assert_eq!(
+        skipped,
+        [
+            (1, "text".into(), "00:1A:7D:DA:71:13".into()),
+            (2, "text".into(), "imu9".into()),
+            (6, "text".into(), "OK".into()),
+        ]
+    );
+    let i = inspect_path(f.path(), &ReadOptions::default()).unwrap();
+    assert_eq!(i.column_fields, [3, 4, 5]);
+    assert_eq!(i.skipped_columns.len(), 3);
+}
+
+#[test]
+fn a_bad_field_in_a_column_not_selected_keeps_the_row() {
+    // Every tenth row has NaN in column 4 and an empty column 6.
+    let mut text = String::from("ax,ay,az,t,c,d\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        if i % 10 == 3 {
+            text += &format!("{},{},{},NaN,{},\n", v[0], v[1], v[2], v[4]);
+        } else {
+            text += &format!("{},{},{},{},{},{}\n", v[0], v[1], v[2], v[3], v[4], v[5]);
+        }
+    }
+    let f = Scratch::new("nan.csv", text.as_bytes());
+    let all = read_both(f.path(), &ReadOptions::default());
+    let kept = (0..ROWS).filter(|i| i % 10 != 3);
+    assert_eq!((all.rows(), all.columns.len()), (kept.clone().count(), 6));
+    assert_eq!(all.report.skipped, ROWS / 10);
+    assert_eq!(col_mean(&all, 3), mean(kept, 3));
+    let opts = ReadOptions {
+        columns: Some(ColumnSel::parse_list("1,2,3").unwrap()),
+        ..ReadOptions::default()
+    };
+    let xyz = read_both(f.path(), &opts);
+    assert_eq!(
+        (xyz.rows(), xyz.columns.len(), xyz.report.skipped),
+        (ROWS, 3, 0)
+    );
+    for c in 0..3 {
+        assert_eq!(col_mean(&xyz, c), mean(0..ROWS, c));
+    }
+}
+
+#[test]
+fn the_error_names_the_field_that_fails_in_most_rows() {
+    // A banner, then rows whose field 2 is `nan` in every row (a sensor not connected) and
+    // whose other fields alternate between text and numbers: nothing reads.
+    let mut text = String::from("=~=~=~=~=~=~= PuTTY log 2021.05.17 13:47:03 =~=~=~=~=~=~=\n");
+    for i in 0..ROWS {
+        if i % 2 == 0 {
+            text += &format!("{i},nan,x\n");
+        } else {
+            text += &format!("y,nan,{i}\n");
+        }
+    }
+    let f = Scratch::new("none.csv", text.as_bytes());
+    let e = read_path(f.path(), &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("field 2 is NaN or infinite value in 3,000 of 3,000 lines"),
+        "{e}"
+    );
+    assert!(!e.contains("PuTTY"), "{e}");
+}
+
+#[test]
+fn a_terminal_banner_is_never_the_header() {
+    // PuTTY's banner followed by separators, then one value per line (the banner used to
+    // become the column's name), and a Tera Term header before three columns.
+    let mut one = String::from("=~=~=~=~=~=~= PuTTY log 2021.05.17 13:47:03 =~=~=~=~=~=~=,,,\n");
+    let mut three = String::from("[Tera Term: 2021/05/17 13:47:03.123]\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        one += &format!("{}\n", v[4]);
+        three += &format!("{} {} {}\n", v[0], v[1], v[2]);
+    }
+    let f = Scratch::new("putty.txt", one.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!((t.rows(), t.columns.len()), (ROWS, 1));
+    assert_eq!(t.names, ["c1"]);
+    assert_eq!(t.report.header_line, None);
+    assert_eq!(t.report.skipped, 1);
+    assert!(t.report.skipped_lines[0].reason.contains("banner"));
+    assert_eq!(col_mean(&t, 0), mean(0..ROWS, 4));
+    let f = Scratch::new("teraterm.txt", three.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!((t.rows(), t.columns.len(), t.report.skipped), (ROWS, 3, 1));
+    assert_eq!(t.names, ["c1", "c2", "c3"]);
+    assert!(read_path(f.path(), &strict())
+        .unwrap_err()
+        .to_string()
+        .contains(":1: terminal banner"));
+}
+
+#[test]
+fn comment_lines_are_never_the_header() {
+    // `#` lines before the header and the data, `%` lines among the rows.
+    let mut text = String::from("# logged by imu.ino\n# rate 50 Hz\nmx\tmy\tmz\n# start\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        if i % 500 == 250 {
+            text += "% moved the board\n";
+        }
+        text += &format!("{}\t{}\t{}\n", v[1], v[2], v[3]);
+    }
+    let f = Scratch::new("comments.txt", text.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!((t.rows(), t.columns.len()), (ROWS, 3));
+    assert_eq!(t.names, ["mx", "my", "mz"]);
+    assert_eq!(t.report.header_line, Some(3));
+    assert_eq!(t.report.skipped, 3 + ROWS / 500);
+    assert!(t.report.skipped_lines.iter().all(|s| s.reason == "comment"));
+    for (k, c) in [1, 2, 3].into_iter().enumerate() {
+        assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
+    }
+    // A comment with no header: names by field, the comment skipped.
+    let bare: String = std::iter::once("# x y z\n".to_string())
+        .chain((0..ROWS).map(|i| format!("{},{},{}\n", values(i)[0], values(i)[1], values(i)[2])))
+        .collect();
+    let f = Scratch::new("bare.csv", bare.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!(
+        (t.rows(), t.report.skipped, t.report.header_line),
+        (ROWS, 1, None)
+    );
+    assert_eq!(t.names, ["c1", "c2", "c3"]);
+    let e = read_path(f.path(), &strict()).unwrap_err().to_string();
+    assert!(e.contains(":1: comment"), "{e}");
+}
+
+#[test]
+fn matlab_scripts_with_expressions_after_the_data() {
+    // The commonest tumble script: the data, then the least-squares set-up.
+    let mut text = String::from("close all; clear all;\n% tumble data\nXYZ = [\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        text += &format!("{} {} {}\n", v[0], v[1], v[3]);
+    }
+    text += "];\nX = XYZ(:,1);\nY = XYZ(:,2);\nZ = XYZ(:,3);\nlen = length(X);\n";
+    text += "A = [X Y.^2 Y Z.^2 Z ones(len, 1)];\nB = -X.^2;\np = A \\ B;\n";
+    text += "plot3(X, Y, Z, '.')\nfigure; hold on;\n";
+    let f = Scratch::new("tumble.m", text.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!((t.rows(), t.columns.len()), (ROWS, 3));
+    assert_eq!(t.names, ["XYZ.1", "XYZ.2", "XYZ.3"]);
+    for (k, c) in [0, 1, 3].into_iter().enumerate() {
+        assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
+    }
+    assert_eq!(t.report.skipped, 8, "{:?}", t.report.skipped_lines);
+    let a = t
+        .report
+        .skipped_lines
+        .iter()
+        .find(|s| s.text.starts_with("A = "))
+        .unwrap();
+    assert!(a.reason.contains("expression"), "{a:?}");
+    // --array asks for what it needs; asking for an expression gives its reason.
+    let e = read_path(
+        f.path(),
+        &ReadOptions {
+            arrays: Some(vec!["A".into()]),
+            ..ReadOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("expression"), "{e}");
+    assert!(read_path(f.path(), &strict()).is_err());
+}
+
+#[test]
+fn utf16_logs_are_decoded() {
+    let mut text = String::from("ax,ay,az\r\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        text += &format!("{},{},{}\r\n", v[0], v[2], v[4]);
+    }
+    let utf8 = Scratch::new("utf8.csv", text.as_bytes());
+    let want = read_both(utf8.path(), &ReadOptions::default());
+    for (be, bom) in [(false, true), (false, false), (true, true), (true, false)] {
+        let mut units: Vec<u16> = Vec::new();
+        if bom {
+            units.push(0xfeff);
+        }
+        units.extend(text.encode_utf16());
+        let bytes: Vec<u8> = units
+            .iter()
+            .flat_map(|u| if be { u.to_be_bytes() } else { u.to_le_bytes() })
+            .collect();
+        let f = Scratch::new("utf16.csv", &bytes);
+        let t = read_both(f.path(), &ReadOptions::default());
+        assert_eq!(t.columns, want.columns, "be {be} bom {bom}");
+        assert_eq!(t.names, ["ax", "ay", "az"]);
+        assert_eq!(t.report.encoding, if be { "UTF-16BE" } else { "UTF-16LE" });
+        assert_eq!(t.report.bom, bom);
+        assert_eq!((t.rows(), t.report.skipped), (ROWS, 0));
+        for (k, c) in [0, 2, 4].into_iter().enumerate() {
+            assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
+        }
+    }
+}
+
+#[test]
+fn inspect_ranks_a_still_gyroscope_first_and_hints_nanoseconds() {
+    // A still MPU-9250 gyro at 100 Hz: bias (-380, 165, 5) counts plus white noise of about
+    // 7 counts (uniform, from an LCG), time stamps in nanoseconds.
+    let mut x: u64 = 1;
+    let mut noise = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((x >> 33) % 25) as i64 - 12
+    };
+    let mut text = String::from("t_ns,gx,gy,gz\n");
+    for i in 0..ROWS {
+        let t = 1_700_000_000_000_000_000u64 + i as u64 * 10_000_000;
+        text += &format!("{t},{},{},{}\n", -380 + noise(), 165 + noise(), 5 + noise());
+    }
+    let f = Scratch::new("log.csv", text.as_bytes());
+    let i = inspect_path(f.path(), &ReadOptions::default()).unwrap();
+    let t = i.time.as_ref().unwrap();
+    assert_eq!(t.column, 1);
+    assert!(
+        t.hint
+            .contains("100.00 Hz if in nanoseconds (--time-column 1 --time-scale 1e-9)"),
+        "{t:?}"
+    );
+    let g = &i.groups[0];
+    assert_eq!(g.columns, ["gx", "gy", "gz"]);
+    assert_eq!(g.ranked[0].sensor, "gyroscope", "{:?}", g.ranked);
+    assert!(g.guesses[0].contains("gyroscope"), "{:?}", g.guesses);
+    // The same numbers under names that say nothing: the noise and the bias still rank the
+    // gyroscope above a magnetometer whose |B| would be plausible (61.9 µT at 0.15 µT/LSB).
+    let plain = text.replacen("t_ns,gx,gy,gz", "a,b,c,d", 1);
+    let f = Scratch::new("still.csv", plain.as_bytes());
+    let i = inspect_path(f.path(), &ReadOptions::default()).unwrap();
+    let g = &i.groups[0];
+    assert_eq!(g.ranked[0].sensor, "gyroscope", "{:?}", g.ranked);
+    assert!(g.ranked.iter().any(|r| r.sensor == "magnetometer"));
+}
