@@ -775,6 +775,9 @@ mod tests {
     /// with `bad` percent of junk (blank lines, text, short and long rows, NaN, quoted and
     /// labelled fields, decimals, NUL bytes, integers too long to be exact) among the rows
     /// from `clean` on, each line ended by LF, CRLF or CR at random.
+    ///
+    /// `extra` puts a non-data field (a blank spacer or a text tag) at a field position in
+    /// every row and the header.
     fn messy(
         g: &mut Lcg,
         width: usize,
@@ -782,6 +785,7 @@ mod tests {
         zeros: usize,
         rows: (usize, usize),
         bad: u64,
+        extra: Option<(usize, &str)>,
     ) -> Vec<u8> {
         let (clean, rows) = rows;
         let mut t = String::new();
@@ -801,13 +805,19 @@ mod tests {
             t.push_str("=~=~= PuTTY log =~=~=");
             end(g, &mut t);
         }
+        let with_extra = |mut fields: Vec<String>, text: &str| -> String {
+            if let Some((at, _)) = extra {
+                fields.insert(at.min(fields.len()), text.to_string());
+            }
+            fields.join(sep)
+        };
         if g.chance(50) {
             let names: Vec<String> = (0..width).map(|i| format!("c{i}x")).collect();
-            t.push_str(&names.join(sep));
+            t.push_str(&with_extra(names, extra.map_or("", |e| e.1.trim())));
             end(g, &mut t);
         }
         let row = |g: &mut Lcg, zero: bool| -> String {
-            (0..width)
+            let fields = (0..width)
                 .map(|_| {
                     if zero {
                         return if g.chance(10) { "-0" } else { "0" }.to_string();
@@ -820,8 +830,8 @@ mod tests {
                         _ => v.to_string(),
                     }
                 })
-                .collect::<Vec<_>>()
-                .join(sep)
+                .collect::<Vec<_>>();
+            with_extra(fields, extra.map_or("", |e| e.1))
         };
         for _ in 0..zeros {
             t.push_str(&row(g, true));
@@ -829,7 +839,19 @@ mod tests {
         }
         for r in 0..rows {
             if r >= clean && g.chance(bad) {
-                let junk = match g.below(11) {
+                let junk = match g.below(14) {
+                    11 => {
+                        ["# a comment", "% a comment", "  # indented"][g.below(3) as usize].into()
+                    }
+                    12 => "=~=~=~= PuTTY log 2021.05.17 13:47:03 =~=~=~=,,,".into(),
+                    // A bad field in the last column, which a selection may leave out.
+                    13 => {
+                        let r = row(g, false);
+                        match r.rsplit_once(sep) {
+                            Some((head, _)) => format!("{head}{sep}x"),
+                            None => r,
+                        }
+                    }
                     0 => String::new(),
                     1 => "   ".into(),
                     2 => "sensor reset!".into(),
@@ -895,7 +917,8 @@ mod tests {
         }))
     }
 
-    fn options(g: &mut Lcg, width: usize) -> ReadOptions {
+    /// Options for a log of `width` numeric columns held in the file's fields `fields`.
+    fn options(g: &mut Lcg, width: usize, fields: &[usize]) -> ReadOptions {
         let mut o = ReadOptions {
             keep_zeros: g.chance(20),
             strict: g.chance(15),
@@ -904,14 +927,17 @@ mod tests {
         };
         match g.below(4) {
             0 if width > 1 => {
-                o.time_column = Some(ColumnSel::Index(1));
+                o.time_column = Some(ColumnSel::Index(fields[0]));
                 o.time_scale = 0.001;
             }
             1 => o.rate_hz = Some(100.0),
             _ => {}
         }
         if width > 2 && g.chance(30) {
-            o.columns = Some(vec![ColumnSel::Index(width), ColumnSel::Index(2)]);
+            o.columns = Some(vec![
+                ColumnSel::Index(fields[width - 1]),
+                ColumnSel::Index(fields[1]),
+            ]);
         }
         o
     }
@@ -920,8 +946,8 @@ mod tests {
     fn blocks_give_exactly_the_row_by_row_result() {
         let mut g = Lcg(2026);
         let seps = [",", ";", "\t", " ", ", "];
-        let (mut parallel_reads, mut threes) = (0, 0);
-        for case in 0..120 {
+        let (mut parallel_reads, mut threes, mut extras, mut skipping) = (0, 0, 0, 0);
+        for case in 0..160 {
             let width = 1 + g.below(4) as usize;
             let sep = seps[g.below(seps.len() as u64) as usize];
             let zeros = match g.below(5) {
@@ -940,9 +966,27 @@ mod tests {
                 0
             };
             let bad = [0, 1, 5, 30][g.below(4) as usize];
-            let text = messy(&mut g, width, sep, zeros, (clean, rows), bad);
-            let mut opts = options(&mut g, width);
+            // A quarter of the logs carry a spacer or a text column at a random field.
+            let extra = match g.below(8) {
+                0 if sep != " " => Some((g.below(width as u64 + 1) as usize, " ")),
+                1 => Some((g.below(width as u64 + 1) as usize, "imu9")),
+                _ => None,
+            };
+            if extra.is_some() {
+                extras += 1;
+            }
+            let text = messy(&mut g, width, sep, zeros, (clean, rows), bad, extra);
+            let fields: Vec<usize> = (1..=width)
+                .map(|f| match extra {
+                    Some((at, _)) if f > at => f + 1,
+                    _ => f,
+                })
+                .collect();
+            let mut opts = options(&mut g, width, &fields);
             let want = outcome(read_with("m.csv", &text[..], &opts, None, None));
+            if want.contains("skipped_columns: [SkippedColumn") {
+                skipping += 1;
+            }
             // Into 3-vectors: the same table when three columns are selected, else the error.
             let want3 = outcome3(read_vec3s_with("m.csv", &text[..], &opts, None, None));
             let three = read_with("m.csv", &text[..], &opts, None, None)
@@ -987,7 +1031,12 @@ mod tests {
                 assert_eq!(got, want, "case {case} failing at {fail_at}");
             }
         }
-        assert_eq!(parallel_reads, 1200);
+        assert_eq!(parallel_reads, 1600);
+        assert!(extras >= 25, "{extras} logs with a non-data column");
+        assert!(
+            skipping >= 15,
+            "{skipping} of {extras} read with a skipped column"
+        );
         assert!(threes >= 10, "{threes} cases of three columns");
     }
 
