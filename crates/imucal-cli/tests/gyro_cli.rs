@@ -297,3 +297,24 @@ fn a_turn_that_never_peaks_is_exit_3() {
     assert_eq!(o.status.code(), Some(3));
     assert!(stderr(&o).contains("no turn"), "{}", stderr(&o));
 }
+
+#[test]
+fn unscaled_float_values_are_input_units_not_lsb() {
+    let d = Dir::new("units");
+    let rows: String = (0..400)
+        .map(|i| format!("{:.4},0.0200,-0.0100\n", 0.03 + 0.001 * (i % 4) as f64))
+        .collect();
+    let f = d.file("dps.csv", &rows);
+    let o = imucal(&["gyro", "bias", p(&f)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("bias (input units)") && !out.contains("LSB"),
+        "{out}"
+    );
+    assert!(stderr(&o).contains("input's units"), "{}", stderr(&o));
+    // Whole counts are still LSB.
+    let f = d.file("counts.csv", &still_counts(400));
+    let o = imucal(&["gyro", "bias", p(&f)]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("bias (LSB)"));
+}

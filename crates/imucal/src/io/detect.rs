@@ -4,7 +4,7 @@
 //! The reader looks at a sample from the start of the file (the first few hundred kilobytes).
 //! For each candidate separator it splits every sample line into fields and groups the lines
 //! that hold at least one number by their number of fields. In each large group, a field
-//! that holds a number in fewer than a tenth of the group's lines is a non-data column (a
+//! that holds a number in fewer than a tenth of the group's lines (of five or more) is a non-data column (a
 //! spacer, a tag, a status word: kept out of the table, its rows kept); the others are the
 //! numeric columns. Each such [`Shape`] is scored by the numbers it reads from the sample (rows
 //! read times numeric columns); the one that reads most wins (ties: more rows, more columns,
@@ -43,6 +43,9 @@ impl Layout {
         }
     }
 }
+
+/// Lines a group needs before any of its columns is taken as a non-data column.
+const MIN_LINES: usize = 5;
 
 /// Lines of one field count that hold at least one number.
 struct Group {
@@ -134,7 +137,8 @@ fn candidates(sample: &[(usize, Vec<u8>)], sep: Sep, groups: &[Group]) -> Vec<Ca
         let mut value_of = Vec::with_capacity(g.fields);
         let mut width = 0;
         for f in 0..g.fields {
-            if g.numeric[f] * 10 < g.lines {
+            // Too few lines say nothing about a column (`NaN,NaN,NaN` then `NaN,1,2`).
+            if g.lines >= MIN_LINES && g.numeric[f] * 10 < g.lines {
                 value_of.push(None);
             } else {
                 value_of.push(Some(width));

@@ -628,17 +628,16 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
     let mut with_numbers = 0;
     for (n, l) in &text {
         parse_fields(l, sep, &mut values, &mut kinds, None);
-        if any_numbers && !kinds.contains(&FieldKind::Num) {
-            continue;
-        }
-        with_numbers += 1;
+        // Counted over the lines that hold numbers; the example is the first line with it.
+        let counted = usize::from(!any_numbers || kinds.contains(&FieldKind::Num));
+        with_numbers += counted;
         for (f, &k) in kinds.iter().enumerate() {
             if k == FieldKind::Num {
                 continue;
             }
             match tally.iter_mut().find(|t| t.0 == (f + 1, k)) {
-                Some(t) => t.1 += 1,
-                None => tally.push(((f + 1, k), 1, *n)),
+                Some(t) => t.1 += counted,
+                None => tally.push(((f + 1, k), counted, *n)),
             }
         }
     }
