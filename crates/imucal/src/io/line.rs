@@ -347,7 +347,7 @@ pub fn parse_fields(
     if dangling.is_some() {
         out.push(f64::NAN);
         kinds.push(FieldKind::Text(NumError::NotNumber));
-        if let Some(ls) = labels.as_deref_mut() {
+        if let Some(ls) = labels {
             ls.push(String::new());
         }
     }

@@ -36,7 +36,7 @@ pub struct Row<'a> {
 
 enum Source<R> {
     Text {
-        lines: LineReader<Decoded<R>>,
+        lines: Box<LineReader<Decoded<R>>>,
         replay: VecDeque<(usize, Vec<u8>)>,
         layout: Layout,
     },
@@ -157,7 +157,7 @@ impl<R: Read> RowReader<R> {
         };
         let width = shape.width;
         let src = Source::Text {
-            lines,
+            lines: Box::new(lines),
             replay: sample.into(),
             layout,
         };
@@ -445,7 +445,7 @@ impl<R: Read> RowReader<R> {
         };
         let (line, endings, bom) = (lines.line_number(), lines.endings, lines.bom);
         let read = lines.bytes;
-        let (pending, inner, eof) = lines.into_rest();
+        let (pending, inner, eof) = (*lines).into_rest();
         Ok(Handoff {
             name: self.name,
             read,
@@ -566,7 +566,7 @@ fn grouped(n: usize) -> String {
     let d = n.to_string();
     let mut out = String::new();
     for (i, c) in d.chars().enumerate() {
-        if i > 0 && (d.len() - i) % 3 == 0 {
+        if i > 0 && (d.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);
