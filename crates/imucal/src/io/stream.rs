@@ -780,3 +780,13 @@ pub fn for_each_row<R: Read>(
     }
     rr.finish()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::cut;
+
+    #[test]
+    fn quoted_lines_show_tabs_as_gaps() {
+        assert_eq!(cut(b"1\t2\t3\0x"), "1 2 3\u{fffd}x");
+    }
+}
