@@ -14,6 +14,7 @@
 
 mod atomic;
 mod blocks;
+pub mod decode;
 pub mod detect;
 pub mod inspect;
 pub mod line;
@@ -23,6 +24,7 @@ pub mod number;
 mod outpath;
 mod parallel;
 mod reader;
+mod shape;
 mod small;
 mod store;
 mod stream;
@@ -36,6 +38,6 @@ pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use small::{read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedLine, Table, Vec3Log,
-    SKIPPED_KEPT,
+    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine,
+    Table, Vec3Log, SKIPPED_KEPT,
 };
