@@ -4,6 +4,10 @@
 //! The device numbers its samples (`--counter`) and starts every pty with the tail of a line
 //! (`--partial-first`), so the recorder's rule "the first line after opening may be cut" costs
 //! no complete sample and the counts must match exactly.
+//!
+//! Unix only: `sim device` needs a pseudo-terminal (`tests/platform.rs` holds what runs
+//! everywhere).
+#![cfg(unix)]
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -432,20 +436,4 @@ fn an_existing_log_is_not_overwritten_and_append_checks_columns() {
     terminate(&dev.child);
     wait(&mut dev.child, Duration::from_secs(10));
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn ports_lists_as_json() {
-    let out = Command::new(BIN)
-        .args(["--json", "ports"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    for p in v.as_array().expect("a JSON array of ports") {
-        assert!(
-            p["path"].as_str().is_some_and(|s| s.starts_with("/dev/")),
-            "{p}"
-        );
-    }
 }

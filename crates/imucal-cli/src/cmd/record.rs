@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::bail;
 use imucal::serial::record::{
-    parse_duration, record, OutputMode, PortState, RecordOptions, StopReason,
+    parse_duration, record, OutputMode, PortState, RecordOptions, Source, StopReason,
 };
 use imucal::serial::signal::stop_on_signals;
 
@@ -23,16 +23,28 @@ use crate::output::Ctx;
 /// Text, noise and rows with another number of fields than the first row are counted as bad
 /// lines and not written; the first line after the port opens (its start may have been missed)
 /// and a line cut off by an unplug are counted as partial. The file is synced to disk at least
-/// twice a second and on Ctrl-C / SIGTERM, which end the recording cleanly.
+/// twice a second and on Ctrl-C / SIGTERM (on Windows also when the console window closes),
+/// which end the recording cleanly. The log's lines end with LF on every OS.
 ///
-/// Example:
+/// Ports: /dev/ttyACM0, /dev/ttyUSB0 on Linux; /dev/cu.usbmodem... on macOS; COM3 on Windows
+/// (`imucal ports` lists them). --from reads a captured file (a PuTTY log) or `-` (a pipe)
+/// instead of a port, with the same checks, to its end.
+///
+/// Examples:
 ///   imucal record --port /dev/ttyACM0 --baud 115200 -o tumble.csv --columns ax,ay,az --duration 2m
+///   imucal record --port COM3 -o tumble.csv --columns ax,ay,az --samples 6000
+///   imucal record --from putty.log -o tumble.csv --columns ax,ay,az
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// The serial device, e.g. /dev/ttyACM0 or /dev/ttyUSB0 (see `imucal ports`).
-    #[arg(long, value_name = "PATH")]
-    pub port: PathBuf,
+    /// The serial port: /dev/ttyACM0, /dev/ttyUSB0, /dev/cu.usbmodem1101, COM3 (see
+    /// `imucal ports`).
+    #[arg(long, value_name = "PORT", required_unless_present = "from")]
+    pub port: Option<PathBuf>,
+
+    /// Read captured lines from FILE (or `-`, standard input) instead of a port.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["port", "reconnect"])]
+    pub from: Option<PathBuf>,
 
     /// Line speed in bits per second (the firmware's Serial.begin value).
     #[arg(long, value_name = "B", default_value_t = 115200)]
@@ -84,9 +96,18 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let source = match (args.port, args.from) {
+        (_, Some(file)) => Source::Stream(file),
+        (Some(path), None) => Source::Port {
+            path,
+            baud: Some(args.baud),
+        },
+        (None, None) => bail!(imucal::Error::Input(
+            "give --port (a serial port) or --from (a file, or - for a pipe)".into()
+        )),
+    };
     let opts = RecordOptions {
-        port: args.port,
-        baud: Some(args.baud),
+        source,
         output: args.output,
         mode: if args.append {
             OutputMode::Append
@@ -137,12 +158,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
                 StopReason::Duration => "--duration",
                 StopReason::Signal => "a signal (Ctrl-C / SIGTERM)",
                 StopReason::Disconnected => "the device going away",
+                StopReason::EndOfInput => "the end of the input",
             }
         )
     })?;
     if summary.stopped_by == StopReason::Disconnected {
         bail!(imucal::Error::io(
-            &opts.port,
+            opts.source.path(),
             std::io::Error::new(
                 std::io::ErrorKind::NotConnected,
                 format!(

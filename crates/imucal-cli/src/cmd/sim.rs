@@ -6,8 +6,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Subcommand, ValueEnum};
 use imucal::profile::Profile;
+#[cfg(unix)]
 use imucal::serial::device::{parse_pause, parse_vanish, run_device, DeviceOptions};
+#[cfg(unix)]
 use imucal::serial::record::parse_duration;
+#[cfg(unix)]
 use imucal::serial::signal::stop_on_signals;
 use imucal::sim::truth::Truth;
 use imucal::sim::tumble;
@@ -79,11 +82,15 @@ pub enum SimCommand {
 /// MPU-9250 counts (16384 LSB/g; with --format 9 also 131 LSB/(deg/s) and 0.15 uT/LSB).
 /// Runs until --samples / --duration or Ctrl-C, then prints what it sent.
 ///
+/// Linux and macOS only: Windows has no pseudo-terminals (there, a com0com pair of virtual
+/// COM ports or `imucal record --from FILE` takes its place).
+///
 /// Example, in two terminals:
 ///   imucal sim device --rate 100 --link /tmp/imu
 ///   imucal record --port /tmp/imu -o try.csv --columns ax,ay,az --duration 10s
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
+#[cfg_attr(windows, allow(dead_code))]
 pub struct DeviceArgs {
     /// Samples per second (Hz).
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
@@ -589,6 +596,14 @@ fn run_tumble(a: TumbleArgs, ctx: &Ctx) -> Result<()> {
     )
 }
 
+#[cfg(windows)]
+fn device(_a: DeviceArgs, _ctx: &Ctx) -> anyhow::Result<()> {
+    bail!(imucal::Error::Input(
+        imucal::serial::NO_DEVICE_ON_WINDOWS.to_string()
+    ))
+}
+
+#[cfg(unix)]
 fn device(a: DeviceArgs, ctx: &Ctx) -> anyhow::Result<()> {
     let opts = DeviceOptions {
         rate_hz: a.rate,

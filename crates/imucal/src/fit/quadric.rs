@@ -405,6 +405,9 @@ impl Scatter {
         }
         let mut blocks = rest.chunks_exact(BLOCK);
         for (i, blk) in (&mut blocks).enumerate() {
+            // The block index only picks the block to prefetch on x86-64.
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = i;
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 let blk: &[Vec3; BLOCK] = blk.try_into().expect("chunks_exact gives BLOCK");

@@ -1,23 +1,26 @@
-//! The recording loop behind `imucal record`: a device's line stream to a CSV log.
+//! The recording loop behind `imucal record`: a device's line stream (or a file's, or a
+//! pipe's: [`Source`]) to a CSV log.
 //!
 //! Every line is checked ([`super::line::classify`]); rows of numbers are written at once to
 //! the output as `host_time_s,<fields as printed>` where `host_time_s` is the host's clock
 //! (seconds since the Unix epoch, microsecond resolution) when the line's ending was read.
-//! The file is flushed and `fdatasync`ed at least every [`SYNC_INTERVAL`] and when the loop
-//! ends (limit reached, Ctrl-C / SIGTERM, device gone), so a crash or a power cut loses at most
+//! Lines end with LF on every OS (the readers take LF, CRLF and CR alike). The file is
+//! flushed and synced to disk (`fdatasync`; `FlushFileBuffers` on Windows) at least every
+//! [`SYNC_INTERVAL`] and when the loop ends (limit reached, Ctrl-C / SIGTERM or the console
+//! closing on Windows, device gone, end of input), so a crash or a power cut loses at most
 //! the last half second, and a stop loses nothing.
 //!
 //! What is not written is counted:
 //! * `partial_lines`: the first line after the port is (re)opened, whose start may have been
 //!   missed (a device prints continuously; opening the port lands mid-line as often as not,
 //!   and a cut line can look like a valid row with a wrong first value), and a line cut off
-//!   when the device goes away;
+//!   when the device goes away or the input ends without a line ending;
 //! * `bad_lines`: text, binary noise, non-finite fields, over-long runs, and rows whose number
 //!   of fields differs from the first row's (the column count locks to the first row, or to
 //!   `--columns`, or to the header of a file being appended to).
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, BufWriter, Seek, SeekFrom, Write};
+use std::io::{BufRead, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -49,13 +52,35 @@ pub enum OutputMode {
     Append,
 }
 
+/// Where the lines come from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// A serial port: `/dev/ttyACM0`, `/dev/cu.usbmodem1101`, `COM3`.
+    Port {
+        /// The port's name.
+        path: PathBuf,
+        /// Line speed in bits per second; `None` leaves it as it is.
+        baud: Option<u32>,
+    },
+    /// A file of captured lines (a PuTTY or screen log), or `-` for standard input (a pipe
+    /// from another program). Read to its end; its first line is taken whole.
+    Stream(PathBuf),
+}
+
+impl Source {
+    /// The port's name or the file's path, for messages.
+    pub fn path(&self) -> &Path {
+        match self {
+            Source::Port { path, .. } | Source::Stream(path) => path,
+        }
+    }
+}
+
 /// What to record and when to stop.
 #[derive(Debug, Clone)]
 pub struct RecordOptions {
-    /// The serial device, e.g. `/dev/ttyACM0`.
-    pub port: PathBuf,
-    /// Line speed in bits per second; `None` leaves it as it is.
-    pub baud: Option<u32>,
+    /// Where the lines come from.
+    pub source: Source,
     /// The CSV log to write.
     pub output: PathBuf,
     /// What to do if `output` exists.
@@ -66,7 +91,7 @@ pub struct RecordOptions {
     pub duration: Option<Duration>,
     /// Stop after this many rows.
     pub samples: Option<u64>,
-    /// Wait for a device that goes away and go on in the same file.
+    /// Wait for a device that goes away and go on in the same file (ports only).
     pub reconnect: bool,
 }
 
@@ -111,6 +136,8 @@ pub enum StopReason {
     Signal,
     /// The device went away and `--reconnect` was not given.
     Disconnected,
+    /// The file or pipe given with `--from` ended.
+    EndOfInput,
 }
 
 /// The result of a recording (the `--json` summary of `imucal record`).
@@ -297,7 +324,6 @@ impl Log {
 /// A log cut off mid-row (a crash of an earlier run) gets a line ending, so that appended rows
 /// do not merge with the cut one (which the reader then skips as a short row).
 fn ensure_final_newline(f: &mut File, path: &Path) -> Result<()> {
-    use std::io::Read;
     let io = |e| Error::io(path, e);
     let len = f.metadata().map_err(io)?.len();
     if len == 0 {
@@ -319,73 +345,199 @@ fn host_time() -> String {
     format!("{}.{:06}", t.as_secs(), t.subsec_micros())
 }
 
-struct Counters {
+/// The state of one recording, whatever the source.
+struct Recorder<'a> {
+    opts: &'a RecordOptions,
+    log: Log,
+    splitter: LineSplitter,
+    /// The next line may have been cut at its start (a port just opened).
+    first_line: bool,
     samples: u64,
     bad: u64,
     partial: u64,
     reconnects: u64,
+    start: Instant,
+    last_status: (Instant, u64),
+}
+
+impl<'a> Recorder<'a> {
+    fn new(opts: &'a RecordOptions, first_line: bool) -> Result<Recorder<'a>> {
+        Ok(Recorder {
+            opts,
+            log: Log::open(opts)?,
+            splitter: LineSplitter::new(),
+            first_line,
+            samples: 0,
+            bad: 0,
+            partial: 0,
+            reconnects: 0,
+            start: Instant::now(),
+            last_status: (Instant::now(), 0),
+        })
+    }
+
+    /// Why to stop now, if a limit or a stop request says so.
+    fn limit_reached(&self, stop: &AtomicBool) -> Option<StopReason> {
+        if stop.load(Ordering::SeqCst) {
+            Some(StopReason::Signal)
+        } else if self.opts.samples.is_some_and(|n| self.samples >= n) {
+            Some(StopReason::Samples)
+        } else if self
+            .opts
+            .duration
+            .is_some_and(|d| self.start.elapsed() >= d)
+        {
+            Some(StopReason::Duration)
+        } else {
+            None
+        }
+    }
+
+    /// Handles one chunk of bytes: splits, classifies, writes and counts.
+    fn take(&mut self, bytes: &[u8]) -> Result<()> {
+        let time = host_time();
+        let mut result = Ok(());
+        let Recorder {
+            opts,
+            log,
+            splitter,
+            first_line,
+            samples,
+            bad,
+            partial,
+            ..
+        } = self;
+        splitter.feed(bytes, |piece| {
+            if result.is_err() || opts.samples.is_some_and(|n| *samples >= n) {
+                return;
+            }
+            let line = match piece {
+                Piece::Overlong => {
+                    *bad += 1;
+                    *first_line = false;
+                    return;
+                }
+                Piece::Line(l) => l,
+            };
+            let kind = classify(line);
+            if kind == LineKind::Blank {
+                return;
+            }
+            if std::mem::take(first_line) {
+                *partial += 1;
+                return;
+            }
+            match kind {
+                LineKind::Values(fields) => match log.row(&time, &fields) {
+                    Ok(true) => *samples += 1,
+                    Ok(false) => *bad += 1,
+                    Err(e) => result = Err(e),
+                },
+                LineKind::Garbage => *bad += 1,
+                LineKind::Blank => {}
+            }
+        });
+        result
+    }
+
+    /// The input ended (or the device went away): an unfinished line is partial.
+    fn cut(&mut self) -> Result<()> {
+        if self.splitter.discard_partial() {
+            self.partial += 1;
+        }
+        self.log.sync()
+    }
+
+    /// Syncs when due and calls `status` about four times a second.
+    fn tick(&mut self, state: PortState, status: &mut dyn FnMut(&Status)) -> Result<()> {
+        self.log.sync_if_due()?;
+        let (t, n) = self.last_status;
+        if t.elapsed() >= STATUS_INTERVAL {
+            status(&Status {
+                samples: self.samples,
+                bad_lines: self.bad,
+                partial_lines: self.partial,
+                rate_hz: (self.samples - n) as f64 / t.elapsed().as_secs_f64(),
+                elapsed_s: self.start.elapsed().as_secs_f64(),
+                reconnects: self.reconnects,
+                state,
+            });
+            self.last_status = (Instant::now(), self.samples);
+        }
+        Ok(())
+    }
+
+    /// Syncs the log for good and sums up.
+    fn finish(mut self, reason: StopReason) -> Result<RecordSummary> {
+        self.log.sync()?;
+        self.log
+            .out
+            .get_ref()
+            .sync_all()
+            .map_err(|e| Error::io(&self.log.path, e))?;
+        let duration_s = self.start.elapsed().as_secs_f64();
+        Ok(RecordSummary {
+            output: self.opts.output.clone(),
+            columns: self
+                .log
+                .names
+                .iter()
+                .flat_map(|n| std::iter::once(TIME_COLUMN.to_string()).chain(n.iter().cloned()))
+                .collect(),
+            samples: self.samples,
+            bad_lines: self.bad,
+            partial_lines: self.partial,
+            duration_s,
+            rate_hz: if duration_s > 0.0 {
+                self.samples as f64 / duration_s
+            } else {
+                0.0
+            },
+            reconnects: self.reconnects,
+            stopped_by: reason,
+        })
+    }
 }
 
 /// Records until a limit, a stop request (`stop` set, e.g. by
-/// [`super::signal::stop_on_signals`]) or the device's disappearance without `reconnect`.
-/// `status` is called about four times a second.
+/// [`super::signal::stop_on_signals`]), the device's disappearance without `reconnect`, or
+/// the end of a `--from` file. `status` is called about four times a second.
 pub fn record(
     opts: &RecordOptions,
     stop: &AtomicBool,
     status: &mut dyn FnMut(&Status),
 ) -> Result<RecordSummary> {
-    let mut port = Some(SerialPort::open(&opts.port, opts.baud)?);
-    let mut log = Log::open(opts)?;
-    let start = Instant::now();
-    let mut c = Counters {
-        samples: 0,
-        bad: 0,
-        partial: 0,
-        reconnects: 0,
-    };
-    let mut splitter = LineSplitter::new();
-    let mut first_line = true;
+    match &opts.source {
+        Source::Port { path, baud } => record_port(path, *baud, opts, stop, status),
+        Source::Stream(path) => record_stream(path, opts, stop, status),
+    }
+}
+
+fn record_port(
+    path: &Path,
+    baud: Option<u32>,
+    opts: &RecordOptions,
+    stop: &AtomicBool,
+    status: &mut dyn FnMut(&Status),
+) -> Result<RecordSummary> {
+    let mut port = Some(SerialPort::open(path, baud)?);
+    let mut r = Recorder::new(opts, true)?;
     let mut buf = vec![0u8; 1 << 16];
-    let mut last_status = (Instant::now(), 0u64);
     let reason = loop {
-        if stop.load(Ordering::SeqCst) {
-            if let Some(p) = port.as_mut() {
-                drain(
-                    p,
-                    &mut buf,
-                    &mut splitter,
-                    &mut log,
-                    &mut c,
-                    &mut first_line,
-                    opts,
-                )?;
+        if let Some(reason) = r.limit_reached(stop) {
+            if let (StopReason::Signal, Some(p)) = (reason, port.as_mut()) {
+                drain(p, &mut buf, &mut r)?;
             }
-            break StopReason::Signal;
-        }
-        if opts.samples.is_some_and(|n| c.samples >= n) {
-            break StopReason::Samples;
-        }
-        if opts.duration.is_some_and(|d| start.elapsed() >= d) {
-            break StopReason::Duration;
+            break reason;
         }
         let state = match port.as_mut() {
             Some(p) => {
                 match p.read_timeout(&mut buf, POLL)? {
-                    ReadEvent::Data(n) => take(
-                        &buf[..n],
-                        &mut splitter,
-                        &mut log,
-                        &mut c,
-                        &mut first_line,
-                        opts,
-                    )?,
+                    ReadEvent::Data(n) => r.take(&buf[..n])?,
                     ReadEvent::Timeout => {}
                     ReadEvent::Closed => {
                         port = None;
-                        if splitter.discard_partial() {
-                            c.partial += 1;
-                        }
-                        log.sync()?;
+                        r.cut()?;
                         if !opts.reconnect {
                             break StopReason::Disconnected;
                         }
@@ -395,120 +547,63 @@ pub fn record(
             }
             None => {
                 std::thread::sleep(REOPEN_POLL);
-                if opts.port.exists() {
-                    if let Ok(p) = SerialPort::open(&opts.port, opts.baud) {
+                if SerialPort::may_exist(path) {
+                    if let Ok(p) = SerialPort::open(path, baud) {
                         port = Some(p);
-                        first_line = true;
-                        c.reconnects += 1;
+                        r.first_line = true;
+                        r.reconnects += 1;
                     }
                 }
                 PortState::Waiting
             }
         };
-        log.sync_if_due()?;
-        let (t, n) = last_status;
-        if t.elapsed() >= STATUS_INTERVAL {
-            let dt = t.elapsed().as_secs_f64();
-            status(&Status {
-                samples: c.samples,
-                bad_lines: c.bad,
-                partial_lines: c.partial,
-                rate_hz: (c.samples - n) as f64 / dt,
-                elapsed_s: start.elapsed().as_secs_f64(),
-                reconnects: c.reconnects,
-                state,
-            });
-            last_status = (Instant::now(), c.samples);
-        }
+        r.tick(state, status)?;
     };
-    log.sync()?;
-    log.out
-        .get_ref()
-        .sync_all()
-        .map_err(|e| Error::io(&log.path, e))?;
-    let duration_s = start.elapsed().as_secs_f64();
-    Ok(RecordSummary {
-        output: opts.output.clone(),
-        columns: log
-            .names
-            .iter()
-            .flat_map(|n| std::iter::once(TIME_COLUMN.to_string()).chain(n.iter().cloned()))
-            .collect(),
-        samples: c.samples,
-        bad_lines: c.bad,
-        partial_lines: c.partial,
-        duration_s,
-        rate_hz: if duration_s > 0.0 {
-            c.samples as f64 / duration_s
-        } else {
-            0.0
-        },
-        reconnects: c.reconnects,
-        stopped_by: reason,
-    })
+    r.finish(reason)
 }
 
 /// Reads what is already waiting on the port (after a stop request), without waiting.
-fn drain(
-    port: &mut SerialPort,
-    buf: &mut [u8],
-    splitter: &mut LineSplitter,
-    log: &mut Log,
-    c: &mut Counters,
-    first_line: &mut bool,
-    opts: &RecordOptions,
-) -> Result<()> {
+fn drain(port: &mut SerialPort, buf: &mut [u8], r: &mut Recorder<'_>) -> Result<()> {
     for _ in 0..64 {
         match port.read_timeout(buf, Duration::ZERO)? {
-            ReadEvent::Data(n) => take(&buf[..n], splitter, log, c, first_line, opts)?,
+            ReadEvent::Data(n) => r.take(&buf[..n])?,
             ReadEvent::Timeout | ReadEvent::Closed => break,
         }
     }
     Ok(())
 }
 
-/// Handles one chunk of bytes: splits, classifies, writes and counts.
-fn take(
-    bytes: &[u8],
-    splitter: &mut LineSplitter,
-    log: &mut Log,
-    c: &mut Counters,
-    first_line: &mut bool,
+/// Records a file, or standard input for `-`, to its end. A read interrupted by Ctrl-C
+/// returns early on Unix; the flag is checked between reads.
+fn record_stream(
+    path: &Path,
     opts: &RecordOptions,
-) -> Result<()> {
-    let time = host_time();
-    let mut result = Ok(());
-    splitter.feed(bytes, |piece| {
-        if result.is_err() || opts.samples.is_some_and(|n| c.samples >= n) {
-            return;
+    stop: &AtomicBool,
+    status: &mut dyn FnMut(&Status),
+) -> Result<RecordSummary> {
+    let mut input: Box<dyn Read> = if path.as_os_str() == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(File::open(path).map_err(|e| Error::io(path, e))?)
+    };
+    let mut r = Recorder::new(opts, false)?;
+    let mut buf = vec![0u8; 1 << 16];
+    let reason = loop {
+        if let Some(reason) = r.limit_reached(stop) {
+            break reason;
         }
-        let line = match piece {
-            Piece::Overlong => {
-                c.bad += 1;
-                *first_line = false;
-                return;
+        match input.read(&mut buf) {
+            Ok(0) => {
+                r.cut()?;
+                break StopReason::EndOfInput;
             }
-            Piece::Line(l) => l,
-        };
-        let kind = classify(line);
-        if kind == LineKind::Blank {
-            return;
+            Ok(n) => r.take(&buf[..n])?,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(Error::io(path, e)),
         }
-        if std::mem::take(first_line) {
-            c.partial += 1;
-            return;
-        }
-        match kind {
-            LineKind::Values(fields) => match log.row(&time, &fields) {
-                Ok(true) => c.samples += 1,
-                Ok(false) => c.bad += 1,
-                Err(e) => result = Err(e),
-            },
-            LineKind::Garbage => c.bad += 1,
-            LineKind::Blank => {}
-        }
-    });
-    result
+        r.tick(PortState::Connected, status)?;
+    };
+    r.finish(reason)
 }
 
 #[cfg(test)]

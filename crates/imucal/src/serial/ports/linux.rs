@@ -1,64 +1,32 @@
-//! Listing the serial ports of this machine, without libudev.
-//!
-//! On Linux: every `/sys/class/tty/*` entry with a `device` link (a real device behind it),
-//! except the UARTs the kernel registers for absent hardware (`type` 0); the driver is the
-//! name of the `device/driver` link, the description the USB `manufacturer` and `product`
-//! strings found above the device; stable `/dev/serial/by-id` names are matched by target.
-//! Then any `/dev/ttyUSB*` / `/dev/ttyACM*` not already listed. On macOS: `/dev/cu.*`.
+//! Linux (and other Unix systems with a sysfs), without libudev: every `/sys/class/tty/*`
+//! entry with a `device` link (a real device behind it), except the UARTs the kernel
+//! registers for absent hardware (`type` 0). The driver is the name of the `device/driver`
+//! link; the USB ids (`idVendor`, `idProduct`), `manufacturer`, `product` and `serial` come
+//! from the USB device above the interface; stable `/dev/serial/by-id` names are matched by
+//! target. Then any `/dev/ttyUSB*` / `/dev/ttyACM*` not already listed.
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use super::PortInfo;
 
-/// One serial port.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct PortInfo {
-    /// The device node to pass to `--port`, e.g. `/dev/ttyACM0`.
-    pub path: PathBuf,
-    /// The kernel driver, e.g. `cdc_acm`, `ftdi_sio`, `cp210x`, when known.
-    pub driver: Option<String>,
-    /// Manufacturer and product as the device reports them, when known.
-    pub description: Option<String>,
-    /// A stable alias under `/dev/serial/by-id`, when there is one.
-    pub by_id: Option<PathBuf>,
-}
-
-/// The serial ports found, sorted by path.
-pub fn list_ports() -> Vec<PortInfo> {
-    let mut ports = Vec::new();
-    if cfg!(target_os = "macos") {
-        for p in dev_glob("cu.") {
-            ports.push(bare(p));
-        }
-    } else {
-        ports = from_sysfs(Path::new("/sys/class/tty"), Path::new("/dev"));
-        for prefix in ["ttyUSB", "ttyACM"] {
-            for p in dev_glob(prefix) {
-                if !ports.iter().any(|q| q.path == p) {
-                    ports.push(bare(p));
-                }
+pub(super) fn list() -> Vec<PortInfo> {
+    let mut ports = from_sysfs(Path::new("/sys/class/tty"), Path::new("/dev"));
+    for prefix in ["ttyUSB", "ttyACM"] {
+        for p in dev_glob(prefix) {
+            if !ports.iter().any(|q| q.path == p) {
+                ports.push(PortInfo::bare(p));
             }
         }
-        let by_id = by_id_links(Path::new("/dev/serial/by-id"));
-        for port in &mut ports {
-            let canon = std::fs::canonicalize(&port.path).unwrap_or_else(|_| port.path.clone());
-            port.by_id = by_id
-                .iter()
-                .find(|(_, target)| *target == canon)
-                .map(|(link, _)| link.clone());
-        }
     }
-    ports.sort_by(|a, b| a.path.cmp(&b.path));
+    let by_id = by_id_links(Path::new("/dev/serial/by-id"));
+    for port in &mut ports {
+        let canon = std::fs::canonicalize(&port.path).unwrap_or_else(|_| port.path.clone());
+        port.by_id = by_id
+            .iter()
+            .find(|(_, target)| *target == canon)
+            .map(|(link, _)| link.clone());
+    }
     ports
-}
-
-fn bare(path: PathBuf) -> PortInfo {
-    PortInfo {
-        path,
-        driver: None,
-        description: None,
-        by_id: None,
-    }
 }
 
 fn dev_glob(prefix: &str) -> Vec<PathBuf> {
@@ -95,20 +63,27 @@ fn from_sysfs(class: &Path, dev: &Path) -> Vec<PortInfo> {
         let driver = std::fs::read_link(device.join("driver"))
             .ok()
             .and_then(|l| l.file_name().map(|n| n.to_string_lossy().into_owned()));
-        let description = device_real.ancestors().take(4).find_map(|d| {
-            let product = read_trim(&d.join("product"));
-            let maker = read_trim(&d.join("manufacturer"));
-            match (maker, product) {
-                (None, None) => None,
-                (m, p) => Some([m, p].into_iter().flatten().collect::<Vec<_>>().join(" ")),
-            }
-        });
-        out.push(PortInfo {
-            path: dev.join(entry.file_name()),
-            driver,
-            description,
-            by_id: None,
-        });
+        let mut port = PortInfo::bare(dev.join(entry.file_name()));
+        port.driver = driver;
+        // The USB device is the nearest directory above the interface with a vendor id.
+        if let Some(usb) = device_real
+            .ancestors()
+            .take(4)
+            .find(|d| d.join("idVendor").is_file())
+        {
+            let words: Vec<String> = [
+                read_trim(&usb.join("manufacturer")),
+                read_trim(&usb.join("product")),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            port.description = (!words.is_empty()).then(|| words.join(" "));
+            port.vendor_id = read_trim(&usb.join("idVendor"));
+            port.product_id = read_trim(&usb.join("idProduct"));
+            port.serial_number = read_trim(&usb.join("serial"));
+        }
+        out.push(port);
     }
     out
 }
@@ -142,6 +117,9 @@ mod tests {
         std::fs::create_dir_all(&drivers).unwrap();
         std::fs::write(usb.join("manufacturer"), "Arduino LLC\n").unwrap();
         std::fs::write(usb.join("product"), "Nano 33 IoT\n").unwrap();
+        std::fs::write(usb.join("idVendor"), "2341\n").unwrap();
+        std::fs::write(usb.join("idProduct"), "8057\n").unwrap();
+        std::fs::write(usb.join("serial"), "A1B2C3\n").unwrap();
         std::os::unix::fs::symlink(&drivers, intf.join("driver")).unwrap();
         let uart = root.join("devices/platform/serial8250");
         std::fs::create_dir_all(&uart).unwrap();
@@ -161,6 +139,9 @@ mod tests {
                 path: PathBuf::from("/dev/ttyACM0"),
                 driver: Some("cdc_acm".into()),
                 description: Some("Arduino LLC Nano 33 IoT".into()),
+                vendor_id: Some("2341".into()),
+                product_id: Some("8057".into()),
+                serial_number: Some("A1B2C3".into()),
                 by_id: None,
             }]
         );

@@ -1,40 +1,25 @@
-//! Opening a serial port (or any tty) in raw mode and reading it with a timeout.
-//!
-//! The port is opened non-blocking and without becoming the controlling terminal, then set to
-//! raw mode (no echo, no line editing, no CR/LF translation, 8 data bits, no parity, one stop
-//! bit, receiver on, modem control lines ignored) at the requested baud rate with `termios`.
+//! The Unix backend of [`SerialPort`](super::SerialPort): a tty opened non-blocking, without
+//! becoming the controlling terminal, set to raw mode with `termios`, read after `poll`.
 
 use std::fs::{File, OpenOptions};
 use std::io::Read;
 use std::os::fd::{AsRawFd, RawFd};
 use std::os::unix::fs::OpenOptionsExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
+use super::ReadEvent;
 use crate::error::{Error, Result};
 
-/// An open serial port in raw mode.
+/// An open tty in raw mode.
 #[derive(Debug)]
-pub struct SerialPort {
+pub(super) struct Port {
     file: File,
-    path: PathBuf,
 }
 
-/// What one [`SerialPort::read_timeout`] saw.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ReadEvent {
-    /// This many bytes were read into the buffer.
-    Data(usize),
-    /// Nothing arrived within the timeout (or a signal interrupted the wait).
-    Timeout,
-    /// The device went away: hang-up, `EIO` (a USB adapter unplugged, a pty master closed)
-    /// or end of file.
-    Closed,
-}
-
-/// The baud rates [`SerialPort::open`] accepts (bits per second).
-pub fn supported_bauds() -> Vec<u32> {
-    BAUDS.iter().map(|(b, _)| *b).collect()
+/// Whether the device node is there.
+pub(super) fn may_exist(path: &Path) -> bool {
+    path.exists()
 }
 
 #[cfg(target_os = "linux")]
@@ -119,18 +104,18 @@ fn not_a_tty(e: std::io::Error) -> std::io::Error {
     if e.raw_os_error() == Some(libc::ENOTTY) {
         std::io::Error::new(
             e.kind(),
-            "not a serial port (a terminal device was expected; see `imucal ports`)",
+            "not a serial port (a terminal device was expected; see `imucal ports`, or give \
+             --from to read a file of captured lines)",
         )
     } else {
         e
     }
 }
 
-impl SerialPort {
+impl Port {
     /// Opens `path` read-write, non-blocking, without making it the controlling terminal, and
-    /// sets raw mode at `baud` bits per second (`None` keeps the current speed, as for a
-    /// pseudo-terminal where the speed means nothing).
-    pub fn open(path: &Path, baud: Option<u32>) -> Result<SerialPort> {
+    /// sets raw mode at `baud` bits per second (`None` keeps the current speed).
+    pub(super) fn open(path: &Path, baud: Option<u32>) -> Result<Port> {
         let file = OpenOptions::new()
             .read(true)
             .write(true)
@@ -138,19 +123,15 @@ impl SerialPort {
             .open(path)
             .map_err(|e| Error::io(path, e))?;
         set_raw(file.as_raw_fd(), baud, path)?;
-        Ok(SerialPort {
-            file,
-            path: path.to_path_buf(),
-        })
-    }
-
-    /// The path the port was opened by.
-    pub fn path(&self) -> &Path {
-        &self.path
+        Ok(Port { file })
     }
 
     /// Waits up to `timeout` for bytes and reads what is there into `buf`.
-    pub fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> Result<ReadEvent> {
+    pub(super) fn read_timeout(
+        &mut self,
+        buf: &mut [u8],
+        timeout: Duration,
+    ) -> std::io::Result<ReadEvent> {
         let mut pfd = libc::pollfd {
             fd: self.file.as_raw_fd(),
             events: libc::POLLIN,
@@ -164,7 +145,7 @@ impl SerialPort {
             if e.kind() == std::io::ErrorKind::Interrupted {
                 return Ok(ReadEvent::Timeout);
             }
-            return Err(Error::io(&self.path, e));
+            return Err(e);
         }
         if n == 0 {
             return Ok(ReadEvent::Timeout);
@@ -182,7 +163,7 @@ impl SerialPort {
             }
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(ReadEvent::Timeout),
             Err(e) if e.raw_os_error() == Some(libc::EIO) => Ok(ReadEvent::Closed),
-            Err(e) => Err(Error::io(&self.path, e)),
+            Err(e) => Err(e),
         }
     }
 }
@@ -195,7 +176,7 @@ mod tests {
     fn rejects_unknown_baud_naming_the_choices() {
         let e = speed(12345).unwrap_err().to_string();
         assert!(e.contains("12345") && e.contains("115200"), "{e}");
-        assert!(supported_bauds().contains(&9600));
+        assert!(speed(9600).is_ok());
     }
 
     #[test]
@@ -204,7 +185,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("plain.txt");
         std::fs::write(&p, b"1,2,3\n").unwrap();
-        let e = SerialPort::open(&p, Some(115200)).unwrap_err().to_string();
+        let e = Port::open(&p, Some(115200)).unwrap_err().to_string();
         assert!(
             e.contains("plain.txt") && e.contains("not a serial port"),
             "{e}"

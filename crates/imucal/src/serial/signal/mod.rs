@@ -1,0 +1,28 @@
+//! A stop flag raised by Ctrl-C, so that long loops end cleanly: they poll with a timeout,
+//! notice the flag, flush and sync their output, and return.
+//!
+//! One flag over a backend per operating system: on Unix, handlers for SIGINT and SIGTERM;
+//! on Windows, a console control handler for Ctrl-C, Ctrl-Break and the closing of the
+//! console window (or log-off, shutdown), which gives the loop time to finish its file
+//! before the system ends the process.
+
+use std::sync::atomic::AtomicBool;
+
+#[cfg(unix)]
+mod unix;
+#[cfg(windows)]
+mod windows;
+
+#[cfg(unix)]
+use unix as backend;
+#[cfg(windows)]
+use windows as backend;
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Installs the handlers (once is enough; again is harmless) and returns the flag they
+/// raise.
+pub fn stop_on_signals() -> std::io::Result<&'static AtomicBool> {
+    backend::install()?;
+    Ok(&STOP)
+}

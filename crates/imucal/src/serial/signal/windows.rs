@@ -1,0 +1,35 @@
+//! Windows: a console control handler raises the stop flag.
+//!
+//! Ctrl-C and Ctrl-Break only raise it; the loop then ends as on Unix. Closing the console
+//! window, logging off or shutting down end the process as soon as the handler returns, so
+//! for those the handler waits (the system allows about five seconds) to let the loop see the
+//! flag, sync its file and return.
+
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use windows_sys::Win32::Foundation::BOOL;
+use windows_sys::Win32::System::Console::{SetConsoleCtrlHandler, CTRL_BREAK_EVENT, CTRL_C_EVENT};
+
+use super::STOP;
+
+/// How long a closing console waits for the loop: it polls every 100 ms and syncs in
+/// milliseconds.
+const GRACE: Duration = Duration::from_millis(1500);
+
+unsafe extern "system" fn on_control(event: u32) -> BOOL {
+    STOP.store(true, Ordering::SeqCst);
+    if event != CTRL_C_EVENT && event != CTRL_BREAK_EVENT {
+        std::thread::sleep(GRACE);
+    }
+    1
+}
+
+/// Adds the handler (it runs on its own thread, so it may sleep).
+pub(super) fn install() -> std::io::Result<()> {
+    // SAFETY: on_control is a valid handler routine for the life of the process.
+    if unsafe { SetConsoleCtrlHandler(Some(on_control), 1) } == 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
