@@ -67,8 +67,8 @@ impl Port {
         }
         dcb._bitfield = DCB_FLAGS;
         dcb.ByteSize = 8;
-        dcb.Parity = NOPARITY as u8;
-        dcb.StopBits = ONESTOPBIT as u8;
+        dcb.Parity = NOPARITY;
+        dcb.StopBits = ONESTOPBIT;
         // SAFETY: as above; SetCommState only reads dcb.
         if unsafe { SetCommState(self.handle(), &dcb) } == 0 {
             let e = std::io::Error::last_os_error();
