@@ -379,7 +379,13 @@ impl Manifest {
     /// Parses a manifest's text; `path` is used in messages.
     pub fn parse(dir: &Path, path: &Path, text: &str) -> Result<Manifest> {
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            Error::Input(format!("{}: not valid TOML: {e}", path.display()))
+            let hint = if text.contains('\\') {
+                "\n(a Windows path in double quotes needs every backslash doubled; write it in \
+                 single quotes, 'logs\\tumble.csv', or with forward slashes, \"logs/tumble.csv\")"
+            } else {
+                ""
+            };
+            Error::Input(format!("{}: not valid TOML: {e}{hint}", path.display()))
         })?;
         let mut m = Manifest {
             dir: dir.to_path_buf(),
@@ -415,12 +421,19 @@ impl Manifest {
         Ok(m)
     }
 
-    /// A path from the manifest, resolved against its directory.
+    /// A path from the manifest, resolved against its directory. Off Windows, a relative
+    /// path written with backslashes (a manifest from Windows, `logs\tumble.csv`) that does
+    /// not exist as written is read with slashes.
     pub fn resolve(&self, file: &Path) -> PathBuf {
         if file.is_absolute() {
-            file.to_path_buf()
-        } else {
-            self.dir.join(file)
+            return file.to_path_buf();
+        }
+        let joined = self.dir.join(file);
+        match file.to_str() {
+            Some(s) if !cfg!(windows) && s.contains('\\') && !joined.exists() => {
+                self.dir.join(s.replace('\\', "/"))
+            }
+            _ => joined,
         }
     }
 }
@@ -628,5 +641,40 @@ mod tests {
         assert_eq!(levenshtein("", "abc"), 3);
         assert_eq!(closest("allen", STEPS), Some("allan"));
         assert_eq!(closest("zzzzzzzzzz", STEPS), None);
+    }
+
+    /// A Windows path in a double-quoted TOML string is an invalid escape; the message says
+    /// how to write it. Single quotes and forward slashes both parse.
+    #[test]
+    fn windows_paths_in_toml() {
+        let e = Manifest::parse(
+            Path::new("."),
+            Path::new("lab.toml"),
+            "[allan]\nfile = \"C:\\Users\\me\\gyro.csv\"\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("single quotes") && e.contains("lab.toml"), "{e}");
+        for file in ["'C:\\Users\\me\\gyro.csv'", "\"C:/Users/me/gyro.csv\""] {
+            let m = parse(&format!("[allan]\nfile = {file}\n"));
+            assert!(m.allan.is_some(), "{file}");
+        }
+    }
+
+    /// Off Windows, `logs\gyro.csv` from a Windows-written manifest finds `logs/gyro.csv`;
+    /// a file really named with a backslash is still found as written.
+    #[cfg(unix)]
+    #[test]
+    fn backslash_paths_resolve_off_windows() {
+        let dir = std::env::temp_dir().join(format!("imucal-manifest-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("logs")).unwrap();
+        std::fs::write(dir.join("logs/gyro.csv"), "1,2,3\n").unwrap();
+        std::fs::write(dir.join("odd\\name.csv"), "1,2,3\n").unwrap();
+        let m = Manifest::parse(&dir, &dir.join("lab.toml"), "").unwrap();
+        let found = m.resolve(Path::new("logs\\gyro.csv"));
+        let odd = m.resolve(Path::new("odd\\name.csv"));
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(found, dir.join("logs/gyro.csv"));
+        assert_eq!(odd, dir.join("odd\\name.csv"));
     }
 }
