@@ -6,15 +6,16 @@
 #
 #   scripts/wine-smoke.sh target/x86_64-pc-windows-gnu/debug/imucal.exe [target/debug/imucal]
 #
-# Needs wine (Debian's `wine` package). Uses its own Wine prefix under a temporary directory,
+# Needs wine and x86_64-w64-mingw32-gcc (Debian's `wine` and `gcc-mingw-w64-x86-64`). Uses
+# its own Wine prefix under a temporary directory,
 # so nothing of the user's ~/.wine is touched. Exits non-zero on the first failed check.
 set -euo pipefail
 
 exe=$(realpath "$1")
 linux_imucal=${2:+$(realpath "$2")}
 work=$(mktemp -d "${TMPDIR:-/tmp}/imucal-wine.XXXXXX")
-trap 'rm -rf "$work"' EXIT
 export WINEPREFIX="$work/prefix" WINEDEBUG=-all
+trap 'wineserver -k 2>/dev/null || true; rm -rf "$work"' EXIT
 cd "$work"
 
 # Wine's Z: drive is the Unix root; give Windows paths with backslashes.
@@ -23,7 +24,31 @@ imucal() { wine "$exe" "$@"; }
 check() { if ! grep -q -- "$1" "$2"; then echo "FAIL: '$1' not in $2:"; cat "$2"; exit 1; fi; }
 
 echo "-- wineboot (a fresh prefix)"
+# One wine server for the whole run, its output (an object dump on SIGINT) kept out of the log.
+mkdir -p "$WINEPREFIX"
+wineserver -p >/dev/null 2>&1
 wineboot --init >/dev/null 2>&1 || true
+# Rust's standard library gets its random numbers from ProcessPrng in bcryptprimitives.dll
+# (Windows 10 and later); Wine before 9.0 has no such DLL, so the program would not load.
+# Give such a Wine a one-function DLL that forwards to RtlGenRandom (advapi32), which it has.
+sys32="$WINEPREFIX/drive_c/windows/system32"
+if [ ! -e "$sys32/bcryptprimitives.dll" ]; then
+    echo "-- this Wine has no bcryptprimitives.dll: adding ProcessPrng over RtlGenRandom"
+    cat > prng.c <<'C'
+#include <windows.h>
+BOOLEAN WINAPI SystemFunction036(PVOID buffer, ULONG length);
+__declspec(dllexport) BOOL WINAPI ProcessPrng(PBYTE data, SIZE_T len) {
+    while (len > 0) {
+        ULONG n = len > 0x10000000 ? 0x10000000 : (ULONG)len;
+        if (!SystemFunction036(data, n)) return FALSE;
+        data += n;
+        len -= n;
+    }
+    return TRUE;
+}
+C
+    x86_64-w64-mingw32-gcc -shared -O2 -o "$sys32/bcryptprimitives.dll" prng.c -ladvapi32
+fi
 
 echo "-- imucal lab --out $(win "$work/lab")"
 imucal lab --out "$(win "$work/lab")" | tee lab.txt
@@ -101,6 +126,23 @@ if [ -n "$linux_imucal" ]; then
     check '"samples": 300' com.json
     # Every row is the device's next sample: the counter runs without a gap.
     awk -F, 'NR == 2 { n = $2 } NR > 2 { if ($2 != n + 1) { print "gap at " NR; exit 1 } n = $2 }' com.csv
+
+    echo "-- Ctrl-C on Windows: record --port COM34 with no limit, then SIGINT (Wine: CTRL_C_EVENT)"
+    "$linux_imucal" sim device --rate 200 --counter --duration 30 > device2.out &
+    dev=$!
+    for _ in $(seq 50); do [ -s device2.out ] && break; sleep 0.1; done
+    ln -sf "$(head -1 device2.out)" "$WINEPREFIX/dosdevices/com34"
+    wine "$exe" --json record --port COM34 -o ctrlc.csv --columns n,ax,ay,az > ctrlc.json &
+    rec=$!
+    for _ in $(seq 100); do [ "$(wc -l 2>/dev/null < ctrlc.csv || echo 0)" -gt 100 ] && break; sleep 0.1; done
+    kill -INT "$rec"
+    wait "$rec"
+    kill "$dev" 2>/dev/null || true
+    cat ctrlc.json
+    check '"stopped_by": "signal"' ctrlc.json
+    # A valid log: a header and complete rows only, ending with a line ending.
+    awk -F, 'NF != 5 { print "incomplete row " NR; exit 1 }' ctrlc.csv
+    test "$(tail -c 1 ctrlc.csv | od -An -c | tr -d ' ')" = '\n'
 fi
 
 echo "wine smoke test: all checks passed"
