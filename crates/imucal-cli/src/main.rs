@@ -21,6 +21,7 @@ use clap::{Parser, Subcommand};
 ///   imucal apply --cal accel.json tumble.csv -o calibrated.csv
 ///   imucal gyro bias still.csv --profile mpu9250
 ///   imucal allan still_1h.csv --rate 50 --profile mpu9250
+///   imucal export accel.json --format ardupilot -o accel.param
 ///   imucal lab                                the whole lab on simulated data
 #[derive(Debug, Parser)]
 #[command(name = "imucal", version, about, long_about, verbatim_doc_comment)]
@@ -50,8 +51,12 @@ enum Command {
     /// Fit a 3-D ellipsoid calibration (offset + matrix) to an accelerometer or magnetometer tumble.
     Fit(Box<cmd::fit::Args>),
     Apply(cmd::apply::Args),
-    /// Compare a calibration with a reference (a simulation's truth): offset, matrix, angle errors.
+    /// Compare a calibration with a reference (a simulation's truth, or another tool's
+    /// calibration): offset, matrix, angle errors.
     Compare(cmd::compare::Args),
+    /// Write a calibration for firmware (C, Arduino), ArduPilot, PX4, MATLAB, Magneto, Fusion
+    /// or Kalibr.
+    Export(cmd::export::Args),
     /// Gyroscope bias, drift of the integrated angle, and scale factor from turns.
     Gyro(Box<cmd::gyro::Args>),
     /// Allan / modified / Hadamard / total deviation with confidence intervals, noise
@@ -84,6 +89,7 @@ fn main() {
         Command::Fit(a) => cmd::fit::run(*a, &ctx),
         Command::Apply(a) => cmd::apply::run(a, &ctx),
         Command::Compare(a) => cmd::compare::run(a, &ctx),
+        Command::Export(a) => cmd::export::run(a, &ctx),
         Command::Gyro(a) => cmd::gyro::run(*a, &ctx),
         Command::Allan(a) => cmd::allan::run(*a, &ctx),
         Command::Sim(a) => cmd::sim::run(a, &ctx),

@@ -33,6 +33,7 @@ use crate::calfile::{self, CalibrationFile};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::SensorKind;
 use crate::error::{Error, Result};
+use crate::export::{self, import::ImportOptions, Format};
 use crate::sim::truth::{self, Truth};
 
 /// How far a calibration is from a reference; see the module docs for each figure.
@@ -182,6 +183,66 @@ pub fn load(path: &Path, sensor: Option<SensorKind>) -> Result<CalibrationFile> 
     Ok(f)
 }
 
+/// How to read a file for [`load_any`]: its format (`None`: from the text), and what a
+/// target's file may not say.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadOptions {
+    /// The sensor (needed for files holding several).
+    pub sensor: Option<SensorKind>,
+    /// The format; `None` detects it ([`export::import::detect`]).
+    pub format: Option<Format>,
+    /// Instance, input and output units of a target's file.
+    pub import: ImportOptions,
+    /// The target's input unit per raw LSB (default: from the reference).
+    pub input_scale: Option<f64>,
+    /// The field the target's output should have (default: the file's, else the reference's).
+    pub field: Option<f64>,
+}
+
+/// Loads a calibration from an imucal calibration or truth file ([`load`]) or from a
+/// target's file that [`export::import`] reads (Magneto output, MATLAB `A`/`b`, ArduPilot
+/// and PX4 parameters, C headers, Fusion initialisers), expressed as a calibration of the raw
+/// counts that `reference` takes (see [`export::Foreign::resolve_against`]).
+pub fn load_any(
+    path: &Path,
+    opts: &LoadOptions,
+    reference: Option<&CalibrationFile>,
+) -> Result<CalibrationFile> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let format = match opts.format.or_else(|| export::import::detect(&text)) {
+        Some(f) => f,
+        None => {
+            return Err(Error::CalFile {
+                path: path.to_path_buf(),
+                message:
+                    "not a calibration imucal reads (imucal JSON, truth file, Magneto output, \
+                          MATLAB A/b, ArduPilot or PX4 parameters, C header, Fusion): give --format"
+                        .into(),
+            })
+        }
+    };
+    if format == Format::Json {
+        return load(path, opts.sensor);
+    }
+    let in_file = |e: Error| match e {
+        Error::Input(message) => Error::CalFile {
+            path: path.to_path_buf(),
+            message,
+        },
+        other => other,
+    };
+    let import = ImportOptions {
+        sensor: opts.sensor,
+        ..opts.import.clone()
+    };
+    let foreign = export::import(format, &text, &import).map_err(in_file)?;
+    match reference {
+        Some(r) => foreign.resolve_against(r, opts.input_scale, opts.field),
+        None => foreign.resolve(opts.input_scale, opts.field),
+    }
+    .map_err(in_file)
+}
+
 /// The angle between two vectors, radians, by `atan2(|a×b|, a·b)` (accurate near 0 and π).
 fn angle_between(a: Vec3, b: Vec3) -> f64 {
     mat3::norm(mat3::cross(a, b)).atan2(mat3::dot(a, b))
@@ -200,7 +261,7 @@ fn frobenius_diff(a: &Mat3, b: &Mat3) -> f64 {
 /// Polar decomposition `L = R P` by the SVD `L = U Σ Vᵀ`: `R = U Vᵀ`, `P = V Σ Vᵀ`. For
 /// `det L < 0` (a reflection) the smallest singular direction is flipped, so that `R` stays a
 /// proper rotation and `P` absorbs the sign.
-fn polar(l: &Mat3) -> (Mat3, Mat3) {
+pub(crate) fn polar(l: &Mat3) -> (Mat3, Mat3) {
     let m = Matrix3::from_fn(|i, j| l[i][j]);
     let svd = m.svd(true, true);
     let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {

@@ -7,6 +7,7 @@
 //! * [`profile`]: sensor profiles (LSB per unit, ranges, noise) of common IMUs;
 //! * [`calfile`]: the calibration file (JSON, versioned);
 //! * [`compare`]: how far a calibration is from a reference (a simulation's truth);
+//! * [`export`]: calibrations out to firmware, autopilots, estimators and MATLAB, and back in;
 //! * [`stats`]: means, standard deviations (N−1) and norms;
 //! * [`fit`]: 2-D ellipse, naive six-position / min-max, and 3-D ellipsoid fits;
 //! * [`gyro`]: gyro bias, drift, integration and scale factor;
@@ -24,6 +25,7 @@ pub mod apply;
 pub mod calfile;
 pub mod compare;
 pub mod error;
+pub mod export;
 pub mod fit;
 pub mod gyro;
 pub mod io;

@@ -3,15 +3,24 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use imucal::compare::{load_any, LoadOptions};
 use imucal::core::SensorKind;
+use imucal::export::import::ImportOptions;
+use imucal::export::Format;
 
 use crate::output::Ctx;
 
 /// Compare a calibration with a reference: offset, matrix and worst-case direction errors.
 ///
 /// Each file may be a calibration file or a truth file from `imucal sim` (pick the sensor with
-/// --sensor). Both calibrations must take the same raw input; each is normalised by its field,
-/// so a fit normalised to 1 compares with a truth in uT. Figures (see docs/simulation.md):
+/// --sensor), or a calibration another tool printed: Magneto's output, MATLAB magcal's A and
+/// b (.m), ArduPilot (.param) or PX4 (.params, param show) parameters, an imucal C header or
+/// Fusion initialisers (format detected from the text, or say it with --format). Both must
+/// take the same raw counts: an autopilot's input (mGauss, gauss, m/s^2, rad/s) is taken to
+/// be the reference's input_scale x raw converted to that unit (else give --input-scale),
+/// and a file that holds no field takes the reference's. Each calibration is normalised by
+/// its field, so a fit normalised to 1 compares with a truth in uT. Figures (see
+/// docs/simulation.md):
 ///   offset_error          zero-point distance, in the reference's unit (g, uT); also in LSB
 ///   matrix_error          Frobenius norm of L - I (L: linear part of cal after truth^-1)
 ///   shape_error           the same after removing the frame rotation (rotation_deg)
@@ -22,6 +31,8 @@ use crate::output::Ctx;
 ///   imucal sim tumble -n 2000 -o tumble.csv --truth truth.json
 ///   imucal fit tumble.csv --sensor accel --columns ax,ay,az --profile icm20948 -o accel.json
 ///   imucal compare truth.json accel.json --sensor accel
+///   imucal compare mag.json existing.param --sensor mag      (ArduPilot's current compass cal)
+///   imucal compare mag.json magneto_output.txt
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -34,6 +45,38 @@ pub struct Args {
     /// Which sensor: accel, mag or gyro (needed for truth files holding several).
     #[arg(long, value_name = "SENSOR")]
     pub sensor: Option<String>,
+
+    /// Format of CALIBRATION when it is another tool's: magneto, matlab, ardupilot, px4, c,
+    /// fusion, json (default: detected from the text).
+    #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
+    pub format: Option<Format>,
+
+    /// Format of REFERENCE, likewise.
+    #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
+    pub reference_format: Option<Format>,
+
+    /// Instance in a parameter file: 0 for COMPASS_OFS_* / CAL_MAG0_*, 1 for COMPASS_OFS2_* / CAL_MAG1_*.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub instance: usize,
+
+    /// Input unit per raw LSB of a foreign calibration (e.g. 1.5 for mGauss from 0.15 uT/LSB counts).
+    #[arg(long, value_name = "FACTOR")]
+    pub input_scale: Option<f64>,
+
+    /// The unit a Magneto, MATLAB or Fusion calibration took as input, when not raw counts (uT...).
+    #[arg(long, value_name = "UNIT")]
+    pub input_unit: Option<String>,
+
+    /// The field a foreign calibration's output should have, in its output unit.
+    #[arg(long, value_name = "F")]
+    pub field: Option<f64>,
+}
+
+fn parse_format(s: &str) -> std::result::Result<Format, String> {
+    Format::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+        format!("{s:?}: expected one of {}", names.join(", "))
+    })
 }
 
 /// Runs `imucal compare`.
@@ -44,9 +87,34 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             imucal::Error::Input(format!("--sensor {s:?}: expected accel, gyro or mag"))
         })?),
     };
-    let reference = imucal::compare::load(&args.reference, sensor)?;
+    let import = ImportOptions {
+        sensor,
+        instance: args.instance,
+        input_unit: args.input_unit.clone(),
+        output_unit: None,
+    };
+    let reference = load_any(
+        &args.reference,
+        &LoadOptions {
+            sensor,
+            format: args.reference_format,
+            import: import.clone(),
+            ..LoadOptions::default()
+        },
+        None,
+    )?;
     let sensor = sensor.or_else(|| reference.sensor_kind());
-    let cal = imucal::compare::load(&args.calibration, sensor)?;
+    let cal = load_any(
+        &args.calibration,
+        &LoadOptions {
+            sensor,
+            format: args.format,
+            import,
+            input_scale: args.input_scale,
+            field: args.field,
+        },
+        Some(&reference),
+    )?;
     let c = imucal::compare::compare(&reference, &cal)?;
     ctx.emit(&c, || {
         let u = &c.offset_unit;

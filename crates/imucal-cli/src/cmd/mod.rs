@@ -4,6 +4,7 @@ pub mod allan;
 pub mod apply;
 pub mod compare;
 pub mod ellipse;
+pub mod export;
 pub mod fit;
 pub mod gyro;
 pub mod inspect;
