@@ -89,8 +89,15 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             imucal::Error::Input(format!("--sensor {s:?}: expected accel, gyro or mag"))
         })?),
     };
-    if let Some(out) = &args.output {
-        imucal::apply::refuse_to_overwrite(out, &[&args.cal])?;
+    if let Some(out) = args
+        .output
+        .as_ref()
+        .filter(|o| imucal::apply::same_file(o, &args.cal))
+    {
+        bail!(imucal::Error::Input(format!(
+            "refusing to overwrite the input {} with the export; choose another -o",
+            out.display()
+        )));
     }
     let exported = if args.format == Format::Kalibr {
         let text =
