@@ -648,3 +648,19 @@ fn magneto_outputs_reimport_and_match_imucal_linear_fit() {
         assert!(c.max_norm_error < matrix_tol, "{c:?}");
     }
 }
+
+#[test]
+fn calibration_report_carries_the_c_header() {
+    let c = case("mag fit full");
+    let (report, _) = imucal::lab::calreport::build("mag.json", &c.cal, "tumble", &c.raw).unwrap();
+    let html = report.to_html();
+    let header = imucal::export::c::header(&c.cal, SensorKind::Mag, imucal::export::c::Flavour::C);
+    let matrix_line = header
+        .lines()
+        .find(|l| l.contains("IMUCAL_MAG_OFFSET[3] ="))
+        .unwrap();
+    assert!(
+        html.contains("imucal_mag_apply") && html.contains(matrix_line),
+        "no C header in the report"
+    );
+}

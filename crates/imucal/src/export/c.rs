@@ -46,7 +46,7 @@ pub fn float_literal(x: f64) -> String {
 }
 
 /// The header text.
-pub fn header(cal: &CalibrationFile, kind: SensorKind, flavour: Flavour) -> Result<String> {
+pub fn header(cal: &CalibrationFile, kind: SensorKind, flavour: Flavour) -> String {
     let up = stem(kind);
     let low = kind.name();
     let unit = one_line(&cal.output_unit).replace('"', "'");
@@ -160,7 +160,7 @@ pub fn header(cal: &CalibrationFile, kind: SensorKind, flavour: Flavour) -> Resu
     let _ = writeln!(s, "}}");
     let _ = writeln!(s);
     let _ = writeln!(s, "#endif /* {guard} */");
-    Ok(s)
+    s
 }
 
 /// A C initialiser found in a source text: `NAME = value;` or `NAME[..] = { ... };`.

@@ -145,8 +145,8 @@ pub fn export(cal: &CalibrationFile, format: Format, opts: &ExportOptions) -> Re
     let cal = &with_unit(cal, opts)?;
     let (text, mut warnings) =
         match format {
-            Format::C => (c::header(cal, kind, c::Flavour::C)?, Vec::new()),
-            Format::Arduino => (c::header(cal, kind, c::Flavour::Arduino)?, Vec::new()),
+            Format::C => (c::header(cal, kind, c::Flavour::C), Vec::new()),
+            Format::Arduino => (c::header(cal, kind, c::Flavour::Arduino), Vec::new()),
             Format::Ardupilot => ardupilot::write(cal, kind, opts.instance)?,
             Format::Px4 => px4::write(cal, kind, opts.instance)?,
             Format::Matlab => (matlab::write(cal, kind)?, Vec::new()),
@@ -197,15 +197,20 @@ fn cost_of_export(
     )?;
     let applied = foreign.resolve_against(cal, None, None)?;
     let c = crate::compare::compare(cal, &applied)?;
-    Ok(format!(
+    let mut text = format!(
         "what the {} target applies instead of the full calibration: worst direction error \
-         {:.4} deg, worst norm error {:.3}% of the field, zero-point moved {:.3e} {}",
+         {:.4} deg, worst norm error {:.3}% of the field",
         format.name(),
         c.max_angle_error_deg,
         100.0 * c.max_norm_error,
-        c.offset_error,
-        c.offset_unit
-    ))
+    );
+    if c.offset_error > 1e-9 * cal.field {
+        text += &format!(
+            ", zero point moved {:.3e} {}",
+            c.offset_error, c.offset_unit
+        );
+    }
+    Ok(text)
 }
 
 /// A calibration written for a target: `v = matrix · (x − offset)`, with `x` the target's

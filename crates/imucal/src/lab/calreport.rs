@@ -1,11 +1,12 @@
 //! The report of one calibration applied to one log (`imucal report`): norms before and
-//! after, the figure that fits the calibration's sensor, and the file's parameters and
-//! quality figures.
+//! after, the figure that fits the calibration's sensor, the file's parameters and quality
+//! figures, and the calibration as the C header `imucal export --format c` writes.
 
 use serde::Serialize;
 
 use crate::calfile::CalibrationFile;
 use crate::core::SensorKind;
+use crate::export;
 use crate::lab::steps::norms;
 use crate::plot;
 use crate::report::Report;
@@ -141,6 +142,10 @@ pub fn build(
     }
     if !rows.is_empty() {
         r.params("Quality of the fit (from the file)", &rows);
+    }
+    if let Some(kind) = cal.sensor_kind() {
+        r.section("For firmware (imucal export --format c)");
+        r.code("C", &export::c::header(cal, kind, export::c::Flavour::C));
     }
     Ok((
         r,
