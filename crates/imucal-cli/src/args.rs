@@ -99,3 +99,12 @@ pub struct OutputArg {
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
 }
+
+/// Parses an export format name for clap (`c`, `ardupilot`, ...).
+pub fn parse_format(s: &str) -> std::result::Result<imucal::export::Format, String> {
+    use imucal::export::Format;
+    Format::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+        format!("{s:?}: expected one of {}", names.join(", "))
+    })
+}

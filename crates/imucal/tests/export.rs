@@ -143,20 +143,15 @@ fn holds_whole(format: Format, case: &Case) -> bool {
 
 #[test]
 fn every_format_round_trips_to_imucal_apply() {
-    let formats = [
-        Format::C,
-        Format::Arduino,
-        Format::Ardupilot,
-        Format::Px4,
-        Format::Matlab,
-        Format::Magneto,
-        Format::Fusion,
-        Format::Json,
-    ];
+    // Every format but Kalibr's, which holds noise densities.
+    let formats: Vec<Format> = Format::ALL
+        .into_iter()
+        .filter(|&f| f != Format::Kalibr)
+        .collect();
     let mut checked = 0;
     for case in cases() {
         let kind = case.cal.sensor_kind().unwrap();
-        for format in formats {
+        for &format in &formats {
             if !holds_whole(format, &case) {
                 continue;
             }
@@ -423,31 +418,24 @@ fn c_init(text: &str, name: &str) -> Vec<f64> {
 
 #[test]
 fn fusion_formula_gives_imucal_vectors() {
-    // Inertial: misalignment · ((raw − offset) ∘ sensitivity), in g for the accelerometer.
-    let c = case("accel truth");
-    let text = export(&c.cal, Format::Fusion, &ExportOptions::default())
-        .unwrap()
-        .text;
-    let mis = c_init(&text, "accelerometerMisalignment");
-    let sens = c_init(&text, "accelerometerSensitivity");
-    let off = c_init(&text, "accelerometerOffset");
-    for r in &c.raw {
-        let h = [0, 1, 2].map(|i| (r[i] - off[i]) * sens[i]);
-        let v: Vec3 = [0, 1, 2].map(|i| (0..3).map(|j| mis[3 * i + j] * h[j]).sum());
-        close(v, apply(&c.cal, *r), 1e-12, "Fusion inertial");
-    }
-    // In deg/s for the gyroscope.
-    let c = case("gyro scale");
-    let text = export(&c.cal, Format::Fusion, &ExportOptions::default())
-        .unwrap()
-        .text;
-    let mis = c_init(&text, "gyroscopeMisalignment");
-    let sens = c_init(&text, "gyroscopeSensitivity");
-    let off = c_init(&text, "gyroscopeOffset");
-    for r in &c.raw {
-        let h = [0, 1, 2].map(|i| (r[i] - off[i]) * sens[i]);
-        let v: Vec3 = [0, 1, 2].map(|i| (0..3).map(|j| mis[3 * i + j] * h[j]).sum());
-        close(v, apply(&c.cal, *r), 1e-12, "Fusion gyro");
+    // Inertial: misalignment · ((raw − offset) ∘ sensitivity), in g for the accelerometer
+    // and deg/s for the gyroscope.
+    for (name, stem) in [
+        ("accel truth", "accelerometer"),
+        ("gyro scale", "gyroscope"),
+    ] {
+        let c = case(name);
+        let text = export(&c.cal, Format::Fusion, &ExportOptions::default())
+            .unwrap()
+            .text;
+        let mis = c_init(&text, &format!("{stem}Misalignment"));
+        let sens = c_init(&text, &format!("{stem}Sensitivity"));
+        let off = c_init(&text, &format!("{stem}Offset"));
+        for r in &c.raw {
+            let h = [0, 1, 2].map(|i| (r[i] - off[i]) * sens[i]);
+            let v: Vec3 = [0, 1, 2].map(|i| (0..3).map(|j| mis[3 * i + j] * h[j]).sum());
+            close(v, apply(&c.cal, *r), 1e-12, name);
+        }
     }
     // Magnetic: softIronMatrix · (raw − hardIronOffset).
     let c = case("mag truth");
@@ -663,4 +651,47 @@ fn calibration_report_carries_the_c_header() {
         html.contains("imucal_mag_apply") && html.contains(matrix_line),
         "no C header in the report"
     );
+}
+
+#[test]
+fn autopilot_files_as_users_have_them() {
+    // A Mission Planner dump: other parameters around, a second compass, DIA unset (0).
+    let ardupilot = "# saved by a ground station\nARMING_CHECK,1\nCOMPASS_OFS_X,10\n\
+                     COMPASS_OFS_Y,-20\nCOMPASS_OFS_Z,30\nCOMPASS_OFS2_X,-100.5\n\
+                     COMPASS_OFS2_Y,50\nCOMPASS_OFS2_Z,0\nCOMPASS_DIA2_X,0\nCOMPASS_DIA2_Y,0\n\
+                     COMPASS_DIA2_Z,0\nCOMPASS_ODI2_X,0.01\nINS_ACCOFFS_X,0.1\n";
+    let opts = |sensor, instance| ImportOptions {
+        sensor: Some(sensor),
+        instance,
+        ..ImportOptions::default()
+    };
+    let f = import(Format::Ardupilot, ardupilot, &opts(SensorKind::Mag, 1)).unwrap();
+    // field = D (m + OFS): offset subtracted is −OFS; DIA all zero means unset (1).
+    assert_eq!(f.offset, [100.5, -50.0, 0.0]);
+    assert_eq!(
+        f.matrix,
+        [[1.0, 0.01, 0.0], [0.01, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    );
+    let f = import(Format::Ardupilot, ardupilot, &opts(SensorKind::Accel, 0)).unwrap();
+    assert_eq!(f.offset, [0.1, 0.0, 0.0]);
+    assert_eq!(f.matrix, mat3::IDENTITY);
+    // Two sensors in the file: which one must be said.
+    let e = import(Format::Ardupilot, ardupilot, &ImportOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("--sensor"), "{e}");
+    // PX4's `param show` listing.
+    let px4 = "nsh> param show CAL_MAG*\nSymbols: x = used, + = saved, * = unsaved\n\
+               x + CAL_MAG0_ID [56,122] : 396833\nx   CAL_MAG0_XODIAG [62,128] : 0.0100\n\
+               x   CAL_MAG0_XOFF [63,129] : -0.1947\nx   CAL_MAG0_XSCALE [64,130] : 1.0200\n\
+               x   CAL_MAG0_YOFF [68,134] : -0.1922\nx   CAL_MAG0_ZOFF [72,138] : -0.1665\n";
+    assert_eq!(imucal::export::import::detect(px4), Some(Format::Px4));
+    let f = import(Format::Px4, px4, &ImportOptions::default()).unwrap();
+    assert_eq!(f.sensor, SensorKind::Mag);
+    assert_eq!(f.offset, [-0.1947, -0.1922, -0.1665]);
+    assert_eq!(f.matrix[0], [1.02, 0.01, 0.0]);
+    assert_eq!(f.matrix[1][0], 0.01);
+    // In µT for a reference at 0.15 µT/LSB: input scale 0.0015 gauss per LSB.
+    let reference = case("mag fit full").cal;
+    let cal = f.resolve_against(&reference, None, None).unwrap();
+    assert!((cal.input_scale - 0.15 / 100.0).abs() < 1e-15);
+    assert!((cal.field - reference.field / 100.0).abs() < 1e-12);
 }

@@ -8,6 +8,7 @@ use imucal::core::SensorKind;
 use imucal::export::import::ImportOptions;
 use imucal::export::Format;
 
+use crate::args::parse_format;
 use crate::output::Ctx;
 
 /// Compare a calibration with a reference: offset, matrix and worst-case direction errors.
@@ -70,13 +71,6 @@ pub struct Args {
     /// The field a foreign calibration's output should have, in its output unit.
     #[arg(long, value_name = "F")]
     pub field: Option<f64>,
-}
-
-fn parse_format(s: &str) -> std::result::Result<Format, String> {
-    Format::from_name(s).ok_or_else(|| {
-        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
-        format!("{s:?}: expected one of {}", names.join(", "))
-    })
 }
 
 /// Runs `imucal compare`.

@@ -8,6 +8,7 @@ use imucal::core::SensorKind;
 use imucal::export::{self, ExportOptions, Format};
 use serde::Serialize;
 
+use crate::args::parse_format;
 use crate::output::Ctx;
 
 /// Write a calibration where it is used: firmware, autopilots, estimators, MATLAB
@@ -62,13 +63,6 @@ pub struct Args {
     /// Target sensor instance, 0 for the first (ArduPilot COMPASS_OFS2_* is 1; PX4 CAL_MAG1_* is 1).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub instance: usize,
-}
-
-fn parse_format(s: &str) -> std::result::Result<Format, String> {
-    Format::from_name(s).ok_or_else(|| {
-        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
-        format!("{s:?}: expected one of {}", names.join(", "))
-    })
 }
 
 #[derive(Serialize)]

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 
 use super::import::{Foreign, ImportOptions, Input};
 use super::params::Params;
-use super::{asymmetry, describe, num, off_diagonal, physical_input, Format};
+use super::{describe, num, off_diagonal, physical_input, symmetric_part, Format};
 use crate::calfile::CalibrationFile;
 use crate::core::mat3::{self, Mat3};
 use crate::core::SensorKind;
@@ -83,16 +83,11 @@ pub fn write(
     match kind {
         SensorKind::Mag => {
             let a = physical_input(cal, kind, "mGauss", "mGauss")?;
-            let mut d = a.matrix;
-            if asymmetry(&d) > 1e-9 {
-                let (r, p) = crate::compare::polar(&d);
-                d = p;
-                warnings.push(format!(
-                    "ArduPilot's compass matrix is symmetric (DIA, ODI): the calibration's \
-                     rotation of {:.4} deg is dropped (field strengths are kept)",
-                    crate::sim::rotation::angle(&r).to_degrees()
-                ));
-            }
+            let (d, dropped) = symmetric_part(
+                &a.matrix,
+                "ArduPilot's compass matrix is symmetric (DIA, ODI)",
+            );
+            warnings.extend(dropped);
             let _ = writeln!(
                 s,
                 "# field (mGauss) = D * (COMPASS_SCALE * (m + OFS)), m the driver's field in mGauss;"

@@ -275,8 +275,24 @@ fn unit_error(cal: &CalibrationFile, m: String) -> Error {
     ))
 }
 
+/// `m` as a target with a symmetric matrix holds it: `m` itself when symmetric, else its
+/// symmetric polar factor `P` (`m = R P`), which keeps every field strength, with the warning
+/// naming the rotation `R` dropped. `what` names the target's matrix, e.g.
+/// `"ArduPilot's compass matrix is symmetric (DIA, ODI)"`.
+pub(crate) fn symmetric_part(m: &Mat3, what: &str) -> (Mat3, Option<String>) {
+    if asymmetry(m) <= 1e-9 {
+        return (*m, None);
+    }
+    let (r, p) = crate::compare::polar(m);
+    let warning = format!(
+        "{what}: the calibration's rotation of {:.4} deg is dropped (field strengths are kept)",
+        crate::sim::rotation::angle(&r).to_degrees()
+    );
+    (p, Some(warning))
+}
+
 /// Largest `|M − Mᵀ|` relative to the largest entry of `M`.
-pub(crate) fn asymmetry(m: &Mat3) -> f64 {
+fn asymmetry(m: &Mat3) -> f64 {
     let big = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     mat3::max_abs_diff(m, &mat3::transpose(m)) / big.max(f64::MIN_POSITIVE)
 }

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use super::ardupilot::{cal_field, dropped_off_diagonals, matrix_text};
 use super::import::{Foreign, ImportOptions, Input};
 use super::params::Params;
-use super::{asymmetry, describe, num, off_diagonal, physical_input, Format};
+use super::{describe, num, off_diagonal, physical_input, symmetric_part, Format};
 use crate::calfile::CalibrationFile;
 use crate::core::mat3;
 use crate::core::SensorKind;
@@ -59,16 +59,11 @@ pub fn write(
     match kind {
         SensorKind::Mag => {
             let a = physical_input(cal, kind, "gauss", "gauss")?;
-            let mut m = a.matrix;
-            if asymmetry(&m) > 1e-9 {
-                let (r, sym) = crate::compare::polar(&m);
-                m = sym;
-                warnings.push(format!(
-                    "PX4's magnetometer matrix is symmetric (SCALE, ODIAG): the calibration's \
-                     rotation of {:.4} deg is dropped (field strengths are kept)",
-                    crate::sim::rotation::angle(&r).to_degrees()
-                ));
-            }
+            let (m, dropped) = symmetric_part(
+                &a.matrix,
+                "PX4's magnetometer matrix is symmetric (SCALE, ODIAG)",
+            );
+            warnings.extend(dropped);
             let _ = writeln!(
                 s,
                 "# field (gauss) = S * (m - OFF), m in gauss; S = [XSCALE XODIAG YODIAG; XODIAG YSCALE ZODIAG; YODIAG ZODIAG ZSCALE]"
