@@ -64,7 +64,7 @@ pub struct Args {
     #[arg(long, value_name = "FACTOR")]
     pub input_scale: Option<f64>,
 
-    /// The unit a Magneto, MATLAB or Fusion calibration took as input, when not raw counts (uT...).
+    /// The unit a Magneto, MATLAB or Fusion file (either side) took as input, when not raw counts (uT...).
     #[arg(long, value_name = "UNIT")]
     pub input_unit: Option<String>,
 

@@ -171,7 +171,19 @@ fn with_unit(cal: &CalibrationFile, opts: &ExportOptions) -> Result<CalibrationF
     let mut c = cal.clone();
     if let Some(u) = &opts.unit {
         let kind = cal.sensor_kind().expect("checked by the caller");
-        units::factor_for(kind, u, u).map_err(|m| Error::Input(format!("--unit {u}: {m}")))?;
+        match units::parse(u) {
+            Some((dim, _)) if dim == units::Dim::of(kind) => {}
+            _ => {
+                return Err(Error::Input(format!(
+                    "--unit {u}: not a unit of a {kind} (expected {})",
+                    match kind {
+                        SensorKind::Accel => "g or m/s^2",
+                        SensorKind::Gyro => "deg/s or rad/s",
+                        SensorKind::Mag => "uT, nT, gauss or mGauss",
+                    }
+                )))
+            }
+        }
         c.output_unit = u.clone();
     }
     Ok(c)
