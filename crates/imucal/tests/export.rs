@@ -499,6 +499,15 @@ fn diagonal_and_symmetric_targets_say_what_they_drop() {
         .unwrap();
     let x = compare(&c.cal, &back).unwrap();
     assert!(x.max_norm_error < 1e-9 && x.rotation_deg > 0.01, "{x:?}");
+    // A magnetometer normalised to field 1 µT is not a field ArduPilot or PX4 accept.
+    let mut unit_field = case("mag fit full").cal;
+    unit_field.matrix = unit_field.matrix.map(|r| r.map(|m| m / unit_field.field));
+    unit_field.field = 1.0;
+    for format in [Format::Ardupilot, Format::Px4] {
+        let e = export(&unit_field, format, &ExportOptions::default()).unwrap();
+        assert_eq!(e.warnings.len(), 1, "{:?}", e.warnings);
+        assert!(e.warnings[0].contains("real strength"), "{:?}", e.warnings);
+    }
     // Gyro scale in ArduPilot: offsets only.
     let c = case("gyro scale");
     let e = export(&c.cal, Format::Ardupilot, &ExportOptions::default()).unwrap();

@@ -88,6 +88,13 @@ pub fn write(
                 "ArduPilot's compass matrix is symmetric (DIA, ODI)",
             );
             warnings.extend(dropped);
+            warnings.extend(super::field_strength_warning(
+                "ArduPilot",
+                cal_field(cal, "mGauss"),
+                "mGauss",
+                100.0,
+                1000.0,
+            ));
             let _ = writeln!(
                 s,
                 "# field (mGauss) = D * (COMPASS_SCALE * (m + OFS)), m the driver's field in mGauss;"

@@ -160,7 +160,9 @@ pub fn export(cal: &CalibrationFile, format: Format, opts: &ExportOptions) -> Re
                     .into(),
             )),
         };
-    if !warnings.is_empty() {
+    // The cost of what a target drops, when it drops something (a field-strength warning
+    // alone drops nothing).
+    if warnings.iter().any(|w| w.contains("dropped")) {
         warnings.push(cost_of_export(cal, format, &text, opts.instance)?);
     }
     Ok(Export { text, warnings })
@@ -301,6 +303,25 @@ pub(crate) fn symmetric_part(m: &Mat3, what: &str) -> (Mat3, Option<String>) {
         crate::sim::rotation::angle(&r).to_degrees()
     );
     (p, Some(warning))
+}
+
+/// A warning when a magnetometer's expected field, `field` in `unit`, is outside the Earth's
+/// (20 to 70 µT, with a wide margin: `lo` to `hi` in `unit`): the autopilot checks the field
+/// strength, so a calibration normalised to 1 (or in other units) would fail there.
+pub(crate) fn field_strength_warning(
+    target: &str,
+    field: f64,
+    unit: &str,
+    lo: f64,
+    hi: f64,
+) -> Option<String> {
+    (!(lo..=hi).contains(&field)).then(|| {
+        format!(
+            "{target} expects the Earth's field at its real strength (about {lo} to {hi} {unit}), \
+             but this calibration's output has norm {field:.4} {unit}: refit with --field set to \
+             the local field in uT (or give the right --unit)"
+        )
+    })
 }
 
 /// Largest `|M − Mᵀ|` relative to the largest entry of `M`.

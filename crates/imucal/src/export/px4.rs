@@ -64,6 +64,13 @@ pub fn write(
                 "PX4's magnetometer matrix is symmetric (SCALE, ODIAG)",
             );
             warnings.extend(dropped);
+            warnings.extend(super::field_strength_warning(
+                "PX4",
+                cal_field(cal, "gauss"),
+                "gauss",
+                0.1,
+                1.0,
+            ));
             let _ = writeln!(
                 s,
                 "# field (gauss) = S * (m - OFF), m in gauss; S = [XSCALE XODIAG YODIAG; XODIAG YSCALE ZODIAG; YODIAG ZODIAG ZSCALE]"
