@@ -28,6 +28,7 @@ pub mod fit;
 pub mod gyro;
 pub mod io;
 pub mod lab;
+pub mod multipos;
 pub mod plot;
 pub mod profile;
 pub mod report;

@@ -1,0 +1,437 @@
+//! Multi-position calibration of an accelerometer and a gyroscope together (Tedaldi, Pretto
+//! and Menegatti, ICRA 2014; the imu_tk library).
+//!
+//! The device is held still in many orientations and turned by hand between them. From one
+//! log of raw counts of both sensors:
+//!
+//! 1. [`still`]: the still intervals are found on the accelerometer, by the variance over a
+//!    sliding window against a threshold that is a multiple of the variance over an initial
+//!    still period; the multiple is swept (imu_tk's 2 to 10) and the one whose accelerometer
+//!    fit leaves the smallest residual standard deviation is kept. Intervals shorter than a
+//!    minimum are dropped. The intervals can be given by hand instead.
+//! 2. [`accel`]: `a = T K (r − b)` (upper-triangular `T`, diagonal `K`, bias `b`) is fitted
+//!    so that every still pose's mean reads `|a| = g`.
+//! 3. [`gyro`]: `ω = T K (r − b)` with `b` the gyro's mean over the first still interval (or
+//!    over all of them, or fitted), and `T`, `K` fitted so that the rotation integrated over
+//!    each motion carries one pose's calibrated gravity direction onto the next's.
+//!
+//! [`calibrate`] runs the three steps; the result keeps every pose, motion and sweep trial for
+//! reports and figures.
+
+pub mod accel;
+pub mod gyro;
+pub mod still;
+
+use serde::Serialize;
+
+use crate::core::mat3::{self, Vec3};
+use crate::error::{Error, Result};
+pub use accel::AccelFit;
+pub use gyro::{GyroFit, Motion};
+pub use still::Interval;
+
+/// imu_tk's threshold multipliers: 2, 3, ..., 10.
+pub const DEFAULT_MULTIPLIERS: [f64; 9] = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0];
+
+/// Where the gyroscope's bias comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BiasMode {
+    /// The gyro's mean over the first still interval (imu_tk's choice).
+    First,
+    /// The gyro's mean over all still intervals' samples.
+    All,
+    /// Fitted with `T` and `K`, starting from the first interval's mean.
+    Fit,
+}
+
+impl BiasMode {
+    /// Parses `first`, `all` or `fit`.
+    pub fn from_name(s: &str) -> Option<BiasMode> {
+        match s {
+            "first" => Some(BiasMode::First),
+            "all" => Some(BiasMode::All),
+            "fit" => Some(BiasMode::Fit),
+            _ => None,
+        }
+    }
+}
+
+/// How to find the still poses and fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Variance window, samples (made odd, at least 11).
+    pub window: usize,
+    /// Initial still period whose variance sets the threshold's unit, seconds.
+    pub init_still_s: f64,
+    /// Shortest still interval kept, seconds.
+    pub min_still_s: f64,
+    /// Threshold multipliers to try.
+    pub multipliers: Vec<f64>,
+    /// Still intervals given by hand, `[start, end]` in seconds (no detection then).
+    pub still: Option<Vec<[f64; 2]>>,
+    /// Magnitude of calibrated gravity, in the accelerometer's output unit.
+    pub gravity: f64,
+    /// Gyro bias source.
+    pub gyro_bias: BiasMode,
+}
+
+impl Default for Options {
+    /// imu_tk's defaults at 100 Hz: a 101-sample window, 30 s initial still period, intervals
+    /// of at least 1 s (100 samples), multipliers 2 to 10; gravity 1 (output in g).
+    fn default() -> Self {
+        Options {
+            window: 101,
+            init_still_s: 30.0,
+            min_still_s: 1.0,
+            multipliers: DEFAULT_MULTIPLIERS.to_vec(),
+            still: None,
+            gravity: 1.0,
+            gyro_bias: BiasMode::First,
+        }
+    }
+}
+
+/// The raw logs: accelerometer and gyroscope counts (LSB) with their time stamps (seconds,
+/// strictly increasing). The two may have different lengths and rates; motions are cut
+/// from the gyro log by time.
+#[derive(Debug, Clone, Copy)]
+pub struct Logs<'a> {
+    /// Accelerometer samples, LSB.
+    pub acc: &'a [Vec3],
+    /// Their times, s.
+    pub acc_t: &'a [f64],
+    /// Gyroscope samples, LSB.
+    pub gyro: &'a [Vec3],
+    /// Their times, s.
+    pub gyro_t: &'a [f64],
+}
+
+/// One still pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Pose {
+    /// Accelerometer sample range.
+    pub interval: Interval,
+    /// Start time, s.
+    pub start_s: f64,
+    /// End time (last sample), s.
+    pub end_s: f64,
+    /// Mean raw accelerometer sample, LSB.
+    pub acc_mean: Vec3,
+    /// `|a| − g` of the calibrated mean, accelerometer output unit.
+    pub acc_residual: f64,
+    /// Unit gravity direction of the calibrated mean (body frame).
+    pub gravity_dir: Vec3,
+}
+
+/// One motion between consecutive poses.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MotionReport {
+    /// Index of the pose before (the one after is `from + 1`).
+    pub from: usize,
+    /// Gyro samples integrated.
+    pub samples: usize,
+    /// Angle between the two poses' gravity directions, degrees.
+    pub turn_deg: f64,
+    /// Angle between the carried and the measured gravity direction after calibration, deg.
+    pub residual_deg: f64,
+}
+
+/// One threshold of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trial {
+    /// Threshold multiplier.
+    pub multiplier: f64,
+    /// Threshold on the variance norm, LSB².
+    pub threshold: f64,
+    /// Still intervals found.
+    pub poses: usize,
+    /// Residual standard deviation of the accelerometer fit, `√(Σr²/(n − 9))`, output unit.
+    pub sigma: Option<f64>,
+    /// Why the fit was refused, if it was.
+    pub refused: Option<String>,
+}
+
+/// The whole calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Multipos {
+    /// Whether the intervals were given by hand.
+    pub by_hand: bool,
+    /// Variance window used, samples.
+    pub window: usize,
+    /// Variance norm of the initial still period, LSB² (the threshold's unit).
+    pub base_sigma: Option<f64>,
+    /// The sweep, one entry per multiplier tried.
+    pub sweep: Vec<Trial>,
+    /// The multiplier kept.
+    pub multiplier: Option<f64>,
+    /// The threshold kept, LSB².
+    pub threshold: Option<f64>,
+    /// The still poses used.
+    pub poses: Vec<Pose>,
+    /// The accelerometer fit.
+    pub accel: AccelFit,
+    /// The gyro bias source.
+    pub gyro_bias_mode: BiasMode,
+    /// The gyroscope fit (rates in rad/s).
+    pub gyro: GyroFit,
+    /// The motions between poses.
+    pub motions: Vec<MotionReport>,
+}
+
+fn mean(v: &[Vec3]) -> Vec3 {
+    let mut s = [0.0; 3];
+    for x in v {
+        for a in 0..3 {
+            s[a] += x[a];
+        }
+    }
+    s.map(|x| x / v.len().max(1) as f64)
+}
+
+fn check_log(name: &str, v: &[Vec3], t: &[f64]) -> Result<()> {
+    if v.len() != t.len() {
+        return Err(Error::Input(format!(
+            "{name}: {} samples but {} time stamps",
+            v.len(),
+            t.len()
+        )));
+    }
+    if let Some(i) = v.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
+        return Err(Error::Input(format!(
+            "{name}: data row {} is not finite",
+            i + 1
+        )));
+    }
+    crate::gyro::check_time_stamps(name, t)
+}
+
+/// The acc sample range `[start, end)` covering the times `[t0, t1]`.
+fn range_of(t: &[f64], t0: f64, t1: f64) -> Interval {
+    Interval {
+        start: t.partition_point(|x| *x < t0),
+        end: t.partition_point(|x| *x <= t1),
+    }
+}
+
+fn hand_intervals(acc_t: &[f64], still: &[[f64; 2]]) -> Result<Vec<Interval>> {
+    let mut out: Vec<Interval> = Vec::with_capacity(still.len());
+    for (i, [a, b]) in still.iter().enumerate() {
+        if !(a.is_finite() && b.is_finite() && a < b) {
+            return Err(Error::Input(format!(
+                "still interval {} ({a} to {b} s) must run from an earlier to a later time",
+                i + 1
+            )));
+        }
+        let iv = range_of(acc_t, *a, *b);
+        if iv.len() < 2 {
+            return Err(Error::Input(format!(
+                "still interval {} ({a} to {b} s) holds {} accelerometer samples; the log runs \
+                 from {} to {} s",
+                i + 1,
+                iv.len(),
+                acc_t.first().copied().unwrap_or(0.0),
+                acc_t.last().copied().unwrap_or(0.0)
+            )));
+        }
+        if let Some(prev) = out.last() {
+            if iv.start < prev.end {
+                return Err(Error::Input(format!(
+                    "still interval {} ({a} to {b} s) overlaps or precedes the one before; give \
+                     the intervals in time order",
+                    i + 1
+                )));
+            }
+        }
+        out.push(iv);
+    }
+    Ok(out)
+}
+
+/// Runs the calibration (see the module docs) on raw logs.
+///
+/// Errors: inconsistent logs ([`Error::Input`]); no still interval, too few or too narrow
+/// poses, no motion between them ([`Error::Degenerate`], with what to record instead).
+pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
+    check_log("accelerometer log", logs.acc, logs.acc_t)?;
+    check_log("gyroscope log", logs.gyro, logs.gyro_t)?;
+    if logs.acc.len() < 2 || logs.gyro.len() < 2 {
+        return Err(Error::Degenerate(
+            "the logs hold fewer than 2 samples; record a multi-position session".into(),
+        ));
+    }
+    let acc_t = logs.acc_t;
+    let span = acc_t[acc_t.len() - 1] - acc_t[0];
+    let rate = (acc_t.len() - 1) as f64 / span;
+    let min_len = ((opts.min_still_s * rate).round() as usize).max(2);
+    let window = still::window_len(opts.window);
+    let mut sweep = Vec::new();
+    let (intervals, base_sigma, multiplier, threshold, fit) = match &opts.still {
+        Some(hand) => {
+            let iv = hand_intervals(acc_t, hand)?;
+            let means: Vec<Vec3> = iv.iter().map(|i| mean(&logs.acc[i.start..i.end])).collect();
+            let fit = accel::fit(&means, opts.gravity)?;
+            (iv, None, None, None, fit)
+        }
+        None => {
+            if opts.multipliers.is_empty() || opts.multipliers.iter().any(|m| !(*m > 0.0)) {
+                return Err(Error::Input(
+                    "threshold multipliers must be positive numbers".into(),
+                ));
+            }
+            let init = range_of(acc_t, acc_t[0], acc_t[0] + opts.init_still_s);
+            if init.len() < window || opts.init_still_s >= span {
+                return Err(Error::Input(format!(
+                    "the initial still period ({} s, {} samples) must be shorter than the log \
+                     ({span:.1} s) and hold at least the variance window ({window} samples)",
+                    opts.init_still_s,
+                    init.len()
+                )));
+            }
+            let base = still::block_variance_norm(&logs.acc[init.start..init.end]);
+            // A perfectly quiet start (a simulation without noise) still needs a threshold.
+            let base = if base > 0.0 { base } else { 1e-12 };
+            let sigma = still::variance_norm(logs.acc, window);
+            let mut best: Option<(f64, f64, Vec<Interval>, AccelFit, f64)> = None;
+            let mut last_err: Option<(usize, Error)> = None;
+            for &m in &opts.multipliers {
+                let th = m * base;
+                let iv = still::detect(&sigma, th, min_len);
+                let means: Vec<Vec3> = iv.iter().map(|i| mean(&logs.acc[i.start..i.end])).collect();
+                let mut trial = Trial {
+                    multiplier: m,
+                    threshold: th,
+                    poses: iv.len(),
+                    sigma: None,
+                    refused: None,
+                };
+                match accel::fit(&means, opts.gravity) {
+                    Ok(f) => {
+                        let dof = iv.len().saturating_sub(accel::PARAMS);
+                        let s = if dof > 0 {
+                            (f.residuals.iter().map(|r| r * r).sum::<f64>() / dof as f64).sqrt()
+                        } else {
+                            f64::INFINITY
+                        };
+                        trial.sigma = s.is_finite().then_some(s);
+                        if best.as_ref().is_none_or(|b| s < b.4) {
+                            best = Some((m, th, iv, f, s));
+                        }
+                    }
+                    Err(e) => {
+                        trial.refused = Some(e.to_string());
+                        if last_err.as_ref().is_none_or(|(n, _)| iv.len() >= *n) {
+                            last_err = Some((iv.len(), e));
+                        }
+                    }
+                }
+                sweep.push(trial);
+            }
+            match best {
+                Some((m, th, iv, f, _)) => (iv, Some(base), Some(m), Some(th), f),
+                None => {
+                    let found = last_err.as_ref().map_or(0, |(n, _)| *n);
+                    if found == 0 {
+                        return Err(Error::Degenerate(format!(
+                            "no still interval of {} s or more found at any threshold \
+                             ({} to {} times the variance of the first {} s): the device must \
+                             rest still for a few seconds in each pose, and be still during \
+                             the first {} s (or give the intervals by hand)",
+                            opts.min_still_s,
+                            opts.multipliers[0],
+                            opts.multipliers.last().copied().unwrap_or(0.0),
+                            opts.init_still_s,
+                            opts.init_still_s
+                        )));
+                    }
+                    return Err(last_err.map(|(_, e)| e).unwrap_or_else(|| {
+                        Error::Degenerate("no threshold gave a usable fit".into())
+                    }));
+                }
+            }
+        }
+    };
+    let poses: Vec<Pose> = intervals
+        .iter()
+        .zip(&fit.residuals)
+        .map(|(iv, r)| {
+            let m = mean(&logs.acc[iv.start..iv.end]);
+            let a = fit.apply(m);
+            Pose {
+                interval: *iv,
+                start_s: acc_t[iv.start],
+                end_s: acc_t[iv.end - 1],
+                acc_mean: m,
+                acc_residual: *r,
+                gravity_dir: mat3::scale(a, 1.0 / mat3::norm(a)),
+            }
+        })
+        .collect();
+    let gyro_t = logs.gyro_t;
+    let gyro_in = |p: &Pose| range_of(gyro_t, p.start_s, p.end_s);
+    let first = gyro_in(&poses[0]);
+    if first.len() < 2 {
+        return Err(Error::Degenerate(format!(
+            "the gyroscope log has {} samples in the first still interval ({} to {} s): are the \
+             two logs on the same time base?",
+            first.len(),
+            poses[0].start_s,
+            poses[0].end_s
+        )));
+    }
+    let bias = match opts.gyro_bias {
+        BiasMode::First | BiasMode::Fit => mean(&logs.gyro[first.start..first.end]),
+        BiasMode::All => {
+            let all: Vec<Vec3> = poses
+                .iter()
+                .flat_map(|p| {
+                    let g = gyro_in(p);
+                    logs.gyro[g.start..g.end].iter().copied()
+                })
+                .collect();
+            mean(&all)
+        }
+    };
+    let mut motions = Vec::new();
+    let mut reports = Vec::new();
+    for (j, w) in poses.windows(2).enumerate() {
+        let g = range_of(gyro_t, w[0].end_s, w[1].start_s);
+        if g.len() < 2 {
+            continue;
+        }
+        let raw = logs.gyro[g.start..g.end].to_vec();
+        let dt = gyro_t[g.start..g.end]
+            .windows(2)
+            .map(|x| x[1] - x[0])
+            .collect();
+        reports.push(MotionReport {
+            from: j,
+            samples: raw.len(),
+            turn_deg: gyro::angle_deg(w[0].gravity_dir, w[1].gravity_dir),
+            residual_deg: f64::NAN,
+        });
+        motions.push(Motion {
+            g_before: w[0].gravity_dir,
+            g_after: w[1].gravity_dir,
+            raw,
+            dt,
+        });
+    }
+    let gfit = gyro::fit(&motions, bias, opts.gyro_bias == BiasMode::Fit)?;
+    for (r, e) in reports.iter_mut().zip(&gfit.residual_deg) {
+        r.residual_deg = *e;
+    }
+    Ok(Multipos {
+        by_hand: opts.still.is_some(),
+        window,
+        base_sigma,
+        sweep,
+        multiplier,
+        threshold,
+        poses,
+        accel: fit,
+        gyro_bias_mode: opts.gyro_bias,
+        gyro: gfit,
+        motions: reports,
+    })
+}
