@@ -57,7 +57,10 @@ enum Command {
     /// Allan / modified / Hadamard / total deviation with confidence intervals, noise
     /// parameters (N, B, K...) and Kalibr's imu.yaml.
     Allan(Box<cmd::allan::Args>),
-    /// Simulated raw logs with known truth (tumble, six-position, gyro, turns) and a simulated device.
+    /// Multi-position calibration of accelerometer and gyroscope together (imu_tk's method):
+    /// still poses and hand-held turns between them, from one session.
+    Multipos(Box<cmd::multipos::Args>),
+    /// Simulated raw logs with known truth (tumble, six-position, gyro, turns, multipos) and a simulated device.
     Sim(cmd::sim::Args),
     Record(cmd::record::Args),
     /// The whole lab in one command: every step on built-in simulated data (or real logs
@@ -86,6 +89,7 @@ fn main() {
         Command::Compare(a) => cmd::compare::run(a, &ctx),
         Command::Gyro(a) => cmd::gyro::run(*a, &ctx),
         Command::Allan(a) => cmd::allan::run(*a, &ctx),
+        Command::Multipos(a) => cmd::multipos::run(*a, &ctx),
         Command::Sim(a) => cmd::sim::run(a, &ctx),
         Command::Record(a) => cmd::record::run(a, &ctx),
         Command::Lab(a) => cmd::lab::run(a, &ctx),

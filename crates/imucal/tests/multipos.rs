@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use imucal::io::{read_path_vec3s, ColumnSel, ReadOptions};
-use imucal::multipos::{self, BiasMode, Logs, Options};
+use imucal::multipos::{self, Logs, Options};
 
 /// imu_tk's output on these logs (`xsens_acc_imu_tk.calib`, `xsens_gyro_imu_tk.calib` in the
 /// shared data, as listed in PROVENANCE.tsv): `T` row-major, `K` diagonal, `b` in LSB.
@@ -60,10 +60,8 @@ fn xsens_agrees_with_imu_tk() {
         gyro_t: &gt,
     };
     let r = multipos::calibrate(&logs, &opts).unwrap();
-    eprintln!("sweep {:#?}", r.sweep);
-    eprintln!("poses {} multiplier {:?}", r.poses.len(), r.multiplier);
-    eprintln!("accel {:?}", r.accel);
-    eprintln!("gyro {:?}", r.gyro);
+    // imu_tk kept 38 intervals (multiplier 6); this sweep keeps 40 (multiplier 3).
+    assert!(r.poses.len() >= 36, "{} poses", r.poses.len());
     for i in 0..3 {
         assert!(
             (r.accel.k[i] / IMU_TK_ACC_K[i] - 1.0).abs() < 1e-3,
@@ -98,5 +96,105 @@ fn xsens_agrees_with_imu_tk() {
             );
         }
     }
-    let _ = BiasMode::All;
+    // Xsens factory values (PROVENANCE.tsv): accelerometer 415, 413, 415 LSB/(m/s²) and
+    // offsets 33123, 33276, 32360 LSB; gyroscope 4778, 4758, 4766 LSB/(rad/s) and
+    // misalignment within a few hundredths. Within 0.5 % and 10 LSB (the factory figures are
+    // rounded to three digits and were measured at another time).
+    let acc_scale = [415.0, 413.0, 415.0];
+    let acc_off = [33123.0, 33276.0, 32360.0];
+    let gyro_scale = [4778.0, 4758.0, 4766.0];
+    for i in 0..3 {
+        assert!((1.0 / r.accel.k[i] / acc_scale[i] - 1.0).abs() < 5e-3);
+        assert!((r.accel.b[i] - acc_off[i]).abs() < 10.0);
+        assert!((1.0 / r.gyro.k[i] / gyro_scale[i] - 1.0).abs() < 5e-3);
+    }
+}
+
+/// A simulated session's logs and the options a caller would give for it.
+fn session(seed: u64, poses: usize) -> (imucal::sim::multipos::MultiposData, Options) {
+    let mut c = imucal::sim::multipos::Config::new(seed);
+    c.poses = poses;
+    c.init_still_s = 5.0;
+    c.still_s = 3.0;
+    c.move_min_s = 1.5;
+    c.move_max_s = 2.5;
+    let d = imucal::sim::multipos::generate(&c).unwrap();
+    let opts = Options {
+        init_still_s: 5.0,
+        ..Options::default()
+    };
+    (d, opts)
+}
+
+fn logs(d: &imucal::sim::multipos::MultiposData) -> Logs<'_> {
+    Logs {
+        acc: &d.acc,
+        acc_t: &d.time_s,
+        gyro: &d.gyro,
+        gyro_t: &d.time_s,
+    }
+}
+
+/// Monte Carlo over seeds: the errors of the recovered parameters against the simulation's
+/// truth fall inside one reported standard error about 68 % of the time (normal errors; the
+/// window is ±4.5 binomial standard deviations of the pooled count), and inside three
+/// standard errors nearly always.
+#[test]
+fn standard_errors_cover_the_truth() {
+    let seeds = 30;
+    let (mut acc_in, mut gyro_in, mut acc_n, mut gyro_n, mut far) = (0, 0, 0, 0, 0);
+    for seed in 0..seeds {
+        let (d, opts) = session(1000 + seed, 24);
+        let r = multipos::calibrate(&logs(&d), &opts).unwrap();
+        assert_eq!(r.poses.len(), 24, "seed {seed}");
+        let mut tally = |err: f64, se: f64, inside: &mut usize, n: &mut usize| {
+            assert!(se > 0.0 && se.is_finite());
+            *n += 1;
+            if err.abs() <= se {
+                *inside += 1;
+            }
+            if err.abs() > 3.0 * se {
+                far += 1;
+            }
+        };
+        let (a, at) = (&r.accel, &d.acc_truth);
+        let (g, gt) = (&r.gyro, &d.gyro_truth);
+        for i in 0..3 {
+            tally(a.k[i] - at.k[i], a.k_se[i], &mut acc_in, &mut acc_n);
+            tally(a.b[i] - at.b[i], a.b_se[i], &mut acc_in, &mut acc_n);
+            tally(g.k[i] - gt.k[i], g.k_se[i], &mut gyro_in, &mut gyro_n);
+            for j in 0..3 {
+                if i != j {
+                    tally(
+                        g.t[i][j] - gt.t[i][j],
+                        g.t_se[i][j],
+                        &mut gyro_in,
+                        &mut gyro_n,
+                    );
+                }
+            }
+        }
+        let upper = [(0, 1), (0, 2), (1, 2)];
+        for (x, (i, j)) in upper.iter().enumerate() {
+            tally(
+                a.t[*i][*j] - at.t[*i][*j],
+                a.t_se[x],
+                &mut acc_in,
+                &mut acc_n,
+            );
+        }
+    }
+    let frac = |i: usize, n: usize| i as f64 / n as f64;
+    let band = |n: usize| 4.5 * (0.68 * 0.32 / n as f64).sqrt();
+    eprintln!(
+        "inside 1 SE: accel {:.3} of {acc_n}, gyro {:.3} of {gyro_n}; beyond 3 SE: {far}",
+        frac(acc_in, acc_n),
+        frac(gyro_in, gyro_n)
+    );
+    assert!((frac(acc_in, acc_n) - 0.68).abs() < band(acc_n));
+    assert!((frac(gyro_in, gyro_n) - 0.68).abs() < band(gyro_n));
+    assert!(
+        far as f64 <= 0.02 * (acc_n + gyro_n) as f64,
+        "{far} beyond 3 SE"
+    );
 }

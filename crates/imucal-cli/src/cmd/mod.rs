@@ -8,6 +8,7 @@ pub mod fit;
 pub mod gyro;
 pub mod inspect;
 pub mod lab;
+pub mod multipos;
 pub mod naive;
 pub mod plotarg;
 pub mod ports;

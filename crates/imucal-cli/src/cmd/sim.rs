@@ -69,6 +69,18 @@ pub enum SimCommand {
     #[command(verbatim_doc_comment)]
     Turns(TurnsArgs),
 
+    /// A multi-position session (still poses, hand-held turns between them) read by an
+    /// accelerometer and a gyroscope of known misalignment, scale and bias.
+    ///
+    /// CSV `t_s,ax,ay,az,gx,gy,gz` (raw counts). The truth holds both calibrations (accel in
+    /// g, gyro in deg/s), their T, K, b in imu_tk's form and the still intervals.
+    ///
+    /// Example:
+    ///   imucal sim multipos --poses 30 -o session.csv --truth mp_truth.json
+    ///   imucal multipos session.csv --acc-columns ax,ay,az --gyro-columns gx,gy,gz --time-column t_s
+    #[command(verbatim_doc_comment)]
+    Multipos(MultiposArgs),
+
     Device(DeviceArgs),
 }
 
@@ -346,6 +358,62 @@ pub struct TurnsArgs {
     pub out: OutputArgs,
 }
 
+/// Arguments of `imucal sim multipos`.
+#[derive(Debug, clap::Args)]
+pub struct MultiposArgs {
+    /// Still poses, the first included.
+    #[arg(long, default_value_t = 30)]
+    pub poses: usize,
+
+    /// Time the first pose is held, seconds (the calibration's initial still period).
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    pub init_still: f64,
+
+    /// Time each later pose is held, seconds.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub still: f64,
+
+    /// Shortest hand-held motion between poses, seconds.
+    #[arg(long, value_name = "S", default_value_t = 1.5)]
+    pub move_min: f64,
+
+    /// Longest motion, seconds.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub move_max: f64,
+
+    /// Sample rate, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    pub rate: f64,
+
+    /// Noise multiplier: 1 for the profile's noise densities, 0 for none.
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    pub noise: f64,
+
+    /// Sensor profile (resolution, range, noise): see `imucal profiles`.
+    #[arg(long, value_name = "NAME", default_value = "mpu9250")]
+    pub profile: String,
+
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+fn run_multipos(a: MultiposArgs, ctx: &Ctx) -> Result<()> {
+    let mut c = imucal::sim::multipos::Config::new(a.out.seed);
+    c.poses = a.poses;
+    c.init_still_s = a.init_still;
+    c.still_s = a.still;
+    c.move_min_s = a.move_min;
+    c.move_max_s = a.move_max;
+    c.rate_hz = a.rate;
+    c.noise = a.noise;
+    c.profile = profile(&a.profile)?;
+    let d = imucal::sim::multipos::generate(&c)?;
+    if d.saturated {
+        ctx.warn("some samples saturated: choose a profile with a wider range");
+    }
+    finish(&a.out, &d.to_csv(), d.time_s.len(), &d.truth, ctx)
+}
+
 /// Parses `x,y,z`.
 fn parse_vec3(s: &str) -> std::result::Result<[f64; 3], String> {
     let v: Vec<f64> = s
@@ -366,6 +434,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         SimCommand::SixPosition(a) => run_six_position(a, ctx),
         SimCommand::Gyro(a) => run_gyro(a, ctx),
         SimCommand::Turns(a) => run_turns(a, ctx),
+        SimCommand::Multipos(a) => run_multipos(a, ctx),
         SimCommand::Device(a) => device(a, ctx),
     }
 }

@@ -53,9 +53,39 @@ pub struct AccelFit {
     pub residual_rms: f64,
     /// Levenberg–Marquardt steps taken.
     pub iterations: usize,
+    /// Covariance of `θ = (t₀₁, t₀₂, t₁₂, k₀, k₁, k₂, b₀, b₁, b₂)`, `σ² (JᵀJ)⁻¹`.
+    #[serde(skip)]
+    pub covariance: [[f64; PARAMS]; PARAMS],
 }
 
 impl AccelFit {
+    /// The derivatives of the calibrated unit gravity direction `a/|a|` of the mean raw
+    /// sample `r` by `θ` (3 rows of 9): `(I − ââᵀ)/|a| · ∂a/∂θ`.
+    pub fn direction_jacobian(&self, r: Vec3) -> [[f64; PARAMS]; 3] {
+        let (t, k) = (self.t, self.k);
+        let u = mat3::sub(r, self.b);
+        let v = [k[0] * u[0], k[1] * u[1], k[2] * u[2]];
+        let a = mat3::mul_vec(&t, v);
+        let na = mat3::norm(a);
+        let ah = mat3::scale(a, 1.0 / na);
+        let mut da = [[0.0; PARAMS]; 3];
+        da[0][0] = v[1];
+        da[0][1] = v[2];
+        da[1][2] = v[2];
+        for i in 0..3 {
+            for row in 0..3 {
+                da[row][3 + i] = t[row][i] * u[i];
+                da[row][6 + i] = -t[row][i] * k[i];
+            }
+        }
+        std::array::from_fn(|row| {
+            std::array::from_fn(|c| {
+                let dot: f64 = (0..3).map(|x| ah[x] * da[x][c]).sum();
+                (da[row][c] - ah[row] * dot) / na
+            })
+        })
+    }
+
     /// `T K`, the matrix a calibration file applies to `r − b`.
     pub fn matrix(&self) -> Mat3 {
         let mut m = self.t;
@@ -323,6 +353,7 @@ pub fn fit(means: &[Vec3], g: f64) -> Result<AccelFit> {
         residuals,
         residual_rms,
         iterations: sol.iterations,
+        covariance: std::array::from_fn(|i| std::array::from_fn(|j| sigma2 * inv[(i, j)])),
     })
 }
 

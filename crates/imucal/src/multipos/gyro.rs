@@ -25,8 +25,14 @@
 //! common scale chosen by a search over a geometric grid. Both vectors are unit, so the
 //! residual lies (to first order) in the plane normal to `ĝ_{j+1}`: each motion gives two
 //! independent equations, and the standard errors are `√diag(σ² (JᵀJ)⁻¹)` with
-//! `σ² = Σ r² / (2m − p)` for `m` motions and `p` parameters. They take the accelerometer
-//! calibration as exact.
+//! `σ² = Σ r² / (2m − p)` for `m` motions and `p` parameters. A bias taken from a still
+//! interval (not fitted) is uncertain by its sample variance over the interval's length, and
+//! its error is common to every motion, so it is propagated:
+//! `Cov = σ² A⁻¹ + A⁻¹ C Σ_b Cᵀ A⁻¹` with `A = J_θᵀJ_θ`, `C = J_θᵀJ_b` and `Σ_b` the bias
+//! mean's covariance (diagonal). The accelerometer's parameter errors move every gravity
+//! direction together and are propagated the same way: `+ G Σ_a Gᵀ` with
+//! `G = A⁻¹ J_θᵀ J_a`, `J_a` the residuals' derivatives by the accelerometer's parameters
+//! (`Rᵀ ∂ĝ_j − ∂ĝ_{j+1}`) and `Σ_a` their covariance.
 
 use std::ops::{Add, Mul, Sub};
 
@@ -50,7 +56,14 @@ pub struct Motion {
     pub raw: Vec<Vec3>,
     /// Time steps between consecutive samples, s (one fewer than `raw`).
     pub dt: Vec<f64>,
+    /// Derivatives of `g_before` by the accelerometer's parameters (zero if taken as exact).
+    pub dg_before: [[f64; ACC_PARAMS]; 3],
+    /// Derivatives of `g_after` by the accelerometer's parameters.
+    pub dg_after: [[f64; ACC_PARAMS]; 3],
 }
+
+/// The accelerometer parameters the gravity directions depend on.
+pub const ACC_PARAMS: usize = super::accel::PARAMS;
 
 /// The fitted gyroscope model with standard errors (rates in rad/s).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -240,6 +253,13 @@ fn rate<const N: usize>(
 /// The residual `Rᵀ ĝ_before − ĝ_after` of one motion, with derivatives, for parameters `p`
 /// (the bias entries, if any, are corrections to `base`).
 fn residual<const N: usize>(m: &Motion, base: &Vec3, p: &[f64]) -> V3<N> {
+    let q = integrate::<N>(m, base, p);
+    let g = rotate_back(&q, m.g_before);
+    std::array::from_fn(|i| g[i] - Dual::cst(m.g_after[i]))
+}
+
+/// The final quaternion of one motion.
+fn integrate<const N: usize>(m: &Motion, base: &Vec3, p: &[f64]) -> Quat<N> {
     let (t, k, b) = params::<N>(p);
     let mut q: Quat<N> = [
         Dual::cst(1.0),
@@ -253,8 +273,30 @@ fn residual<const N: usize>(m: &Motion, base: &Vec3, p: &[f64]) -> V3<N> {
         q = rk4(&q, &w0, &w1, *dt);
         w0 = w1;
     }
-    let g = rotate_back(&q, m.g_before);
-    std::array::from_fn(|i| g[i] - Dual::cst(m.g_after[i]))
+    q
+}
+
+/// `Σ J_θᵀ J_a` over every residual, `N × ACC_PARAMS`.
+fn acc_cross<const N: usize>(motions: &[Motion], base: &Vec3, p: &[f64]) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(N, ACC_PARAMS);
+    for m in motions {
+        let q = integrate::<N>(m, base, p);
+        let g = rotate_back(&q, m.g_before);
+        // Rᵀ ∂ĝ_before: rotate each column of the Jacobian back.
+        let q0: Quat<0> = q.map(|x| Dual::cst(x.v));
+        let cols: Vec<V3<0>> = (0..ACC_PARAMS)
+            .map(|c| rotate_back(&q0, std::array::from_fn(|r| m.dg_before[r][c])))
+            .collect();
+        for row in 0..3 {
+            for c in 0..ACC_PARAMS {
+                let ja = cols[c][row].v - m.dg_after[row][c];
+                for x in 0..N {
+                    out[(x, c)] += g[row].d[x] * ja;
+                }
+            }
+        }
+    }
+    out
 }
 
 fn normal<const N: usize>(motions: &[Motion], base: &Vec3, p: &[f64]) -> Normal {
@@ -331,12 +373,20 @@ pub fn angle_deg(a: Vec3, b: Vec3) -> f64 {
 pub const MIN_TURN_DEG: f64 = 10.0;
 
 /// Fits `T`, `K` (and `b` when `fit_bias`) to the motions, the bias starting at (or fixed
-/// to) `bias` (LSB).
+/// to) `bias` (LSB); `bias_var` is the variance of a fixed bias's estimate per axis (LSB²,
+/// the sample variance over the samples averaged divided by their number), propagated into
+/// the standard errors.
 ///
 /// Refuses ([`Error::Degenerate`]) when no motion turns the gravity direction by
 /// [`MIN_TURN_DEG`] or more, when the motions are too few for the parameters, and when the
 /// fit leaves a parameter undetermined.
-pub fn fit(motions: &[Motion], bias: Vec3, fit_bias: bool) -> Result<GyroFit> {
+pub fn fit(
+    motions: &[Motion],
+    bias: Vec3,
+    bias_var: Vec3,
+    fit_bias: bool,
+    acc_cov: &[[f64; ACC_PARAMS]; ACC_PARAMS],
+) -> Result<GyroFit> {
     let turning = motions
         .iter()
         .filter(|m| angle_deg(m.g_before, m.g_after) >= MIN_TURN_DEG)
@@ -396,9 +446,25 @@ pub fn fit(motions: &[Motion], bias: Vec3, fit_bias: bool) -> Result<GyroFit> {
         .try_inverse()
         .ok_or_else(undetermined)?;
     let sigma2 = sol.normal.cost / dof as f64;
-    let se: Vec<f64> = (0..p)
-        .map(|i| (sigma2 * inv[(i, i)]).max(0.0).sqrt())
-        .collect();
+    let mut cov = &inv * sigma2;
+    if !fit_bias {
+        let mut at = th.clone();
+        at.extend([0.0; 3]);
+        let full = normal::<12>(motions, &bias, &at);
+        let c = full.jtj.view((0, PARAMS), (PARAMS, 3)).into_owned();
+        let sb = DMatrix::from_diagonal(&DVector::from_column_slice(&bias_var));
+        let g = &inv * c;
+        cov += &g * sb * g.transpose();
+    }
+    let cross = if fit_bias {
+        acc_cross::<12>(motions, &bias, th)
+    } else {
+        acc_cross::<9>(motions, &bias, th)
+    };
+    let sa = DMatrix::from_fn(ACC_PARAMS, ACC_PARAMS, |i, j| acc_cov[i][j]);
+    let g = &inv * cross;
+    cov += &g * sa * g.transpose();
+    let se: Vec<f64> = (0..p).map(|i| cov[(i, i)].max(0.0).sqrt()).collect();
     let k = [th[6], th[7], th[8]];
     if th.iter().any(|v| !v.is_finite())
         || (0..3).any(|i| k[i] <= 0.0 || se[6 + i] > 0.5 * k[i])
@@ -497,6 +563,8 @@ mod tests {
             g_after: [0.0, 1.0, 0.0],
             dt: vec![0.01; raw.len() - 1],
             raw,
+            dg_before: [[0.0; ACC_PARAMS]; 3],
+            dg_after: [[0.0; ACC_PARAMS]; 3],
         };
         let base = [10.0, -5.0, 3.0];
         let p = [

@@ -189,6 +189,19 @@ fn mean(v: &[Vec3]) -> Vec3 {
     s.map(|x| x / v.len().max(1) as f64)
 }
 
+/// Per-axis variance of the mean of `v` (sample variance over its length), LSB².
+fn mean_var(v: &[Vec3]) -> Vec3 {
+    let m = mean(v);
+    let n = v.len() as f64;
+    let mut s = [0.0; 3];
+    for x in v {
+        for a in 0..3 {
+            s[a] += (x[a] - m[a]).powi(2);
+        }
+    }
+    s.map(|x| x / ((n - 1.0).max(1.0) * n))
+}
+
 fn check_log(name: &str, v: &[Vec3], t: &[f64]) -> Result<()> {
     if v.len() != t.len() {
         return Err(Error::Input(format!(
@@ -379,8 +392,11 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
             poses[0].end_s
         )));
     }
-    let bias = match opts.gyro_bias {
-        BiasMode::First | BiasMode::Fit => mean(&logs.gyro[first.start..first.end]),
+    let (bias, bias_var) = match opts.gyro_bias {
+        BiasMode::First | BiasMode::Fit => {
+            let s = &logs.gyro[first.start..first.end];
+            (mean(s), mean_var(s))
+        }
         BiasMode::All => {
             let all: Vec<Vec3> = poses
                 .iter()
@@ -389,7 +405,7 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
                     logs.gyro[g.start..g.end].iter().copied()
                 })
                 .collect();
-            mean(&all)
+            (mean(&all), mean_var(&all))
         }
     };
     let mut motions = Vec::new();
@@ -415,9 +431,17 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
             g_after: w[1].gravity_dir,
             raw,
             dt,
+            dg_before: fit.direction_jacobian(w[0].acc_mean),
+            dg_after: fit.direction_jacobian(w[1].acc_mean),
         });
     }
-    let gfit = gyro::fit(&motions, bias, opts.gyro_bias == BiasMode::Fit)?;
+    let gfit = gyro::fit(
+        &motions,
+        bias,
+        bias_var,
+        opts.gyro_bias == BiasMode::Fit,
+        &fit.covariance,
+    )?;
     for (r, e) in reports.iter_mut().zip(&gfit.residual_deg) {
         r.residual_deg = *e;
     }

@@ -2,7 +2,7 @@
 //!
 //! Each analysis has a function that takes plain data (slices of `[f64; 3]`, numbers, labels)
 //! and returns a [`Figure`]: [`ellipse_2d`], [`naive`], [`tumble`], [`gyro_drift`],
-//! [`gyro_turn`] and [`allan`]. A figure is written with [`Figure::save`] (PNG or SVG chosen by
+//! [`gyro_turn`], [`allan`] and [`multipos`]. A figure is written with [`Figure::save`] (PNG or SVG chosen by
 //! the file extension, written atomically) or rendered in memory with [`Figure::to_svg`]
 //! (for inlining into an HTML [`crate::report`]) and [`Figure::to_png`].
 //!
@@ -15,6 +15,7 @@ pub mod decimate;
 mod ellipse;
 mod figure;
 mod gyro;
+mod multipos;
 mod naive;
 mod png;
 mod render;
@@ -30,6 +31,7 @@ pub use figure::{
 pub use allan::{allan, AllanAxis, AllanPlot, NoiseLine, ReadPoint};
 pub use ellipse::{ellipse_2d, EllipsePlot};
 pub use gyro::{gyro_drift, gyro_turn, DriftPlot, Turn};
+pub use multipos::{multipos, MultiposPlot};
 pub use naive::{naive, NaivePlot};
 pub use shapes::{Ellipse2, Ellipsoid};
 pub use tumble::{histogram, tumble, TumblePlot};

@@ -9,6 +9,7 @@ pub mod course;
 pub mod csv;
 pub mod gyro;
 pub mod motion;
+pub mod multipos;
 pub mod rng;
 pub mod rotation;
 pub mod sensor;
