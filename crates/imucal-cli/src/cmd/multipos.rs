@@ -255,12 +255,12 @@ struct SensorOut {
 struct Out<'a> {
     accel: SensorOut,
     gyro: SensorOut,
-    #[serde(flatten)]
-    detail: &'a Multipos,
+    /// The fit in full: poses, motions, sweep, parameters in the fit's units (gyro rad/s).
+    fit: &'a Multipos,
     files: Vec<String>,
 }
 
-fn sensor_outputs(r: &Multipos, si: bool, gravity: f64) -> (SensorOut, SensorOut) {
+fn sensor_outputs(r: &Multipos, si: bool) -> (SensorOut, SensorOut) {
     let a = &r.accel;
     let t_se = [
         [0.0, a.t_se[0], a.t_se[1]],
@@ -280,7 +280,6 @@ fn sensor_outputs(r: &Multipos, si: bool, gravity: f64) -> (SensorOut, SensorOut
         residual_rms: a.residual_rms,
         residual_unit: if si { "m/s^2" } else { "g" }.into(),
     };
-    let _ = gravity;
     let g = &r.gyro;
     let f = if si {
         1.0
@@ -371,7 +370,7 @@ fn mat(m: &[[f64; 3]; 3], se: &[[f64; 3]; 3]) -> String {
 }
 
 fn human(o: &Out) -> String {
-    let r = o.detail;
+    let r = o.fit;
     let mut s = String::new();
     match (r.multiplier, r.threshold) {
         (Some(m), Some(t)) => s += &format!(
@@ -438,9 +437,6 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         )));
     }
     let d = read(&a, ctx)?;
-    let rate = (d.acc_t.len().saturating_sub(1)) as f64
-        / (d.acc_t.last().copied().unwrap_or(0.0) - d.acc_t.first().copied().unwrap_or(0.0));
-    let _ = rate;
     let field = if a.si { a.gravity } else { 1.0 };
     let opts = Options {
         window: a.window,
@@ -461,7 +457,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         gyro_t: &d.gyro_t,
     };
     let r = multipos::calibrate(&logs, &opts)?;
-    let (acc, gyro) = sensor_outputs(&r, a.si, a.gravity);
+    let (acc, gyro) = sensor_outputs(&r, a.si);
     let input = inputs
         .iter()
         .map(|p| p.display().to_string())
@@ -512,7 +508,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
     let out = Out {
         accel: acc,
         gyro,
-        detail: &r,
+        fit: &r,
         files,
     };
     ctx.emit(&out, || human(&out))

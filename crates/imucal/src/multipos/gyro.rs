@@ -593,4 +593,31 @@ mod tests {
             }
         }
     }
+
+    /// Poses that all read the same gravity direction: no turn to see the scale by.
+    #[test]
+    fn refuses_motions_that_do_not_turn() {
+        let m = Motion {
+            g_before: [0.0, 0.0, 1.0],
+            g_after: [0.0, 0.0, 1.0],
+            raw: vec![[1.0, 2.0, 3.0]; 50],
+            dt: vec![0.01; 49],
+            dg_before: [[0.0; ACC_PARAMS]; 3],
+            dg_after: [[0.0; ACC_PARAMS]; 3],
+        };
+        let motions = vec![m; 12];
+        let e = fit(
+            &motions,
+            [0.0; 3],
+            [0.0; 3],
+            false,
+            &[[0.0; ACC_PARAMS]; ACC_PARAMS],
+        )
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 3);
+        assert!(
+            e.to_string().contains("no motion between the still poses"),
+            "{e}"
+        );
+    }
 }

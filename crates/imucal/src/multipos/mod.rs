@@ -435,6 +435,27 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
             dg_after: fit.direction_jacobian(w[1].acc_mean),
         });
     }
+    // A gyro that does not move while the accelerometer turns: the wrong file or columns.
+    let still_var = {
+        let s = &logs.gyro[first.start..first.end];
+        let v = mean_var(s);
+        let n = s.len() as f64;
+        v.iter().map(|x| x * n).sum::<f64>()
+    };
+    let (mut dev, mut count) = (0.0, 0usize);
+    for m in &motions {
+        for r in &m.raw {
+            dev += (0..3).map(|a| (r[a] - bias[a]).powi(2)).sum::<f64>();
+            count += 1;
+        }
+    }
+    if count > 0 && dev / (count as f64) < 9.0 * still_var.max(0.25) {
+        return Err(Error::Degenerate(format!(
+            "the gyroscope log shows no rotation between the still poses (its rate spread while              moving, {:.3} LSB rms, is within 3 times its still noise), though the              accelerometer turns by {:.0} deg on average: check the gyroscope file, its columns              and that both logs share one time base",
+            (dev / count as f64).sqrt(),
+            reports.iter().map(|r| r.turn_deg).sum::<f64>() / reports.len().max(1) as f64
+        )));
+    }
     let gfit = gyro::fit(
         &motions,
         bias,

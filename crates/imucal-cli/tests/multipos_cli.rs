@@ -1,0 +1,213 @@
+//! `imucal sim multipos` and `imucal multipos` as a user runs them: a simulated session
+//! calibrated back to its truth, the Xsens logs against imu_tk's results, and the refusals.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn imucal(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run imucal")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imucal-mp-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sim(dir: &Path, poses: &str) {
+    let o = imucal(
+        &[
+            "sim",
+            "multipos",
+            "--poses",
+            poses,
+            "--init-still",
+            "10",
+            "--seed",
+            "4",
+            "-o",
+            "s.csv",
+            "--truth",
+            "t.json",
+        ],
+        dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+const ONE_LOG: [&str; 9] = [
+    "multipos",
+    "s.csv",
+    "--acc-columns",
+    "ax,ay,az",
+    "--gyro-columns",
+    "gx,gy,gz",
+    "--time-column",
+    "t_s",
+    "--init-still",
+];
+
+/// A simulated session comes back to its truth within a few standard errors, and the
+/// calibration files hold T, K, b and the matrix T K.
+#[test]
+fn simulated_session_recovers_its_truth() {
+    let d = tmp("truth");
+    sim(&d, "30");
+    let mut args = ONE_LOG.to_vec();
+    args.extend(["10", "-o", "cal", "--plot", "mp.svg", "--json"]);
+    let o = imucal(&args, &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("t.json")).unwrap()).unwrap();
+    let p = &truth["parameters"];
+    let num = |v: &Value| v.as_f64().unwrap();
+    for i in 0..3 {
+        let (k, se) = (
+            num(&r["accel"]["scale_k"][i]),
+            num(&r["accel"]["scale_k_se"][i]),
+        );
+        let kt = num(&p["accel_tkb_g"]["k"][i]);
+        assert!(
+            (k - kt).abs() < 5.0 * se,
+            "accel k {i}: {k} vs {kt} (se {se})"
+        );
+        // The gyro in deg/s; the truth's K is in rad/s per LSB.
+        let (k, se) = (
+            num(&r["gyro"]["scale_k"][i]),
+            num(&r["gyro"]["scale_k_se"][i]),
+        );
+        let kt = num(&p["gyro_tkb_rad_s"]["k"][i]).to_degrees();
+        assert!(
+            (k - kt).abs() < 5.0 * se,
+            "gyro k {i}: {k} vs {kt} (se {se})"
+        );
+    }
+    let cal: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("cal/gyro.json")).unwrap()).unwrap();
+    assert_eq!(cal["output_unit"], "deg/s");
+    let (t, k, m) = (
+        &cal["quality"]["misalignment_T"],
+        &cal["quality"]["scale_K"],
+        &cal["matrix"],
+    );
+    for i in 0..3 {
+        for j in 0..3 {
+            let tk = num(&t[i][j]) * num(&k[j]);
+            assert!((tk - num(&m[i][j])).abs() < 1e-15, "matrix is T K");
+        }
+    }
+    assert!(std::fs::read_to_string(d.join("mp.svg"))
+        .unwrap()
+        .contains("<svg"));
+}
+
+/// The Xsens MTi logs: the command's T, K, b agree with imu_tk's (K within 0.1 %, T within
+/// 2e-3, b within 5 LSB; imu_tk's numbers from PROVENANCE.tsv).
+#[test]
+fn xsens_logs_match_imu_tk() {
+    let (Some(acc), Some(gyro)) = (
+        imucal_testdata::shared_file("multiposition/xsens_acc.txt"),
+        imucal_testdata::shared_file("multiposition/xsens_gyro.txt"),
+    ) else {
+        return;
+    };
+    let d = tmp("xsens");
+    let o = imucal(
+        &[
+            "--json",
+            "multipos",
+            acc.to_str().unwrap(),
+            gyro.to_str().unwrap(),
+            "--time-column",
+            "1",
+            "--columns",
+            "2,3,4",
+            "--init-still",
+            "50",
+            "--si",
+            "--gravity",
+            "9.81744",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let num = |v: &Value| v.as_f64().unwrap();
+    let acc_k = [0.00241278, 0.00242712, 0.00241168];
+    let gyro_k = [0.000209295, 0.000209899, 0.000209483];
+    let gyro_t01_t12 = [0.00593634, -0.0535569];
+    for i in 0..3 {
+        assert!((num(&r["accel"]["scale_k"][i]) / acc_k[i] - 1.0).abs() < 1e-3);
+        assert!((num(&r["gyro"]["scale_k"][i]) / gyro_k[i] - 1.0).abs() < 1e-3);
+    }
+    assert!((num(&r["gyro"]["misalignment_t"][0][1]) - gyro_t01_t12[0]).abs() < 2e-3);
+    assert!((num(&r["gyro"]["misalignment_t"][1][2]) - gyro_t01_t12[1]).abs() < 2e-3);
+    assert!((num(&r["gyro"]["bias_lsb"][0]) - 32777.1).abs() < 5.0);
+}
+
+fn refused(o: &std::process::Output, words: &[&str]) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    for w in words {
+        assert!(e.contains(w), "{w:?} not in: {e}");
+    }
+}
+
+/// Six poses: the accelerometer fit refuses, saying how many orientations it needs.
+#[test]
+fn too_few_poses_are_refused() {
+    let d = tmp("few");
+    sim(&d, "6");
+    let mut args = ONE_LOG.to_vec();
+    args.push("10");
+    refused(&imucal(&args, &d), &["6 still poses", "at least 9"]);
+}
+
+/// No still interval as long as asked for: refused with what to record.
+#[test]
+fn no_still_interval_is_refused() {
+    let d = tmp("nostill");
+    sim(&d, "12");
+    let mut args = ONE_LOG.to_vec();
+    args.extend(["10", "--min-still", "60"]);
+    refused(&imucal(&args, &d), &["no still interval of 60 s"]);
+}
+
+/// A gyroscope log that never turns while the accelerometer does: refused.
+#[test]
+fn no_rotation_between_poses_is_refused() {
+    let d = tmp("nomotion");
+    sim(&d, "12");
+    let csv = std::fs::read_to_string(d.join("s.csv")).unwrap();
+    let mut flat = String::from("t_s,gx,gy,gz\n");
+    for (i, line) in csv.lines().skip(1).enumerate() {
+        let t = line.split(',').next().unwrap();
+        flat += &format!("{t},{},{},{}\n", 10 + (i % 3) as i32, -5, 3);
+    }
+    std::fs::write(d.join("flat.csv"), flat).unwrap();
+    let o = imucal(
+        &[
+            "multipos",
+            "s.csv",
+            "flat.csv",
+            "--acc-columns",
+            "ax,ay,az",
+            "--gyro-columns",
+            "gx,gy,gz",
+            "--time-column",
+            "t_s",
+            "--init-still",
+            "10",
+        ],
+        &d,
+    );
+    refused(&o, &["shows no rotation between the still poses"]);
+}
