@@ -198,3 +198,33 @@ fn standard_errors_cover_the_truth() {
         "{far} beyond 3 SE"
     );
 }
+
+/// The lab's optional `[multipos]` step on a simulated session: it runs, records T, K, b
+/// close to the truth and draws its figure.
+#[test]
+fn lab_multipos_step() {
+    let (d, _) = session(7, 20);
+    let dir = std::env::temp_dir().join(format!("imucal-mp-lab-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("session.csv"), d.to_csv()).unwrap();
+    std::fs::write(
+        dir.join("lab.toml"),
+        "[multipos]\nacc = \"session.csv\"\nacc_columns = \"ax,ay,az\"\n\
+         gyro_columns = \"gx,gy,gz\"\ntime_column = \"t_s\"\ninit_still = 5\n",
+    )
+    .unwrap();
+    let lab = imucal::lab::data::run(&dir, &mut |_| {}).unwrap();
+    let step = lab
+        .summary
+        .steps
+        .iter()
+        .find(|s| s.step == "multipos")
+        .expect("multipos step");
+    assert_eq!(step.status, "ran", "{step:?}");
+    let v = &lab.summary.values;
+    assert_eq!(v["multipos.poses"], 20);
+    let k = v["multipos.gyro.K_rad_s.z"].as_f64().unwrap();
+    assert!((k / d.gyro_truth.k[2] - 1.0).abs() < 2e-3, "{k}");
+    assert!(lab.figures.iter().any(|(n, _)| n == "multipos"));
+}

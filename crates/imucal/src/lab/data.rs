@@ -33,6 +33,15 @@ fn rate_and_time(t: &Table) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
     Ok((v, time))
 }
 
+fn rate_and_time_of(t: &Table) -> Result<Vec<f64>> {
+    t.time_s.clone().ok_or_else(|| {
+        Error::Input(format!(
+            "{}: no time stamps; give `rate` (Hz) or `time_column` in the manifest",
+            t.source
+        ))
+    })
+}
+
 /// Runs the steps `dir/lab.toml` describes; `progress(step)` is called before each.
 ///
 /// Errors: only a missing or unparsable manifest; everything else is a step's status.
@@ -275,6 +284,70 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         }),
         None if !described("allan") => absent(&mut lab, "allan"),
         None => {}
+    }
+
+    // Optional: no status when the manifest leaves it out.
+    if let Some(s) = &m.multipos {
+        progress("multipos");
+        lab.run_step("multipos", |lab| {
+            let three = |file: &Path, cols: &Option<String>| -> Result<Table> {
+                let mut input = s.input.clone();
+                input.scale = Some(1.0);
+                input.profile = None;
+                input.keep_zeros = Some(true);
+                if cols.is_some() {
+                    input.columns = cols.clone();
+                }
+                read(&m, file, &input, None)
+            };
+            let (acc, acc_t, gyro, gyro_t) = match &s.gyro {
+                Some(g) => {
+                    let (a, at) = rate_and_time(&three(&s.acc, &s.acc_columns)?)?;
+                    let (w, wt) = rate_and_time(&three(g, &s.gyro_columns)?)?;
+                    (a, at, w, wt)
+                }
+                None => {
+                    let both = match (&s.acc_columns, &s.gyro_columns) {
+                        (Some(a), Some(g)) => Some(format!("{a},{g}")),
+                        _ => {
+                            return Err(Error::Input(
+                                "[multipos] with one log needs acc_columns and gyro_columns".into(),
+                            ))
+                        }
+                    };
+                    let t = three(&s.acc, &both)?;
+                    if t.columns.len() != 6 {
+                        return Err(Error::Input(format!(
+                            "{}: acc_columns and gyro_columns must name 3 columns each",
+                            t.source
+                        )));
+                    }
+                    let time = rate_and_time_of(&t)?;
+                    let c = &t.columns;
+                    let pick = |o: usize| -> Vec<[f64; 3]> {
+                        (0..t.rows())
+                            .map(|i| [c[o][i], c[o + 1][i], c[o + 2][i]])
+                            .collect()
+                    };
+                    (pick(0), time.clone(), pick(3), time)
+                }
+            };
+            crate::gyro::check_time_stamps("multipos accelerometer", &acc_t)?;
+            crate::gyro::check_time_stamps("multipos gyroscope", &gyro_t)?;
+            let opts = crate::multipos::Options {
+                init_still_s: s.init_still.unwrap_or(30.0),
+                gravity: s.gravity.unwrap_or(1.0),
+                ..crate::multipos::Options::default()
+            };
+            let logs = crate::multipos::Logs {
+                acc: &acc,
+                acc_t: &acc_t,
+                gyro: &gyro,
+                gyro_t: &gyro_t,
+            };
+            let r = crate::multipos::calibrate(&logs, &opts)?;
+            steps::multipos(lab, &r, &acc, &acc_t, s.gravity)
+        });
     }
     lab.finish();
     Ok(lab)

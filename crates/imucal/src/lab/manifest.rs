@@ -71,6 +71,7 @@ pub const STEPS: &[&str] = &[
     "gyro_turns",
     "tumble",
     "allan",
+    "multipos",
 ];
 
 /// The input-option keys every step accepts (the fields of [`InputOptions`]).
@@ -97,6 +98,14 @@ fn step_keys(step: &str) -> &'static [&'static str] {
         "gyro_bias" | "gyro_drift" | "allan" => &["file"],
         "gyro_turns" => &["angle", "x", "y", "z"],
         "tumble.accel" | "tumble.mag" => &["file", "field"],
+        "multipos" => &[
+            "acc",
+            "gyro",
+            "acc_columns",
+            "gyro_columns",
+            "init_still",
+            "gravity",
+        ],
         _ => &[],
     }
 }
@@ -305,6 +314,28 @@ pub struct TumbleStep {
     pub input: InputOptions,
 }
 
+/// `[multipos]`: a multi-position session (still poses, turns between them) calibrating the
+/// accelerometer and gyroscope together; optional.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MultiposStep {
+    /// The accelerometer log, or one log with both sensors.
+    pub acc: PathBuf,
+    /// The gyroscope log, when it is a file of its own.
+    pub gyro: Option<PathBuf>,
+    /// Accelerometer columns (default: `columns`).
+    pub acc_columns: Option<String>,
+    /// Gyroscope columns (default: `columns`).
+    pub gyro_columns: Option<String>,
+    /// The initial still period, s (default 30).
+    pub init_still: Option<f64>,
+    /// Local gravity in m/s²: output in m/s² and rad/s (default: g and rad/s).
+    pub gravity: Option<f64>,
+    /// How to read the logs (raw counts: `scale` and `profile` are not used).
+    #[serde(flatten)]
+    pub input: InputOptions,
+}
+
 /// A calibrated magnitude: a number in output units, or `auto`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(untagged)]
@@ -363,6 +394,8 @@ pub struct Manifest {
     pub tumble: TumbleSteps,
     /// `[allan]`.
     pub allan: Option<FileStep>,
+    /// `[multipos]`.
+    pub multipos: Option<MultiposStep>,
     /// Steps that were named but could not be parsed, and unknown keys.
     pub problems: Vec<StepProblem>,
 }
@@ -412,6 +445,7 @@ impl Manifest {
         m.gyro_turns = step(path, "gyro_turns", take("gyro_turns"), &mut m.problems);
         m.tumble = step(path, "tumble", take("tumble"), &mut m.problems).unwrap_or_default();
         m.allan = step(path, "allan", take("allan"), &mut m.problems);
+        m.multipos = step(path, "multipos", take("multipos"), &mut m.problems);
         Ok(m)
     }
 
