@@ -78,7 +78,7 @@ pub struct GyroFit {
     pub t_se: Mat3,
     /// Standard errors of `k`, rad/s per LSB.
     pub k_se: Vec3,
-    /// Standard errors of `b` when it was fitted, LSB.
+    /// Standard errors of `b`, LSB: from the fit, or of the still mean it was taken from.
     pub b_se: Option<Vec3>,
     /// Angle between `Rᵀ ĝ_j` and `ĝ_{j+1}` per motion, degrees.
     pub residual_deg: Vec<f64>,
@@ -153,6 +153,8 @@ impl<const N: usize> Sub for Dual<N> {
 
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
+    // The product rule: (uv)' = u'v + uv'.
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(self, o: Self) -> Self {
         Dual {
             v: self.v * o.v,
@@ -488,7 +490,7 @@ pub fn fit(
             Some([se[9], se[10], se[11]]),
         )
     } else {
-        (bias, None)
+        (bias, Some(bias_var.map(f64::sqrt)))
     };
     let residual_deg = motions
         .iter()

@@ -173,6 +173,8 @@ pub struct Multipos {
     pub accel: AccelFit,
     /// The gyro bias source.
     pub gyro_bias_mode: BiasMode,
+    /// The gyro samples the bias was averaged over (the first pose, or all poses).
+    pub gyro_bias_samples: usize,
     /// The gyroscope fit (rates in rad/s).
     pub gyro: GyroFit,
     /// The motions between poses.
@@ -287,7 +289,9 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
             (iv, None, None, None, fit)
         }
         None => {
-            if opts.multipliers.is_empty() || opts.multipliers.iter().any(|m| !(*m > 0.0)) {
+            if opts.multipliers.is_empty()
+                || opts.multipliers.iter().any(|m| m.is_nan() || *m <= 0.0)
+            {
                 return Err(Error::Input(
                     "threshold multipliers must be positive numbers".into(),
                 ));
@@ -382,7 +386,17 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
         .collect();
     let gyro_t = logs.gyro_t;
     let gyro_in = |p: &Pose| range_of(gyro_t, p.start_s, p.end_s);
-    let first = gyro_in(&poses[0]);
+    // The gyro bias interval: the first pose, within the initial period the user declared
+    // still when the intervals were detected (a detected interval may reach into the slow
+    // start of the first turn, where the accelerometer barely changes but the gyro turns).
+    let first = match &opts.still {
+        Some(_) => gyro_in(&poses[0]),
+        None => range_of(
+            gyro_t,
+            poses[0].start_s,
+            poses[0].end_s.min(acc_t[0] + opts.init_still_s),
+        ),
+    };
     if first.len() < 2 {
         return Err(Error::Degenerate(format!(
             "the gyroscope log has {} samples in the first still interval ({} to {} s): are the \
@@ -392,10 +406,10 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
             poses[0].end_s
         )));
     }
-    let (bias, bias_var) = match opts.gyro_bias {
+    let (bias, bias_var, bias_samples) = match opts.gyro_bias {
         BiasMode::First | BiasMode::Fit => {
             let s = &logs.gyro[first.start..first.end];
-            (mean(s), mean_var(s))
+            (mean(s), mean_var(s), s.len())
         }
         BiasMode::All => {
             let all: Vec<Vec3> = poses
@@ -405,7 +419,7 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
                     logs.gyro[g.start..g.end].iter().copied()
                 })
                 .collect();
-            (mean(&all), mean_var(&all))
+            (mean(&all), mean_var(&all), all.len())
         }
     };
     let mut motions = Vec::new();
@@ -476,6 +490,7 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
         poses,
         accel: fit,
         gyro_bias_mode: opts.gyro_bias,
+        gyro_bias_samples: bias_samples,
         gyro: gfit,
         motions: reports,
     })

@@ -37,7 +37,7 @@ impl Interval {
 /// The window length used for `window_samples` requested: odd, at least 11 (imu_tk's rule).
 pub fn window_len(window_samples: usize) -> usize {
     let w = window_samples.max(11);
-    if w % 2 == 0 {
+    if w.is_multiple_of(2) {
         w + 1
     } else {
         w
@@ -158,7 +158,7 @@ mod tests {
         let s = variance_norm(&samples, 20);
         assert_eq!(window_len(20), 21);
         for (i, v) in s.iter().enumerate() {
-            if i < 10 || i >= 390 {
+            if !(10..390).contains(&i) {
                 assert!(v.is_infinite());
             } else {
                 let b = block_variance_norm(&samples[i - 10..=i + 10]);

@@ -261,10 +261,9 @@ pub fn generate(c: &Config) -> Result<MultiposData> {
         )));
     }
     let pos = |x: f64| x.is_finite() && x > 0.0;
-    if !(pos(c.init_still_s) && pos(c.still_s) && pos(c.move_min_s) && pos(c.rate_hz))
-        || !(c.move_max_s.is_finite() && c.move_max_s >= c.move_min_s)
-        || !(c.noise.is_finite() && c.noise >= 0.0)
-    {
+    let motions_ok = c.move_max_s.is_finite() && c.move_max_s >= c.move_min_s;
+    let durations_ok = pos(c.init_still_s) && pos(c.still_s) && pos(c.move_min_s) && pos(c.rate_hz);
+    if !(durations_ok && motions_ok && c.noise.is_finite() && c.noise >= 0.0) {
         return Err(Error::Input(
             "durations and the rate must be positive numbers (the longest motion at least the \
              shortest), the noise multiplier zero or more"
@@ -447,7 +446,7 @@ mod tests {
         for w in [
             [0.3, -0.2, 0.1],
             [3.0, 0.5, -0.2],
-            [0.0, 3.14, 0.0],
+            [0.0, 3.1, 0.0],
             [1e-9, 0.0, 0.0],
         ] {
             let back = log(&rotation::exp(w));
