@@ -10,6 +10,21 @@
 //! `b` the offset (null shift, hard iron, gyro bias) in input-scaled units, and `M` a 3×3 matrix
 //! (per-axis gain, cross-coupling / misalignment, soft iron). A naive calibration is the
 //! special case of a diagonal `M`; a gyro bias-only calibration has `M = I`.
+//!
+//! # Example
+//!
+//! ```
+//! use imucal_core::{Calibration, CoreError};
+//!
+//! // A gyro bias-only calibration: M = I, s = 1/131 deg/s per LSB, b = (0.8, -1.2, 0.45) deg/s.
+//! let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+//! let gyro = Calibration::new(i, [0.8, -1.2, 0.45], 1.0 / 131.0)?;
+//! let w = gyro.apply([104.8, -157.2, 58.95]); // the bias alone, in counts
+//! assert!(w.iter().all(|v: &f64| v.abs() < 1e-12));
+//! // A singular matrix is refused.
+//! assert_eq!(Calibration::new([[0.0; 3]; 3], [0.0; 3], 1.0), Err(CoreError::Singular));
+//! # Ok::<(), CoreError>(())
+//! ```
 
 use core::fmt;
 use core::ops::{Add, Mul, Sub};

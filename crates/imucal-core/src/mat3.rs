@@ -1,6 +1,17 @@
 //! Fixed-size 3-vector and 3×3-matrix operations (row-major `[[T; 3]; 3]`).
 //!
 //! Everything here is `const`-sized and allocation-free; matrices are indexed `m[row][col]`.
+//!
+//! # Example
+//!
+//! ```
+//! use imucal_core::mat3;
+//!
+//! let m = [[2.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 0.5]];
+//! let inv = mat3::inverse(&m).expect("invertible");
+//! assert_eq!(mat3::mul_vec(&inv, [2.0, 4.0, 0.5]), [1.0, 1.0, 1.0]);
+//! assert_eq!(mat3::norm([3.0, 4.0, 0.0]), 5.0);
+//! ```
 
 /// A 3-vector of `f64`.
 pub type Vec3 = [f64; 3];

@@ -5,6 +5,22 @@
 //! `input_scale`), in the calibration's `output_unit`. The CSV has a header naming each
 //! column with its unit: `time_s` (when the log has time stamps), `x_<unit>`, `y_<unit>`,
 //! `z_<unit>` and `norm_<unit>` (`|v|`, which should be close to the file's `field`).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::apply::write_csv;
+//! use imucal::core::Calibration;
+//!
+//! // Offset 0.5 g on x, 16384 LSB/g: the raw sample (24576, 0, 16384) becomes (1, 0, 1) g.
+//! let cal = Calibration::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.5, 0.0, 0.0], 1.0 / 16384.0)?;
+//! let mut csv = Vec::new();
+//! let (_before, after) = write_csv(&mut csv, &cal, "g", &[[24576.0, 0.0, 16384.0]], None)?;
+//! let text = String::from_utf8(csv)?;
+//! assert!(text.starts_with("x_g,y_g,z_g,norm_g\n1"));
+//! assert!((after.mean - 2f64.sqrt()).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::io::Write;
 use std::path::Path;

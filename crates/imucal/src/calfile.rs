@@ -24,6 +24,21 @@
 //! (`input_unit` names the raw unit), the result is in `output_unit`, and `field` is the
 //! magnitude a calibrated sample should have (1 for g, the local field in µT, or 1 when
 //! normalised). Files of another `schema` or a newer `version` are refused with a clear error.
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::calfile::CalibrationFile;
+//! use imucal::core::{Calibration, SensorKind};
+//!
+//! let cal = Calibration::new([[1.02, 0.0, 0.0], [0.0, 0.98, 0.0], [0.0, 0.0, 1.0]], [0.05, -0.01, 0.02], 1.0 / 16384.0)?;
+//! let file = CalibrationFile::new(SensorKind::Accel, "diag", "ml", &cal, "LSB", "g", 1.0);
+//! let json = file.to_json();
+//! let back = CalibrationFile::from_json(std::path::Path::new("accel.json"), &json)?;
+//! assert_eq!(back.calibration()?, cal);
+//! assert_eq!(back.output_unit, "g");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;

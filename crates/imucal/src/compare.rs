@@ -23,6 +23,26 @@
 //!   for `Rᵀ g(u)`;
 //! * `max_norm_error`, `rms_norm_error`: the worst and RMS of `|g(u)| − 1` over the sphere,
 //!   as a fraction of the field.
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::calfile::CalibrationFile;
+//! use imucal::compare::compare;
+//! use imucal::core::{Calibration, SensorKind};
+//!
+//! let file = |offset: [f64; 3]| -> Result<CalibrationFile, imucal::core::CoreError> {
+//!     let cal = Calibration::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], offset, 1.0 / 16384.0)?;
+//!     Ok(CalibrationFile::new(SensorKind::Accel, "full", "ml", &cal, "LSB", "g", 1.0))
+//! };
+//! let truth = file([0.0, 0.0, 0.0])?;
+//! let fitted = file([0.001, 0.0, 0.0])?; // 1 mg off on x
+//! let c = compare(&truth, &fitted)?;
+//! assert!((c.offset_error - 0.001).abs() < 1e-12);
+//! assert!((c.offset_error_lsb - 16.384).abs() < 1e-9);
+//! assert!(c.matrix_error < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::path::Path;
 

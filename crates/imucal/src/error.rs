@@ -3,6 +3,18 @@
 //! Every fallible public function returns [`Result`]. The variants sort failures by what the
 //! user must do about them, which is also how the CLI picks its exit code
 //! ([`Error::exit_code`]).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::io::{read_bytes, ReadOptions};
+//!
+//! // A log with no numbers at all: a typed error with the file's name, and exit code 2.
+//! let err = read_bytes("notes.txt", b"hello\nworld\n", &ReadOptions::default()).unwrap_err();
+//! assert!(err.to_string().starts_with("notes.txt"), "{err}");
+//! assert_eq!(err.exit_code(), 2);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::path::PathBuf;
 

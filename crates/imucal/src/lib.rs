@@ -1,6 +1,74 @@
 //! `imucal`: calibrate MEMS inertial sensors from raw logs, and prove the result.
 //!
-//! The library behind the `imucal` command. Its parts, each in its own module:
+//! The library behind the `imucal` command.
+//!
+//! # Brief overview
+//!
+//! A log as the sensor printed it goes through an [`io`] reader (any CSV dialect, terminal
+//! captures, labelled fields, MATLAB arrays) and comes out as samples in physical units
+//! ([`io::Vec3Log`]); a [`fit`] turns the samples into a calibration with its quality figures
+//! ([`fit::ellipsoid::EllipsoidFit`]); [`calfile`] saves it as a versioned JSON file; and
+//! [`imucal_core::Calibration::apply`] (re-exported here as [`core`]) applies it, on a PC or,
+//! `no_std` and allocation-free, on the microcontroller itself.
+//!
+//! ```text
+//! raw log ─ io::read_path_vec3s ─▶ samples ─ fit::ellipsoid::fit ─▶ EllipsoidFit
+//!   ─ calibration_file ─▶ calfile::CalibrationFile (JSON) ─▶ imucal_core::Calibration::apply
+//! ```
+//!
+//! # Example: read, fit, save, apply
+//!
+//! The log here comes from the tumble simulator ([`sim::tumble`]), so the example runs
+//! anywhere and the result can be checked against the truth; with a real log, start at
+//! step 1 with its path.
+//!
+//! ```
+//! use imucal::calfile::CalibrationFile;
+//! use imucal::core::SensorKind;
+//! use imucal::fit::ellipsoid::{self, Field, FitOptions};
+//! use imucal::io::{read_path_vec3s, ColumnSel, ReadOptions};
+//! use imucal::sim::tumble;
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = std::env::temp_dir().join(format!("imucal-quickstart-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! // A raw log of an ICM-20948 tumbled by hand: header ax,ay,az,mx,my,mz, integer counts.
+//! let sim = tumble::generate(&tumble::Config::new(2000, 7))?;
+//! let log_path = dir.join("tumble.csv");
+//! std::fs::write(&log_path, sim.to_csv())?;
+//!
+//! // 1. Read the accelerometer columns, scaled from counts to g (16384 LSB/g).
+//! let scale = 1.0 / 16384.0;
+//! let opts = ReadOptions {
+//!     columns: Some(vec![ColumnSel::parse("ax")?, ColumnSel::parse("ay")?, ColumnSel::parse("az")?]),
+//!     scale,
+//!     ..ReadOptions::default()
+//! };
+//! let log = read_path_vec3s(&log_path, &opts)?;
+//! assert_eq!(log.samples.len(), 2000);
+//!
+//! // 2. Fit the full ellipsoid model by maximum likelihood: |calibrated| = 1 g.
+//! let fit = ellipsoid::fit(&log.samples, &FitOptions { field: Field::Value(1.0), ..FitOptions::default() })?;
+//! assert!(fit.residual_rms < 0.005, "residual {} g", fit.residual_rms);
+//!
+//! // 3. Save it as a calibration file (what `imucal fit -o accel.json` writes).
+//! let cal_path = dir.join("accel.json");
+//! fit.calibration_file(SensorKind::Accel, scale, "g")?.write(&cal_path)?;
+//!
+//! // 4. Read it back and apply it to raw counts.
+//! let cal = CalibrationFile::read(&cal_path)?.calibration()?;
+//! let g = cal.apply(sim.accel_raw[0]);
+//! let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+//! assert!((norm - 1.0).abs() < 0.01, "|g| = {norm}");
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! On the device, `imucal-core` alone (`no_std`, `f32`) applies the numbers of that file;
+//! see the [`imucal_core`] crate page for the firmware side.
+//!
+//! # Modules
 //!
 //! * [`io`]: reading raw logs as people save them (CSV of every dialect, terminal logs,
 //!   labelled fields, MATLAB arrays), and writing outputs atomically;
@@ -36,3 +104,8 @@ pub mod sim;
 pub mod stats;
 
 pub use error::{Error, Result};
+
+/// The README's Rust examples, compiled and run by `cargo test --doc`.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;

@@ -3,6 +3,20 @@
 //! A profile turns raw counts into physical units (`--profile icm20948`) and tells the
 //! simulator how a sensor quantises, saturates and how noisy it is. Figures are the datasheets'
 //! typical values at the range the lab uses (±2 g, ±250 deg/s for the InvenSense parts).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::core::SensorKind;
+//! use imucal::profile::{resolve_scale, Profile};
+//!
+//! let p = Profile::find("mpu9250").expect("a built-in profile");
+//! assert_eq!(p.accel_lsb_per_g, 16384.0);
+//! // `--profile mpu9250 --sensor gyro` turns counts into deg/s at 1/131 deg/s per LSB.
+//! let s = resolve_scale(None, Some("mpu9250"), Some(SensorKind::Gyro))?;
+//! assert!((s - 1.0 / 131.0).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use crate::core::SensorKind;
 use crate::error::{Error, Result};

@@ -2,6 +2,19 @@
 //!
 //! Standard deviations use the `N − 1` (Bessel-corrected) denominator everywhere, as MATLAB's
 //! `std` does, so imucal's figures compare directly with the lab's.
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::stats::{mean_std, norm_stats};
+//!
+//! let m = mean_std([1.0, 2.0, 3.0, 4.0]);
+//! assert_eq!(m.mean, 2.5);
+//! assert!((m.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-12); // N − 1, as MATLAB's std
+//! let n = norm_stats(&[[3.0, 4.0, 0.0], [0.0, 0.0, 5.0]]);
+//! assert_eq!((n.mean, n.std), (5.0, 0.0));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use serde::{Deserialize, Serialize};
 

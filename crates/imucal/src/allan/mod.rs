@@ -8,6 +8,28 @@
 //! [`noise::acf_noise_id`], or B1 for short records), the equivalent degrees of freedom
 //! ([`edf::edf`]) and the chi-squared confidence interval. For Allan deviations of rate data it
 //! also reads the inertial noise parameters ([`noise::noise_params`]).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::allan::{analyse, Options, RateUnit};
+//!
+//! // White rate noise (a fixed pseudo-random sequence): the Allan deviation falls as 1/√τ.
+//! let mut state = 1u64;
+//! let mut noise = || {
+//!     state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+//!     (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+//! };
+//! let rate: Vec<f64> = (0..20_000).map(|_| noise()).collect();
+//! let mut opts = Options::new(0.02); // 50 Hz
+//! opts.unit = RateUnit::DegPerS;
+//! let result = analyse(vec![rate], &opts, &|| {})?;
+//! let dev = &result.axes[0].dev;
+//! let slope = (dev[4] / dev[0]).ln() / (result.tau[4] / result.tau[0]).ln();
+//! assert!((slope + 0.5).abs() < 0.1, "slope {slope}");
+//! assert!(result.axes[0].noise.as_ref().is_some_and(|n| n.arw.is_some()));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod dev;
 pub mod edf;

@@ -7,10 +7,27 @@
 //! [`write_atomic`] writes outputs so that an interrupted run never leaves a half-written file
 //! in place of a good one.
 //!
-//! The parts: [`lines`] splits bytes into lines (LF, CRLF, CR), [`line`] parses one line,
+//! The parts: [`lines`] splits bytes into lines (LF, CRLF, CR), [`mod@line`] parses one line,
 //! [`number`] parses one field, [`detect`] finds the layout, [`matlab`] reads `.m` scripts,
 //! `stream` serves rows and `reader` collects them into a `store` (the body of a delimited
 //! log in parallel blocks: `blocks`, `parallel`).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::io::{read_bytes, ReadOptions};
+//!
+//! // A terminal capture: a banner, a header, counts separated by commas and spaces.
+//! let log = b"=== MPU-9250 ready ===\nax, ay, az\n16384, 12, -40\n16390, 8, -35\n";
+//! let opts = ReadOptions { scale: 1.0 / 16384.0, ..ReadOptions::default() };
+//! let table = read_bytes("capture.txt", log, &opts)?;
+//! assert_eq!(table.names, ["ax", "ay", "az"]);
+//! assert_eq!(table.rows(), 2);
+//! assert!((table.columns[0][0] - 1.0).abs() < 1e-12); // 16384 counts = 1 g
+//! assert_eq!(table.report.skipped, 1); // the banner, listed with its line number
+//! assert_eq!(table.report.skipped_lines[0].line, 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod atomic;
 mod blocks;

@@ -58,7 +58,7 @@ pub fn read_bytes(name: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Table>
 /// Reads a whole log from any reader into columns; `name` is used in messages.
 ///
 /// The layout sample is read row by row; the rest of a delimited log is parsed in blocks of
-/// whole lines on two threads ([`super::parallel`]), with exactly the result of reading it
+/// whole lines on two threads (the private `parallel` module), with exactly the result of reading it
 /// row by row.
 pub fn read_from<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Result<Table> {
     read_with(name, reader, opts, Some(BLOCK), None)

@@ -5,6 +5,25 @@
 //! figures (rendered by the caller as PNG and SVG), the calibration files, the HTML
 //! [`Report`] and the [`Summary`] (every figure under a stable dotted name, the truth checks
 //! with their tolerances, and the steps that ran or were skipped, with the reason).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::lab::data;
+//! use imucal::sim::gyro::{generate, Config};
+//!
+//! // A manifest with one step, the gyro bias of a simulated still log; the other steps skip.
+//! let dir = std::env::temp_dir().join(format!("imucal-lab-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! std::fs::write(dir.join("still.csv"), generate(&Config::new(10.0, 50.0, 5))?.to_csv())?;
+//! std::fs::write(dir.join("lab.toml"), "[defaults]\nprofile = \"icm20948\"\n\n[gyro_bias]\nfile = \"still.csv\"\ncolumns = \"gx,gy,gz\"\ntime_column = \"t_s\"\n")?;
+//! let lab = data::run(&dir, &mut |_step| {})?;
+//! let ran: Vec<&str> = lab.summary.steps.iter().filter(|s| s.status == "ran").map(|s| s.step.as_str()).collect();
+//! assert_eq!(ran, ["gyro_bias"], "{:?}", lab.summary.steps);
+//! assert!(lab.summary.values.contains_key("gyro.bias"));
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod builtin;
 pub mod calreport;

@@ -8,6 +8,26 @@
 //!
 //! Text is rendered with an embedded font (DejaVu Sans), so figures render the same on a bare
 //! machine without fontconfig or system fonts. Long series are decimated (see [`decimate`]).
+//!
+//! # Example
+//!
+//! ```
+//! use imucal::plot::{naive, NaivePlot};
+//!
+//! let positions = [("+Z up", [0.01, -0.02, 1.0]), ("-Z up", [0.0, 0.01, -0.99])];
+//! let figure = naive(&NaivePlot {
+//!     scale: [1.001, 0.998, 1.003],
+//!     scale_unit: "1",
+//!     null_shift: [0.02, -0.01, 0.03],
+//!     positions: &positions,
+//!     reference: 1.0,
+//!     unit: "g",
+//! })?;
+//! let svg = figure.to_svg()?;
+//! assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
+//! // figure.save(Path::new("naive.png")) writes a PNG (or SVG, by extension) atomically.
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod allan;
 mod check;
