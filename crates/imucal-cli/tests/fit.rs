@@ -8,6 +8,10 @@ fn imucal() -> Command {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn course_reference_through_the_cli() {
     let Some(path) = imucal_testdata::shared_file("lab/course_tumble_sim_1000.csv") else {
         return;

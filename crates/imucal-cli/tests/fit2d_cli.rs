@@ -45,6 +45,10 @@ fn s(p: &Path) -> &str {
 
 /// Issue #3's reference numbers, through the reader's MATLAB support and the CLI.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn ellipse_lab_on_the_course_file() {
     let Some(f) = shared_file("lab/EllipseXYData.m") else {
         return;
@@ -152,6 +156,10 @@ fn ellipse_writes_corrected_points_and_refuses_bad_input() {
 /// JakeRevino's six positions as arrays of one .m file (`FILE.m:ARRAY`); expected numbers
 /// computed with numpy (see crates/imucal/tests/fit2d_lab.rs), here in g via --scale 0.001.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn six_position_from_matlab_arrays() {
     let Some(f) = shared_file("lab/jakerevino_2022_BNO055/AccelerometerXYZData.m") else {
         return;
@@ -244,6 +252,10 @@ fn six_position_from_matlab_arrays() {
 
 /// Kuipman's files hold both positions of one axis each.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn six_position_from_files_holding_both_positions() {
     let mut files = Vec::new();
     for ax in ["x", "y", "z"] {

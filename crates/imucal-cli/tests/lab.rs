@@ -157,6 +157,10 @@ fn mpu(name: &str) -> Option<PathBuf> {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn manifest_over_the_mpu9250_logs_runs_every_step_it_supports() {
     let (Some(bias), Some(hour), Some(x), Some(y), Some(z), Some(acc), Some(mag), Some(ell)) = (
         mpu("GYRO_DATA.csv"),

@@ -10,3 +10,10 @@ mod lab;
 mod plots;
 mod record;
 mod sim_cli;
+
+/// The tests marked ignored for want of the shared data were built when it was absent; fails
+/// if it has appeared since (they would be ignored for no reason).
+#[test]
+fn shared_data_presence_matches_the_build() {
+    imucal_testdata::assert_build_current(cfg!(imucal_shared_absent));
+}

@@ -4,6 +4,13 @@
 //! `$IMUCAL_SHARED_DATA` if set, else `../shared/data` next to the repository root. A test asks
 //! for a file with [`shared_file`]; when the file is absent the test is skipped with a notice on
 //! stderr, unless `IMUCAL_REQUIRE_SHARED=1` (as CI sets), in which case it fails.
+//!
+//! Skipped is not passed: the test packages' build scripts call [`emit_build_cfg`], which sets
+//! `cfg(imucal_shared_absent)` when the directory is absent (and not required), and every test
+//! that needs the data carries `#[cfg_attr(imucal_shared_absent, ignore = "...")]`, so the
+//! test runner's own summary counts those tests as ignored, not passed. With the directory
+//! present, a single missing file is still skipped at run time by [`shared_file`] with a
+//! notice (or fails under `IMUCAL_REQUIRE_SHARED=1`).
 
 use std::path::PathBuf;
 
@@ -44,4 +51,36 @@ pub fn shared_file(rel: &str) -> Option<PathBuf> {
         path.display()
     );
     None
+}
+
+/// For a test package's `build.rs`: sets `cfg(imucal_shared_absent)` when the shared data
+/// directory does not exist and [`required`] is false, and asks Cargo to run the script again
+/// when `IMUCAL_SHARED_DATA` or `IMUCAL_REQUIRE_SHARED` change or the directory's contents do.
+///
+/// A directory that appears later, with neither variable changed, is caught by
+/// [`assert_build_current`].
+pub fn emit_build_cfg() {
+    println!("cargo::rustc-check-cfg=cfg(imucal_shared_absent)");
+    println!("cargo::rerun-if-env-changed=IMUCAL_SHARED_DATA");
+    println!("cargo::rerun-if-env-changed=IMUCAL_REQUIRE_SHARED");
+    let dir = shared_dir();
+    if dir.is_dir() {
+        println!("cargo::rerun-if-changed={}", dir.display());
+    } else if !required() {
+        println!("cargo::rustc-cfg=imucal_shared_absent");
+    }
+}
+
+/// Fails when the test binary was built without the shared data (`built_absent`, pass
+/// `cfg!(imucal_shared_absent)`) but the directory exists now: its tests would be ignored for
+/// no reason. Each test package runs this in one test of its own.
+pub fn assert_build_current(built_absent: bool) {
+    let dir = shared_dir();
+    assert!(
+        !(built_absent && dir.is_dir()),
+        "the shared data at {} appeared after these tests were built, so the tests that need it \
+         are marked ignored; rebuild them with IMUCAL_SHARED_DATA={} cargo test",
+        dir.display(),
+        dir.display()
+    );
 }

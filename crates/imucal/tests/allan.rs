@@ -89,16 +89,28 @@ fn check_stable32(kind: Kind, table: &str) {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn stable32_phase_dat_oadev() {
     check_stable32(Kind::Oadev, "allan/PHASE_stable32_oadev.txt");
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn stable32_phase_dat_adev() {
     check_stable32(Kind::Adev, "allan/PHASE_stable32_adev.txt");
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn nbs14_all_published_values() {
     let Some(path) = imucal_testdata::shared_file("allan/nbs14_10point.csv") else {
         return;

@@ -76,6 +76,10 @@ const COURSE: [CourseRef; 2] = [
 ];
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn course_method_matches_course_reference() {
     let Some(x) = read("lab/course_tumble_sim_1000.csv", 1.0 / 16383.5) else {
         return;
@@ -125,6 +129,10 @@ fn course_method_matches_course_reference() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn ml_beats_course_and_recovers_the_course_distortion() {
     let Some(x) = read("lab/course_tumble_sim_1000.csv", 1.0 / 16383.5) else {
         return;
@@ -220,6 +228,10 @@ const MAGNETO: [MagnetoRef; 2] = [
 ];
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn linear_reproduces_magneto() {
     for r in &MAGNETO {
         let Some(x) = read(r.file, 1.0) else {

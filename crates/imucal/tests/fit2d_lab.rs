@@ -47,6 +47,10 @@ fn ellipse_points() -> Option<Vec<[f64; 2]>> {
 
 /// Issue #3 and `lab/course_reference_outputs.txt` section 1 (Octave run of the course files).
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn lab_method_reproduces_the_course_reference() {
     let Some(pts) = ellipse_points() else { return };
     let f = fit_ellipse(&pts, 1.0, EllipseMethod::Lab).unwrap();
@@ -67,6 +71,10 @@ fn lab_method_reproduces_the_course_reference() {
 /// `CalibrateEllipseData2D` with kstep = 1, 10, 20 in `course_reference_outputs.txt`:
 /// Atilde, Btilde printed to 10 decimals, norm mean and std to 6.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn course_method_reproduces_the_course_reference() {
     let Some(pts) = ellipse_points() else { return };
     let cases = [
@@ -111,6 +119,10 @@ fn course_method_reproduces_the_course_reference() {
 /// The general (rotated) fit on the same data: its residual can only be at most the
 /// axis-aligned model's, up to the difference between algebraic and radial criteria.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn general_method_on_lab_data_is_consistent() {
     let Some(pts) = ellipse_points() else { return };
     let lab = fit_ellipse(&pts, 1.0, EllipseMethod::Lab).unwrap();
@@ -132,6 +144,10 @@ fn read_m(rel: &str) -> Option<String> {
 /// `(mean(xpos) − mean(xneg))/2` etc.
 /// x: scale 1004.865, offset −20.289; y: 994.885, 8.379; z: 999.205, −11.287.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn six_position_jakerevino_accel() {
     let Some(text) = read_m("lab/jakerevino_2022_BNO055/AccelerometerXYZData.m") else {
         return;
@@ -164,6 +180,10 @@ fn six_position_jakerevino_accel() {
 /// x: scale 879.5493951612902, offset −764.789314516129;
 /// y: 1071.8956043956043, −323.529304029304; z: 252.8387096774194, −47.947580645161295.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn six_position_jakerevino_mag() {
     let Some(text) = read_m("lab/jakerevino_2022_BNO055/MagnetometerXYZData.m") else {
         return;
@@ -196,6 +216,10 @@ fn six_position_jakerevino_mag() {
 /// x: scale 997.9374482409272, offset −20.472215624619025 (1999 + 1428 samples);
 /// y: 994.1604487467823, −57.46910307394592; z: 995.5740070665585, −15.024732429239862.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn six_position_kuipman_split_files() {
     let mut plus = Vec::new();
     let mut minus = Vec::new();

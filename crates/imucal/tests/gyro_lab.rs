@@ -33,6 +33,10 @@ fn close(a: f64, b: f64, tol: f64) {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn mpu9250_ten_second_bias() {
     let Some((t, s)) = read("lab/xingyuzhou_2020_MPU9250/GYRO_DATA.csv", MPU_DPS_PER_LSB) else {
         return;
@@ -51,6 +55,10 @@ fn mpu9250_ten_second_bias() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn mpu9250_one_hour_drift() {
     let Some((bt, bs)) = read("lab/xingyuzhou_2020_MPU9250/GYRO_DATA.csv", MPU_DPS_PER_LSB) else {
         return;
@@ -77,6 +85,10 @@ fn mpu9250_one_hour_drift() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn mpu9250_ninety_degree_turns_about_y() {
     let Some((bt, bs)) = read(
         "lab/xingyuzhou_2020_MPU9250/part6_rawgyro.csv",
@@ -109,6 +121,10 @@ fn mpu9250_ninety_degree_turns_about_y() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn a_turn_log_is_not_still() {
     let Some((t, s)) = read(
         "lab/xingyuzhou_2020_MPU9250/part6_gyroX90.csv",
@@ -123,6 +139,10 @@ fn a_turn_log_is_not_still() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn bno055_start_up_zero_row_is_dropped() {
     // Gyro10sec_data.csv starts with one "0,0,0" row; raw counts (no scale).
     let Some((t, s)) = read("lab/jakerevino_2022_BNO055/Gyro10sec_data.csv", 1.0) else {
@@ -140,6 +160,10 @@ fn bno055_start_up_zero_row_is_dropped() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn bno055_cr_only_log() {
     // gyro_10sec.csv has CR-only line endings and ", " separators; raw counts.
     let Some((t, s)) = read("lab/jameshuan_2025_BNO055/gyro_10sec.csv", 1.0) else {
@@ -156,6 +180,10 @@ fn bno055_cr_only_log() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn bno055_labelled_putty_log() {
     // gyro_XYZ_hour.txt holds "X: 19, Y: -40, Z: 24" lines; expected values from the lines
     // matching r"X:\s*(-?\d+),\s*Y:\s*(-?\d+),\s*Z:\s*(-?\d+)" with numpy as above.

@@ -124,6 +124,10 @@ fn row(t: &Table, i: usize) -> Vec<f64> {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn every_lab_log_reads_with_the_right_rows_and_values() {
     let mut failures = Vec::new();
     for c in CASES {
@@ -164,6 +168,10 @@ fn every_lab_log_reads_with_the_right_rows_and_values() {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn header_and_label_names() {
     let names =
         |rel: &str| shared_file(rel).map(|p| read_path(&p, &ReadOptions::default()).unwrap().names);
@@ -201,6 +209,10 @@ fn header_and_label_names() {
 /// will read it (`arrays: Xmeas, Ymeas`). Counts from
 /// `sed -n '/^Xmeas = \[/,/\]/p' F | tr -s ' [];' '\n' | grep -cE '^-?[0-9.]+$'` (150 each).
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn matlab_ellipse_arrays() {
     let Some(p) = shared_file("lab/EllipseXYData.m") else {
         return;
@@ -226,6 +238,10 @@ fn matlab_ellipse_arrays() {
 /// a line of its own), magYNeg 546, magYPos 546, magXPos 496, magXNeg 496 in
 /// MagnetometerXYZData.m; 501 each in RotationalXYZData.m.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn matlab_six_position_arrays() {
     if let Some(p) = shared_file("lab/jakerevino_2022_BNO055/AccelerometerXYZData.m") {
         let t = read_path(&p, &ReadOptions::default()).unwrap();
@@ -306,6 +322,10 @@ fn matlab_six_position_arrays() {
 /// imu_tk's Xsens recordings: whitespace-separated `%e` numbers, time in column 1.
 /// 51175 lines (`wc -l`), all rows of four numbers; first/last by head/tail.
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn xsens_matrices_with_time() {
     for (rel, first, last) in [
         (

@@ -179,6 +179,10 @@ fn ks(mut a: Vec<f64>, mut b: Vec<f64>) -> f64 {
 }
 
 #[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
 fn course_model_matches_the_courses_own_output() {
     let (Some(csv), Some(refs)) = (
         imucal_testdata::shared_file("lab/course_tumble_sim_1000.csv"),
