@@ -42,28 +42,18 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// What imucal understood of a log: format, columns, rows, skipped lines, statistics, and
-    /// a guess of what the data is.
     Inspect(cmd::inspect::Args),
     Ellipse(cmd::ellipse::Args),
     Naive(cmd::naive::Args),
-    /// Fit a 3-D ellipsoid calibration (offset + matrix) to an accelerometer or magnetometer tumble.
     Fit(Box<cmd::fit::Args>),
     Apply(cmd::apply::Args),
-    /// Compare a calibration with a reference (a simulation's truth): offset, matrix, angle errors.
     Compare(cmd::compare::Args),
-    /// Gyroscope bias, drift of the integrated angle, and scale factor from turns.
     Gyro(Box<cmd::gyro::Args>),
-    /// Allan / modified / Hadamard / total deviation with confidence intervals, noise
-    /// parameters (N, B, K...) and Kalibr's imu.yaml.
     Allan(Box<cmd::allan::Args>),
     /// Simulated raw logs with known truth (tumble, six-position, gyro, turns) and a simulated device.
     Sim(cmd::sim::Args),
     Record(cmd::record::Args),
-    /// The whole lab in one command: every step on built-in simulated data (or real logs
-    /// described by DIR/lab.toml), with report.html, plots, calibrations and summary.json.
     Lab(cmd::lab::Args),
-    /// A self-contained HTML report of one calibration applied to one log.
     Report(cmd::report::Args),
     /// List the serial ports (path, driver, description) that `record --port` accepts.
     Ports(cmd::ports::Args),

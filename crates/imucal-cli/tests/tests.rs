@@ -6,6 +6,7 @@ mod common;
 mod fit;
 mod fit2d_cli;
 mod gyro_cli;
+mod help;
 mod lab;
 mod plots;
 mod record;

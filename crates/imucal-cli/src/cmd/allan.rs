@@ -28,14 +28,11 @@ use crate::output::Ctx;
 /// random walk N (slope -1/2, read at tau = 1 s), bias instability B (minimum / 0.664), rate
 /// random walk K (slope +1/2, read at tau = 3 s), rate ramp R (slope +1), each with its unit
 /// and the tau range it was read from.
-///
-/// Examples:
-///   imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns 4,5,6
-///   imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml
-///   imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json
-///   imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns 4,5,6\n  imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml\n  imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png"
+)]
 pub struct Args {
     /// The log (CSV / whitespace columns; `-` for standard input).
     pub file: PathBuf,

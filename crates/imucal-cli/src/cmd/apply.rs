@@ -19,12 +19,8 @@ use crate::output::Ctx;
 /// `norm_<unit>` (|v|, which should be close to the calibration's field). Without -o the CSV
 /// goes to stdout. The output is written atomically and never over the input or the
 /// calibration file.
-///
-/// Example:
-///   imucal apply --cal accel.json tumble.csv -o calibrated.csv
-///   imucal apply --cal mag.json log.csv --columns 2,3,4 --time-column 1 -o mag.csv
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, mut_arg("scale", |a| a.hide(true)), mut_arg("profile", |a| a.hide(true)), after_help = "Example:\n  imucal apply --cal accel.json tumble.csv -o calibrated.csv\n  imucal apply --cal mag.json log.csv --columns 2,3,4 --time-column 1 -o mag.csv")]
 pub struct Args {
     /// Calibration file (JSON, schema imucal-calibration).
     #[arg(long, value_name = "CAL.json")]

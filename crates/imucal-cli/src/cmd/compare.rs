@@ -17,13 +17,11 @@ use crate::output::Ctx;
 ///   shape_error           the same after removing the frame rotation (rotation_deg)
 ///   max_angle_error_deg   worst direction error over the sphere, degrees
 ///   max_norm_error        worst |norm - 1| over the sphere, fraction of the field
-///
-/// Example:
-///   imucal sim tumble -n 2000 -o tumble.csv --truth truth.json
-///   imucal fit tumble.csv --sensor accel --columns ax,ay,az --profile icm20948 -o accel.json
-///   imucal compare truth.json accel.json --sensor accel
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal sim tumble -n 2000 -o tumble.csv --truth truth.json\n  imucal fit tumble.csv --sensor accel --columns ax,ay,az --profile icm20948 -o accel.json\n  imucal compare truth.json accel.json --sensor accel"
+)]
 pub struct Args {
     /// The reference: a truth file or a calibration file.
     pub reference: PathBuf,

@@ -24,13 +24,11 @@ use crate::output::Ctx;
 ///            (--iterations, the course's kstep)
 ///
 /// x0, y0 are in input units; the ellipse's semi-axes are R·a and R·b.
-///
-/// Example (the course's simulated data; R is read from the file's `R = 1;`):
-///   imucal ellipse EllipseXYData.m --x Xmeas --y Ymeas
-///   imucal ellipse points.csv --x mx --y my --method general --radius 47.6 -o corrected.csv
-///   imucal ellipse points.csv --x mx --y my --plot ellipse.png
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example (the course's simulated data; R is read from the file's `R = 1;`):\n  imucal ellipse EllipseXYData.m --x Xmeas --y Ymeas\n  imucal ellipse points.csv --x mx --y my --method general --radius 47.6 -o corrected.csv\n  imucal ellipse points.csv --x mx --y my --plot ellipse.png"
+)]
 pub struct Args {
     /// Input log (CSV, text, or a MATLAB .m file with the arrays); `-` for stdin.
     pub file: PathBuf,

@@ -19,15 +19,14 @@ use crate::output::Ctx;
 /// magnetometer: the calibrated vector matrix·(x·scale − offset) has magnitude --field.
 ///
 /// Record the log while slowly turning the sensor through every orientation (every axis up
-/// and down, or towards and away from the magnetic field). Example:
-///
-///   imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json
-///   imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json
-///   imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png
+/// and down, or towards and away from the magnetic field).
 ///
 /// Magneto users: `--method linear --prefilter-norm 2 --field <Hm>` reproduces Magneto 1.4.
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png"
+)]
 pub struct Args {
     /// The tumble log (CSV or other delimited text; `-` for standard input).
     pub file: PathBuf,

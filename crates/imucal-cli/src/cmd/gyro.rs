@@ -14,13 +14,11 @@ use crate::cmd::plotarg::{relabel_y, PlotArg};
 use crate::output::Ctx;
 
 /// Gyroscope bias, drift of the integrated angle, and scale factor from turns.
-///
-/// Typical lab workflow (MPU-9250 at 50 Hz, 131 LSB per deg/s):
-///   imucal gyro bias still_10s.csv --profile mpu9250 --rate 50
-///   imucal gyro drift still_1h.csv --profile mpu9250 --rate 50 --bias-from still_10s.csv -o drift.csv
-///   imucal gyro scale turn_x.csv --axis x --angle 180 --profile mpu9250 --rate 50 --bias-from still_10s.csv
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples, the lab's workflow (MPU-9250 at 50 Hz, 131 LSB per deg/s):\n  imucal gyro bias still_10s.csv --profile mpu9250 --rate 50\n  imucal gyro drift still_1h.csv --profile mpu9250 --rate 50 \\\n      --bias-from still_10s.csv -o drift.csv\n  imucal gyro scale turn_x.csv --axis x --angle 180 --profile mpu9250 --bias-from still_10s.csv"
+)]
 pub struct Args {
     #[command(subcommand)]
     command: Sub,
@@ -40,12 +38,11 @@ enum Sub {
 /// dropped. Warns when the log does not look still: the rate wanders far more than its
 /// sample-to-sample noise, trends over the log, or (with --profile and a time base) is far
 /// noisier than the datasheet.
-///
-/// Example:
-///   imucal gyro bias GYRO_DATA.csv --profile mpu9250 --rate 50
-///   imucal --json gyro bias GYRO_DATA.csv --scale 0.0076336
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal gyro bias GYRO_DATA.csv --profile mpu9250 --rate 50\n  imucal --json gyro bias GYRO_DATA.csv --scale 0.0076336"
+)]
 struct BiasCmd {
     /// Still gyro log (x, y, z rate columns); `-` for standard input.
     file: PathBuf,
@@ -60,13 +57,11 @@ struct BiasCmd {
 /// duration (s), final and largest |angle| (deg) and the drift rate (deg/h, slope of a
 /// least-squares line through the angle). -o writes the series as CSV:
 /// time_s, rate_x_dps .. rate_z_dps, angle_x_deg .. angle_z_deg.
-///
-/// Example:
-///   imucal gyro drift GYRO_1HR.csv --profile mpu9250 --rate 50 --bias-from GYRO_DATA.csv -o drift.csv
-///   imucal gyro drift GYRO_1HR.csv --scale 0.0076336 --rate 50 --bias -2.871,1.264,0.032
-///   imucal gyro drift GYRO_1HR.csv --profile mpu9250 --rate 50 --bias-from GYRO_DATA.csv --plot drift.png
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal gyro drift GYRO_1HR.csv --profile mpu9250 --rate 50 \\\n      --bias-from GYRO_DATA.csv -o drift.csv\n  imucal gyro drift GYRO_1HR.csv --scale 0.0076336 --rate 50 --bias -2.871,1.264,0.032\n  imucal gyro drift GYRO_1HR.csv --profile mpu9250 --rate 50 --bias-from GYRO_DATA.csv \\\n      --plot drift.png"
+)]
 struct DriftCmd {
     /// Still gyro log to integrate; `-` for standard input.
     file: PathBuf,
@@ -88,13 +83,11 @@ struct DriftCmd {
 /// reports the scale-factor correction s = A / P (multiply the rate by s). Given two files,
 /// the first is the turn to +A and the second the turn to -A; both factors and their mean are
 /// reported. A single file may turn to a negative angle: --angle -180.
-///
-/// Example:
-///   imucal gyro scale plus180.csv minus180.csv --axis z --angle 180 --profile mpu9250 --rate 50 --bias-from still.csv
-///   imucal gyro scale part6_gyroY90.csv --axis y --angle 90 --scale 0.0076336 --rate 50 --bias-from part6_rawgyro.csv
-///   imucal gyro scale plus180.csv minus180.csv --axis z --angle 180 --profile mpu9250 --rate 50 --bias-from still.csv --plot turns.svg
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal gyro scale plus180.csv minus180.csv --axis z --angle 180 --profile mpu9250 \\\n      --rate 50 --bias-from still.csv\n  imucal gyro scale part6_gyroY90.csv --axis y --angle 90 --scale 0.0076336 --rate 50 \\\n      --bias-from part6_rawgyro.csv\n  imucal gyro scale plus180.csv minus180.csv --axis z --angle 180 --profile mpu9250 \\\n      --rate 50 --bias-from still.csv --plot turns.svg"
+)]
 struct ScaleCmd {
     /// Turn log (x, y, z rates); optionally a second log with the opposite turn.
     #[arg(required = true, num_args = 1..=2, value_name = "FILE")]

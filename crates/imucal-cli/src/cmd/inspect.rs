@@ -7,20 +7,19 @@ use imucal::io::inspect::{inspect_path, Inspection};
 use crate::args::InputArgs;
 use crate::output::Ctx;
 
-/// Arguments of `imucal inspect`.
+/// What imucal understood of a log: format, columns, rows, skipped lines, statistics, and a
+/// guess of what the data is.
 ///
 /// Shows the detected format and separator, the column names, the number of data rows, the
 /// lines skipped (with line numbers and reasons), per-column min / max / mean / std, and a
 /// guess of what the data is from the norm of each x,y,z triple (about 16384 -> accelerometer
 /// at 16384 LSB/g; about 1000 -> BNO055 accelerometer in mg; 170-430 -> magnetometer at
 /// 0.15 uT/LSB) and from a strictly increasing column (time -> sample rate).
-///
-/// Example:
-///   imucal inspect lab/kuipman_2022_BNO055/tumblea.txt
-///   imucal inspect --json magdata.csv | jq .stats
-///   imucal inspect AccelerometerXYZData.m --array yneg
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal inspect lab/kuipman_2022_BNO055/tumblea.txt\n  imucal inspect --json magdata.csv | jq .stats\n  imucal inspect AccelerometerXYZData.m --array yneg"
+)]
 pub struct Args {
     /// The log to inspect (`-` for standard input).
     pub file: PathBuf,

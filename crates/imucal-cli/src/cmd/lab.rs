@@ -22,26 +22,31 @@ const MARKER: &str = ".imucal-lab";
 /// With --data DIR, the steps described by DIR/lab.toml run on real logs (see docs/lab.md);
 /// steps that are absent, misspelt or whose files cannot be read are skipped and said so.
 ///
-/// Writes into --out: report.html (self-contained), <step>.png and <step>.svg for every
+/// Writes into the output directory (-o): report.html (self-contained), <step>.png and <step>.svg for every
 /// figure, *.cal.json calibration files, summary.json (every figure under a dotted name,
 /// units in docs/lab.md). Exit code 0 even when a step is skipped; 3 when a truth check of
 /// the built-in run fails.
-///
-/// Examples:
-///   imucal lab                        # built-in data into ./imucal-lab
-///   imucal lab --data lab-logs --out results
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal lab                        # built-in data into ./imucal-lab\n  imucal lab --data lab-logs -o results"
+)]
 pub struct Args {
     /// A directory holding lab.toml and the logs it names (default: built-in simulated data).
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
 
     /// Output directory (created if needed).
-    #[arg(long, value_name = "DIR", default_value = "imucal-lab")]
+    #[arg(
+        short,
+        long = "output",
+        alias = "out",
+        value_name = "DIR",
+        default_value = "imucal-lab"
+    )]
     pub out: PathBuf,
 
-    /// Write into --out even when it holds files that are not from a previous imucal lab run.
+    /// Write into the output directory even when it holds files that are not from a previous imucal lab run.
     #[arg(long)]
     pub force: bool,
 }
@@ -82,7 +87,7 @@ fn prepare_out(out: &Path, force: bool) -> Result<()> {
     if out.exists() {
         if !out.is_dir() {
             bail!(imucal::Error::Input(format!(
-                "--out {}: exists and is not a directory",
+                "-o {}: exists and is not a directory",
                 out.display()
             )));
         }
@@ -92,7 +97,7 @@ fn prepare_out(out: &Path, force: bool) -> Result<()> {
             .is_some();
         if non_empty && !out.join(MARKER).exists() && !force {
             bail!(imucal::Error::Input(format!(
-                "--out {}: the directory holds files that are not from imucal lab; choose an empty or new directory, or pass --force",
+                "-o {}: the directory holds files that are not from imucal lab; choose an empty or new directory, or pass --force",
                 out.display()
             )));
         }

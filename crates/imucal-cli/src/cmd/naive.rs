@@ -24,6 +24,9 @@ use crate::output::Ctx;
 /// (raw counts times --scale or the profile's unit per LSB). `imucal fit` also models
 /// cross-axis coupling and misalignment; use it when you have a tumble log.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  imucal naive six-position --x accelx.txt --y accely.txt --z accelz.txt --profile bno055 \\\n      --sensor accel\n  imucal naive minmax tumble.csv --columns 1,2,3 --profile mpu9250 --sensor accel -o cal.json"
+)]
 pub struct Args {
     #[command(subcommand)]
     pub command: NaiveCommand,
@@ -37,27 +40,20 @@ pub enum NaiveCommand {
     /// Per axis: scale = (mean₊ − mean₋)/2, offset (null shift) = (mean₊ + mean₋)/2, in input
     /// units (raw units times --scale). A file with one column is that axis's reading; a file
     /// with three or more columns uses the column of its axis (1st for x, 2nd for y, 3rd for
-    /// z) unless --column names the x, y, z columns. A MATLAB .m file holding several arrays
+    /// z) unless --columns names the x, y, z columns. A MATLAB .m file holding several arrays
     /// is given as FILE.m:ARRAY. --x/--y/--z take one file holding both positions of an axis
     /// (one run with the axis up, one with it down): readings are split by sign.
-    ///
-    /// Examples:
-    ///   imucal naive six-position --x-plus xup.csv --x-minus xdown.csv --y-plus yup.csv \
-    ///       --y-minus ydown.csv --z-plus zup.csv --z-minus zdown.csv --profile bno055 --sensor accel
-    ///   imucal naive six-position --x-plus Accel.m:xpos --x-minus Accel.m:xneg ... -o accel.json
-    ///   imucal naive six-position --x accelx.txt --y accely.txt --z accelz.txt --plot six.png
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, mut_arg("columns", |a| a.alias("column")), after_help = "Examples:\n  imucal naive six-position --x-plus xup.csv --x-minus xdown.csv --y-plus yup.csv \\\n      --y-minus ydown.csv --z-plus zup.csv --z-minus zdown.csv --profile bno055 --sensor accel\n  imucal naive six-position --x-plus Accel.m:xpos --x-minus Accel.m:xneg ... -o accel.json\n  imucal naive six-position --x accelx.txt --y accely.txt --z accelz.txt --plot six.png")]
     SixPosition(SixArgs),
 
     /// Min/max of one tumble log: per axis scale = (max − min)/2, offset = (max + min)/2.
     ///
     /// Min and max are single samples, so one spike moves them: look at the log first
     /// (`imucal inspect`) and prefer `imucal fit` for real calibrations.
-    ///
-    /// Example:
-    ///   imucal naive minmax tumble.csv --columns 1,2,3 --profile mpu9250 --sensor accel -o cal.json
-    ///   imucal naive minmax tumble.csv --profile mpu9250 --sensor accel --plot minmax.svg
-    #[command(verbatim_doc_comment)]
+    #[command(
+        verbatim_doc_comment,
+        after_help = "Example:\n  imucal naive minmax tumble.csv --columns 1,2,3 --profile mpu9250 --sensor accel -o cal.json\n  imucal naive minmax tumble.csv --profile mpu9250 --sensor accel --plot minmax.svg"
+    )]
     Minmax(MinmaxArgs),
 }
 
@@ -117,10 +113,6 @@ pub struct SixArgs {
     /// One log holding both z positions.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["z_plus", "z_minus"])]
     pub z: Option<String>,
-
-    /// The x, y, z columns in files with three or more columns: `2,3,4` or `ax,ay,az`.
-    #[arg(long, value_name = "X,Y,Z")]
-    pub column: Option<String>,
 
     /// Accept + and − means of the same sign (a magnetometer whose hard-iron offset exceeds
     /// the field); for an accelerometer it means the axis was not flipped, an error.
@@ -238,7 +230,7 @@ fn axis_values(
         }
         (n, None) if n >= 3 => axis,
         (n, None) => bail!(imucal::Error::Input(format!(
-            "{}: {n} columns ({}); a position file needs one column, or three or more (x, y, z); choose them with --column X,Y,Z",
+            "{}: {n} columns ({}); a position file needs one column, or three or more (x, y, z); choose them with --columns X,Y,Z",
             table.source,
             table.names.join(", ")
         ))),
@@ -249,12 +241,11 @@ fn axis_values(
 fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
     check_field(a.common.field)?;
     let kind = sensor(&a.common)?;
-    if a.input.columns.is_some() {
-        bail!(imucal::Error::Input(
-            "six-position takes --column X,Y,Z (the axis columns of multi-column files), not --columns".into()
-        ));
-    }
-    let base = a.input.read_options(kind)?;
+    // --columns names the axis columns of each position file, read one at a time below.
+    let base = ReadOptions {
+        columns: None,
+        ..a.input.read_options(kind)?
+    };
     let given: Vec<PathBuf> = [
         &a.x, &a.y, &a.z, &a.x_plus, &a.x_minus, &a.y_plus, &a.y_minus, &a.z_plus, &a.z_minus,
     ]
@@ -266,14 +257,15 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
         .plot
         .check(&given.iter().map(PathBuf::as_path).collect::<Vec<_>>())?;
     let columns = a
-        .column
+        .input
+        .columns
         .as_deref()
         .map(|s| ColumnSel::parse_list(s).map_err(imucal::Error::Input))
         .transpose()?;
     if let Some(c) = &columns {
         if c.len() != 3 {
             bail!(imucal::Error::Input(format!(
-                "--column needs three columns (x, y, z), got {}",
+                "--columns needs three columns (x, y, z), got {}",
                 c.len()
             )));
         }

@@ -6,6 +6,7 @@ use crate::output::Ctx;
 
 /// Arguments of `imucal ports` (none).
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  imucal ports\n  imucal --json ports")]
 pub struct Args {}
 
 /// Lists the ports: path, driver, description, stable by-id alias.

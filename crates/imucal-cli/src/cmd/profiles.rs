@@ -7,6 +7,9 @@ use crate::output::Ctx;
 
 /// Arguments of `imucal profiles` (none).
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  imucal profiles\n  imucal fit tumble.csv --sensor accel --profile mpu9250 -o accel.json"
+)]
 pub struct Args {}
 
 #[derive(Serialize)]

@@ -24,11 +24,11 @@ use crate::output::Ctx;
 /// lines and not written; the first line after the port opens (its start may have been missed)
 /// and a line cut off by an unplug are counted as partial. The file is synced to disk at least
 /// twice a second and on Ctrl-C / SIGTERM, which end the recording cleanly.
-///
-/// Example:
-///   imucal record --port /dev/ttyACM0 --baud 115200 -o tumble.csv --columns ax,ay,az --duration 2m
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example:\n  imucal record --port /dev/ttyACM0 --baud 115200 -o tumble.csv --columns ax,ay,az --duration 2m"
+)]
 pub struct Args {
     /// The serial device, e.g. /dev/ttyACM0 or /dev/ttyUSB0 (see `imucal ports`).
     #[arg(long, value_name = "PATH")]

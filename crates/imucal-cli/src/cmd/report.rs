@@ -17,12 +17,8 @@ use crate::output::Ctx;
 /// the quality figures stored in the calibration file, and warnings in plain words (a norm
 /// far from the target field, a large spread). The HTML has its CSS and figures inline: no
 /// scripts, nothing fetched.
-///
-/// Example:
-///   imucal fit tumble.csv --sensor accel --profile icm20948 -o accel.cal.json
-///   imucal report --cal accel.cal.json tumble.csv -o accel.html
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, mut_arg("scale", |a| a.hide(true)), mut_arg("profile", |a| a.hide(true)), after_help = "Example:\n  imucal fit tumble.csv --sensor accel --profile icm20948 -o accel.cal.json\n  imucal report --cal accel.cal.json tumble.csv -o accel.html")]
 pub struct Args {
     /// The calibration file (from imucal fit, naive or lab).
     #[arg(long, value_name = "CAL.json")]

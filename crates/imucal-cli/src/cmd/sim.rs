@@ -17,6 +17,9 @@ use crate::output::Ctx;
 
 /// Arguments of `imucal sim`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  imucal sim tumble -n 2000 --seed 7 -o tumble.csv --truth truth.json\n  imucal sim gyro --duration 3600 --rate 50 -o still_1h.csv"
+)]
 pub struct Args {
     #[command(subcommand)]
     pub command: SimCommand,
@@ -30,11 +33,10 @@ pub enum SimCommand {
     /// Writes CSV with header `ax,ay,az,mx,my,mz` (raw counts; `t_s,` first with --motion
     /// hand) and a truth file holding the perfect calibration of both sensors (`accel`, `mag`)
     /// in the calibration-file format, for `imucal compare`.
-    ///
-    /// Example:
-    ///   imucal sim tumble -n 1000 --seed 1 -o tumble.csv --truth truth.json
-    ///   imucal sim tumble --model course -n 1000 -o course.csv --truth course_truth.json
-    #[command(verbatim_doc_comment)]
+    #[command(
+        verbatim_doc_comment,
+        after_help = "Example:\n  imucal sim tumble -n 1000 --seed 1 -o tumble.csv --truth truth.json\n  imucal sim tumble --model course -n 1000 -o course.csv --truth course_truth.json"
+    )]
     Tumble(TumbleArgs),
 
     /// Six-position still logs (accel: each axis up/down; mag: each axis along/against the
@@ -42,31 +44,30 @@ pub enum SimCommand {
     ///
     /// Files: DIR/accel_x_plus.csv, accel_x_minus.csv, ... mag_z_minus.csv, each
     /// `t_s,ax,ay,az,mx,my,mz` (raw counts), and DIR/truth.json (or --truth).
-    ///
-    /// Example:
-    ///   imucal sim six-position -o sixpos --seed 3
-    ///   imucal naive six-position --x-plus sixpos/accel_x_plus.csv --x-minus sixpos/accel_x_minus.csv ...
-    #[command(verbatim_doc_comment)]
+    #[command(
+        verbatim_doc_comment,
+        after_help = "Example:\n  imucal sim six-position -o sixpos --seed 3\n  imucal naive six-position --x-plus sixpos/accel_x_plus.csv \\\n      --x-minus sixpos/accel_x_minus.csv ..."
+    )]
     SixPosition(SixPositionArgs),
 
     /// A still gyro log with known bias, scale factor and noise (N, B, K), in raw counts.
     ///
     /// CSV `t_s,gx,gy,gz` (and `temp_c` with --temp-coeff). The truth holds the gyro
     /// calibration (bias, scale) and the noise parameters with their units.
-    ///
-    /// Example:
-    ///   imucal sim gyro --duration 3600 --rate 50 -o still_1h.csv --truth gyro_truth.json
-    #[command(verbatim_doc_comment)]
+    #[command(
+        verbatim_doc_comment,
+        after_help = "Example:\n  imucal sim gyro --duration 3600 --rate 50 -o still_1h.csv --truth gyro_truth.json"
+    )]
     Gyro(GyroArgs),
 
     /// +/-angle turns about one axis with still periods, from a gyro with a known scale error.
     ///
     /// CSV `t_s,gx,gy,gz` (raw counts). The truth holds the scale error, the scale-factor
     /// correction 1/(1+e) that `imucal gyro scale` should find, the bias and the turn times.
-    ///
-    /// Example:
-    ///   imucal sim turns --axis z --angle 180 -o turn_z.csv --truth turn_truth.json
-    #[command(verbatim_doc_comment)]
+    #[command(
+        verbatim_doc_comment,
+        after_help = "Example:\n  imucal sim turns --axis z --angle 180 -o turn_z.csv --truth turn_truth.json"
+    )]
     Turns(TurnsArgs),
 
     Device(DeviceArgs),
@@ -78,12 +79,11 @@ pub enum SimCommand {
 /// --vanish), then streams `%d, %d, %d\r\n` lines: a seeded random tumble in ICM-20948 /
 /// MPU-9250 counts (16384 LSB/g; with --format 9 also 131 LSB/(deg/s) and 0.15 uT/LSB).
 /// Runs until --samples / --duration or Ctrl-C, then prints what it sent.
-///
-/// Example, in two terminals:
-///   imucal sim device --rate 100 --link /tmp/imu
-///   imucal record --port /tmp/imu -o try.csv --columns ax,ay,az --duration 10s
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Example, in two terminals:\n  imucal sim device --rate 100 --link /tmp/imu\n  imucal record --port /tmp/imu -o try.csv --columns ax,ay,az --duration 10s"
+)]
 pub struct DeviceArgs {
     /// Samples per second (Hz).
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
