@@ -3,6 +3,7 @@
 mod allan_cli;
 mod bad_input;
 mod common;
+mod doc_examples;
 mod fit;
 mod fit2d_cli;
 mod gyro_cli;

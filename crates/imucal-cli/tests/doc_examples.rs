@@ -1,0 +1,270 @@
+//! The documentation is a test: every ```console block of README.md and docs/*.md is run and
+//! its output compared with the real one.
+//!
+//! A block holds `$ COMMAND` lines, each followed by the output it prints (stderr, then
+//! stdout). Commands run through `sh` in one scratch directory per page, in order, with the
+//! `imucal` under test first on the PATH; `cargo run --release -p imucal-cli --` stands for
+//! `imucal`. `../shared/data` means the shared reference data (`IMUCAL_SHARED_DATA`): pages
+//! that use it run in their own test, ignored when the data is absent. In expected output,
+//! `[..]` matches any text within a line and a line `...` any number of lines (timings,
+//! platform digits). A line `$ COMMAND  # exit N` expects exit code N (else 0); a command
+//! may continue on the next lines after a trailing `\`.
+//!
+//! Refresh: `IMUCAL_DOC_EXAMPLES=overwrite cargo test -p imucal-cli --test integration
+//! doc_examples` rewrites every output that differs with the real one (then put `[..]` back
+//! where a value depends on the machine), so a change of output is one command and a diff.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::common::Dir;
+
+/// The shared data as the docs spell it.
+const SHARED: &str = "../shared/data";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The pages: README.md and docs/*.md, sorted.
+fn pages() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    v.sort();
+    v.insert(0, repo().join("README.md"));
+    v
+}
+
+/// One `$ command` and the output lines the page shows for it.
+struct Step {
+    /// 1-based line of the command in the page.
+    line: usize,
+    command: String,
+    exit: i32,
+    expected: Vec<String>,
+    /// Range of the expected lines in the page (0-based, end exclusive).
+    span: (usize, usize),
+}
+
+/// The steps of every ```console block of a page.
+fn steps(text: &str) -> Vec<Step> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut steps = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim_end() != "```console" {
+            i += 1;
+            continue;
+        }
+        i += 1;
+        while i < lines.len() && !lines[i].starts_with("```") {
+            let Some(cmd) = lines[i].strip_prefix("$ ") else {
+                panic!("line {}: a console block line before any `$ `", i + 1);
+            };
+            // A command continued on the next lines with a trailing `\`.
+            let mut cmd = cmd.to_string();
+            while cmd.ends_with('\\') && i + 1 < lines.len() {
+                cmd.pop();
+                i += 1;
+                cmd.push_str(lines[i].trim_start());
+            }
+            let (command, exit) = match cmd.rsplit_once("  # exit ") {
+                Some((c, n)) => (c.trim().to_string(), n.trim().parse().unwrap()),
+                None => (cmd.trim().to_string(), 0),
+            };
+            let line = i + 1;
+            i += 1;
+            let start = i;
+            while i < lines.len() && !lines[i].starts_with("```") && !lines[i].starts_with("$ ") {
+                i += 1;
+            }
+            steps.push(Step {
+                line,
+                command,
+                exit,
+                expected: lines[start..i].iter().map(|l| l.to_string()).collect(),
+                span: (start, i),
+            });
+        }
+        i += 1;
+    }
+    steps
+}
+
+/// Whether `actual` matches the pattern line `want` (`[..]` matches any text).
+fn line_matches(want: &str, actual: &str) -> bool {
+    let parts: Vec<&str> = want.split("[..]").collect();
+    if parts.len() == 1 {
+        return want == actual;
+    }
+    let mut rest = actual;
+    for (k, part) in parts.iter().enumerate() {
+        if k == 0 {
+            let Some(r) = rest.strip_prefix(part) else {
+                return false;
+            };
+            rest = r;
+        } else if k == parts.len() - 1 {
+            return rest.ends_with(part);
+        } else {
+            let Some(at) = rest.find(part) else {
+                return false;
+            };
+            rest = &rest[at + part.len()..];
+        }
+    }
+    true
+}
+
+/// Whether the output lines match the expected ones (`...` lines match any number of lines).
+fn matches(want: &[String], actual: &[String]) -> bool {
+    match want.split_first() {
+        None => actual.is_empty(),
+        Some((w, rest)) if w == "..." => {
+            (0..=actual.len()).any(|skip| matches(rest, &actual[skip..]))
+        }
+        Some((w, rest)) => {
+            actual.first().is_some_and(|a| line_matches(w, a)) && matches(rest, &actual[1..])
+        }
+    }
+}
+
+/// Runs a page's steps; returns the mismatches, and the page rewritten with real outputs.
+fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
+    let text = std::fs::read_to_string(page).unwrap();
+    let steps = steps(&text);
+    let scratch = Dir::new("doc-examples");
+    let dir = scratch.0.clone();
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_imucal"));
+    let path = format!(
+        "{}:{}",
+        bin.parent().unwrap().display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let shared_s = shared.display().to_string();
+    let mut failures = Vec::new();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cwd = dir.clone();
+    // Replace from the end so that earlier spans stay valid.
+    let mut replacements = Vec::new();
+    for step in &steps {
+        let command = step
+            .command
+            .replace("cargo run --release -p imucal-cli --", "imucal")
+            .replace(SHARED, &shared_s);
+        if let Some(to) = command.strip_prefix("cd ") {
+            cwd = cwd.join(to.trim());
+            continue;
+        }
+        let out = Command::new("sh")
+            .arg("-c")
+            .arg(&command)
+            .current_dir(&cwd)
+            .env("PATH", &path)
+            .env_remove("IMUCAL_DOC_EXAMPLES")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stderr).to_string()
+            + &String::from_utf8_lossy(&out.stdout);
+        let text = text.replace(&shared_s, SHARED);
+        let mut actual: Vec<String> = text.lines().map(|l| l.trim_end().to_string()).collect();
+        while actual.last().is_some_and(|l| l.is_empty()) {
+            actual.pop();
+        }
+        let mut want: Vec<String> = step
+            .expected
+            .iter()
+            .map(|l| l.trim_end().to_string())
+            .collect();
+        while want.last().is_some_and(|l| l.is_empty()) {
+            want.pop();
+        }
+        let code = out.status.code().unwrap_or(-1);
+        if code != step.exit || !matches(&want, &actual) {
+            failures.push(format!(
+                "{}:{}: $ {}\nexit {code} (expected {})\n--- expected\n{}\n--- actual\n{}",
+                page.display(),
+                step.line,
+                step.command,
+                step.exit,
+                want.join("\n"),
+                actual.join("\n")
+            ));
+            replacements.push((step.span, actual));
+        }
+    }
+    for ((start, end), actual) in replacements.into_iter().rev() {
+        lines.splice(start..end, actual);
+    }
+    (failures, lines.join("\n") + "\n")
+}
+
+/// Runs the pages that do (or do not) use the shared data.
+fn run_pages(with_shared: bool) {
+    let shared = imucal_testdata::shared_dir();
+    let overwrite = std::env::var("IMUCAL_DOC_EXAMPLES").is_ok_and(|v| v == "overwrite");
+    let mut failures = Vec::new();
+    let mut ran = 0;
+    for page in pages() {
+        let text = std::fs::read_to_string(&page).unwrap();
+        let uses_shared = steps(&text).iter().any(|s| s.command.contains(SHARED));
+        if uses_shared != with_shared {
+            continue;
+        }
+        if uses_shared && !shared.is_dir() {
+            assert!(
+                !imucal_testdata::required(),
+                "{} is missing",
+                shared.display()
+            );
+            eprintln!("note: skipping {}: no shared data", page.display());
+            continue;
+        }
+        ran += 1;
+        let (f, rewritten) = run_page(&page, &shared);
+        if overwrite && !f.is_empty() {
+            std::fs::write(&page, rewritten).unwrap();
+        }
+        failures.extend(f);
+    }
+    assert!(ran > 0, "no page ran");
+    assert!(
+        failures.is_empty() || overwrite,
+        "{} doc example(s) differ from the real output (refresh: IMUCAL_DOC_EXAMPLES=overwrite):\n\n{}",
+        failures.len(),
+        failures.join("\n\n")
+    );
+}
+
+#[test]
+fn doc_examples_on_generated_data() {
+    run_pages(false);
+}
+
+#[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
+fn doc_examples_on_the_shared_data() {
+    run_pages(true);
+}
+
+#[test]
+fn the_matcher_honours_placeholders() {
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    assert!(matches(
+        &s(&["read 3 rows in [..] s"]),
+        &s(&["read 3 rows in 0.25 s"])
+    ));
+    assert!(!matches(
+        &s(&["read 3 rows in [..] s"]),
+        &s(&["read 4 rows in 0.25 s"])
+    ));
+    assert!(matches(&s(&["a", "...", "z"]), &s(&["a", "b", "c", "z"])));
+    assert!(matches(&s(&["a", "...", "z"]), &s(&["a", "z"])));
+    assert!(!matches(&s(&["a", "z"]), &s(&["a", "b", "z"])));
+}
