@@ -1,4 +1,21 @@
 //! Printing results and errors, and the exit codes they map to.
+//!
+//! # The message vocabulary
+//!
+//! Results go to stdout (one JSON object with `--json`); everything else goes to stderr,
+//! prefixed by one of three words, chosen by what the event means for the user:
+//!
+//! * `note:` information, nothing lost and nothing to doubt: where a value came from
+//!   (`radius R = 1, from the file's ...`), a file written ([`Ctx::wrote`]: `wrote the plot
+//!   to allan.svg`), how long a step took, a step that was not asked for. `--quiet` hides them.
+//! * `warning:` data was dropped, or a result should be doubted: lines skipped as not data,
+//!   saturated samples removed, a step that failed while the others ran, a fit that does not
+//!   match the log. Always shown, and repeated in `--json` output where the command has a
+//!   `warnings` field.
+//! * `error:` the command could not do what was asked; it says why (file, line, what was
+//!   expected) and what to do, and the exit code says which kind ([`report_error`]).
+//!
+//! The same event takes the same word in every command; docs/messages.md lists them for users.
 
 use std::io::Write;
 
@@ -36,16 +53,21 @@ impl Ctx {
         }
     }
 
-    /// A note on stderr, unless `--quiet`.
+    /// A note on stderr, unless `--quiet`: information (see the module docs).
     pub fn note(&self, msg: &str) {
         if !self.quiet {
             eprintln!("note: {msg}");
         }
     }
 
-    /// A warning on stderr (always shown).
+    /// A warning on stderr (always shown): data dropped or a result to doubt.
     pub fn warn(&self, msg: &str) {
         eprintln!("warning: {msg}");
+    }
+
+    /// The note for a file written besides the result: `wrote the <what> to <path>`.
+    pub fn wrote(&self, what: &str, path: &std::path::Path) {
+        self.note(&format!("wrote the {what} to {}", path.display()));
     }
 }
 

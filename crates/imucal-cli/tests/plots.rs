@@ -39,7 +39,7 @@ fn check_both(dir: &Dir, name: &str, args: &[&str], e: &Expect) {
             String::from_utf8_lossy(&o.stderr)
         );
         assert!(
-            String::from_utf8_lossy(&o.stderr).contains("plot written to"),
+            String::from_utf8_lossy(&o.stderr).contains("wrote the plot to"),
             "{name}.{ext}: no note on stderr"
         );
         if ext == "png" {

@@ -195,7 +195,12 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             ctx.warn(&msg);
         }
     }
-    let names = table.names.clone();
+    // A headerless log's columns are c1, c2, c3; a sensor's three axes are x, y, z.
+    let names = if args.sensor.is_some() && table.names == ["c1", "c2", "c3"] {
+        ["x", "y", "z"].map(String::from).to_vec()
+    } else {
+        table.names.clone()
+    };
     let bar = if ctx.quiet || ms.len() * axes_n < 8 {
         indicatif::ProgressBar::hidden()
     } else {
@@ -239,7 +244,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         let yaml = kalibr::imu_yaml(sensor, &noise, &unit, 1.0 / tau0)?;
         imucal::io::write_atomic(path, yaml.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
-        ctx.note(&format!("wrote {}", path.display()));
+        ctx.wrote("Kalibr noise model", path);
     }
     let out = Output {
         kind: args.kind.name(),

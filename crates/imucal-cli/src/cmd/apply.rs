@@ -74,7 +74,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         )
         .map_err(|e| imucal::Error::io("<stdout>", e))?;
         ctx.note(&format!(
-            "{} samples; |v| mean {:.6} std {:.6} {} (field {})",
+            "{} samples; |v| mean {:.6} std {:.6} {} (field {:.6})",
             samples.len(),
             after.mean,
             after.std,
@@ -86,7 +86,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     let summary = apply_to_csv(&cal, &table, out, &[&args.file, &args.cal])?;
     ctx.emit(&summary, || {
         format!(
-            "applied {} ({} {}) to {}: {} samples written to {}\n  |v| before (input × input_scale): mean {:.6} std {:.6}\n  |v| after: mean {:.6} std {:.6} {} (field {})\n",
+            "applied {} ({} {}) to {}: {} samples written to {}\n  |v| before (input × input_scale): mean {:.6} std {:.6}\n  |v| after: mean {:.6} std {:.6} {} (field {:.6})\n",
             args.cal.display(),
             cal.model,
             cal.method,

@@ -136,7 +136,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     }
     if let Some(out) = &args.output {
         write_corrected(out, &args.file, &fit, &points, &table.names)?;
-        ctx.note(&format!("corrected points written to {}", out.display()));
+        ctx.wrote("corrected points", out);
     }
     args.plot.save(ctx, || {
         let corrected = fit.correct_all(&points);

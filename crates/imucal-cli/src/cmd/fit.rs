@@ -153,7 +153,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let scale = read.scale;
     let table = imucal::io::read_path_vec3s(&args.file, &read)?;
     if table.report.skipped > 0 {
-        ctx.note(&format!(
+        ctx.warn(&format!(
             "{}: skipped {} line(s) that are not data (first: line {})",
             table.source,
             table.report.skipped,

@@ -489,7 +489,7 @@ fn finish(
         file.provenance.input = Some(input.to_string());
         file.provenance.command = command_line();
         file.write(out)?;
-        ctx.note(&format!("calibration written to {}", out.display()));
+        ctx.wrote("calibration", out);
         written = Some(out.display().to_string());
     }
     let report = Report {

@@ -37,7 +37,7 @@ impl PlotArg {
     pub fn save(&self, ctx: &Ctx, build: impl FnOnce() -> imucal::Result<Figure>) -> Result<()> {
         if let Some(p) = &self.plot {
             build()?.save(p)?;
-            ctx.note(&format!("plot written to {}", p.display()));
+            ctx.wrote("plot", p);
         }
         Ok(())
     }

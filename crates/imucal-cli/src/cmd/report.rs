@@ -73,7 +73,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     }
     ctx.emit(&summary, || {
         format!(
-            "{}: {} samples, |v| before {:.6} ± {:.6}, after {:.6} ± {:.6} {} (field {})\nwrote {}\n",
+            "{}: {} samples, |v| before {:.6} ± {:.6}, after {:.6} ± {:.6} {} (field {:.6})\nwrote {}\n",
             summary.file,
             summary.samples,
             summary.norm_before.mean,
