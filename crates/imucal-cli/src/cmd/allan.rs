@@ -31,7 +31,7 @@ use crate::output::Ctx;
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
-    after_help = "Examples:\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns 4,5,6\n  imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml\n  imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png"
+    after_help = "Examples:\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns gx,gy,gz\n  imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml\n  imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png"
 )]
 pub struct Args {
     /// The log (CSV / whitespace columns; `-` for standard input).
