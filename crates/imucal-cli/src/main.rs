@@ -46,24 +46,14 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// What imucal understood of a log: format, columns, rows, skipped lines, statistics, and
-    /// a guess of what the data is.
     Inspect(cmd::inspect::Args),
     Ellipse(cmd::ellipse::Args),
     Naive(cmd::naive::Args),
-    /// Fit a 3-D ellipsoid calibration (offset + matrix) to an accelerometer or magnetometer tumble.
     Fit(Box<cmd::fit::Args>),
     Apply(cmd::apply::Args),
-    /// Compare a calibration with a reference (a simulation's truth, or another tool's
-    /// calibration): offset, matrix, angle errors.
     Compare(cmd::compare::Args),
-    /// Write a calibration for firmware (C, Arduino), ArduPilot, PX4, MATLAB, Magneto, Fusion
-    /// or Kalibr.
     Export(cmd::export::Args),
-    /// Gyroscope bias, drift of the integrated angle, and scale factor from turns.
     Gyro(Box<cmd::gyro::Args>),
-    /// Allan / modified / Hadamard / total deviation with confidence intervals, noise
-    /// parameters (N, B, K...) and Kalibr's imu.yaml.
     Allan(Box<cmd::allan::Args>),
     /// Multi-position calibration of accelerometer and gyroscope together (imu_tk's method):
     /// still poses and hand-held turns between them, from one session.
@@ -71,10 +61,7 @@ enum Command {
     /// Simulated raw logs with known truth (tumble, six-position, gyro, turns, multipos) and a simulated device.
     Sim(cmd::sim::Args),
     Record(cmd::record::Args),
-    /// The whole lab in one command: every step on built-in simulated data (or real logs
-    /// described by DIR/lab.toml), with report.html, plots, calibrations and summary.json.
     Lab(cmd::lab::Args),
-    /// A self-contained HTML report of one calibration applied to one log.
     Report(cmd::report::Args),
     /// List the serial ports (path, driver, description) that `record --port` accepts.
     Ports(cmd::ports::Args),

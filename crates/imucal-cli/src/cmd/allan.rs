@@ -28,14 +28,11 @@ use crate::output::Ctx;
 /// random walk N (slope -1/2, read at tau = 1 s), bias instability B (minimum / 0.664), rate
 /// random walk K (slope +1/2, read at tau = 3 s), rate ramp R (slope +1), each with its unit
 /// and the tau range it was read from.
-///
-/// Examples:
-///   imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns 4,5,6
-///   imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml
-///   imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json
-///   imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --columns gx,gy,gz\n  imucal allan gyro.csv --rate 100 --sensor gyro --unit rad/s --kalibr imu.yaml\n  imucal allan PHASE.DAT --input phase --rate 1 --kind adev --taus all --json\n  imucal allan still_1h.csv --rate 50 --profile mpu9250 --sensor gyro --plot allan.png"
+)]
 pub struct Args {
     /// The log (CSV / whitespace columns; `-` for standard input).
     pub file: PathBuf,
@@ -215,7 +212,12 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             ctx.warn(&msg);
         }
     }
-    let names = table.names.clone();
+    // A headerless log's columns are c1, c2, c3; a sensor's three axes are x, y, z.
+    let names = if args.sensor.is_some() && table.names == ["c1", "c2", "c3"] {
+        ["x", "y", "z"].map(String::from).to_vec()
+    } else {
+        table.names.clone()
+    };
     let bar = if ctx.quiet || ms.len() * axes_n < 8 {
         indicatif::ProgressBar::hidden()
     } else {
@@ -259,7 +261,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         let yaml = kalibr::imu_yaml(sensor, &noise, &unit, 1.0 / tau0)?;
         imucal::io::write_atomic(path, yaml.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
-        ctx.note(&format!("wrote {}", path.display()));
+        ctx.wrote("Kalibr noise model", path);
     }
     let out = Output {
         kind: args.kind.name(),

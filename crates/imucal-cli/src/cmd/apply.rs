@@ -21,12 +21,8 @@ use crate::output::{stdout_result, Ctx};
 /// `norm_<unit>` (|v|, which should be close to the calibration's field). Without -o the CSV
 /// goes to stdout. The output is written atomically and never over the input or the
 /// calibration file.
-///
-/// Example:
-///   imucal apply --cal accel.json tumble.csv -o calibrated.csv
-///   imucal apply --cal mag.json log.csv --columns 2,3,4 --time-column 1 -o mag.csv
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, mut_arg("scale", |a| a.hide(true)), mut_arg("profile", |a| a.hide(true)), after_help = "Example:\n  imucal apply --cal accel.json tumble.csv -o calibrated.csv\n  imucal apply --cal mag.json log.csv --columns 2,3,4 --time-column 1 -o mag.csv")]
 pub struct Args {
     /// Calibration file (JSON, schema imucal-calibration).
     #[arg(long, value_name = "CAL.json")]
@@ -85,7 +81,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             Err(e) => return stdout_result(Err(e)),
         };
         ctx.note(&format!(
-            "{} samples; |v| mean {:.6} std {:.6} {} (field {})",
+            "{} samples; |v| mean {:.6} std {:.6} {} (field {:.6})",
             samples.len(),
             after.mean,
             after.std,
@@ -97,7 +93,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     let summary = apply_to_csv(&cal, &table, out, &[&args.file, &args.cal])?;
     ctx.emit(&summary, || {
         format!(
-            "applied {} ({} {}) to {}: {} samples written to {}\n  |v| before (input × input_scale): mean {:.6} std {:.6}\n  |v| after: mean {:.6} std {:.6} {} (field {})\n",
+            "applied {} ({} {}) to {}: {} samples written to {}\n  |v| before (input × input_scale): mean {:.6} std {:.6}\n  |v| after: mean {:.6} std {:.6} {} (field {:.6})\n",
             args.cal.display(),
             cal.model,
             cal.method,

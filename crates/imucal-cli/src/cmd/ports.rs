@@ -15,6 +15,7 @@ const NONE_FOUND: &str = if cfg!(windows) {
 
 /// Arguments of `imucal ports` (none).
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  imucal ports\n  imucal --json ports")]
 pub struct Args {}
 
 /// Lists the ports: name, driver, USB vendor:product, description, stable by-id alias.

@@ -29,13 +29,11 @@ use crate::output::Ctx;
 /// Ports: /dev/ttyACM0, /dev/ttyUSB0 on Linux; /dev/cu.usbmodem... on macOS; COM3 on Windows
 /// (`imucal ports` lists them). --from reads a captured file (a PuTTY log) or `-` (a pipe)
 /// instead of a port, with the same checks, to its end.
-///
-/// Examples:
-///   imucal record --port /dev/ttyACM0 --baud 115200 -o tumble.csv --columns ax,ay,az --duration 2m
-///   imucal record --port COM3 -o tumble.csv --columns ax,ay,az --samples 6000
-///   imucal record --from putty.log -o tumble.csv --columns ax,ay,az
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal record --port /dev/ttyACM0 --baud 115200 -o tumble.csv --columns ax,ay,az --duration 2m\n  imucal record --port COM3 -o tumble.csv --columns ax,ay,az --samples 6000\n  imucal record --from putty.log -o tumble.csv --columns ax,ay,az"
+)]
 pub struct Args {
     /// The serial port: /dev/ttyACM0, /dev/ttyUSB0, /dev/cu.usbmodem1101, COM3 (see
     /// `imucal ports`).
