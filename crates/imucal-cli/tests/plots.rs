@@ -152,6 +152,14 @@ const NAIVE: Expect = Expect {
     title: "Naive",
     min_markers: 0,
 };
+/// Six-position: each position reads ±reference on its own axis by construction, so the
+/// per-position panel is dropped and two panels remain.
+const NAIVE_SIX: Expect = Expect {
+    width: 1000,
+    height: 560,
+    title: "Naive",
+    min_markers: 0,
+};
 const TUMBLE: Expect = Expect {
     width: 1500,
     height: 1000,
@@ -247,7 +255,7 @@ fn naive_plots_real_and_simulated() {
             "--sensor",
             "accel",
         ];
-        check_both(&d, "six-real", &args, &NAIVE);
+        check_both(&d, "six-real", &args, &NAIVE_SIX);
     }
     if let Some(f) = shared_file("lab/xingyuzhou_2020_MPU9250/part8_tumble_accel_3min.csv") {
         let args = [
@@ -281,7 +289,7 @@ fn naive_plots_real_and_simulated() {
     for (flag, f) in &specs {
         args.extend([flag.as_str(), f.as_str()]);
     }
-    check_both(&d, "six-sim", &args, &NAIVE);
+    check_both(&d, "six-sim", &args, &NAIVE_SIX);
     let tumble = file(&d, "tumble.csv", &tumble_counts(2000));
     let args = [
         "naive",

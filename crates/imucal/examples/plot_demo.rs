@@ -31,8 +31,10 @@ fn figures() -> imucal::Result<Vec<(&'static str, Figure)>> {
     ];
     let naive = plot::naive(&plot::NaivePlot {
         scale: [1.021, 0.984, 1.012],
+        ideal_scale: Some(1.0),
         scale_unit: "1",
         null_shift: [0.031, -0.018, 0.052],
+        null_unit: "g",
         positions: &positions,
         reference: 1.0,
         unit: "g",
@@ -62,6 +64,7 @@ fn figures() -> imucal::Result<Vec<(&'static str, Figure)>> {
         .iter()
         .map(|(l, (t, a))| plot::Turn {
             label: l,
+            axis: if l.contains('Z') { 2 } else { 0 },
             time_s: t,
             angle_deg: a,
         })

@@ -177,7 +177,7 @@ fn ellipse_figure_draws_every_point_the_fit_and_the_circle() {
 }
 
 #[test]
-fn naive_figure_has_bars_per_axis_and_position() {
+fn naive_figure_shows_deviations_from_ideal_per_axis_and_position() {
     let positions = [
         ("+X up", [0.998, 0.004, -0.003]),
         ("-X up", [-1.002, -0.002, 0.006]),
@@ -186,15 +186,17 @@ fn naive_figure_has_bars_per_axis_and_position() {
     ];
     let fig = plot::naive(&plot::NaivePlot {
         scale: [1.02, 0.98, 1.01],
+        ideal_scale: Some(1.0),
         scale_unit: "1",
         null_shift: [0.03, -0.02, 0.05],
+        null_unit: "g",
         positions: &positions,
         reference: 1.0,
         unit: "g",
     })
     .unwrap();
     let (img, svg) = render_both(&fig, "naive");
-    // Per axis colour: 1 scale bar + 1 shift bar + 4 position bars + 1 legend swatch.
+    // Per axis colour: 1 scale-error bar + 1 shift bar + 4 position bars + 1 legend swatch.
     for c in palette::AXES {
         assert_eq!(
             count_elements(&svg, "rect", "fill", c),
@@ -202,9 +204,30 @@ fn naive_figure_has_bars_per_axis_and_position() {
         );
         assert!(img.count_near(c, 0.85, 20) > 1000);
     }
-    for label in ["+X up", "-Z up", "null shift (g)", "calibrated value (g)"] {
+    for label in [
+        "+X up",
+        "-Z up",
+        "null shift (g)",
+        "scale / ideal − 1 (%)",
+        "deviation (g)",
+    ] {
         assert!(svg.contains(&format!(">\n{label}\n</text>")), "{label}");
     }
+    // Readings that are exactly ideal (a six-position fit's own axes) carry nothing: the
+    // per-position panel is dropped.
+    let exact = [("+X up", [1.0, 0.0, 0.0]), ("-X up", [-1.0, 0.0, 0.0])];
+    let fig = plot::naive(&plot::NaivePlot {
+        scale: [1.02, 0.98, 1.01],
+        ideal_scale: Some(1.0),
+        scale_unit: "1",
+        null_shift: [0.03, -0.02, 0.05],
+        null_unit: "g",
+        positions: &exact,
+        reference: 1.0,
+        unit: "g",
+    })
+    .unwrap();
+    assert_eq!(fig.panels.len(), 2);
 }
 
 #[test]
@@ -272,11 +295,13 @@ fn turn_figure_has_each_turn_and_the_target_lines() {
     let refs = [
         plot::Turn {
             label: "+Z turn",
+            axis: 2,
             time_s: &turns[0].0,
             angle_deg: &turns[0].1,
         },
         plot::Turn {
             label: "-Z turn",
+            axis: 2,
             time_s: &turns[1].0,
             angle_deg: &turns[1].1,
         },
@@ -287,9 +312,16 @@ fn turn_figure_has_each_turn_and_the_target_lines() {
     assert!(svg.contains(">\n-Z turn\n</text>"));
     // Dashed targets at +180 and −180 are drawn as many short segments.
     assert!(count_elements(&svg, "polyline", "stroke", palette::REFERENCE) > 40);
+    // Both turns are about z, so both are blue; the second is dashed (many short segments).
+    assert!(img.count_near(palette::Z, 1.0, 30) > 500);
     assert!(
-        img.count_near(palette::Y, 1.0, 30) > 500,
-        "second turn drawn"
+        count_elements(&svg, "polyline", "stroke", palette::Z) > 20,
+        "second turn drawn dashed"
+    );
+    assert_eq!(
+        img.count_near(palette::Y, 1.0, 30),
+        0,
+        "no y colour for z turns"
     );
 }
 
@@ -365,6 +397,7 @@ fn bad_inputs_are_clear_errors() {
     let e = plot::gyro_turn(
         &[plot::Turn {
             label: "+X turn",
+            axis: 0,
             time_s: &t,
             angle_deg: &a[..10],
         }],
@@ -400,6 +433,7 @@ fn bad_inputs_are_clear_errors() {
     let fig = plot::gyro_turn(
         &[plot::Turn {
             label: "+X turn",
+            axis: 0,
             time_s: &t,
             angle_deg: &a,
         }],

@@ -11,6 +11,7 @@ fn demo() -> Report {
     let fig = plot::gyro_turn(
         &[plot::Turn {
             label: "+Z turn",
+            axis: 2,
             time_s: &t,
             angle_deg: &a,
         }],
@@ -90,4 +91,64 @@ fn report_is_written_atomically_and_replaces_the_old_file() {
     let e = r.write(&dir.join("no/such/dir/report.html")).unwrap_err();
     assert_eq!(e.exit_code(), 1);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn named_figures_verdicts_and_png_images_render_self_contained() {
+    use imucal::report::Inline;
+    let (t, a) = demo_data::turn(180.7);
+    let fig = plot::gyro_turn(
+        &[plot::Turn {
+            label: "+Z turn",
+            axis: 2,
+            time_s: &t,
+            angle_deg: &a,
+        }],
+        180.0,
+    )
+    .unwrap();
+    let mut r = Report::new("rich");
+    r.figures(
+        "Fit",
+        vec![(
+            "offset <b>".to_string(),
+            vec![
+                Inline::value("fit.offset.x", "1.25"),
+                Inline::text(" & "),
+                Inline::value("a\"b", "-3"),
+            ],
+        )],
+    )
+    .verdict(
+        "good",
+        vec![
+            Inline::text("std "),
+            Inline::value("s", "0.1"),
+            Inline::text(" < 1 %"),
+        ],
+    );
+    r.figure_png(&fig, "turn as PNG").unwrap();
+    let html = r.to_html();
+    assert!(html.contains(
+        "<td><span class=\"v\" data-name=\"fit.offset.x\">1.25</span> &amp; <span class=\"v\" data-name=\"a&quot;b\">-3</span></td>"
+    ));
+    assert!(html.contains("<th>offset &lt;b&gt;</th>"));
+    assert!(html.contains(
+        "<p class=\"verdict good\">std <span class=\"v\" data-name=\"s\">0.1</span> &lt; 1 %</p>"
+    ));
+    // The PNG is inline, base64: decoding it gives back the figure's own PNG bytes.
+    let b64 = html
+        .split("data:image/png;base64,")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    let png = fig.to_png().unwrap();
+    assert_eq!(b64.len(), png.len().div_ceil(3) * 4);
+    assert!(
+        b64.starts_with("iVBORw0KGgo"),
+        "the PNG signature in base64"
+    );
+    assert!(!html.contains("http"));
 }

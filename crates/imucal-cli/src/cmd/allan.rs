@@ -267,116 +267,16 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     ctx.emit(&out, || text(&out))
 }
 
-/// σ on a noise parameter's fitted line (or, for bias instability, 0.664·B) at its read τ.
-fn read_sigma(p: &Param) -> f64 {
-    match &p.line {
-        Some(l) => l.coeff * p.read_at_tau.powf(l.slope),
-        None => 0.664 * p.value,
-    }
-}
-
-/// The Allan figure: deviation per axis with its confidence bars (the deviation itself where
-/// no interval is known), the fitted N and K lines, and the N, B, K read points.
+/// The Allan figure of the library ([`imucal::plot::allan_of`]) titled with the deviation
+/// kind and the confidence level.
 fn allan_figure(
     r: &al::AllanResult,
     names: &[String],
     kind: Kind,
     unit: &str,
 ) -> imucal::Result<imucal::plot::Figure> {
-    let usable = |v: f64| v.is_finite() && v > 0.0;
-    let mut curves = Vec::new();
-    for a in &r.axes {
-        let (mut tau, mut dev, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for (i, (&t, &d)) in r.tau.iter().zip(&a.dev).enumerate() {
-            if usable(t) && usable(d) {
-                tau.push(t);
-                dev.push(d);
-                lo.push(a.ci_low[i].filter(|v| usable(*v)).unwrap_or(d));
-                hi.push(a.ci_high[i].filter(|v| usable(*v)).unwrap_or(d));
-            }
-        }
-        curves.push((tau, dev, lo, hi));
-    }
-    if let Some(k) = curves.iter().position(|c| c.0.is_empty()) {
-        return Err(Error::Degenerate(format!(
-            "axis {}: no tau has a positive deviation to plot (a constant column?)",
-            names.get(k).map_or("?", String::as_str)
-        )));
-    }
-    let axes: Vec<imucal::plot::AllanAxis> = curves
-        .iter()
-        .zip(names)
-        .map(|(c, name)| imucal::plot::AllanAxis {
-            label: name,
-            tau_s: &c.0,
-            deviation: &c.1,
-            lo: &c.2,
-            hi: &c.3,
-        })
-        .collect();
-    let mut line_specs = Vec::new();
-    let mut point_specs = Vec::new();
-    for (k, (a, name)) in r.axes.iter().zip(names).enumerate() {
-        let Some(n) = &a.noise else { continue };
-        for (sym, p) in [("N", &n.arw), ("B", &n.bias_instability), ("K", &n.rrw)] {
-            let Some(p) = p else { continue };
-            if let Some(l) = &p.line {
-                line_specs.push((format!("{name} {sym} line"), l.slope, l.coeff, k));
-            }
-            point_specs.push((sym, format!("{name} {:.2e}", p.value), p.unit.clone(), p));
-        }
-    }
-    // One label per parameter, listing every axis (the axes' points often overlap), at the
-    // point with the shortest τ (most room to its right); the others are drawn unlabelled.
-    let point_specs: Vec<(String, f64, f64)> = point_specs
-        .iter()
-        .enumerate()
-        .map(|(i, (sym, _, unit, p))| {
-            let first = point_specs
-                .iter()
-                .enumerate()
-                .filter(|(_, q)| q.0 == *sym)
-                .min_by(|a, b| a.1 .3.read_at_tau.total_cmp(&b.1 .3.read_at_tau))
-                .map(|(j, _)| j)
-                == Some(i);
-            let label = if first {
-                let values: Vec<&str> = point_specs
-                    .iter()
-                    .filter(|q| q.0 == *sym)
-                    .map(|q| q.1.as_str())
-                    .collect();
-                format!("{sym} ({unit}): {}", values.join(", "))
-            } else {
-                String::new()
-            };
-            (label, p.read_at_tau, read_sigma(p))
-        })
-        .collect();
-    let lines: Vec<imucal::plot::NoiseLine> = line_specs
-        .iter()
-        .filter(|l| usable(l.2))
-        .map(|(label, slope, at_1s, axis)| imucal::plot::NoiseLine {
-            label,
-            slope: *slope,
-            at_1s: *at_1s,
-            axis: *axis,
-        })
-        .collect();
-    let points: Vec<imucal::plot::ReadPoint> = point_specs
-        .iter()
-        .filter(|p| usable(p.1) && usable(p.2))
-        .map(|(label, tau_s, deviation)| imucal::plot::ReadPoint {
-            label,
-            tau_s: *tau_s,
-            deviation: *deviation,
-        })
-        .collect();
-    let mut fig = imucal::plot::allan(&imucal::plot::AllanPlot {
-        axes: &axes,
-        lines: &lines,
-        points: &points,
-        unit,
-    })?;
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut fig = imucal::plot::allan_of(r, &names, unit)?;
     fig.title = format!(
         "{} ({:.1}% intervals)",
         kind_title(kind),

@@ -499,6 +499,7 @@ fn plot_turns(a: &ScaleCmd, series: &[&TurnSeries], u: &Units, ctx: &Ctx) -> Res
             .iter()
             .map(|s| imucal::plot::Turn {
                 label: &s.label,
+                axis: a.axis.index(),
                 time_s: &s.time_s,
                 angle_deg: &s.angle_deg,
             })

@@ -8,8 +8,11 @@ use imucal::lab::{self, Lab};
 
 use crate::output::Ctx;
 
-/// The file that marks a directory as an imucal-lab output (so a rerun may overwrite it).
+/// The file that marks a directory as an imucal-lab output, listing the files the run wrote
+/// (so a rerun may replace exactly those).
 const MARKER: &str = ".imucal-lab";
+/// The marker's first line.
+const MARKER_HEAD: &str = "written by imucal lab; files:";
 
 /// Run the whole lab end to end and write the report, every plot, the calibrations and a summary.
 ///
@@ -20,35 +23,49 @@ const MARKER: &str = ".imucal-lab";
 /// tumble with naive (min/max) and least-squares fits, and the Allan deviation of the hour.
 ///
 /// With --data DIR, the steps described by DIR/lab.toml run on real logs (see docs/lab.md);
-/// steps that are absent, misspelt or whose files cannot be read are skipped and said so.
+/// `imucal lab --init DIR` writes a commented lab.toml guessed from the logs in DIR.
 ///
 /// Writes into --out: report.html (self-contained), <step>.png and <step>.svg for every
 /// figure, *.cal.json calibration files, summary.json (every figure under a dotted name,
-/// units in docs/lab.md). Exit code 0 even when a step is skipped; 3 when a truth check of
-/// the built-in run fails.
+/// units in docs/lab.md). The run is written to a fresh directory that then replaces --out,
+/// so no file of an earlier run is left beside the new report.
+///
+/// Exit status: 0 when every requested step ran and every check passed; 2 when a step is
+/// described wrongly in lab.toml or a file cannot be read; 3 when the data could not support
+/// a step or a truth check failed. A step absent from lab.toml is "skipped" and not a failure.
+/// summary.json says "passed" and lists the failed steps and checks.
 ///
 /// Examples:
 ///   imucal lab                        # built-in data into ./imucal-lab
+///   imucal lab --init lab-logs        # guess lab-logs/lab.toml from the logs
 ///   imucal lab --data lab-logs --out results
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// A directory holding lab.toml and the logs it names (default: built-in simulated data).
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "init")]
     pub data: Option<PathBuf>,
 
-    /// Output directory (created if needed).
+    /// Write DIR/lab.toml, a commented manifest guessed from the logs in DIR, and stop.
+    #[arg(long, value_name = "DIR")]
+    pub init: Option<PathBuf>,
+
+    /// Output directory (created if needed; replaced when it holds an earlier lab run).
     #[arg(long, value_name = "DIR", default_value = "imucal-lab")]
     pub out: PathBuf,
 
-    /// Write into --out even when it holds files that are not from a previous imucal lab run.
+    /// Write into --out even when it holds files that are not from imucal lab (they are
+    /// kept; an earlier run's files are removed). With --init: replace an existing lab.toml.
     #[arg(long)]
     pub force: bool,
 }
 
 /// Runs `imucal lab`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
-    prepare_out(&args.out, args.force)?;
+    if let Some(dir) = &args.init {
+        return init(dir, args.force, ctx);
+    }
+    let plan = plan_out(&args.out, args.force)?;
     let bar = if ctx.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -65,55 +82,197 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         Some(dir) => lab::data::run(dir, &mut progress)?,
     };
     bar.finish_and_clear();
-    for s in lab.summary.steps.iter().filter(|s| s.status != "ran") {
-        ctx.warn(&s.message);
+    for n in &lab.terminal_notes {
+        ctx.note(n);
     }
-    write_all(&lab, &args.out)?;
+    for s in lab.summary.steps.iter().filter(|s| s.status == "failed") {
+        eprintln!("failed: {}", s.message);
+    }
+    if !ctx.quiet {
+        for s in lab.summary.steps.iter().filter(|s| s.status == "skipped") {
+            ctx.note(&s.message);
+        }
+    }
+    for w in &lab.summary.warnings {
+        ctx.warn(w);
+    }
+    plan.write(&lab)?;
     ctx.emit(&lab.summary, || text(&lab, &args.out))?;
-    if !lab.summary.passed {
-        bail!(imucal::Error::Degenerate(
-            "some figures are outside their tolerance of the simulator's truth (see summary.json checks)".into()
-        ));
+    let s = &lab.summary;
+    if !s.passed {
+        let mut what = Vec::new();
+        if !s.failed.is_empty() {
+            what.push(format!("step(s) failed: {}", s.failed.join(", ")));
+        }
+        if !s.failed_checks.is_empty() {
+            what.push(format!("check(s) failed: {}", s.failed_checks.join(", ")));
+        }
+        let msg = format!(
+            "the lab did not pass: {} (see {})",
+            what.join("; "),
+            args.out.join("summary.json").display()
+        );
+        if s.exit_code() == 2 {
+            bail!(imucal::Error::Input(msg));
+        }
+        bail!(imucal::Error::Degenerate(msg));
     }
     Ok(())
 }
 
-fn prepare_out(out: &Path, force: bool) -> Result<()> {
-    if out.exists() {
-        if !out.is_dir() {
-            bail!(imucal::Error::Input(format!(
-                "--out {}: exists and is not a directory",
-                out.display()
-            )));
-        }
-        let non_empty = std::fs::read_dir(out)
-            .with_context(|| format!("reading {}", out.display()))?
-            .next()
-            .is_some();
-        if non_empty && !out.join(MARKER).exists() && !force {
-            bail!(imucal::Error::Input(format!(
-                "--out {}: the directory holds files that are not from imucal lab; choose an empty or new directory, or pass --force",
-                out.display()
-            )));
-        }
-    } else {
-        std::fs::create_dir_all(out).map_err(|e| imucal::Error::io(out, e))?;
+/// `--init DIR`: writes DIR/lab.toml guessed from the logs.
+fn init(dir: &Path, force: bool, ctx: &Ctx) -> Result<()> {
+    let path = dir.join(lab::manifest::MANIFEST_NAME);
+    if path.exists() && !force {
+        bail!(imucal::Error::Input(format!(
+            "{}: exists; pass --force to replace it with a fresh guess",
+            path.display()
+        )));
     }
-    imucal::io::write_atomic(&out.join(MARKER), b"written by imucal lab\n")?;
-    Ok(())
+    let text = lab::init::guess(dir)?;
+    imucal::io::write_atomic(&path, text.as_bytes())?;
+    ctx.note(&format!(
+        "wrote {}: check every guess in it, then run `imucal lab --data {}`",
+        path.display(),
+        dir.display()
+    ));
+    ctx.emit(
+        &serde_json::json!({ "manifest": path.display().to_string(), "text": text }),
+        || text.clone(),
+    )
+}
+
+/// How the run reaches --out.
+enum Plan {
+    /// Write into a fresh sibling directory, then put it in place of `out` (whose files, all
+    /// from an earlier run, are then removed).
+    Swap { out: PathBuf, fresh: PathBuf },
+    /// `--force` over a directory holding other files: remove the earlier run's files
+    /// (listed in its marker) and write beside the user's files.
+    InPlace { out: PathBuf, earlier: Vec<String> },
+}
+
+/// The files an earlier run's marker lists.
+fn marker_files(out: &Path) -> Option<Vec<String>> {
+    let text = std::fs::read_to_string(out.join(MARKER)).ok()?;
+    let mut lines = text.lines();
+    (lines.next()? == MARKER_HEAD).then(|| lines.map(str::to_string).collect())
+}
+
+fn sibling(out: &Path, tag: &str) -> PathBuf {
+    let name = out
+        .file_name()
+        .map_or_else(|| "imucal-lab".into(), |n| n.to_string_lossy().into_owned());
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty());
+    parent
+        .unwrap_or(Path::new("."))
+        .join(format!(".{name}.{tag}-{}", std::process::id()))
+}
+
+fn plan_out(out: &Path, force: bool) -> Result<Plan> {
+    let fresh = || Plan::Swap {
+        out: out.to_path_buf(),
+        fresh: sibling(out, "new"),
+    };
+    if !out.exists() {
+        return Ok(fresh());
+    }
+    if !out.is_dir() {
+        bail!(imucal::Error::Input(format!(
+            "--out {}: exists and is not a directory",
+            out.display()
+        )));
+    }
+    let entries: Vec<String> = std::fs::read_dir(out)
+        .with_context(|| format!("reading {}", out.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    let earlier = marker_files(out).unwrap_or_default();
+    let foreign: Vec<&String> = entries
+        .iter()
+        .filter(|e| e.as_str() != MARKER && !earlier.contains(e))
+        .collect();
+    if foreign.is_empty() {
+        return Ok(fresh());
+    }
+    if !force {
+        let shown: Vec<&str> = foreign.iter().take(5).map(|s| s.as_str()).collect();
+        bail!(imucal::Error::Input(format!(
+            "--out {}: holds files that are not from an imucal lab run ({}{}); choose an empty or new directory, or pass --force to write beside them",
+            out.display(),
+            shown.join(", "),
+            if foreign.len() > 5 { ", ..." } else { "" }
+        )));
+    }
+    Ok(Plan::InPlace {
+        out: out.to_path_buf(),
+        earlier,
+    })
+}
+
+impl Plan {
+    fn write(&self, lab: &Lab) -> Result<()> {
+        match self {
+            Plan::Swap { out, fresh } => {
+                std::fs::create_dir_all(fresh).map_err(|e| imucal::Error::io(fresh, e))?;
+                if let Err(e) = write_all(lab, fresh) {
+                    let _ = std::fs::remove_dir_all(fresh);
+                    return Err(e);
+                }
+                let old = sibling(out, "old");
+                let had = out.exists();
+                if had {
+                    std::fs::rename(out, &old).map_err(|e| imucal::Error::io(out, e))?;
+                }
+                if let Err(e) = std::fs::rename(fresh, out) {
+                    if had {
+                        let _ = std::fs::rename(&old, out);
+                    }
+                    let _ = std::fs::remove_dir_all(fresh);
+                    return Err(imucal::Error::io(out, e).into());
+                }
+                if had {
+                    std::fs::remove_dir_all(&old).map_err(|e| imucal::Error::io(&old, e))?;
+                }
+                Ok(())
+            }
+            Plan::InPlace { out, earlier } => {
+                for f in earlier {
+                    // Only plain names this tool wrote (never a path into elsewhere).
+                    if Path::new(f).components().count() == 1 {
+                        let p = out.join(f);
+                        if p.is_file() {
+                            std::fs::remove_file(&p).map_err(|e| imucal::Error::io(&p, e))?;
+                        }
+                    }
+                }
+                write_all(lab, out)
+            }
+        }
+    }
 }
 
 fn write_all(lab: &Lab, out: &Path) -> Result<()> {
+    let mut written = Vec::new();
     for (stem, fig) in &lab.figures {
-        fig.save(&out.join(format!("{stem}.png")))?;
-        fig.save(&out.join(format!("{stem}.svg")))?;
+        for ext in ["png", "svg"] {
+            let name = format!("{stem}.{ext}");
+            fig.save(&out.join(&name))?;
+            written.push(name);
+        }
     }
     for (name, file) in &lab.calfiles {
         file.write(&out.join(name))?;
+        written.push(name.clone());
     }
     lab.report.write(&out.join("report.html"))?;
+    written.push("report.html".into());
     let json = serde_json::to_string_pretty(&lab.summary)? + "\n";
     imucal::io::write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    written.push("summary.json".into());
+    let marker = format!("{MARKER_HEAD}\n{}\n", written.join("\n"));
+    imucal::io::write_atomic(&out.join(MARKER), marker.as_bytes())?;
     Ok(())
 }
 
@@ -123,25 +282,26 @@ fn text(lab: &Lab, out: &Path) -> String {
     for st in &s.steps {
         t += &format!("  {:<22} {}\n", st.step, st.status);
     }
+    for v in &s.verdicts {
+        t += &format!("  {}: {}\n", v.step, v.text);
+    }
     if !s.checks.is_empty() {
         let failed: Vec<_> = s.checks.iter().filter(|c| !c.pass).collect();
         t += &format!(
-            "truth checks: {} of {} pass\n",
+            "checks: {} of {} pass\n",
             s.checks.len() - failed.len(),
             s.checks.len()
         );
         for c in failed {
             t += &format!(
-                "  FAIL {}: {} vs truth {} (tolerance {} {})\n",
-                c.name, c.value, c.truth, c.tolerance, c.unit
+                "  FAIL {}: {} (margin {} {}) {}\n",
+                c.name, c.value, c.margin, c.unit, c.detail
             );
         }
     }
-    for w in &s.warnings {
-        t += &format!("warning: {w}\n");
-    }
     t += &format!(
-        "wrote {} figures (PNG + SVG), {} calibration files, report.html and summary.json to {}\n",
+        "{}: wrote {} figures (PNG + SVG), {} calibration files, report.html and summary.json to {}\n",
+        if s.passed { "passed" } else { "NOT PASSED" },
         lab.figures.len(),
         lab.calfiles.len(),
         out.display()

@@ -432,16 +432,15 @@ fn naive_figure(
     let named: Vec<(&str, [f64; 3])> = positions.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     let mut fig = imucal::plot::naive(&imucal::plot::NaivePlot {
         scale: fit.scale,
+        ideal_scale: None,
         scale_unit: &scale_unit,
         null_shift: fit.offset,
+        null_unit: &in_unit,
         positions: &named,
         reference: common.field,
         unit: &out_unit,
     })?;
     fig.title = format!("Naive {} calibration", fit.model);
-    if let Some(imucal::plot::Panel::Xy(p)) = fig.panels.get_mut(1) {
-        p.y_label = format!("null shift ({in_unit})");
-    }
     if let Some(imucal::plot::Panel::Xy(p)) = fig.panels.get_mut(2) {
         p.title = format!("Calibrated values per position ({how})");
     }

@@ -3,6 +3,7 @@
 
 use crate::compare::compare;
 use crate::core::SensorKind;
+use crate::fit::ellipse::EllipseMethod;
 use crate::lab::steps::{self, TurnLog};
 use crate::lab::Lab;
 use crate::profile::Profile;
@@ -72,7 +73,8 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         let e = ELLIPSE_TRUTH;
         let pts = e.points(11);
         let r = (e.a * e.b).sqrt();
-        let fit = steps::ellipse(lab, &pts, r, "uT")?;
+        // The simulated ellipse is rotated: the general conic fit, not the axis-aligned one.
+        let fit = steps::ellipse(lab, &pts, r, "uT", EllipseMethod::General)?;
         let tol = 4.0 * e.noise / (e.samples as f64).sqrt() * 3.0;
         lab.check("ellipse.x0", fit.x0, e.x0, tol, "uT");
         lab.check("ellipse.y0", fit.y0, e.y0, tol, "uT");
@@ -145,7 +147,11 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 });
             }
         }
-        Err(e) => lab.status("six_position", "failed", &format!("simulating: {e}")),
+        Err(e) => lab.fail(
+            "six_position",
+            crate::lab::Failure::of(&e),
+            &format!("simulating: {e}"),
+        ),
     }
 
     progress("gyro_bias");
@@ -158,7 +164,13 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         let d = simgyro::generate(&still)?;
         let s = 1.0 / profile.gyro_lsb_per_dps;
         let rate: Vec<[f64; 3]> = d.raw.iter().map(|v| v.map(|x| x * s)).collect();
-        let est = steps::gyro_bias(lab, "built-in still (10 s)", &rate, &d.time_s)?;
+        let est = steps::gyro_bias(
+            lab,
+            "built-in still (10 s)",
+            &rate,
+            &d.time_s,
+            Some(&profile),
+        )?;
         for k in 0..3 {
             let tol = 5.0 * est.std_error[k] + still.bias_instability;
             lab.check(
@@ -303,32 +315,54 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                             for (name, file) in [("naive", &r.naive), ("ls", &r.ls)] {
                                 let c = compare(t, file)?;
                                 let n = format!("{p}.{name}.compare");
-                                lab.value(&format!("{n}.max_angle_error_deg"), c.max_angle_error_deg);
+                                lab.value(
+                                    &format!("{n}.max_angle_error_deg"),
+                                    c.max_angle_error_deg,
+                                );
                                 lab.value(&format!("{n}.offset_error"), c.offset_error);
                                 lab.value(&format!("{n}.rms_norm_error"), c.rms_norm_error);
                                 lab.value(&format!("{n}.max_norm_error"), c.max_norm_error);
                                 if name == "ls" {
-                                    lab.check(&format!("{n}.max_angle_error_deg"), c.max_angle_error_deg, 0.0, angle_tol, "deg");
-                                    lab.check(&format!("{n}.rms_norm_error"), c.rms_norm_error, 0.0, norm_tol, "fraction of field");
+                                    lab.check(
+                                        &format!("{n}.max_angle_error_deg"),
+                                        c.max_angle_error_deg,
+                                        0.0,
+                                        angle_tol,
+                                        "deg",
+                                    );
+                                    lab.check(
+                                        &format!("{n}.rms_norm_error"),
+                                        c.rms_norm_error,
+                                        0.0,
+                                        norm_tol,
+                                        "fraction of field",
+                                    );
                                 }
                             }
-                            let get = |k: &str| lab.summary.values.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
-                            let ls = get(&format!("{p}.ls.norm_after.rms_error"));
-                            let nv = get(&format!("{p}.naive.norm_after.rms_error"));
-                            lab.check(&format!("{p}.ls.norm_after.rms_error - {p}.naive.norm_after.rms_error (<= 0)"), (ls - nv).max(0.0), 0.0, 0.0, sensor_unit(kind));
+                            lab.check_difference(
+                                &format!("{p}.ls_minus_naive.norm_after.rms_error"),
+                                &format!("{p}.ls.norm_after.rms_error"),
+                                &format!("{p}.naive.norm_after.rms_error"),
+                                0.0,
+                                sensor_unit(kind),
+                            );
                         }
                         Ok(())
                     });
                 }
             }
-            Err(e) => lab.status(prefix, "failed", &format!("simulating: {e}")),
+            Err(e) => lab.fail(
+                prefix,
+                crate::lab::Failure::of(&e),
+                &format!("simulating: {e}"),
+            ),
         }
     }
 
     progress("allan");
     if let Some(rate) = hour_rate {
         lab.run_step("allan", |lab| {
-            let p = steps::allan(lab, &rate, hour.rate_hz)?;
+            let p = steps::allan(lab, &rate, hour.rate_hz, Some(&profile))?;
             let arw = hour.arw.unwrap_or(profile.gyro_noise_dps_per_rthz);
             for k in 0..3 {
                 let ax = ["x", "y", "z"][k];
@@ -352,9 +386,9 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             Ok(())
         });
     } else {
-        lab.status(
+        lab.fail(
             "allan",
-            "skipped",
+            crate::lab::Failure::Data,
             "the hour-long drift log could not be simulated",
         );
     }

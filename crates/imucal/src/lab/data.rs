@@ -1,25 +1,96 @@
 //! The lab on real logs described by a manifest (`DIR/lab.toml`, see [`super::manifest`]).
-//! Steps the manifest leaves out are skipped and said so; a step whose files are missing or
-//! unreadable fails with a message naming the step and the file, and the others still run.
+//!
+//! Steps the manifest leaves out are skipped and said so. A step described wrongly (an
+//! unknown key, a bad value, a bad `[defaults]`) fails with a message naming the table and
+//! the key; a step whose files are missing or unreadable, or whose data cannot support it,
+//! fails with a message naming the step and the file; the other steps still run.
+//!
+//! Paths are relative to DIR. A file outside DIR (an absolute path, or one through `..`) is
+//! read, listed in the summary and the report, and its contents are never quoted there: a
+//! read error on it says only where it failed (the full message, which may quote the line,
+//! goes to [`Lab::terminal_notes`] for the user's terminal).
 
-use std::path::Path;
+use std::cell::RefCell;
+use std::path::{Component, Path, PathBuf};
 
 use crate::core::SensorKind;
+use crate::fit::ellipse::EllipseMethod;
 use crate::io::{read_path, Table};
 use crate::lab::manifest::{Field, InputOptions, Manifest, TurnFiles};
 use crate::lab::steps::{self, TurnLog};
-use crate::lab::Lab;
+use crate::lab::{Failure, Lab};
+use crate::profile::Profile;
 use crate::{Error, Result};
 
-fn read(
-    m: &Manifest,
-    file: &Path,
-    input: &InputOptions,
-    kind: Option<SensorKind>,
-) -> Result<Table> {
-    let path = m.resolve(file);
-    let opts = input.or(&m.defaults).read_options(kind)?;
-    read_path(&path, &opts)
+/// Reads the manifest's files, keeping a list of those outside the data directory.
+struct Reader<'a> {
+    m: &'a Manifest,
+    root: Option<PathBuf>,
+    outside: RefCell<Vec<String>>,
+}
+
+impl Reader<'_> {
+    /// Whether `path` (resolved) lies outside the data directory.
+    fn is_outside(&self, path: &Path) -> bool {
+        match (&self.root, path.canonicalize()) {
+            (Some(root), Ok(p)) => !p.starts_with(root),
+            // Not there (the read will fail): judge by the words of the path.
+            _ => path.strip_prefix(&self.m.dir).map_or(true, |rel| {
+                rel.components().any(|c| c == Component::ParentDir)
+            }),
+        }
+    }
+
+    fn read(
+        &self,
+        lab: &mut Lab,
+        file: &Path,
+        input: &InputOptions,
+        kind: Option<SensorKind>,
+    ) -> Result<Table> {
+        let path = self.m.resolve(file);
+        let outside = self.is_outside(&path);
+        if outside {
+            let shown = path.display().to_string();
+            let mut list = self.outside.borrow_mut();
+            if !list.contains(&shown) {
+                list.push(shown);
+            }
+        }
+        let opts = input.or(&self.m.defaults).read_options(kind)?;
+        match read_path(&path, &opts) {
+            Ok(t) => {
+                if let Some(w) = t.report.warning(&t.source) {
+                    if outside {
+                        lab.terminal_notes.push(w);
+                        let r = &t.report;
+                        let zeros = if r.zeros_dropped {
+                            r.leading_zero_rows
+                        } else {
+                            0
+                        };
+                        lab.warn(&format!(
+                            "{}: skipped {} line(s) that are not data and dropped {zeros} leading all-zero row(s) (which lines is on the terminal only: the file is outside the data directory)",
+                            path.display(),
+                            r.skipped
+                        ));
+                    } else {
+                        lab.warn(&w);
+                    }
+                }
+                Ok(t)
+            }
+            Err(Error::Read(e)) if outside => {
+                lab.terminal_notes.push(e.to_string());
+                let at = e.line.map(|l| format!(" at line {l}")).unwrap_or_default();
+                Err(Error::Input(format!(
+                    "{}: not readable as a log{at} (the details are on the terminal only: the file is outside the data directory)",
+                    path.display()
+                )))
+            }
+            Err(e) => Err(e),
+        }
+    }
 }
 
 fn rate_and_time(t: &Table) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
@@ -33,26 +104,57 @@ fn rate_and_time(t: &Table) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
     Ok((v, time))
 }
 
+/// The profile an input names (its own, else `[defaults]`'s).
+fn profile_of(m: &Manifest, input: &InputOptions) -> Option<&'static Profile> {
+    input
+        .or(&m.defaults)
+        .profile
+        .as_deref()
+        .and_then(Profile::find)
+}
+
 /// Runs the steps `dir/lab.toml` describes; `progress(step)` is called before each.
 ///
-/// Errors: only a missing or unparsable manifest; everything else is a step's status.
+/// Errors: only a missing or unparsable manifest (a missing one says to run
+/// `imucal lab --init DIR`); everything else is a step's status.
 pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     let m = Manifest::load(dir)?;
+    let rd = Reader {
+        m: &m,
+        root: dir.canonicalize().ok(),
+        outside: RefCell::new(Vec::new()),
+    };
     let mut lab = Lab::new(&dir.display().to_string());
     for p in &m.problems {
-        lab.status(&p.step, "skipped", &p.message);
+        lab.fail(&p.step, Failure::Manifest, &p.message);
     }
+    let manifest_path = dir.join(crate::lab::manifest::MANIFEST_NAME);
     let absent = |lab: &mut Lab, step: &str| {
         lab.status(
             step,
             "skipped",
-            &format!("[{step}] is not in {}", dir.join("lab.toml").display()),
+            &format!("[{step}] is not in {}", manifest_path.display()),
         )
     };
     let described = |step: &str| m.problems.iter().any(|p| p.step == step);
+    // A bad [defaults] fails every step it would feed.
+    let defaults_bad = |lab: &mut Lab, step: &str| -> bool {
+        match &m.defaults_problem {
+            Some(msg) => {
+                lab.fail(
+                    step,
+                    Failure::Manifest,
+                    &format!("step {step} not run: every step inherits [defaults], which is wrong: {msg}"),
+                );
+                true
+            }
+            None => false,
+        }
+    };
 
     progress("ellipse");
     match &m.ellipse {
+        Some(_) if defaults_bad(&mut lab, "ellipse") => {}
         Some(e) => lab.run_step("ellipse", |lab| {
             let mut input = e.input.clone();
             // The ellipse is in its file's own units unless the step says otherwise.
@@ -60,13 +162,12 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 input.scale = Some(1.0);
             }
             let arrays = format!("{},{}", e.x, e.y);
-            let t = if e.file.extension().is_some_and(|x| x == "m") {
+            if e.file.extension().is_some_and(|x| x == "m") {
                 input.array = Some(arrays);
-                read(&m, &e.file, &input, None)?
             } else {
                 input.columns = Some(arrays);
-                read(&m, &e.file, &input, None)?
-            };
+            }
+            let t = rd.read(lab, &e.file, &input, None)?;
             if t.columns.len() != 2 {
                 return Err(Error::Input(format!(
                     "{}: expected 2 columns (x, y), found {}",
@@ -80,7 +181,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 .map(|(x, y)| [*x, *y])
                 .collect();
             let r = e.radius.or_else(|| t.report.scalar("R")).unwrap_or(1.0);
-            steps::ellipse(lab, &pts, r, "input units")?;
+            let method: EllipseMethod = e.method();
+            steps::ellipse(lab, &pts, r, "input units", method)?;
             Ok(())
         }),
         None if !described("ellipse") => absent(&mut lab, "ellipse"),
@@ -99,6 +201,9 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             }
             continue;
         };
+        if defaults_bad(&mut lab, &step) {
+            continue;
+        }
         lab.run_step(&step, |lab| {
             let names = [
                 &s.x_plus, &s.x_minus, &s.y_plus, &s.y_minus, &s.z_plus, &s.z_minus,
@@ -110,9 +215,9 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                     Some(f) => {
                         let mut input = s.input.clone();
                         input.array = Some((*n).clone());
-                        read(&m, f, &input, Some(kind))?
+                        rd.read(lab, f, &input, Some(kind))?
                     }
-                    None => read(&m, Path::new(n.as_str()), &s.input, Some(kind))?,
+                    None => rd.read(lab, Path::new(n.as_str()), &s.input, Some(kind))?,
                 };
                 let col = if t.columns.len() == 1 { 0 } else { axis };
                 let c = t.columns.get(col).ok_or_else(|| {
@@ -142,78 +247,87 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     progress("gyro_bias");
     let mut bias = None;
     match &m.gyro_bias {
+        Some(_) if defaults_bad(&mut lab, "gyro_bias") => {}
         Some(s) => lab.run_step("gyro_bias", |lab| {
-            let t = read(&m, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
             let (v, time) = rate_and_time(&t)?;
-            bias = Some(steps::gyro_bias(lab, &t.source, &v, &time)?.bias);
+            let profile = profile_of(&m, &s.input);
+            bias = Some(steps::gyro_bias(lab, &t.source, &v, &time, profile)?.bias);
             Ok(())
         }),
         None if !described("gyro_bias") => absent(&mut lab, "gyro_bias"),
         None => {}
     }
-    let bias_or_warn = |lab: &mut Lab, step: &str| {
+    let bias_or_warn = |lab: &mut Lab| {
         bias.unwrap_or_else(|| {
-            lab.warn(&format!(
-                "{step}: no gyro bias (step gyro_bias did not run), so the bias is taken as zero"
-            ));
+            lab.warn("no gyro bias (step gyro_bias did not run), so the bias is taken as zero");
             [0.0; 3]
         })
     };
 
     progress("gyro_drift");
     match &m.gyro_drift {
-        Some(s) => {
-            let b = bias_or_warn(&mut lab, "gyro_drift");
-            lab.run_step("gyro_drift", |lab| {
-                let t = read(&m, &s.file, &s.input, Some(SensorKind::Gyro))?;
-                let (v, time) = rate_and_time(&t)?;
-                steps::gyro_drift(lab, &t.source, &v, &time, b)?;
-                Ok(())
-            })
-        }
+        Some(_) if defaults_bad(&mut lab, "gyro_drift") => {}
+        Some(s) => lab.run_step("gyro_drift", |lab| {
+            let b = bias_or_warn(lab);
+            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let (v, time) = rate_and_time(&t)?;
+            steps::gyro_drift(lab, &t.source, &v, &time, b)?;
+            Ok(())
+        }),
         None if !described("gyro_drift") => absent(&mut lab, "gyro_drift"),
         None => {}
     }
 
     progress("gyro_turns");
     match &m.gyro_turns {
-        Some(s) => {
-            let b = bias_or_warn(&mut lab, "gyro_turns");
-            lab.run_step("gyro_turns", |lab| {
-                let mut data = Vec::new();
-                for (axis, f) in [&s.x, &s.y, &s.z].into_iter().enumerate() {
-                    let files: Vec<(&Path, f64)> = match f {
-                        None => continue,
-                        Some(TurnFiles::One(p)) => vec![(p.as_path(), s.angle)],
-                        Some(TurnFiles::Pair([p, q])) => {
-                            vec![(p.as_path(), s.angle), (q.as_path(), -s.angle)]
-                        }
-                    };
-                    let mut logs = Vec::new();
-                    for (p, a) in files {
-                        let t = read(&m, p, &s.input, Some(SensorKind::Gyro))?;
-                        let (v, time) = rate_and_time(&t)?;
-                        logs.push((t.source.clone(), v, time, a));
+        Some(_) if defaults_bad(&mut lab, "gyro_turns") => {}
+        Some(s) => lab.run_step("gyro_turns", |lab| {
+            let b = match &s.bias_from {
+                Some(f) => {
+                    let t = rd.read(lab, f, &s.input, Some(SensorKind::Gyro))?;
+                    let (v, time) = rate_and_time(&t)?;
+                    let est = crate::gyro::estimate_bias(&t.source, &v, Some(&time))?;
+                    lab.value3("gyro.turns.bias", est.bias);
+                    est.bias
+                }
+                None => bias_or_warn(lab),
+            };
+            let mut data = Vec::new();
+            for (axis, f) in [&s.x, &s.y, &s.z].into_iter().enumerate() {
+                let files: Vec<(&Path, f64)> = match f {
+                    None => continue,
+                    Some(TurnFiles::One(p)) => vec![(p.as_path(), s.angle)],
+                    Some(TurnFiles::Pair([p, q])) => {
+                        vec![(p.as_path(), s.angle.abs()), (q.as_path(), -s.angle.abs())]
                     }
-                    data.push((axis, logs));
+                };
+                let mut logs = Vec::new();
+                for (p, a) in files {
+                    let t = rd.read(lab, p, &s.input, Some(SensorKind::Gyro))?;
+                    let (v, time) = rate_and_time(&t)?;
+                    logs.push((t.source.clone(), v, time, a));
                 }
-                if data.is_empty() {
-                    return Err(Error::Input("no axis (x, y, z) is given".into()));
-                }
-                let turn_logs: Vec<TurnLog> = data
-                    .iter()
-                    .map(|(axis, logs)| TurnLog {
-                        axis: *axis,
-                        logs: logs
-                            .iter()
-                            .map(|(s, v, t, a)| (s.clone(), v.as_slice(), t.as_slice(), *a))
-                            .collect(),
-                    })
-                    .collect();
-                steps::gyro_turns(lab, &turn_logs, b, s.angle)?;
-                Ok(())
-            })
-        }
+                data.push((axis, logs));
+            }
+            if data.is_empty() {
+                return Err(Error::Input(
+                    "[gyro_turns]: no axis (x, y, z) is given".into(),
+                ));
+            }
+            let turn_logs: Vec<TurnLog> = data
+                .iter()
+                .map(|(axis, logs)| TurnLog {
+                    axis: *axis,
+                    logs: logs
+                        .iter()
+                        .map(|(s, v, t, a)| (s.clone(), v.as_slice(), t.as_slice(), *a))
+                        .collect(),
+                })
+                .collect();
+            steps::gyro_turns(lab, &turn_logs, b, s.angle.abs())?;
+            Ok(())
+        }),
         None if !described("gyro_turns") => absent(&mut lab, "gyro_turns"),
         None => {}
     }
@@ -230,13 +344,16 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             }
             continue;
         };
+        if defaults_bad(&mut lab, &step) {
+            continue;
+        }
         lab.run_step(&step, |lab| {
-            let t = read(&m, &s.file, &s.input, Some(kind))?;
+            let t = rd.read(lab, &s.file, &s.input, Some(kind))?;
             let v = t.vec3s()?;
             let opts = s.input.or(&m.defaults).read_options(Some(kind))?;
             let field = match s.field {
                 Some(Field::Value(f)) => Some(f),
-                Some(Field::Auto(_)) => None,
+                Some(Field::Auto) => None,
                 None if kind == SensorKind::Accel => Some(1.0),
                 None => None,
             };
@@ -246,11 +363,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 "tumble_mag"
             };
             // Full scale of a profile's raw counts: the largest count of its sample width.
-            let merged = s.input.or(&m.defaults);
-            let saturation = merged
-                .profile
-                .as_deref()
-                .and_then(crate::profile::Profile::find)
+            let saturation = profile_of(&m, &s.input)
                 .map(|p| f64::from((1u32 << (p.bits - 1)) - 1) * opts.scale.abs());
             steps::tumble(lab, prefix, kind, &v, field, opts.scale, saturation)?;
             Ok(())
@@ -259,8 +372,9 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
 
     progress("allan");
     match &m.allan {
+        Some(_) if defaults_bad(&mut lab, "allan") => {}
         Some(s) => lab.run_step("allan", |lab| {
-            let t = read(&m, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
             let (v, time) = rate_and_time(&t)?;
             let n = time.len();
             if n < 3 {
@@ -270,12 +384,23 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 )));
             }
             let rate_hz = (n - 1) as f64 / (time[n - 1] - time[0]);
-            steps::allan(lab, &v, rate_hz)?;
+            steps::allan(lab, &v, rate_hz, profile_of(&m, &s.input))?;
             Ok(())
         }),
         None if !described("allan") => absent(&mut lab, "allan"),
         None => {}
     }
+    let outside = rd.outside.into_inner();
+    if !outside.is_empty() {
+        lab.report.section("Files outside the data directory");
+        lab.report.paragraph(&format!(
+            "The manifest named {} file(s) outside {}, which were read: {}.",
+            outside.len(),
+            dir.display(),
+            outside.join(", ")
+        ));
+    }
+    lab.summary.files_outside_dir = outside;
     lab.finish();
     Ok(lab)
 }

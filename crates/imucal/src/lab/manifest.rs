@@ -1,8 +1,10 @@
 //! The lab manifest, `DIR/lab.toml`: which real logs feed which step of the lab.
 //!
-//! Every step is optional; a step that is absent is skipped and said so. Each step is parsed on
-//! its own, so a typo in one step (an unknown key, a wrong type) skips that step with a message
-//! naming it and the key, and the other steps still run.
+//! Every step is optional; a step that is absent is skipped and said so. Each table is parsed
+//! on its own (each sensor of `[six_position]` and `[tumble]` too), so a typo in one table (an
+//! unknown key, a wrong type or value) fails that table's steps with a message naming the
+//! table, the key and what was expected, and the other steps still run. A bad `[defaults]`
+//! fails every step, since each inherits it.
 //!
 //! ```toml
 //! # Options every input inherits unless it sets its own.
@@ -15,6 +17,8 @@
 //! x = "Xmeas"           # MATLAB array or column name/index
 //! y = "Ymeas"
 //! radius = 1.0          # optional: else the file's R, else 1
+//! method = "lab"        # lab (axis-aligned, default), general (rotated) or course
+//! iterations = 20       # course method only
 //!
 //! [six_position.accel]  # naive six-position calibration (also [six_position.mag])
 //! file = "AccelerometerXYZData.m"   # optional: then the positions name arrays in it
@@ -33,9 +37,11 @@
 //! file = "GYRO_1HR.csv"
 //!
 //! [gyro_turns]          # scale factor from turns; each axis a file or [plus, minus] files
-//! angle = 90            # degrees turned
+//! angle = 90            # degrees turned (negative: a log that turns only the other way)
 //! x = "part6_gyroX90.csv"
 //! y = ["turn_y_plus.csv", "turn_y_minus.csv"]
+//! bias_from = "part6_rawgyro.csv"   # optional: a still log for these turns' bias, else
+//!                                   # [gyro_bias]'s
 //!
 //! [tumble.accel]        # ellipsoid calibration of tumble logs (also [tumble.mag])
 //! file = "part8_tumble_accel_3min.csv"
@@ -48,7 +54,8 @@
 //!
 //! Input options, accepted in `[defaults]` and in every step: `columns` (`"2,3,4"` or
 //! `"gx,gy,gz"`), `array`, `scale`, `profile`, `rate` (Hz), `time_column`, `time_scale`
-//! (seconds per unit), `keep_zeros`. Paths are relative to the manifest's directory.
+//! (seconds per unit), `keep_zeros`. Paths are relative to the manifest's directory; a path
+//! that leads outside it (absolute, or through `..`) is read too, and listed in the report.
 
 use std::path::{Path, PathBuf};
 
@@ -90,12 +97,12 @@ const INPUT_KEYS: &[&str] = &[
 /// `six_position.accel`, `tumble.mag`...
 fn step_keys(step: &str) -> &'static [&'static str] {
     match step {
-        "ellipse" => &["file", "x", "y", "radius"],
+        "ellipse" => &["file", "x", "y", "radius", "method", "iterations"],
         "six_position.accel" | "six_position.mag" => &[
             "file", "x_plus", "x_minus", "y_plus", "y_minus", "z_plus", "z_minus", "field",
         ],
         "gyro_bias" | "gyro_drift" | "allan" => &["file"],
-        "gyro_turns" => &["angle", "x", "y", "z"],
+        "gyro_turns" => &["angle", "x", "y", "z", "bias_from"],
         "tumble.accel" | "tumble.mag" => &["file", "field"],
         _ => &[],
     }
@@ -124,7 +131,7 @@ fn unknown_keys(path: &Path, step: &str, value: &toml::Value) -> Vec<StepProblem
             StepProblem {
                 step: step.to_string(),
                 message: format!(
-                    "{}: step [{step}] skipped: unknown key `{key}`{hint}; keys are {}",
+                    "{}: [{step}]: unknown key `{key}`{hint}; keys are {}",
                     path.display(),
                     own.join(", ")
                 ),
@@ -225,9 +232,39 @@ pub struct EllipseStep {
     pub y: String,
     /// The true radius (else the file's `R`, else 1).
     pub radius: Option<f64>,
+    /// The fit method (default `lab`, as `imucal ellipse`).
+    pub method: Option<EllipseMethodName>,
+    /// Iterations of the `course` method (default 20, as `imucal ellipse`).
+    pub iterations: Option<usize>,
     /// How to read it.
     #[serde(flatten)]
     pub input: InputOptions,
+}
+
+/// The `method` of `[ellipse]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EllipseMethodName {
+    /// Axis-aligned linear least squares (the lab's method; the default).
+    Lab,
+    /// Rotated ellipse, direct least squares on the general conic.
+    General,
+    /// The course's iterative method.
+    Course,
+}
+
+impl EllipseStep {
+    /// The fit method this step asks for.
+    pub fn method(&self) -> crate::fit::ellipse::EllipseMethod {
+        use crate::fit::ellipse::EllipseMethod;
+        match self.method.unwrap_or(EllipseMethodName::Lab) {
+            EllipseMethodName::Lab => EllipseMethod::Lab,
+            EllipseMethodName::General => EllipseMethod::General,
+            EllipseMethodName::Course => EllipseMethod::Course {
+                iterations: self.iterations.unwrap_or(20),
+            },
+        }
+    }
 }
 
 /// `[six_position.accel]` / `[six_position.mag]`: one naive six-position calibration.
@@ -256,8 +293,7 @@ pub struct SixPositionStep {
 }
 
 /// `[six_position]`: either sensor or both.
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SixPositionSteps {
     /// The accelerometer.
     pub accel: Option<SixPositionStep>,
@@ -266,13 +302,41 @@ pub struct SixPositionSteps {
 }
 
 /// One axis of `[gyro_turns]`: a single turn log, or a `[plus, minus]` pair.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum TurnFiles {
     /// One log holding the turn (to +angle and back, or one way).
     One(PathBuf),
     /// A log of the +angle turn and one of the −angle turn.
     Pair([PathBuf; 2]),
+}
+
+impl<'de> Deserialize<'de> for TurnFiles {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = TurnFiles;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a file name, or a [plus, minus] pair of file names")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<TurnFiles, E> {
+                Ok(TurnFiles::One(PathBuf::from(v)))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<TurnFiles, A::Error> {
+                let mut files: Vec<String> = Vec::new();
+                while let Some(f) = seq.next_element::<String>()? {
+                    files.push(f);
+                }
+                match <[String; 2]>::try_from(files) {
+                    Ok([p, m]) => Ok(TurnFiles::Pair([p.into(), m.into()])),
+                    Err(files) => Err(serde::de::Error::invalid_length(files.len(), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// `[gyro_turns]`: scale factors from turns about each axis.
@@ -287,6 +351,8 @@ pub struct TurnsStep {
     pub y: Option<TurnFiles>,
     /// The turn about Z.
     pub z: Option<TurnFiles>,
+    /// A still log for these turns' bias (else `[gyro_bias]`'s).
+    pub bias_from: Option<PathBuf>,
     /// How to read the files.
     #[serde(flatten)]
     pub input: InputOptions,
@@ -305,27 +371,50 @@ pub struct TumbleStep {
     pub input: InputOptions,
 }
 
-/// A calibrated magnitude: a number in output units, or `auto`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(untagged)]
+/// A calibrated magnitude: a positive number in output units, or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Field {
     /// A fixed magnitude.
     Value(f64),
-    /// The word `auto`.
-    Auto(AutoWord),
-}
-
-/// The literal `"auto"`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum AutoWord {
-    /// Keep the fitted mean magnitude.
+    /// The word `auto`: keep the fitted mean magnitude.
     Auto,
 }
 
+impl<'de> Deserialize<'de> for Field {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Field;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a positive number (1 for g, the local field in uT) or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Field, E> {
+                if v.is_finite() && v > 0.0 {
+                    Ok(Field::Value(v))
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
+                }
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Field, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Field, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Field, E> {
+                if v == "auto" {
+                    Ok(Field::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// `[tumble]`: either sensor or both.
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct TumbleSteps {
     /// The accelerometer tumble.
     pub accel: Option<TumbleStep>,
@@ -363,8 +452,11 @@ pub struct Manifest {
     pub tumble: TumbleSteps,
     /// `[allan]`.
     pub allan: Option<FileStep>,
-    /// Steps that were named but could not be parsed, and unknown keys.
+    /// Tables that were named but could not be parsed (unknown keys, wrong values), and
+    /// unknown tables: each fails its steps.
     pub problems: Vec<StepProblem>,
+    /// What is wrong with `[defaults]`, if anything: then every step fails.
+    pub defaults_problem: Option<String>,
 }
 
 impl Manifest {
@@ -372,6 +464,19 @@ impl Manifest {
     /// is listed in [`Manifest::problems`] and left out).
     pub fn load(dir: &Path) -> Result<Manifest> {
         let path = dir.join(MANIFEST_NAME);
+        if !dir.is_dir() {
+            return Err(Error::Input(format!(
+                "--data {}: not a directory holding the lab's logs and {MANIFEST_NAME}",
+                dir.display()
+            )));
+        }
+        if !path.exists() {
+            return Err(Error::Input(format!(
+                "{}: no manifest; run `imucal lab --init {}` to write one guessed from the logs in the directory, then check it",
+                path.display(),
+                dir.display()
+            )));
+        }
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
         Manifest::parse(dir, &path, &text)
     }
@@ -401,16 +506,22 @@ impl Manifest {
             }
         }
         let take = |name: &str| -> Option<toml::Value> { table.get(name).cloned() };
-        if let Some(d) = step(path, "defaults", take("defaults"), &mut m.problems) {
+        let mut defaults_problems = Vec::new();
+        if let Some(d) = step(path, "defaults", take("defaults"), &mut defaults_problems) {
             m.defaults = d;
         }
+        if !defaults_problems.is_empty() {
+            let text: Vec<String> = defaults_problems.into_iter().map(|p| p.message).collect();
+            m.defaults_problem = Some(text.join("; "));
+        }
         m.ellipse = step(path, "ellipse", take("ellipse"), &mut m.problems);
-        m.six_position =
-            step(path, "six_position", take("six_position"), &mut m.problems).unwrap_or_default();
+        let (accel, mag) = sensors(path, "six_position", take("six_position"), &mut m.problems);
+        m.six_position = SixPositionSteps { accel, mag };
         m.gyro_bias = step(path, "gyro_bias", take("gyro_bias"), &mut m.problems);
         m.gyro_drift = step(path, "gyro_drift", take("gyro_drift"), &mut m.problems);
         m.gyro_turns = step(path, "gyro_turns", take("gyro_turns"), &mut m.problems);
-        m.tumble = step(path, "tumble", take("tumble"), &mut m.problems).unwrap_or_default();
+        let (accel, mag) = sensors(path, "tumble", take("tumble"), &mut m.problems);
+        m.tumble = TumbleSteps { accel, mag };
         m.allan = step(path, "allan", take("allan"), &mut m.problems);
         Ok(m)
     }
@@ -425,31 +536,84 @@ impl Manifest {
     }
 }
 
+/// The two sensor tables of `[six_position]` or `[tumble]`, each parsed on its own: a bad
+/// one fails only itself.
+fn sensors<T: DeserializeOwned>(
+    path: &Path,
+    name: &str,
+    value: Option<toml::Value>,
+    problems: &mut Vec<StepProblem>,
+) -> (Option<T>, Option<T>) {
+    let Some(value) = value else {
+        return (None, None);
+    };
+    let Some(table) = value.as_table() else {
+        problems.push(StepProblem {
+            step: name.to_string(),
+            message: format!(
+                "{}: [{name}] must be a table holding [{name}.accel] and/or [{name}.mag]",
+                path.display()
+            ),
+        });
+        return (None, None);
+    };
+    problems.extend(unknown_keys(path, name, &value));
+    let mut one = |sensor: &str| {
+        let full = format!("{name}.{sensor}");
+        step(path, &full, table.get(sensor).cloned(), problems)
+    };
+    (one("accel"), one("mag"))
+}
+
 fn step<T: DeserializeOwned>(
     path: &Path,
     name: &str,
     value: Option<toml::Value>,
     problems: &mut Vec<StepProblem>,
 ) -> Option<T> {
-    let mut value = value?;
-    if let (Some(sensors), "six_position" | "tumble") = (value.as_table_mut(), name) {
-        // A bad key in one sensor's table drops that sensor only.
-        for sensor in ["accel", "mag"] {
-            let full = format!("{name}.{sensor}");
-            let bad = sensors
-                .get(sensor)
-                .map(|v| unknown_keys(path, &full, v))
-                .unwrap_or_default();
-            if !bad.is_empty() {
-                problems.extend(bad);
-                sensors.remove(sensor);
-            }
-        }
+    let value = value?;
+    if !value.is_table() {
+        problems.push(StepProblem {
+            step: name.to_string(),
+            message: format!(
+                "{}: [{name}] must be a table (a `[{name}]` header followed by keys), found {}",
+                path.display(),
+                value.type_str()
+            ),
+        });
+        return None;
     }
     let unknown = unknown_keys(path, name, &value);
     if !unknown.is_empty() {
         problems.extend(unknown);
         return None;
+    }
+    // Each key on its own first, so a bad value is named with its key and what it must be.
+    if let Some(table) = value.as_table() {
+        for (key, v) in table {
+            let mut one = toml::Table::new();
+            one.insert(key.clone(), v.clone());
+            let one = toml::Value::Table(one);
+            let checked = if INPUT_KEYS.contains(&key.as_str()) {
+                one.try_into::<InputOptions>().map(drop)
+            } else {
+                one.try_into::<T>().map(drop)
+            };
+            if let Err(e) = checked {
+                let msg = e.message().trim().to_string();
+                if !msg.starts_with("missing field") {
+                    problems.push(StepProblem {
+                        step: name.to_string(),
+                        message: format!(
+                            "{}: [{name}]: `{key}` = {}: {msg}",
+                            path.display(),
+                            show(v)
+                        ),
+                    });
+                    return None;
+                }
+            }
+        }
     }
     match value.try_into::<T>() {
         Ok(v) => Some(v),
@@ -460,14 +624,23 @@ fn step<T: DeserializeOwned>(
     }
 }
 
+/// A manifest value as the user wrote it (near enough), for messages.
+fn show(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("{s:?}"),
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Float(f) => f.to_string(),
+        toml::Value::Boolean(b) => b.to_string(),
+        toml::Value::Datetime(d) => d.to_string(),
+        toml::Value::Array(a) => format!("an array of {}", a.len()),
+        toml::Value::Table(_) => "a table".to_string(),
+    }
+}
+
 fn problem(path: &Path, name: &str, e: &toml::de::Error) -> StepProblem {
     StepProblem {
         step: name.to_string(),
-        message: format!(
-            "{}: step [{name}] skipped: {}",
-            path.display(),
-            e.message().trim()
-        ),
+        message: format!("{}: [{name}]: {}", path.display(), e.message().trim()),
     }
 }
 
@@ -537,10 +710,7 @@ mod tests {
             turns.y,
             Some(TurnFiles::Pair(["yp.csv".into(), "ym.csv".into()]))
         );
-        assert_eq!(
-            m.tumble.mag.unwrap().field,
-            Some(Field::Auto(AutoWord::Auto))
-        );
+        assert_eq!(m.tumble.mag.unwrap().field, Some(Field::Auto));
         let bias = m.gyro_bias.unwrap();
         let opts = bias
             .input
@@ -615,6 +785,97 @@ mod tests {
             "{}",
             p.message
         );
+    }
+
+    #[test]
+    fn a_bad_value_names_its_table_key_and_what_it_must_be_and_fails_only_its_sensor() {
+        let m = parse(
+            r#"
+            [tumble.accel]
+            file = "a.csv"
+            [tumble.mag]
+            file = "m.csv"
+            field = "atuo"
+            "#,
+        );
+        assert_eq!(m.problems.len(), 1, "{:?}", m.problems);
+        let p = &m.problems[0];
+        assert_eq!(p.step, "tumble.mag");
+        assert!(
+            p.message.contains("[tumble.mag]")
+                && p.message.contains("`field`")
+                && p.message.contains("\"auto\"")
+                && p.message.contains("positive number")
+                && !p.message.contains("untagged"),
+            "{}",
+            p.message
+        );
+        assert_eq!(m.tumble.accel.unwrap().file, Path::new("a.csv"));
+        assert!(m.tumble.mag.is_none());
+        // A wrong type in an input option names the key too.
+        let m = parse("[gyro_bias]\nfile = \"s.csv\"\nrate = \"fast\"\n");
+        let msg = &m.problems[0].message;
+        assert!(
+            msg.contains("[gyro_bias]") && msg.contains("`rate`"),
+            "{msg}"
+        );
+        // A turn axis that is neither a file nor a pair says what it must be.
+        let m = parse("[gyro_turns]\nangle = 90\nx = [\"a.csv\"]\n");
+        let msg = &m.problems[0].message;
+        assert!(
+            msg.contains("`x`") && msg.contains("[plus, minus] pair"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn a_bad_defaults_table_is_recorded_for_every_step() {
+        let m = parse(
+            r#"
+            [defaults]
+            profle = "mpu9250"
+            [gyro_bias]
+            file = "s.csv"
+            "#,
+        );
+        let msg = m.defaults_problem.expect("a defaults problem");
+        assert!(
+            msg.contains("`profle`") && msg.contains("did you mean `profile`"),
+            "{msg}"
+        );
+        assert!(m.problems.is_empty());
+        assert!(m.gyro_bias.is_some());
+    }
+
+    #[test]
+    fn turns_take_a_negative_angle_and_their_own_bias_and_the_ellipse_its_method() {
+        let m = parse(
+            r#"
+            [gyro_turns]
+            angle = -90
+            z = "z.csv"
+            bias_from = "still.csv"
+            [ellipse]
+            file = "e.csv"
+            x = "1"
+            y = "2"
+            method = "general"
+            "#,
+        );
+        assert!(m.problems.is_empty(), "{:?}", m.problems);
+        let t = m.gyro_turns.unwrap();
+        assert_eq!(t.angle, -90.0);
+        assert_eq!(t.bias_from, Some(PathBuf::from("still.csv")));
+        let e = m.ellipse.unwrap();
+        assert_eq!(e.method(), crate::fit::ellipse::EllipseMethod::General);
+        let m = parse("[ellipse]\nfile = \"e.csv\"\nx = \"1\"\ny = \"2\"\n");
+        assert_eq!(
+            m.ellipse.unwrap().method(),
+            crate::fit::ellipse::EllipseMethod::Lab
+        );
+        let m = parse("[ellipse]\nfile = \"e.csv\"\nx = \"1\"\ny = \"2\"\nmethod = \"best\"\n");
+        let msg = &m.problems[0].message;
+        assert!(msg.contains("`method`") && msg.contains("general"), "{msg}");
     }
 
     #[test]

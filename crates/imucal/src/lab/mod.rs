@@ -4,11 +4,17 @@
 //! Both modes feed the same analysis steps ([`steps`]), which collect into a [`Lab`]: the
 //! figures (rendered by the caller as PNG and SVG), the calibration files, the HTML
 //! [`Report`] and the [`Summary`] (every figure under a stable dotted name, the truth checks
-//! with their tolerances, and the steps that ran or were skipped, with the reason).
+//! with their tolerances, the steps that ran, were skipped or failed, with the reason, and
+//! whether the whole run passed).
+//!
+//! Every number the report prints is a figure of the summary: the report's tables and
+//! interpretation sentences are built from [`Lab::fig`] values, each rendered with its dotted
+//! name (`data-name` in the HTML), so a reader (or a test) can match them one to one.
 
 pub mod builtin;
 pub mod calreport;
 pub mod data;
+pub mod init;
 pub mod manifest;
 pub mod steps;
 
@@ -18,23 +24,56 @@ use serde::Serialize;
 
 use crate::calfile::CalibrationFile;
 use crate::plot::Figure;
-use crate::report::Report;
+use crate::report::{Inline, Report};
 
-/// One comparison of a recovered figure with the simulator's truth.
+/// One check of a recovered figure: against the simulator's truth within a tolerance, or
+/// against an upper limit (a difference that must not be positive).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {
     /// The dotted summary name of the figure checked, e.g. `gyro.bias.x`.
     pub name: String,
-    /// The recovered value.
+    /// The recovered value (for a limit check, the checked difference).
     pub value: f64,
-    /// The true value (0 for error figures that should vanish).
-    pub truth: f64,
-    /// The largest accepted `|value − truth|`.
-    pub tolerance: f64,
-    /// Whether `|value − truth| <= tolerance`.
+    /// The true value (truth checks only).
+    pub truth: Option<f64>,
+    /// The largest accepted `|value − truth|` (truth checks only).
+    pub tolerance: Option<f64>,
+    /// The largest accepted `value` (limit checks only).
+    pub limit: Option<f64>,
+    /// How far inside its bound the value is: `tolerance − |value − truth|` or
+    /// `limit − value` (negative when the check fails).
+    pub margin: f64,
+    /// Whether the value is within its bound.
     pub pass: bool,
-    /// The unit of value, truth and tolerance.
+    /// The unit of value, truth, tolerance, limit and margin.
     pub unit: String,
+    /// What the value is made of, in words, e.g.
+    /// `tumble.ls.norm_after.rms_error 0.0517 − tumble.naive.norm_after.rms_error 0.1093`.
+    pub detail: String,
+    /// For a difference check, the figures it subtracts (`terms[0] − terms[1]`).
+    pub terms: Vec<String>,
+}
+
+/// Why a step did not run to the end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Failure {
+    /// The manifest describes the step wrongly (unknown key, wrong type, bad `[defaults]`).
+    Manifest,
+    /// A file could not be read, or a value in it or in the manifest is invalid.
+    Input,
+    /// The data cannot support the step (too short, planar, not still...).
+    Data,
+}
+
+impl Failure {
+    /// The kind of failure an error is.
+    pub fn of(e: &crate::Error) -> Failure {
+        match e {
+            crate::Error::Degenerate(_) => Failure::Data,
+            _ => Failure::Input,
+        }
+    }
 }
 
 /// What happened to one step.
@@ -42,11 +81,31 @@ pub struct Check {
 pub struct StepStatus {
     /// The step (`ellipse`, `tumble.mag`...).
     pub step: String,
-    /// `ran`, `skipped` (not described, or described wrongly) or `failed` (its data could not
-    /// be read or fitted).
+    /// `ran`, `skipped` (not in the manifest) or `failed` (described wrongly, or its data
+    /// could not be read or fitted).
     pub status: String,
     /// Why, in words (empty when it ran).
     pub message: String,
+    /// For a failed step: `manifest`, `input` or `data`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Failure>,
+    /// The step's warnings (also in [`Summary::warnings`], prefixed with the step).
+    pub warnings: Vec<String>,
+}
+
+/// A one-sentence reading of a step's key figure against its threshold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// The step.
+    pub step: String,
+    /// The figure judged (a name in [`Summary::values`]).
+    pub name: String,
+    /// Its value.
+    pub value: f64,
+    /// `good`, `fair` or `check`.
+    pub rating: String,
+    /// The sentence, as the report prints it.
+    pub text: String,
 }
 
 /// The machine-readable outcome of a lab run (written as `summary.json`).
@@ -56,14 +115,42 @@ pub struct Summary {
     pub source: String,
     /// Every figure, by dotted name (see `docs/lab.md` for names and units).
     pub values: BTreeMap<String, serde_json::Value>,
-    /// Truth checks (built-in data only).
+    /// Truth and limit checks.
     pub checks: Vec<Check>,
     /// Every step, in order, with its status.
     pub steps: Vec<StepStatus>,
-    /// Warnings in plain words.
+    /// One interpretation per step that ran.
+    pub verdicts: Vec<Verdict>,
+    /// Every warning, `step: text`.
     pub warnings: Vec<String>,
-    /// True when every check passed.
+    /// Files read that lie outside the data directory (manifest runs).
+    pub files_outside_dir: Vec<String>,
+    /// The steps that failed.
+    pub failed: Vec<String>,
+    /// The checks that failed.
+    pub failed_checks: Vec<String>,
+    /// True when no requested step failed and every check passed.
     pub passed: bool,
+}
+
+impl Summary {
+    /// The exit status for this run: 0 when it passed; 2 when a step failed on a bad
+    /// manifest or an unreadable file or value; else 3 (data that could not support a step,
+    /// or a failed check).
+    pub fn exit_code(&self) -> i32 {
+        if self.passed {
+            return 0;
+        }
+        let bad_input = self
+            .steps
+            .iter()
+            .any(|s| matches!(s.failure, Some(Failure::Manifest) | Some(Failure::Input)));
+        if bad_input {
+            2
+        } else {
+            3
+        }
+    }
 }
 
 /// A lab run in progress / finished: summary, report, figures and calibration files.
@@ -77,6 +164,28 @@ pub struct Lab {
     pub figures: Vec<(String, Figure)>,
     /// Calibration files by file name (`tumble_accel_ls.cal.json`...).
     pub calfiles: Vec<(String, CalibrationFile)>,
+    /// Messages for the user's terminal only, never the report or the summary (they may
+    /// quote files outside the data directory).
+    pub terminal_notes: Vec<String>,
+    /// The step running now (warnings are filed under it).
+    current: Option<String>,
+    /// Warnings of the current step.
+    pending: Vec<String>,
+}
+
+/// A figure as the report prints it: 6 significant digits, exponent form when very large or
+/// small.
+pub fn format_value(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-3..6).contains(&mag) {
+        format!("{v:.5e}")
+    } else {
+        let decimals = (5 - mag).max(0) as usize;
+        format!("{v:.decimals$}")
+    }
 }
 
 impl Lab {
@@ -93,6 +202,9 @@ impl Lab {
             report,
             figures: Vec::new(),
             calfiles: Vec::new(),
+            terminal_notes: Vec::new(),
+            current: None,
+            pending: Vec::new(),
         }
     }
 
@@ -109,48 +221,173 @@ impl Lab {
         }
     }
 
+    /// Records a figure and returns it as the report prints it, tagged with its name.
+    pub fn fig(&mut self, name: &str, v: f64) -> Inline {
+        self.value(name, v);
+        Inline::value(name, &format_value(v))
+    }
+
+    /// A figure already recorded (a `name.x`-style component, a matrix entry `name[i][j]`)
+    /// as the report prints it. Panics never: an unknown name prints `NaN`.
+    pub fn named(&self, name: &str) -> Inline {
+        Inline::value(name, &format_value(self.get(name)))
+    }
+
+    /// A recorded number, by name (`NaN` when absent). `name[i][j]` indexes an array figure.
+    pub fn get(&self, name: &str) -> f64 {
+        let (base, idx) = match name.find('[') {
+            Some(i) => (&name[..i], &name[i..]),
+            None => (name, ""),
+        };
+        let mut v = self.summary.values.get(base);
+        for part in idx.split('[').skip(1) {
+            let k: usize = part.trim_end_matches(']').parse().unwrap_or(usize::MAX);
+            v = v.and_then(|x| x.get(k));
+        }
+        v.and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN)
+    }
+
+    /// Records a 3-vector (as [`Lab::value3`]) and returns the report cell
+    /// `x, y, z unit`, each component tagged with its name.
+    pub fn fig3(&mut self, name: &str, v: [f64; 3], unit: &str) -> Vec<Inline> {
+        self.value3(name, v);
+        let mut out = Vec::new();
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            if k > 0 {
+                out.push(Inline::text(", "));
+            }
+            out.push(self.named(&format!("{name}.{axis}")));
+        }
+        if !unit.is_empty() {
+            out.push(Inline::text(&format!(" {unit}")));
+        }
+        out
+    }
+
     /// Checks `value` against `truth` within `tolerance` and records the outcome.
     pub fn check(&mut self, name: &str, value: f64, truth: f64, tolerance: f64, unit: &str) {
-        let pass = (value - truth).abs() <= tolerance;
-        self.summary.passed &= pass;
-        self.summary.checks.push(Check {
+        let margin = tolerance - (value - truth).abs();
+        let pass = margin >= 0.0;
+        self.push_check(Check {
             name: name.to_string(),
             value,
-            truth,
-            tolerance,
+            truth: Some(truth),
+            tolerance: Some(tolerance),
+            limit: None,
+            margin,
             pass,
             unit: unit.to_string(),
+            detail: String::new(),
+            terms: Vec::new(),
         });
     }
 
-    /// Adds a warning to the summary and the report.
+    /// Checks that the recorded figure `a` minus the recorded figure `b` is at most `limit`
+    /// (e.g. least squares' RMS error minus naive's: at most 0).
+    pub fn check_difference(&mut self, name: &str, a: &str, b: &str, limit: f64, unit: &str) {
+        let (va, vb) = (self.get(a), self.get(b));
+        let value = va - vb;
+        let margin = limit - value;
+        let detail = format!(
+            "{a} {} − {b} {} = {} {unit}",
+            format_value(va),
+            format_value(vb),
+            format_value(value)
+        );
+        self.push_check(Check {
+            name: name.to_string(),
+            value,
+            truth: None,
+            tolerance: None,
+            limit: Some(limit),
+            margin,
+            pass: margin >= 0.0,
+            unit: unit.to_string(),
+            detail,
+            terms: vec![a.to_string(), b.to_string()],
+        });
+    }
+
+    fn push_check(&mut self, c: Check) {
+        if !c.pass {
+            self.summary.passed = false;
+            self.summary.failed_checks.push(c.name.clone());
+        }
+        self.summary.checks.push(c);
+    }
+
+    /// Adds a warning (of the step running now) to the summary and the report.
     pub fn warn(&mut self, text: &str) {
-        self.summary.warnings.push(text.to_string());
+        let full = match &self.current {
+            Some(step) if !text.starts_with(step.as_str()) => format!("{step}: {text}"),
+            _ => text.to_string(),
+        };
+        self.summary.warnings.push(full);
+        self.pending.push(text.to_string());
         self.report.warning(text);
+    }
+
+    /// One interpretation sentence of the current step: `parts` (text and figures) then the
+    /// rating. Recorded in the summary's verdicts and printed in the report.
+    pub fn verdict(&mut self, name: &str, good: bool, fair: bool, parts: Vec<Inline>) {
+        let rating = if good {
+            "good"
+        } else if fair {
+            "fair"
+        } else {
+            "check"
+        };
+        let text: String = parts.iter().map(Inline::plain).collect();
+        self.summary.verdicts.push(Verdict {
+            step: self.current.clone().unwrap_or_default(),
+            name: name.to_string(),
+            value: self.get(name),
+            rating: rating.to_string(),
+            text,
+        });
+        self.report.verdict(rating, parts);
     }
 
     /// Records a step's status (and, unless it ran, says why in the report).
     pub fn status(&mut self, step: &str, status: &str, message: &str) {
+        self.status_with(step, status, message, None);
+    }
+
+    /// Records a failed step and why.
+    pub fn fail(&mut self, step: &str, failure: Failure, message: &str) {
+        self.status_with(step, "failed", message, Some(failure));
+    }
+
+    fn status_with(&mut self, step: &str, status: &str, message: &str, failure: Option<Failure>) {
         if status != "ran" {
             self.report.section(&format!("{step}: {status}"));
             self.report.paragraph(message);
+        }
+        if status == "failed" {
+            self.summary.passed = false;
+            self.summary.failed.push(step.to_string());
         }
         self.summary.steps.push(StepStatus {
             step: step.to_string(),
             status: status.to_string(),
             message: message.to_string(),
+            failure,
+            warnings: std::mem::take(&mut self.pending),
         });
     }
 
     /// Runs one step: an error marks it failed (with the message) and the lab goes on.
     pub fn run_step(&mut self, step: &str, f: impl FnOnce(&mut Lab) -> crate::Result<()>) {
-        match f(self) {
+        self.current = Some(step.to_string());
+        let r = f(self);
+        match r {
             Ok(()) => self.status(step, "ran", ""),
-            Err(e) => self.status(step, "failed", &format!("step {step}: {e}")),
+            Err(e) => self.fail(step, Failure::of(&e), &format!("step {step}: {e}")),
         }
+        self.current = None;
     }
 
-    /// Adds the truth-check table to the report (when there are checks).
+    /// Adds the check table to the report (when there are checks).
     pub fn finish(&mut self) {
         if self.summary.checks.is_empty() {
             return;
@@ -158,28 +395,47 @@ impl Lab {
         let failed = self.summary.checks.iter().filter(|c| !c.pass).count();
         self.report.section("Truth checks");
         self.report.paragraph(&format!(
-            "{} of {} figures are within tolerance of the simulator's truth.",
+            "{} of {} checks pass.",
             self.summary.checks.len() - failed,
             self.summary.checks.len()
         ));
-        let rows: Vec<(String, String)> = self
+        let rows: Vec<(String, Vec<Inline>)> = self
             .summary
             .checks
             .iter()
-            .map(|c| {
-                (
-                    c.name.clone(),
-                    format!(
-                        "{}: {:.6} vs truth {:.6} (tolerance {:.3e} {})",
-                        if c.pass { "pass" } else { "FAIL" },
-                        c.value,
-                        c.truth,
-                        c.tolerance,
-                        c.unit
-                    ),
-                )
+            .enumerate()
+            .map(|(k, c)| {
+                let v = |field: &str, x: f64| {
+                    Inline::value(&format!("checks[{k}].{field}"), &format_value(x))
+                };
+                let mut cell = vec![
+                    Inline::text(if c.pass { "pass: " } else { "FAIL: " }),
+                    v("value", c.value),
+                ];
+                if let (Some(t), Some(tol)) = (c.truth, c.tolerance) {
+                    cell.push(Inline::text(" vs truth "));
+                    cell.push(v("truth", t));
+                    cell.push(Inline::text(" (tolerance "));
+                    cell.push(v("tolerance", tol));
+                    cell.push(Inline::text(")"));
+                }
+                if let Some(l) = c.limit {
+                    cell.push(Inline::text(" (at most "));
+                    cell.push(v("limit", l));
+                    cell.push(Inline::text(")"));
+                }
+                cell.push(Inline::text("; margin "));
+                cell.push(v("margin", c.margin));
+                cell.push(Inline::text(&format!(" {}", c.unit)));
+                if let [a, b] = c.terms.as_slice() {
+                    cell.push(Inline::text(&format!("; {a} ")));
+                    cell.push(Inline::value(a, &format_value(self.get(a))));
+                    cell.push(Inline::text(&format!(" − {b} ")));
+                    cell.push(Inline::value(b, &format_value(self.get(b))));
+                }
+                (c.name.clone(), cell)
             })
             .collect();
-        self.report.params("Recovered vs true", &rows);
+        self.report.figures("Recovered vs true", rows);
     }
 }

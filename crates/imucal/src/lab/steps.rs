@@ -7,18 +7,15 @@ use crate::core::SensorKind;
 use crate::fit::ellipse::{fit_ellipse, EllipseFit, EllipseMethod};
 use crate::fit::ellipsoid::{self, EllipsoidFit, Field, FitOptions, Method, Model};
 use crate::fit::naive::{self, NaiveFit, OffsetRule, SixPositionOptions};
-use crate::gyro::{self, Axis, BiasEstimate, Drift, TurnPair};
+use crate::gyro::{self, still, Axis, BiasEstimate, Drift, TurnPair};
 use crate::lab::Lab;
 use crate::plot;
 use crate::profile::Profile;
+use crate::report::Inline;
 use crate::stats::{mean_std, MeanStd};
 use crate::{allan, Error, Result};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
-
-fn fmt3(v: [f64; 3], unit: &str) -> String {
-    format!("{:.6}, {:.6}, {:.6} {unit}", v[0], v[1], v[2])
-}
 
 fn norm(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
@@ -29,20 +26,94 @@ pub fn norms(v: &[[f64; 3]]) -> MeanStd {
     mean_std(v.iter().map(norm))
 }
 
-/// The 2-D ellipse fit of `points` (units `unit`) to a circle of `radius`.
-pub fn ellipse(lab: &mut Lab, points: &[[f64; 2]], radius: f64, unit: &str) -> Result<EllipseFit> {
-    let fit = fit_ellipse(points, radius, EllipseMethod::General)?;
-    lab.value("ellipse.x0", fit.x0);
-    lab.value("ellipse.y0", fit.y0);
-    lab.value("ellipse.a", fit.a * fit.radius);
-    lab.value("ellipse.b", fit.b * fit.radius);
-    lab.value("ellipse.angle_deg", fit.angle_deg);
-    lab.value("ellipse.radius", fit.radius);
-    lab.value("ellipse.samples", fit.samples);
-    lab.value("ellipse.norm_before.mean", fit.norm_before.mean);
-    lab.value("ellipse.norm_before.std", fit.norm_before.std);
-    lab.value("ellipse.norm_after.mean", fit.norm_after.mean);
-    lab.value("ellipse.norm_after.std", fit.norm_after.std);
+/// Rates `value` (smaller is better): good below `good`, fair below `fair`, else check.
+fn rating(value: f64, good: f64, fair: f64) -> (bool, bool) {
+    (value < good, value < fair)
+}
+
+/// The words of a rating, for the end of a verdict sentence.
+fn judged(value: f64, good: f64, fair: f64, unit: &str, advice: &str) -> String {
+    if value < good {
+        format!(": good (< {good}{unit})")
+    } else if value < fair {
+        format!(": fair (< {fair}{unit}; good is < {good}{unit})")
+    } else {
+        format!(": check (>= {fair}{unit}); {advice}")
+    }
+}
+
+/// The 2-D ellipse fit of `points` (units `unit`) to a circle of `radius`, by `method`.
+pub fn ellipse(
+    lab: &mut Lab,
+    points: &[[f64; 2]],
+    radius: f64,
+    unit: &str,
+    method: EllipseMethod,
+) -> Result<EllipseFit> {
+    let fit = fit_ellipse(points, radius, method)?;
+    lab.value("ellipse.method", fit.method);
+    let rows = vec![
+        (
+            "centre x0, y0".to_string(),
+            vec![
+                lab.fig("ellipse.x0", fit.x0),
+                Inline::text(", "),
+                lab.fig("ellipse.y0", fit.y0),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "semi-axes a, b".to_string(),
+            vec![
+                lab.fig("ellipse.a", fit.a * fit.radius),
+                Inline::text(", "),
+                lab.fig("ellipse.b", fit.b * fit.radius),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "angle of a from x".to_string(),
+            vec![
+                lab.fig("ellipse.angle_deg", fit.angle_deg),
+                Inline::text(" deg"),
+            ],
+        ),
+        (
+            "circle radius R".to_string(),
+            vec![
+                lab.fig("ellipse.radius", fit.radius),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "samples".to_string(),
+            vec![lab.fig("ellipse.samples", fit.samples as f64)],
+        ),
+        (
+            "norm before".to_string(),
+            vec![
+                lab.fig("ellipse.norm_before.mean", fit.norm_before.mean),
+                Inline::text(" ± "),
+                lab.fig("ellipse.norm_before.std", fit.norm_before.std),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "norm after".to_string(),
+            vec![
+                lab.fig("ellipse.norm_after.mean", fit.norm_after.mean),
+                Inline::text(" ± "),
+                lab.fig("ellipse.norm_after.std", fit.norm_after.std),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+    ];
+    let rel = 100.0 * fit.norm_after.std / fit.norm_after.mean;
+    if fit.norm_after.std > 0.2 * fit.norm_after.mean {
+        lab.warn(&format!(
+            "the corrected radius varies by {rel:.0}% (std/mean): the points do not lie on one ellipse; check the columns and the log"
+        ));
+    }
     let corrected = fit.correct_all(points);
     let fig = plot::ellipse_2d(&plot::EllipsePlot {
         raw: points,
@@ -55,32 +126,23 @@ pub fn ellipse(lab: &mut Lab, points: &[[f64; 2]], radius: f64, unit: &str) -> R
         unit,
     })?;
     lab.report.section("2-D ellipse");
-    lab.report.params(
-        "Fitted ellipse (general conic, direct least squares)",
-        &[
-            ("centre", format!("{:.6}, {:.6} {unit}", fit.x0, fit.y0)),
-            (
-                "semi-axes a, b",
-                format!("{:.6}, {:.6} {unit}", fit.a, fit.b),
-            ),
-            ("angle", format!("{:.3} deg", fit.angle_deg)),
-            ("samples", fit.samples.to_string()),
-            (
-                "norm before",
-                format!(
-                    "{:.6} ± {:.6} {unit}",
-                    fit.norm_before.mean, fit.norm_before.std
-                ),
-            ),
-            (
-                "norm after",
-                format!(
-                    "{:.6} ± {:.6} {unit}",
-                    fit.norm_after.mean, fit.norm_after.std
-                ),
-            ),
-        ],
-    );
+    let caption = match method {
+        EllipseMethod::Lab => "Fitted ellipse (axis-aligned, the lab's linear least squares)",
+        EllipseMethod::General => "Fitted ellipse (general conic, direct least squares)",
+        EllipseMethod::Course { .. } => "Fitted ellipse (the course's iterative method)",
+    };
+    lab.report.figures(caption, rows);
+    let name = "ellipse.norm_after.rel_std_percent";
+    let (good, fair) = rating(rel, 1.0, 5.0);
+    let sentence = vec![
+        Inline::text("Corrected radius std "),
+        lab.fig(name, rel),
+        Inline::text(&format!(
+            " % of its mean{}",
+            judged(rel, 1.0, 5.0, " %", "the points may not lie on one ellipse")
+        )),
+    ];
+    lab.verdict(name, good, fair, sentence);
     lab.report
         .figure(&fig, "Raw and corrected points, fitted ellipse and circle.")?;
     lab.figures.push(("ellipse".into(), fig));
@@ -104,43 +166,71 @@ pub fn six_position(
     let fit = naive::six_position(plus, minus, opts)?;
     let name = kind.name();
     let unit = Profile::unit(kind);
-    lab.value3(&format!("naive.{name}.scale"), fit.scale);
-    lab.value3(&format!("naive.{name}.offset"), fit.offset);
     let file = naive_file(kind, &fit, field, scale, "six-position")?;
-    let positions: Vec<(String, [f64; 3])> = (0..3)
-        .flat_map(|i| {
-            let mp = mean_std(plus[i].iter().copied()).mean;
-            let mm = mean_std(minus[i].iter().copied()).mean;
-            let cp = field * (mp - fit.offset[i]) / fit.scale[i];
-            let cm = field * (mm - fit.offset[i]) / fit.scale[i];
-            let mut vp = [0.0; 3];
-            vp[i] = cp;
-            let mut vm = [0.0; 3];
-            vm[i] = cm;
-            [(format!("{}+", AXES[i]), vp), (format!("{}-", AXES[i]), vm)]
-        })
-        .collect();
-    let refs: Vec<(&str, [f64; 3])> = positions.iter().map(|(l, v)| (l.as_str(), *v)).collect();
+    let scale_error = fit.scale.map(|s| 100.0 * (s / field - 1.0));
+    let offset_lsb = fit.offset.map(|o| o / scale);
+    let rows = vec![
+        (
+            "scale (half the +/− difference)".to_string(),
+            lab.fig3(&format!("naive.{name}.scale"), fit.scale, unit),
+        ),
+        (
+            "scale error (scale / reference − 1)".to_string(),
+            lab.fig3(
+                &format!("naive.{name}.scale_error_percent"),
+                scale_error,
+                "%",
+            ),
+        ),
+        (
+            "null shift".to_string(),
+            lab.fig3(&format!("naive.{name}.offset"), fit.offset, unit),
+        ),
+        (
+            "null shift in counts".to_string(),
+            lab.fig3(&format!("naive.{name}.offset_lsb"), offset_lsb, "LSB"),
+        ),
+        (
+            "reference".to_string(),
+            vec![
+                lab.fig(&format!("naive.{name}.field"), field),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+    ];
     let fig = plot::naive(&plot::NaivePlot {
         scale: fit.scale,
+        ideal_scale: Some(field),
         scale_unit: unit,
-        null_shift: fit.offset,
-        positions: &refs,
+        null_shift: offset_lsb,
+        null_unit: "LSB",
+        positions: &[],
         reference: field,
         unit,
     })?;
     lab.report.section(&format!("Six-position {name} (naive)"));
-    lab.report.params(
-        "Per-axis scale and null shift",
-        &[
-            ("scale", fmt3(fit.scale, unit)),
-            ("null shift", fmt3(fit.offset, unit)),
-            ("reference", format!("{field} {unit}")),
-        ],
-    );
+    lab.report.figures("Per-axis scale and null shift", rows);
+    let worst = scale_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let vname = format!("naive.{name}.max_abs_scale_error_percent");
+    let (good, fair) = rating(worst, 3.0, 10.0);
+    let sentence = vec![
+        Inline::text("Largest scale error "),
+        lab.fig(&vname, worst),
+        Inline::text(&format!(
+            " %{}",
+            judged(
+                worst,
+                3.0,
+                10.0,
+                " %",
+                "check the reference magnitude, the units and that each position was aligned"
+            )
+        )),
+    ];
+    lab.verdict(&vname, good, fair, sentence);
     lab.report.figure(
         &fig,
-        "Scale and null shift per axis; calibrated value per position.",
+        "Deviation of each axis from the ideal: scale error and null shift.",
     )?;
     lab.figures.push((format!("naive_{name}"), fig));
     let fname = format!("naive_{name}.cal.json");
@@ -172,32 +262,74 @@ fn naive_file(
     Ok(f)
 }
 
-/// The gyro bias from a still log (deg/s).
+/// The gyro bias from a still log (deg/s); `profile` gives the datasheet noise the log's
+/// spread is judged against.
 pub fn gyro_bias(
     lab: &mut Lab,
     source: &str,
     rate: &[[f64; 3]],
     t: &[f64],
+    profile: Option<&Profile>,
 ) -> Result<BiasEstimate> {
     let est = gyro::estimate_bias(source, rate, Some(t))?;
-    lab.value3("gyro.bias", est.bias);
-    lab.value3("gyro.bias_std", est.std);
-    lab.value3("gyro.bias_std_error", est.std_error);
-    lab.value("gyro.bias_samples", est.samples);
-    let still = gyro::check_still(&est, None);
+    let expected = profile.and_then(|p| {
+        let d = est.duration_s.filter(|d| *d > 0.0)?;
+        let hz = (est.samples - 1) as f64 / d;
+        Some(still::datasheet_noise(p.gyro_noise_dps_per_rthz, hz))
+    });
+    let verdict = gyro::check_still(&est, expected);
+    let rows = vec![
+        ("bias".to_string(), lab.fig3("gyro.bias", est.bias, "deg/s")),
+        (
+            "std".to_string(),
+            lab.fig3("gyro.bias_std", est.std, "deg/s"),
+        ),
+        (
+            "standard error".to_string(),
+            lab.fig3("gyro.bias_std_error", est.std_error, "deg/s"),
+        ),
+        (
+            "samples".to_string(),
+            vec![lab.fig("gyro.bias_samples", est.samples as f64)],
+        ),
+    ];
     lab.report.section("Gyro bias");
-    lab.report.params(
-        "Bias from a still period",
-        &[
-            ("bias", fmt3(est.bias, "deg/s")),
-            ("std", fmt3(est.std, "deg/s")),
-            ("standard error", fmt3(est.std_error, "deg/s")),
-            ("samples", est.samples.to_string()),
-        ],
-    );
-    for w in &still.warnings {
-        lab.warn(&format!("gyro bias: {w}"));
+    lab.report.figures("Bias from a still period", rows);
+    for w in &verdict.warnings {
+        lab.warn(&format!("{source}: {w}"));
     }
+    let wander = verdict.wander_ratio.iter().fold(0.0f64, |m, r| m.max(*r));
+    let name = "gyro.bias.max_wander_ratio";
+    let mut sentence = vec![
+        Inline::text("Spread of the rate over its sample-to-sample noise "),
+        lab.fig(name, wander),
+        Inline::text(&judged(
+            wander,
+            still::WANDER_LIMIT,
+            2.0 * still::WANDER_LIMIT,
+            "",
+            "the sensor probably moved: record a still period again",
+        )),
+    ];
+    if let Some(r) = verdict.noise_ratio {
+        let worst = r.iter().fold(0.0f64, |m, x| m.max(*x));
+        sentence.push(Inline::text("; noise "));
+        sentence.push(lab.fig("gyro.bias.max_noise_ratio", worst));
+        sentence.push(Inline::text(&format!(
+            " times the datasheet's{}",
+            if worst > still::NOISE_LIMIT {
+                format!(
+                    " (above {}: check the profile or vibration)",
+                    still::NOISE_LIMIT
+                )
+            } else {
+                format!(" (at most {})", still::NOISE_LIMIT)
+            }
+        )));
+    }
+    sentence.push(Inline::text("."));
+    let (good, fair) = rating(wander, still::WANDER_LIMIT, 2.0 * still::WANDER_LIMIT);
+    lab.verdict(name, good, fair, sentence);
     Ok(est)
 }
 
@@ -210,27 +342,56 @@ pub fn gyro_drift(
     bias: [f64; 3],
 ) -> Result<Drift> {
     let d = gyro::drift(source, rate, t, bias)?;
-    lab.value("gyro.drift.duration_s", d.duration_s);
-    lab.value3("gyro.drift.final_angle", d.final_angle);
-    lab.value3("gyro.drift.max_abs_angle", d.max_abs_angle);
-    lab.value3("gyro.drift.rate_per_h", d.drift_rate_per_h);
+    let rows = vec![
+        (
+            "duration".to_string(),
+            vec![
+                lab.fig("gyro.drift.duration_s", d.duration_s),
+                Inline::text(" s"),
+            ],
+        ),
+        (
+            "final angle".to_string(),
+            lab.fig3("gyro.drift.final_angle", d.final_angle, "deg"),
+        ),
+        (
+            "largest |angle|".to_string(),
+            lab.fig3("gyro.drift.max_abs_angle", d.max_abs_angle, "deg"),
+        ),
+        (
+            "drift rate".to_string(),
+            lab.fig3("gyro.drift.rate_per_h", d.drift_rate_per_h, "deg/h"),
+        ),
+    ];
     let fig = plot::gyro_drift(&plot::DriftPlot {
         time_s: &d.time_s,
         rate_dps: &d.rate,
         angle_deg: &d.angle,
     })?;
     lab.report.section("Gyro drift");
-    lab.report.params(
-        &format!(
-            "Integrated angle over {:.0} s with the bias removed",
-            d.duration_s
-        ),
-        &[
-            ("final angle", fmt3(d.final_angle, "deg")),
-            ("largest |angle|", fmt3(d.max_abs_angle, "deg")),
-            ("drift rate", fmt3(d.drift_rate_per_h, "deg/h")),
-        ],
-    );
+    lab.report
+        .figures("Integrated angle with the bias removed", rows);
+    let worst = d
+        .drift_rate_per_h
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let name = "gyro.drift.max_abs_rate_per_h";
+    let (good, fair) = rating(worst, 10.0, 60.0);
+    let sentence = vec![
+        Inline::text("Largest drift rate after removing the bias "),
+        lab.fig(name, worst),
+        Inline::text(&format!(
+            " deg/h{}",
+            judged(
+                worst,
+                10.0,
+                60.0,
+                " deg/h",
+                "the bias changed between the two logs (warm-up?) or was estimated from a log that was not still"
+            )
+        )),
+    ];
+    lab.verdict(name, good, fair, sentence);
     lab.report.figure(
         &fig,
         "Bias-corrected rate and integrated angle versus time.",
@@ -250,7 +411,8 @@ pub struct TurnLog<'a> {
     pub logs: Vec<TurnSegment<'a>>,
 }
 
-/// Scale factors from turns; returns the factor per axis that was given.
+/// Scale factors from turns; returns the factor per axis that was given. `angle` is the
+/// nominal turn (degrees), drawn as the target lines of the figure.
 pub fn gyro_turns(
     lab: &mut Lab,
     turns: &[TurnLog],
@@ -259,7 +421,7 @@ pub fn gyro_turns(
 ) -> Result<Vec<(usize, f64)>> {
     let axis_of = |k: usize| [Axis::X, Axis::Y, Axis::Z][k];
     let mut out = Vec::new();
-    let mut curves: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut curves: Vec<(String, usize, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut rows = Vec::new();
     for tl in turns {
         let ax = AXES[tl.axis];
@@ -277,47 +439,84 @@ pub fn gyro_turns(
             let t0: Vec<f64> = t.iter().map(|x| x - t[0]).collect();
             curves.push((
                 format!("{ax} ({a:+} deg)"),
+                tl.axis,
                 t0.clone(),
                 gyro::cumtrapz(&t0, &y),
             ));
         }
+        let mut cell = Vec::new();
         let sf = if results.len() == 2 {
             let (p, m) = (results[0].clone(), results[1].clone());
             let (p, m) = if p.angle > 0.0 { (p, m) } else { (m, p) };
-            lab.value(
+            let pair = TurnPair::new(p.clone(), m.clone())?;
+            cell.push(lab.fig(&format!("gyro.turns.{ax}.scale_factor"), pair.scale_factor));
+            cell.push(Inline::text(" (+ turn "));
+            cell.push(lab.fig(
                 &format!("gyro.turns.{ax}.plus_scale_factor"),
                 p.scale_factor,
-            );
-            lab.value(
+            ));
+            cell.push(Inline::text(", − turn "));
+            cell.push(lab.fig(
                 &format!("gyro.turns.{ax}.minus_scale_factor"),
                 m.scale_factor,
-            );
-            TurnPair::new(p, m)?.scale_factor
+            ));
+            cell.push(Inline::text(")"));
+            pair.scale_factor
         } else {
-            results[0].scale_factor
+            let sf = results[0].scale_factor;
+            cell.push(lab.fig(&format!("gyro.turns.{ax}.scale_factor"), sf));
+            sf
         };
-        lab.value(&format!("gyro.turns.{ax}.scale_factor"), sf);
-        lab.value(
+        cell.push(Inline::text("; peak angle "));
+        cell.push(lab.fig(
             &format!("gyro.turns.{ax}.peak_angle"),
             results[0].peak_angle,
-        );
-        rows.push((format!("scale factor {ax}"), format!("{sf:.6}")));
+        ));
+        cell.push(Inline::text(" deg"));
+        if (sf - 1.0).abs() > 0.1 {
+            lab.warn(&format!(
+                "axis {ax}: scale factor {sf:.4} is more than 10% from 1: check the manifest's `scale`/`profile` (BNO055 raw is 16 LSB per deg/s, InvenSense parts 131) and `angle`"
+            ));
+        }
+        rows.push((format!("scale factor {ax}"), cell));
         out.push((tl.axis, sf));
     }
     let plot_turns: Vec<plot::Turn> = curves
         .iter()
-        .map(|(l, t, a)| plot::Turn {
+        .map(|(l, axis, t, a)| plot::Turn {
             label: l,
+            axis: *axis,
             time_s: t,
             angle_deg: a,
         })
         .collect();
     let fig = plot::gyro_turn(&plot_turns, angle)?;
     lab.report.section("Gyro turns");
-    lab.report.params(
-        &format!("Scale factor = {angle} deg / integrated peak angle"),
-        &rows,
+    lab.report.figures(
+        "Scale factor = the angle turned / the integrated peak angle",
+        rows,
     );
+    let (worst, wax) = out
+        .iter()
+        .map(|(a, f)| (100.0 * (f - 1.0).abs(), *a))
+        .fold((0.0f64, 0), |m, x| if x.0 > m.0 { x } else { m });
+    let name = "gyro.turns.max_abs_scale_error_percent";
+    let (good, fair) = rating(worst, 2.0, 10.0);
+    let sentence = vec![
+        Inline::text(&format!("Largest |scale factor − 1| ({} axis) ", AXES[wax])),
+        lab.fig(name, worst),
+        Inline::text(&format!(
+            " %{}",
+            judged(
+                worst,
+                2.0,
+                10.0,
+                " %",
+                "check the turn angle, the units (scale/profile) and that the turn was about one axis"
+            )
+        )),
+    ];
+    lab.verdict(name, good, fair, sentence);
     lab.report.figure(
         &fig,
         "Integrated angle of each turn (bias removed, before scaling).",
@@ -357,10 +556,9 @@ pub fn tumble(
         None => all.to_vec(),
     };
     let dropped = all.len() - kept.len();
-    lab.value(&format!("{prefix}.saturated_dropped"), dropped);
     if dropped > 0 {
         lab.warn(&format!(
-            "{prefix}: dropped {dropped} of {} samples with a component at full scale (|x| >= {:.4} {unit}); the sensor saturated, so rotate more slowly or use a wider range",
+            "dropped {dropped} of {} samples with a component at full scale (|x| >= {:.4} {unit}); the sensor saturated, so rotate more slowly or use a wider range",
             all.len(),
             saturation.unwrap_or(f64::NAN)
         ));
@@ -389,8 +587,6 @@ pub fn tumble(
     let before = norms(samples);
     let na = norms(&naive_c);
     let la = norms(&ls_c);
-    lab.value(&format!("{prefix}.samples"), samples.len());
-    lab.value(&format!("{prefix}.field"), nfield);
     let rms_err = |v: &[[f64; 3]]| {
         (v.iter().map(|x| (norm(x) - nfield).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
     };
@@ -408,12 +604,89 @@ pub fn tumble(
     }
     lab.value3(&format!("{prefix}.naive.scale"), nv.scale);
     lab.value3(&format!("{prefix}.naive.offset"), nv.offset);
-    lab.value3(&format!("{prefix}.ls.offset"), fit.offset);
     lab.value(
         &format!("{prefix}.ls.matrix"),
         serde_json::json!(fit.matrix),
     );
-    lab.value(&format!("{prefix}.ls.residual_rms"), fit.residual_rms);
+    let norm_row = |lab: &Lab, name: &str, rms: bool| {
+        let mut cell = vec![
+            lab.named(&format!("{prefix}.{name}.norm_after.mean")),
+            Inline::text(" ± "),
+            lab.named(&format!("{prefix}.{name}.norm_after.std")),
+            Inline::text(&format!(" {unit}")),
+        ];
+        if rms {
+            cell.push(Inline::text(", RMS |v| − field "));
+            cell.push(lab.named(&format!("{prefix}.{name}.norm_after.rms_error")));
+            cell.push(Inline::text(&format!(" {unit}")));
+        }
+        cell
+    };
+    let norms_rows = vec![
+        (
+            "samples".to_string(),
+            vec![
+                lab.fig(&format!("{prefix}.samples"), samples.len() as f64),
+                Inline::text(" ("),
+                lab.fig(&format!("{prefix}.saturated_dropped"), dropped as f64),
+                Inline::text(" dropped at full scale)"),
+            ],
+        ),
+        (
+            "field".to_string(),
+            vec![
+                lab.fig(&format!("{prefix}.field"), nfield),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "raw".to_string(),
+            vec![
+                lab.named(&format!("{prefix}.ls.norm_before.mean")),
+                Inline::text(" ± "),
+                lab.named(&format!("{prefix}.ls.norm_before.std")),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        ("naive (min/max)".to_string(), norm_row(lab, "naive", true)),
+        (
+            "least squares (full, ML)".to_string(),
+            norm_row(lab, "ls", true),
+        ),
+    ];
+    let matrix_row = |lab: &Lab, i: usize| {
+        let mut cell = Vec::new();
+        for j in 0..3 {
+            if j > 0 {
+                cell.push(Inline::text(", "));
+            }
+            cell.push(lab.named(&format!("{prefix}.ls.matrix[{i}][{j}]")));
+        }
+        cell
+    };
+    let ls_rows = vec![
+        (
+            "b".to_string(),
+            lab.fig3(&format!("{prefix}.ls.offset"), fit.offset, unit),
+        ),
+        ("M row 1".to_string(), matrix_row(lab, 0)),
+        ("M row 2".to_string(), matrix_row(lab, 1)),
+        ("M row 3".to_string(), matrix_row(lab, 2)),
+        (
+            "fitted field".to_string(),
+            vec![
+                lab.fig(&format!("{prefix}.ls.field"), fit.field),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+        (
+            "residual rms".to_string(),
+            vec![
+                lab.fig(&format!("{prefix}.ls.residual_rms"), fit.residual_rms),
+                Inline::text(&format!(" {unit}")),
+            ],
+        ),
+    ];
     let fig = plot::tumble(&plot::TumblePlot {
         raw: samples,
         naive: Some(&naive_c),
@@ -432,49 +705,56 @@ pub fn tumble(
     };
     lab.report
         .section(&format!("{title}: {} ({prefix}.*)", kind.name()));
-    lab.report.params(
-        "Norm of the samples",
-        &[
-            (
-                "raw",
-                format!("{:.6} ± {:.6} {unit}", before.mean, before.std),
-            ),
-            (
-                "naive (min/max)",
-                format!(
-                    "{:.6} ± {:.6} {unit}, RMS |v| − field {nr:.6} {unit}",
-                    na.mean, na.std
-                ),
-            ),
-            (
-                "least squares (full, ML)",
-                format!(
-                    "{:.6} ± {:.6} {unit}, RMS |v| − field {lr:.6} {unit}",
-                    la.mean, la.std
-                ),
-            ),
-        ],
-    );
-    lab.report.params(
-        "Least-squares calibration: v = M (x − b)",
-        &[
-            ("b", fmt3(fit.offset, unit)),
-            ("M row 1", fmt3(fit.matrix[0], "")),
-            ("M row 2", fmt3(fit.matrix[1], "")),
-            ("M row 3", fmt3(fit.matrix[2], "")),
-            ("field", format!("{:.6} {unit}", fit.field)),
-            ("residual rms", format!("{:.6} {unit}", fit.residual_rms)),
-        ],
-    );
+    lab.report.figures("Norm of the samples", norms_rows);
+    lab.report
+        .figures("Least-squares calibration: v = M (x − b)", ls_rows);
     if lr >= nr {
         lab.warn(&format!(
-            "{prefix}: the least-squares calibration's RMS norm error ({lr:.4} {unit}) is not below \
+            "the least-squares calibration's RMS norm error ({lr:.4} {unit}) is not below \
              the naive one ({nr:.4} {unit}); the tumble may not cover enough directions"
         ));
     }
-    lab.report.figure(
+    // The part of the norm's spread that sample-to-sample noise does not explain: noise from
+    // successive differences (neighbouring samples point almost the same way in a tumble).
+    let ls_norms: Vec<f64> = ls_c.iter().map(norm).collect();
+    let noise = if ls_norms.len() > 2 {
+        let d2: f64 = ls_norms.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+        (d2 / (ls_norms.len() - 1) as f64 / 2.0).sqrt().min(la.std)
+    } else {
+        0.0
+    };
+    let unexplained = 100.0 * (la.std * la.std - noise * noise).max(0.0).sqrt() / la.mean;
+    lab.value(&format!("{prefix}.ls.norm_after.noise_std"), noise);
+    let name = format!("{prefix}.ls.norm_after.unexplained_std_percent");
+    let (good, fair) = rating(unexplained, 1.0, 3.0);
+    let sentence = vec![
+        Inline::text("Norm std after least squares "),
+        lab.fig(
+            &format!("{prefix}.ls.norm_after.rel_std_percent"),
+            100.0 * la.std / la.mean,
+        ),
+        Inline::text(" % of the field (naive "),
+        lab.fig(
+            &format!("{prefix}.naive.norm_after.rel_std_percent"),
+            100.0 * na.std / na.mean,
+        ),
+        Inline::text(" %), of which "),
+        lab.fig(&name, unexplained),
+        Inline::text(&format!(
+            " % is not sample-to-sample noise{}",
+            judged(
+                unexplained,
+                1.0,
+                3.0,
+                " %",
+                "the tumble may miss directions, hold motion (accelerations), or be disturbed"
+            )
+        )),
+    ];
+    lab.verdict(&name, good, fair, sentence);
+    lab.report.figure_png(
         &fig,
-        "Raw, naive and least-squares calibrated samples; norms per sample.",
+        "Raw, naive and least-squares calibrated samples; distribution of the norms.",
     )?;
     let stem = if prefix.ends_with("_mag") {
         prefix.to_string()
@@ -498,10 +778,16 @@ fn ls_file(kind: SensorKind, fit: &EllipsoidFit, scale: f64) -> Result<Calibrati
     Ok(f)
 }
 
-/// Allan deviation of a still gyro log (deg/s at `rate_hz`), with its noise parameters.
+/// Allan deviation of a still gyro log (deg/s at `rate_hz`), with its noise parameters;
+/// `profile` gives the datasheet noise density the angle random walk is judged against.
 /// Returns `(arw, bias instability, rrw)` per axis in (deg/s)/√Hz, deg/s, (deg/s)·√Hz
 /// (NaN where a term could not be read).
-pub fn allan(lab: &mut Lab, rate: &[[f64; 3]], rate_hz: f64) -> Result<[[f64; 3]; 3]> {
+pub fn allan(
+    lab: &mut Lab,
+    rate: &[[f64; 3]],
+    rate_hz: f64,
+    profile: Option<&Profile>,
+) -> Result<[[f64; 3]; 3]> {
     let columns: Vec<Vec<f64>> = (0..3)
         .map(|k| rate.iter().map(|v| v[k]).collect())
         .collect();
@@ -509,89 +795,101 @@ pub fn allan(lab: &mut Lab, rate: &[[f64; 3]], rate_hz: f64) -> Result<[[f64; 3]
     opts.unit = allan::RateUnit::DegPerS;
     let res = allan::analyse(columns, &opts, &|| {})?;
     let mut params = [[f64::NAN; 3]; 3];
-    let mut rows = Vec::new();
-    let mut lines = Vec::new();
-    let mut labels = Vec::new();
+    let mut units = ["", "", ""].map(String::from);
     for (a, ax) in res.axes.iter().enumerate() {
         let Some(noise) = &ax.noise else { continue };
-        for (j, (name, p)) in [
-            ("arw", &noise.arw),
-            ("bias_instability", &noise.bias_instability),
-            ("rrw", &noise.rrw),
-        ]
-        .into_iter()
-        .enumerate()
+        for (j, p) in [&noise.arw, &noise.bias_instability, &noise.rrw]
+            .into_iter()
+            .enumerate()
         {
             if let Some(p) = p {
                 params[j][a] = p.value;
-                rows.push((
-                    format!("{name} {}", AXES[a]),
-                    format!("{:.6} {}", p.value, p.unit),
-                ));
-                if let Some(l) = &p.line {
-                    labels.push((format!("{name} {}", AXES[a]), l.slope, l.coeff, a));
-                }
+                units[j].clone_from(&p.unit);
             }
         }
-    }
-    for (j, name) in ["arw", "bias_instability", "rrw"].iter().enumerate() {
-        lab.value3(&format!("allan.noise.{name}"), params[j]);
     }
     lab.value("allan.tau_s", res.tau.clone());
     for (a, ax) in res.axes.iter().enumerate() {
         lab.value(&format!("allan.dev.{}", AXES[a]), ax.dev.clone());
     }
-    for (label, slope, coeff, a) in &labels {
-        lines.push(plot::NoiseLine {
-            label,
-            slope: *slope,
-            at_1s: *coeff,
-            axis: *a,
-        });
+    let mut rows = Vec::new();
+    for (j, (name, label)) in [
+        ("arw", "angle random walk N"),
+        ("bias_instability", "bias instability B"),
+        ("rrw", "rate random walk K"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let unit = if units[j].is_empty() {
+            "(not read)".to_string()
+        } else {
+            units[j].clone()
+        };
+        rows.push((
+            label.to_string(),
+            lab.fig3(&format!("allan.noise.{name}"), params[j], &unit),
+        ));
     }
-    let bounds: Vec<(Vec<f64>, Vec<f64>)> = res
-        .axes
-        .iter()
-        .map(|ax| {
-            let lo = ax
-                .ci_low
-                .iter()
-                .zip(&ax.dev)
-                .map(|(l, d)| l.unwrap_or(*d))
-                .collect();
-            let hi = ax
-                .ci_high
-                .iter()
-                .zip(&ax.dev)
-                .map(|(h, d)| h.unwrap_or(*d))
-                .collect();
-            (lo, hi)
-        })
-        .collect();
-    let names = ["gyro x", "gyro y", "gyro z"];
-    let axes: Vec<plot::AllanAxis> = res
-        .axes
-        .iter()
-        .enumerate()
-        .map(|(a, ax)| plot::AllanAxis {
-            label: names[a],
-            tau_s: &res.tau,
-            deviation: &ax.dev,
-            lo: &bounds[a].0,
-            hi: &bounds[a].1,
-        })
-        .collect();
-    let fig = plot::allan(&plot::AllanPlot {
-        axes: &axes,
-        lines: &lines,
-        points: &[],
-        unit: "deg/s",
-    })?;
+    let fig = plot::allan_of(&res, &["gyro x", "gyro y", "gyro z"], "deg/s")?;
     lab.report.section("Allan deviation");
-    lab.report.params("Noise parameters per axis", &rows);
+    lab.report.figures("Noise parameters per axis", rows);
+    let worst = params[0]
+        .iter()
+        .fold(0.0f64, |m, x| if x.is_finite() { m.max(*x) } else { m });
+    match profile {
+        Some(p) if p.gyro_noise_dps_per_rthz > 0.0 && worst > 0.0 => {
+            let ratio = worst / p.gyro_noise_dps_per_rthz;
+            if ratio > still::NOISE_LIMIT {
+                lab.warn(&format!(
+                    "the angle random walk ({worst:.4} (deg/s)/√Hz) is {ratio:.1} times the {} datasheet's {} (deg/s)/√Hz: check the profile or scale, or vibration during the log",
+                    p.name, p.gyro_noise_dps_per_rthz
+                ));
+            }
+            let name = "allan.noise.arw_datasheet_ratio";
+            let (good, fair) = rating(ratio, 2.0, still::NOISE_LIMIT);
+            let sentence = vec![
+                Inline::text("Largest angle random walk "),
+                lab.named(&format!(
+                    "allan.noise.arw.{}",
+                    AXES[params[0].iter().position(|x| *x == worst).unwrap_or(0)]
+                )),
+                Inline::text(" (deg/s)/√Hz, "),
+                lab.fig(name, ratio),
+                Inline::text(&format!(
+                    " times the datasheet's{}",
+                    judged(
+                        ratio,
+                        2.0,
+                        still::NOISE_LIMIT,
+                        "x",
+                        "check the profile or scale, or vibration during the log"
+                    )
+                )),
+            ];
+            lab.verdict(name, good, fair, sentence);
+        }
+        _ => {
+            let read = params.iter().flatten().filter(|x| x.is_finite()).count();
+            let name = "allan.noise.terms_read";
+            let sentence = vec![
+                lab.fig(name, read as f64),
+                Inline::text(&format!(
+                    " of 9 noise terms could be read from the curves{}",
+                    if read >= 6 {
+                        ": good (at least 6)"
+                    } else {
+                        ": check (fewer than 6); a longer still log shows more of the curve"
+                    }
+                )),
+            ];
+            lab.verdict(name, read >= 6, read >= 3, sentence);
+        }
+    }
     lab.report.figure(
         &fig,
-        "Overlapping Allan deviation per axis with confidence bars and fitted noise lines.",
+        "Overlapping Allan deviation per axis (x red, y green, z blue) with confidence bars, \
+         the fitted N (dashed) and K (dotted) lines and the N, B, K read points.",
     )?;
     lab.figures.push(("allan".into(), fig));
     Ok(params)

@@ -1,8 +1,10 @@
 //! The Allan deviation figure.
 
 use super::check;
-use super::figure::{palette, Figure, LegendPos, Panel, Series, Style, XyPanel};
-use crate::Result;
+use super::figure::{palette, Dash, Figure, LegendPos, Panel, Series, Style, XyPanel};
+use crate::allan::noise::Param;
+use crate::allan::AllanResult;
+use crate::{Error, Result};
 
 const NAME: &str = "Allan deviation";
 
@@ -22,7 +24,9 @@ pub struct AllanAxis<'a> {
 }
 
 /// A fitted noise line `σ(τ) = at_1s · τ^slope` (slope −½ white noise / angle random walk,
-/// 0 bias instability, +½ rate random walk).
+/// 0 bias instability, +½ rate random walk). Lines of slope ≤ 0 are dashed, rising lines
+/// dotted, so the N and K lines of one axis (one colour) differ; a line is drawn only within
+/// the σ range of the data, so it never squashes the curves.
 #[derive(Debug, Clone, Copy)]
 pub struct NoiseLine<'a> {
     /// Legend entry, e.g. `"white noise N/√τ"`.
@@ -75,6 +79,7 @@ pub fn allan(p: &AllanPlot) -> Result<Figure> {
     panel.log_y = true;
     panel.legend = LegendPos::LowerLeft;
     let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut s0, mut s1) = (f64::INFINITY, f64::NEG_INFINITY);
     for (k, a) in p.axes.iter().enumerate() {
         check::nonempty(NAME, a.label, a.tau_s.len())?;
         let n = (a.label, a.tau_s.len());
@@ -88,6 +93,10 @@ pub fn allan(p: &AllanPlot) -> Result<Figure> {
         for &t in a.tau_s {
             t0 = t0.min(t);
             t1 = t1.max(t);
+        }
+        for (&l, &h) in a.lo.iter().zip(a.hi) {
+            s0 = s0.min(l.min(h));
+            s1 = s1.max(l.max(h));
         }
         let color = palette::AXES[k % 3];
         let points: Vec<[f64; 2]> = a
@@ -118,17 +127,27 @@ pub fn allan(p: &AllanPlot) -> Result<Figure> {
                 p.axes.len()
             )));
         }
-        let steps = 32;
+        let steps = 64;
+        let (lo, hi) = (s0 / 1.5, s1 * 1.5);
         let points = (0..=steps)
             .map(|i| {
                 let t = t0 * (t1 / t0).powf(i as f64 / steps as f64);
-                [t, l.at_1s * t.powf(l.slope)]
+                let y = l.at_1s * t.powf(l.slope);
+                if (lo..=hi).contains(&y) {
+                    [t, y]
+                } else {
+                    [f64::NAN, f64::NAN]
+                }
             })
             .collect();
         let mut s = Series::dashed(l.label, palette::AXES[l.axis % 3], points);
         s.style = Style::Line {
-            width: 1,
-            dashed: true,
+            width: 2,
+            dash: if l.slope > 0.0 {
+                Dash::Dotted
+            } else {
+                Dash::Dashed
+            },
         };
         panel.series.push(s);
     }
@@ -159,5 +178,117 @@ pub fn allan(p: &AllanPlot) -> Result<Figure> {
         height: 800,
         columns: 1,
         panels: vec![Panel::Xy(panel)],
+    })
+}
+
+/// σ on a noise parameter's fitted line (or, for bias instability, 0.664·B) at its read τ.
+fn read_sigma(p: &Param) -> f64 {
+    match &p.line {
+        Some(l) => l.coeff * p.read_at_tau.powf(l.slope),
+        None => 0.664 * p.value,
+    }
+}
+
+/// The Allan figure of an analysis: deviation per axis (named `names`, coloured x red,
+/// y green, z blue) with its confidence bars (the deviation itself where no interval is
+/// known), the fitted N and K lines, and the N, B, K read points, one label per parameter
+/// listing every axis. `unit` is σ's unit.
+///
+/// Errors: an axis with no positive deviation (a constant column, [`Error::Degenerate`]),
+/// and those of [`allan`].
+pub fn allan_of(r: &AllanResult, names: &[&str], unit: &str) -> Result<Figure> {
+    let usable = |v: f64| v.is_finite() && v > 0.0;
+    let mut curves = Vec::new();
+    for a in &r.axes {
+        let (mut tau, mut dev, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (i, (&t, &d)) in r.tau.iter().zip(&a.dev).enumerate() {
+            if usable(t) && usable(d) {
+                tau.push(t);
+                dev.push(d);
+                lo.push(a.ci_low[i].filter(|v| usable(*v)).unwrap_or(d));
+                hi.push(a.ci_high[i].filter(|v| usable(*v)).unwrap_or(d));
+            }
+        }
+        curves.push((tau, dev, lo, hi));
+    }
+    if let Some(k) = curves.iter().position(|c| c.0.is_empty()) {
+        return Err(Error::Degenerate(format!(
+            "axis {}: no tau has a positive deviation to plot (a constant column?)",
+            names.get(k).copied().unwrap_or("?")
+        )));
+    }
+    let axes: Vec<AllanAxis> = curves
+        .iter()
+        .zip(names)
+        .map(|(c, name)| AllanAxis {
+            label: name,
+            tau_s: &c.0,
+            deviation: &c.1,
+            lo: &c.2,
+            hi: &c.3,
+        })
+        .collect();
+    let mut line_specs = Vec::new();
+    let mut point_specs = Vec::new();
+    for (k, (a, name)) in r.axes.iter().zip(names).enumerate() {
+        let Some(n) = &a.noise else { continue };
+        for (sym, p) in [("N", &n.arw), ("B", &n.bias_instability), ("K", &n.rrw)] {
+            let Some(p) = p else { continue };
+            if let Some(l) = &p.line {
+                line_specs.push((format!("{name} {sym} line"), l.slope, l.coeff, k));
+            }
+            point_specs.push((sym, format!("{name} {:.2e}", p.value), p.unit.clone(), p));
+        }
+    }
+    // One label per parameter, listing every axis (the axes' points often overlap), at the
+    // point with the shortest τ (most room to its right); the others are drawn unlabelled.
+    let point_specs: Vec<(String, f64, f64)> = point_specs
+        .iter()
+        .enumerate()
+        .map(|(i, (sym, _, unit, p))| {
+            let first = point_specs
+                .iter()
+                .enumerate()
+                .filter(|(_, q)| q.0 == *sym)
+                .min_by(|a, b| a.1 .3.read_at_tau.total_cmp(&b.1 .3.read_at_tau))
+                .map(|(j, _)| j)
+                == Some(i);
+            let label = if first {
+                let values: Vec<&str> = point_specs
+                    .iter()
+                    .filter(|q| q.0 == *sym)
+                    .map(|q| q.1.as_str())
+                    .collect();
+                format!("{sym} ({unit}): {}", values.join(", "))
+            } else {
+                String::new()
+            };
+            (label, p.read_at_tau, read_sigma(p))
+        })
+        .collect();
+    let lines: Vec<NoiseLine> = line_specs
+        .iter()
+        .filter(|l| usable(l.2))
+        .map(|(label, slope, at_1s, axis)| NoiseLine {
+            label,
+            slope: *slope,
+            at_1s: *at_1s,
+            axis: *axis,
+        })
+        .collect();
+    let points: Vec<ReadPoint> = point_specs
+        .iter()
+        .filter(|p| usable(p.1) && usable(p.2))
+        .map(|(label, tau_s, deviation)| ReadPoint {
+            label,
+            tau_s: *tau_s,
+            deviation: *deviation,
+        })
+        .collect();
+    allan(&AllanPlot {
+        axes: &axes,
+        lines: &lines,
+        points: &points,
+        unit,
     })
 }

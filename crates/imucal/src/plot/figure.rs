@@ -36,16 +36,27 @@ pub mod palette {
     pub const AXES: [Rgb; 3] = [X, Y, Z];
 }
 
+/// The stroke pattern of a line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dash {
+    /// Solid.
+    Solid,
+    /// Long dashes (references, targets, first fitted lines).
+    Dashed,
+    /// Short dots (a second line of the same colour).
+    Dotted,
+}
+
 /// How a series is drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Style {
-    /// A polyline `width` pixels wide, optionally dashed. Long series are decimated to the
-    /// minimum and maximum per pixel column, which draws the same picture.
+    /// A polyline `width` pixels wide, solid, dashed or dotted. Long series are decimated
+    /// to the minimum and maximum per pixel column, which draws the same picture.
     Line {
         /// Stroke width in pixels.
         width: u32,
-        /// Dashed (references, targets) or solid.
-        dashed: bool,
+        /// The stroke pattern.
+        dash: Dash,
     },
     /// Filled circles of radius `size` pixels. Dense clouds are thinned to one point per
     /// pixel cell.
@@ -93,7 +104,7 @@ impl Series {
             color,
             style: Style::Line {
                 width: 2,
-                dashed: false,
+                dash: Dash::Solid,
             },
             points,
         }
@@ -106,7 +117,7 @@ impl Series {
             color,
             style: Style::Line {
                 width: 2,
-                dashed: true,
+                dash: Dash::Dashed,
             },
             points,
         }

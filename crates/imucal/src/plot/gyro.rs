@@ -2,7 +2,7 @@
 
 use super::check;
 use super::ellipse::short;
-use super::figure::{palette, Figure, LegendPos, Panel, Rgb, Series, Style, XyPanel};
+use super::figure::{palette, Dash, Figure, LegendPos, Panel, Series, Style, XyPanel};
 use crate::Result;
 
 /// Above this span (s) the time axis is in minutes.
@@ -67,7 +67,7 @@ pub fn gyro_drift(p: &DriftPlot) -> Result<Figure> {
             color: palette::AXES[a],
             style: Style::Line {
                 width: 1,
-                dashed: false,
+                dash: Dash::Solid,
             },
             points,
         };
@@ -92,13 +92,16 @@ pub fn gyro_drift(p: &DriftPlot) -> Result<Figure> {
 pub struct Turn<'a> {
     /// Legend entry, e.g. `"+Z turn"`.
     pub label: &'a str,
+    /// The turn's axis (0 x, 1 y, 2 z): its colour (x red, y green, z blue).
+    pub axis: usize,
     /// Sample times in seconds.
     pub time_s: &'a [f64],
     /// Integrated angle in degrees about the turn's axis, one per time.
     pub angle_deg: &'a [f64],
 }
 
-/// Turn angle versus time for each turn, with the target lines at `±target_deg` (dashed).
+/// Turn angle versus time for each turn, coloured by axis (a second turn about the same axis
+/// dashed, a third dotted), with the target lines at `±target_deg` (grey, dashed).
 ///
 /// Errors: no turns, empty or non-finite data, lengths that differ, a non-positive target
 /// ([`crate::Error::Input`]).
@@ -124,26 +127,24 @@ pub fn gyro_turn(turns: &[Turn], target_deg: f64) -> Result<Figure> {
             (a.min(v), b.max(v))
         });
     let (k, t_label) = time_axis(&[t0, t1]);
-    let colors: [Rgb; 6] = [
-        palette::X,
-        palette::Y,
-        palette::Z,
-        palette::RAW,
-        palette::NAIVE,
-        palette::FIT,
-    ];
     let mut panel = XyPanel::new("Integrated turn angle", t_label, "angle (deg)");
     panel.legend = LegendPos::UpperLeft;
-    for (i, t) in turns.iter().enumerate() {
-        panel.series.push(Series::line(
+    let mut seen = [0usize; 3];
+    for t in turns {
+        let axis = t.axis.min(2);
+        let dash = [Dash::Solid, Dash::Dashed, Dash::Dotted][seen[axis] % 3];
+        seen[axis] += 1;
+        let mut s = Series::line(
             t.label,
-            colors[i % colors.len()],
+            palette::AXES[axis],
             t.time_s
                 .iter()
                 .zip(t.angle_deg)
                 .map(|(s, a)| [s * k, *a])
                 .collect(),
-        ));
+        );
+        s.style = Style::Line { width: 2, dash };
+        panel.series.push(s);
     }
     let negative = turns.iter().any(|t| t.angle_deg.iter().any(|a| *a < 0.0));
     let mut target = vec![[t0 * k, target_deg], [t1 * k, target_deg]];

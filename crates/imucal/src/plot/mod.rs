@@ -24,10 +24,11 @@ mod tumble;
 use std::path::Path;
 
 pub use figure::{
-    palette, Figure, LegendPos, Panel, Rgb, Series, Series3d, Style, Style3d, View3dPanel, XyPanel,
+    palette, Dash, Figure, LegendPos, Panel, Rgb, Series, Series3d, Style, Style3d, View3dPanel,
+    XyPanel,
 };
 
-pub use allan::{allan, AllanAxis, AllanPlot, NoiseLine, ReadPoint};
+pub use allan::{allan, allan_of, AllanAxis, AllanPlot, NoiseLine, ReadPoint};
 pub use ellipse::{ellipse_2d, EllipsePlot};
 pub use gyro::{gyro_drift, gyro_turn, DriftPlot, Turn};
 pub use naive::{naive, NaivePlot};

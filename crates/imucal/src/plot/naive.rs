@@ -1,4 +1,4 @@
-//! The naive (six-position / min-max) calibration figure.
+//! The naive (six-position / min-max) calibration figure: how far each axis is from ideal.
 
 use super::check;
 use super::figure::{palette, Figure, LegendPos, Panel, Series, Style, XyPanel};
@@ -11,39 +11,43 @@ const NAME: &str = "naive calibration";
 pub struct NaivePlot<'a> {
     /// Per-axis scale factors (x, y, z).
     pub scale: [f64; 3],
+    /// The scale an ideal sensor would have (the same unit), when known: then the scale panel
+    /// shows the error `scale / ideal − 1` in %.
+    pub ideal_scale: Option<f64>,
     /// The scale's unit, e.g. `"g/LSB"` or `"1"` for a dimensionless factor.
     pub scale_unit: &'a str,
-    /// Per-axis null shift (offset, bias) in `unit`.
+    /// Per-axis null shift (offset, bias), ideally 0.
     pub null_shift: [f64; 3],
+    /// The null shift's unit, e.g. `"LSB"`.
+    pub null_unit: &'a str,
     /// Calibrated mean reading (x, y, z) in each position, with the position's name
-    /// (e.g. `"+X up"`).
+    /// (e.g. `"+X up"`). Empty for none (a six-position fit reads exactly ±reference on each
+    /// position's own axis by construction, so only off-axis readings carry information).
     pub positions: &'a [(&'a str, [f64; 3])],
     /// The reference magnitude each position should read on its vertical axis (1 g, ...).
     pub reference: f64,
-    /// Unit of null shifts and calibrated values, e.g. `"g"`.
+    /// Unit of calibrated values, e.g. `"g"`.
     pub unit: &'a str,
 }
 
-/// Per-axis bars of scale and null shift, and the calibrated values per position (grouped
-/// bars for x, y, z, with the ±reference lines).
+/// Per-axis deviation from the ideal sensor: the scale error (in % when the ideal scale is
+/// known, else the scales on an axis zoomed to their spread), the null shift, and, when
+/// positions are given, each position's calibrated reading minus the ideal one (± reference
+/// on the position's axis, 0 on the others), for x (red), y (green) and z (blue). A panel
+/// whose values are all zero to rounding (constant by construction) is left out.
 ///
-/// Errors: non-finite values, no positions, a non-positive reference ([`crate::Error::Input`]).
+/// Errors: non-finite values, a non-positive reference ([`crate::Error::Input`]).
 pub fn naive(p: &NaivePlot) -> Result<Figure> {
     check::finite(NAME, "scale", &[p.scale])?;
     check::finite(NAME, "null shift", &[p.null_shift])?;
-    check::nonempty(NAME, "positions", p.positions.len())?;
     let values: Vec<[f64; 3]> = p.positions.iter().map(|(_, v)| *v).collect();
     check::finite(NAME, "positions", &values)?;
     check::positive_scalar(NAME, "reference", p.reference)?;
     let axes = ["X", "Y", "Z"];
-    let bars = |label: &str, v: [f64; 3]| {
+    let bars = |v: [f64; 3]| {
         (0..3)
             .map(|k| Series {
-                label: if label.is_empty() {
-                    String::new()
-                } else {
-                    axes[k].to_string()
-                },
+                label: String::new(),
                 color: palette::AXES[k],
                 style: Style::Bars { width: 0.6 },
                 points: vec![[k as f64, v[k]]],
@@ -51,63 +55,114 @@ pub fn naive(p: &NaivePlot) -> Result<Figure> {
             .collect::<Vec<_>>()
     };
     let categories: Vec<String> = axes.iter().map(|a| a.to_string()).collect();
+    let mut panels = Vec::new();
 
-    let mut scale = XyPanel::new(
-        "Scale per axis",
-        "axis",
-        &format!("scale ({})", p.scale_unit),
-    );
+    let scale = match p.ideal_scale.filter(|s| s.is_finite() && *s != 0.0) {
+        Some(ideal) => {
+            let mut panel = XyPanel::new(
+                "Scale error per axis (0 = ideal)",
+                "axis",
+                "scale / ideal − 1 (%)",
+            );
+            panel.series = bars(p.scale.map(|s| 100.0 * (s / ideal - 1.0)));
+            panel
+        }
+        None => {
+            // No ideal: the scales as markers on an axis spanning their spread, not bars
+            // from 0 that hide percent-level differences.
+            let mut panel = XyPanel::new(
+                "Scale per axis",
+                "axis",
+                &format!("scale ({})", p.scale_unit),
+            );
+            panel.series = (0..3)
+                .map(|k| Series {
+                    label: String::new(),
+                    color: palette::AXES[k],
+                    style: Style::Markers { size: 7 },
+                    points: vec![[k as f64, p.scale[k]]],
+                })
+                .collect();
+            let (lo, hi) = p
+                .scale
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let pad = ((hi - lo) * 0.3).max(hi.abs().max(lo.abs()) * 0.005);
+            panel.y_range = Some((lo - pad, hi + pad));
+            panel
+        }
+    };
+    let mut scale = scale;
     scale.x_categories = categories.clone();
-    scale.series = bars("", p.scale);
+    panels.push(Panel::Xy(scale));
 
     let mut shift = XyPanel::new(
-        "Null shift per axis",
+        "Null shift per axis (0 = ideal)",
         "axis",
-        &format!("null shift ({})", p.unit),
+        &format!("null shift ({})", p.null_unit),
     );
     shift.x_categories = categories;
-    shift.series = bars("", p.null_shift);
+    shift.series = bars(p.null_shift);
+    panels.push(Panel::Xy(shift));
 
-    let n = p.positions.len();
-    let mut per_position = XyPanel::new(
-        "Calibrated values per position",
-        "position",
-        &format!("calibrated value ({})", p.unit),
-    );
-    per_position.x_categories = p.positions.iter().map(|(l, _)| l.to_string()).collect();
-    per_position.legend = LegendPos::LowerRight;
-    // Room above +r and below −r for the legend.
-    per_position.y_range = Some((-1.75 * p.reference, 1.3 * p.reference));
-    for k in 0..3 {
-        per_position.series.push(Series {
-            label: axes[k].to_string(),
-            color: palette::AXES[k],
-            style: Style::Bars { width: 0.26 },
-            points: values
-                .iter()
-                .enumerate()
-                .map(|(i, v)| [i as f64 + (k as f64 - 1.0) * 0.27, v[k]])
-                .collect(),
-        });
+    // Each position's reading minus the ideal: ±reference on its own axis, 0 elsewhere.
+    let ideal_axis = |label: &str| -> Option<(usize, f64)> {
+        let l = label.to_ascii_lowercase();
+        let k = l
+            .find(['x', 'y', 'z'])
+            .map(|i| usize::from(l.as_bytes()[i] - b'x'))?;
+        let sign = if l.contains('-') || l.contains('−') {
+            -1.0
+        } else {
+            1.0
+        };
+        Some((k, sign))
+    };
+    let deviations: Vec<[f64; 3]> = p
+        .positions
+        .iter()
+        .map(|(label, v)| {
+            let mut d = *v;
+            if let Some((k, sign)) = ideal_axis(label) {
+                d[k] -= sign * p.reference;
+            }
+            d
+        })
+        .collect();
+    let informative = deviations
+        .iter()
+        .flatten()
+        .any(|d| d.abs() > 1e-9 * p.reference);
+    if informative {
+        let mut per_position = XyPanel::new(
+            "Calibrated reading − ideal, per position",
+            "position",
+            &format!("deviation ({})", p.unit),
+        );
+        per_position.x_categories = p.positions.iter().map(|(l, _)| l.to_string()).collect();
+        per_position.legend = LegendPos::UpperRight;
+        for k in 0..3 {
+            per_position.series.push(Series {
+                label: axes[k].to_string(),
+                color: palette::AXES[k],
+                style: Style::Bars { width: 0.26 },
+                points: deviations
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| [i as f64 + (k as f64 - 1.0) * 0.27, v[k]])
+                    .collect(),
+            });
+        }
+        panels.push(Panel::Xy(per_position));
     }
-    let span = [-0.5, n as f64 - 0.5];
-    per_position.series.push(Series::dashed(
-        &format!("±{} {}", super::ellipse::short(p.reference), p.unit),
-        palette::REFERENCE,
-        vec![
-            [span[0], p.reference],
-            [span[1], p.reference],
-            [f64::NAN, f64::NAN],
-            [span[0], -p.reference],
-            [span[1], -p.reference],
-        ],
-    ));
-
+    let columns = panels.len();
     Ok(Figure {
         title: "Naive calibration".to_string(),
-        width: 1500,
+        width: if columns >= 3 { 1500 } else { 1000 },
         height: 560,
-        columns: 3,
-        panels: vec![Panel::Xy(scale), Panel::Xy(shift), Panel::Xy(per_position)],
+        columns,
+        panels,
     })
 }

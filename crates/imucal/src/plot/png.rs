@@ -18,7 +18,7 @@ pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
             raw.push(row[i].wrapping_sub(row[i - 3]));
         }
     }
-    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 2);
+    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 6);
 
     let mut out = Vec::with_capacity(idat.len() + 64);
     out.extend_from_slice(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]);

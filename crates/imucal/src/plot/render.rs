@@ -10,7 +10,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::decimate;
-use super::figure::{Figure, LegendPos, Panel, Rgb, Series, Style, Style3d, View3dPanel, XyPanel};
+use super::figure::{
+    Dash, Figure, LegendPos, Panel, Rgb, Series, Style, Style3d, View3dPanel, XyPanel,
+};
 use super::png;
 
 /// The font family name under which the embedded font is registered.
@@ -267,7 +269,7 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
         let legend_label = (!s.label.is_empty()).then_some(s.label.as_str());
         labelled |= legend_label.is_some();
         match &s.style {
-            Style::Line { width, dashed } => {
+            Style::Line { width, dash } => {
                 let points = decimate::min_max_per_column(&m.points, plot_w);
                 // Thick polylines are drawn as polygons with mitred joins, which spike at the
                 // sharp turns of dense noisy data: dense lines are drawn 1 px wide.
@@ -279,10 +281,14 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
                         continue;
                     }
                     let coords = seg.iter().map(|q| (q[0], q[1]));
-                    let anno = if *dashed {
-                        chart.draw_series(DashedLineSeries::new(coords, 8, 5, style))
-                    } else {
-                        chart.draw_series(LineSeries::new(coords, style))
+                    let anno = match dash {
+                        Dash::Dashed => {
+                            chart.draw_series(DashedLineSeries::new(coords, 8, 5, style))
+                        }
+                        Dash::Dotted => {
+                            chart.draw_series(DashedLineSeries::new(coords, 2, 4, style))
+                        }
+                        Dash::Solid => chart.draw_series(LineSeries::new(coords, style)),
                     }
                     .map_err(fail)?;
                     if let Some(label) = legend.take() {

@@ -2,7 +2,45 @@
 
 use std::fmt::Write as _;
 
-use super::Block;
+use super::{Block, Inline};
+
+fn inline(out: &mut String, parts: &[Inline]) {
+    for p in parts {
+        match p {
+            Inline::Text(t) => out.push_str(&escape(t)),
+            Inline::Value { name, text } => {
+                let _ = write!(
+                    out,
+                    "<span class=\"v\" data-name=\"{}\">{}</span>",
+                    escape(name),
+                    escape(text)
+                );
+            }
+        }
+    }
+}
+
+/// Standard base64 (RFC 4648, with padding), for data URIs.
+fn base64(bytes: &[u8]) -> String {
+    const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(char::from(ABC[((n >> (18 - 6 * i)) & 63) as usize]));
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
 
 /// Escapes text for HTML element content and attribute values: `&`, `<`, `>`, `"` and `'`.
 pub fn escape(text: &str) -> String {
@@ -34,6 +72,10 @@ figcaption{color:#555;font-size:.92em;margin-top:.3em}\
 .warning{background:#fff4e5;border-left:5px solid #f0a020;padding:.6em 1em;margin:.8em 0}\
 .warning::before{content:'Warning: ';font-weight:700}\
 pre{background:#f6f8fa;border:1px solid #e1e4e8;padding:.8em 1em;overflow-x:auto}\
+figure img{max-width:100%;height:auto;display:block;border:1px solid #eee}\
+.verdict{padding:.4em 1em;margin:.6em 0;border-left:5px solid #888}\
+.verdict.good{background:#eef8ee;border-color:#2ca02c}.verdict.fair{background:#f6f6e8;border-color:#b8a800}\
+.verdict.check{background:#fdecea;border-color:#d62728}\
 .lang{font-size:.8em;color:#666;margin-bottom:-.6em}\
 footer{margin-top:3em;color:#888;font-size:.85em}";
 
@@ -77,6 +119,32 @@ pub(super) fn render(title: &str, blocks: &[Block]) -> String {
                     escape(caption)
                 );
             }
+            Block::Figures(caption, rows) => {
+                out.push_str("<table>\n");
+                if !caption.is_empty() {
+                    let _ = writeln!(out, "<caption>{}</caption>", escape(caption));
+                }
+                for (k, cell) in rows {
+                    let _ = write!(out, "<tr><th>{}</th><td>", escape(k));
+                    inline(&mut out, cell);
+                    out.push_str("</td></tr>\n");
+                }
+                out.push_str("</table>\n");
+            }
+            Block::Verdict(rating, parts) => {
+                let _ = write!(out, "<p class=\"verdict {}\">", escape(rating));
+                inline(&mut out, parts);
+                out.push_str("</p>\n");
+            }
+            Block::Image(png, caption) => {
+                let _ = writeln!(
+                    out,
+                    "<figure>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">\n<figcaption>{}</figcaption>\n</figure>",
+                    escape(caption),
+                    base64(png),
+                    escape(caption)
+                );
+            }
             Block::Warning(w) => {
                 let _ = writeln!(out, "<p class=\"warning\">{}</p>", escape(w));
             }
@@ -110,5 +178,20 @@ mod tests {
             "&lt;a href=&quot;x&quot;&gt;Tom &amp; &#39;Jerry&#39;&lt;/a&gt;"
         );
         assert_eq!(escape("µT ±1 g"), "µT ±1 g");
+    }
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
     }
 }

@@ -38,6 +38,49 @@ enum Block {
     Warning(String),
     /// Language (for the label) and code.
     Code(String, String),
+    /// Caption and (key, cell) rows whose cells mix text and named figures.
+    Figures(String, Vec<(String, Vec<Inline>)>),
+    /// A rating (`good`, `fair`, `check`) and an interpretation sentence.
+    Verdict(String, Vec<Inline>),
+    /// An image (PNG bytes, embedded as a data URI) and its caption.
+    Image(Vec<u8>, String),
+}
+
+/// A piece of rich text: plain text, or a figure printed with the name it has elsewhere (a
+/// summary's dotted name), rendered as `<span class="v" data-name="NAME">TEXT</span>`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Inline {
+    /// Plain text.
+    Text(String),
+    /// A named figure: its name and its printed text.
+    Value {
+        /// The figure's name.
+        name: String,
+        /// The figure as printed.
+        text: String,
+    },
+}
+
+impl Inline {
+    /// Plain text.
+    pub fn text(t: &str) -> Inline {
+        Inline::Text(t.to_string())
+    }
+
+    /// A named figure.
+    pub fn value(name: &str, text: &str) -> Inline {
+        Inline::Value {
+            name: name.to_string(),
+            text: text.to_string(),
+        }
+    }
+
+    /// The text as printed, without markup.
+    pub fn plain(&self) -> &str {
+        match self {
+            Inline::Text(t) | Inline::Value { text: t, .. } => t,
+        }
+    }
 }
 
 /// A self-contained HTML report under construction. Builder methods return `&mut Self` so
@@ -81,6 +124,29 @@ impl Report {
             .collect();
         self.blocks.push(Block::Params(caption.to_string(), rows));
         self
+    }
+
+    /// A table whose cells mix text and named figures (see [`Inline`]).
+    pub fn figures(&mut self, caption: &str, rows: Vec<(String, Vec<Inline>)>) -> &mut Self {
+        self.blocks.push(Block::Figures(caption.to_string(), rows));
+        self
+    }
+
+    /// One interpretation sentence with its rating (`good`, `fair` or `check`).
+    pub fn verdict(&mut self, rating: &str, sentence: Vec<Inline>) -> &mut Self {
+        self.blocks
+            .push(Block::Verdict(rating.to_string(), sentence));
+        self
+    }
+
+    /// A figure embedded as a PNG image (for dense point clouds, where SVG would be
+    /// megabytes), with a caption.
+    ///
+    /// Errors: the figure's own (size out of range, rendering failure).
+    pub fn figure_png(&mut self, figure: &Figure, caption: &str) -> Result<&mut Self> {
+        let png = figure.to_png()?;
+        self.blocks.push(Block::Image(png, caption.to_string()));
+        Ok(self)
     }
 
     /// A figure, rendered now to inline SVG, with a caption.
