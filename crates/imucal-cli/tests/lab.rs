@@ -427,7 +427,7 @@ fn assert_report_matches_summary(html: &str, s: &Value) -> usize {
 }
 
 #[test]
-fn builtin_report_numbers_equal_the_summary() {
+fn builtin_report_numbers_equal_the_summary_and_the_report_stays_small() {
     let d = Dir::new("agree");
     let out = d.0.join("out");
     let (code, stdout, stderr) = lab(&["--out", p(&out)]);
@@ -455,7 +455,10 @@ fn builtin_report_numbers_equal_the_summary() {
         let t = v["text"].as_str().unwrap();
         assert!(t.contains('<') || t.contains(">="), "no threshold in {t:?}");
     }
-    // Dense clouds as PNG, line figures as SVG.
+    // Under 3 MB: dense clouds as PNG, line figures as SVG.
+    let size = std::fs::metadata(out.join("report.html")).unwrap().len();
+    eprintln!("built-in report.html: {size} bytes");
+    assert!(size < 3_000_000, "report.html is {size} bytes");
     assert!(html.matches("data:image/png;base64,").count() >= 4);
     assert!(html.matches("<svg").count() >= 6);
     // Warnings go to stderr only; the text on stdout has none.

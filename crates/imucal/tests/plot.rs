@@ -242,27 +242,35 @@ fn tumble_figure_has_projections_3d_view_norms_and_histogram() {
         unit: "g",
     })
     .unwrap();
-    assert_eq!(fig.panels.len(), 6);
+    // Raw and corrected in separate rows of projections, then the 3-D view, the norm
+    // envelope and the histogram.
+    assert_eq!(fig.panels.len(), 9);
     let (img, svg) = render_both(&fig, "tumble");
-    // Three projections and the 3-D view each draw every raw point, plus 4 legend markers.
+    // The raw row draws every raw point in each of its three projections (plus one legend
+    // marker); the corrected row and the 3-D view draw the corrected points, never raw ones.
     assert_eq!(
         count_elements(&svg, "circle", "fill", palette::RAW),
-        4 * raw.len() + 4
+        3 * raw.len() + 1
     );
+    assert!(count_elements(&svg, "circle", "fill", palette::CORRECTED) >= 4 * tb.ls.len());
     for label in [
-        "x–y projection",
-        "x–z projection",
-        "y–z projection",
+        "raw: x–y",
+        "raw: y–z",
+        "least squares: x–z",
         "naive",
         "least squares",
+        "Norm per sample (min–max per bucket)",
     ] {
         assert!(svg.contains(&format!(">\n{label}\n</text>")), "{label}");
     }
-    assert!(svg.contains("3-D view"));
+    assert!(svg.contains("3-D: least squares in the sphere"));
     assert!(
         img.count_near(palette::NAIVE, 1.0, 30) > 300,
-        "naive norm and histogram drawn"
+        "naive envelope and histogram drawn"
     );
+    // The norm panel is an envelope, not every sample: its lines hold far fewer points.
+    let points = svg.matches(',').count();
+    assert!(points < 9 * raw.len(), "{points} coordinates in the SVG");
 }
 
 #[test]

@@ -173,11 +173,14 @@ pub struct Lab {
     pending: Vec<String>,
 }
 
-/// A figure as the report prints it: 6 significant digits, exponent form when very large or
-/// small.
+/// A figure as the report prints it: whole numbers as they are, else 6 significant digits,
+/// in exponent form when very large or small.
 pub fn format_value(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
+    }
+    if v.fract() == 0.0 && v.abs() < 1e9 {
+        return format!("{v:.0}");
     }
     let mag = v.abs().log10().floor() as i32;
     if !(-3..6).contains(&mag) {

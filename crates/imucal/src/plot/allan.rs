@@ -181,6 +181,19 @@ pub fn allan(p: &AllanPlot) -> Result<Figure> {
     })
 }
 
+/// The fitted line `(slope, σ at 1 s)` of each read point, in the order [`allan_of`] lists
+/// the points (axis by axis, N, B, K).
+fn line_specs_for_points(r: &AllanResult) -> Vec<Option<(f64, f64)>> {
+    let mut out = Vec::new();
+    for a in &r.axes {
+        let Some(n) = &a.noise else { continue };
+        for p in [&n.arw, &n.bias_instability, &n.rrw].into_iter().flatten() {
+            out.push(p.line.as_ref().map(|l| (l.slope, l.coeff)));
+        }
+    }
+    out
+}
+
 /// σ on a noise parameter's fitted line (or, for bias instability, 0.664·B) at its read τ.
 fn read_sigma(p: &Param) -> f64 {
     match &p.line {
@@ -264,6 +277,25 @@ pub fn allan_of(r: &AllanResult, names: &[&str], unit: &str) -> Result<Figure> {
                 String::new()
             };
             (label, p.read_at_tau, read_sigma(p))
+        })
+        .collect();
+    // A read point far below the data (K read at 3 s on a rate-random-walk line that only
+    // shows at long τ) would stretch the σ axis and squash the curves: such a point moves up
+    // its line to where the line meets the data's σ range (its label still gives the value).
+    let floor = curves
+        .iter()
+        .flat_map(|c| c.2.iter())
+        .fold(f64::INFINITY, |m, v| m.min(*v))
+        / 1.5;
+    let point_specs: Vec<(String, f64, f64)> = point_specs
+        .into_iter()
+        .zip(line_specs_for_points(r))
+        .map(|((label, tau, sigma), line)| match line {
+            Some((slope, coeff)) if sigma < floor && slope > 0.0 && coeff > 0.0 => {
+                let t = (floor / coeff).powf(1.0 / slope);
+                (label, t, floor)
+            }
+            _ => (label, tau, sigma),
         })
         .collect();
     let lines: Vec<NoiseLine> = line_specs

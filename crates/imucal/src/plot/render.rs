@@ -7,6 +7,7 @@
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::decimate;
@@ -292,8 +293,15 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
                     }
                     .map_err(fail)?;
                     if let Some(label) = legend.take() {
+                        let dash = *dash;
                         anno.label(label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], style)
+                            // The swatch shows the line's pattern (solid is one 20 px dash).
+                            let (on, off) = match dash {
+                                Dash::Solid => (20, 1),
+                                Dash::Dashed => (8, 4),
+                                Dash::Dotted => (2, 4),
+                            };
+                            DashedPathElement::new(vec![(x, y), (x + 20, y)], on, off, style)
                         });
                     }
                 }
@@ -359,9 +367,17 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
             Style::Labels { texts } => {
                 let anno = chart
                     .draw_series(m.points.iter().zip(texts).map(|(q, t)| {
+                        // Text to the right of the point, or to its left in the right half of
+                        // the plot so it never runs off the edge (about 7.5 px per character).
+                        let right_half = (q[0] - xr.0) > 0.5 * (xr.1 - xr.0);
+                        let dx = if right_half {
+                            -8 - (7.5 * t.chars().count() as f64) as i32
+                        } else {
+                            8
+                        };
                         EmptyElement::at((q[0], q[1]))
                             + Circle::new((0, 0), 5, c.filled())
-                            + Text::new(t.clone(), (8, -18), (FONT, 14).into_font().color(&c))
+                            + Text::new(t.clone(), (dx, -18), (FONT, 14).into_font().color(&c))
                     }))
                     .map_err(fail)?;
                 if let Some(label) = legend_label {
@@ -421,8 +437,26 @@ fn draw_3d<DB: DrawingBackend>(
         pb.scale = 0.8;
         pb.into_matrix()
     });
+    // Few ticks with short labels, and none near the front corner where the x axis ends and
+    // the depth axis (data y) begins: their end labels would overlap there.
+    let span = 2.0 * half;
+    let short = |v: &f64| linear_label(*v, span);
+    let depth_end = centre[1] + 0.5 * half;
+    let depth = move |v: &f64| {
+        if *v > depth_end {
+            String::new()
+        } else {
+            linear_label(*v, span)
+        }
+    };
     chart
         .configure_axes()
+        .x_labels(4)
+        .y_labels(4)
+        .z_labels(4)
+        .x_formatter(&short)
+        .y_formatter(&short)
+        .z_formatter(&depth)
         .label_style((FONT, 11))
         .light_grid_style(RGBColor(238, 238, 238))
         .bold_grid_style(RGBColor(215, 215, 215))

@@ -1,8 +1,11 @@
 //! The 3-D tumble figure: clouds, projections, norms and the norm-error histogram.
 
 use super::check;
-use super::ellipse::{indexed, short};
-use super::figure::{palette, Figure, Panel, Rgb, Series, Series3d, Style3d, View3dPanel, XyPanel};
+use super::ellipse::short;
+use super::figure::{
+    palette, Dash, Figure, LegendPos, Panel, Rgb, Series, Series3d, Style, Style3d, View3dPanel,
+    XyPanel,
+};
 use super::shapes::{circle, ellipsoid_silhouette, ellipsoid_wireframe, Ellipsoid};
 use crate::Result;
 
@@ -25,10 +28,44 @@ pub struct TumblePlot<'a> {
     pub unit: &'a str,
 }
 
-/// Raw and corrected clouds with the fitted ellipsoid and the reference sphere, in three
-/// orthogonal projections (x–y, x–z, y–z) and a 3-D view; the norm per sample of the raw,
-/// naive and least-squares data; and a histogram of the norm error `|v| − r` of the naive and
-/// least-squares calibrations.
+/// A marker series of 1-px dots (dense clouds stay readable and small as PNG).
+fn dots(label: &str, color: Rgb, points: Vec<[f64; 2]>) -> Series {
+    Series {
+        label: label.to_string(),
+        color,
+        style: Style::Markers { size: 1 },
+        points,
+    }
+}
+
+/// The per-bucket minimum and maximum of `values` against the sample index (two polylines
+/// broken by NaN): a band that shows the spread of thousands of samples without drawing each.
+fn envelope(values: &[f64], buckets: usize) -> Vec<[f64; 2]> {
+    let n = values.len();
+    let size = n.div_ceil(buckets.max(1)).max(1);
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    for (k, chunk) in values.chunks(size).enumerate() {
+        let x = (k * size) as f64 + (chunk.len() as f64 - 1.0) / 2.0;
+        let (a, b) = chunk
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        lo.push([x, a]);
+        hi.push([x, b]);
+    }
+    lo.push([f64::NAN, f64::NAN]);
+    lo.extend(hi);
+    lo
+}
+
+/// Raw and corrected clouds in separate rows so neither hides the other: the raw samples in
+/// three orthogonal projections (x–y, x–z, y–z) with the fitted ellipsoid's outline; the
+/// least-squares corrected samples in the same projections with the reference circle; a
+/// 3-D view of the corrected cloud inside the reference sphere; the envelope (per-bucket
+/// minimum and maximum) of the norm per sample for the naive (dashed) and least-squares
+/// (solid) calibrations; and a histogram of their norm errors `|v| − r`.
 ///
 /// Errors: empty or non-finite points, a non-positive radius, a singular or degenerate
 /// matrix ([`crate::Error::Input`]).
@@ -46,31 +83,45 @@ pub fn tumble(p: &TumblePlot) -> Result<Figure> {
     check::finite(NAME, "fit matrix", &p.fit.matrix)?;
     let (u, r) = (p.unit, p.fit.radius);
     let names = ["x", "y", "z"];
+    let pairs = [(0, 1), (0, 2), (1, 2)];
 
     let mut panels = Vec::new();
-    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-        let mut panel = XyPanel::new(
-            &format!("{}–{} projection", names[i], names[j]),
-            &format!("{} ({u})", names[i]),
-            &format!("{} ({u})", names[j]),
-        );
-        panel.equal_aspect = true;
-        let pick = |pts: &[[f64; 3]]| pts.iter().map(|q| [q[i], q[j]]).collect::<Vec<_>>();
-        panel.series = vec![
-            Series::markers("raw", palette::RAW, pick(p.raw)),
-            Series::markers("corrected", palette::CORRECTED, pick(p.corrected)),
-            Series::line(
-                "fitted ellipsoid",
-                palette::FIT,
-                ellipsoid_silhouette(&p.fit, i, j, 180)?,
-            ),
-            Series::dashed(
-                &format!("sphere r = {}", short(r)),
-                palette::REFERENCE,
-                circle(r, 180),
-            ),
-        ];
-        panels.push(Panel::Xy(panel));
+    for (row, (what, pts)) in [("raw", p.raw), ("least squares", p.corrected)]
+        .into_iter()
+        .enumerate()
+    {
+        for (n, &(i, j)) in pairs.iter().enumerate() {
+            let mut panel = XyPanel::new(
+                &format!("{what}: {}–{}", names[i], names[j]),
+                &format!("{} ({u})", names[i]),
+                &format!("{} ({u})", names[j]),
+            );
+            panel.equal_aspect = true;
+            let pick = pts.iter().map(|q| [q[i], q[j]]).collect::<Vec<_>>();
+            // One legend per row, on its first panel, in the corner a round cloud leaves free.
+            let label = |l: &str| if n == 0 { l.to_string() } else { String::new() };
+            panel.legend = LegendPos::UpperLeft;
+            if row == 0 {
+                panel.series = vec![
+                    dots(&label("raw"), palette::RAW, pick),
+                    Series::line(
+                        &label("fitted ellipsoid"),
+                        palette::FIT,
+                        ellipsoid_silhouette(&p.fit, i, j, 180)?,
+                    ),
+                ];
+            } else {
+                panel.series = vec![
+                    dots(&label("least squares"), palette::CORRECTED, pick),
+                    Series::dashed(
+                        &label(&format!("sphere r = {}", short(r))),
+                        palette::FIT,
+                        circle(r, 180),
+                    ),
+                ];
+            }
+            panels.push(Panel::Xy(panel));
+        }
     }
 
     let sphere = Ellipsoid {
@@ -78,82 +129,119 @@ pub fn tumble(p: &TumblePlot) -> Result<Figure> {
         matrix: imucal_core::mat3::IDENTITY,
         radius: r,
     };
-    let cloud = |label: &str, color: Rgb, pts: &[[f64; 3]]| Series3d {
-        label: label.to_string(),
-        color,
-        style: Style3d::Markers { size: 2 },
-        points: pts.to_vec(),
-    };
-    let wire = |label: &str, color: Rgb, points: Vec<[f64; 3]>| Series3d {
-        label: label.to_string(),
-        color,
-        style: Style3d::Line { width: 1 },
-        points,
-    };
     panels.push(Panel::View3d(View3dPanel {
-        title: format!("3-D view (x, y, z in {u}; z up)"),
+        title: format!("3-D: least squares in the sphere ({u}; z up)"),
         series: vec![
-            cloud("raw", palette::RAW, p.raw),
-            cloud("corrected", palette::CORRECTED, p.corrected),
-            wire(
-                "fitted ellipsoid",
-                palette::FIT,
-                ellipsoid_wireframe(&p.fit, 5, 8, 48)?,
-            ),
-            wire(
-                "reference sphere",
-                palette::REFERENCE,
-                ellipsoid_wireframe(&sphere, 1, 2, 48)?,
-            ),
+            Series3d {
+                label: "least squares".to_string(),
+                color: palette::CORRECTED,
+                style: Style3d::Markers { size: 1 },
+                points: p.corrected.to_vec(),
+            },
+            Series3d {
+                label: format!("sphere r = {}", short(r)),
+                color: palette::FIT,
+                style: Style3d::Line { width: 1 },
+                points: ellipsoid_wireframe(&sphere, 2, 3, 48)?,
+            },
         ],
     }));
 
     let norm = |q: &[f64; 3]| imucal_core::mat3::norm(*q);
-    let mut runs: Vec<(&str, Rgb, &[[f64; 3]])> = vec![("raw", palette::RAW, p.raw)];
+    let mut runs: Vec<(&str, Rgb, Dash, &[[f64; 3]])> = Vec::new();
     if let Some(n) = p.naive {
-        runs.push(("naive", palette::NAIVE, n));
+        runs.push(("naive", palette::NAIVE, Dash::Dashed, n));
     }
-    runs.push(("least squares", palette::CORRECTED, p.corrected));
-    let mut norms = XyPanel::new("Norm per sample", "sample", &format!("norm ({u})"));
-    for (label, color, pts) in &runs {
-        norms
-            .series
-            .push(Series::line(label, *color, indexed(pts.iter().map(norm))));
-    }
-    let last = runs.iter().map(|r| r.2.len()).max().unwrap_or(1) as f64 - 1.0;
-    norms.series.push(Series::dashed(
-        "reference",
-        palette::REFERENCE,
-        vec![[0.0, r], [last, r]],
+    runs.push((
+        "least squares",
+        palette::CORRECTED,
+        Dash::Solid,
+        p.corrected,
     ));
+    let mut norms = XyPanel::new(
+        "Norm per sample (min–max per bucket)",
+        "sample",
+        &format!("norm ({u})"),
+    );
+    for (label, color, dash, pts) in &runs {
+        let v: Vec<f64> = pts.iter().map(norm).collect();
+        norms.series.push(Series {
+            label: label.to_string(),
+            color: *color,
+            style: Style::Line {
+                width: 2,
+                dash: *dash,
+            },
+            points: envelope(&v, 80),
+        });
+    }
+    // Room above the bands for the legend, so it never covers the data.
+    let (nlo, nhi) = norms
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q[1]))
+        .filter(|v| v.is_finite())
+        .chain([r])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = (nhi - nlo).max(1e-9 * r);
+    norms.y_range = Some((nlo - 0.05 * pad, nhi + 0.45 * pad));
+    let last = runs.iter().map(|r| r.3.len()).max().unwrap_or(1) as f64 - 1.0;
+    norms.series.push(Series {
+        label: format!("r = {}", short(r)),
+        color: palette::REFERENCE,
+        style: Style::Line {
+            width: 2,
+            dash: Dash::Dotted,
+        },
+        points: vec![[0.0, r], [last, r]],
+    });
     panels.push(Panel::Xy(norms));
 
-    let errors: Vec<(&str, Rgb, Vec<f64>)> = runs[1..]
+    let errors: Vec<(&str, Rgb, Dash, Vec<f64>)> = runs
         .iter()
-        .map(|(label, color, pts)| (*label, *color, pts.iter().map(|q| norm(q) - r).collect()))
+        .map(|(label, color, dash, pts)| {
+            (
+                *label,
+                *color,
+                *dash,
+                pts.iter().map(|q| norm(q) - r).collect(),
+            )
+        })
         .collect();
     let mut hist = XyPanel::new(
         "Norm error |v| − r",
         &format!("norm error ({u})"),
         "samples per bin",
     );
-    let all = errors.iter().flat_map(|e| e.2.iter().copied());
+    let all = errors.iter().flat_map(|e| e.3.iter().copied());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
     });
-    for (label, color, e) in &errors {
-        hist.series.push(Series::line(
-            label,
-            *color,
-            histogram_outline(e, lo, hi, BINS),
-        ));
+    for (label, color, dash, e) in &errors {
+        hist.series.push(Series {
+            label: label.to_string(),
+            color: *color,
+            style: Style::Line {
+                width: 2,
+                dash: *dash,
+            },
+            points: histogram_outline(e, lo, hi, BINS),
+        });
     }
+    let top = hist
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q[1]))
+        .fold(1.0f64, f64::max);
+    hist.y_range = Some((0.0, 1.35 * top));
     panels.push(Panel::Xy(hist));
 
     Ok(Figure {
         title: "3-D tumble: ellipsoid fit".to_string(),
         width: 1500,
-        height: 1000,
+        height: 1400,
         columns: 3,
         panels,
     })
