@@ -2,8 +2,8 @@
 //!
 //! A [`Report`] is built block by block (headings, paragraphs, parameter tables, figures,
 //! warnings, code snippets) and rendered to one HTML file with its CSS inline and its figures
-//! as inline SVG: no scripts, no fonts, no images or styles fetched from anywhere, so the file
-//! can be mailed, archived and opened offline. All text is HTML-escaped; figures come from
+//! as inline SVG or PNG data URIs: no scripts, no fonts, no images or styles fetched from
+//! anywhere, so the file can be mailed, archived and opened offline. All text is HTML-escaped; figures come from
 //! [`crate::plot::Figure::to_svg`] (the only markup not escaped, produced by our renderer).
 //!
 //! ```
