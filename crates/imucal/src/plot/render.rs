@@ -7,10 +7,13 @@
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::decimate;
-use super::figure::{Figure, LegendPos, Panel, Rgb, Series, Style, Style3d, View3dPanel, XyPanel};
+use super::figure::{
+    Dash, Figure, LegendPos, Panel, Rgb, Series, Style, Style3d, View3dPanel, XyPanel,
+};
 use super::png;
 
 /// The font family name under which the embedded font is registered.
@@ -267,7 +270,7 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
         let legend_label = (!s.label.is_empty()).then_some(s.label.as_str());
         labelled |= legend_label.is_some();
         match &s.style {
-            Style::Line { width, dashed } => {
+            Style::Line { width, dash } => {
                 let points = decimate::min_max_per_column(&m.points, plot_w);
                 // Thick polylines are drawn as polygons with mitred joins, which spike at the
                 // sharp turns of dense noisy data: dense lines are drawn 1 px wide.
@@ -279,15 +282,26 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
                         continue;
                     }
                     let coords = seg.iter().map(|q| (q[0], q[1]));
-                    let anno = if *dashed {
-                        chart.draw_series(DashedLineSeries::new(coords, 8, 5, style))
-                    } else {
-                        chart.draw_series(LineSeries::new(coords, style))
+                    let anno = match dash {
+                        Dash::Dashed => {
+                            chart.draw_series(DashedLineSeries::new(coords, 8, 5, style))
+                        }
+                        Dash::Dotted => {
+                            chart.draw_series(DashedLineSeries::new(coords, 2, 4, style))
+                        }
+                        Dash::Solid => chart.draw_series(LineSeries::new(coords, style)),
                     }
                     .map_err(fail)?;
                     if let Some(label) = legend.take() {
+                        let dash = *dash;
                         anno.label(label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], style)
+                            // The swatch shows the line's pattern (solid is one 20 px dash).
+                            let (on, off) = match dash {
+                                Dash::Solid => (20, 1),
+                                Dash::Dashed => (8, 4),
+                                Dash::Dotted => (2, 4),
+                            };
+                            DashedPathElement::new(vec![(x, y), (x + 20, y)], on, off, style)
                         });
                     }
                 }
@@ -353,9 +367,17 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
             Style::Labels { texts } => {
                 let anno = chart
                     .draw_series(m.points.iter().zip(texts).map(|(q, t)| {
+                        // Text to the right of the point, or to its left in the right half of
+                        // the plot so it never runs off the edge (about 7.5 px per character).
+                        let right_half = (q[0] - xr.0) > 0.5 * (xr.1 - xr.0);
+                        let dx = if right_half {
+                            -8 - (7.5 * t.chars().count() as f64) as i32
+                        } else {
+                            8
+                        };
                         EmptyElement::at((q[0], q[1]))
                             + Circle::new((0, 0), 5, c.filled())
-                            + Text::new(t.clone(), (8, -18), (FONT, 14).into_font().color(&c))
+                            + Text::new(t.clone(), (dx, -18), (FONT, 14).into_font().color(&c))
                     }))
                     .map_err(fail)?;
                 if let Some(label) = legend_label {
@@ -415,8 +437,26 @@ fn draw_3d<DB: DrawingBackend>(
         pb.scale = 0.8;
         pb.into_matrix()
     });
+    // Few ticks with short labels, and none near the front corner where the x axis ends and
+    // the depth axis (data y) begins: their end labels would overlap there.
+    let span = 2.0 * half;
+    let short = |v: &f64| linear_label(*v, span);
+    let depth_end = centre[1] + 0.5 * half;
+    let depth = move |v: &f64| {
+        if *v > depth_end {
+            String::new()
+        } else {
+            linear_label(*v, span)
+        }
+    };
     chart
         .configure_axes()
+        .x_labels(4)
+        .y_labels(4)
+        .z_labels(4)
+        .x_formatter(&short)
+        .y_formatter(&short)
+        .z_formatter(&depth)
         .label_style((FONT, 11))
         .light_grid_style(RGBColor(238, 238, 238))
         .bold_grid_style(RGBColor(215, 215, 215))
