@@ -247,12 +247,12 @@ fn stdin_and_json_fields() {
 /// `--columns` takes the file's fields.
 #[test]
 fn inspect_shows_both_numberings_of_a_spacer_log() {
-    let d = common::Dir::new("spacer");
+    let d = crate::common::Dir::new("spacer");
     let rows: String = (0..50)
         .map(|i| format!("{},2,3, ,{},5,6\n", i % 7, i % 3))
         .collect();
     let f = d.file("spacer.csv", &rows);
-    let o = common::imucal(&["inspect", common::p(&f)]);
+    let o = crate::common::imucal(&["inspect", crate::common::p(&f)]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("c5 = column 4 = field 5"), "{out}");
@@ -260,7 +260,7 @@ fn inspect_shows_both_numberings_of_a_spacer_log() {
         out.contains("not data  field 4: blank in 50 of the first 50 rows"),
         "{out}"
     );
-    let o = common::imucal(&["inspect", "--columns", "4", common::p(&f)]);
+    let o = crate::common::imucal(&["inspect", "--columns", "4", crate::common::p(&f)]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("column 4 is not a numeric column"));
 }

@@ -3,9 +3,7 @@
 //! reported; Magneto's published output held against imucal's fit; Kalibr from an Allan
 //! analysis; bad input refused with a clear message.
 
-mod common;
-
-use common::{imucal, p, Dir};
+use crate::common::{imucal, p, Dir};
 
 fn ok(o: &std::process::Output) -> String {
     assert!(

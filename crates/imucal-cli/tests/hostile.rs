@@ -4,13 +4,11 @@
 //! (the cap is tested before anything is allocated, so the process ends at once with a small
 //! footprint instead of aborting on an allocation failure or growing without bound).
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{imucal, p, Dir};
+use crate::common::{imucal, p, Dir};
 
 /// Exit code, stderr containing every word of `words`, no panic.
 fn expect(out: &Output, code: i32, words: &[&str]) -> String {

@@ -1,12 +1,10 @@
 //! What works the same on Linux, macOS and Windows: `record --from` a captured CRLF log or a
 //! pipe, `ports --json`, and what `sim device` says where it is not available.
 
-mod common;
-
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-use common::{imucal, p, Dir};
+use crate::common::{imucal, p, Dir};
 use serde_json::Value;
 
 /// A PuTTY capture: its banner, a boot message, CRLF rows, a row of the wrong width, a blank

@@ -226,10 +226,6 @@ pub fn load(path: &Path, sensor: Option<SensorKind>) -> Result<CalibrationFile> 
     Ok(f)
 }
 
-/// The largest file [`load_any`] reads (a Magneto log with its sample echo is a few hundred
-/// kilobytes).
-pub const MAX_CALIBRATION_BYTES: u64 = 64 << 20;
-
 /// How to read a file for [`load_any`]: its format (`None`: from the text), and what a
 /// target's file may not say.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -255,18 +251,7 @@ pub fn load_any(
     opts: &LoadOptions,
     reference: Option<&CalibrationFile>,
 ) -> Result<CalibrationFile> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
-    if size > MAX_CALIBRATION_BYTES {
-        return Err(Error::CalFile {
-            path: path.to_path_buf(),
-            message: format!(
-                "{size} bytes is too large for a calibration file (at most {MAX_CALIBRATION_BYTES})"
-            ),
-        });
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::read_small_file(path, "calibration file")?;
     let format = match opts.format.or_else(|| export::import::detect(&text)) {
         Some(f) => f,
         None => {

@@ -30,15 +30,11 @@ use crate::output::Ctx;
 /// A target that cannot hold the whole calibration (per-axis scale only, no gyro scale,
 /// symmetric matrices only) gets what it can hold; a warning says what is dropped and the
 /// worst direction and norm error that costs. Without -o the file goes to stdout.
-///
-/// Example:
-///   imucal export mag.json --format ardupilot -o mag.param
-///   imucal export accel.json --format c -o imucal_accel.h
-///   imucal export truth.json --sensor mag --format matlab -o magcal_truth.m
-///   imucal allan still.csv --rate 100 --sensor gyro --json > allan.json
-///   imucal export allan.json --format kalibr -o imu.yaml
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal export mag.json --format ardupilot -o mag.param\n  imucal export accel.json --format c -o imucal_accel.h\n  imucal export truth.json --sensor mag --format matlab -o magcal_truth.m\n  imucal allan still.csv --rate 100 --sensor gyro --json > allan.json\n  imucal export allan.json --format kalibr -o imu.yaml"
+)]
 pub struct Args {
     /// The calibration (or truth) file; for kalibr, the JSON of imucal allan.
     pub cal: PathBuf,

@@ -29,12 +29,11 @@ use crate::output::Ctx;
 ///
 /// Logs: two files (accelerometer, gyroscope) on one time base, or one file with
 /// --acc-columns and --gyro-columns. Time from --time-column or --rate.
-///
-/// Example:
-///   imucal multipos xsens_acc.txt xsens_gyro.txt --time-column 1 --columns 2,3,4 --init-still 50 --si --gravity 9.81744 -o cal
-///   imucal multipos session.csv --acc-columns ax,ay,az --gyro-columns gx,gy,gz --time-column t_s --plot mp.svg
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Examples:\n  imucal multipos xsens_acc.txt xsens_gyro.txt --time-column 1 --columns 2,3,4 \\\n      --init-still 50 --si --gravity 9.81744 -o cal\n  imucal multipos session.csv --acc-columns ax,ay,az --gyro-columns gx,gy,gz \\\n      --time-column t_s --plot mp.svg"
+)]
 pub struct Args {
     /// Accelerometer log, or one log holding both sensors.
     acc: PathBuf,
@@ -429,7 +428,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
     if let Some(g) = &a.gyro {
         inputs.push(g);
     }
-    a.plot.check(&inputs)?;
+    a.plot.check(&inputs, &[])?;
     if !(a.gravity.is_finite() && a.gravity > 0.0) {
         bail!(imucal::Error::Input(format!(
             "--gravity {} must be a positive number of m/s^2",

@@ -91,7 +91,11 @@ fn check(args: &Args, duration: Option<std::time::Duration>) -> anyhow::Result<(
             args.duration.as_deref().unwrap_or("0")
         ));
     }
-    if imucal::io::same_file(&args.output, &args.port) {
+    if args
+        .port
+        .as_deref()
+        .is_some_and(|port| imucal::io::same_file(&args.output, port))
+    {
         return refuse(format!(
             "-o {} is the port itself; give a file name for the log, e.g. -o tumble.csv",
             args.output.display()

@@ -401,10 +401,14 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     }
 
     // Optional: no status when the manifest leaves it out.
-    if let Some(s) = &m.multipos {
+    if let Some(s) = m
+        .multipos
+        .as_ref()
+        .filter(|_| !defaults_bad(&mut lab, "multipos"))
+    {
         progress("multipos");
         lab.run_step("multipos", |lab| {
-            let three = |file: &Path, cols: &Option<String>| -> Result<Table> {
+            let three = |lab: &mut Lab, file: &Path, cols: &Option<String>| -> Result<Table> {
                 let mut input = s.input.clone();
                 input.scale = Some(1.0);
                 input.profile = None;
@@ -412,12 +416,12 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 if cols.is_some() {
                     input.columns = cols.clone();
                 }
-                read(&m, file, &input, None)
+                rd.read(lab, file, &input, None)
             };
             let (acc, acc_t, gyro, gyro_t) = match &s.gyro {
                 Some(g) => {
-                    let (a, at) = rate_and_time(&three(&s.acc, &s.acc_columns)?)?;
-                    let (w, wt) = rate_and_time(&three(g, &s.gyro_columns)?)?;
+                    let (a, at) = rate_and_time(&three(lab, &s.acc, &s.acc_columns)?)?;
+                    let (w, wt) = rate_and_time(&three(lab, g, &s.gyro_columns)?)?;
                     (a, at, w, wt)
                 }
                 None => {
@@ -429,7 +433,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                             ))
                         }
                     };
-                    let t = three(&s.acc, &both)?;
+                    let t = three(lab, &s.acc, &both)?;
                     if t.columns.len() != 6 {
                         return Err(Error::Input(format!(
                             "{}: acc_columns and gyro_columns must name 3 columns each",

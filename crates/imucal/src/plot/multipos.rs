@@ -2,7 +2,7 @@
 //! and the residual of every pose and motion.
 
 use super::check;
-use super::figure::{palette, Figure, Panel, Series, Style, XyPanel};
+use super::figure::{palette, Dash, Figure, Panel, Series, Style, XyPanel};
 use crate::Result;
 
 /// Input of [`multipos`].
@@ -49,7 +49,7 @@ pub fn multipos(p: &MultiposPlot) -> Result<Figure> {
         color: palette::RAW,
         style: Style::Line {
             width: 1,
-            dashed: false,
+            dash: Dash::Solid,
         },
         points: p
             .time_s
@@ -67,7 +67,7 @@ pub fn multipos(p: &MultiposPlot) -> Result<Figure> {
         color: palette::FIT,
         style: Style::Line {
             width: 5,
-            dashed: false,
+            dash: Dash::Solid,
         },
         points: spans,
     });
