@@ -178,6 +178,31 @@ fn simulator_sizes_are_capped_before_allocating() {
     assert!(names(&d.0).is_empty());
 }
 
+/// The caps hold memory down, not only time: under a 512 MiB address-space limit every capped
+/// request still ends with the cap's message (an allocation of its size would abort instead).
+#[cfg(unix)]
+#[test]
+fn size_caps_hold_under_a_memory_limit() {
+    let d = Dir::new("caps-mem");
+    let o = d.path("o.csv");
+    let cases = [
+        "sim tumble -n 1000000000000",
+        "sim tumble -n 100000000",
+        "sim six-position --samples 1000000000000",
+        "sim turns --turns 1000000000000",
+        "sim gyro --duration 1e12",
+    ];
+    for case in cases {
+        let script = format!("ulimit -v 524288 && exec \"$0\" {case} -o \"$1\"");
+        let out = Command::new("sh")
+            .args(["-c", &script, env!("CARGO_BIN_EXE_imucal"), p(&o)])
+            .output()
+            .unwrap();
+        expect(&out, 2, &["more than the simulator makes"]);
+    }
+    assert!(names(&d.0).is_empty());
+}
+
 #[test]
 fn allan_log_taus_are_capped_at_the_distinct_taus() {
     let d = Dir::new("taus");

@@ -2,9 +2,9 @@
 //!
 //! Each analysis has a function that takes plain data (slices of `[f64; 3]`, numbers, labels)
 //! and returns a [`Figure`]: [`ellipse_2d`], [`naive`], [`tumble`], [`gyro_drift`],
-//! [`gyro_turn`], [`allan`] and [`multipos`]. A figure is written with [`Figure::save`] (PNG or SVG chosen by
-//! the file extension, written atomically) or rendered in memory with [`Figure::to_svg`]
-//! (for inlining into an HTML [`crate::report`]) and [`Figure::to_png`].
+//! [`gyro_turn`], [`allan`] and [`multipos`]. A figure is written with [`Figure::save`] (PNG
+//! or SVG chosen by the file extension, written atomically) or rendered in memory with
+//! [`Figure::to_svg`] (for inlining into an HTML [`crate::report`]) and [`Figure::to_png`].
 //!
 //! Text is rendered with an embedded font (DejaVu Sans), so figures render the same on a bare
 //! machine without fontconfig or system fonts. Long series are decimated (see [`decimate`]).
@@ -17,8 +17,10 @@
 //! let positions = [("+Z up", [0.01, -0.02, 1.0]), ("-Z up", [0.0, 0.01, -0.99])];
 //! let figure = naive(&NaivePlot {
 //!     scale: [1.001, 0.998, 1.003],
+//!     ideal_scale: Some(1.0),
 //!     scale_unit: "1",
 //!     null_shift: [0.02, -0.01, 0.03],
+//!     null_unit: "g",
 //!     positions: &positions,
 //!     reference: 1.0,
 //!     unit: "g",
