@@ -60,9 +60,22 @@ pub struct Quality {
     /// Standard errors of the offset, same units as `offset`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset_std: Option<[f64; 3]>,
+    /// How much of the sphere of directions the fitted samples covered (ellipsoid fits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<CoverageFigure>,
     /// Other figures, by name (kept when a file is read and written again).
     #[serde(flatten)]
     pub extra: BTreeMap<String, serde_json::Value>,
+}
+
+/// Sphere coverage of a fit's samples: of `regions` equal-area regions of the sphere of
+/// directions, `empty` held no sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CoverageFigure {
+    /// Regions counted.
+    pub regions: usize,
+    /// Regions without a sample.
+    pub empty: usize,
 }
 
 /// Where a calibration came from.

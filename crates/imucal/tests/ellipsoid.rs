@@ -130,13 +130,15 @@ fn ml_beats_course_and_recovers_the_course_distortion() {
         return;
     };
     let ml = fit(&x, &opts(Model::Full, Method::Ml, Field::Value(1.0))).unwrap();
+    let radial = fit(&x, &opts(Model::Full, Method::Radial, Field::Value(1.0))).unwrap();
     let course = fit(
         &x,
         &opts(Model::Full, Method::Course(20), Field::Value(1.0)),
     )
     .unwrap();
-    assert!(ml.norm_after.std < course.norm_after.std);
-    assert!(ml.residual_rms < course.residual_rms);
+    assert!(radial.norm_after.std < course.norm_after.std);
+    assert!(radial.residual_rms < course.residual_rms);
+    assert!(ml.distance_rms < course.distance_rms);
     // Truth printed in the reference: calibrated = inv(Adist)·(x − c) with
     // c = |G|·sum(Bdist)·[1,1,1] = −0.6247419418 g on every axis.
     let ideal: Mat3 = [
@@ -268,7 +270,29 @@ fn linear_reproduces_magneto() {
             r.file,
             ml.matrix
         );
-        assert!(ml.residual_rms <= f.residual_rms * (1.0 + 1e-12));
+        // Each least-squares method has the least of its own residual: the radial fit of the
+        // radial one, the maximum-likelihood fit of the orthogonal distance.
+        let radial = fit(
+            &x,
+            &FitOptions {
+                method: Method::Radial,
+                ..o
+            },
+        )
+        .unwrap();
+        assert!(radial.residual_rms <= f.residual_rms * (1.0 + 1e-12));
+        let plain_ml = fit(
+            &x,
+            &FitOptions {
+                method: Method::Ml,
+                bias_correction: false,
+                ..o
+            },
+        )
+        .unwrap();
+        for other in [&f, &radial] {
+            assert!(plain_ml.distance_rms <= other.distance_rms * (1.0 + 1e-9));
+        }
     }
 }
 
@@ -494,20 +518,80 @@ fn degenerate_data_is_refused_with_advice() {
         assert!(e.contains("x and y"), "{e}");
     }
 
-    // Upper hemisphere only: +z always up.
+    // Upper hemisphere only: +z always up. The methods other than ml refuse it; ml fits it,
+    // with standard errors that cover the truth (identity, zero offset) and are larger along z.
     let mut x = simulate(&m, [0.0; 3], 1.0, 0.005, 2000, 3);
     for v in x.iter_mut() {
         v[2] = v[2].abs();
     }
     for model in [Model::Diag, Model::Full] {
-        let e = degenerate(&x, model);
+        let e = match fit(&x, &opts(model, Method::Radial, Field::Value(1.0))) {
+            Err(Error::Degenerate(m)) => m,
+            other => panic!("expected Degenerate, got {other:?}"),
+        };
         assert!(e.contains("one hemisphere") && e.contains("+z"), "{e}");
         assert!(
             e.contains("about its x or y axis") && e.contains("-z side"),
             "{e}"
         );
+        let f = fit(&x, &opts(model, Method::Ml, Field::Value(1.0))).unwrap();
+        for k in 0..3 {
+            assert!(f.offset[k].abs() < 4.0 * f.offset_std[k], "{model:?} {f:?}");
+            assert!((f.matrix[k][k] - 1.0).abs() < 4.0 * f.matrix_std[k][k]);
+        }
+        assert!(f.offset_std[2] > 3.0 * f.offset_std[0]);
+        assert_eq!(f.coverage.regions, 100);
+        assert!(
+            (45..=55).contains(&f.coverage.empty),
+            "{:?}",
+            f.coverage.empty
+        );
+        let advice = f.coverage.advice().unwrap();
+        assert!(
+            advice.contains("-z axis") && advice.contains("about its x or y axis"),
+            "{advice}"
+        );
     }
     assert!(fit(&x, &opts(Model::Sphere, Method::Ml, Field::Value(1.0))).is_ok());
+
+    // A 30-degree cap: diag and full are refused by their standard errors (every method), with
+    // the rotation to add; the sphere is determined at this noise, and its standard errors
+    // cover the truth (the radial fit's were 14 times too small here before).
+    let cap: Vec<Vec3> = x
+        .iter()
+        .filter(|v| v[2] > 30f64.to_radians().cos())
+        .copied()
+        .collect();
+    assert!(cap.len() > 100);
+    for model in [Model::Sphere, Model::Diag, Model::Full] {
+        for method in [Method::Ml, Method::Radial, Method::Linear] {
+            match fit(&cap, &opts(model, method, Field::Value(1.0))) {
+                Err(Error::Degenerate(e)) => {
+                    assert_ne!(model, Model::Sphere, "{method:?}: {e}");
+                    assert!(
+                        e.contains("about its x or y axis") || e.contains("one hemisphere"),
+                        "{model:?} {method:?}: {e}"
+                    );
+                }
+                Ok(f) => {
+                    assert_eq!(model, Model::Sphere, "{method:?}");
+                    for k in 0..3 {
+                        let z = f.offset[k] / f.offset_std[k];
+                        assert!(z.abs() < 4.0, "{method:?} offset {k}: z = {z}");
+                    }
+                    let z = (f.matrix[0][0] - 1.0) / f.matrix_std[0][0];
+                    assert!(z.abs() < 4.0, "{method:?} gain: z = {z}");
+                }
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
+    let e = degenerate(&cap, Model::Full);
+    assert!(
+        e.contains("do not determine the full model") && e.contains("-z axis"),
+        "{e}"
+    );
+    assert!(e.contains("The sphere model is determined"), "{e}");
 
     // Saturation: clip a 16-bit accelerometer at ±32767 counts.
     let m_counts = m.map(|r| r.map(|v| v / 30000.0));
@@ -565,12 +649,36 @@ fn degenerate_data_is_refused_with_advice() {
     assert!(fit(&not_counts, &raw).is_ok());
 }
 
+/// The course method stops once converged: asked for 100 000 iterations on a full tumble, it
+/// runs far fewer and lands where 2 000 iterations land.
+#[test]
+fn course_stops_when_converged() {
+    let x = simulate(&mat3::IDENTITY, [0.1, 0.0, -0.1], 1.0, 0.01, 2000, 12);
+    let many = fit(
+        &x,
+        &opts(Model::Full, Method::Course(100_000), Field::Value(1.0)),
+    )
+    .unwrap();
+    let some = fit(
+        &x,
+        &opts(Model::Full, Method::Course(2000), Field::Value(1.0)),
+    )
+    .unwrap();
+    assert!(many.iterations < 2000, "{}", many.iterations);
+    assert!(mat3::max_abs_diff(&many.matrix, &some.matrix) < 1e-10);
+}
+
 #[test]
 fn bad_options_are_input_errors() {
     let x = simulate(&mat3::IDENTITY, [0.0; 3], 1.0, 0.01, 100, 9);
     for o in [
         opts(Model::Full, Method::Ml, Field::Value(-1.0)),
         opts(Model::Full, Method::Course(0), Field::Value(1.0)),
+        opts(
+            Model::Full,
+            Method::Course(4_000_000_000),
+            Field::Value(1.0),
+        ),
     ] {
         assert!(matches!(fit(&x, &o), Err(Error::Input(_))));
     }

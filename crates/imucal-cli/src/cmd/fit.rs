@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use imucal::core::{Calibration, SensorKind};
-use imucal::fit::ellipsoid::{self, EllipsoidFit, Field, FitOptions, Method, Model, Saturation};
+use imucal::fit::coverage::Coverage;
+use imucal::fit::ellipsoid::{
+    self, EllipsoidFit, Field, FitOptions, Method, Model, Robust, Saturation, OUTLIER_SIGMAS,
+};
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::profile::Profile;
 use imucal::stats::MeanStd;
@@ -37,18 +40,36 @@ pub struct Args {
     pub sensor: SensorArg,
 
     /// Calibration model: sphere (offset + one gain), diag (offset + per-axis gains),
-    /// full (offset + symmetric matrix: gains, cross-coupling, soft iron).
+    /// full (offset + symmetric matrix: gains, cross-coupling, soft iron), auto (the one of
+    /// least Bayesian information criterion among those the data determines).
     #[arg(long, value_enum, default_value_t = ModelArg::Full)]
     pub model: ModelArg,
 
-    /// Fit method: ml (Levenberg-Marquardt on the radial residual, started from linear),
-    /// linear (algebraic, Li & Griffiths, as Magneto), course (the course's iterative method).
+    /// Fit method: ml (maximum likelihood: orthogonal distance of every sample to the
+    /// ellipsoid, started from linear; fits partial coverage and judges it by its standard
+    /// errors), radial (Levenberg-Marquardt on the radial residual |M(x-b)|-F), linear
+    /// (algebraic, Li & Griffiths, as Magneto), course (the course's iterative method).
     #[arg(long, value_enum, default_value_t = MethodArg::Ml)]
     pub method: MethodArg,
 
-    /// Iterations of --method course.
+    /// Most iterations of --method course (it stops earlier once converged; at most 100000).
     #[arg(long, value_name = "K", default_value_t = 20)]
     pub iterations: usize,
+
+    /// Robust loss for --method ml (iteratively reweighted): huber or cauchy (for logs with
+    /// spikes or bumps; cauchy ignores gross outliers almost entirely).
+    #[arg(long, value_enum, value_name = "LOSS")]
+    pub robust: Option<RobustArg>,
+
+    /// Keep --method ml's raw estimate: skip the correction of the noise bias (the noise
+    /// inflates the fitted ellipsoid by about sigma^2 of the field; matters above 3 % noise).
+    #[arg(long)]
+    pub no_bias_correction: bool,
+
+    /// Fit only still samples (hand tumbles): drop samples whose centred window of N samples
+    /// scatters more than 3 times the quietest tenth of the windows (the sensor's noise).
+    #[arg(long, value_name = "N")]
+    pub still: Option<usize>,
 
     /// Magnitude of a calibrated sample, in output units: `1` (g), `47.64` (µT), or `auto`
     /// (keep the ellipsoid's equal-volume radius, in input units; the matrix gets det = 1).
@@ -104,13 +125,26 @@ pub enum ModelArg {
     Diag,
     /// Offset and a symmetric 3x3 matrix.
     Full,
+    /// The determined model of least BIC.
+    Auto,
+}
+
+/// `--robust`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum RobustArg {
+    /// Huber's loss (quadratic within 1.345 sigma).
+    Huber,
+    /// Cauchy's loss (scale 2.385 sigma).
+    Cauchy,
 }
 
 /// `--method`.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum MethodArg {
-    /// Levenberg-Marquardt on the radial residual.
+    /// Maximum likelihood (orthogonal distance).
     Ml,
+    /// Levenberg-Marquardt on the radial residual.
+    Radial,
     /// Algebraic least squares (Li & Griffiths).
     Linear,
     /// The course's iterative method.
@@ -140,6 +174,14 @@ struct Report {
     norm_after: MeanStd,
     offset_std: [f64; 3],
     matrix_std: [[f64; 3]; 3],
+    field_std: f64,
+    relative_std: f64,
+    distance_rms: f64,
+    local_noise: Option<f64>,
+    typical_noise: f64,
+    outliers: usize,
+    rejected_motion: usize,
+    coverage: Coverage,
     output: Option<String>,
 }
 
@@ -161,7 +203,23 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             table.report.skipped_lines.first().map_or(0, |s| s.line)
         ));
     }
-    let samples = table.samples;
+    let mut samples = table.samples;
+    let mut rejected_motion = 0;
+    if let Some(window) = args.still {
+        let keep = imucal::fit::still::still_samples(&samples, window)?;
+        let before = samples.len();
+        samples = samples
+            .iter()
+            .zip(&keep)
+            .filter_map(|(s, k)| k.then_some(*s))
+            .collect();
+        rejected_motion = before - samples.len();
+        ctx.warn(&format!(
+            "--still {window}: dropped {rejected_motion} of {before} samples taken while the \
+             sensor moved; fitting the {} still ones",
+            samples.len()
+        ));
+    }
     let converted = args.input.scale.is_some() || args.input.profile.is_some();
     let field = match args.field.as_deref() {
         Some("auto") => Field::Auto,
@@ -181,10 +239,11 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let model = match args.model {
         ModelArg::Sphere => Model::Sphere,
         ModelArg::Diag => Model::Diag,
-        ModelArg::Full => Model::Full,
+        ModelArg::Full | ModelArg::Auto => Model::Full,
     };
     let method = match args.method {
         MethodArg::Ml => Method::Ml,
+        MethodArg::Radial => Method::Radial,
         MethodArg::Linear => Method::Linear,
         MethodArg::Course => Method::Course(args.iterations),
     };
@@ -196,9 +255,37 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         prefilter_norm_sigma: args.prefilter_norm,
         saturation,
         drop_saturated: args.drop_saturated,
+        robust: args.robust.map(|r| match r {
+            RobustArg::Huber => Robust::Huber,
+            RobustArg::Cauchy => Robust::Cauchy,
+        }),
+        bias_correction: !args.no_bias_correction,
     };
-    let fit = ellipsoid::fit(&samples, &opts)
-        .with_context(|| format!("{}: cannot fit the {} model", table.source, model.name()))?;
+    if opts.robust.is_some() && method != Method::Ml {
+        bail!(imucal::Error::Input(
+            "--robust applies to --method ml only".into()
+        ));
+    }
+    let auto = matches!(args.model, ModelArg::Auto);
+    let fit = if auto {
+        ellipsoid::fit_auto(&samples, &opts)
+    } else {
+        ellipsoid::fit(&samples, &opts)
+    }
+    .with_context(|| {
+        let name = if auto { "auto" } else { model.name() };
+        format!("{}: cannot fit the {name} model", table.source)
+    })?;
+    if auto {
+        ctx.note(&format!(
+            "--model auto chose the {} model (least BIC among the determined models)",
+            fit.model.name()
+        ));
+    }
+    if let Some(advice) = fit.coverage.advice() {
+        ctx.warn(&advice);
+    }
+    quality_warnings(ctx, &fit, args.reject.is_some() || opts.robust.is_some());
     if fit.rejected_saturated > 0 {
         ctx.warn(&format!(
             "dropped {} saturated sample(s) (--drop-saturated); the rest were fitted",
@@ -224,7 +311,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let report = Report {
         file: table.source.clone(),
         sensor: kind.name(),
-        model: model.name(),
+        model: fit.model.name(),
         method: method.name(),
         iterations: fit.iterations,
         input_unit,
@@ -243,9 +330,47 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         norm_after: fit.norm_after,
         offset_std: fit.offset_std,
         matrix_std: fit.matrix_std,
+        field_std: fit.field_std,
+        relative_std: fit.relative_std,
+        distance_rms: fit.distance_rms,
+        local_noise: fit.local_noise,
+        typical_noise: fit.typical_noise,
+        outliers: fit.outliers,
+        rejected_motion,
+        coverage: fit.coverage.clone(),
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
     ctx.emit(&report, || text(&report))
+}
+
+/// Warnings on the fit's residuals: samples that look like outliers, and a residual far above
+/// the noise the samples' own scatter shows (motion, spikes, a wrong model).
+fn quality_warnings(ctx: &Ctx, fit: &EllipsoidFit, robust_already: bool) {
+    if fit.outliers > 0 && !robust_already {
+        ctx.warn(&format!(
+            "{} of {} samples look like outliers (farther from the ellipsoid than {} robust \
+             noise standard deviations); refit with --reject 3 or --robust cauchy",
+            fit.outliers, fit.samples, OUTLIER_SIGMAS
+        ));
+    }
+    // The noise the data itself shows: the typical sample's distance (median-based), and the
+    // local scatter of successive samples when the log is a continuous recording.
+    let typical = fit.typical_noise;
+    let local = fit.local_noise.filter(|n| *n > 0.0 && *n < typical);
+    let (noise, what) = match local {
+        Some(n) => (n, "the samples' own local scatter"),
+        None => (typical, "the typical sample's distance from the ellipsoid"),
+    };
+    if noise > 0.0 && fit.distance_rms > 3.0 * noise && !robust_already {
+        ctx.warn(&format!(
+            "the residual ({:.3e} per axis, input units) is {:.0} times the noise that {what} \
+             shows ({noise:.3e}): the sensor moved while recording, or some samples are \
+             outliers; for a hand tumble fit only still samples with --still 20, else refit \
+             with --reject 3 or --robust cauchy",
+            fit.distance_rms,
+            fit.distance_rms / noise
+        ));
+    }
 }
 
 /// The tumble figure: raw samples (input units), the least-squares and, for comparison, the
@@ -343,6 +468,25 @@ fn text(r: &Report) -> String {
         r.output_unit,
         r.residual_rms,
         r.output_unit
+    );
+    s += &format!(
+        "matrix standard errors: largest {:.2e}; field {} +/- {:.2e}; largest relative \
+         standard error {:.2} % (limit {:.0} %)\n",
+        r.matrix_std.iter().flatten().fold(0.0f64, |a, b| a.max(*b)),
+        r.field,
+        r.field_std,
+        100.0 * r.relative_std,
+        100.0 * ellipsoid::MAX_RELATIVE_STD
+    );
+    s += &format!(
+        "orthogonal residual rms {:.6} {} per axis; {} outlier(s)\n",
+        r.distance_rms, r.input_unit, r.outliers
+    );
+    s += &format!(
+        "coverage: {} of {} equal-area sphere regions without a sample ({:.0} % gaps)\n",
+        r.coverage.empty,
+        r.coverage.regions,
+        100.0 * r.coverage.gap_share
     );
     if let Some(o) = &r.output {
         s += &format!("wrote {o}\n");

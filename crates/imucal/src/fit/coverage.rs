@@ -67,12 +67,26 @@ pub fn check_spread(mean: Vec3, cov: &Mat3) -> Result<()> {
         )));
     }
     if l[2].sqrt() < 0.05 * l[0].sqrt() {
+        let v = eig.eigenvectors.column(order[2]);
+        let axis = [v[0], v[1], v[2]];
         let k = axis_name(2);
-        let others: Vec<&str> = (0..3).filter(|i| *i != k).map(|i| AXES[i]).collect();
+        if axis[k].abs() >= 15f64.to_radians().cos() {
+            let others: Vec<&str> = (0..3).filter(|i| *i != k).map(|i| AXES[i]).collect();
+            return Err(Error::Degenerate(format!(
+                "all samples lie in one plane: the sensor was only rotated about its {} axis; \
+                 also rotate it about its {} and {} axes so that every axis points up and down",
+                AXES[k], others[0], others[1]
+            )));
+        }
+        let s = if axis[k] < 0.0 { -1.0 } else { 1.0 };
         return Err(Error::Degenerate(format!(
-            "all samples lie in one plane: the sensor was only rotated about its {} axis; \
-             also rotate it about its {} and {} axes so that every axis points up and down",
-            AXES[k], others[0], others[1]
+            "all samples lie in one plane: the sensor was only rotated about one axis, the \
+             direction ({:.2}, {:.2}, {:.2}) in its own axes (not a sensor axis); also {} so that \
+             every axis points up and down",
+            s * axis[0],
+            s * axis[1],
+            s * axis[2],
+            rotation_words(axis).trim_end_matches(',')
         )));
     }
     Ok(())
@@ -127,6 +141,185 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
         r0 = rot[0],
         r1 = rot[1],
     )))
+}
+
+/// Rings of the equal-area partition of the sphere, from +z to −z: the number of regions in
+/// each ring (a polar cap, then rings whose regions are roughly square).
+const RINGS: [usize; 10] = [1, 6, 11, 15, 17, 17, 15, 11, 6, 1];
+
+/// The number of equal-area regions of the sphere of directions that coverage is counted in.
+pub const REGIONS: usize = 100;
+
+/// The equal-area region (`0..REGIONS`) of the direction `v` (any length; the zero vector is
+/// region 0). Ring `j` spans `z` from `1 − 2Cⱼ/100` down to `1 − 2Cⱼ₊₁/100` (`Cⱼ` the regions
+/// before it), which by Archimedes' theorem holds exactly its share of the area, and splits
+/// into equal longitude sectors.
+pub fn region(v: Vec3) -> usize {
+    let n = mat3::norm(v);
+    if n.is_nan() || n <= 0.0 {
+        return 0;
+    }
+    let z = (v[2] / n).clamp(-1.0, 1.0);
+    let c = (1.0 - z) * 0.5 * REGIONS as f64;
+    let mut start = 0;
+    for (j, count) in RINGS.iter().enumerate() {
+        if c < (start + count) as f64 || j == RINGS.len() - 1 {
+            let phi = v[1].atan2(v[0]).rem_euclid(std::f64::consts::TAU);
+            let k = ((phi / std::f64::consts::TAU) * *count as f64) as usize;
+            return start + k.min(count - 1);
+        }
+        start += count;
+    }
+    0
+}
+
+/// The centre direction of `region` (a unit vector).
+pub fn region_centre(region: usize) -> Vec3 {
+    let mut start = 0;
+    for count in RINGS {
+        if region < start + count {
+            let z = 1.0 - (2 * start + count) as f64 / REGIONS as f64;
+            let phi = ((region - start) as f64 + 0.5) / count as f64 * std::f64::consts::TAU;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            return [r * phi.cos(), r * phi.sin(), z];
+        }
+        start += count;
+    }
+    [0.0, 0.0, -1.0]
+}
+
+/// How much of the sphere of directions the calibrated samples cover, counted in
+/// [`REGIONS`] equal-area regions (like PJRC MotionCal's "gaps").
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Coverage {
+    /// Regions counted.
+    pub regions: usize,
+    /// Regions with no sample.
+    pub empty: usize,
+    /// `empty / regions`.
+    pub gap_share: f64,
+    /// Which regions hold a sample (index by [`region`]).
+    #[serde(skip)]
+    pub occupied: Vec<bool>,
+    /// The direction (sensor axes) the missing samples would point to: opposite the mean of
+    /// the occupied regions' centres, normalised; `None` without gaps or when the recorded
+    /// directions do not lean one way (their mean is under 0.3: a band, say).
+    pub missing_towards: Option<Vec3>,
+}
+
+impl Coverage {
+    /// The coverage of the occupied regions.
+    pub fn of(occupied: Vec<bool>) -> Coverage {
+        let empty = occupied.iter().filter(|o| !**o).count();
+        // The recorded directions lean one way when their regions' centres add up to a long
+        // vector; the missing ones lie the other way.
+        let full = occupied.len() - empty;
+        let sum = occupied
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| **o)
+            .fold([0.0; 3], |s, (k, _)| mat3::add(s, region_centre(k)));
+        let n = mat3::norm(sum);
+        let missing_towards =
+            (empty > 0 && n > 0.3 * full as f64).then(|| mat3::scale(sum, -1.0 / n));
+        Coverage {
+            regions: occupied.len(),
+            empty,
+            gap_share: empty as f64 / occupied.len().max(1) as f64,
+            occupied,
+            missing_towards,
+        }
+    }
+
+    /// Advice on the gaps in words, naming the axis to rotate about; `None` under 10 % gaps.
+    pub fn advice(&self) -> Option<String> {
+        if self.gap_share < 0.1 {
+            return None;
+        }
+        let head = format!(
+            "{} of {} equal-area regions of the sphere have no sample ({:.0} % gaps)",
+            self.empty,
+            self.regions,
+            100.0 * self.gap_share
+        );
+        Some(match self.missing_towards {
+            Some(v) => format!(
+                "{head}: no sample had the field along the sensor's {}; {} until that side has \
+                 faced the field",
+                direction_words(v),
+                rotation_words(v)
+            ),
+            None => format!(
+                "{head}, around the directions recorded; turn the sensor through the \
+                 orientations it missed"
+            ),
+        })
+    }
+}
+
+/// A direction in the sensor's axes in words: `+z axis` when within 15° of an axis, else the
+/// unit vector, `direction (0.71, 0.00, -0.71)`.
+pub fn direction_words(v: Vec3) -> String {
+    let n = mat3::norm(v);
+    let u = mat3::scale(v, 1.0 / n.max(1e-300));
+    let (k, c) = (0..3)
+        .map(|k| (k, u[k].abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
+    if c >= 15f64.to_radians().cos() {
+        format!("{}{} axis", if u[k] > 0.0 { "+" } else { "-" }, AXES[k])
+    } else {
+        format!("direction ({:.2}, {:.2}, {:.2})", u[0], u[1], u[2])
+    }
+}
+
+/// How to bring the sensor's `v` side to face the field, in words: rotate about an axis at
+/// right angles to `v` (named when `v` is within 15° of a sensor axis).
+pub fn rotation_words(v: Vec3) -> String {
+    let n = mat3::norm(v);
+    let u = mat3::scale(v, 1.0 / n.max(1e-300));
+    let (k, c) = (0..3)
+        .map(|k| (k, u[k].abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
+    if c >= 15f64.to_radians().cos() {
+        let rot: Vec<&str> = (0..3).filter(|i| *i != k).map(|i| AXES[i]).collect();
+        format!("rotate the sensor about its {} or {} axis", rot[0], rot[1])
+    } else {
+        // Two axes at right angles to u: u × (the sensor axis least aligned with u), and u ×
+        // that.
+        let (least, _) = (0..3)
+            .map(|k| (k, u[k].abs()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 0.0));
+        let mut e = [0.0; 3];
+        e[least] = 1.0;
+        let p = mat3::cross(u, e);
+        let p = mat3::scale(p, 1.0 / mat3::norm(p));
+        let w = mat3::cross(u, p);
+        format!(
+            "rotate the sensor about an axis at right angles to that direction, such as \
+             ({:.2}, {:.2}, {:.2}) or ({:.2}, {:.2}, {:.2}),",
+            p[0], p[1], p[2], w[0], w[1], w[2]
+        )
+    }
+}
+
+/// The noise per axis from the samples' local scatter: `1.4826 × median |Δ²xₖ| / √6` over the
+/// second differences `Δ²x = xᵢ₊₁ − 2xᵢ + xᵢ₋₁` of every axis (a second difference of white
+/// noise has variance `6σ²`; slow motion cancels in it, and the median ignores spikes); `None`
+/// for fewer than 16 samples.
+pub fn local_noise(samples: &[Vec3]) -> Option<f64> {
+    if samples.len() < 16 {
+        return None;
+    }
+    let mut d: Vec<f64> = samples
+        .windows(3)
+        .flat_map(|w| (0..3).map(move |k| (w[2][k] - 2.0 * w[1][k] + w[0][k]).abs()))
+        .collect();
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(1.4826 * *m / 6f64.sqrt())
 }
 
 /// What one pass over the samples (on every core) tells before any fit: their count and sum,

@@ -39,14 +39,15 @@
 
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
 
-use super::coverage::{self, Survey};
+use super::coverage::{self, Coverage, Survey};
+use super::orthogonal::{self, Loss};
 use std::borrow::Cow;
 
 use super::lm::{self, Normal};
 use super::parallel::par_sum;
 use super::quadric::{self, QuadricShape, Scatter};
 use super::radial;
-use crate::calfile::{CalibrationFile, Quality};
+use crate::calfile::{CalibrationFile, CoverageFigure, Quality};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
 use crate::error::{Error, Result};
@@ -96,19 +97,57 @@ impl Model {
 pub enum Method {
     /// Algebraic least squares with Li & Griffiths' ellipsoid constraint (Magneto's fit).
     Linear,
-    /// The course's iterative projection method, with this many iterations.
+    /// The course's iterative projection method, with at most this many iterations (it stops
+    /// earlier once converged).
     Course(usize),
-    /// Levenberg–Marquardt on the radial residual, started from `Linear`.
+    /// Levenberg–Marquardt on the radial residual `|a(x − b)| − 1`, started from `Linear`.
+    Radial,
+    /// Maximum likelihood: Levenberg–Marquardt on the orthogonal distance of every sample to
+    /// the ellipsoid (Gaussian noise on the raw vector, each sample's direction a nuisance
+    /// parameter eliminated inside every iteration), started from `Linear`.
     Ml,
 }
 
 impl Method {
-    /// `linear`, `course` or `ml`.
+    /// `linear`, `course`, `radial` or `ml`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Linear => "linear",
             Method::Course(_) => "course",
+            Method::Radial => "radial",
             Method::Ml => "ml",
+        }
+    }
+}
+
+/// The most iterations `Method::Course` accepts (each is a pass over the samples; the method
+/// stops earlier once an iteration changes nothing).
+pub const MAX_COURSE_ITERATIONS: usize = 100_000;
+
+/// A robust loss for the orthogonal distances (`Method::Ml`), solved by iteratively reweighted
+/// least squares inside Levenberg–Marquardt. The threshold is a multiple of the noise, which
+/// is estimated robustly (`1.4826 ×` the median absolute distance) from a first, plain fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Robust {
+    /// Huber's loss, quadratic within `1.345 σ` (95 % efficiency under Gaussian noise).
+    Huber,
+    /// Cauchy's loss with scale `2.385 σ` (95 % efficiency; outliers' weight tends to zero).
+    Cauchy,
+}
+
+impl Robust {
+    /// `huber` or `cauchy`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Robust::Huber => "huber",
+            Robust::Cauchy => "cauchy",
+        }
+    }
+
+    fn loss(self, sigma: f64) -> Loss {
+        match self {
+            Robust::Huber => Loss::Huber(1.345 * sigma),
+            Robust::Cauchy => Loss::Cauchy(2.385 * sigma),
         }
     }
 }
@@ -158,6 +197,12 @@ pub struct FitOptions {
     pub saturation: Saturation,
     /// Drop saturated samples instead of failing.
     pub drop_saturated: bool,
+    /// A robust loss for `Method::Ml` (`None`: least squares, the Gaussian likelihood).
+    pub robust: Option<Robust>,
+    /// Remove the second-order noise bias of `Method::Ml` (the noise inflates the fitted
+    /// ellipsoid by about `σ²` times its curvature): one Gauss–Newton step with every
+    /// distance reduced by `σ̂² hᵢ`, `hᵢ` the mean curvature at its foot point.
+    pub bias_correction: bool,
 }
 
 impl Default for FitOptions {
@@ -170,6 +215,8 @@ impl Default for FitOptions {
             prefilter_norm_sigma: None,
             saturation: Saturation::Unknown,
             drop_saturated: false,
+            robust: None,
+            bias_correction: true,
         }
     }
 }
@@ -209,9 +256,41 @@ pub struct EllipsoidFit {
     pub offset_std: Vec3,
     /// Standard errors of the entries of `M`, output per input unit (0 for fixed entries).
     pub matrix_std: Mat3,
-    /// Iterations (course: as asked; ml: Levenberg–Marquardt iterations; linear: 0).
+    /// Standard error of `F` (0 for a given field), output units.
+    pub field_std: f64,
+    /// The largest standard error of a parameter relative to the field (offsets over the
+    /// ellipsoid's radius, matrix entries over the matrix's scale): the figure the data's
+    /// coverage is judged by ([`MAX_RELATIVE_STD`]).
+    pub relative_std: f64,
+    /// RMS orthogonal distance of the used samples to the fitted ellipsoid, input units (the
+    /// noise per axis the fit sees).
+    pub distance_rms: f64,
+    /// The noise per axis estimated from the samples' own local scatter (second differences
+    /// of successive samples, median-based, so slow motion and rare spikes do not count),
+    /// input units; `None` for fewer than 16 samples.
+    pub local_noise: Option<f64>,
+    /// The noise per axis of a typical sample: `1.4826 ×` the median absolute orthogonal
+    /// distance (robust to outliers), input units.
+    pub typical_noise: f64,
+    /// Used samples whose orthogonal distance is more than [`OUTLIER_SIGMAS`] robust noise
+    /// standard deviations (`1.4826 ×` the median absolute distance).
+    pub outliers: usize,
+    /// How much of the sphere of directions the calibrated samples cover.
+    pub coverage: Coverage,
+    /// Iterations (course: until converged, at most as asked; radial, ml: Levenberg–Marquardt
+    /// iterations; linear: 0).
     pub iterations: usize,
 }
+
+/// The largest relative standard error ([`EllipsoidFit::relative_std`]) of a fit that is
+/// accepted: 4 %. Beyond it the data leaves a parameter effectively undetermined (the error
+/// is no longer small enough for a linearised standard error to describe it), and the fit is
+/// refused with the rotation that would determine it.
+pub const MAX_RELATIVE_STD: f64 = 0.04;
+
+/// A sample farther from the ellipsoid than this many robust noise standard deviations counts
+/// as an outlier in [`EllipsoidFit::outliers`].
+pub const OUTLIER_SIGMAS: f64 = 5.0;
 
 /// A unit-sphere solution in input units: `|a (x − b)| = 1`.
 #[derive(Debug, Clone, Copy)]
@@ -285,22 +364,107 @@ impl EllipsoidFit {
             norm_before: Some(self.norm_before),
             norm_after: Some(self.norm_after),
             offset_std: Some(self.offset_std),
+            coverage: Some(CoverageFigure {
+                regions: self.coverage.regions,
+                empty: self.coverage.empty,
+            }),
             ..Quality::default()
         };
         file.quality.extra.insert(
             "matrix_std".into(),
             serde_json::to_value(self.matrix_std).expect("finite matrix serialises"),
         );
+        for (key, v) in [
+            ("field_std", self.field_std),
+            ("relative_std", self.relative_std),
+            ("distance_rms", self.distance_rms),
+        ] {
+            file.quality.extra.insert(key.into(), serde_json::json!(v));
+        }
         Ok(file)
     }
 }
 
 /// Fits an ellipsoid calibration to `samples` (input units).
 ///
-/// Fails with [`Error::Degenerate`] when the samples cannot determine the model (too few,
-/// constant, on a line or a plane, one hemisphere only for `diag`/`full`, saturated), and with
-/// [`Error::Input`] on invalid options.
+/// Fails with [`Error::Degenerate`] when the samples cannot determine the model: too few,
+/// constant, on a line or a plane, saturated, one hemisphere only for `diag`/`full` with the
+/// methods other than `ml`, or (every method and model) a standard error above
+/// [`MAX_RELATIVE_STD`] of the field; the message names the rotation to add and, for `full`
+/// or `diag`, a smaller model the data does determine. Fails with [`Error::Input`] on
+/// invalid options.
 pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
+    match fit_one(samples, opts)? {
+        Ok(f) => Ok(f),
+        Err(msg) => Err(Error::Degenerate(msg + &reduced_advice(samples, opts))),
+    }
+}
+
+/// Fits `full`, `diag` and `sphere` and returns the one of least Bayesian information
+/// criterion `N ln(Σd²/N) + p ln N` (`d` the orthogonal distances, `p` the parameters) among
+/// those the data determines (`opts.model` is ignored). Fails as [`fit`] does for `full` when
+/// no model is determined.
+pub fn fit_auto(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
+    let mut best: Option<(f64, EllipsoidFit)> = None;
+    let mut first_refusal = None;
+    for model in [Model::Full, Model::Diag, Model::Sphere] {
+        let o = FitOptions { model, ..*opts };
+        match fit_one(samples, &o) {
+            Ok(Ok(f)) => {
+                let n = f.samples as f64;
+                let bic = n * (f.distance_rms * f.distance_rms).max(1e-300).ln()
+                    + model.params() as f64 * n.ln();
+                if best.as_ref().is_none_or(|(b, _)| bic < *b) {
+                    best = Some((bic, f));
+                }
+            }
+            Ok(Err(msg)) => {
+                first_refusal.get_or_insert(Error::Degenerate(msg));
+            }
+            Err(e) => {
+                first_refusal.get_or_insert(e);
+            }
+        }
+    }
+    match (best, first_refusal) {
+        (Some((_, f)), _) => Ok(f),
+        (None, Some(e)) => Err(e),
+        (None, None) => Err(Error::Degenerate("no model could be fitted".into())),
+    }
+}
+
+/// For a refused `full` or `diag` fit: the smaller models the data determines, in words.
+fn reduced_advice(samples: &[Vec3], opts: &FitOptions) -> String {
+    let smaller: &[Model] = match opts.model {
+        Model::Full => &[Model::Diag, Model::Sphere],
+        Model::Diag => &[Model::Sphere],
+        Model::Sphere => &[],
+    };
+    for model in smaller {
+        if let Ok(Ok(f)) = fit_one(
+            samples,
+            &FitOptions {
+                model: *model,
+                ..*opts
+            },
+        ) {
+            return format!(
+                ". The {m} model is determined by these samples (largest standard error {:.1} % \
+                 of the field): fit it with --model {m}, or let --model auto choose",
+                100.0 * f.relative_std,
+                m = model.name()
+            );
+        }
+    }
+    String::new()
+}
+
+/// [`fit`] without the advice on smaller models: `Ok(Err(message))` when the standard errors
+/// refuse the fit.
+fn fit_one(
+    samples: &[Vec3],
+    opts: &FitOptions,
+) -> Result<std::result::Result<EllipsoidFit, String>> {
     check_options(opts)?;
     // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
     // which huge finite values can also give, needs the sample-by-sample look.
@@ -389,43 +553,420 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
         Field::Auto => mat3::det(&unit.a).cbrt().recip(),
     };
     let matrix = unit.a.map(|r| r.map(|v| v * field));
-    let normal = match solved.normal.take() {
-        Some(ne) => ne,
-        None => {
-            let (a, b) = solved.frame.unit_to_u(&unit);
-            let theta = radial::pack(opts.model, &a, b);
-            let frame = &solved.frame;
-            radial::normal(opts.model, &used, frame.origin, frame.scale, &theta)
-        }
+    let frame = solved.frame;
+    let (a_u, b_u) = frame.unit_to_u(&unit);
+    let theta = radial::pack(opts.model, &a_u, b_u);
+    let not_converged = || {
+        Error::Degenerate(
+            "the fit did not converge to an ellipsoid: the samples do not cover enough \
+             orientations; record a tumble that turns every axis up and down"
+                .into(),
+        )
     };
-    let (offset_std, matrix_std_unit) =
-        uncertainty(&normal, &solved.frame, opts.model, used.len())?;
-    // |M(x − b)| = F·|a(u − b_u)| = F·(1 + r): the norms after calibration and the residuals
-    // are the radial residuals of the normal equations, scaled by the field.
-    let norm_after = coverage::shifted_mean_std(
-        used.len(),
-        field,
-        (field * normal.sum, field * field * normal.cost),
+    let summary = orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta)
+        .ok_or_else(not_converged)?;
+    let loss = solved.loss;
+    let normal = match solved.orthogonal.take() {
+        Some(ne) => ne,
+        None => orthogonal::normal(opts.model, &used, frame.origin, frame.scale, &theta, loss),
+    };
+    let n = used.len();
+    let sigma2_u = noise_variance(&summary.d, frame.scale, loss, opts.model.params());
+    let coverage = Coverage::of(summary.occupied);
+    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_u) else {
+        return Ok(Err(undetermined(opts, None, &coverage)));
+    };
+    // Judged also at the sphere of the same volume about the fitted centre: where the data
+    // barely determines the matrix, the fitted ellipsoid bends towards shapes the data
+    // informs better, and its own standard errors come out too small; the sphere's do not.
+    let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
+    let g = mat3::det(&a_fit).cbrt();
+    let theta_iso = radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit);
+    let normal_iso = orthogonal::normal(
+        opts.model,
+        &used,
+        frame.origin,
+        frame.scale,
+        &theta_iso,
+        loss,
     );
-    let sq_residual = field * field * normal.cost;
-    Ok(EllipsoidFit {
+    let relative_iso = uncertainty(
+        &normal_iso,
+        &frame,
+        opts.model,
+        &theta_iso,
+        opts.field,
+        sigma2_u,
+    )
+    .map_or(f64::INFINITY, |u| u.relative);
+    let mut judged = unc.relative.max(relative_iso);
+    // Where the standard errors are not small, the linearisation they rest on is tested
+    // about the likelihood's minimum (ml): 3 standard errors along each of the three least
+    // determined directions of the parameters, the cost must rise by at least half the 9σ²
+    // the quadratic model predicts; a flatter likelihood means the data does not determine
+    // that combination (and the errors would be optimistic).
+    if solved.ambiguous {
+        judged = f64::INFINITY;
+    }
+    if let Some(minimum) = solved.minimum.as_ref() {
+        if judged > 0.2 * MAX_RELATIVE_STD && judged <= MAX_RELATIVE_STD {
+            let rise = likelihood_rise(&used, &frame, opts.model, minimum, &unc.cov, loss, 3.0);
+            if rise.is_nan() || rise < 0.5 * 9.0 * sigma2_u {
+                judged = f64::INFINITY;
+            }
+        }
+    }
+    if judged.is_nan() || judged > MAX_RELATIVE_STD {
+        let worse = Uncertainty {
+            relative: judged,
+            ..unc.clone()
+        };
+        return Ok(Err(undetermined(opts, Some(&worse), &coverage)));
+    }
+    // |M(x − b)| = F·|a(u − b_u)| = F·(1 + r).
+    let norm_after = coverage::shifted_mean_std(
+        n,
+        field,
+        (field * summary.radial.0, field * field * summary.radial.1),
+    );
+    let sq_residual = field * field * summary.radial.1;
+    let distance_rms = (summary.d.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
+    let robust_sigma = robust_sigma(&summary.d);
+    let outliers = summary
+        .d
+        .iter()
+        .filter(|d| d.abs() > OUTLIER_SIGMAS * robust_sigma)
+        .count();
+    Ok(Ok(EllipsoidFit {
         model: opts.model,
         method: opts.method,
         matrix,
         offset: unit.b,
         field,
-        samples: used.len(),
+        samples: n,
         rejected: rejected_saturated + rejected_prefilter + rejected_residual,
         rejected_saturated,
         rejected_prefilter,
         rejected_residual,
         kept,
-        residual_rms: (sq_residual / used.len() as f64).sqrt(),
+        residual_rms: (sq_residual / n as f64).sqrt(),
         norm_before: used_survey.norm,
         norm_after,
-        offset_std,
-        matrix_std: matrix_std_unit.map(|r| r.map(|v| v * field.abs())),
+        offset_std: unc.offset_std,
+        matrix_std: unc.matrix_std,
+        field_std: unc.field_std,
+        relative_std: judged,
+        distance_rms,
+        local_noise: coverage::local_noise(&used),
+        typical_noise: robust_sigma,
+        outliers,
+        coverage,
         iterations: solved.iterations,
+    }))
+}
+
+/// The least rise of the cost `Σ 2ρ(d)` from `θ` to `θ ± k·√λ·v`, over the three largest
+/// eigenpairs `(λ, v)` of the covariance `cov` (the least determined directions; a quadratic
+/// likelihood rises by `k²σ²` along each).
+fn likelihood_rise(
+    samples: &[Vec3],
+    frame: &Frame,
+    model: Model,
+    theta: &[f64],
+    cov: &nalgebra::DMatrix<f64>,
+    loss: Loss,
+    k: f64,
+) -> f64 {
+    let eig = cov.clone().symmetric_eigen();
+    let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+    order.sort_by(|a, b| eig.eigenvalues[*b].total_cmp(&eig.eigenvalues[*a]));
+    let base = orthogonal::normal(model, samples, frame.origin, frame.scale, theta, loss).cost;
+    let mut least = f64::INFINITY;
+    for &i in order.iter().take(3) {
+        let l = eig.eigenvalues[i].max(0.0).sqrt();
+        let v = eig.eigenvectors.column(i);
+        for sign in [1.0, -1.0] {
+            let t: Vec<f64> = theta
+                .iter()
+                .zip(v.iter())
+                .map(|(t, v)| t + sign * k * l * v)
+                .collect();
+            let c = orthogonal::normal(model, samples, frame.origin, frame.scale, &t, loss).cost;
+            least = least.min(c - base);
+        }
+    }
+    least
+}
+
+/// `1.4826 ×` the median of `|d|`: the noise standard deviation, robust to outliers.
+fn robust_sigma(d: &[f64]) -> f64 {
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mut a: Vec<f64> = d.iter().map(|v| v.abs()).collect();
+    let mid = a.len() / 2;
+    let (_, m, _) = a.select_nth_unstable_by(mid, f64::total_cmp);
+    1.4826 * *m
+}
+
+/// The noise variance per axis in frame units from the distances `d` (input units):
+/// `Σ d²/(N − p)` for least squares; `Σ wd²/(Σ w − p)` with the IRLS weights of a robust loss.
+fn noise_variance(d: &[f64], scale: f64, loss: Loss, p: usize) -> f64 {
+    let (mut swd, mut sw) = (0.0, 0.0);
+    for v in d {
+        let du = v / scale;
+        let w = loss.weight(du);
+        swd += w * du * du;
+        sw += w;
+    }
+    swd / (sw - p as f64).max(1.0)
+}
+
+/// Standard errors of a fit, from the Fisher information with the directions eliminated.
+#[derive(Clone)]
+struct Uncertainty {
+    /// `σ² (JᵀJ)⁻¹`, frame units.
+    cov: nalgebra::DMatrix<f64>,
+    offset_std: Vec3,
+    matrix_std: Mat3,
+    field_std: f64,
+    /// The largest relative standard error ([`EllipsoidFit::relative_std`]).
+    relative: f64,
+    /// The direction (sensor axes) along which the offset is least determined.
+    worst: Vec3,
+}
+
+/// The standard errors of `b` (input units), `M` and `F` of `model` at `θ` (frame units) from
+/// the covariance `σ² (JᵀJ)⁻¹` of the orthogonal normal equations `ne`; `None` when `JᵀJ` is
+/// singular (a parameter not determined at all).
+///
+/// `M = F·a` with `a = a_u/s`: for a given `F`, `∂M/∂θ = (F/s)·∂a_u/∂θ`; for `--field auto`,
+/// `M = a_u·det(a_u)^(−1/3)` and `F = s·det(a_u)^(−1/3)`, whose derivatives carry
+/// `∂ ln det(a_u)/∂θ = tr(a_u⁻¹ ∂a_u/∂θ)`.
+fn uncertainty(
+    ne: &Normal,
+    frame: &Frame,
+    model: Model,
+    theta: &[f64],
+    field: Field,
+    sigma2: f64,
+) -> Option<Uncertainty> {
+    let p = model.params();
+    let chol = ne.jtj.clone().cholesky()?;
+    let cov = chol.inverse() * sigma2;
+    if !cov.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (a, _) = radial::unpack(model, theta);
+    let det = mat3::det(&a);
+    let ainv = mat3::inverse(&a)?;
+    let dcube = det.cbrt().recip();
+    let s = frame.scale;
+    // Patterns ∂a_u/∂θ_k and tr(a_u⁻¹ ∂a_u/∂θ_k).
+    let pattern = |k: usize| {
+        let mut e = vec![0.0; p];
+        e[k] = 1.0;
+        radial::unpack(model, &e).0
+    };
+    let trace = |e: &Mat3| {
+        (0..3)
+            .map(|i| (0..3).map(|j| ainv[i][j] * e[j][i]).sum::<f64>())
+            .sum::<f64>()
+    };
+    let var = |g: &[f64]| {
+        let mut v = 0.0;
+        for i in 0..p {
+            for j in 0..p {
+                v += g[i] * cov[(i, j)] * g[j];
+            }
+        }
+        v.max(0.0)
+    };
+    let patterns: Vec<(Mat3, f64)> = (0..p - 3)
+        .map(|k| {
+            let e = pattern(k);
+            let t = trace(&e);
+            (e, t)
+        })
+        .collect();
+    let (f_scale, matrix_scale) = match field {
+        Field::Value(f) => (f / s, f / s * dcube),
+        Field::Auto => (dcube, 1.0),
+    };
+    let mut matrix_std = [[0.0; 3]; 3];
+    let mut relative: f64 = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut g = vec![0.0; p];
+            for (k, (e, t)) in patterns.iter().enumerate() {
+                g[k] = match field {
+                    Field::Value(_) => f_scale * e[i][j],
+                    Field::Auto => dcube * (e[i][j] - a[i][j] * t / 3.0),
+                };
+            }
+            matrix_std[i][j] = var(&g).sqrt();
+            relative = relative.max(matrix_std[i][j] / matrix_scale);
+        }
+    }
+    let field_std = match field {
+        Field::Value(_) => 0.0,
+        Field::Auto => {
+            let mut g = vec![0.0; p];
+            for (k, (_, t)) in patterns.iter().enumerate() {
+                g[k] = -s * dcube * t / 3.0;
+            }
+            var(&g).sqrt()
+        }
+    };
+    let radius = dcube;
+    let mut offset_std = [0.0; 3];
+    for k in 0..3 {
+        let sd = cov[(p - 3 + k, p - 3 + k)].max(0.0).sqrt();
+        offset_std[k] = sd * s;
+        relative = relative.max(sd / radius);
+    }
+    let block = Matrix3::from_fn(|i, j| cov[(p - 3 + i, p - 3 + j)]);
+    let eig = SymmetricEigen::new(block);
+    let (k, _) = (0..3)
+        .map(|k| (k, eig.eigenvalues[k]))
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .unwrap_or((0, 0.0));
+    let w = eig.eigenvectors.column(k);
+    Some(Uncertainty {
+        cov,
+        offset_std,
+        matrix_std,
+        field_std,
+        relative,
+        worst: [w[0], w[1], w[2]],
+    })
+}
+
+/// The refusal of a fit whose data leaves a parameter undetermined: how badly, along which
+/// direction, which rotation would determine it, and which smaller model the data does
+/// determine.
+fn undetermined(opts: &FitOptions, unc: Option<&Uncertainty>, cov: &Coverage) -> String {
+    let mut msg = match unc {
+        Some(u) if u.relative.is_finite() => format!(
+            "the samples do not determine the {} model: a parameter's standard error is {:.1} % \
+             of the field (the limit is {:.0} %; the offset is least determined along the \
+             sensor's {})",
+            opts.model.name(),
+            100.0 * u.relative,
+            100.0 * MAX_RELATIVE_STD,
+            coverage::direction_words(u.worst).trim_start_matches(['+', '-'])
+        ),
+        Some(u) => format!(
+            "the samples do not determine the {} model: the likelihood is too flat for its \
+             standard errors to hold (or has two minima the data cannot tell apart); the \
+             offset is least determined along the sensor's {}",
+            opts.model.name(),
+            coverage::direction_words(u.worst).trim_start_matches(['+', '-'])
+        ),
+        None => format!(
+            "the samples do not determine the {} model (its parameters are not independent \
+             for this data)",
+            opts.model.name()
+        ),
+    };
+    msg += &format!(
+        "; {} of {} equal-area regions of the sphere have no sample",
+        cov.empty, cov.regions
+    );
+    match (cov.missing_towards, unc) {
+        (Some(v), _) => {
+            msg += &format!(
+                "; no sample had the field along the sensor's {}: {} until that side has faced \
+                 the field, and record again",
+                coverage::direction_words(v),
+                coverage::rotation_words(v)
+            );
+        }
+        (None, Some(u)) => {
+            msg += &format!(
+                "; {} so that the sensor's {} points along and against the field, and record \
+                 again",
+                coverage::rotation_words(u.worst),
+                coverage::direction_words(u.worst).trim_start_matches(['+', '-'])
+            );
+        }
+        (None, None) => {
+            msg += "; record a tumble that turns every axis up and down";
+        }
+    }
+    msg
+}
+
+/// The Cramér–Rao bound of an ellipsoid fit: the smallest standard errors any unbiased
+/// estimator can have.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bound {
+    /// Of each offset component, input units.
+    pub offset_std: Vec3,
+    /// Of each matrix entry, output per input unit (0 for entries the model fixes).
+    pub matrix_std: Mat3,
+    /// `√(Σ var bₖ)`: the RMS length of the offset error, input units.
+    pub offset_rms: f64,
+    /// `√(Σᵢⱼ var Mᵢⱼ)`: the RMS Frobenius norm of the matrix error.
+    pub matrix_rms: f64,
+}
+
+/// The Cramér–Rao bound for `model` with the true matrix `matrix` (`M`, symmetric), field
+/// `field` (known), the true calibrated directions `directions` of the samples (any length;
+/// the field's direction in sensor axes at each sample) and isotropic Gaussian noise `sigma`
+/// per axis on the raw vector (input units).
+///
+/// **Derivation.** Sample `i` is `xᵢ = b + a⁻¹uᵢ + eᵢ` with `a = M/F`, the direction `uᵢ` (two
+/// angles) unknown. The log-likelihood is `−Σ|xᵢ − b − a⁻¹uᵢ|²/(2σ²)`; its Fisher information
+/// over `(θ, u₁ … u_N)` is `JᵀJ/σ²`, block-arrow shaped: the block of `uᵢ` is
+/// `TᵢᵀTᵢ` (`Tᵢ = ∂pᵢ/∂uᵢ`, spanning the tangent plane at the foot point `pᵢ`) and couples only
+/// to `θ`. Eliminating the directions (the Schur complement, which is the information about
+/// `θ` when the directions are unknown) leaves `Σ Jᵢᵀ(I − Pᵢ)Jᵢ/σ²`, `Pᵢ` the projection on
+/// the tangent plane, i.e. `Σ gᵢgᵢᵀ/σ²` with `gᵢ = n̂ᵢᵀJᵢ` the normal component of the foot
+/// point's derivative: exactly the rows of the orthogonal fit's normal equations
+/// ([`super::orthogonal`]), taken at the true parameters and directions. The bound is its
+/// inverse; the matrix's follows by `M = F·a`. `None` when the information is singular (the
+/// directions do not determine the model).
+// The matrix's entries are computed by (row, column), which reads clearest as index loops.
+#[allow(clippy::needless_range_loop)]
+pub fn crlb(
+    model: Model,
+    matrix: &Mat3,
+    field: f64,
+    directions: &[Vec3],
+    sigma: f64,
+) -> Option<Bound> {
+    let a = matrix.map(|r| r.map(|v| v / field));
+    let info = orthogonal::information(model, &a, directions)?;
+    let p = model.params();
+    let cov = info.cholesky()?.inverse() * (sigma * sigma);
+    let sd = |k: usize| cov[(k, k)].max(0.0).sqrt();
+    let offset_std = [sd(p - 3), sd(p - 2), sd(p - 1)];
+    let mut matrix_std = [[0.0; 3]; 3];
+    let mut matrix_var = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut g = vec![0.0; p];
+            for (k, gk) in g.iter_mut().enumerate().take(p - 3) {
+                let mut e = vec![0.0; p];
+                e[k] = 1.0;
+                *gk = field * radial::unpack(model, &e).0[i][j];
+            }
+            let mut v = 0.0;
+            for x in 0..p {
+                for y in 0..p {
+                    v += g[x] * cov[(x, y)] * g[y];
+                }
+            }
+            matrix_std[i][j] = v.max(0.0).sqrt();
+            matrix_var += v.max(0.0);
+        }
+    }
+    Some(Bound {
+        offset_std,
+        matrix_std,
+        offset_rms: offset_std.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        matrix_rms: matrix_var.sqrt(),
     })
 }
 
@@ -456,6 +997,14 @@ fn check_options(opts: &FitOptions) -> Result<()> {
     if opts.method == Method::Course(0) {
         return Err(Error::Input("--iterations must be at least 1".into()));
     }
+    if let Method::Course(k) = opts.method {
+        if k > MAX_COURSE_ITERATIONS {
+            return Err(Error::Input(format!(
+                "--iterations {k} is more than {MAX_COURSE_ITERATIONS}: the course method \
+                 converges in a few hundred iterations and stops there by itself"
+            )));
+        }
+    }
     Ok(())
 }
 
@@ -475,19 +1024,29 @@ fn radial(unit: &Unit, x: Vec3) -> f64 {
 /// A unit-sphere solution with what produced it.
 struct Solved {
     unit: Unit,
-    /// Course: as asked; ml: Levenberg–Marquardt iterations; linear: 0.
+    /// Course: iterations run; radial, ml: Levenberg–Marquardt iterations; linear: 0.
     iterations: usize,
     /// The frame the solution was computed in.
     frame: Frame,
-    /// The normal equations at the solution, when the method computed them (ml).
-    normal: Option<Normal>,
+    /// The orthogonal normal equations at the solution, when the method computed them (ml).
+    orthogonal: Option<Normal>,
+    /// The loss the orthogonal normal equations carry.
+    loss: Loss,
+    /// The minimum of the orthogonal cost before the bias correction's step, frame
+    /// parameters (ml).
+    minimum: Option<Vec<f64>>,
+    /// Two minima far apart that the data cannot tell apart (ml).
+    ambiguous: bool,
 }
 
 /// Coverage checks, then the method's unit-sphere solution.
 ///
 /// The mean comes from the samples' survey; one pass gives the quadric scatter (on every
 /// core); the spread check, the frame and the algebraic fits (the sphere for the hemisphere
-/// check, the model's shape for `linear` and as the start of `ml`) all come from that scatter.
+/// check, the model's shape for `linear` and as the start of `radial` and `ml`) all come from
+/// that scatter. The hemisphere check applies to the methods that are not the likelihood's
+/// (`linear`, `course`, `radial`: they are biased on one hemisphere); `ml` is judged by its
+/// standard errors instead.
 fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved> {
     coverage::check_count(samples.len(), opts.model.params(), opts.model.name())?;
     let mean = mat3::scale(survey.sum, 1.0 / samples.len() as f64);
@@ -506,18 +1065,41 @@ fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved>
     let (_, cov) = scatter.moments();
     coverage::check_spread(mean, &cov)?;
     let frame = Frame::of_moments(mean, &cov);
-    if opts.model != Model::Sphere {
+    if opts.model != Model::Sphere && opts.method != Method::Ml {
         let sphere = linear(&scatter, QuadricShape::Sphere)?;
         coverage::check_hemispheres(samples, mean, sphere.b)?;
     }
-    let (unit, iterations, normal) = match opts.method {
-        Method::Linear => (linear(&scatter, opts.model.shape())?, 0, None),
-        Method::Course(k) => (course(samples, &frame, opts.model, k)?, k, None),
+    let start =
+        || linear(&scatter, opts.model.shape()).or_else(|_| linear(&scatter, QuadricShape::Sphere));
+    let mut orthogonal = None;
+    let mut minimum = None;
+    let mut ambiguous = false;
+    let mut loss = Loss::Squares;
+    let (unit, iterations) = match opts.method {
+        Method::Linear => (linear(&scatter, opts.model.shape())?, 0),
+        Method::Course(k) => course(samples, &frame, opts.model, k)?,
+        Method::Radial => {
+            let (unit, iterations) = radial_lm(samples, &frame, &start()?, opts.model);
+            (unit, iterations)
+        }
         Method::Ml => {
-            let start = linear(&scatter, opts.model.shape())
-                .or_else(|_| linear(&scatter, QuadricShape::Sphere))?;
-            let (unit, iterations, normal) = ml(samples, &frame, &start, opts.model);
-            (unit, iterations, Some(normal))
+            let first = start()?;
+            let other = if opts.model == Model::Sphere {
+                None
+            } else {
+                let sphere = linear(&scatter, QuadricShape::Sphere).ok();
+                if sphere.is_some_and(|s| s.a == first.a && s.b == first.b) {
+                    linear(&scatter, opts.model.shape()).ok()
+                } else {
+                    sphere
+                }
+            };
+            let sol = ml(samples, &frame, &first, other, opts)?;
+            ambiguous = sol.ambiguous;
+            orthogonal = Some(sol.normal);
+            minimum = Some(sol.minimum);
+            loss = sol.loss;
+            (sol.unit, sol.iterations)
         }
     };
     let finite = unit
@@ -537,7 +1119,10 @@ fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved>
         unit,
         iterations,
         frame,
-        normal,
+        orthogonal,
+        loss,
+        minimum,
+        ambiguous,
     })
 }
 
@@ -551,7 +1136,12 @@ fn linear(scatter: &Scatter, shape: QuadricShape) -> Result<Unit> {
 
 /// The course's iterative method in frame coordinates (it is affine-equivariant, and the
 /// frame's origin is the data mean, which is also the course's starting centre).
-fn course(samples: &[Vec3], frame: &Frame, model: Model, iterations: usize) -> Result<Unit> {
+fn course(
+    samples: &[Vec3],
+    frame: &Frame,
+    model: Model,
+    iterations: usize,
+) -> Result<(Unit, usize)> {
     let u: Vec<Vec3> = samples.iter().map(|x| frame.normalise(*x)).collect();
     let mut a = mat3::IDENTITY;
     let mut c = [0.0; 3];
@@ -576,7 +1166,10 @@ fn course(samples: &[Vec3], frame: &Frame, model: Model, iterations: usize) -> R
         .collect::<Vec<_>>()
         .try_into()
         .unwrap_or([1.0; 3]);
-    for _ in 0..iterations {
+    let mut done = 0;
+    while done < iterations {
+        done += 1;
+        let (a_prev, c_prev) = (a, c);
         let targets: Vec<Vec3> = u
             .iter()
             .map(|v| {
@@ -635,12 +1228,24 @@ fn course(samples: &[Vec3], frame: &Frame, model: Model, iterations: usize) -> R
                 c = [0, 1, 2].map(|k| mean_t[k] - gains[k] * mean_u[k]);
             }
         }
+        // Converged: an iteration that moves no coefficient by more than the rounding of
+        // the sums (the map is then at its fixed point; more iterations change nothing).
+        let moved = a
+            .iter()
+            .flatten()
+            .zip(a_prev.iter().flatten())
+            .chain(c.iter().zip(&c_prev))
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        if moved <= 1e-13 {
+            break;
+        }
     }
     let inv = mat3::inverse(&a).ok_or_else(|| {
         Error::Degenerate("the course iteration collapsed; record a full tumble".into())
     })?;
     let centre = mat3::scale(mat3::mul_vec(&inv, c), -1.0);
-    Ok(frame.unit_to_x(&symmetric_part_of(&a), centre))
+    Ok((frame.unit_to_x(&symmetric_part_of(&a), centre), done))
 }
 
 /// The symmetric positive-definite square root of `aᵀa` (same `|a v|` for every `v`).
@@ -658,8 +1263,8 @@ fn symmetric_part_of(a: &Mat3) -> Mat3 {
 const LAST_STEP_STANDARD_ERRORS: f64 = 1e-3;
 
 /// Levenberg–Marquardt on the radial residual from `start`, in frame coordinates; returns
-/// the solution, the iterations and the final normal equations.
-fn ml(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usize, Normal) {
+/// the solution and the iterations.
+fn radial_lm(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usize) {
     let (a0, b0) = frame.unit_to_u(start);
     let dof = samples.len().saturating_sub(model.params());
     let sol = lm::minimise(
@@ -669,49 +1274,126 @@ fn ml(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usi
         lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof),
     );
     let (a, b) = radial::unpack(model, &sol.theta);
-    (frame.unit_to_x(&a, b), sol.iterations, sol.normal)
+    (frame.unit_to_x(&a, b), sol.iterations)
 }
 
-/// Standard errors of `b` (input units) and of the unit-sphere `a` (1/input units) of
-/// `model`, from `σ² (JᵀJ)⁻¹` of the normal equations `ne` at the solution (`n` samples,
-/// computed in `frame`).
-fn uncertainty(ne: &Normal, frame: &Frame, model: Model, n: usize) -> Result<(Vec3, Mat3)> {
+/// The maximum-likelihood solution.
+struct MlSolution {
+    unit: Unit,
+    iterations: usize,
+    /// The orthogonal normal equations at the solution (before the bias correction's step).
+    normal: Normal,
+    loss: Loss,
+    /// The minimum (before the bias correction's step), frame parameters.
+    minimum: Vec<f64>,
+    /// Two minima far apart that the data cannot tell apart.
+    ambiguous: bool,
+}
+
+/// Whether the offset's standard error from the normal equations `ne` (noise `σ²`, frame
+/// units, where the radius is about 1) exceeds a fifth of [`MAX_RELATIVE_STD`].
+fn loosely_determined(ne: &Normal, sigma2: f64, p: usize) -> bool {
+    let Some(chol) = ne.jtj.clone().cholesky() else {
+        return true;
+    };
+    let inv = chol.inverse();
+    (p - 3..p).any(|k| (sigma2 * inv[(k, k)]).sqrt() > 0.2 * MAX_RELATIVE_STD)
+}
+
+/// The orthogonal-distance fit from `start` ([`orthogonal`]): least squares by
+/// Levenberg–Marquardt; then, with a robust loss, again from there with the loss's threshold
+/// set by the least-squares distances' robust scale; then the bias correction's step.
+fn ml(
+    samples: &[Vec3],
+    frame: &Frame,
+    start: &Unit,
+    alternative: Option<Unit>,
+    opts: &FitOptions,
+) -> Result<MlSolution> {
+    let model = opts.model;
+    let (a0, b0) = frame.unit_to_u(start);
     let p = model.params();
-    let dof = (n - p) as f64;
-    let sigma2 = ne.cost / dof;
-    let not_determined = || {
-        Error::Degenerate(
-            "the samples do not determine the model (its parameters are not independent for \
-             this data); record a tumble that turns every axis up and down"
-                .into(),
+    let dof = samples.len().saturating_sub(p);
+    let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof);
+    let run = |theta: Vec<f64>, loss: Loss| {
+        lm::minimise(
+            theta,
+            |t| orthogonal::normal(model, samples, frame.origin, frame.scale, t, loss),
+            200,
+            tol,
         )
     };
-    let inv = ne
-        .jtj
-        .clone()
-        .cholesky()
-        .ok_or_else(not_determined)?
-        .inverse();
-    let sd = |k: usize| (sigma2 * inv[(k, k)]).max(0.0).sqrt();
-    let offset_u = [sd(p - 3), sd(p - 2), sd(p - 1)];
-    // An offset uncertain by a tenth of the radius is not a calibration.
-    if offset_u.iter().any(|s| !(s.is_finite() && *s < 0.1)) {
-        return Err(not_determined());
-    }
-    let s = frame.scale;
-    let mut m = [[0.0; 3]; 3];
-    match model {
-        Model::Sphere => (0..3).for_each(|k| m[k][k] = sd(0) / s),
-        Model::Diag => (0..3).for_each(|k| m[k][k] = sd(k) / s),
-        Model::Full => {
-            (0..3).for_each(|k| m[k][k] = sd(k) / s);
-            m[1][2] = sd(3) / s;
-            m[2][1] = m[1][2];
-            m[0][2] = sd(4) / s;
-            m[2][0] = m[0][2];
-            m[0][1] = sd(5) / s;
-            m[1][0] = m[0][1];
+    let mut sol = run(radial::pack(model, &a0, b0), Loss::Squares);
+    let mut iterations = sol.iterations;
+    // Where the data leaves the fit loosely determined, the likelihood may have more than one
+    // minimum: a second run from the other start (the sphere, or the model's own linear fit)
+    // finds another one if there is; the lower is kept, and two far apart (more than 4
+    // standard errors) that the data cannot tell apart (costs within 9σ²) make the fit
+    // ambiguous.
+    let mut ambiguous = false;
+    let sigma2 = sol.normal.cost / dof.max(1) as f64;
+    if loosely_determined(&sol.normal, sigma2, p) {
+        if let Some(alt) = alternative.filter(|alt| alt.a != start.a || alt.b != start.b) {
+            let (a1, b1) = frame.unit_to_u(&alt);
+            let other = run(radial::pack(model, &a1, b1), Loss::Squares);
+            iterations += other.iterations;
+            let delta: Vec<f64> = other
+                .theta
+                .iter()
+                .zip(&sol.theta)
+                .map(|(x, y)| x - y)
+                .collect();
+            let dv = nalgebra::DVector::from_vec(delta);
+            let apart = (dv.transpose() * &sol.normal.jtj * &dv)[(0, 0)] / sigma2;
+            if apart > 16.0 {
+                ambiguous = (other.normal.cost - sol.normal.cost).abs() < 9.0 * sigma2;
+                if other.normal.cost < sol.normal.cost {
+                    sol = other;
+                }
+            }
         }
     }
-    Ok((offset_u.map(|v| v * s), m))
+    let mut loss = Loss::Squares;
+    if let Some(r) = opts.robust {
+        let d = orthogonal::summary(model, samples, frame.origin, frame.scale, &sol.theta)
+            .map(|s| s.d)
+            .unwrap_or_default();
+        let sigma = robust_sigma(&d) / frame.scale;
+        if sigma > 0.0 {
+            loss = r.loss(sigma);
+            sol = run(sol.theta, loss);
+            iterations += sol.iterations;
+        }
+    }
+    let mut theta = sol.theta.clone();
+    if opts.bias_correction {
+        let sigma2 = match loss {
+            Loss::Squares => sol.normal.cost / dof.max(1) as f64,
+            _ => {
+                let d = orthogonal::summary(model, samples, frame.origin, frame.scale, &theta)
+                    .map(|s| s.d)
+                    .unwrap_or_default();
+                noise_variance(&d, frame.scale, loss, p)
+            }
+        };
+        let hg =
+            orthogonal::curvature_gradient(model, samples, frame.origin, frame.scale, &theta, loss);
+        if let Some(chol) = sol.normal.jtj.clone().cholesky() {
+            let step = chol.solve(&nalgebra::DVector::from_vec(hg)) * sigma2;
+            if step.iter().all(|v| v.is_finite()) {
+                for (t, s) in theta.iter_mut().zip(step.iter()) {
+                    *t += s;
+                }
+            }
+        }
+    }
+    let (a, b) = radial::unpack(model, &theta);
+    Ok(MlSolution {
+        unit: frame.unit_to_x(&a, b),
+        iterations,
+        normal: sol.normal,
+        loss,
+        minimum: sol.theta,
+        ambiguous,
+    })
 }

@@ -1,0 +1,84 @@
+//! The maximum-likelihood ellipsoid fit against simulations with known truth: its errors over
+//! the Cramér–Rao bound and the honesty of its standard errors, from a full sphere down to a
+//! flat vehicle, and the refusal where the data does not determine the calibration.
+//!
+//! Every tolerance adds the Monte Carlo uncertainty of the figure tested (two standard
+//! deviations) to the goal: an RMS over `k` squared Gaussian errors has a relative standard
+//! deviation of `1/√(2k)`, a share `p` over `k` values one of `√(p(1 − p)/k)`.
+
+use imucal::fit::accuracy::{study, Cell, Scenario};
+use imucal::fit::ellipsoid::{FitOptions, Method, Model};
+
+fn ml() -> FitOptions {
+    FitOptions {
+        model: Model::Full,
+        method: Method::Ml,
+        ..FitOptions::default()
+    }
+}
+
+/// Checks the goals on a cell none of whose trials was refused: errors within `goal` times the
+/// bound, standard errors within 20 % of the actual RMS errors, 60–76 % of the truths inside
+/// one standard error, none beyond 4.
+fn check(c: &Cell, goal: f64, what: &str) {
+    assert_eq!(c.refused, 0, "{what}: {c:?}");
+    let k = 3.0 * c.trials as f64;
+    let rms_noise = 2.0 / (2.0 * k).sqrt();
+    assert!(c.offset_over_bound < goal + rms_noise, "{what}: {c:?}");
+    assert!(c.matrix_over_bound < goal + rms_noise, "{what}: {c:?}");
+    for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
+        assert!((r - 1.0).abs() < 0.2 + rms_noise, "{what}: {c:?}");
+    }
+    let share = 2.0 * (0.68f64 * 0.32 / (2.0 * k)).sqrt();
+    assert!(
+        (0.60 - share..=0.76 + share).contains(&c.inside_one_se),
+        "{what}: {c:?}"
+    );
+    assert!(c.max_z < 4.0, "{what}: {c:?}");
+}
+
+#[test]
+fn hemisphere_at_two_percent_noise_reaches_the_bound() {
+    let c = study(Scenario::Cap(90.0), 0.02, 300, 60, &ml(), 1);
+    check(&c, 1.1, "hemisphere 2 %");
+}
+
+#[test]
+fn partial_coverage_and_flat_vehicle_reach_the_bound() {
+    let c = study(Scenario::Cap(120.0), 0.02, 300, 40, &ml(), 2);
+    check(&c, 1.1, "cap120 2 %");
+    let c = study(Scenario::FlatVehicle, 0.005, 300, 40, &ml(), 3);
+    check(&c, 1.1, "flat 0.5 %");
+}
+
+#[test]
+fn ten_percent_noise_stays_within_one_and_a_half_bounds() {
+    let c = study(Scenario::Full, 0.1, 300, 40, &ml(), 4);
+    check(&c, 1.5, "full 10 %");
+}
+
+#[test]
+fn undetermined_data_is_refused() {
+    // A 60-degree cap at 10 % noise: the bound itself is over 10 % of the field.
+    let c = study(Scenario::Cap(60.0), 0.1, 300, 10, &ml(), 5);
+    assert_eq!(c.refused, c.trials, "{c:?}");
+}
+
+/// At 10 % noise the noise inflates the fitted ellipsoid, so the matrix's gains come out low by
+/// about σ² = 1 %; the bias correction removes it (the mean over 12 trials of 2000 samples has
+/// a standard error of about 0.06 %).
+#[test]
+fn bias_correction_removes_the_gain_bias() {
+    let plain = FitOptions {
+        bias_correction: false,
+        ..ml()
+    };
+    let without = study(Scenario::Full, 0.1, 2000, 12, &plain, 6);
+    let with = study(Scenario::Full, 0.1, 2000, 12, &ml(), 6);
+    assert!((-0.013..-0.007).contains(&without.gain_bias), "{without:?}");
+    assert!(with.gain_bias.abs() < 0.002, "{with:?}");
+    assert!(
+        with.matrix_over_bound < without.matrix_over_bound,
+        "{with:?} {without:?}"
+    );
+}
