@@ -1,5 +1,6 @@
 //! Ellipsoid-fit benchmarks: the `linear` scatter accumulation (goal ≥ 1e8 samples/s on one
-//! core) and a complete `ml` fit of 1e6 samples (goal < 1 s).
+//! core), and complete fits of 1e6 samples: `radial` and the maximum-likelihood `ml` (goal:
+//! `ml` within 3× of `radial`, end to end).
 //!
 //! Run with `cargo bench -p imucal --bench fit`.
 
@@ -50,23 +51,25 @@ fn linear_accumulation(c: &mut Criterion) {
     g.finish();
 }
 
-fn ml_fit(c: &mut Criterion) {
+fn full_fits(c: &mut Criterion) {
     let n = 1_000_000;
     let x = tumble(n);
-    let opts = FitOptions {
-        model: Model::Full,
-        method: Method::Ml,
-        field: Field::Value(1.0),
-        ..FitOptions::default()
-    };
-    let mut g = c.benchmark_group("ml");
-    g.throughput(Throughput::Elements(n as u64));
-    g.sample_size(10);
-    g.bench_function("full_fit_1e6", |b| {
-        b.iter(|| black_box(fit(black_box(&x), &opts).map(|f| f.offset)))
-    });
-    g.finish();
+    for (name, method) in [("radial", Method::Radial), ("ml", Method::Ml)] {
+        let opts = FitOptions {
+            model: Model::Full,
+            method,
+            field: Field::Value(1.0),
+            ..FitOptions::default()
+        };
+        let mut g = c.benchmark_group(name);
+        g.throughput(Throughput::Elements(n as u64));
+        g.sample_size(10);
+        g.bench_function("full_fit_1e6", |b| {
+            b.iter(|| black_box(fit(black_box(&x), &opts).map(|f| f.offset)))
+        });
+        g.finish();
+    }
 }
 
-criterion_group!(benches, linear_accumulation, ml_fit);
+criterion_group!(benches, linear_accumulation, full_fits);
 criterion_main!(benches);
