@@ -212,12 +212,15 @@ fn root(e: Vec3, e2: Vec3, y: Vec3) -> f64 {
         }
         // ψ' = s^(−3/2) Σ cₖ²/(eₖ² + t).
         let step = psi / (inv * inv * inv * s3);
+        // Converged when the Newton step is below the rounding of t (tested before the
+        // bracket: at the root, rounding can put t − step on a bracket end, and bisecting
+        // there would throw the iteration away from the root).
+        if step.abs() <= 1e-14 * (1.0 + t.abs()) || hi - lo <= 1e-15 * (1.0 + t.abs()) {
+            return t - step;
+        }
         let mut next = t - step;
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
-        }
-        if (next - t).abs() <= 1e-14 * (1.0 + t.abs()) || hi - lo <= 1e-15 * (1.0 + t.abs()) {
-            return next;
         }
         t = next;
     }
