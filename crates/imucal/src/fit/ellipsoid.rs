@@ -563,10 +563,15 @@ fn fit_one(
                 .into(),
         )
     };
-    let summary = orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta)
-        .ok_or_else(not_converged)?;
     let loss = solved.loss;
-    let normal = match solved.orthogonal.take() {
+    // The normal equations at the solution come from the same pass over the foot points as
+    // the distances, unless the method computed them (ml).
+    let ne = solved.orthogonal.take();
+    let need = ne.is_none().then_some(loss);
+    let mut summary =
+        orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta, need)
+            .ok_or_else(not_converged)?;
+    let normal = match ne.or_else(|| summary.normal.take()) {
         Some(ne) => ne,
         None => orthogonal::normal(opts.model, &used, frame.origin, frame.scale, &theta, loss),
     };
@@ -1355,7 +1360,7 @@ fn ml(
     }
     let mut loss = Loss::Squares;
     if let Some(r) = opts.robust {
-        let d = orthogonal::summary(model, samples, frame.origin, frame.scale, &sol.theta)
+        let d = orthogonal::summary(model, samples, frame.origin, frame.scale, &sol.theta, None)
             .map(|s| s.d)
             .unwrap_or_default();
         let sigma = robust_sigma(&d) / frame.scale;
@@ -1370,9 +1375,10 @@ fn ml(
         let sigma2 = match loss {
             Loss::Squares => sol.normal.cost / dof.max(1) as f64,
             _ => {
-                let d = orthogonal::summary(model, samples, frame.origin, frame.scale, &theta)
-                    .map(|s| s.d)
-                    .unwrap_or_default();
+                let d =
+                    orthogonal::summary(model, samples, frame.origin, frame.scale, &theta, None)
+                        .map(|s| s.d)
+                        .unwrap_or_default();
                 noise_variance(&d, frame.scale, loss, p)
             }
         };

@@ -85,6 +85,11 @@ pub(crate) struct Shape {
     q: Mat3,
     /// Semi-axes `eₖ = 1/λₖ(a)`.
     e: Vec3,
+    /// `eₖ²`.
+    e2: Vec3,
+    /// `1/eₖ = λₖ(a)` and `1/eₖ²` (the per-sample passes multiply instead of dividing).
+    inv_e: Vec3,
+    inv_e2: Vec3,
     /// The centre, frame coordinates.
     b: Vec3,
 }
@@ -99,9 +104,13 @@ impl Shape {
             return None;
         }
         let v = eig.eigenvectors;
+        let e = [1.0 / l[0], 1.0 / l[1], 1.0 / l[2]];
         Some(Shape {
             q: [0, 1, 2].map(|i| [0, 1, 2].map(|j| v[(i, j)])),
-            e: [1.0 / l[0], 1.0 / l[1], 1.0 / l[2]],
+            e,
+            e2: e.map(|v| v * v),
+            inv_e: [l[0], l[1], l[2]],
+            inv_e2: [l[0] * l[0], l[1] * l[1], l[2] * l[2]],
             b,
         })
     }
@@ -132,8 +141,8 @@ pub(crate) fn foot(shape: &Shape, x: Vec3) -> Foot {
     let dx = mat3::sub(x, shape.b);
     // y = Qᵀ dx.
     let y = [0, 1, 2].map(|k| qm[0][k] * dx[0] + qm[1][k] * dx[1] + qm[2][k] * dx[2]);
-    let e2 = [e[0] * e[0], e[1] * e[1], e[2] * e[2]];
-    let t = root(e, e2, y);
+    let (e2, inv_e, dd) = (shape.e2, shape.inv_e, shape.inv_e2);
+    let t = root(shape, y);
     let den = [e2[0] + t, e2[1] + t, e2[2] + t];
     let (z, np) = if den.iter().all(|v| *v > 0.0) && t.is_finite() {
         let np = [y[0] / den[0], y[1] / den[1], y[2] / den[2]];
@@ -151,10 +160,9 @@ pub(crate) fn foot(shape: &Shape, x: Vec3) -> Foot {
     let m = m2.sqrt();
     // Mean curvature of Σ zₖ²/eₖ² = 1 at z: with g = z/e², D = diag(1/e²),
     // H = (|g|² tr D − gᵀDg) / (2|g|³).
-    let dd = [1.0 / e2[0], 1.0 / e2[1], 1.0 / e2[2]];
     let gdg = dd[0] * np[0] * np[0] + dd[1] * np[1] * np[1] + dd[2] * np[2] * np[2];
     let h = (m2 * (dd[0] + dd[1] + dd[2]) - gdg) / (2.0 * m2 * m);
-    let up = [z[0] / e[0], z[1] / e[1], z[2] / e[2]];
+    let up = [z[0] * inv_e[0], z[1] * inv_e[1], z[2] * inv_e[2]];
     let rot = |v: Vec3| mat3::mul_vec(qm, v);
     let d = if den.iter().all(|v| *v > 0.0) && t.is_finite() {
         t * m
@@ -165,7 +173,7 @@ pub(crate) fn foot(shape: &Shape, x: Vec3) -> Foot {
         d,
         u: rot(up),
         q: rot(z),
-        n: rot(np.map(|v| v / m)),
+        n: rot(np.map(|v| v * (1.0 / m))),
         m,
         h,
     }
@@ -173,7 +181,8 @@ pub(crate) fn foot(shape: &Shape, x: Vec3) -> Foot {
 
 /// The root `t` of `Σ (eₖ yₖ/(eₖ² + t))² = 1` (NaN for `y = 0`).
 #[inline]
-fn root(e: Vec3, e2: Vec3, y: Vec3) -> f64 {
+fn root(shape: &Shape, y: Vec3) -> f64 {
+    let (e, e2, inv_e, inv_e2) = (shape.e, shape.e2, shape.inv_e, shape.inv_e2);
     let ny = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
     if ny == 0.0 || !ny.is_finite() {
         return f64::NAN;
@@ -186,23 +195,21 @@ fn root(e: Vec3, e2: Vec3, y: Vec3) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max);
     let mut hi = emax * ny - emin2;
     // Start from the first-order (gradient-weighted) estimate: exact for a sphere.
-    let ye = [y[0] / e[0], y[1] / e[1], y[2] / e[2]];
+    let ye = [y[0] * inv_e[0], y[1] * inv_e[1], y[2] * inv_e[2]];
     let rho = (ye[0] * ye[0] + ye[1] * ye[1] + ye[2] * ye[2]).sqrt();
-    let ye2 = [ye[0] / e[0], ye[1] / e[1], ye[2] / e[2]];
+    let ye2 = [y[0] * inv_e2[0], y[1] * inv_e2[1], y[2] * inv_e2[2]];
     let g2 = ye2[0] * ye2[0] + ye2[1] * ye2[1] + ye2[2] * ye2[2];
     let mut t = (rho - 1.0) * rho * rho / g2;
-    if !(t > lo && t < hi) {
+    // The start may be the upper end itself (a sphere, whose start is the root).
+    if !(t > lo && t <= hi) {
         t = 0.5 * (lo + hi);
     }
     for _ in 0..60 {
-        let den = [e2[0] + t, e2[1] + t, e2[2] + t];
-        let c = [
-            e[0] * y[0] / den[0],
-            e[1] * y[1] / den[1],
-            e[2] * y[2] / den[2],
-        ];
-        let s = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-        let s3 = c[0] * c[0] / den[0] + c[1] * c[1] / den[1] + c[2] * c[2] / den[2];
+        let r = [1.0 / (e2[0] + t), 1.0 / (e2[1] + t), 1.0 / (e2[2] + t)];
+        let c = [e[0] * y[0] * r[0], e[1] * y[1] * r[1], e[2] * y[2] * r[2]];
+        let c2 = [c[0] * c[0], c[1] * c[1], c[2] * c[2]];
+        let s = c2[0] + c2[1] + c2[2];
+        let s3 = c2[0] * r[0] + c2[1] * r[1] + c2[2] * r[2];
         let inv = 1.0 / s.sqrt();
         let psi = inv - 1.0;
         if psi < 0.0 {
@@ -281,6 +288,21 @@ impl<const P: usize> Sums<P> {
         }
     }
 
+    /// Adds the sample of distance `d` and gradient `j`.
+    #[inline(always)]
+    fn push(&mut self, loss: Loss, d: f64, j: &[f64; P]) {
+        let (c, w) = loss.eval(d);
+        self.cost += c;
+        self.sum += d;
+        for p in 0..P {
+            let wj = w * j[p];
+            self.jtr[p] += wj * d;
+            for (acc, jq) in self.jtj[p][p..].iter_mut().zip(&j[p..]) {
+                *acc += wj * jq;
+            }
+        }
+    }
+
     fn add(mut self, o: Self) -> Self {
         for p in 0..P {
             self.jtr[p] += o.jtr[p];
@@ -321,16 +343,7 @@ fn sums<const P: usize>(
     for x in xs {
         let u = mat3::scale(mat3::sub(*x, origin), inv_s);
         let (d, j) = row::<P>(shape, u);
-        let (c, w) = loss.eval(d);
-        s.cost += c;
-        s.sum += d;
-        for p in 0..P {
-            let wj = w * j[p];
-            s.jtr[p] += wj * d;
-            for (acc, jq) in s.jtj[p][p..].iter_mut().zip(&j[p..]) {
-                *acc += wj * jq;
-            }
-        }
+        s.push(loss, d, &j);
     }
     s
 }
@@ -380,58 +393,102 @@ pub(crate) fn normal(
 }
 
 /// What one pass at the solution tells: every sample's signed orthogonal distance (input
-/// units, in order), the radial residuals' sums `(Σ r, Σ r²)` with `r = |a(x − b)| − 1`, and
-/// which equal-area regions of the sphere of directions hold a sample
-/// ([`super::coverage::region`]).
+/// units, in order), the radial residuals' sums `(Σ r, Σ r²)` with `r = |a(x − b)| − 1`, which
+/// equal-area regions of the sphere of directions hold a sample
+/// ([`super::coverage::region`]), and, when asked for, the normal equations at the same
+/// foot points (as [`normal`] gives them).
 pub(crate) struct Summary {
     pub d: Vec<f64>,
     pub radial: (f64, f64),
     pub occupied: Vec<bool>,
+    pub normal: Option<Normal>,
 }
 
-/// The [`Summary`] of `samples` at `θ` (frame `origin`, `scale`); `None` unless the matrix
-/// is positive definite.
+/// One part's share of a [`Summary`].
+struct Part<const P: usize> {
+    d: Vec<f64>,
+    radial: (f64, f64),
+    occupied: Vec<bool>,
+    sums: Option<Sums<P>>,
+}
+
+impl<const P: usize> Part<P> {
+    fn add(mut self, o: Self) -> Self {
+        self.d.extend(o.d);
+        self.radial = (self.radial.0 + o.radial.0, self.radial.1 + o.radial.1);
+        for (a, b) in self.occupied.iter_mut().zip(&o.occupied) {
+            *a |= *b;
+        }
+        self.sums = match (self.sums, o.sums) {
+            (Some(x), Some(y)) => Some(x.add(y)),
+            _ => None,
+        };
+        self
+    }
+}
+
+/// The [`Summary`] of `samples` at `θ` (frame `origin`, `scale`), with the normal equations
+/// of `loss` when `normal` is given; `None` unless the matrix is positive definite.
 pub(crate) fn summary(
     model: Model,
     samples: &[Vec3],
     origin: Vec3,
     scale: f64,
     theta: &[f64],
+    normal: Option<Loss>,
 ) -> Option<Summary> {
+    fn pass<const P: usize>(
+        sh: &Shape,
+        a: &Mat3,
+        samples: &[Vec3],
+        origin: Vec3,
+        scale: f64,
+        loss: Option<Loss>,
+    ) -> Summary {
+        let inv_s = 1.0 / scale;
+        let b = sh.b;
+        let part = par_sum(
+            samples,
+            |xs| {
+                let mut out = Part::<P> {
+                    d: Vec::with_capacity(xs.len()),
+                    radial: (0.0, 0.0),
+                    occupied: vec![false; super::coverage::REGIONS],
+                    sums: loss.map(|_| Sums::zero()),
+                };
+                for x in xs {
+                    let u = mat3::scale(mat3::sub(*x, origin), inv_s);
+                    let f = foot(sh, u);
+                    out.d.push(scale * f.d);
+                    // The direction of the sample itself (not of its foot point): a(u − b),
+                    // the calibrated vector's direction.
+                    let v = mat3::mul_vec(a, mat3::sub(u, b));
+                    let r = mat3::norm(v) - 1.0;
+                    out.radial.0 += r;
+                    out.radial.1 += r * r;
+                    out.occupied[super::coverage::region(v)] = true;
+                    if let (Some(s), Some(loss)) = (out.sums.as_mut(), loss) {
+                        s.push(loss, f.d, &gradient::<P>(f.u, f.q, f.n, f.m));
+                    }
+                }
+                out
+            },
+            Part::add,
+        );
+        Summary {
+            d: part.d,
+            radial: part.radial,
+            occupied: part.occupied,
+            normal: part.sums.map(Sums::normal),
+        }
+    }
     let (a, b) = unpack(model, theta);
     let sh = Shape::new(&a, b)?;
-    let inv_s = 1.0 / scale;
-    Some(par_sum(
-        samples,
-        |xs| {
-            let mut out = Summary {
-                d: Vec::with_capacity(xs.len()),
-                radial: (0.0, 0.0),
-                occupied: vec![false; super::coverage::REGIONS],
-            };
-            for x in xs {
-                let u = mat3::scale(mat3::sub(*x, origin), inv_s);
-                let f = foot(&sh, u);
-                out.d.push(scale * f.d);
-                let r = mat3::norm(mat3::mul_vec(&a, mat3::sub(u, b))) - 1.0;
-                out.radial.0 += r;
-                out.radial.1 += r * r;
-                // The direction of the sample itself (not of its foot point): a(u − b), the
-                // calibrated vector's direction.
-                let v = mat3::mul_vec(&a, mat3::sub(u, b));
-                out.occupied[super::coverage::region(v)] = true;
-            }
-            out
-        },
-        |mut p, o| {
-            p.d.extend(o.d);
-            p.radial = (p.radial.0 + o.radial.0, p.radial.1 + o.radial.1);
-            for (a, b) in p.occupied.iter_mut().zip(&o.occupied) {
-                *a |= *b;
-            }
-            p
-        },
-    ))
+    Some(match model {
+        Model::Sphere => pass::<4>(&sh, &a, samples, origin, scale, normal),
+        Model::Diag => pass::<6>(&sh, &a, samples, origin, scale, normal),
+        Model::Full => pass::<9>(&sh, &a, samples, origin, scale, normal),
+    })
 }
 
 /// `Σ wᵢ hᵢ gᵢ`: the gradient rows weighted by the mean curvature `hᵢ` at each foot point
