@@ -187,6 +187,10 @@ fn root(shape: &Shape, y: Vec3) -> f64 {
     if ny == 0.0 || !ny.is_finite() {
         return f64::NAN;
     }
+    if e[0] == e[1] && e[1] == e[2] {
+        // A sphere: e|y|/(e² + t) = 1.
+        return e[0] * ny - e2[0];
+    }
     let (emin2, emax) = (e2[0].min(e2[1]).min(e2[2]), e[0].max(e[1]).max(e[2]));
     // Bracket: at lo one term alone is 1 (the sum ≥ 1), at hi every denominator is at least
     // e_max·|y| (the sum ≤ 1).
