@@ -22,11 +22,14 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod accuracy;
 pub mod coverage;
 pub mod ellipse;
 pub mod ellipsoid;
 pub mod lm;
 pub mod naive;
+mod orthogonal;
 mod parallel;
 pub mod quadric;
 mod radial;
+pub mod still;
