@@ -5,7 +5,9 @@
 //! footprint instead of aborting on an allocation failure or growing without bound).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+#[cfg(unix)]
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::common::{imucal, p, Dir};
