@@ -243,7 +243,7 @@ pub struct LoadOptions {
 }
 
 /// Loads a calibration from an imucal calibration or truth file ([`load`]) or from a
-/// target's file that [`export::import`] reads (Magneto output, MATLAB `A`/`b`, ArduPilot
+/// target's file that [`export::import()`] reads (Magneto output, MATLAB `A`/`b`, ArduPilot
 /// and PX4 parameters, C headers, Fusion initialisers), expressed as a calibration of the raw
 /// counts that `reference` takes (see [`export::Foreign::resolve_against`]).
 pub fn load_any(

@@ -14,7 +14,7 @@ pub enum TauGrid {
     /// About `n` values of m spaced evenly in log(m) from 1 to the largest m (rounded to integers,
     /// duplicates removed, so fewer than `n` at short logs).
     Log(usize),
-    /// Every m from 1 to the largest (cost grows as N²; see [`all_cost_seconds`]).
+    /// Every m from 1 to the largest (cost grows as N²; see [`cost_seconds`]).
     All,
     /// Explicit taus in seconds; each must be a whole multiple of tau0.
     List(Vec<f64>),

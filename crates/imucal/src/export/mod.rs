@@ -5,7 +5,7 @@
 //! writes the same map in its own convention: an offset added or subtracted, a matrix split
 //! into diagonal and off-diagonal parameters (or only a diagonal), inputs in raw counts or in
 //! the target's unit (milligauss, gauss, m/s², rad/s). Each format has one module that both
-//! writes it ([`export`]) and reads it back ([`import`]); `docs/export.md` gives each target's
+//! writes it ([`export()`]) and reads it back ([`import()`]); `docs/export.md` gives each target's
 //! formula, units and source.
 //!
 //! | format | file | input the target feeds | what it applies |

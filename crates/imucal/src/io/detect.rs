@@ -6,7 +6,7 @@
 //! that hold at least one number by their number of fields. In each large group, a field
 //! that holds a number in fewer than a tenth of the group's lines (of five or more) is a non-data column (a
 //! spacer, a tag, a status word: kept out of the table, its rows kept); the others are the
-//! numeric columns. Each such [`Shape`] is scored by the numbers it reads from the sample (rows
+//! numeric columns. Each such shape is scored by the numbers it reads from the sample (rows
 //! read times numeric columns); the one that reads most wins (ties: more rows, more columns,
 //! then `,` `;` tab whitespace). The
 //! header is the nearest line before the first row, past blank, comment and banner lines,
