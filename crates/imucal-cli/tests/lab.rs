@@ -492,7 +492,8 @@ fn least_squares_against_naive_checks_show_the_difference_and_margin() {
         assert!((c["margin"].as_f64().unwrap() - (nv - ls)).abs() < 1e-12);
         assert!(c["truth"].is_null() && c["pass"] == true);
         let detail = c["detail"].as_str().unwrap();
-        assert!(detail.contains(&format!("{ls:.4}")[..5]), "{detail}");
+        // The detail prints the figure to six significant digits: its first three decimals agree.
+        assert!(detail.contains(&format!("{ls:.6}")[..5]), "{detail}");
         seen += 1;
     }
     assert_eq!(seen, 4);
