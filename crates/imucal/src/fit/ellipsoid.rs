@@ -928,9 +928,9 @@ pub struct Bound {
 /// to `θ`. Eliminating the directions (the Schur complement, which is the information about
 /// `θ` when the directions are unknown) leaves `Σ Jᵢᵀ(I − Pᵢ)Jᵢ/σ²`, `Pᵢ` the projection on
 /// the tangent plane, i.e. `Σ gᵢgᵢᵀ/σ²` with `gᵢ = n̂ᵢᵀJᵢ` the normal component of the foot
-/// point's derivative: exactly the rows of the orthogonal fit's normal equations
-/// ([`super::orthogonal`]), taken at the true parameters and directions. The bound is its
-/// inverse; the matrix's follows by `M = F·a`. `None` when the information is singular (the
+/// point's derivative: exactly the rows of the orthogonal fit's normal equations (the
+/// orthogonal model of `fit/orthogonal.rs`), taken at the true parameters and directions. The
+/// bound is its inverse; the matrix's follows by `M = F·a`. `None` when the information is singular (the
 /// directions do not determine the model).
 // The matrix's entries are computed by (row, column), which reads clearest as index loops.
 #[allow(clippy::needless_range_loop)]
