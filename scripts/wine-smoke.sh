@@ -52,7 +52,7 @@ fi
 
 echo "-- imucal lab --out $(win "$work/lab")"
 imucal lab --out "$(win "$work/lab")" | tee lab.txt
-check "truth checks: .* pass" lab.txt
+check "^checks: .* pass" lab.txt
 test -s lab/report.html && test -s lab/summary.json
 
 echo "-- a CRLF log: sim tumble, then LF -> CRLF"
