@@ -1,18 +1,10 @@
 //! `imucal sim multipos` and `imucal multipos` as a user runs them: a simulated session
 //! calibrated back to its truth, the Xsens logs against imu_tk's results, and the refusals.
 
+use crate::common::imucal_in as imucal;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
-
-fn imucal(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run imucal")
-}
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("imucal-mp-cli-{name}-{}", std::process::id()));

@@ -1,16 +1,8 @@
 //! `imucal sim` and `imucal compare` as a user runs them: same seed, same bytes across
 //! processes; no silent overwrite; compare reads truth and calibration files on either side.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn imucal(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run imucal")
-}
+use crate::common::imucal_in as imucal;
+use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("imucal-sim-cli-{name}-{}", std::process::id()));

@@ -52,3 +52,12 @@ pub fn imucal(args: &[&str]) -> Output {
 pub fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }
+
+/// Runs the `imucal` binary with `args` in the working directory `dir`.
+pub fn imucal_in(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
