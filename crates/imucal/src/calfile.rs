@@ -149,7 +149,7 @@ pub struct CalibrationFile {
     pub input_unit: String,
     /// Multiplier applied to raw input before the offset (unit per raw LSB).
     pub input_scale: f64,
-    /// Unit of calibrated output, e.g. `g`, `uT`, `deg/s`.
+    /// Unit of calibrated output, e.g. `g`, `µT`, `deg/s` (`uT` in a file is read as `µT`).
     pub output_unit: String,
     /// Model name: `sphere`, `diag`, `full`, `six-position`, `minmax`, `bias`, `truth`...
     pub model: String,
@@ -241,8 +241,11 @@ impl CalibrationFile {
             }
             None => return Err(err("no numeric \"version\" field".into())),
         }
-        let file: CalibrationFile =
+        let mut file: CalibrationFile =
             serde_json::from_value(value).map_err(|e| err(format!("invalid field: {e}")))?;
+        // Earlier versions wrote `uT`: read every spelling of a unit as the one written now.
+        file.input_unit = crate::export::units::canonical(&file.input_unit);
+        file.output_unit = crate::export::units::canonical(&file.output_unit);
         if file.sensor_kind().is_none() {
             return Err(err(format!(
                 "sensor {:?} is not one of accel, gyro, mag",
@@ -281,7 +284,7 @@ impl CalibrationFile {
             self.field,
             l.field.0,
             l.field.1,
-            "it must be the positive magnitude of a calibrated sample, e.g. 1 (g) or 48 (uT)",
+            "it must be the positive magnitude of a calibrated sample, e.g. 1 (g) or 48 (µT)",
         )?;
         for (i, row) in self.matrix.iter().enumerate() {
             for (j, &m) in row.iter().enumerate() {
@@ -442,5 +445,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("singular"), "{e}");
+    }
+
+    /// A magnetometer file as imucal 0.1 wrote it (`"output_unit": "uT"`) still loads, and
+    /// reads as the unit written now; the file written back reads the same.
+    #[test]
+    fn files_with_the_old_microtesla_spelling_load() {
+        let old = r#"{"schema": "imucal-calibration", "version": 1, "sensor": "mag",
+            "input_unit": "LSB", "input_scale": 0.15, "output_unit": "uT",
+            "model": "full", "method": "ml",
+            "matrix": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            "offset": [12.5, -3.0, 40.0], "field": 47.6}"#;
+        let p = Path::new("old.json");
+        let f = CalibrationFile::from_json(p, old).unwrap();
+        assert_eq!(f.output_unit, "\u{b5}T");
+        assert_eq!(f.offset, [12.5, -3.0, 40.0]);
+        let back = CalibrationFile::from_json(p, &f.to_json()).unwrap();
+        assert_eq!(back, f);
+        assert!(f.to_json().contains("\"output_unit\": \"\u{b5}T\""));
     }
 }

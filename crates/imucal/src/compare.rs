@@ -65,7 +65,7 @@ pub struct Comparison {
     pub offset_error: f64,
     /// Zero-point distance, in raw LSB.
     pub offset_error_lsb: f64,
-    /// Unit of `offset_error`: the reference's output unit (g, uT, deg/s).
+    /// Unit of `offset_error`: the reference's output unit (g, µT, deg/s).
     pub offset_unit: String,
     /// `‖L − I‖_F`, dimensionless.
     pub matrix_error: f64,

@@ -136,12 +136,12 @@ impl Profile {
         }
     }
 
-    /// The physical unit a profile converts that sensor to: `g`, `deg/s` or `uT`.
+    /// The physical unit a profile converts that sensor to: `g`, `deg/s` or `µT`.
     pub fn unit(kind: SensorKind) -> &'static str {
         match kind {
             SensorKind::Accel => "g",
             SensorKind::Gyro => "deg/s",
-            SensorKind::Mag => "uT",
+            SensorKind::Mag => "µT",
         }
     }
 }

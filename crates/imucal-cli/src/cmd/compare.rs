@@ -20,9 +20,9 @@ use crate::output::Ctx;
 /// take the same raw counts: an autopilot's input (mGauss, gauss, m/s^2, rad/s) is taken to
 /// be the reference's input_scale x raw converted to that unit (else give --input-scale),
 /// and a file that holds no field takes the reference's. Each calibration is normalised by
-/// its field, so a fit normalised to 1 compares with a truth in uT. Figures (see
+/// its field, so a fit normalised to 1 compares with a truth in µT. Figures (see
 /// docs/simulation.md):
-///   offset_error          zero-point distance, in the reference's unit (g, uT); also in LSB
+///   offset_error          zero-point distance, in the reference's unit (g, µT); also in LSB
 ///   matrix_error          Frobenius norm of L - I (L: linear part of cal after truth^-1)
 ///   shape_error           the same after removing the frame rotation (rotation_deg)
 ///   max_angle_error_deg   worst direction error over the sphere, degrees
@@ -56,11 +56,11 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub instance: usize,
 
-    /// Input unit per raw LSB of a foreign calibration (e.g. 1.5 for mGauss from 0.15 uT/LSB counts).
+    /// Input unit per raw LSB of a foreign calibration (e.g. 1.5 for mGauss from 0.15 µT/LSB counts).
     #[arg(long, value_name = "FACTOR")]
     pub input_scale: Option<f64>,
 
-    /// The unit a Magneto, MATLAB or Fusion file (either side) took as input, when not raw counts (uT...).
+    /// The unit a Magneto, MATLAB or Fusion file (either side) took as input, when not raw counts (µT...).
     #[arg(long, value_name = "UNIT")]
     pub input_unit: Option<String>,
 

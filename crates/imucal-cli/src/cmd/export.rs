@@ -52,7 +52,7 @@ pub struct Args {
     pub sensor: Option<String>,
 
     /// The unit of the calibrated output (and of input_scale x raw) when the file does not
-    /// name a physical one: g, m/s^2, deg/s, rad/s, uT, gauss, mGauss.
+    /// name a physical one: g, m/s^2, deg/s, rad/s, µT, gauss, mGauss.
     #[arg(long, value_name = "UNIT")]
     pub unit: Option<String>,
 

@@ -14,7 +14,7 @@ use crate::output::Ctx;
 /// lines skipped (with line numbers and reasons), per-column min / max / mean / std, and a
 /// guess of what the data is from the norm of each x,y,z triple (about 16384 -> accelerometer
 /// at 16384 LSB/g; about 1000 -> BNO055 accelerometer in mg; 170-430 -> magnetometer at
-/// 0.15 uT/LSB) and from a strictly increasing column (time -> sample rate).
+/// 0.15 µT/LSB) and from a strictly increasing column (time -> sample rate).
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,

@@ -70,7 +70,7 @@ pub struct Common {
     pub field: f64,
 
     /// Unit of the calibrated output written to the calibration file (default: g for accel,
-    /// uT for mag unless --field 1, then `normalised`, deg/s for gyro).
+    /// µT for mag unless --field 1, then `normalised`, deg/s for gyro).
     #[arg(long, value_name = "UNIT")]
     pub output_unit: Option<String>,
 

@@ -36,7 +36,7 @@ pub fn run(_args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     ctx.emit(&rows, || {
         let mut s = format!(
             "{:<10} {:>12} {:>14} {:>12}  description\n",
-            "profile", "LSB/g", "LSB/(deg/s)", "uT/LSB"
+            "profile", "LSB/g", "LSB/(deg/s)", "µT/LSB"
         );
         for r in &rows {
             let mag = r.mag_ut_per_lsb.map_or("-".to_string(), |m| format!("{m}"));

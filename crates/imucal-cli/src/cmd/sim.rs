@@ -91,7 +91,7 @@ pub enum SimCommand {
 ///
 /// Prints the pty's path as the first line of stdout (and the path of every new pty after a
 /// --vanish), then streams `%d, %d, %d\r\n` lines: a seeded random tumble in ICM-20948 /
-/// MPU-9250 counts (16384 LSB/g; with --format 9 also 131 LSB/(deg/s) and 0.15 uT/LSB).
+/// MPU-9250 counts (16384 LSB/g; with --format 9 also 131 LSB/(deg/s) and 0.15 µT/LSB).
 /// Runs until --samples / --duration or Ctrl-C, then prints what it sent.
 ///
 /// Linux and macOS only: Windows has no pseudo-terminals (there, a com0com pair of virtual

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 pub enum Input {
     /// Raw counts (LSB).
     Raw,
-    /// A physical unit (`mGauss`, `gauss`, `m/s^2`, `rad/s`, `uT`...).
+    /// A physical unit (`mGauss`, `gauss`, `m/s^2`, `rad/s`, `µT`...).
     Unit(String),
 }
 

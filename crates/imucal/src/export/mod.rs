@@ -181,12 +181,12 @@ fn with_unit(cal: &CalibrationFile, opts: &ExportOptions) -> Result<CalibrationF
                     match kind {
                         SensorKind::Accel => "g or m/s^2",
                         SensorKind::Gyro => "deg/s or rad/s",
-                        SensorKind::Mag => "uT, nT, gauss or mGauss",
+                        SensorKind::Mag => "µT, nT, gauss or mGauss",
                     }
                 )))
             }
         }
-        c.output_unit = u.clone();
+        c.output_unit = units::canonical(u);
     }
     Ok(c)
 }
@@ -319,7 +319,7 @@ pub(crate) fn field_strength_warning(
         format!(
             "{target} expects the Earth's field at its real strength (about {lo} to {hi} {unit}), \
              but this calibration's output has norm {field:.4} {unit}: refit with --field set to \
-             the local field in uT (or give the right --unit)"
+             the local field in µT (or give the right --unit)"
         )
     })
 }

@@ -34,7 +34,7 @@ impl Dim {
         match self {
             Dim::Accel => "an acceleration (g, m/s^2)",
             Dim::Rate => "an angular rate (deg/s, rad/s)",
-            Dim::Mag => "a magnetic field (uT, nT, gauss, mGauss)",
+            Dim::Mag => "a magnetic field (µT, nT, gauss, mGauss)",
         }
     }
 }
@@ -55,6 +55,17 @@ pub fn parse(unit: &str) -> Option<(Dim, f64)> {
         "mGauss" | "mgauss" | "mGs" | "milligauss" => (Dim::Mag, 0.1),
         _ => return None,
     })
+}
+
+/// The one spelling imucal writes for `unit`: `µT` (MICRO SIGN) for the spellings of a
+/// microtesla that [`parse`] reads (`uT`, `μT` with the Greek mu, `microtesla`, written by
+/// earlier versions and by hand), `deg/s` for `dps` and `°/s`; any other unit unchanged.
+pub fn canonical(unit: &str) -> String {
+    match unit.trim() {
+        "uT" | "µT" | "μT" | "microtesla" => "µT".into(),
+        "deg/s" | "dps" | "°/s" => "deg/s".into(),
+        _ => unit.to_string(),
+    }
 }
 
 /// The factor that converts a value in `from` to `to` (`x_to = factor · x_from`), or a
@@ -89,7 +100,7 @@ pub fn factor_for(kind: SensorKind, from: &str, to: &str) -> Result<f64, String>
 
 fn not_physical(unit: &str) -> String {
     format!(
-        "{unit:?} is not a physical unit imucal can convert (known: g, m/s^2, deg/s, rad/s, uT, nT, gauss, mGauss)"
+        "{unit:?} is not a physical unit imucal can convert (known: g, m/s^2, deg/s, rad/s, µT, nT, gauss, mGauss)"
     )
 }
 
@@ -107,5 +118,19 @@ mod tests {
         assert!(factor("field units", "uT").is_err());
         assert!(factor_for(SensorKind::Mag, "g", "g").is_err());
         assert_eq!(factor("LSB", "LSB").unwrap(), 1.0);
+    }
+
+    #[test]
+    fn one_spelling_for_each_unit() {
+        for u in ["uT", "µT", "\u{3bc}T", " microtesla "] {
+            assert_eq!(canonical(u), "\u{b5}T", "{u:?}");
+        }
+        assert_eq!(canonical("dps"), "deg/s");
+        assert_eq!(canonical("°/s"), "deg/s");
+        for u in ["g", "m/s^2", "rad/s", "LSB", "field units", "nT", "mGauss"] {
+            assert_eq!(canonical(u), u);
+        }
+        // What is written is read as the same unit.
+        assert_eq!(parse(&canonical("uT")), parse("uT"));
     }
 }

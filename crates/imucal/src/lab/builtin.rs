@@ -74,12 +74,12 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         let pts = e.points(11);
         let r = (e.a * e.b).sqrt();
         // The simulated ellipse is rotated: the general conic fit, not the axis-aligned one.
-        let fit = steps::ellipse(lab, &pts, r, "uT", EllipseMethod::General)?;
+        let fit = steps::ellipse(lab, &pts, r, "µT", EllipseMethod::General)?;
         let tol = 4.0 * e.noise / (e.samples as f64).sqrt() * 3.0;
-        lab.check("ellipse.x0", fit.x0, e.x0, tol, "uT");
-        lab.check("ellipse.y0", fit.y0, e.y0, tol, "uT");
-        lab.check("ellipse.a", fit.a * r, e.a, tol, "uT");
-        lab.check("ellipse.b", fit.b * r, e.b, tol, "uT");
+        lab.check("ellipse.x0", fit.x0, e.x0, tol, "µT");
+        lab.check("ellipse.y0", fit.y0, e.y0, tol, "µT");
+        lab.check("ellipse.a", fit.a * r, e.a, tol, "µT");
+        lab.check("ellipse.b", fit.b * r, e.b, tol, "µT");
         let da = (fit.angle_deg - e.angle_deg + 90.0).rem_euclid(180.0) - 90.0;
         lab.check("ellipse.angle_deg (error)", da, 0.0, 0.5, "deg");
         Ok(())

@@ -392,7 +392,7 @@ pub fn guess(dir: &Path) -> Result<String> {
         (
             Kind::MagMoving,
             "mag",
-            "field = \"auto\"   # the fitted mean; or the local field in uT",
+            "field = \"auto\"   # the fitted mean; or the local field in µT",
         ),
     ] {
         let mut list = of(kind);

@@ -46,7 +46,7 @@
 //! [tumble.accel]        # ellipsoid calibration of tumble logs (also [tumble.mag])
 //! file = "part8_tumble_accel_3min.csv"
 //! columns = "1,2,3"
-//! field = 1.0           # g; for mag the local field in uT, or "auto"
+//! field = 1.0           # g; for mag the local field in µT, or "auto"
 //!
 //! [allan]               # Allan deviation of a long still gyro log
 //! file = "GYRO_1HR.csv"
@@ -417,7 +417,7 @@ impl<'de> Deserialize<'de> for Field {
         impl serde::de::Visitor<'_> for V {
             type Value = Field;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a positive number (1 for g, the local field in uT) or \"auto\"")
+                f.write_str("a positive number (1 for g, the local field in µT) or \"auto\"")
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Field, E> {
                 if v.is_finite() && v > 0.0 {

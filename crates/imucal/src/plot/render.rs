@@ -543,6 +543,37 @@ mod tests {
         assert_eq!(pow10_label(-5), "1e-5");
     }
 
+    /// The pixels of `text` drawn alone in the embedded font, size 24.
+    fn drawn(text: &str) -> Vec<u8> {
+        ensure_font().unwrap();
+        let (w, h) = (64u32, 40u32);
+        let mut rgb = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            root.draw(&Text::new(text, (8, 6), (FONT, 24).into_font().color(&BLACK)))
+                .unwrap();
+            root.present().unwrap();
+        }
+        rgb
+    }
+
+    /// Figure labels say µT and ± (MICRO SIGN U+00B5, PLUS-MINUS U+00B1): the embedded font
+    /// has both glyphs, so they draw as themselves, not as the missing-glyph box a character
+    /// outside the font gets (U+E000, private use) and not as blank.
+    #[test]
+    fn the_font_draws_the_micro_and_plus_minus_signs() {
+        let blank = drawn("");
+        let missing = drawn("\u{e000}");
+        assert_ne!(missing, blank, "a missing glyph draws a box");
+        for c in ["\u{b5}", "\u{b1}", "\u{b0}", "\u{b2}"] {
+            let d = drawn(c);
+            assert_ne!(d, blank, "{c} draws nothing");
+            assert_ne!(d, missing, "{c} draws as a missing glyph");
+        }
+        // µ is not u: the two glyphs differ (µ has a descender).
+        assert_ne!(drawn("\u{b5}T"), drawn("uT"));
+    }
+
     #[test]
     fn padded_range_handles_constant_and_empty() {
         assert_eq!(padded_range([2.0, 2.0].into_iter()), (1.8, 2.2));

@@ -9,7 +9,7 @@
 //! uniformly in `[-1, 1]^3` and redrawn every second; its attitude `R` (body to NED) follows
 //! `R <- R exp([w dt]x)`. Counts are `round(16384 * R^T g)` with `g = [0, 0, 1]` g plus
 //! Gaussian noise of 8 LSB, `round(131 * w_deg_s)` plus 2 LSB noise, and
-//! `round(R^T m / 0.15)` with `m = [22.770, 5.329, 41.5102]` uT plus 2 LSB noise, for the
+//! `round(R^T m / 0.15)` with `m = [22.770, 5.329, 41.5102]` µT plus 2 LSB noise, for the
 //! ICM-20948 / MPU-9250 at ±2 g, ±250 deg/s. The same seed gives the same values; the counter
 //! (`--counter`) makes every sample identifiable.
 //!
@@ -646,7 +646,7 @@ mod tests {
     }
 
     /// The tumble's counts are physical: |accel| is 1 g = 16384 LSB and |mag| is the field's
-    /// 51.5 uT / 0.15 within the noise, whatever the attitude, and the same seed repeats.
+    /// 51.5 µT / 0.15 within the noise, whatever the attitude, and the same seed repeats.
     #[test]
     fn tumble_counts_are_physical_and_seeded() {
         let mut a = Tumble::new(7, 1000.0);
