@@ -70,7 +70,7 @@ impl InputArgs {
         if let Some(r) = self.rate {
             if !(r.is_finite() && (RATE_HZ.0..=RATE_HZ.1).contains(&r)) {
                 bail!(imucal::Error::Input(format!(
-                    "--rate {r:e}: a sample rate must be between {:e} and {:e} Hz",
+                    "--rate {r}: a sample rate must be between {:e} and {:e} Hz",
                     RATE_HZ.0, RATE_HZ.1
                 )));
             }
@@ -79,7 +79,7 @@ impl InputArgs {
             && (TIME_SCALE.0..=TIME_SCALE.1).contains(&self.time_scale))
         {
             bail!(imucal::Error::Input(format!(
-                "--time-scale {:e}: seconds per unit of the time column must be between {:e} and {:e} \
+                "--time-scale {}: seconds per unit of the time column must be between {:e} and {:e} \
                  (0.001 for milliseconds)",
                 self.time_scale, TIME_SCALE.0, TIME_SCALE.1
             )));

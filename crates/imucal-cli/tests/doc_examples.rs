@@ -5,10 +5,27 @@
 //! stdout). Commands run through `sh` in one scratch directory per page, in order, with the
 //! `imucal` under test first on the PATH; `cargo run --release -p imucal-cli --` stands for
 //! `imucal`. `../shared/data` means the shared reference data (`IMUCAL_SHARED_DATA`): pages
-//! that use it run in their own test, ignored when the data is absent. In expected output,
-//! `[..]` matches any text within a line and a line `...` any number of lines (timings,
-//! platform digits). A line `$ COMMAND  # exit N` expects exit code N (else 0); a command
-//! may continue on the next lines after a trailing `\`.
+//! that use it run in their own test, ignored when the data is absent; `/tmp/` in a command
+//! stands for the page's scratch directory. In expected output, `[..]` matches any text
+//! within a line and a line `...` any number of lines (timings, platform digits, figures of a
+//! benchmark). A line `$ COMMAND  # exit N` expects exit code N (else 0); a command may
+//! continue on the next lines after a trailing `\`.
+//!
+//! Inputs a block needs (a shared log under a short name, a file made by the simulator, a
+//! simulated device on a pseudo-terminal) are prepared by hidden lines outside the blocks,
+//! run in page order with the blocks' commands:
+//!
+//! * `<!-- doc: COMMAND -->` runs COMMAND (it must succeed; its output is not shown); a
+//!   `cd DIR` changes the directory of the commands after it;
+//! * `<!-- doc-file: PATH -->` just before a fenced block writes the block's text to PATH (a
+//!   manifest or a log shown on the page is the one the commands read);
+//! * `<!-- doc-background: COMMAND -->` starts COMMAND and leaves it running until the page
+//!   ends (Unix only: a page with one is skipped elsewhere, as `sim device` needs a pty).
+//!
+//! Any other fenced block that shows `$ ` commands fails the test (it would not be run), except
+//! the benchmark diaries of docs/performance.md, whose figures are measured by hand, and blocks
+//! whose first command runs `cargo` or `rustup` (a build for another target, or a test that
+//! checks its own printed line against the page, as the firmware example's does).
 //!
 //! Refresh: `IMUCAL_DOC_EXAMPLES=overwrite cargo test -p imucal-cli --test integration
 //! doc_examples` rewrites every output that differs with the real one (then put `[..]` back
@@ -49,13 +66,92 @@ struct Step {
     span: (usize, usize),
 }
 
-/// The steps of every ```console block of a page.
-fn steps(text: &str) -> Vec<Step> {
+/// What a page runs, in page order.
+enum Event {
+    /// A `$ command` of a console block, its output compared.
+    Step(Step),
+    /// A hidden `<!-- doc: COMMAND -->` (line, command).
+    Setup(usize, String),
+    /// A hidden `<!-- doc-background: COMMAND -->` (line, command).
+    Background(usize, String),
+    /// A hidden `<!-- doc-file: PATH -->` and the text of the block after it (path, text).
+    File(String, String),
+}
+
+impl Event {
+    fn command(&self) -> &str {
+        match self {
+            Event::Step(s) => &s.command,
+            Event::Setup(_, c) | Event::Background(_, c) | Event::File(c, _) => c,
+        }
+    }
+}
+
+/// The pages whose other blocks may show commands that are not run: the benchmark diaries.
+const NOT_RUN: &[&str] = &["performance.md"];
+
+/// The events of a page; a fenced block other than ```console that shows `$ ` commands is an
+/// error (returned as its 1-based line).
+fn events(text: &str) -> (Vec<Event>, Vec<usize>) {
     let lines: Vec<&str> = text.lines().collect();
-    let mut steps = Vec::new();
+    let mut events = Vec::new();
+    let mut unrun = Vec::new();
     let mut i = 0;
     while i < lines.len() {
+        let hidden = |tag: &str| {
+            lines[i]
+                .trim()
+                .strip_prefix(tag)
+                .and_then(|r| r.strip_suffix("-->"))
+                .map(|c| c.trim().to_string())
+        };
+        if let Some(c) = hidden("<!-- doc:") {
+            events.push(Event::Setup(i + 1, c));
+            i += 1;
+            continue;
+        }
+        if let Some(path) = hidden("<!-- doc-file:") {
+            i += 1;
+            assert!(
+                i < lines.len() && lines[i].starts_with("```"),
+                "line {i}: `<!-- doc-file: {path} -->` is not followed by a fenced block"
+            );
+            let start = i + 1;
+            i = start;
+            while i < lines.len() && !lines[i].starts_with("```") {
+                i += 1;
+            }
+            let body: String = lines[start..i].iter().map(|l| format!("{l}\n")).collect();
+            events.push(Event::File(path, body));
+            i += 1;
+            continue;
+        }
+        if let Some(c) = hidden("<!-- doc-background:") {
+            events.push(Event::Background(i + 1, c));
+            i += 1;
+            continue;
+        }
+        if !lines[i].starts_with("```") {
+            i += 1;
+            continue;
+        }
         if lines[i].trim_end() != "```console" {
+            let start = i;
+            i += 1;
+            while i < lines.len() && !lines[i].starts_with("```") {
+                let build = |l: &str| {
+                    ["$ cargo ", "$ rustup ", "$ CARGO_"]
+                        .iter()
+                        .any(|p| l.starts_with(p))
+                };
+                if lines[i].starts_with("$ ")
+                    && !build(lines[start + 1])
+                    && !unrun.contains(&(start + 1))
+                {
+                    unrun.push(start + 1);
+                }
+                i += 1;
+            }
             i += 1;
             continue;
         }
@@ -81,17 +177,17 @@ fn steps(text: &str) -> Vec<Step> {
             while i < lines.len() && !lines[i].starts_with("```") && !lines[i].starts_with("$ ") {
                 i += 1;
             }
-            steps.push(Step {
+            events.push(Event::Step(Step {
                 line,
                 command,
                 exit,
                 expected: lines[start..i].iter().map(|l| l.to_string()).collect(),
                 span: (start, i),
-            });
+            }));
         }
         i += 1;
     }
-    steps
+    (events, unrun)
 }
 
 /// Whether `actual` matches the pattern line `want` (`[..]` matches any text).
@@ -123,7 +219,7 @@ fn line_matches(want: &str, actual: &str) -> bool {
 fn matches(want: &[String], actual: &[String]) -> bool {
     match want.split_first() {
         None => actual.is_empty(),
-        Some((w, rest)) if w == "..." => {
+        Some((w, rest)) if w.trim() == "..." => {
             (0..=actual.len()).any(|skip| matches(rest, &actual[skip..]))
         }
         Some((w, rest)) => {
@@ -132,10 +228,20 @@ fn matches(want: &[String], actual: &[String]) -> bool {
     }
 }
 
-/// Runs a page's steps; returns the mismatches, and the page rewritten with real outputs.
+/// A background command, killed when dropped.
+struct Background(std::process::Child);
+
+impl Drop for Background {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Runs a page's events; returns the mismatches, and the page rewritten with real outputs.
 fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
     let text = std::fs::read_to_string(page).unwrap();
-    let steps = steps(&text);
+    let (events, _) = events(&text);
     let scratch = Dir::new("doc-examples");
     let dir = scratch.0.clone();
     let bin = PathBuf::from(env!("CARGO_BIN_EXE_imucal"));
@@ -145,31 +251,61 @@ fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
         std::env::var("PATH").unwrap_or_default()
     );
     let shared_s = shared.display().to_string();
+    let tmp_s = format!("{}/", dir.display());
     let mut failures = Vec::new();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut cwd = dir.clone();
+    let mut background = Vec::new();
     // Replace from the end so that earlier spans stay valid.
     let mut replacements = Vec::new();
-    for step in &steps {
-        let command = step
-            .command
+    for event in &events {
+        let command = event
+            .command()
             .replace("cargo run --release -p imucal-cli --", "imucal")
-            .replace(SHARED, &shared_s);
+            .replace(SHARED, &shared_s)
+            .replace("/tmp/", &tmp_s);
         if let Some(to) = command.strip_prefix("cd ") {
             cwd = cwd.join(to.trim());
             continue;
         }
-        let out = Command::new("sh")
-            .arg("-c")
+        let mut sh = Command::new("sh");
+        sh.arg("-c")
             .arg(&command)
             .current_dir(&cwd)
             .env("PATH", &path)
-            .env_remove("IMUCAL_DOC_EXAMPLES")
-            .output()
-            .unwrap();
+            .env_remove("IMUCAL_DOC_EXAMPLES");
+        let step = match event {
+            Event::Step(step) => step,
+            Event::File(path, body) => {
+                std::fs::write(cwd.join(path), body).unwrap();
+                continue;
+            }
+            Event::Background(line, _) => {
+                sh.stdin(std::process::Stdio::null())
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null());
+                let child = sh.spawn().unwrap_or_else(|e| {
+                    panic!("{}:{line}: cannot start {command}: {e}", page.display())
+                });
+                background.push(Background(child));
+                continue;
+            }
+            Event::Setup(line, _) => {
+                let out = sh.output().unwrap();
+                assert!(
+                    out.status.success(),
+                    "{}:{line}: the hidden set-up `{command}` failed: {}{}",
+                    page.display(),
+                    String::from_utf8_lossy(&out.stderr),
+                    String::from_utf8_lossy(&out.stdout)
+                );
+                continue;
+            }
+        };
+        let out = sh.output().unwrap();
         let text = String::from_utf8_lossy(&out.stderr).to_string()
             + &String::from_utf8_lossy(&out.stdout);
-        let text = text.replace(&shared_s, SHARED);
+        let text = text.replace(&shared_s, SHARED).replace(&tmp_s, "/tmp/");
         let mut actual: Vec<String> = text.lines().map(|l| l.trim_end().to_string()).collect();
         while actual.last().is_some_and(|l| l.is_empty()) {
             actual.pop();
@@ -196,6 +332,7 @@ fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
             replacements.push((step.span, actual));
         }
     }
+    drop(background);
     for ((start, end), actual) in replacements.into_iter().rev() {
         lines.splice(start..end, actual);
     }
@@ -210,8 +347,26 @@ fn run_pages(with_shared: bool) {
     let mut ran = 0;
     for page in pages() {
         let text = std::fs::read_to_string(&page).unwrap();
-        let uses_shared = steps(&text).iter().any(|s| s.command.contains(SHARED));
+        let (events, unrun) = events(&text);
+        let name = page.file_name().unwrap().to_str().unwrap();
+        if !NOT_RUN.contains(&name) && !with_shared {
+            for line in unrun {
+                failures.push(format!(
+                    "{}:{line}: a block shows `$ ` commands but is not ```console, so it is not run",
+                    page.display()
+                ));
+            }
+        }
+        let uses_shared = events.iter().any(|e| e.command().contains(SHARED));
         if uses_shared != with_shared {
+            continue;
+        }
+        let needs_pty = events.iter().any(|e| matches!(e, Event::Background(..)));
+        if needs_pty && !cfg!(unix) {
+            eprintln!(
+                "note: skipping {}: its simulated device needs a pty",
+                page.display()
+            );
             continue;
         }
         if uses_shared && !shared.is_dir() {
@@ -266,5 +421,23 @@ fn the_matcher_honours_placeholders() {
     ));
     assert!(matches(&s(&["a", "...", "z"]), &s(&["a", "b", "c", "z"])));
     assert!(matches(&s(&["a", "...", "z"]), &s(&["a", "z"])));
+    assert!(matches(&s(&["a", "  ...", "z"]), &s(&["a", "b", "z"])));
     assert!(!matches(&s(&["a", "z"]), &s(&["a", "b", "z"])));
+}
+
+#[test]
+fn hidden_set_up_lines_and_unrun_blocks_are_found() {
+    let page = "<!-- doc: imucal sim tumble -o t.csv -->\n\n```console\n$ imucal fit t.csv\nok\n```\n\n<!-- doc-background: imucal sim device --link /tmp/imu -->\n```text\n$ imucal record\n```\n";
+    let (ev, unrun) = events(page);
+    assert_eq!(unrun, vec![9]);
+    assert!(matches!(&ev[0], Event::Setup(1, c) if c == "imucal sim tumble -o t.csv"));
+    assert!(
+        matches!(&ev[1], Event::Step(s) if s.command == "imucal fit t.csv" && s.expected == ["ok"])
+    );
+    assert!(matches!(&ev[2], Event::Background(8, c) if c == "imucal sim device --link /tmp/imu"));
+    let (ev, _) =
+        events("<!-- doc-file: d/lab.toml -->\n```toml\n[allan]\nfile = \"a.csv\"\n```\n");
+    assert!(
+        matches!(&ev[..], [Event::File(p, t)] if p == "d/lab.toml" && t == "[allan]\nfile = \"a.csv\"\n")
+    );
 }

@@ -129,10 +129,16 @@ mod tests {
         let eps = f64::from(f32::EPSILON) / 2.0;
         let d_max = 0.15 * 32768.0 + 26.82;
         let bound = 3f64.sqrt() * d_max * 1.08 * 10.0 * eps;
-        std::eprintln!(
-            "f32 vs f64 over the 16-bit range: worst |error| {worst:.3e} uT at raw {at:?} \
-             (bound {bound:.3e} uT; field 48.318 uT: {:.2e} of it)",
+        let line = std::format!(
+            "f32 vs f64 over the 16-bit range: worst |error| {worst:.3e} µT at raw {at:?} \
+             (bound {bound:.3e} µT; field 48.318 µT: {:.2e} of it)",
             worst / 48.318
+        );
+        std::eprintln!("{line}");
+        // docs/export.md shows this line as the output of this test.
+        assert!(
+            include_str!("../../../docs/export.md").contains(&line),
+            "docs/export.md does not show the line this test prints:\n{line}"
         );
         assert!(worst < bound, "{worst} >= {bound} at {at:?}");
         assert!(worst > 0.0, "f32 cannot be exact everywhere");

@@ -550,8 +550,12 @@ mod tests {
         let mut rgb = vec![255u8; (w * h * 3) as usize];
         {
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-            root.draw(&Text::new(text, (8, 6), (FONT, 24).into_font().color(&BLACK)))
-                .unwrap();
+            root.draw(&Text::new(
+                text,
+                (8, 6),
+                (FONT, 24).into_font().color(&BLACK),
+            ))
+            .unwrap();
             root.present().unwrap();
         }
         rgb
