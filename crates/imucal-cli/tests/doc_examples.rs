@@ -441,3 +441,22 @@ fn hidden_set_up_lines_and_unrun_blocks_are_found() {
         matches!(&ev[..], [Event::File(p, t)] if p == "d/lab.toml" && t == "[allan]\nfile = \"a.csv\"\n")
     );
 }
+
+/// Every page with a ```rust block is compiled and run as a doc-test: `crates/imucal/src/lib.rs`
+/// includes it (`#[doc = include_str!(...)]` on an item under `cfg(doctest)`).
+#[test]
+fn every_page_with_rust_blocks_is_a_doc_test() {
+    let lib = std::fs::read_to_string(repo().join("crates/imucal/src/lib.rs")).unwrap();
+    for page in pages() {
+        let text = std::fs::read_to_string(&page).unwrap();
+        if !text.lines().any(|l| l.trim_end() == "```rust") {
+            continue;
+        }
+        let rel = page.strip_prefix(repo()).unwrap().display().to_string();
+        let include = format!("#[doc = include_str!(\"../../../{rel}\")]");
+        assert!(
+            lib.contains(&include),
+            "{rel} has Rust blocks that no doc-test runs: add `{include}` to crates/imucal/src/lib.rs"
+        );
+    }
+}

@@ -112,3 +112,16 @@ pub use error::{Error, Result};
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 struct ReadmeDoctests;
+
+/// The Rust examples of the user docs (docs/*.md), compiled and run by `cargo test --doc`.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/reading-logs.md")]
+struct ReadingLogsDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/plots-and-reports.md")]
+struct PlotsAndReportsDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/simulation.md")]
+struct SimulationDoctests;
