@@ -81,19 +81,19 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             Err(e) => return stdout_result(Err(e)),
         };
         ctx.note(&format!(
-            "{} samples; |v| mean {:.6} std {:.6} {} (field {:.6})",
+            "{} rows; norm after: mean {:.6} std {:.6} {} (field {})",
             samples.len(),
             after.mean,
             after.std,
             cal.output_unit,
-            cal.field
+            imucal::report::sig(cal.field, 6)
         ));
         return Ok(());
     };
     let summary = apply_to_csv(&cal, &table, out, &[&args.file, &args.cal])?;
     ctx.emit(&summary, || {
         format!(
-            "applied {} ({} {}) to {}: {} samples written to {}\n  |v| before (input × input_scale): mean {:.6} std {:.6}\n  |v| after: mean {:.6} std {:.6} {} (field {:.6})\n",
+            "applied {} ({} {}) to {}: {} rows written to {}\n  norm before (input × input_scale): mean {:.6} std {:.6}\n  norm after: mean {:.6} std {:.6} {} (field {})\n",
             args.cal.display(),
             cal.model,
             cal.method,
@@ -105,7 +105,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             summary.norm_after.mean,
             summary.norm_after.std,
             summary.unit,
-            summary.field
+            imucal::report::sig(summary.field, 6)
         )
     })
 }

@@ -302,6 +302,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     })?;
     if let Some(path) = &args.out.output {
         write_calfile(path, &args.file, kind, &fit, scale, &output_unit)?;
+        ctx.wrote("calibration", path);
     }
     let report = Report {
         file: table.source.clone(),
@@ -442,7 +443,9 @@ fn text(r: &Report) -> String {
     );
     s += &format!(
         "calibrated = matrix * (x*{} - offset), |calibrated| = {} {}\n",
-        r.input_scale, r.field, r.output_unit
+        r.input_scale,
+        imucal::report::sig(r.field, 6),
+        r.output_unit
     );
     s += &format!("offset ({}):\n", r.input_unit);
     s += &format!(
@@ -468,13 +471,13 @@ fn text(r: &Report) -> String {
         "matrix standard errors: largest {:.2e}; field {} +/- {:.2e}; largest relative \
          standard error {:.2} % (limit {:.0} %)\n",
         r.matrix_std.iter().flatten().fold(0.0f64, |a, b| a.max(*b)),
-        r.field,
+        imucal::report::sig(r.field, 6),
         r.field_std,
         100.0 * r.relative_std,
         100.0 * ellipsoid::MAX_RELATIVE_STD
     );
     s += &format!(
-        "orthogonal residual rms {:.6} {} per axis; {} outlier(s)\n",
+        "distance rms (orthogonal) {:.6} {} per axis; {} outlier(s)\n",
         r.distance_rms, r.input_unit, r.outliers
     );
     s += &format!(
@@ -483,8 +486,5 @@ fn text(r: &Report) -> String {
         r.coverage.regions,
         100.0 * r.coverage.gap_share
     );
-    if let Some(o) = &r.output {
-        s += &format!("wrote {o}\n");
-    }
     s
 }

@@ -88,11 +88,15 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         Some(dir) => lab::data::run(dir, &mut progress)?,
     };
     bar.finish_and_clear();
+    // The details of warnings about files outside DIR (kept out of the summary): the same
+    // events, so the same word.
     for n in &lab.terminal_notes {
-        ctx.note(n);
+        ctx.warn(n);
     }
+    // A step that failed while the others ran: a result to doubt, so a warning (the run's
+    // verdict is the `error:` at the end).
     for s in lab.summary.steps.iter().filter(|s| s.status == "failed") {
-        eprintln!("failed: {}", s.message);
+        ctx.warn(&s.message);
     }
     if !ctx.quiet {
         for s in lab.summary.steps.iter().filter(|s| s.status == "skipped") {

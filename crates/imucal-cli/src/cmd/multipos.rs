@@ -416,9 +416,6 @@ fn human(o: &Out) -> String {
         r.gyro_bias_mode,
         r.motions.len()
     );
-    for f in &o.files {
-        s += &format!("wrote {f}\n");
-    }
     s
 }
 
@@ -480,7 +477,11 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
                 r.motions.len(),
                 &input,
             )?;
-            write_files(dir, fa, fg)?
+            let files = write_files(dir, fa, fg)?;
+            for f in &files {
+                ctx.wrote("calibration", Path::new(f));
+            }
+            files
         }
         None => Vec::new(),
     };

@@ -523,7 +523,9 @@ fn text(r: &Report) -> String {
     let f = r.fit;
     let mut s = format!(
         "naive {} calibration (v = field·(x − offset)/scale per axis, field = {}; input units = raw × {})\n",
-        f.model, r.field, r.input_scale
+        f.model,
+        imucal::report::sig(r.field, 6),
+        r.input_scale
     );
     s += &format!(
         "  {:<5} {:>14} {:>14} {:>9}\n",

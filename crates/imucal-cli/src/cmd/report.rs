@@ -68,7 +68,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     }
     ctx.emit(&summary, || {
         format!(
-            "{}: {} samples, |v| before {:.6} ± {:.6}, after {:.6} ± {:.6} {} (field {:.6})\nwrote {}\n",
+            "{}: {} samples, norm before {:.6} ± {:.6}, after {:.6} ± {:.6} {} (field {})\nwrote {}\n",
             summary.file,
             summary.samples,
             summary.norm_before.mean,
@@ -76,7 +76,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             summary.norm_after.mean,
             summary.norm_after.std,
             cal.output_unit,
-            summary.field,
+            imucal::report::sig(summary.field, 6),
             args.output.display()
         )
     })

@@ -86,7 +86,10 @@ pub fn build(
                 "after",
                 format!("{:.6} ± {:.6} {}", after.mean, after.std, cal.output_unit),
             ),
-            ("target field", format!("{} {}", cal.field, cal.output_unit)),
+            (
+                "target field",
+                format!("{} {}", crate::report::sig(cal.field, 6), cal.output_unit),
+            ),
         ],
     );
     if cal.sensor_kind() != Some(SensorKind::Gyro) {

@@ -25,6 +25,35 @@ use crate::Result;
 
 pub use html::escape;
 
+/// `x` as printed for a reader: rounded to `digits` significant digits, trailing zeros
+/// dropped (`sig(47.644179550497036, 6)` is `47.6442`, `sig(1.0, 6)` is `1`); an exponent
+/// only outside 1e-4 ≤ |x| < 1e7. Text output uses it for figures a user reads; JSON keeps
+/// every digit.
+pub fn sig(x: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    if x == 0.0 || !x.is_finite() {
+        return format!("{}", if x == 0.0 { 0.0 } else { x });
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if !(-4..7).contains(&mag) {
+        let s = format!("{:.*e}", digits - 1, x);
+        let (m, e) = s.split_once('e').expect("an exponent");
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        return format!("{m}e{e}");
+    }
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// One block of a report.
 #[derive(Debug, Clone, PartialEq)]
 enum Block {
@@ -196,4 +225,24 @@ impl Report {
 fn strip_namespace(svg: &str) -> String {
     svg.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1)
         .replacen("<?xml version=\"1.0\" encoding=\"UTF-8\"?>", "", 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sig;
+
+    #[test]
+    fn figures_are_rounded_to_significant_digits() {
+        assert_eq!(sig(47.644179550497036, 6), "47.6442");
+        assert_eq!(sig(1.0, 6), "1");
+        assert_eq!(sig(369.4, 6), "369.4");
+        assert_eq!(sig(31.827500505668137, 6), "31.8275");
+        assert_eq!(sig(9.9999996, 6), "10");
+        assert_eq!(sig(-0.0, 6), "0");
+        assert_eq!(sig(0.00061037, 3), "0.00061");
+        assert_eq!(sig(6.103515625e-5, 6), "6.10352e-5");
+        assert_eq!(sig(1.5e9, 6), "1.5e9");
+        assert_eq!(sig(-2.870945132, 4), "-2.871");
+        assert_eq!(sig(f64::NAN, 6), "NaN");
+    }
 }
