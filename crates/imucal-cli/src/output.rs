@@ -24,6 +24,16 @@ use std::io::Write;
 
 use serde::Serialize;
 
+/// The name `--json` gives a value (a unit-like enum's serde name, e.g. `return`,
+/// `one-way`, `first`), so that text says what JSON says.
+pub fn json_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => String::new(),
+    }
+}
+
 /// Flags every command sees.
 #[derive(Debug, Clone, Copy)]
 pub struct Ctx {

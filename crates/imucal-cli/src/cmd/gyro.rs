@@ -543,9 +543,15 @@ struct PairOut<'a> {
 
 fn turn_text(file: &str, t: &Turn) -> String {
     format!(
-        "{file}: turn to {} deg about {} ({:?}): peak {:.4} deg at {:.2} s, final {:.4} deg; \
+        "{file}: turn to {} deg about {} ({}): peak {:.4} deg at {:.2} s, final {:.4} deg; \
          scale factor {:.6}\n",
-        t.angle, t.axis, t.kind, t.peak_angle, t.peak_time_s, t.final_angle, t.scale_factor
+        t.angle,
+        t.axis,
+        crate::output::json_name(&t.kind),
+        t.peak_angle,
+        t.peak_time_s,
+        t.final_angle,
+        t.scale_factor
     )
 }
 

@@ -412,8 +412,8 @@ fn human(o: &Out) -> String {
     }
     let worst = r.motions.iter().map(|m| m.residual_deg).fold(0.0, f64::max);
     s += &format!(
-        "gyro bias: {:?}; {} motions, worst gravity-direction residual {worst:.3} deg\n",
-        r.gyro_bias_mode,
+        "gyro bias: {}; {} motions, worst gravity-direction residual {worst:.3} deg\n",
+        crate::output::json_name(&r.gyro_bias_mode),
         r.motions.len()
     );
     s
