@@ -111,3 +111,53 @@ fn planar_data_exits_3_with_advice() {
     assert!(out.stdout.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A magnetometer calibration written by an earlier imucal (`"output_unit": "uT"`) still
+/// applies, and what is printed and written says µT; `--output-unit uT` is written as µT.
+#[test]
+fn the_old_microtesla_spelling_is_read_and_written_as_one() {
+    let d = crate::common::Dir::new("old-ut");
+    let cal = d.file(
+        "old.json",
+        r#"{"schema": "imucal-calibration", "version": 1, "sensor": "mag",
+            "input_unit": "LSB", "input_scale": 0.15, "output_unit": "uT",
+            "model": "full", "method": "ml",
+            "matrix": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            "offset": [0.0, 0.0, 0.0], "field": 45.0}"#,
+    );
+    let log = d.file("mag.csv", "mx,my,mz\n300,0,0\n0,300,0\n0,0,300\n");
+    let out = imucal()
+        .args(["--json", "apply", "--cal"])
+        .arg(&cal)
+        .arg(&log)
+        .arg("-o")
+        .arg(d.path("out.csv"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["unit"], "\u{b5}T");
+    let header = std::fs::read_to_string(d.path("out.csv")).unwrap();
+    assert!(!header.contains("uT"), "{header}");
+
+    let out = imucal()
+        .args(["naive", "minmax"])
+        .arg(&log)
+        .args(["--sensor", "mag", "--scale", "0.15", "--field", "45"])
+        .args(["--output-unit", "uT", "-o"])
+        .arg(d.path("naive.json"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path("naive.json")).unwrap()).unwrap();
+    assert_eq!(f["output_unit"], "\u{b5}T");
+}

@@ -444,7 +444,8 @@ fn naive_figure(
 
 fn output_unit(common: &Common, kind: SensorKind) -> String {
     if let Some(u) = &common.output_unit {
-        return u.clone();
+        // `uT` as typed is written as `µT`, the one spelling.
+        return imucal::export::units::canonical(u);
     }
     match kind {
         SensorKind::Mag if common.field == 1.0 => "normalised".into(),
