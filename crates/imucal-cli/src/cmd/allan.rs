@@ -258,7 +258,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
                 path.display()
             )));
         }
-        let yaml = kalibr::imu_yaml(sensor, &noise, &unit, 1.0 / tau0)?;
+        let yaml = kalibr::imu_yaml(sensor, &noise, &names, &unit, 1.0 / tau0)?;
         imucal::io::write_atomic(path, yaml.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
         ctx.wrote("Kalibr noise model", path);

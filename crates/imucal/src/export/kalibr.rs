@@ -90,5 +90,15 @@ pub fn from_allan_json(json: &str) -> Result<String> {
     if params.is_empty() {
         return Err(Error::Input("allan JSON: the noise array is empty".into()));
     }
-    imu_yaml(sensor, &params, &unit, rate)
+    // The axes as `imucal allan --json` names them (x, y, z or the log's columns).
+    let axes: Vec<String> = v
+        .get("axes")
+        .and_then(|a| a.as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|n| n.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    imu_yaml(sensor, &params, &axes, &unit, rate)
 }
