@@ -111,3 +111,68 @@ fn planar_data_exits_3_with_advice() {
     assert!(out.stdout.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A tumble that kept the sensor within 30 degrees of level: refused with `--field auto`
+/// (exit 3), fitted with the known 1 g once the raw counts are in g (`--profile`), the note
+/// and the JSON saying the field constrained the scale; `--field-constraint never` refuses.
+#[test]
+fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
+    let dir = crate::common::Dir::new("fit-constraint");
+    let log = dir.path("cap.csv");
+    let sim = crate::common::imucal(&[
+        "sim",
+        "tumble",
+        "--cap",
+        "30",
+        "-n",
+        "1000",
+        "-q",
+        "-o",
+        crate::common::p(&log),
+    ]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let base = [
+        "fit",
+        crate::common::p(&log),
+        "--sensor",
+        "accel",
+        "--columns",
+        "ax,ay,az",
+    ];
+    let alone = crate::common::imucal(&[&base[..], &["--field", "auto"]].concat());
+    assert_eq!(
+        alone.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&alone.stderr)
+    );
+    let never = crate::common::imucal(
+        &[
+            &base[..],
+            &["--profile", "icm20948", "--field-constraint", "never"],
+        ]
+        .concat(),
+    );
+    assert_eq!(never.status.code(), Some(3));
+    let known =
+        crate::common::imucal(&[&["--json"], &base[..], &["--profile", "icm20948"]].concat());
+    let err = String::from_utf8_lossy(&known.stderr);
+    assert!(known.status.success(), "{err}");
+    assert!(err.contains("the known field 1 constrained it"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&known.stdout).unwrap();
+    assert_eq!(v["field_constrained"], true);
+    assert!(v["relative_std"].as_f64().unwrap() < 0.04);
+    let raw_units = crate::common::imucal(
+        &[&base[..], &["--field", "1", "--field-constraint", "always"]].concat(),
+    );
+    assert_eq!(
+        raw_units.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&raw_units.stderr)
+    );
+}

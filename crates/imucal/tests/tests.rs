@@ -3,6 +3,7 @@
 mod allan;
 mod ellipsoid;
 mod export;
+mod field_constraint;
 mod fit2d_lab;
 mod gyro_lab;
 mod gyro_sim;

@@ -7,7 +7,8 @@ use clap::ValueEnum;
 use imucal::core::{Calibration, SensorKind};
 use imucal::fit::coverage::Coverage;
 use imucal::fit::ellipsoid::{
-    self, EllipsoidFit, Field, FitOptions, Method, Model, Robust, Saturation, OUTLIER_SIGMAS,
+    self, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, Robust, Saturation,
+    OUTLIER_SIGMAS,
 };
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::profile::Profile;
@@ -76,6 +77,18 @@ pub struct Args {
     #[arg(long, value_name = "F|auto")]
     pub field: Option<String>,
 
+    /// Use the known --field also as a constraint on the ellipsoid's size, for partial
+    /// coverage (a flat vehicle, a cap, a mounted sensor): the raw samples, in the output's
+    /// unit by --profile or --scale, are taken to lie on an ellipsoid of equal-volume radius
+    /// F (the sensor's mean gain is its nominal one, det matrix = 1). This fixes the scale
+    /// along the poorly seen axis that the samples alone leave undetermined; a field (or a
+    /// mean gain) 2 % off moves the offset along that axis by about 3 % of the field.
+    /// needed: only when the samples alone do not determine the model (a note says so);
+    /// always; never. Needs --method ml, a number for --field (or an accelerometer's
+    /// default of 1 g) and --profile or --scale.
+    #[arg(long, value_enum, value_name = "WHEN", default_value_t = ConstraintArg::Needed)]
+    pub field_constraint: ConstraintArg,
+
     /// Refit after dropping samples whose residual is more than SIGMA standard deviations
     /// from the mean residual (e.g. 3).
     #[arg(long, value_name = "SIGMA")]
@@ -126,6 +139,17 @@ pub enum ModelArg {
     Full,
     /// The determined model of least BIC.
     Auto,
+}
+
+/// `--field-constraint`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ConstraintArg {
+    /// Only when the samples alone do not determine the model.
+    Needed,
+    /// Always (with a known field, --method ml, --profile or --scale).
+    Always,
+    /// Never: the field only sets the output's scale.
+    Never,
 }
 
 /// `--robust`.
@@ -180,6 +204,7 @@ struct Report {
     typical_noise: f64,
     outliers: usize,
     rejected_motion: usize,
+    field_constrained: bool,
     coverage: Coverage,
     output: Option<String>,
 }
@@ -242,7 +267,23 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         MethodArg::Linear => Method::Linear,
         MethodArg::Course => Method::Course(args.iterations),
     };
+    let field_constraint = match args.field_constraint {
+        ConstraintArg::Never => FieldConstraint::Never,
+        ConstraintArg::Always => {
+            if !converted || field == Field::Auto || method != Method::Ml {
+                bail!(imucal::Error::Input(
+                    "--field-constraint always needs a known field (--field F), --method ml \
+                     and raw samples in the field's unit (--profile or --scale)"
+                        .into()
+                ));
+            }
+            FieldConstraint::Always
+        }
+        ConstraintArg::Needed if converted => FieldConstraint::WhenNeeded,
+        ConstraintArg::Needed => FieldConstraint::Never,
+    };
     let opts = FitOptions {
+        field_constraint,
         model,
         method,
         field,
@@ -275,6 +316,18 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         ctx.note(&format!(
             "--model auto chose the {} model (least BIC among the determined models)",
             fit.model.name()
+        ));
+    }
+    if fit.field_constrained {
+        ctx.note(&format!(
+            "the samples alone do not determine the {} model's scale: the known field {} \
+             constrained it (the raw ellipsoid's equal-volume radius is {} {}, i.e. the \
+             sensor's mean gain is its nominal one; a field 2 % off moves the offset along the \
+             least seen axis by about 3 % of the field)",
+            fit.model.name(),
+            fit.field,
+            fit.field,
+            Profile::unit(kind)
         ));
     }
     if let Some(advice) = fit.coverage.advice() {
@@ -332,6 +385,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         typical_noise: fit.typical_noise,
         outliers: fit.outliers,
         rejected_motion,
+        field_constrained: fit.field_constrained,
         coverage: fit.coverage.clone(),
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
@@ -483,6 +537,13 @@ fn text(r: &Report) -> String {
         r.coverage.regions,
         100.0 * r.coverage.gap_share
     );
+    if r.field_constrained {
+        s += &format!(
+            "scale constrained by the known field ({} {}: equal-volume radius of the raw \
+             ellipsoid)\n",
+            r.field, r.output_unit
+        );
+    }
     if let Some(o) = &r.output {
         s += &format!("wrote {o}\n");
     }

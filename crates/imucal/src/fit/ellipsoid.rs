@@ -39,6 +39,7 @@
 
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
 
+use super::constraint::Volume;
 use super::coverage::{self, Coverage, Survey};
 use super::orthogonal::{self, Loss};
 use std::borrow::Cow;
@@ -161,6 +162,24 @@ pub enum Field {
     Auto,
 }
 
+/// When the known field ([`Field::Value`]) also constrains the ellipsoid's size
+/// ([`super::constraint`]): the raw samples are then taken to be in the output's unit by the
+/// sensor's nominal sensitivity, and the fit keeps the ellipsoid's equal-volume radius at `F`
+/// input units (`det M = 1`: the geometric-mean gain is the nominal one). This determines the
+/// scale a partial coverage leaves free (a cap, a flat vehicle); it biases the gains by the
+/// error of that assumption (a field 2 % off moves them by about 2 %). `Method::Ml` only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FieldConstraint {
+    /// Never: the field only sets the scale of `M` (the samples alone determine the fit).
+    #[default]
+    Never,
+    /// When the samples alone do not determine the model (the fit would be refused), fit
+    /// again with the constraint ([`EllipsoidFit::field_constrained`] says it was used).
+    WhenNeeded,
+    /// Always.
+    Always,
+}
+
 /// When a sample counts as saturated (a component at the sensor's full-scale limit).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Saturation {
@@ -203,6 +222,8 @@ pub struct FitOptions {
     /// ellipsoid by about `σ²` times its curvature): one Gauss–Newton step with every
     /// distance reduced by `σ̂² hᵢ`, `hᵢ` the mean curvature at its foot point.
     pub bias_correction: bool,
+    /// Whether the known field also constrains the ellipsoid's size.
+    pub field_constraint: FieldConstraint,
 }
 
 impl Default for FitOptions {
@@ -217,6 +238,7 @@ impl Default for FitOptions {
             drop_saturated: false,
             robust: None,
             bias_correction: true,
+            field_constraint: FieldConstraint::Never,
         }
     }
 }
@@ -280,6 +302,9 @@ pub struct EllipsoidFit {
     /// Iterations (course: until converged, at most as asked; radial, ml: Levenberg–Marquardt
     /// iterations; linear: 0).
     pub iterations: usize,
+    /// Whether the known field constrained the ellipsoid's size ([`FieldConstraint`]): the
+    /// equal-volume radius is then `F` input units and `det M = 1`.
+    pub field_constrained: bool,
 }
 
 /// The largest relative standard error ([`EllipsoidFit::relative_std`]) of a fit that is
@@ -374,6 +399,11 @@ impl EllipsoidFit {
             "matrix_std".into(),
             serde_json::to_value(self.matrix_std).expect("finite matrix serialises"),
         );
+        if self.field_constrained {
+            file.quality
+                .extra
+                .insert("field_constrained".into(), serde_json::json!(true));
+        }
         for (key, v) in [
             ("field_std", self.field_std),
             ("relative_std", self.relative_std),
@@ -394,7 +424,7 @@ impl EllipsoidFit {
 /// or `diag`, a smaller model the data does determine. Fails with [`Error::Input`] on
 /// invalid options.
 pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
-    match fit_one(samples, opts)? {
+    match fit_constrained(samples, opts)? {
         Ok(f) => Ok(f),
         Err(msg) => Err(Error::Degenerate(msg + &reduced_advice(samples, opts))),
     }
@@ -409,11 +439,12 @@ pub fn fit_auto(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
     let mut first_refusal = None;
     for model in [Model::Full, Model::Diag, Model::Sphere] {
         let o = FitOptions { model, ..*opts };
-        match fit_one(samples, &o) {
+        match fit_constrained(samples, &o) {
             Ok(Ok(f)) => {
                 let n = f.samples as f64;
-                let bic = n * (f.distance_rms * f.distance_rms).max(1e-300).ln()
-                    + model.params() as f64 * n.ln();
+                let p = model.params() - usize::from(f.field_constrained);
+                let bic =
+                    n * (f.distance_rms * f.distance_rms).max(1e-300).ln() + p as f64 * n.ln();
                 if best.as_ref().is_none_or(|(b, _)| bic < *b) {
                     best = Some((bic, f));
                 }
@@ -441,7 +472,7 @@ fn reduced_advice(samples: &[Vec3], opts: &FitOptions) -> String {
         Model::Sphere => &[],
     };
     for model in smaller {
-        if let Ok(Ok(f)) = fit_one(
+        if let Ok(Ok(f)) = fit_constrained(
             samples,
             &FitOptions {
                 model: *model,
@@ -459,13 +490,33 @@ fn reduced_advice(samples: &[Vec3], opts: &FitOptions) -> String {
     String::new()
 }
 
-/// [`fit`] without the advice on smaller models: `Ok(Err(message))` when the standard errors
-/// refuse the fit.
-fn fit_one(
+/// [`fit`] without the advice on smaller models, with the known field as a constraint as
+/// `opts.field_constraint` says: `Ok(Err(message))` when the standard errors refuse the fit.
+fn fit_constrained(
     samples: &[Vec3],
     opts: &FitOptions,
 ) -> Result<std::result::Result<EllipsoidFit, String>> {
     check_options(opts)?;
+    let known = matches!(opts.field, Field::Value(_)) && opts.method == Method::Ml;
+    match opts.field_constraint {
+        FieldConstraint::Never => fit_one(samples, opts, false),
+        FieldConstraint::Always => fit_one(samples, opts, true),
+        FieldConstraint::WhenNeeded if !known => fit_one(samples, opts, false),
+        FieldConstraint::WhenNeeded => match fit_one(samples, opts, false)? {
+            Ok(f) => Ok(Ok(f)),
+            Err(alone) => Ok(fit_one(samples, opts, true)?.map_err(|with| {
+                format!("{alone}; with the known field as a constraint on the scale: {with}")
+            })),
+        },
+    }
+}
+
+/// One fit, constrained by the known field (`constrained`) or not.
+fn fit_one(
+    samples: &[Vec3],
+    opts: &FitOptions,
+    constrained: bool,
+) -> Result<std::result::Result<EllipsoidFit, String>> {
     // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
     // which huge finite values can also give, needs the sample-by-sample look.
     let survey = coverage::survey(samples);
@@ -527,7 +578,7 @@ fn fit_one(
         let s = coverage::survey(&used);
         (Cow::Owned(used), s)
     };
-    let mut solved = solve(&used, opts, &used_survey)?;
+    let mut solved = solve(&used, opts, &used_survey, constrained)?;
     let mut rejected_residual = 0;
     if let Some(sig) = opts.reject_sigma {
         let unit = solved.unit;
@@ -544,7 +595,7 @@ fn fit_one(
         if rejected_residual > 0 {
             used = Cow::Owned(select(samples, &kept));
             used_survey = coverage::survey(&used);
-            solved = solve(&used, opts, &used_survey)?;
+            solved = solve(&used, opts, &used_survey, constrained)?;
         }
     }
     let unit = solved.unit;
@@ -576,7 +627,9 @@ fn fit_one(
         None => orthogonal::normal(opts.model, &used, frame.origin, frame.scale, &theta, loss),
     };
     let n = used.len();
-    let sigma2_u = noise_variance(&summary.d, frame.scale, loss, opts.model.params());
+    let volume = solved.volume;
+    let free = opts.model.params() - usize::from(volume.is_some());
+    let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
     let coverage = Coverage::of(summary.occupied);
     let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_u) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
@@ -595,6 +648,10 @@ fn fit_one(
         &theta_iso,
         loss,
     );
+    let normal_iso = match volume {
+        Some(v) => v.penalise(normal_iso, &theta_iso),
+        None => normal_iso,
+    };
     let relative_iso = uncertainty(
         &normal_iso,
         &frame,
@@ -615,7 +672,15 @@ fn fit_one(
     }
     if let Some(minimum) = solved.minimum.as_ref() {
         if judged > 0.2 * MAX_RELATIVE_STD && judged <= MAX_RELATIVE_STD {
-            let rise = likelihood_rise(&used, &frame, opts.model, minimum, &unc.cov, loss, 3.0);
+            let rise = likelihood_rise(
+                &used,
+                &frame,
+                opts.model,
+                minimum,
+                &unc.cov,
+                (loss, volume),
+                3.0,
+            );
             if rise.is_nan() || rise < 0.5 * 9.0 * sigma2_u {
                 judged = f64::INFINITY;
             }
@@ -667,19 +732,21 @@ fn fit_one(
         outliers,
         coverage,
         iterations: solved.iterations,
+        field_constrained: volume.is_some(),
     }))
 }
 
 /// The least rise of the cost `Σ 2ρ(d)` from `θ` to `θ ± k·√λ·v`, over the three largest
 /// eigenpairs `(λ, v)` of the covariance `cov` (the least determined directions; a quadratic
-/// likelihood rises by `k²σ²` along each).
+/// likelihood rises by `k²σ²` along each). With the known field's constraint, each point is
+/// first scaled onto it.
 fn likelihood_rise(
     samples: &[Vec3],
     frame: &Frame,
     model: Model,
     theta: &[f64],
     cov: &nalgebra::DMatrix<f64>,
-    loss: Loss,
+    (loss, volume): (Loss, Option<Volume>),
     k: f64,
 ) -> f64 {
     let eig = cov.clone().symmetric_eigen();
@@ -696,6 +763,7 @@ fn likelihood_rise(
                 .zip(v.iter())
                 .map(|(t, v)| t + sign * k * l * v)
                 .collect();
+            let t = volume.map_or(t.clone(), |v| v.project(&t));
             let c = orthogonal::normal(model, samples, frame.origin, frame.scale, &t, loss).cost;
             least = least.min(c - base);
         }
@@ -988,6 +1056,18 @@ fn check_options(opts: &FitOptions) -> Result<()> {
     if let Field::Value(f) = opts.field {
         positive("--field", f)?;
     }
+    if opts.field_constraint == FieldConstraint::Always {
+        if opts.field == Field::Auto {
+            return Err(Error::Input(
+                "the known field's constraint needs a known field (--field F, not auto)".into(),
+            ));
+        }
+        if opts.method != Method::Ml {
+            return Err(Error::Input(
+                "the known field's constraint applies to --method ml only".into(),
+            ));
+        }
+    }
     if let Some(s) = opts.reject_sigma {
         positive("--reject", s)?;
     }
@@ -1042,6 +1122,8 @@ struct Solved {
     minimum: Option<Vec<f64>>,
     /// Two minima far apart that the data cannot tell apart (ml).
     ambiguous: bool,
+    /// The known field's constraint the solution satisfies (ml).
+    volume: Option<Volume>,
 }
 
 /// Coverage checks, then the method's unit-sphere solution.
@@ -1052,7 +1134,12 @@ struct Solved {
 /// that scatter. The hemisphere check applies to the methods that are not the likelihood's
 /// (`linear`, `course`, `radial`: they are biased on one hemisphere); `ml` is judged by its
 /// standard errors instead.
-fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved> {
+fn solve(
+    samples: &[Vec3],
+    opts: &FitOptions,
+    survey: &Survey,
+    constrained: bool,
+) -> Result<Solved> {
     coverage::check_count(samples.len(), opts.model.params(), opts.model.name())?;
     let mean = mat3::scale(survey.sum, 1.0 / samples.len() as f64);
     let scatter = par_sum(
@@ -1070,6 +1157,12 @@ fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved>
     let (_, cov) = scatter.moments();
     coverage::check_spread(mean, &cov)?;
     let frame = Frame::of_moments(mean, &cov);
+    let volume = match opts.field {
+        Field::Value(f) if constrained && opts.method == Method::Ml => {
+            Some(Volume::new(opts.model, f, frame.scale, samples.len()))
+        }
+        _ => None,
+    };
     if opts.model != Model::Sphere && opts.method != Method::Ml {
         let sphere = linear(&scatter, QuadricShape::Sphere)?;
         coverage::check_hemispheres(samples, mean, sphere.b)?;
@@ -1099,7 +1192,7 @@ fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved>
                     sphere
                 }
             };
-            let sol = ml(samples, &frame, &first, other, opts)?;
+            let sol = ml(samples, &frame, &first, other, opts, volume)?;
             ambiguous = sol.ambiguous;
             orthogonal = Some(sol.normal);
             minimum = Some(sol.minimum);
@@ -1128,6 +1221,7 @@ fn solve(samples: &[Vec3], opts: &FitOptions, survey: &Survey) -> Result<Solved>
         loss,
         minimum,
         ambiguous,
+        volume,
     })
 }
 
@@ -1307,13 +1401,16 @@ fn loosely_determined(ne: &Normal, sigma2: f64, p: usize) -> bool {
 
 /// The orthogonal-distance fit from `start` ([`orthogonal`]): least squares by
 /// Levenberg–Marquardt; then, with a robust loss, again from there with the loss's threshold
-/// set by the least-squares distances' robust scale; then the bias correction's step.
+/// set by the least-squares distances' robust scale; then the bias correction's step. With
+/// the known field's constraint (`volume`), every start is scaled onto it and every cost
+/// carries its penalty.
 fn ml(
     samples: &[Vec3],
     frame: &Frame,
     start: &Unit,
     alternative: Option<Unit>,
     opts: &FitOptions,
+    volume: Option<Volume>,
 ) -> Result<MlSolution> {
     let model = opts.model;
     let (a0, b0) = frame.unit_to_u(start);
@@ -1321,9 +1418,16 @@ fn ml(
     let dof = samples.len().saturating_sub(p);
     let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof);
     let run = |theta: Vec<f64>, loss: Loss| {
+        let theta = volume.map_or(theta.clone(), |v| v.project(&theta));
         lm::minimise(
             theta,
-            |t| orthogonal::normal(model, samples, frame.origin, frame.scale, t, loss),
+            |t| {
+                let ne = orthogonal::normal(model, samples, frame.origin, frame.scale, t, loss);
+                match volume {
+                    Some(v) => v.penalise(ne, t),
+                    None => ne,
+                }
+            },
             200,
             tol,
         )
@@ -1389,6 +1493,9 @@ fn ml(
             if step.iter().all(|v| v.is_finite()) {
                 for (t, s) in theta.iter_mut().zip(step.iter()) {
                     *t += s;
+                }
+                if let Some(v) = volume {
+                    theta = v.project(&theta);
                 }
             }
         }

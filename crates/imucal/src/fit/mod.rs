@@ -23,6 +23,7 @@
 //! ```
 
 pub mod accuracy;
+mod constraint;
 pub mod coverage;
 pub mod ellipse;
 pub mod ellipsoid;
