@@ -176,3 +176,115 @@ fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
         String::from_utf8_lossy(&raw_units.stderr)
     );
 }
+
+/// A simulated hand tumble with the gyro logged (MPU-9250 counts): 120 still poses of 20
+/// samples (noise 2 mg, rate noise 0.1 deg/s about a bias) joined by turns of 10 samples at
+/// 40 deg/s that add 0.15 g of motion to the accelerometer. The gyro gate drops the turns:
+/// the fit recovers the true offset and gains within 4 standard errors, with a residual near
+/// the noise; without it the residual is the motion's.
+#[test]
+fn the_gyro_gate_recovers_the_truth_of_a_hand_tumble() {
+    use imucal::core::mat3;
+    use imucal::sim::rng::SimRng;
+    let m: [[f64; 3]; 3] = [[1.03, 0.01, 0.0], [0.01, 0.98, -0.01], [0.0, -0.01, 1.01]];
+    let b = [0.05, -0.03, 0.02];
+    let bias = [-2.9, 1.3, 0.03];
+    let inv = mat3::inverse(&m).unwrap();
+    let mut rng = SimRng::new(21);
+    let mut csv = String::from("ax,ay,az,gx,gy,gz\n");
+    let mut row = |a: [f64; 3], w: [f64; 3], rng: &mut SimRng| {
+        let raw = mat3::add(mat3::mul_vec(&inv, a), b);
+        let e = rng.gaussian3();
+        let g = rng.gaussian3();
+        csv += &format!(
+            "{:.0},{:.0},{:.0},{:.0},{:.0},{:.0}\n",
+            (raw[0] + 0.002 * e[0]) * 16384.0,
+            (raw[1] + 0.002 * e[1]) * 16384.0,
+            (raw[2] + 0.002 * e[2]) * 16384.0,
+            (bias[0] + w[0] + 0.1 * g[0]) * 131.0,
+            (bias[1] + w[1] + 0.1 * g[1]) * 131.0,
+            (bias[2] + w[2] + 0.1 * g[2]) * 131.0,
+        );
+    };
+    for _ in 0..120 {
+        let d = rng.gaussian3();
+        let u = mat3::scale(d, 1.0 / mat3::norm(d));
+        for _ in 0..20 {
+            row(u, [0.0; 3], &mut rng);
+        }
+        let axis = rng.gaussian3();
+        let w = mat3::scale(axis, 40.0 / mat3::norm(axis));
+        for _ in 0..10 {
+            let jerk = rng.gaussian3();
+            row(mat3::add(u, mat3::scale(jerk, 0.15)), w, &mut rng);
+        }
+    }
+    let dir = crate::common::Dir::new("fit-gyro-gate");
+    let log = dir.file("hand.csv", &csv);
+    let base = [
+        "--json",
+        "fit",
+        crate::common::p(&log),
+        "--sensor",
+        "accel",
+        "--profile",
+        "mpu9250",
+        "--columns",
+        "ax,ay,az",
+    ];
+    let run = |extra: &[&str]| {
+        let out = crate::common::imucal(&[&base[..], extra].concat());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let plain = run(&[]);
+    let gated = run(&["--gyro-columns", "gx,gy,gz"]);
+    let f = |v: &serde_json::Value, k: &str, i: usize| v[k][i].as_f64().unwrap();
+    for (what, v) in [("plain", &plain), ("gated", &gated)] {
+        println!(
+            "{what}: distance rms {} g, offset {} +/- {}, matrix {}",
+            v["distance_rms"], v["offset"], v["offset_std"], v["matrix"]
+        );
+    }
+    assert_eq!(gated["rejected_motion"], 120 * 10 + 119 * 4 + 2, "{gated}");
+    let noise = gated["distance_rms"].as_f64().unwrap();
+    assert!(noise < 0.0025, "{gated}");
+    assert!(
+        plain["distance_rms"].as_f64().unwrap() > 10.0 * noise,
+        "{plain}"
+    );
+    for k in 0..3 {
+        let (off, sd) = (f(&gated, "offset", k), f(&gated, "offset_std", k));
+        assert!((off - b[k]).abs() < 4.0 * sd, "offset {k}: {off} +/- {sd}");
+        let (g, gsd) = (
+            gated["matrix"][k][k].as_f64().unwrap(),
+            gated["matrix_std"][k][k].as_f64().unwrap(),
+        );
+        assert!((g - m[k][k]).abs() < 4.0 * gsd, "gain {k}: {g} +/- {gsd}");
+    }
+    // The plain fit's offset is further from the truth than the gated one's.
+    let err = |v: &serde_json::Value| {
+        (0..3)
+            .map(|k| (f(v, "offset", k) - b[k]).powi(2))
+            .sum::<f64>()
+    };
+    assert!(err(&plain) > err(&gated), "{plain} {gated}");
+    // Without a unit for the gyro the gate refuses.
+    let no_unit = crate::common::imucal(&[
+        "fit",
+        crate::common::p(&log),
+        "--sensor",
+        "accel",
+        "--scale",
+        "0.000061",
+        "--columns",
+        "ax,ay,az",
+        "--gyro-columns",
+        "gx,gy,gz",
+    ]);
+    assert_eq!(no_unit.status.code(), Some(2));
+}

@@ -29,7 +29,7 @@ use crate::output::Ctx;
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
-    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png"
+    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png\n  imucal fit hand.csv --sensor accel --profile mpu9250 --columns ax,ay,az --gyro-columns gx,gy,gz --gyro-max 5\n  imucal fit drone.csv --sensor mag --profile icm20948 --field 47.64 --field-constraint always\n  imucal fit spiky.csv --sensor accel --profile mpu9250 --robust cauchy"
 )]
 pub struct Args {
     /// The tumble log (CSV or other delimited text; `-` for standard input).
@@ -70,6 +70,24 @@ pub struct Args {
     /// scatters more than 3 times the quietest tenth of the windows (the sensor's noise).
     #[arg(long, value_name = "N")]
     pub still: Option<usize>,
+
+    /// Gyro gate for hand tumbles of an accelerometer: the log's three gyro columns (names or
+    /// 1-based numbers, as --columns, which must then be given too). A sample is fitted only
+    /// when the angular rate, less the gyro's bias (the per-axis median of the slower half of
+    /// the samples), is at most --gyro-max at it and at the 2 samples either side: the
+    /// accelerometer measures gravity alone only while it does not turn.
+    #[arg(long, value_name = "LIST")]
+    pub gyro_columns: Option<String>,
+
+    /// The gyro gate's largest angular rate, deg/s (a still sensor's gyro noise is about 0.1
+    /// deg/s; a hand turning it slowly, 20 to 90 deg/s).
+    #[arg(long, value_name = "DEG/S", default_value_t = 5.0)]
+    pub gyro_max: f64,
+
+    /// Degrees per second per raw gyro count, for --gyro-columns (default: the --profile's
+    /// gyro, e.g. 1/131 for InvenSense parts at +/-250 deg/s; 1 for rates already in deg/s).
+    #[arg(long, value_name = "FACTOR")]
+    pub gyro_scale: Option<f64>,
 
     /// Magnitude of a calibrated sample, in output units: `1` (g), `47.64` (µT), or `auto`
     /// (keep the ellipsoid's equal-volume radius, in input units; the matrix gets det = 1).
@@ -219,14 +237,19 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         .check(&[&args.file], &[("-o", args.out.output.as_deref())])?;
     let read = args.input.read_options(Some(kind))?;
     let scale = read.scale;
-    let table = imucal::io::read_path_vec3s(&args.file, &read)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
-    let mut samples = table.samples;
+    let (source, mut samples, rates) = match &args.gyro_columns {
+        None => {
+            let table = imucal::io::read_path_vec3s(&args.file, &read)?;
+            if let Some(w) = table.report.warning(&table.source) {
+                ctx.warn(&w);
+            }
+            (table.source, table.samples, None)
+        }
+        Some(list) => read_with_gyro(&args, list, read, kind, ctx)?,
+    };
     let mut rejected_motion = 0;
-    if let Some(window) = args.still {
-        let keep = imucal::fit::still::still_samples(&samples, window)?;
+    if let Some(rates) = rates {
+        let keep = imucal::fit::still::gyro_still(&rates, args.gyro_max)?;
         let before = samples.len();
         samples = samples
             .iter()
@@ -235,8 +258,25 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             .collect();
         rejected_motion = before - samples.len();
         ctx.warn(&format!(
-            "--still {window}: dropped {rejected_motion} of {before} samples taken while the \
-             sensor moved; fitting the {} still ones",
+            "--gyro-max {} deg/s: dropped {rejected_motion} of {before} samples taken while the \
+             sensor turned; fitting the {} still ones",
+            args.gyro_max,
+            samples.len()
+        ));
+    }
+    if let Some(window) = args.still {
+        let keep = imucal::fit::still::still_samples(&samples, window)?;
+        let before = samples.len();
+        samples = samples
+            .iter()
+            .zip(&keep)
+            .filter_map(|(s, k)| k.then_some(*s))
+            .collect();
+        rejected_motion += before - samples.len();
+        ctx.warn(&format!(
+            "--still {window}: dropped {} of {before} samples taken while the sensor moved; \
+             fitting the {} still ones",
+            before - samples.len(),
             samples.len()
         ));
     }
@@ -310,7 +350,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     }
     .with_context(|| {
         let name = if auto { "auto" } else { model.name() };
-        format!("{}: cannot fit the {name} model", table.source)
+        format!("{}: cannot fit the {name} model", source)
     })?;
     if auto {
         ctx.note(&format!(
@@ -357,7 +397,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         write_calfile(path, &args.file, kind, &fit, scale, &output_unit)?;
     }
     let report = Report {
-        file: table.source.clone(),
+        file: source.clone(),
         sensor: kind.name(),
         model: fit.model.name(),
         method: method.name(),
@@ -390,6 +430,76 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
     ctx.emit(&report, || text(&report))
+}
+
+/// The accelerometer's samples (input units) and the gyro's rates (deg/s) of the same rows,
+/// read in one pass over the columns `--columns` then `--gyro-columns`.
+fn read_with_gyro(
+    args: &Args,
+    gyro_list: &str,
+    mut read: imucal::io::ReadOptions,
+    kind: SensorKind,
+    ctx: &Ctx,
+) -> Result<(String, Vec<[f64; 3]>, Option<Vec<[f64; 3]>>)> {
+    let input = imucal::Error::Input;
+    if kind != SensorKind::Accel {
+        bail!(input(
+            "--gyro-columns gates an accelerometer's samples (--sensor accel)".into()
+        ));
+    }
+    let Some(mut columns) = read.columns.take() else {
+        bail!(input(
+            "--gyro-columns needs --columns for the accelerometer's three columns".into()
+        ));
+    };
+    let gyro = imucal::io::ColumnSel::parse_list(gyro_list).map_err(input)?;
+    if columns.len() != 3 || gyro.len() != 3 {
+        bail!(input(format!(
+            "--columns and --gyro-columns must each name three columns (x, y, z); got {} and {}",
+            columns.len(),
+            gyro.len()
+        )));
+    }
+    let gyro_scale = match (args.gyro_scale, &args.input.profile) {
+        (Some(s), _) => s,
+        (None, Some(_)) => args.input.unit_scale(Some(SensorKind::Gyro))?,
+        (None, None) => bail!(input(
+            "--gyro-columns needs the gyro's unit: --gyro-scale (deg/s per count) or --profile"
+                .into()
+        )),
+    };
+    if !(gyro_scale.is_finite() && gyro_scale != 0.0) {
+        bail!(input(format!(
+            "--gyro-scale {gyro_scale}: must be a finite, non-zero number"
+        )));
+    }
+    let accel_scale = read.scale;
+    columns.extend(gyro);
+    read.columns = Some(columns);
+    read.scale = 1.0;
+    let table = imucal::io::read_path(&args.file, &read)?;
+    if let Some(w) = table.report.warning(&table.source) {
+        ctx.warn(&w);
+    }
+    if table.columns.len() != 6 {
+        bail!(input(format!(
+            "{}: expected the six columns of --columns and --gyro-columns, read {}",
+            table.source,
+            table.columns.len()
+        )));
+    }
+    let c = &table.columns;
+    let rows = table.rows();
+    let pick = |at: usize, k: f64| -> Vec<[f64; 3]> {
+        (0..rows)
+            .map(|r| [c[at][r] * k, c[at + 1][r] * k, c[at + 2][r] * k])
+            .collect()
+    };
+    Ok((
+        table.source.clone(),
+        pick(0, accel_scale),
+        Some(pick(3, gyro_scale)),
+    ))
 }
 
 /// Warnings on the fit's residuals: samples that look like outliers, and a residual far above
