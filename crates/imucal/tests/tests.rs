@@ -12,6 +12,7 @@ mod multipos;
 mod plot;
 mod reader_classes;
 mod report;
+mod robust_fit;
 mod sim_compare;
 mod sim_gyro;
 mod sim_tumble;
