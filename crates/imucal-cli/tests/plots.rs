@@ -161,7 +161,7 @@ const NAIVE_SIX: Expect = Expect {
 };
 const TUMBLE: Expect = Expect {
     width: 1500,
-    height: 1400,
+    height: 1800,
     title: "3-D tumble",
     min_markers: 0,
 };

@@ -241,8 +241,8 @@ fn tumble_figure_has_projections_3d_view_norms_and_histogram() {
     })
     .unwrap();
     // Raw and corrected in separate rows of projections, then the 3-D view, the norm
-    // envelope and the histogram.
-    assert_eq!(fig.panels.len(), 9);
+    // envelope, the histogram and the coverage map.
+    assert_eq!(fig.panels.len(), 10);
     let (img, svg) = render_both(&fig, "tumble");
     // The raw row draws every raw point in each of its three projections (plus one legend
     // marker); the corrected row and the 3-D view draw the corrected points, never raw ones.
@@ -269,6 +269,92 @@ fn tumble_figure_has_projections_3d_view_norms_and_histogram() {
     // The norm panel is an envelope, not every sample: its lines hold far fewer points.
     let points = svg.matches(',').count();
     assert!(points < 9 * raw.len(), "{points} coordinates in the SVG");
+}
+
+/// Calibrated directions of a tumble: `n` uniform unit vectors, only those with z >= `zmin`.
+fn directions(n: usize, zmin: f64) -> Vec<[f64; 3]> {
+    let mut seed = 77u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let z = zmin + (1.0 - zmin) * next();
+            let phi = std::f64::consts::TAU * next();
+            let r = (1.0 - z * z).sqrt();
+            [r * phi.cos(), r * phi.sin(), z]
+        })
+        .collect()
+}
+
+/// The tumble figure's coverage map: a hemisphere (z >= 0) leaves the 50 regions below the
+/// equator empty, which the title counts, the crosses' series draws (5 points a region less
+/// the last break) and the PNG shows in the gap colour; a full sphere of 5000 samples leaves
+/// none, and no gap colour is drawn.
+#[test]
+fn tumble_figure_draws_the_empty_coverage_regions() {
+    let panel_of = |fig: &plot::Figure| match fig.panels.last() {
+        Some(plot::Panel::Xy(p)) => p.clone(),
+        other => panic!("the coverage map is the last panel: {other:?}"),
+    };
+    let fig_of = |corrected: &[[f64; 3]]| {
+        plot::tumble(&plot::TumblePlot {
+            raw: corrected,
+            naive: None,
+            corrected,
+            fit: plot::Ellipsoid {
+                center: [0.0; 3],
+                matrix: imucal_core::mat3::IDENTITY,
+                radius: 1.0,
+            },
+            unit: "g",
+        })
+        .unwrap()
+    };
+    let half = directions(5000, 0.0);
+    let fig = fig_of(&half);
+    let panel = panel_of(&fig);
+    assert!(
+        panel
+            .title
+            .starts_with("Coverage: 50 of 100 equal-area regions empty"),
+        "{}",
+        panel.title
+    );
+    let crosses = panel
+        .series
+        .iter()
+        .find(|s| s.color == palette::GAP)
+        .expect("the empty regions are drawn");
+    assert_eq!(crosses.label, "empty region (50 of 100)");
+    assert_eq!(crosses.points.len(), 6 * 50 - 1);
+    // Every cross lies in the southern half of the map.
+    assert!(crosses
+        .points
+        .iter()
+        .filter(|p| p[1].is_finite())
+        .all(|p| p[1] <= 0.0));
+    let (img, svg) = render_both(&fig, "coverage-half");
+    assert!(svg.contains("Coverage: 50 of 100 equal-area regions empty"));
+    let gap_pixels = img.count_near(palette::GAP, 1.0, 20);
+    assert!(gap_pixels > 50 * 20, "{gap_pixels} gap pixels");
+
+    let full = directions(5000, -1.0);
+    let fig = fig_of(&full);
+    let panel = panel_of(&fig);
+    assert!(
+        panel
+            .title
+            .starts_with("Coverage: 0 of 100 equal-area regions empty"),
+        "{}",
+        panel.title
+    );
+    assert!(panel.series.iter().all(|s| s.color != palette::GAP));
+    let (img, _) = render_both(&fig, "coverage-full");
+    assert_eq!(img.count_near(palette::GAP, 1.0, 20), 0);
 }
 
 #[test]

@@ -173,6 +173,26 @@ pub fn region(v: Vec3) -> usize {
     0
 }
 
+/// The bounds of `region` (`0..REGIONS`): `(z_low, z_high)` of its ring (the direction's
+/// component along the sensor's z axis, which is equal-area by Archimedes' theorem) and
+/// `(from, to)` of its longitude sector in degrees (`atan2(y, x)` in `0..360`). Plotted
+/// with the longitude across and `z` up (Lambert's cylindrical equal-area projection),
+/// every region is a rectangle of the same area.
+pub fn region_bounds(region: usize) -> ((f64, f64), (f64, f64)) {
+    let mut start = 0;
+    for count in RINGS {
+        if region < start + count {
+            let z_high = 1.0 - (2 * start) as f64 / REGIONS as f64;
+            let z_low = 1.0 - (2 * (start + count)) as f64 / REGIONS as f64;
+            let k = (region - start) as f64;
+            let w = 360.0 / count as f64;
+            return ((z_low, z_high), (k * w, (k + 1.0) * w));
+        }
+        start += count;
+    }
+    ((-1.0, -1.0), (0.0, 360.0))
+}
+
 /// The centre direction of `region` (a unit vector).
 pub fn region_centre(region: usize) -> Vec3 {
     let mut start = 0;
@@ -500,6 +520,24 @@ pub fn saturated_error(count: usize, per_axis: [usize; 3], n: usize, limit: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every region's bounds hold its centre and the directions `region` puts in it, and
+    /// the rectangles tile the projection (their areas add up to 2 × 360).
+    #[test]
+    fn region_bounds_hold_their_directions() {
+        let mut area = 0.0;
+        for k in 0..REGIONS {
+            let ((zl, zh), (a, b)) = region_bounds(k);
+            area += (zh - zl) * (b - a);
+            assert!((((zh - zl) * (b - a)) - 2.0 * 360.0 / REGIONS as f64).abs() < 1e-9);
+            let c = region_centre(k);
+            assert_eq!(region(c), k);
+            assert!((zl..=zh).contains(&c[2]));
+            let phi = c[1].atan2(c[0]).to_degrees().rem_euclid(360.0);
+            assert!(k == 0 || k == REGIONS - 1 || (a..=b).contains(&phi), "{k}");
+        }
+        assert!((area - 720.0).abs() < 1e-9);
+    }
 
     #[test]
     fn survey_sums_and_bounds_every_sample() {

@@ -34,6 +34,8 @@ pub mod palette {
     pub const REFERENCE: Rgb = Rgb(127, 127, 127);
     /// The three axes in order.
     pub const AXES: [Rgb; 3] = [X, Y, Z];
+    /// Gaps: the regions of the sphere of directions with no sample.
+    pub const GAP: Rgb = Rgb(220, 20, 60);
 }
 
 /// The stroke pattern of a line.

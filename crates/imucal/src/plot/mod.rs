@@ -57,7 +57,7 @@ pub use gyro::{gyro_drift, gyro_turn, DriftPlot, Turn};
 pub use multipos::{multipos, MultiposPlot};
 pub use naive::{naive, NaivePlot};
 pub use shapes::{Ellipse2, Ellipsoid};
-pub use tumble::{histogram, tumble, TumblePlot};
+pub use tumble::{coverage_panel, histogram, tumble, TumblePlot};
 
 use crate::{Error, Result};
 

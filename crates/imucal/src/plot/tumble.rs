@@ -7,6 +7,7 @@ use super::figure::{
     XyPanel,
 };
 use super::shapes::{circle, ellipsoid_silhouette, ellipsoid_wireframe, Ellipsoid};
+use crate::fit::coverage::{self, REGIONS};
 use crate::Result;
 
 const NAME: &str = "3-D tumble";
@@ -65,7 +66,8 @@ fn envelope(values: &[f64], buckets: usize) -> Vec<[f64; 2]> {
 /// least-squares corrected samples in the same projections with the reference circle; a
 /// 3-D view of the corrected cloud inside the reference sphere; the envelope (per-bucket
 /// minimum and maximum) of the norm per sample for the naive (dashed) and least-squares
-/// (solid) calibrations; and a histogram of their norm errors `|v| − r`.
+/// (solid) calibrations; a histogram of their norm errors `|v| − r`; and the coverage map
+/// ([`coverage_panel`]).
 ///
 /// Errors: empty or non-finite points, a non-positive radius, a singular or degenerate
 /// matrix ([`crate::Error::Input`]).
@@ -237,14 +239,93 @@ pub fn tumble(p: &TumblePlot) -> Result<Figure> {
         .fold(1.0f64, f64::max);
     hist.y_range = Some((0.0, 1.35 * top));
     panels.push(Panel::Xy(hist));
+    panels.push(Panel::Xy(coverage_panel(p.corrected)));
 
     Ok(Figure {
         title: "3-D tumble: ellipsoid fit".to_string(),
         width: 1500,
-        height: 1400,
+        height: 1800,
         columns: 3,
         panels,
     })
+}
+
+/// The most sample directions the coverage map draws (evenly picked).
+const COVERAGE_DOTS: usize = 4000;
+
+/// The coverage map of the calibrated samples `corrected`: the sphere of directions in
+/// Lambert's cylindrical equal-area projection (longitude `atan2(y, x)` across, the
+/// direction's z up), cut into the [`REGIONS`] equal-area regions the fit counts
+/// ([`coverage::region`]; each a rectangle of the same area here), the sample directions as
+/// dots and every region without a sample crossed out in [`palette::GAP`]. The title states
+/// the count, `E of 100 equal-area regions empty`, and the crosses' series is labelled with
+/// it. Series in order: the region grid, the empty regions' crosses (5 points per region: 2
+/// strokes and a break), the dots.
+pub fn coverage_panel(corrected: &[[f64; 3]]) -> XyPanel {
+    let mut occupied = vec![false; REGIONS];
+    for v in corrected {
+        occupied[coverage::region(*v)] = true;
+    }
+    let empty = occupied.iter().filter(|o| !**o).count();
+    let mut panel = XyPanel::new(
+        &format!(
+            "Coverage: {empty} of {REGIONS} equal-area regions empty ({:.0} % gaps)",
+            100.0 * empty as f64 / REGIONS as f64
+        ),
+        "longitude of the calibrated direction, atan2(y, x) (deg)",
+        "z of the direction (unit vector)",
+    );
+    panel.legend = LegendPos::UpperRight;
+    let nan = [f64::NAN, f64::NAN];
+    let mut grid = Vec::new();
+    let mut crosses = Vec::new();
+    for (k, occ) in occupied.iter().enumerate() {
+        let ((z0, z1), (a, b)) = coverage::region_bounds(k);
+        grid.extend([[a, z1], [b, z1], [b, z0], [a, z0], [a, z1], nan]);
+        if !occ {
+            crosses.extend([[a, z0], [b, z1], nan, [a, z1], [b, z0]]);
+            crosses.push(nan);
+        }
+    }
+    crosses.truncate(crosses.len().saturating_sub(1));
+    let step = corrected.len().div_ceil(COVERAGE_DOTS).max(1);
+    let dirs: Vec<[f64; 2]> = corrected
+        .iter()
+        .step_by(step)
+        .filter_map(|v| {
+            let n = imucal_core::mat3::norm(*v);
+            (n > 0.0).then(|| {
+                let phi = v[1].atan2(v[0]).to_degrees().rem_euclid(360.0);
+                [phi, (v[2] / n).clamp(-1.0, 1.0)]
+            })
+        })
+        .collect();
+    panel.series.push(Series {
+        label: String::new(),
+        color: palette::REFERENCE,
+        style: Style::Line {
+            width: 1,
+            dash: Dash::Solid,
+        },
+        points: grid,
+    });
+    if empty > 0 {
+        panel.series.push(Series {
+            label: format!("empty region ({empty} of {REGIONS})"),
+            color: palette::GAP,
+            style: Style::Line {
+                width: 2,
+                dash: Dash::Solid,
+            },
+            points: crosses,
+        });
+    }
+    panel
+        .series
+        .push(dots("sample directions", palette::CORRECTED, dirs));
+    // Room above the map (z = 1) for the legend, so it covers no region.
+    panel.y_range = Some((-1.0, 1.5));
+    panel
 }
 
 /// Counts of `values` in `bins` equal bins over `[lo, hi]` (values outside are not counted;
