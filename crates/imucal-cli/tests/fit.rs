@@ -162,7 +162,7 @@ fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
         crate::common::imucal(&[&["--json"], &base[..], &["--profile", "icm20948"]].concat());
     let err = String::from_utf8_lossy(&known.stderr);
     assert!(known.status.success(), "{err}");
-    assert!(err.contains("the known field 1 constrained it"), "{err}");
+    assert!(err.contains("the known field 1 g constrained it"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&known.stdout).unwrap();
     assert_eq!(v["field_constrained"], true);
     assert!(v["relative_std"].as_f64().unwrap() < 0.04);

@@ -360,14 +360,13 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     }
     if fit.field_constrained {
         ctx.note(&format!(
-            "the samples alone do not determine the {} model's scale: the known field {} \
-             constrained it (the raw ellipsoid's equal-volume radius is {} {}, i.e. the \
-             sensor's mean gain is its nominal one; a field 2 % off moves the offset along the \
-             least seen axis by about 3 % of the field)",
+            "the samples alone do not determine the {} model's scale: the known field {f} {u} \
+             constrained it (the raw ellipsoid's equal-volume radius is taken as {f} {u}: the \
+             sensor's mean gain as its nominal one; a field or mean gain 2 % off moves the \
+             offset along the least seen axis by about 3 % of the field)",
             fit.model.name(),
-            fit.field,
-            fit.field,
-            Profile::unit(kind)
+            f = fit.field,
+            u = Profile::unit(kind)
         ));
     }
     if let Some(advice) = fit.coverage.advice() {
