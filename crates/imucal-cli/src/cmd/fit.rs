@@ -29,7 +29,7 @@ use crate::output::Ctx;
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
-    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png\n  imucal fit hand.csv --sensor accel --profile mpu9250 --columns ax,ay,az --gyro-columns gx,gy,gz --gyro-max 5\n  imucal fit drone.csv --sensor mag --profile icm20948 --field 47.64 --field-constraint always\n  imucal fit spiky.csv --sensor accel --profile mpu9250 --robust cauchy"
+    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png\n  imucal fit hand.csv --sensor accel --profile mpu9250 --columns 1,2,3 --gyro-columns 4,5,6\n  imucal fit drone.csv --sensor mag --profile icm20948 --field 47.64 --field-constraint always\n  imucal fit spiky.csv --sensor accel --profile mpu9250 --robust cauchy"
 )]
 pub struct Args {
     /// The tumble log (CSV or other delimited text; `-` for standard input).
