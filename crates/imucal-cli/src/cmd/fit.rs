@@ -237,13 +237,21 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         .check(&[&args.file], &[("-o", args.out.output.as_deref())])?;
     let read = args.input.read_options(Some(kind))?;
     let scale = read.scale;
-    let (source, mut samples, rates) = match &args.gyro_columns {
+    let Samples {
+        source,
+        mut samples,
+        rates,
+    } = match &args.gyro_columns {
         None => {
             let table = imucal::io::read_path_vec3s(&args.file, &read)?;
             if let Some(w) = table.report.warning(&table.source) {
                 ctx.warn(&w);
             }
-            (table.source, table.samples, None)
+            Samples {
+                source: table.source,
+                samples: table.samples,
+                rates: None,
+            }
         }
         Some(list) => read_with_gyro(&args, list, read, kind, ctx)?,
     };
@@ -431,6 +439,14 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     ctx.emit(&report, || text(&report))
 }
 
+/// A log's samples as read, with the gyro's rates of the same rows when asked for.
+struct Samples {
+    source: String,
+    samples: Vec<[f64; 3]>,
+    /// Angular rates, deg/s.
+    rates: Option<Vec<[f64; 3]>>,
+}
+
 /// The accelerometer's samples (input units) and the gyro's rates (deg/s) of the same rows,
 /// read in one pass over the columns `--columns` then `--gyro-columns`.
 fn read_with_gyro(
@@ -439,7 +455,7 @@ fn read_with_gyro(
     mut read: imucal::io::ReadOptions,
     kind: SensorKind,
     ctx: &Ctx,
-) -> Result<(String, Vec<[f64; 3]>, Option<Vec<[f64; 3]>>)> {
+) -> Result<Samples> {
     let input = imucal::Error::Input;
     if kind != SensorKind::Accel {
         bail!(input(
@@ -494,11 +510,11 @@ fn read_with_gyro(
             .map(|r| [c[at][r] * k, c[at + 1][r] * k, c[at + 2][r] * k])
             .collect()
     };
-    Ok((
-        table.source.clone(),
-        pick(0, accel_scale),
-        Some(pick(3, gyro_scale)),
-    ))
+    Ok(Samples {
+        source: table.source.clone(),
+        samples: pick(0, accel_scale),
+        rates: Some(pick(3, gyro_scale)),
+    })
 }
 
 /// Warnings on the fit's residuals: samples that look like outliers, and a residual far above

@@ -262,7 +262,7 @@ const COVERAGE_DOTS: usize = 4000;
 /// it. Series in order: the region grid, the empty regions' crosses (5 points per region: 2
 /// strokes and a break), the dots.
 pub fn coverage_panel(corrected: &[[f64; 3]]) -> XyPanel {
-    let mut occupied = vec![false; REGIONS];
+    let mut occupied = [false; REGIONS];
     for v in corrected {
         occupied[coverage::region(*v)] = true;
     }
