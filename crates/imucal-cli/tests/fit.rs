@@ -288,3 +288,66 @@ fn the_gyro_gate_recovers_the_truth_of_a_hand_tumble() {
     ]);
     assert_eq!(no_unit.status.code(), Some(2));
 }
+
+/// `imucal report` draws the coverage map of the calibrated samples: a hemisphere tumble
+/// (the sensor's z axis never pointed down) has about half of the 100 regions empty, and
+/// the report's figure says how many.
+#[test]
+fn the_report_figure_draws_the_coverage_of_a_hemisphere() {
+    let dir = crate::common::Dir::new("report-coverage");
+    let (log, cal, html) = (
+        dir.path("hemi.csv"),
+        dir.path("hemi.cal.json"),
+        dir.path("hemi.html"),
+    );
+    let p = crate::common::p;
+    let ok = |out: std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(crate::common::imucal(&[
+        "sim",
+        "tumble",
+        "--cap",
+        "90",
+        "-n",
+        "3000",
+        "-q",
+        "-o",
+        p(&log),
+    ]));
+    ok(crate::common::imucal(&[
+        "fit",
+        p(&log),
+        "--sensor",
+        "accel",
+        "--profile",
+        "icm20948",
+        "--columns",
+        "ax,ay,az",
+        "-q",
+        "-o",
+        p(&cal),
+    ]));
+    ok(crate::common::imucal(&[
+        "report",
+        "--cal",
+        p(&cal),
+        p(&log),
+        "--columns",
+        "ax,ay,az",
+        "-o",
+        p(&html),
+    ]));
+    let text = std::fs::read_to_string(&html).unwrap();
+    let at = text
+        .find("Coverage: ")
+        .expect("the figure has the coverage map")
+        + "Coverage: ".len();
+    let empty: usize = text[at..].split(' ').next().unwrap().parse().unwrap();
+    assert!((40..=55).contains(&empty), "{empty} empty regions");
+    assert!(text[at..].starts_with(&format!("{empty} of 100 equal-area regions empty")));
+}
