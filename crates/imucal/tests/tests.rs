@@ -3,15 +3,36 @@
 mod allan;
 mod ellipsoid;
 mod export;
+mod field_constraint;
 mod fit2d_lab;
 mod gyro_lab;
 mod gyro_sim;
 mod lab_files;
+mod ml_accuracy;
 mod multipos;
 mod plot;
 mod reader_classes;
 mod report;
+mod robust_fit;
 mod sim_compare;
 mod sim_gyro;
 mod sim_tumble;
 mod support;
+
+/// A test file that is not listed above would never be compiled or run: fail until it is.
+#[test]
+fn every_test_file_is_a_module_of_this_binary() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
+    let listed = include_str!("tests.rs");
+    let mut missing = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let is_file = path.extension().is_some_and(|e| e == "rs") && stem != "tests";
+        let is_dir = path.join("mod.rs").exists();
+        if (is_file || is_dir) && !listed.contains(&format!("mod {stem};")) {
+            missing.push(stem);
+        }
+    }
+    assert!(missing.is_empty(), "add `mod NAME;` to tests/tests.rs for {missing:?}");
+}
