@@ -7,6 +7,7 @@ mod fit2d_lab;
 mod gyro_lab;
 mod gyro_sim;
 mod lab_files;
+mod ml_accuracy;
 mod multipos;
 mod plot;
 mod reader_classes;

@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, SymmetricEigen};
 
-use super::parallel::par_sum;
+use super::parallel::{par_ranges, par_sum};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::error::{Error, Result};
 use crate::stats::MeanStd;
@@ -155,22 +155,36 @@ pub const REGIONS: usize = 100;
 /// before it), which by Archimedes' theorem holds exactly its share of the area, and splits
 /// into equal longitude sectors.
 pub fn region(v: Vec3) -> usize {
+    ring(v).map_or(0, |(j, start)| sector(v, j, start))
+}
+
+/// The ring (`0..RINGS.len()`) of the direction `v` and the index of its first region; `None`
+/// for the zero vector (and NaN), which [`region`] puts in region 0.
+#[inline]
+fn ring(v: Vec3) -> Option<(usize, usize)> {
     let n = mat3::norm(v);
     if n.is_nan() || n <= 0.0 {
-        return 0;
+        return None;
     }
     let z = (v[2] / n).clamp(-1.0, 1.0);
     let c = (1.0 - z) * 0.5 * REGIONS as f64;
     let mut start = 0;
     for (j, count) in RINGS.iter().enumerate() {
         if c < (start + count) as f64 || j == RINGS.len() - 1 {
-            let phi = v[1].atan2(v[0]).rem_euclid(std::f64::consts::TAU);
-            let k = ((phi / std::f64::consts::TAU) * *count as f64) as usize;
-            return start + k.min(count - 1);
+            return Some((j, start));
         }
         start += count;
     }
-    0
+    None
+}
+
+/// The region of `v` in ring `j` starting at region `start`: its longitude sector.
+#[inline]
+fn sector(v: Vec3, j: usize, start: usize) -> usize {
+    let count = RINGS[j];
+    let phi = v[1].atan2(v[0]).rem_euclid(std::f64::consts::TAU);
+    let k = ((phi / std::f64::consts::TAU) * count as f64) as usize;
+    start + k.min(count - 1)
 }
 
 /// The centre direction of `region` (a unit vector).
@@ -313,13 +327,120 @@ pub fn local_noise(samples: &[Vec3]) -> Option<f64> {
     if samples.len() < 16 {
         return None;
     }
-    let mut d: Vec<f64> = samples
-        .windows(3)
-        .flat_map(|w| (0..3).map(move |k| (w[2][k] - 2.0 * w[1][k] + w[0][k]).abs()))
-        .collect();
-    let mid = d.len() / 2;
-    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(1.4826 * *m / 6f64.sqrt())
+    let n = 3 * (samples.len() - 2);
+    let m = median_by(n, |i| {
+        let (j, k) = (i / 3, i % 3);
+        (samples[j + 2][k] - 2.0 * samples[j + 1][k] + samples[j][k]).abs()
+    });
+    Some(1.4826 * m / 6f64.sqrt())
+}
+
+/// Which equal-area regions hold a direction, filled one direction at a time: the same
+/// regions as [`region`], but a direction whose ring has no empty region left costs no
+/// longitude (an `atan2`), so a well-covered tumble is counted at the price of a square root
+/// per sample.
+#[derive(Debug, Clone)]
+pub(crate) struct Occupancy {
+    occupied: [bool; REGIONS],
+    /// Empty regions left in each ring.
+    empty: [usize; RINGS.len()],
+}
+
+impl Occupancy {
+    pub(crate) fn new() -> Occupancy {
+        Occupancy {
+            occupied: [false; REGIONS],
+            empty: RINGS,
+        }
+    }
+
+    fn mark(&mut self, region: usize, ring: usize) {
+        if !self.occupied[region] {
+            self.occupied[region] = true;
+            self.empty[ring] -= 1;
+        }
+    }
+
+    /// Counts the direction `v` (any length).
+    #[inline]
+    pub(crate) fn add(&mut self, v: Vec3) {
+        match ring(v) {
+            None => self.mark(0, 0),
+            Some((j, start)) if self.empty[j] > 0 => self.mark(sector(v, j, start), j),
+            Some(_) => {}
+        }
+    }
+
+    /// Adds the regions `o` holds.
+    pub(crate) fn merge(&mut self, o: &Occupancy) {
+        let mut start = 0;
+        for (j, count) in RINGS.iter().enumerate() {
+            for k in start..start + count {
+                if o.occupied[k] {
+                    self.mark(k, j);
+                }
+            }
+            start += count;
+        }
+    }
+
+    /// Which regions hold a direction (index by [`region`]).
+    pub(crate) fn regions(&self) -> Vec<bool> {
+        self.occupied.to_vec()
+    }
+}
+
+/// The value of rank `n/2` (counting from 0, as `select_nth_unstable(n/2)` places it) among
+/// `value(0) … value(n − 1)`, none NaN: in one pass on every core and little memory. The
+/// ranks around the median of an evenly spaced subset of 4096 values bracket the median of
+/// all with near certainty (the subset's quantiles are within ±5 of their standard
+/// deviations `½/√4096`); the pass counts the values below the bracket and keeps those in
+/// it, and the median is selected among those. Where the bracket misses (an unlucky subset),
+/// every value is selected from, so the result is exact either way.
+pub(crate) fn median_by(n: usize, value: impl Fn(usize) -> f64 + Sync) -> f64 {
+    if n == 0 {
+        return f64::NAN;
+    }
+    let mid = n / 2;
+    const SUBSET: usize = 4096;
+    let all = || {
+        let mut v: Vec<f64> = (0..n).map(&value).collect();
+        let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+        *m
+    };
+    if n < 8 * SUBSET {
+        return all();
+    }
+    let step = n / SUBSET;
+    let mut subset: Vec<f64> = (0..SUBSET).map(|i| value(i * step)).collect();
+    subset.sort_unstable_by(f64::total_cmp);
+    // ±5 standard deviations of the subset's median rank, 0.5/√4096 = 1/128 of the ranks.
+    let width = 5 * SUBSET / 128;
+    let (lo, hi) = (subset[SUBSET / 2 - width], subset[SUBSET / 2 + width]);
+    let (below, mut band) = par_ranges(
+        n,
+        |ix| {
+            let mut below = 0usize;
+            let mut band = Vec::with_capacity(ix.len() / 8);
+            for i in ix {
+                let v = value(i);
+                below += usize::from(v < lo);
+                if v >= lo && v <= hi {
+                    band.push(v);
+                }
+            }
+            (below, band)
+        },
+        |(a, mut x), (b, y)| {
+            x.extend(y);
+            (a + b, x)
+        },
+    );
+    if mid < below || mid - below >= band.len() {
+        return all();
+    }
+    let (_, m, _) = band.select_nth_unstable_by(mid - below, f64::total_cmp);
+    *m
 }
 
 /// What one pass over the samples (on every core) tells before any fit: their count and sum,
@@ -529,6 +650,82 @@ mod tests {
         let mut bad = s.clone();
         bad[4001][2] = f64::NAN;
         assert!(survey(&bad).sum[2].is_nan());
+    }
+
+    /// The occupancy filled direction by direction (in two parts, merged) holds exactly the
+    /// regions [`region`] gives, the zero vector and NaN included.
+    #[test]
+    fn occupancy_holds_the_regions_of_its_directions() {
+        let mut state: u64 = 5;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // A cap then 50 scattered directions, so some rings fill and others stay partial.
+        let mut dirs: Vec<Vec3> = (0..3000)
+            .map(|i| {
+                let v = [next(), next(), next()];
+                if i < 2950 {
+                    [0.3 * v[0], 0.3 * v[1], 0.5 + v[2].abs()]
+                } else {
+                    v
+                }
+            })
+            .collect();
+        dirs.extend([
+            [0.0; 3],
+            [f64::NAN, 0.0, 1.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -2.0],
+        ]);
+        let mut want = vec![false; REGIONS];
+        for v in &dirs {
+            want[region(*v)] = true;
+        }
+        let (first, second) = dirs.split_at(1700);
+        let mut a = Occupancy::new();
+        first.iter().for_each(|v| a.add(*v));
+        let mut b = Occupancy::new();
+        second.iter().for_each(|v| b.add(*v));
+        a.merge(&b);
+        assert_eq!(a.regions(), want);
+        assert!(want.iter().any(|o| !o) && want.iter().filter(|o| **o).count() > 20);
+    }
+
+    /// The bracketed median equals the selected one, including where the evenly spaced subset
+    /// misleads the bracket (every subset value an outlier) and for small counts.
+    #[test]
+    fn median_by_equals_selection() {
+        let selected = |v: &[f64]| {
+            let mut v = v.to_vec();
+            let mid = v.len() / 2;
+            *v.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
+        let n = 300_001;
+        let spread: Vec<f64> = (0..n)
+            .map(|i| ((i as f64) * 0.618_034).fract() * 7.0 - 1.0)
+            .collect();
+        let step = n / 4096;
+        let tricky: Vec<f64> = (0..n)
+            .map(|i| {
+                if i % step == 0 {
+                    1e9
+                } else {
+                    (i % 1000) as f64
+                }
+            })
+            .collect();
+        for v in [
+            &spread,
+            &tricky,
+            &spread[..5].to_vec(),
+            &spread[..40_000].to_vec(),
+        ] {
+            assert_eq!(median_by(v.len(), |i| v[i]), selected(v));
+        }
+        assert!(median_by(0, |_| 0.0).is_nan());
     }
 
     #[test]

@@ -587,14 +587,19 @@ fn fit_one(
     let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
     let g = mat3::det(&a_fit).cbrt();
     let theta_iso = radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit);
-    let normal_iso = orthogonal::normal(
+    // On many samples, the information of an evenly spaced subset scaled to their number: a
+    // judgement, which a fraction of a percent of statistical error in it does not change.
+    let iso_subset = subset(&used);
+    let iso_samples = iso_subset.as_deref().unwrap_or(&used);
+    let mut normal_iso = orthogonal::normal(
         opts.model,
-        &used,
+        iso_samples,
         frame.origin,
         frame.scale,
         &theta_iso,
         loss,
     );
+    normal_iso.jtj *= used.len() as f64 / iso_samples.len() as f64;
     let relative_iso = uncertainty(
         &normal_iso,
         &frame,
@@ -708,10 +713,7 @@ fn robust_sigma(d: &[f64]) -> f64 {
     if d.is_empty() {
         return 0.0;
     }
-    let mut a: Vec<f64> = d.iter().map(|v| v.abs()).collect();
-    let mid = a.len() / 2;
-    let (_, m, _) = a.select_nth_unstable_by(mid, f64::total_cmp);
-    1.4826 * *m
+    1.4826 * coverage::median_by(d.len(), |i| d[i].abs())
 }
 
 /// The noise variance per axis in frame units from the distances `d` (input units):
@@ -1282,6 +1284,19 @@ fn radial_lm(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Un
     (frame.unit_to_x(&a, b), sol.iterations)
 }
 
+/// Samples above which the Levenberg–Marquardt iterations far from the minimum run on an evenly
+/// spaced subset of about this many (every k-th sample), and only the last ones on all.
+const SUBSET: usize = 1 << 16;
+
+/// Every k-th sample, about [`SUBSET`] of them; `None` when there are fewer than four times
+/// that (the subset would save little).
+fn subset(samples: &[Vec3]) -> Option<Vec<Vec3>> {
+    (samples.len() >= 4 * SUBSET).then(|| {
+        let k = samples.len() / SUBSET;
+        samples.iter().step_by(k).copied().collect()
+    })
+}
+
 /// The maximum-likelihood solution.
 struct MlSolution {
     unit: Unit,
@@ -1320,15 +1335,46 @@ fn ml(
     let p = model.params();
     let dof = samples.len().saturating_sub(p);
     let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof);
+    let sub = subset(samples);
+    // Levenberg–Marquardt from `theta`: first on the subset while there is one (its minimum is
+    // within a few of the full data's standard errors of the full minimum), then on every
+    // sample, the curvature gradient of every evaluation kept for the bias correction (the
+    // minimisation returns the point of its last accepted evaluation).
     let run = |theta: Vec<f64>, loss: Loss| {
-        lm::minimise(
+        let (theta, before) = match &sub {
+            Some(s) => {
+                let d = s.len().saturating_sub(p);
+                let pre = lm::minimise(
+                    theta,
+                    |t| orthogonal::normal(model, s, frame.origin, frame.scale, t, loss),
+                    200,
+                    lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, d),
+                );
+                (pre.theta, pre.iterations)
+            }
+            None => (theta, 0),
+        };
+        let seen = std::cell::RefCell::new(Vec::new());
+        let mut sol = lm::minimise(
             theta,
-            |t| orthogonal::normal(model, samples, frame.origin, frame.scale, t, loss),
+            |t| {
+                let e = orthogonal::evaluate(model, samples, frame.origin, frame.scale, t, loss);
+                seen.borrow_mut().push((t.to_vec(), e.curvature));
+                e.normal
+            },
             200,
             tol,
-        )
+        );
+        sol.iterations += before;
+        let curvature = seen
+            .into_inner()
+            .into_iter()
+            .rev()
+            .find(|(t, _)| *t == sol.theta)
+            .map(|(_, c)| c);
+        (sol, curvature)
     };
-    let mut sol = run(radial::pack(model, &a0, b0), Loss::Squares);
+    let (mut sol, mut curvature) = run(radial::pack(model, &a0, b0), Loss::Squares);
     let mut iterations = sol.iterations;
     // Where the data leaves the fit loosely determined, the likelihood may have more than one
     // minimum: a second run from the other start (the sphere, or the model's own linear fit)
@@ -1340,7 +1386,7 @@ fn ml(
     if loosely_determined(&sol.normal, sigma2, p) {
         if let Some(alt) = alternative.filter(|alt| alt.a != start.a || alt.b != start.b) {
             let (a1, b1) = frame.unit_to_u(&alt);
-            let other = run(radial::pack(model, &a1, b1), Loss::Squares);
+            let (other, other_curvature) = run(radial::pack(model, &a1, b1), Loss::Squares);
             iterations += other.iterations;
             let delta: Vec<f64> = other
                 .theta
@@ -1354,6 +1400,7 @@ fn ml(
                 ambiguous = (other.normal.cost - sol.normal.cost).abs() < 9.0 * sigma2;
                 if other.normal.cost < sol.normal.cost {
                     sol = other;
+                    curvature = other_curvature;
                 }
             }
         }
@@ -1366,7 +1413,7 @@ fn ml(
         let sigma = robust_sigma(&d) / frame.scale;
         if sigma > 0.0 {
             loss = r.loss(sigma);
-            sol = run(sol.theta, loss);
+            (sol, curvature) = run(sol.theta, loss);
             iterations += sol.iterations;
         }
     }
@@ -1382,8 +1429,9 @@ fn ml(
                 noise_variance(&d, frame.scale, loss, p)
             }
         };
-        let hg =
-            orthogonal::curvature_gradient(model, samples, frame.origin, frame.scale, &theta, loss);
+        let hg = curvature.unwrap_or_else(|| {
+            orthogonal::evaluate(model, samples, frame.origin, frame.scale, &theta, loss).curvature
+        });
         if let Some(chol) = sol.normal.jtj.clone().cholesky() {
             let step = chol.solve(&nalgebra::DVector::from_vec(hg)) * sigma2;
             if step.iter().all(|v| v.is_finite()) {

@@ -32,6 +32,50 @@ pub struct Normal {
     pub sum: f64,
 }
 
+/// `JᵀJ` (upper triangle), `Jᵀr`, `Σ r²` and `Σ r` over part of the residuals of a problem with
+/// `P` parameters: what one thread's share of a pass adds up, before the shares are combined
+/// ([`Sums::add`]) into the [`Normal`] equations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sums<const P: usize> {
+    pub jtj: [[f64; P]; P],
+    pub jtr: [f64; P],
+    pub cost: f64,
+    pub sum: f64,
+}
+
+impl<const P: usize> Sums<P> {
+    pub(crate) fn zero() -> Self {
+        Sums {
+            jtj: [[0.0; P]; P],
+            jtr: [0.0; P],
+            cost: 0.0,
+            sum: 0.0,
+        }
+    }
+
+    pub(crate) fn add(mut self, o: Self) -> Self {
+        for p in 0..P {
+            self.jtr[p] += o.jtr[p];
+            for q in p..P {
+                self.jtj[p][q] += o.jtj[p][q];
+            }
+        }
+        self.cost += o.cost;
+        self.sum += o.sum;
+        self
+    }
+
+    /// The normal equations, `JᵀJ` filled in from its upper triangle.
+    pub(crate) fn normal(self) -> Normal {
+        Normal {
+            jtj: DMatrix::from_fn(P, P, |p, q| self.jtj[p.min(q)][p.max(q)]),
+            jtr: DVector::from_column_slice(&self.jtr),
+            cost: self.cost,
+            sum: self.sum,
+        }
+    }
+}
+
 /// The outcome of a minimisation.
 #[derive(Debug, Clone)]
 pub struct Solution {

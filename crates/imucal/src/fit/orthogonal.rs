@@ -34,8 +34,9 @@
 
 use nalgebra::{Matrix3, SymmetricEigen};
 
+use super::coverage::Occupancy;
 use super::ellipsoid::Model;
-use super::lm::Normal;
+use super::lm::{Normal, Sums};
 use super::parallel::par_sum;
 use super::radial::unpack;
 use crate::core::mat3::{self, Mat3, Vec3};
@@ -90,6 +91,9 @@ pub(crate) struct Shape {
     /// `1/eₖ = λₖ(a)` and `1/eₖ²` (the per-sample passes multiply instead of dividing).
     inv_e: Vec3,
     inv_e2: Vec3,
+    /// `Σ 1/eₖ²` (the mean curvature's trace term) and `min eₖ²` (the root's lower limit).
+    trace_d: f64,
+    e2_min: f64,
     /// The centre, frame coordinates.
     b: Vec3,
 }
@@ -111,6 +115,8 @@ impl Shape {
             e2: e.map(|v| v * v),
             inv_e: [l[0], l[1], l[2]],
             inv_e2: [l[0] * l[0], l[1] * l[1], l[2] * l[2]],
+            trace_d: l[0] * l[0] + l[1] * l[1] + l[2] * l[2],
+            e2_min: e.map(|v| v * v).into_iter().fold(f64::INFINITY, f64::min),
             b,
         })
     }
@@ -238,13 +244,6 @@ fn root(shape: &Shape, y: Vec3) -> f64 {
     t
 }
 
-/// The distance of `x` and its gradient with respect to `θ` (`P` = 4, 6 or 9 parameters).
-#[inline(always)]
-pub(crate) fn row<const P: usize>(shape: &Shape, x: Vec3) -> (f64, [f64; P]) {
-    let f = foot(shape, x);
-    (f.d, gradient::<P>(f.u, f.q, f.n, f.m))
-}
-
 /// `∂d/∂θ` at a foot point with direction `u`, `q = p − b`, outward unit normal `n` and
 /// `m = |a²q|` (`P` = 4, 6 or 9 parameters).
 #[inline(always)]
@@ -273,88 +272,463 @@ pub(crate) fn gradient<const P: usize>(u: Vec3, q: Vec3, n: Vec3, m: f64) -> [f6
     j
 }
 
-/// Weighted `JᵀJ` (upper triangle), `Jᵀr`, loss and `Σ d` over part of the samples.
+/// Samples solved side by side in the vectorised passes (one AVX2 vector of `f64`).
+const LANES: usize = 4;
+
+/// One value per lane.
+type Lane = [f64; LANES];
+
+/// Lane groups per block: the block's gradient rows are computed first (the divisions and
+/// square roots of different samples overlap), then accumulated.
+const STEPS: usize = 16;
+
+/// Newton steps the vectorised solve takes at most; a lane not converged by then (or whose
+/// root is not the one of [`root`]) is solved again by [`foot`].
+const NEWTON_MAX: usize = 6;
+
+/// The vectorised solve hands a lane to [`foot`] where `min(eₖ² + t) / min eₖ²` or
+/// `ρ = |a(x − b)|` is below this (a sample a thousandth of the radius from the centre, or
+/// halfway to the centre of a flattened ellipsoid, where the denominators cancel): rare in a
+/// calibration, where `eₖ² + t ≈ eₖ² (1 + 2d/eₖ)` for a distance `d` of the noise's size.
+const FAR_FROM_THE_MEDIAL_SURFACE: f64 = 1e-3;
+
+/// Accumulators of a block pass: the upper triangle of the `W × W` products of a row
+/// `[√w·g (P entries), √w·d, √w·h]` restricted to the first `P` rows (`JᵀWJ`, then `JᵀWd`
+/// and `Σ w h g` as its last two columns): `Σ_{p<P} (W − p)`, at most 63 for `P = 9`.
+const ACCUMULATORS: usize = 63;
+
+#[inline(always)]
+fn lanes(f: impl FnMut(usize) -> f64) -> Lane {
+    std::array::from_fn(f)
+}
+
+/// A pass's constants: the shape, and the map from input units to the frame,
+/// `u − b = x/s − (o/s + b)`.
 #[derive(Clone, Copy)]
-struct Sums<const P: usize> {
-    jtj: [[f64; P]; P],
-    jtr: [f64; P],
-    cost: f64,
-    sum: f64,
-}
-
-impl<const P: usize> Sums<P> {
-    fn zero() -> Self {
-        Sums {
-            jtj: [[0.0; P]; P],
-            jtr: [0.0; P],
-            cost: 0.0,
-            sum: 0.0,
-        }
-    }
-
-    /// Adds the sample of distance `d` and gradient `j`.
-    #[inline(always)]
-    fn push(&mut self, loss: Loss, d: f64, j: &[f64; P]) {
-        let (c, w) = loss.eval(d);
-        self.cost += c;
-        self.sum += d;
-        for p in 0..P {
-            let wj = w * j[p];
-            self.jtr[p] += wj * d;
-            for (acc, jq) in self.jtj[p][p..].iter_mut().zip(&j[p..]) {
-                *acc += wj * jq;
-            }
-        }
-    }
-
-    fn add(mut self, o: Self) -> Self {
-        for p in 0..P {
-            self.jtr[p] += o.jtr[p];
-            for q in p..P {
-                self.jtj[p][q] += o.jtj[p][q];
-            }
-        }
-        self.cost += o.cost;
-        self.sum += o.sum;
-        self
-    }
-
-    fn normal(self) -> Normal {
-        let mut jtj = nalgebra::DMatrix::zeros(P, P);
-        for p in 0..P {
-            for q in p..P {
-                jtj[(p, q)] = self.jtj[p][q];
-                jtj[(q, p)] = self.jtj[p][q];
-            }
-        }
-        Normal {
-            jtj,
-            jtr: nalgebra::DVector::from_column_slice(&self.jtr),
-            cost: self.cost,
-            sum: self.sum,
-        }
-    }
-}
-
-fn sums<const P: usize>(
-    shape: &Shape,
+struct Pass {
+    shape: Shape,
     inv_s: f64,
+    /// `o/s + b`.
+    c0: Vec3,
+    /// `o`, for the reference solver's frame coordinates `(x − o)/s`.
     origin: Vec3,
-    xs: &[Vec3],
-    loss: Loss,
-) -> Sums<P> {
-    let mut s = Sums::<P>::zero();
-    for x in xs {
-        let u = mat3::scale(mat3::sub(*x, origin), inv_s);
-        let (d, j) = row::<P>(shape, u);
-        s.push(loss, d, &j);
+}
+
+impl Pass {
+    fn new(shape: Shape, origin: Vec3, scale: f64) -> Pass {
+        let inv_s = 1.0 / scale;
+        Pass {
+            shape,
+            inv_s,
+            c0: [0, 1, 2].map(|k| origin[k] * inv_s + shape.b[k]),
+            origin,
+        }
     }
-    s
+}
+
+/// The foot points of [`LANES`] samples (what [`Foot`] holds per sample), and the samples'
+/// own `a(u − b)` in the principal frame (`ye = Qᵀ a (u − b)`, length `ρ`).
+#[derive(Clone, Copy)]
+struct Feet {
+    d: Lane,
+    u: [Lane; 3],
+    q: [Lane; 3],
+    n: [Lane; 3],
+    inv_m: Lane,
+    h: Lane,
+    ye: [Lane; 3],
+    rho: Lane,
+}
+
+/// The foot points of the samples `x` (input units) by Newton's method on
+/// `ψ(t) = S(t)^(−½) − 1`, `S = Σ (eₖyₖ/(eₖ² + t))²`, all lanes together without branches,
+/// from [`root`]'s first-order start: a near-spherical ellipsoid needs two or three steps.
+/// The step is `ψ/ψ' = S(1 − √S)/S₃` (`S₃ = Σ cₖ²/(eₖ² + t)`) and the three reciprocals
+/// come from one division. A lane whose iteration did not converge, or converged outside
+/// `t > −min eₖ²` (where the root is unique, `ψ` increasing), is solved by [`foot`].
+#[inline(always)]
+fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F) -> Feet {
+    let sh = &p.shape;
+    let dx: [Lane; 3] = [0, 1, 2].map(|j| lanes(|l| fma(x[l][j], p.inv_s, -p.c0[j])));
+    let qm = &sh.q;
+    let y: [Lane; 3] = [0, 1, 2].map(|k| {
+        lanes(|l| {
+            fma(
+                qm[0][k],
+                dx[0][l],
+                fma(qm[1][k], dx[1][l], qm[2][k] * dx[2][l]),
+            )
+        })
+    });
+    let ye: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * sh.inv_e[k]));
+    let rho2 = lanes(|l| {
+        fma(
+            ye[0][l],
+            ye[0][l],
+            fma(ye[1][l], ye[1][l], ye[2][l] * ye[2][l]),
+        )
+    });
+    let rho = lanes(|l| rho2[l].sqrt());
+    let yd: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * sh.inv_e2[k]));
+    let g2 = lanes(|l| {
+        fma(
+            yd[0][l],
+            yd[0][l],
+            fma(yd[1][l], yd[1][l], yd[2][l] * yd[2][l]),
+        )
+    });
+    let ey: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e[k] * y[k][l]));
+    let mut t = lanes(|l| (rho[l] - 1.0) * rho2[l] / g2[l]);
+    let mut r = [[0.0; LANES]; 3];
+    let mut done = [false; LANES];
+    for _ in 0..NEWTON_MAX {
+        let den: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e2[k] + t[l]));
+        let d01 = lanes(|l| den[0][l] * den[1][l]);
+        let inv = lanes(|l| 1.0 / (d01[l] * den[2][l]));
+        r = [
+            lanes(|l| den[1][l] * den[2][l] * inv[l]),
+            lanes(|l| den[0][l] * den[2][l] * inv[l]),
+            lanes(|l| d01[l] * inv[l]),
+        ];
+        let c2: [Lane; 3] = [0, 1, 2].map(|k| {
+            lanes(|l| {
+                let c = ey[k][l] * r[k][l];
+                c * c
+            })
+        });
+        let s = lanes(|l| c2[0][l] + c2[1][l] + c2[2][l]);
+        let s3 = lanes(|l| {
+            fma(
+                c2[0][l],
+                r[0][l],
+                fma(c2[1][l], r[1][l], c2[2][l] * r[2][l]),
+            )
+        });
+        let step = lanes(|l| s[l] * (1.0 - s[l].sqrt()) / s3[l]);
+        done = std::array::from_fn(|l| step[l].abs() <= 1e-14 * (1.0 + t[l].abs()));
+        if done.iter().all(|v| *v) {
+            break;
+        }
+        t = lanes(|l| t[l] - step[l]);
+    }
+    let np: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * r[k][l]));
+    let z: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e2[k] * np[k][l]));
+    let m2 = lanes(|l| {
+        fma(
+            np[0][l],
+            np[0][l],
+            fma(np[1][l], np[1][l], np[2][l] * np[2][l]),
+        )
+    });
+    let inv_m = lanes(|l| 1.0 / m2[l].sqrt());
+    let gdg = lanes(|l| {
+        fma(
+            sh.inv_e2[0] * np[0][l],
+            np[0][l],
+            fma(
+                sh.inv_e2[1] * np[1][l],
+                np[1][l],
+                sh.inv_e2[2] * np[2][l] * np[2][l],
+            ),
+        )
+    });
+    let h = lanes(|l| 0.5 * inv_m[l] * (sh.trace_d - gdg[l] * inv_m[l] * inv_m[l]));
+    let up: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| z[k][l] * sh.inv_e[k]));
+    let nn: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| np[k][l] * inv_m[l]));
+    let rot = |v: &[Lane; 3]| -> [Lane; 3] {
+        [0, 1, 2].map(|i| {
+            lanes(|l| {
+                fma(
+                    qm[i][0],
+                    v[0][l],
+                    fma(qm[i][1], v[1][l], qm[i][2] * v[2][l]),
+                )
+            })
+        })
+    };
+    let mut out = Feet {
+        d: lanes(|l| t[l] * m2[l] * inv_m[l]),
+        u: rot(&up),
+        q: rot(&z),
+        n: rot(&nn),
+        inv_m,
+        h,
+        ye,
+        rho,
+    };
+    for l in 0..LANES {
+        // `!(… > …)` also catches NaN (a sample at the centre, or no finite root). Near the
+        // centre (ρ small) or the medial surface (a denominator near 0) the start and the
+        // foot point lose digits to cancellation; the reference solves those.
+        if !(done[l]
+            && sh.e2_min + t[l] > FAR_FROM_THE_MEDIAL_SURFACE * sh.e2_min
+            && rho[l] > FAR_FROM_THE_MEDIAL_SURFACE
+            && out.d[l].is_finite())
+        {
+            let f = foot(sh, mat3::scale(mat3::sub(x[l], p.origin), p.inv_s));
+            out.d[l] = f.d;
+            for k in 0..3 {
+                out.u[k][l] = f.u[k];
+                out.q[k][l] = f.q[k];
+                out.n[k][l] = f.n[k];
+            }
+            out.inv_m[l] = 1.0 / f.m;
+            out.h[l] = f.h;
+        }
+    }
+    out
+}
+
+/// The row `[√w·g, √w·d, √w·h]` of lane `l` (`W = P + 2`), `g` the gradient of
+/// [`gradient`].
+#[inline(always)]
+fn weighted_row<const P: usize, const W: usize>(f: &Feet, sw: Lane) -> [Lane; W] {
+    let mut row = [[0.0; LANES]; W];
+    for l in 0..LANES {
+        let u = [f.u[0][l], f.u[1][l], f.u[2][l]];
+        let q = [f.q[0][l], f.q[1][l], f.q[2][l]];
+        let im = f.inv_m[l] * sw[l];
+        match P {
+            4 => row[0][l] = mat3::dot(u, q) * im,
+            6 => {
+                for k in 0..3 {
+                    row[k][l] = u[k] * q[k] * im;
+                }
+            }
+            _ => {
+                for k in 0..3 {
+                    row[k][l] = u[k] * q[k] * im;
+                }
+                row[3][l] = (u[1] * q[2] + u[2] * q[1]) * im;
+                row[4][l] = (u[0] * q[2] + u[2] * q[0]) * im;
+                row[5][l] = (u[0] * q[1] + u[1] * q[0]) * im;
+            }
+        }
+        for k in 0..3 {
+            row[P - 3 + k][l] = -f.n[k][l] * sw[l];
+        }
+        row[P][l] = f.d[l] * sw[l];
+        row[P + 1][l] = f.h[l] * sw[l];
+    }
+    row
+}
+
+/// Adds the products `row[T]·row[q]` (`q = T…W−1`) of a block's rows to their accumulators
+/// (`Σ_{p<T} (W − p)` onwards), held in registers over the whole block.
+#[inline(always)]
+fn tile<const T: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
+    rows: &[[Lane; W]],
+    acc: &mut [Lane; ACCUMULATORS],
+    fma: F,
+) {
+    let base = T * W - T * T.saturating_sub(1) / 2;
+    let mut t = [[0.0; LANES]; W];
+    for q in T..W {
+        t[q - T] = acc[base + q - T];
+    }
+    for row in rows {
+        for q in T..W {
+            for l in 0..LANES {
+                t[q - T][l] = fma(row[T][l], row[q][l], t[q - T][l]);
+            }
+        }
+    }
+    for q in T..W {
+        acc[base + q - T] = t[q - T];
+    }
+}
+
+/// [`tile`] for every row `T < P`.
+#[inline(always)]
+fn accumulate<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
+    rows: &[[Lane; W]],
+    acc: &mut [Lane; ACCUMULATORS],
+    fma: F,
+) {
+    tile::<0, W, F>(rows, acc, fma);
+    tile::<1, W, F>(rows, acc, fma);
+    tile::<2, W, F>(rows, acc, fma);
+    tile::<3, W, F>(rows, acc, fma);
+    if P > 4 {
+        tile::<4, W, F>(rows, acc, fma);
+        tile::<5, W, F>(rows, acc, fma);
+    }
+    if P > 6 {
+        tile::<6, W, F>(rows, acc, fma);
+        tile::<7, W, F>(rows, acc, fma);
+        tile::<8, W, F>(rows, acc, fma);
+    }
+}
+
+/// What a block pass adds up: the accumulators of [`accumulate`], and per lane the loss
+/// `Σ 2ρ(d)` and `Σ d`.
+#[derive(Clone, Copy)]
+struct Block {
+    acc: [Lane; ACCUMULATORS],
+    cost: Lane,
+    sum: Lane,
+}
+
+impl Block {
+    fn zero() -> Block {
+        Block {
+            acc: [[0.0; LANES]; ACCUMULATORS],
+            cost: [0.0; LANES],
+            sum: [0.0; LANES],
+        }
+    }
+
+    /// The normal equations and `Σ w h g` of model `P` (`W = P + 2`).
+    fn sums<const P: usize, const W: usize>(&self) -> (Sums<P>, [f64; P]) {
+        let total = |v: &Lane| (v[0] + v[1]) + (v[2] + v[3]);
+        let mut s = Sums::<P>::zero();
+        let mut curvature = [0.0; P];
+        let mut i = 0;
+        for p in 0..P {
+            for q in p..W {
+                let v = total(&self.acc[i]);
+                match q {
+                    q if q < P => s.jtj[p][q] = v,
+                    q if q == P => s.jtr[p] = v,
+                    _ => curvature[p] = v,
+                }
+                i += 1;
+            }
+        }
+        s.cost = total(&self.cost);
+        s.sum = total(&self.sum);
+        (s, curvature)
+    }
+}
+
+/// Every sample of `xs` through [`feet`], [`LANES`] at a time (the last group padded with
+/// the last sample, its lanes masked out), `each` called per group with the feet and the
+/// number of real samples; with a loss, the weighted rows are accumulated into a [`Block`].
+#[inline(always)]
+fn scan<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
+    p: &Pass,
+    xs: &[Vec3],
+    loss: Option<Loss>,
+    fma: F,
+    mut each: impl FnMut(&Feet, usize),
+) -> Block {
+    let mut out = Block::zero();
+    let mut rows = [[[0.0; LANES]; W]; STEPS];
+    let Some(last) = xs.last() else {
+        return out;
+    };
+    for block in xs.chunks(LANES * STEPS) {
+        let groups = block.len().div_ceil(LANES);
+        for (g, row) in rows.iter_mut().enumerate().take(groups) {
+            let start = g * LANES;
+            let real = (block.len() - start).min(LANES);
+            let x: [Vec3; LANES] = std::array::from_fn(|l| *block.get(start + l).unwrap_or(last));
+            let f = feet(p, &x, fma);
+            each(&f, real);
+            if let Some(loss) = loss {
+                let mut sw = [0.0; LANES];
+                for l in 0..real {
+                    let (c, w) = loss.eval(f.d[l]);
+                    out.cost[l] += c;
+                    out.sum[l] += f.d[l];
+                    sw[l] = match loss {
+                        Loss::Squares => 1.0,
+                        _ => w.sqrt(),
+                    };
+                }
+                *row = weighted_row::<P, W>(&f, sw);
+            }
+        }
+        if loss.is_some() {
+            accumulate::<P, W, F>(&rows[..groups], &mut out.acc, fma);
+        }
+    }
+    out
+}
+
+/// [`scan`] with the fastest arithmetic the CPU has (fused multiply-adds on AVX2).
+fn scan_fast<const P: usize, const W: usize>(
+    p: &Pass,
+    xs: &[Vec3],
+    loss: Option<Loss>,
+    each: impl FnMut(&Feet, usize),
+) -> Block {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+        return unsafe { scan_avx2::<P, W>(p, xs, loss, each) };
+    }
+    scan::<P, W, _>(p, xs, loss, |a, b, c| a * b + c, each)
+}
+
+/// [`scan`] compiled for AVX2 and FMA: the lane loops become vector instructions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn scan_avx2<const P: usize, const W: usize>(
+    p: &Pass,
+    xs: &[Vec3],
+    loss: Option<Loss>,
+    each: impl FnMut(&Feet, usize),
+) -> Block {
+    scan::<P, W, _>(p, xs, loss, |a, b, c| a.mul_add(b, c), each)
+}
+
+/// The normal equations of `Σ 2ρ(dᵢ)` at `θ` and the curvature gradient `Σ wᵢ hᵢ gᵢ` from the
+/// same pass (see [`evaluate`]).
+pub(crate) struct Evaluation {
+    pub normal: Normal,
+    /// `Σ wᵢ hᵢ gᵢ`: the gradient rows weighted by the mean curvature `hᵢ` at each foot point
+    /// (and the loss's IRLS weight), frame units. The noise pushes samples outwards on
+    /// average by `σ² hᵢ`, which is the second-order bias of the orthogonal fit;
+    /// `σ² (JᵀWJ)⁻¹ Σ wᵢhᵢgᵢ` is the Gauss–Newton step that removes it.
+    pub curvature: Vec<f64>,
 }
 
 /// The normal equations of `Σ 2ρ(dᵢ)` at `θ` (frame `origin`, `scale`), on every core:
 /// `JᵀWJ`, `JᵀWd` with the IRLS weights `W` of `loss`, the loss as `cost` and `Σ d` as `sum`
-/// (frame units). A `θ` whose matrix is not positive definite has an infinite cost.
+/// (frame units), and the curvature gradient. A `θ` whose matrix is not positive definite
+/// has an infinite cost.
+pub(crate) fn evaluate(
+    model: Model,
+    samples: &[Vec3],
+    origin: Vec3,
+    scale: f64,
+    theta: &[f64],
+    loss: Loss,
+) -> Evaluation {
+    fn go<const P: usize, const W: usize>(pass: &Pass, xs: &[Vec3], loss: Loss) -> Evaluation {
+        let (s, c) = par_sum(
+            xs,
+            |xs| scan_fast::<P, W>(pass, xs, Some(loss), |_, _| {}).sums::<P, W>(),
+            |(s, c), (t, d)| (s.add(t), std::array::from_fn(|k| c[k] + d[k])),
+        );
+        Evaluation {
+            normal: s.normal(),
+            curvature: c.to_vec(),
+        }
+    }
+    let (a, b) = unpack(model, theta);
+    let p = model.params();
+    let Some(shape) = Shape::new(&a, b) else {
+        return Evaluation {
+            normal: Normal {
+                jtj: nalgebra::DMatrix::zeros(p, p),
+                jtr: nalgebra::DVector::zeros(p),
+                cost: f64::INFINITY,
+                sum: f64::NAN,
+            },
+            curvature: vec![f64::NAN; p],
+        };
+    };
+    let pass = Pass::new(shape, origin, scale);
+    match model {
+        Model::Sphere => go::<4, 6>(&pass, samples, loss),
+        Model::Diag => go::<6, 8>(&pass, samples, loss),
+        Model::Full => go::<9, 11>(&pass, samples, loss),
+    }
+}
+
+/// The normal equations of [`evaluate`].
 pub(crate) fn normal(
     model: Model,
     samples: &[Vec3],
@@ -363,37 +737,7 @@ pub(crate) fn normal(
     theta: &[f64],
     loss: Loss,
 ) -> Normal {
-    let (a, b) = unpack(model, theta);
-    let p = model.params();
-    let Some(shape) = Shape::new(&a, b) else {
-        return Normal {
-            jtj: nalgebra::DMatrix::zeros(p, p),
-            jtr: nalgebra::DVector::zeros(p),
-            cost: f64::INFINITY,
-            sum: f64::NAN,
-        };
-    };
-    let inv_s = 1.0 / scale;
-    match model {
-        Model::Sphere => par_sum(
-            samples,
-            |c| sums::<4>(&shape, inv_s, origin, c, loss),
-            Sums::add,
-        )
-        .normal(),
-        Model::Diag => par_sum(
-            samples,
-            |c| sums::<6>(&shape, inv_s, origin, c, loss),
-            Sums::add,
-        )
-        .normal(),
-        Model::Full => par_sum(
-            samples,
-            |c| sums::<9>(&shape, inv_s, origin, c, loss),
-            Sums::add,
-        )
-        .normal(),
-    }
+    evaluate(model, samples, origin, scale, theta, loss).normal
 }
 
 /// What one pass at the solution tells: every sample's signed orthogonal distance (input
@@ -412,7 +756,7 @@ pub(crate) struct Summary {
 struct Part<const P: usize> {
     d: Vec<f64>,
     radial: (f64, f64),
-    occupied: Vec<bool>,
+    occupied: Occupancy,
     sums: Option<Sums<P>>,
 }
 
@@ -420,9 +764,7 @@ impl<const P: usize> Part<P> {
     fn add(mut self, o: Self) -> Self {
         self.d.extend(o.d);
         self.radial = (self.radial.0 + o.radial.0, self.radial.1 + o.radial.1);
-        for (a, b) in self.occupied.iter_mut().zip(&o.occupied) {
-            *a |= *b;
-        }
+        self.occupied.merge(&o.occupied);
         self.sums = match (self.sums, o.sums) {
             (Some(x), Some(y)) => Some(x.add(y)),
             _ => None,
@@ -441,95 +783,53 @@ pub(crate) fn summary(
     theta: &[f64],
     normal: Option<Loss>,
 ) -> Option<Summary> {
-    fn pass<const P: usize>(
-        sh: &Shape,
-        a: &Mat3,
+    fn go<const P: usize, const W: usize>(
+        pass: &Pass,
         samples: &[Vec3],
-        origin: Vec3,
         scale: f64,
         loss: Option<Loss>,
     ) -> Summary {
-        let inv_s = 1.0 / scale;
-        let b = sh.b;
+        let qm = pass.shape.q;
         let part = par_sum(
             samples,
             |xs| {
-                let mut out = Part::<P> {
-                    d: Vec::with_capacity(xs.len()),
-                    radial: (0.0, 0.0),
-                    occupied: vec![false; super::coverage::REGIONS],
-                    sums: loss.map(|_| Sums::zero()),
-                };
-                for x in xs {
-                    let u = mat3::scale(mat3::sub(*x, origin), inv_s);
-                    let f = foot(sh, u);
-                    out.d.push(scale * f.d);
-                    // The direction of the sample itself (not of its foot point): a(u − b),
-                    // the calibrated vector's direction.
-                    let v = mat3::mul_vec(a, mat3::sub(u, b));
-                    let r = mat3::norm(v) - 1.0;
-                    out.radial.0 += r;
-                    out.radial.1 += r * r;
-                    out.occupied[super::coverage::region(v)] = true;
-                    if let (Some(s), Some(loss)) = (out.sums.as_mut(), loss) {
-                        s.push(loss, f.d, &gradient::<P>(f.u, f.q, f.n, f.m));
+                let mut d = Vec::with_capacity(xs.len());
+                let mut radial = (0.0, 0.0);
+                let mut occupied = Occupancy::new();
+                let block = scan_fast::<P, W>(pass, xs, loss, |f, real| {
+                    for l in 0..real {
+                        d.push(scale * f.d[l]);
+                        let r = f.rho[l] - 1.0;
+                        radial.0 += r;
+                        radial.1 += r * r;
+                        // The direction of the sample itself (not of its foot point): a(u − b),
+                        // the calibrated vector's direction.
+                        occupied.add(mat3::mul_vec(&qm, [f.ye[0][l], f.ye[1][l], f.ye[2][l]]));
                     }
+                });
+                Part::<P> {
+                    d,
+                    radial,
+                    occupied,
+                    sums: loss.map(|_| block.sums::<P, W>().0),
                 }
-                out
             },
             Part::add,
         );
         Summary {
             d: part.d,
             radial: part.radial,
-            occupied: part.occupied,
+            occupied: part.occupied.regions(),
             normal: part.sums.map(Sums::normal),
         }
     }
     let (a, b) = unpack(model, theta);
-    let sh = Shape::new(&a, b)?;
+    let pass = Pass::new(Shape::new(&a, b)?, origin, scale);
     Some(match model {
-        Model::Sphere => pass::<4>(&sh, &a, samples, origin, scale, normal),
-        Model::Diag => pass::<6>(&sh, &a, samples, origin, scale, normal),
-        Model::Full => pass::<9>(&sh, &a, samples, origin, scale, normal),
+        Model::Sphere => go::<4, 6>(&pass, samples, scale, normal),
+        Model::Diag => go::<6, 8>(&pass, samples, scale, normal),
+        Model::Full => go::<9, 11>(&pass, samples, scale, normal),
     })
-}
-
-/// `Σ wᵢ hᵢ gᵢ`: the gradient rows weighted by the mean curvature `hᵢ` at each foot point
-/// (and the loss's IRLS weight), frame units. The noise pushes samples outwards on average by
-/// `σ² hᵢ`, which is the second-order bias of the orthogonal fit; `σ² (JᵀWJ)⁻¹ Σ wᵢhᵢgᵢ` is
-/// the Gauss–Newton step that removes it.
-pub(crate) fn curvature_gradient(
-    model: Model,
-    samples: &[Vec3],
-    origin: Vec3,
-    scale: f64,
-    theta: &[f64],
-    loss: Loss,
-) -> Vec<f64> {
-    fn part<const P: usize>(sh: &Shape, inv_s: f64, o: Vec3, xs: &[Vec3], loss: Loss) -> Vec<f64> {
-        let mut acc = [0.0; P];
-        for x in xs {
-            let f = foot(sh, mat3::scale(mat3::sub(*x, o), inv_s));
-            let w = loss.eval(f.d).1 * f.h;
-            let g = gradient::<P>(f.u, f.q, f.n, f.m);
-            for k in 0..P {
-                acc[k] += w * g[k];
-            }
-        }
-        acc.to_vec()
-    }
-    let (a, b) = unpack(model, theta);
-    let Some(sh) = Shape::new(&a, b) else {
-        return vec![f64::NAN; model.params()];
-    };
-    let inv_s = 1.0 / scale;
-    let add = |a: Vec<f64>, b: Vec<f64>| a.iter().zip(&b).map(|(x, y)| x + y).collect();
-    match model {
-        Model::Sphere => par_sum(samples, |c| part::<4>(&sh, inv_s, origin, c, loss), add),
-        Model::Diag => par_sum(samples, |c| part::<6>(&sh, inv_s, origin, c, loss), add),
-        Model::Full => par_sum(samples, |c| part::<9>(&sh, inv_s, origin, c, loss), add),
-    }
 }
 
 /// `Σ gᵢgᵢᵀ` at the foot points `pᵢ = b + a⁻¹uᵢ` of the unit directions `uᵢ` on the ellipsoid
@@ -572,6 +872,12 @@ pub(crate) fn information(
 mod tests {
     use super::*;
     use crate::fit::radial::pack;
+
+    /// The distance of `x` and its gradient with respect to `θ` (`P` = 4, 6 or 9 parameters).
+    fn row<const P: usize>(shape: &Shape, x: Vec3) -> (f64, [f64; P]) {
+        let f = foot(shape, x);
+        (f.d, gradient::<P>(f.u, f.q, f.n, f.m))
+    }
 
     fn shape() -> (Mat3, Vec3, Shape) {
         let a = [[1.3, 0.1, -0.05], [0.1, 0.8, 0.07], [-0.05, 0.07, 1.05]];
@@ -676,6 +982,208 @@ mod tests {
         assert!((f.d - 3.0).abs() < 1e-14);
         let f = foot(&sh, [0.0; 3]);
         assert!((f.d + 2.0).abs() < 1e-14);
+    }
+
+    /// Ellipsoids from a sphere to a strongly flattened one, with two nearly equal axes and a
+    /// rotation, and the samples (input units) that make the foot-point solve hard: near and
+    /// at the centre, on and near the principal planes inside, on the surface, far outside.
+    fn hard_cases() -> Vec<(Mat3, Vec3, Vec<Vec3>)> {
+        let rot = |a: Mat3| {
+            // A rotation by 0.7 rad about (1, 2, 2)/3, applied as R a Rᵀ.
+            let k = [1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0];
+            let (s, c) = 0.7f64.sin_cos();
+            let r: Mat3 = std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    let cross = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
+                    c * f64::from(u8::from(i == j)) + s * cross[i][j] + (1.0 - c) * k[i] * k[j]
+                })
+            });
+            let ra = mat3::mul(&r, &a);
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|m| ra[i][m] * r[j][m]).sum::<f64>())
+            })
+        };
+        let diag = |e: Vec3| {
+            [
+                [1.0 / e[0], 0.0, 0.0],
+                [0.0, 1.0 / e[1], 0.0],
+                [0.0, 0.0, 1.0 / e[2]],
+            ]
+        };
+        let shapes = [
+            mat3::IDENTITY.map(|r| r.map(|v| 0.8 * v)),
+            shape().0,
+            rot(diag([1.0, 1.0 + 1e-9, 1.3])),
+            rot(diag([1.0, 1.05, 0.97])),
+            rot(diag([0.1, 1.0, 1.0])),
+            diag([0.3, 1.0, 3.0]),
+        ];
+        let mut state: u64 = 11;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        shapes
+            .iter()
+            .map(|a| {
+                let b = [0.2, -0.1, 0.3];
+                let sh = Shape::new(a, b).unwrap();
+                let inv = mat3::inverse(a).unwrap();
+                let mut xs = vec![b, mat3::add(b, [1e-12, 0.0, 0.0])];
+                for _ in 0..400 {
+                    let g = [next(), next(), next()];
+                    let u = mat3::scale(g, 1.0 / mat3::norm(g));
+                    let p = mat3::add(b, mat3::mul_vec(&inv, u));
+                    for f in [0.0, 1e-8, 0.01, 0.3, 0.9, 1.0, 1.1, 3.0, 1e6] {
+                        xs.push(mat3::add(b, mat3::scale(mat3::sub(p, b), f)));
+                    }
+                    // Inside, near each principal plane (the medial surface's neighbourhood).
+                    for k in 0..3 {
+                        let mut y = [next(), next(), next()].map(|v| v * sh.e[0].min(sh.e[2]));
+                        y[k] = 1e-3 * next();
+                        xs.push(mat3::add(b, mat3::mul_vec(&sh.q, y)));
+                    }
+                }
+                (*a, b, xs)
+            })
+            .collect()
+    }
+
+    /// The vectorised solve (with the kernel the CPU runs) against the bracketed reference
+    /// [`foot`], sample by sample: distances, foot points, normals and curvatures agree to
+    /// rounding on every hard case (the frame has an origin and a scale, as in a fit).
+    #[test]
+    fn vectorised_feet_match_the_reference() {
+        let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
+        for (case, (a, b, xs)) in hard_cases().into_iter().enumerate() {
+            // The shape in frame coordinates: u = (x − o)/s, so the samples are x = o + s·u.
+            let sh = Shape::new(&a, b).unwrap();
+            let pass = Pass::new(sh, origin, scale);
+            let input: Vec<Vec3> = xs
+                .iter()
+                .map(|u| mat3::add(origin, mat3::scale(*u, scale)))
+                .collect();
+            let mut got = Vec::new();
+            scan_fast::<9, 11>(&pass, &input, None, |f, real| {
+                for l in 0..real {
+                    got.push((
+                        f.d[l],
+                        [f.u[0][l], f.u[1][l], f.u[2][l]],
+                        [f.q[0][l], f.q[1][l], f.q[2][l]],
+                        [f.n[0][l], f.n[1][l], f.n[2][l]],
+                        1.0 / f.inv_m[l],
+                        f.h[l],
+                        f.rho[l],
+                    ))
+                }
+            });
+            assert_eq!(got.len(), xs.len());
+            for (i, (x, g)) in input.iter().zip(&got).enumerate() {
+                let u = mat3::scale(mat3::sub(*x, origin), 1.0 / scale);
+                let r = foot(&sh, u);
+                let tol = 1e-10 * (1.0 + r.d.abs());
+                assert!(
+                    (g.0 - r.d).abs() <= tol,
+                    "case {case} sample {i}: d {} vs {}",
+                    g.0,
+                    r.d
+                );
+                // Away from the centre and the medial surface the foot point is well
+                // conditioned and agrees closely; near them, to the conditioning.
+                let vtol = 1e-7 * (1.0 + r.d.abs());
+                for (what, v, w) in [("u", g.1, r.u), ("q", g.2, r.q), ("n", g.3, r.n)] {
+                    assert!(
+                        mat3::norm(mat3::sub(v, w)) <= vtol,
+                        "case {case} sample {i}: {what} {v:?} vs {w:?}"
+                    );
+                }
+                assert!((g.4 - r.m).abs() <= 1e-7 * r.m, "case {case} sample {i}: m");
+                assert!(
+                    (g.5 - r.h).abs() <= 1e-7 * r.h.abs().max(1.0),
+                    "case {case} sample {i}: h"
+                );
+                let rho = mat3::norm(mat3::mul_vec(&a, mat3::sub(u, b)));
+                assert!(
+                    (g.6 - rho).abs() <= 1e-12 * (1.0 + rho),
+                    "case {case} sample {i}: ρ"
+                );
+            }
+        }
+    }
+
+    /// The pass's normal equations and curvature gradient (threads, lanes, padding, weights)
+    /// against the per-sample reference sums, for every model and loss.
+    #[test]
+    fn evaluation_matches_per_sample_sums() {
+        let (a, b, _) = shape();
+        let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
+        let mut state: u64 = 3;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let inv = mat3::inverse(&a).unwrap();
+        // More than two threads' minimum, and not a multiple of the lanes.
+        let xs: Vec<Vec3> = (0..200_003)
+            .map(|_| {
+                let g = [next(), next(), next()];
+                let u = mat3::scale(g, 1.0 / mat3::norm(g));
+                let p = mat3::add(b, mat3::mul_vec(&inv, u));
+                let p = mat3::add(p, [0.05 * next(), 0.05 * next(), 0.05 * next()]);
+                mat3::add(origin, mat3::scale(p, scale))
+            })
+            .collect();
+        for model in [Model::Sphere, Model::Diag, Model::Full] {
+            let theta = pack(model, &a, b);
+            let (am, bm) = unpack(model, &theta);
+            let sh = Shape::new(&am, bm).unwrap();
+            for loss in [Loss::Squares, Loss::Huber(0.02), Loss::Cauchy(0.03)] {
+                let e = evaluate(model, &xs, origin, scale, &theta, loss);
+                let p = model.params();
+                let mut jtj = nalgebra::DMatrix::<f64>::zeros(p, p);
+                let mut jtr = vec![0.0; p];
+                let mut hg = vec![0.0; p];
+                let (mut cost, mut sum) = (0.0, 0.0);
+                for x in &xs {
+                    let f = foot(&sh, mat3::scale(mat3::sub(*x, origin), 1.0 / scale));
+                    let g: Vec<f64> = match model {
+                        Model::Sphere => gradient::<4>(f.u, f.q, f.n, f.m).to_vec(),
+                        Model::Diag => gradient::<6>(f.u, f.q, f.n, f.m).to_vec(),
+                        Model::Full => gradient::<9>(f.u, f.q, f.n, f.m).to_vec(),
+                    };
+                    let (c, w) = loss.eval(f.d);
+                    cost += c;
+                    sum += f.d;
+                    for i in 0..p {
+                        jtr[i] += w * g[i] * f.d;
+                        hg[i] += w * f.h * g[i];
+                        for j in 0..p {
+                            jtj[(i, j)] += w * g[i] * g[j];
+                        }
+                    }
+                }
+                let n = xs.len() as f64;
+                let close = |x: f64, y: f64, what: &str| {
+                    assert!(
+                        (x - y).abs() <= 1e-9 * (x.abs() + n * 1e-3),
+                        "{model:?} {loss:?} {what}: {x} vs {y}"
+                    );
+                };
+                close(e.normal.cost, cost, "cost");
+                close(e.normal.sum, sum, "sum");
+                for i in 0..p {
+                    close(e.normal.jtr[i], jtr[i], "jtr");
+                    close(e.curvature[i], hg[i], "curvature");
+                    for j in 0..p {
+                        close(e.normal.jtj[(i, j)], jtj[(i, j)], "jtj");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -19,16 +19,28 @@ pub(crate) fn par_sum<I: Sync, T: Send>(
     f: impl Fn(&[I]) -> T + Sync,
     add: impl Fn(T, T) -> T,
 ) -> T {
-    let t = threads_for(items.len());
+    par_ranges(items.len(), |r| f(&items[r]), add)
+}
+
+/// [`par_sum`] over the indices `0..n`: `f` gets one contiguous range per thread.
+pub(crate) fn par_ranges<T: Send>(
+    n: usize,
+    f: impl Fn(std::ops::Range<usize>) -> T + Sync,
+    add: impl Fn(T, T) -> T,
+) -> T {
+    let t = threads_for(n);
     if t == 1 {
-        return f(items);
+        return f(0..n);
     }
-    let chunk = items.len().div_ceil(t);
-    let (first, rest) = items.split_at(chunk.min(items.len()));
+    let chunk = n.div_ceil(t);
     // The first part on this thread, the others on new ones.
     std::thread::scope(|s| {
-        let handles: Vec<_> = rest.chunks(chunk).map(|c| s.spawn(|| f(c))).collect();
-        let mine = f(first);
+        let f = &f;
+        let handles: Vec<_> = (chunk..n)
+            .step_by(chunk)
+            .map(|start| s.spawn(move || f(start..(start + chunk).min(n))))
+            .collect();
+        let mine = f(0..chunk.min(n));
         handles
             .into_iter()
             .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))

@@ -15,10 +15,8 @@
 //! without storing the Jacobian, on every core, with an AVX2 + FMA kernel for the full model
 //! where the CPU has one.
 
-use nalgebra::{DMatrix, DVector};
-
 use super::ellipsoid::Model;
-use super::lm::Normal;
+use super::lm::{Normal, Sums};
 use super::parallel::par_sum;
 use crate::core::mat3::{self, Mat3, Vec3};
 
@@ -52,38 +50,6 @@ struct Point {
     c: Vec3,
     /// `1/s`.
     inv_s: f64,
-}
-
-/// `JᵀJ` (upper triangle), `Jᵀr`, `Σ r²` and `Σ r` over part of the samples.
-#[derive(Debug, Clone, Copy)]
-struct Sums<const P: usize> {
-    jtj: [[f64; P]; P],
-    jtr: [f64; P],
-    cost: f64,
-    sum: f64,
-}
-
-impl<const P: usize> Sums<P> {
-    fn zero() -> Self {
-        Sums {
-            jtj: [[0.0; P]; P],
-            jtr: [0.0; P],
-            cost: 0.0,
-            sum: 0.0,
-        }
-    }
-
-    fn add(mut self, o: Self) -> Self {
-        for p in 0..P {
-            self.jtr[p] += o.jtr[p];
-            for q in p..P {
-                self.jtj[p][q] += o.jtj[p][q];
-            }
-        }
-        self.cost += o.cost;
-        self.sum += o.sum;
-        self
-    }
 }
 
 /// The residual of `x` and its gradient with respect to `θ` (`P` = 4, 6 or 9 parameters).
@@ -403,15 +369,6 @@ fn sums_full(pt: &Point, xs: &[Vec3]) -> Sums<9> {
     sums_portable::<9>(pt, xs)
 }
 
-fn to_normal<const P: usize>(s: Sums<P>) -> Normal {
-    Normal {
-        jtj: DMatrix::from_fn(P, P, |p, q| if p <= q { s.jtj[p][q] } else { s.jtj[q][p] }),
-        jtr: DVector::from_column_slice(&s.jtr),
-        cost: s.cost,
-        sum: s.sum,
-    }
-}
-
 /// The normal equations of the radial residual at `θ` over all `samples` (input units), for
 /// the frame with origin `origin` and scale `scale` (see the module docs).
 pub(crate) fn normal(
@@ -428,9 +385,9 @@ pub(crate) fn normal(
         inv_s: 1.0 / scale,
     };
     match model {
-        Model::Sphere => to_normal(par_sum(samples, |c| sums_portable::<4>(&pt, c), Sums::add)),
-        Model::Diag => to_normal(par_sum(samples, |c| sums_portable::<6>(&pt, c), Sums::add)),
-        Model::Full => to_normal(par_sum(samples, |c| sums_full(&pt, c), Sums::add)),
+        Model::Sphere => par_sum(samples, |c| sums_portable::<4>(&pt, c), Sums::add).normal(),
+        Model::Diag => par_sum(samples, |c| sums_portable::<6>(&pt, c), Sums::add).normal(),
+        Model::Full => par_sum(samples, |c| sums_full(&pt, c), Sums::add).normal(),
     }
 }
 
