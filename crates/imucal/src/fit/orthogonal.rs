@@ -278,6 +278,13 @@ const LANES: usize = 4;
 /// One value per lane.
 type Lane = [f64; LANES];
 
+/// Samples whose foot points are solved together: two vectors, so that the long latencies of
+/// one's divisions and square roots overlap with the other's arithmetic.
+const SOLVE: usize = 2 * LANES;
+
+/// One value per sample solved together.
+type Wide = [f64; SOLVE];
+
 /// Lane groups per block: the block's gradient rows are computed first (the divisions and
 /// square roots of different samples overlap), then accumulated.
 const STEPS: usize = 16;
@@ -298,7 +305,7 @@ const FAR_FROM_THE_MEDIAL_SURFACE: f64 = 1e-3;
 const ACCUMULATORS: usize = 63;
 
 #[inline(always)]
-fn lanes(f: impl FnMut(usize) -> f64) -> Lane {
+fn wide(f: impl FnMut(usize) -> f64) -> Wide {
     std::array::from_fn(f)
 }
 
@@ -326,18 +333,18 @@ impl Pass {
     }
 }
 
-/// The foot points of [`LANES`] samples (what [`Foot`] holds per sample), and the samples'
+/// The foot points of [`SOLVE`] samples (what [`Foot`] holds per sample), and the samples'
 /// own `a(u − b)` in the principal frame (`ye = Qᵀ a (u − b)`, length `ρ`).
 #[derive(Clone, Copy)]
 struct Feet {
-    d: Lane,
-    u: [Lane; 3],
-    q: [Lane; 3],
-    n: [Lane; 3],
-    inv_m: Lane,
-    h: Lane,
-    ye: [Lane; 3],
-    rho: Lane,
+    d: Wide,
+    u: [Wide; 3],
+    q: [Wide; 3],
+    n: [Wide; 3],
+    inv_m: Wide,
+    h: Wide,
+    ye: [Wide; 3],
+    rho: Wide,
 }
 
 /// The foot points of the samples `x` (input units) by Newton's method on
@@ -347,12 +354,12 @@ struct Feet {
 /// come from one division. A lane whose iteration did not converge, or converged outside
 /// `t > −min eₖ²` (where the root is unique, `ψ` increasing), is solved by [`foot`].
 #[inline(always)]
-fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F) -> Feet {
+fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F) -> Feet {
     let sh = &p.shape;
-    let dx: [Lane; 3] = [0, 1, 2].map(|j| lanes(|l| fma(x[l][j], p.inv_s, -p.c0[j])));
+    let dx: [Wide; 3] = [0, 1, 2].map(|j| wide(|l| fma(x[l][j], p.inv_s, -p.c0[j])));
     let qm = &sh.q;
-    let y: [Lane; 3] = [0, 1, 2].map(|k| {
-        lanes(|l| {
+    let y: [Wide; 3] = [0, 1, 2].map(|k| {
+        wide(|l| {
             fma(
                 qm[0][k],
                 dx[0][l],
@@ -360,68 +367,72 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F)
             )
         })
     });
-    let ye: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * sh.inv_e[k]));
-    let rho2 = lanes(|l| {
+    let ye: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e[k]));
+    let rho2 = wide(|l| {
         fma(
             ye[0][l],
             ye[0][l],
             fma(ye[1][l], ye[1][l], ye[2][l] * ye[2][l]),
         )
     });
-    let rho = lanes(|l| rho2[l].sqrt());
-    let yd: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * sh.inv_e2[k]));
-    let g2 = lanes(|l| {
+    let rho = wide(|l| rho2[l].sqrt());
+    let yd: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e2[k]));
+    let g2 = wide(|l| {
         fma(
             yd[0][l],
             yd[0][l],
             fma(yd[1][l], yd[1][l], yd[2][l] * yd[2][l]),
         )
     });
-    let ey: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e[k] * y[k][l]));
-    let mut t = lanes(|l| (rho[l] - 1.0) * rho2[l] / g2[l]);
-    let mut r = [[0.0; LANES]; 3];
-    let mut done = [false; LANES];
+    let ey: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e[k] * y[k][l]));
+    let mut t = wide(|l| (rho[l] - 1.0) * rho2[l] / g2[l]);
+    let reciprocals = |t: &Wide| -> [Wide; 3] {
+        let den: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e2[k] + t[l]));
+        let d01 = wide(|l| den[0][l] * den[1][l]);
+        let inv = wide(|l| 1.0 / (d01[l] * den[2][l]));
+        [
+            wide(|l| den[1][l] * den[2][l] * inv[l]),
+            wide(|l| den[0][l] * den[2][l] * inv[l]),
+            wide(|l| d01[l] * inv[l]),
+        ]
+    };
+    let mut done = [false; SOLVE];
     for _ in 0..NEWTON_MAX {
-        let den: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e2[k] + t[l]));
-        let d01 = lanes(|l| den[0][l] * den[1][l]);
-        let inv = lanes(|l| 1.0 / (d01[l] * den[2][l]));
-        r = [
-            lanes(|l| den[1][l] * den[2][l] * inv[l]),
-            lanes(|l| den[0][l] * den[2][l] * inv[l]),
-            lanes(|l| d01[l] * inv[l]),
-        ];
-        let c2: [Lane; 3] = [0, 1, 2].map(|k| {
-            lanes(|l| {
+        let r = reciprocals(&t);
+        let c2: [Wide; 3] = [0, 1, 2].map(|k| {
+            wide(|l| {
                 let c = ey[k][l] * r[k][l];
                 c * c
             })
         });
-        let s = lanes(|l| c2[0][l] + c2[1][l] + c2[2][l]);
-        let s3 = lanes(|l| {
+        let s = wide(|l| c2[0][l] + c2[1][l] + c2[2][l]);
+        let s3 = wide(|l| {
             fma(
                 c2[0][l],
                 r[0][l],
                 fma(c2[1][l], r[1][l], c2[2][l] * r[2][l]),
             )
         });
-        let step = lanes(|l| s[l] * (1.0 - s[l].sqrt()) / s3[l]);
-        done = std::array::from_fn(|l| step[l].abs() <= 1e-14 * (1.0 + t[l].abs()));
+        let step: Wide = wide(|l| s[l] * (1.0 - s[l].sqrt()) / s3[l]);
+        t = wide(|l| t[l] - step[l]);
+        // Quadratic convergence: after a step this small the error is below the rounding.
+        done = std::array::from_fn(|l| step[l].abs() <= 1e-8 * (1.0 + t[l].abs()));
         if done.iter().all(|v| *v) {
             break;
         }
-        t = lanes(|l| t[l] - step[l]);
     }
-    let np: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| y[k][l] * r[k][l]));
-    let z: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| sh.e2[k] * np[k][l]));
-    let m2 = lanes(|l| {
+    let r = reciprocals(&t);
+    let np: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * r[k][l]));
+    let z: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e2[k] * np[k][l]));
+    let m2 = wide(|l| {
         fma(
             np[0][l],
             np[0][l],
             fma(np[1][l], np[1][l], np[2][l] * np[2][l]),
         )
     });
-    let inv_m = lanes(|l| 1.0 / m2[l].sqrt());
-    let gdg = lanes(|l| {
+    let inv_m = wide(|l| 1.0 / m2[l].sqrt());
+    let gdg = wide(|l| {
         fma(
             sh.inv_e2[0] * np[0][l],
             np[0][l],
@@ -432,12 +443,12 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F)
             ),
         )
     });
-    let h = lanes(|l| 0.5 * inv_m[l] * (sh.trace_d - gdg[l] * inv_m[l] * inv_m[l]));
-    let up: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| z[k][l] * sh.inv_e[k]));
-    let nn: [Lane; 3] = [0, 1, 2].map(|k| lanes(|l| np[k][l] * inv_m[l]));
-    let rot = |v: &[Lane; 3]| -> [Lane; 3] {
+    let h = wide(|l| 0.5 * inv_m[l] * (sh.trace_d - gdg[l] * inv_m[l] * inv_m[l]));
+    let up: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| z[k][l] * sh.inv_e[k]));
+    let nn: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| np[k][l] * inv_m[l]));
+    let rot = |v: &[Wide; 3]| -> [Wide; 3] {
         [0, 1, 2].map(|i| {
-            lanes(|l| {
+            wide(|l| {
                 fma(
                     qm[i][0],
                     v[0][l],
@@ -447,7 +458,7 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F)
         })
     };
     let mut out = Feet {
-        d: lanes(|l| t[l] * m2[l] * inv_m[l]),
+        d: wide(|l| t[l] * m2[l] * inv_m[l]),
         u: rot(&up),
         q: rot(&z),
         n: rot(&nn),
@@ -456,7 +467,7 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F)
         ye,
         rho,
     };
-    for l in 0..LANES {
+    for l in 0..SOLVE {
         // `!(… > …)` also catches NaN (a sample at the centre, or no finite root). Near the
         // centre (ρ small) or the medial surface (a denominator near 0) the start and the
         // foot point lose digits to cancellation; the reference solves those.
@@ -479,36 +490,37 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; LANES], fma: F)
     out
 }
 
-/// The row `[√w·g, √w·d, √w·h]` of lane `l` (`W = P + 2`), `g` the gradient of
-/// [`gradient`].
+/// The rows `[√w·g, √w·d, √w·h]` (`W = P + 2`, `g` the gradient of [`gradient`]) of the
+/// samples `half·LANES …` of `f`, weighted by `sw`.
 #[inline(always)]
-fn weighted_row<const P: usize, const W: usize>(f: &Feet, sw: Lane) -> [Lane; W] {
+fn weighted_row<const P: usize, const W: usize>(f: &Feet, half: usize, sw: Lane) -> [Lane; W] {
     let mut row = [[0.0; LANES]; W];
-    for l in 0..LANES {
+    for w in 0..LANES {
+        let l = half * LANES + w;
         let u = [f.u[0][l], f.u[1][l], f.u[2][l]];
         let q = [f.q[0][l], f.q[1][l], f.q[2][l]];
-        let im = f.inv_m[l] * sw[l];
+        let im = f.inv_m[l] * sw[w];
         match P {
-            4 => row[0][l] = mat3::dot(u, q) * im,
+            4 => row[0][w] = mat3::dot(u, q) * im,
             6 => {
                 for k in 0..3 {
-                    row[k][l] = u[k] * q[k] * im;
+                    row[k][w] = u[k] * q[k] * im;
                 }
             }
             _ => {
                 for k in 0..3 {
-                    row[k][l] = u[k] * q[k] * im;
+                    row[k][w] = u[k] * q[k] * im;
                 }
-                row[3][l] = (u[1] * q[2] + u[2] * q[1]) * im;
-                row[4][l] = (u[0] * q[2] + u[2] * q[0]) * im;
-                row[5][l] = (u[0] * q[1] + u[1] * q[0]) * im;
+                row[3][w] = (u[1] * q[2] + u[2] * q[1]) * im;
+                row[4][w] = (u[0] * q[2] + u[2] * q[0]) * im;
+                row[5][w] = (u[0] * q[1] + u[1] * q[0]) * im;
             }
         }
         for k in 0..3 {
-            row[P - 3 + k][l] = -f.n[k][l] * sw[l];
+            row[P - 3 + k][w] = -f.n[k][l] * sw[w];
         }
-        row[P][l] = f.d[l] * sw[l];
-        row[P + 1][l] = f.h[l] * sw[l];
+        row[P][w] = f.d[l] * sw[w];
+        row[P + 1][w] = f.h[l] * sw[w];
     }
     row
 }
@@ -601,7 +613,7 @@ impl Block {
     }
 }
 
-/// Every sample of `xs` through [`feet`], [`LANES`] at a time (the last group padded with
+/// Every sample of `xs` through [`feet`], [`SOLVE`] at a time (the last group padded with
 /// the last sample, its lanes masked out), `each` called per group with the feet and the
 /// number of real samples; with a loss, the weighted rows are accumulated into a [`Block`].
 #[inline(always)]
@@ -618,29 +630,33 @@ fn scan<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
         return out;
     };
     for block in xs.chunks(LANES * STEPS) {
-        let groups = block.len().div_ceil(LANES);
-        for (g, row) in rows.iter_mut().enumerate().take(groups) {
-            let start = g * LANES;
-            let real = (block.len() - start).min(LANES);
-            let x: [Vec3; LANES] = std::array::from_fn(|l| *block.get(start + l).unwrap_or(last));
+        let groups = block.len().div_ceil(SOLVE);
+        for g in 0..groups {
+            let start = g * SOLVE;
+            let real = (block.len() - start).min(SOLVE);
+            let x: [Vec3; SOLVE] = std::array::from_fn(|l| *block.get(start + l).unwrap_or(last));
             let f = feet(p, &x, fma);
             each(&f, real);
             if let Some(loss) = loss {
-                let mut sw = [0.0; LANES];
+                let mut sw = [0.0; SOLVE];
                 for l in 0..real {
                     let (c, w) = loss.eval(f.d[l]);
-                    out.cost[l] += c;
-                    out.sum[l] += f.d[l];
+                    out.cost[l % LANES] += c;
+                    out.sum[l % LANES] += f.d[l];
                     sw[l] = match loss {
                         Loss::Squares => 1.0,
                         _ => w.sqrt(),
                     };
                 }
-                *row = weighted_row::<P, W>(&f, sw);
+                for half in 0..SOLVE / LANES {
+                    let lane = std::array::from_fn(|w| sw[half * LANES + w]);
+                    rows[g * (SOLVE / LANES) + half] = weighted_row::<P, W>(&f, half, lane);
+                }
             }
         }
+        let used = block.len().div_ceil(SOLVE) * (SOLVE / LANES);
         if loss.is_some() {
-            accumulate::<P, W, F>(&rows[..groups], &mut out.acc, fma);
+            accumulate::<P, W, F>(&rows[..used], &mut out.acc, fma);
         }
     }
     out
