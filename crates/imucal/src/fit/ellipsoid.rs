@@ -578,7 +578,26 @@ fn fit_one(
     let n = used.len();
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, opts.model.params());
     let coverage = Coverage::of(summary.occupied);
-    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_u) else {
+    // At high noise the information's errors fall short of the fit's (see
+    // [`bootstrap_inflation`]): the variance they rest on is scaled by a parametric bootstrap's.
+    let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
+    let inflation = if solved.minimum.is_some()
+        && loss == Loss::Squares
+        && sigma2_u.sqrt() * g_fit > BOOTSTRAP_NOISE
+    {
+        bootstrap_inflation(
+            &used,
+            &frame,
+            opts.model,
+            &theta,
+            sigma2_u,
+            opts.bias_correction,
+        )
+    } else {
+        1.0
+    };
+    let sigma2_se = sigma2_u * inflation;
+    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_se) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
     // Judged also at the sphere of the same volume about the fitted centre: where the data
@@ -606,7 +625,7 @@ fn fit_one(
         opts.model,
         &theta_iso,
         opts.field,
-        sigma2_u,
+        sigma2_se,
     )
     .map_or(f64::INFINITY, |u| u.relative);
     let mut judged = unc.relative.max(relative_iso);
@@ -706,6 +725,106 @@ fn likelihood_rise(
         }
     }
     least
+}
+
+/// Noise (per axis, over the radius) above which the standard errors are calibrated by
+/// [`bootstrap_inflation`].
+const BOOTSTRAP_NOISE: f64 = 0.04;
+
+/// Samples (an evenly spaced subset) and replicates of that bootstrap.
+const BOOTSTRAP_SAMPLES: usize = 2000;
+const BOOTSTRAP_REPLICATES: usize = 30;
+
+/// The factor (at least 1) by which the information's variances understate the fit's mean
+/// squared errors, by a parametric bootstrap: the foot points of an evenly spaced subset on the
+/// fitted ellipsoid `θ` (frame units) are the truth, each replicate adds Gaussian noise of the
+/// fitted variance `σ²` and is fitted as the data was (least squares from `θ`, then the bias
+/// correction's step). Two ratios make the factor: `tr(I · E[δδᵀ]) / (σ² p)`, the replicates'
+/// errors `δ` against the information `I` of their truth (the subset's, at its foot points),
+/// and `p / E[tr(I · I*⁻¹)]`, by how much the information `I*` each replicate's fit reports (at
+/// its own foot points, as the data's fit does) overstates its truth's; the data's foot points
+/// overstate the true directions' information in the same way.
+///
+/// Why: at noise of several percent of the radius the fit spends information on the unknown
+/// directions (each foot point moves with its sample's tangential noise, so the information at
+/// the fitted foot points overstates the true directions' on partial coverage, and the
+/// estimator is no longer efficient): on a hemisphere at 10 % noise its errors are 1.2-1.3
+/// times the Cramér–Rao bound while the information gives 0.85 of it. The ratio depends on the
+/// noise and the coverage, not on the number of samples, so a subset measures it.
+fn bootstrap_inflation(
+    samples: &[Vec3],
+    frame: &Frame,
+    model: Model,
+    theta: &[f64],
+    sigma2: f64,
+    bias_correction: bool,
+) -> f64 {
+    let (a, b) = radial::unpack(model, theta);
+    let Some(shape) = orthogonal::Shape::new(&a, b) else {
+        return 1.0;
+    };
+    let step = (samples.len() / BOOTSTRAP_SAMPLES).max(1);
+    let subset: Vec<Vec3> = samples
+        .iter()
+        .step_by(step)
+        .map(|x| frame.normalise(*x))
+        .collect();
+    let truth: Vec<Vec3> = subset
+        .iter()
+        .map(|u| mat3::add(b, orthogonal::foot(&shape, *u).q))
+        .collect();
+    let (n, p) = (truth.len(), model.params());
+    if n <= 2 * p {
+        return 1.0;
+    }
+    let frame_u = ([0.0; 3], 1.0);
+    let info = orthogonal::normal(model, &subset, frame_u.0, frame_u.1, theta, Loss::Squares).jtj;
+    let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, n - p);
+    let sigma = sigma2.sqrt();
+    let mut rng = crate::sim::rng::SimRng::new(0x0b00_7577);
+    let mut mse = nalgebra::DMatrix::<f64>::zeros(p, p);
+    let (mut understated, mut counted) = (0.0, 0usize);
+    for _ in 0..BOOTSTRAP_REPLICATES {
+        let xs: Vec<Vec3> = truth
+            .iter()
+            .map(|q| {
+                let e = rng.gaussian3();
+                [
+                    q[0] + sigma * e[0],
+                    q[1] + sigma * e[1],
+                    q[2] + sigma * e[2],
+                ]
+            })
+            .collect();
+        let normal =
+            |t: &[f64]| orthogonal::normal(model, &xs, frame_u.0, frame_u.1, t, Loss::Squares);
+        let sol = lm::minimise(theta.to_vec(), normal, 200, tol);
+        if let Some(chol) = sol.normal.jtj.clone().cholesky() {
+            understated += (&info * chol.inverse()).trace() / p as f64;
+            counted += 1;
+        }
+        let mut t = nalgebra::DVector::from_vec(sol.theta.clone());
+        if bias_correction {
+            let e =
+                orthogonal::evaluate(model, &xs, frame_u.0, frame_u.1, &sol.theta, Loss::Squares);
+            if let Some(chol) = sol.normal.jtj.clone().cholesky() {
+                let s2 = sol.normal.cost / (n - p) as f64;
+                let step = chol.solve(&nalgebra::DVector::from_vec(e.curvature)) * s2;
+                if step.iter().all(|v| v.is_finite()) {
+                    t += step;
+                }
+            }
+        }
+        let d = t - nalgebra::DVector::from_column_slice(theta);
+        mse += &d * d.transpose();
+    }
+    mse /= BOOTSTRAP_REPLICATES as f64;
+    let f = (&info * &mse).trace() / (sigma2 * p as f64) * counted as f64 / understated;
+    if f.is_finite() {
+        f.max(1.0)
+    } else {
+        1.0
+    }
 }
 
 /// `1.4826 ×` the median of `|d|`: the noise standard deviation, robust to outliers.
