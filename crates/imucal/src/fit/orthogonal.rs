@@ -368,22 +368,12 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
         })
     });
     let ye: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e[k]));
-    let rho2 = wide(|l| {
-        fma(
-            ye[0][l],
-            ye[0][l],
-            fma(ye[1][l], ye[1][l], ye[2][l] * ye[2][l]),
-        )
-    });
+    let norm2 =
+        |v: &[Wide; 3]| wide(|l| fma(v[0][l], v[0][l], fma(v[1][l], v[1][l], v[2][l] * v[2][l])));
+    let rho2 = norm2(&ye);
     let rho = wide(|l| rho2[l].sqrt());
     let yd: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e2[k]));
-    let g2 = wide(|l| {
-        fma(
-            yd[0][l],
-            yd[0][l],
-            fma(yd[1][l], yd[1][l], yd[2][l] * yd[2][l]),
-        )
-    });
+    let g2 = norm2(&yd);
     let ey: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e[k] * y[k][l]));
     let mut t = wide(|l| (rho[l] - 1.0) * rho2[l] / g2[l]);
     let reciprocals = |t: &Wide| -> [Wide; 3] {
@@ -424,13 +414,7 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
     let r = reciprocals(&t);
     let np: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * r[k][l]));
     let z: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e2[k] * np[k][l]));
-    let m2 = wide(|l| {
-        fma(
-            np[0][l],
-            np[0][l],
-            fma(np[1][l], np[1][l], np[2][l] * np[2][l]),
-        )
-    });
+    let m2 = norm2(&np);
     let inv_m = wide(|l| 1.0 / m2[l].sqrt());
     let gdg = wide(|l| {
         fma(
@@ -591,6 +575,8 @@ impl Block {
     }
 
     /// The normal equations and `Σ w h g` of model `P` (`W = P + 2`).
+    // Entry (p, q) goes to JᵀWJ, JᵀWd or Σ w h g by q, which reads clearest as index loops.
+    #[allow(clippy::needless_range_loop)]
     fn sums<const P: usize, const W: usize>(&self) -> (Sums<P>, [f64; P]) {
         let total = |v: &Lane| (v[0] + v[1]) + (v[2] + v[3]);
         let mut s = Sums::<P>::zero();
@@ -639,11 +625,11 @@ fn scan<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
             each(&f, real);
             if let Some(loss) = loss {
                 let mut sw = [0.0; SOLVE];
-                for l in 0..real {
-                    let (c, w) = loss.eval(f.d[l]);
+                for (l, (sw, d)) in sw.iter_mut().zip(f.d).enumerate().take(real) {
+                    let (c, w) = loss.eval(d);
                     out.cost[l % LANES] += c;
-                    out.sum[l % LANES] += f.d[l];
-                    sw[l] = match loss {
+                    out.sum[l % LANES] += d;
+                    *sw = match loss {
                         Loss::Squares => 1.0,
                         _ => w.sqrt(),
                     };
