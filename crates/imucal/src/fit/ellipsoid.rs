@@ -25,14 +25,18 @@
 //! * `course`: the course's iterative method (Dorveaux et al. 2009): centre the data on its
 //!   mean, then `K` times project the corrected samples radially onto the unit sphere and solve
 //!   the affine map (restricted to the model) that best reaches them, by linear least squares;
-//! * `ml`: nonlinear least squares of the radial residual `rᵢ = |M(xᵢ − b)| − 1` by
-//!   Levenberg–Marquardt ([`super::lm`]), started from `linear`. With Gaussian noise along the
-//!   field this is the maximum-likelihood fit.
+//! * `radial`: nonlinear least squares of the radial residual `rᵢ = |M(xᵢ − b)| − 1` by
+//!   Levenberg–Marquardt ([`super::lm`]), started from `linear`;
+//! * `ml`: the maximum-likelihood fit under Gaussian noise on the raw vector: least squares of
+//!   each sample's orthogonal distance to the ellipsoid, the foot points solved inside every
+//!   Levenberg–Marquardt evaluation, started from `linear`, then the second-order bias
+//!   correction.
 //!
-//! **Uncertainty.** `offset_std` and `matrix_std` are standard errors from the covariance
-//! `σ² (JᵀJ)⁻¹` of the radial-residual model at the reported solution, with
-//! `σ² = Σ rᵢ² / (N − p)` (for `linear` and `course` this is the same formula evaluated at
-//! their solution).
+//! **Uncertainty.** `offset_std` and `matrix_std` are standard errors from the Fisher
+//! information of the orthogonal model with the directions eliminated, `σ² (Σ gᵢgᵢᵀ)⁻¹` at the
+//! reported solution, `σ² = Σ dᵢ² / (N − p)` (`dᵢ` the orthogonal distances), for every method;
+//! for `ml` at noise above 4 % of the radius they are scaled by a parametric bootstrap of the
+//! fit (the information understates the errors there).
 //!
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
