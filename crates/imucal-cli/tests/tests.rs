@@ -32,5 +32,8 @@ fn every_test_file_is_a_module_of_this_binary() {
             missing.push(stem);
         }
     }
-    assert!(missing.is_empty(), "add `mod NAME;` to tests/tests.rs for {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "add `mod NAME;` to tests/tests.rs for {missing:?}"
+    );
 }

@@ -25,14 +25,18 @@
 //! * `course`: the course's iterative method (Dorveaux et al. 2009): centre the data on its
 //!   mean, then `K` times project the corrected samples radially onto the unit sphere and solve
 //!   the affine map (restricted to the model) that best reaches them, by linear least squares;
-//! * `ml`: nonlinear least squares of the radial residual `rᵢ = |M(xᵢ − b)| − 1` by
-//!   Levenberg–Marquardt ([`super::lm`]), started from `linear`. With Gaussian noise along the
-//!   field this is the maximum-likelihood fit.
+//! * `radial`: nonlinear least squares of the radial residual `rᵢ = |M(xᵢ − b)| − 1` by
+//!   Levenberg–Marquardt ([`super::lm`]), started from `linear`;
+//! * `ml`: the maximum-likelihood fit under Gaussian noise on the raw vector: least squares of
+//!   each sample's orthogonal distance to the ellipsoid, the foot points solved inside every
+//!   Levenberg–Marquardt evaluation, started from `linear`, then the second-order bias
+//!   correction.
 //!
-//! **Uncertainty.** `offset_std` and `matrix_std` are standard errors from the covariance
-//! `σ² (JᵀJ)⁻¹` of the radial-residual model at the reported solution, with
-//! `σ² = Σ rᵢ² / (N − p)` (for `linear` and `course` this is the same formula evaluated at
-//! their solution).
+//! **Uncertainty.** `offset_std` and `matrix_std` are standard errors from the Fisher
+//! information of the orthogonal model with the directions eliminated, `σ² (Σ gᵢgᵢᵀ)⁻¹` at the
+//! reported solution, `σ² = Σ dᵢ² / (N − p)` (`dᵢ` the orthogonal distances), for every method;
+//! for `ml` at noise above 4 % of the radius they are scaled by a parametric bootstrap of the
+//! fit (the information understates the errors there).
 //!
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
@@ -631,7 +635,29 @@ fn fit_one(
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
     let coverage = Coverage::of(summary.occupied);
-    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_u) else {
+    // At high noise the information's errors fall short of the fit's (see
+    // [`bootstrap_inflation`]): the variance they rest on is scaled by a parametric bootstrap's.
+    let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
+    // (The bootstrap refits without the known-field constraint, so a constrained fit keeps
+    // its information's errors.)
+    let inflation = if solved.minimum.is_some()
+        && volume.is_none()
+        && loss == Loss::Squares
+        && sigma2_u.sqrt() * g_fit > BOOTSTRAP_NOISE
+    {
+        bootstrap_inflation(
+            &used,
+            &frame,
+            opts.model,
+            &theta,
+            sigma2_u,
+            opts.bias_correction,
+        )
+    } else {
+        1.0
+    };
+    let sigma2_se = sigma2_u * inflation;
+    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_se) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
     // Judged also at the sphere of the same volume about the fitted centre: where the data
@@ -640,14 +666,21 @@ fn fit_one(
     let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
     let g = mat3::det(&a_fit).cbrt();
     let theta_iso = radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit);
-    let normal_iso = orthogonal::normal(
+    // On many samples, the information of an evenly spaced subset scaled to their number: a
+    // judgement, which a fraction of a percent of statistical error in it does not change.
+    let iso_subset = subset(&used);
+    let iso_samples = iso_subset.as_deref().unwrap_or(&used);
+    let mut normal_iso = orthogonal::normal(
         opts.model,
-        &used,
+        iso_samples,
         frame.origin,
         frame.scale,
         &theta_iso,
         loss,
     );
+    // The subset's information scaled to all N samples, then the constraint's row (its
+    // weight is already for N).
+    normal_iso.jtj *= used.len() as f64 / iso_samples.len() as f64;
     let normal_iso = match volume {
         Some(v) => v.penalise(normal_iso, &theta_iso),
         None => normal_iso,
@@ -658,7 +691,7 @@ fn fit_one(
         opts.model,
         &theta_iso,
         opts.field,
-        sigma2_u,
+        sigma2_se,
     )
     .map_or(f64::INFINITY, |u| u.relative);
     let mut judged = unc.relative.max(relative_iso);
@@ -771,15 +804,112 @@ fn likelihood_rise(
     least
 }
 
+/// Noise (per axis, over the radius) above which the standard errors are calibrated by
+/// [`bootstrap_inflation`].
+const BOOTSTRAP_NOISE: f64 = 0.04;
+
+/// Samples (an evenly spaced subset) and replicates of that bootstrap.
+const BOOTSTRAP_SAMPLES: usize = 2000;
+const BOOTSTRAP_REPLICATES: usize = 30;
+
+/// The factor (at least 1) by which the information's variances understate the fit's mean
+/// squared errors, by a parametric bootstrap: the foot points of an evenly spaced subset on the
+/// fitted ellipsoid `θ` (frame units) are the truth, each replicate adds Gaussian noise of the
+/// fitted variance `σ²` and is fitted as the data was (least squares from `θ`, then the bias
+/// correction's step). Two ratios make the factor: `tr(I · E[δδᵀ]) / (σ² p)`, the replicates'
+/// errors `δ` against the information `I` of their truth (the subset's, at its foot points),
+/// and `p / E[tr(I · I*⁻¹)]`, by how much the information `I*` each replicate's fit reports (at
+/// its own foot points, as the data's fit does) overstates its truth's; the data's foot points
+/// overstate the true directions' information in the same way.
+///
+/// Why: at noise of several percent of the radius the fit spends information on the unknown
+/// directions (each foot point moves with its sample's tangential noise, so the information at
+/// the fitted foot points overstates the true directions' on partial coverage, and the
+/// estimator is no longer efficient): on a hemisphere at 10 % noise its errors are 1.2-1.3
+/// times the Cramér–Rao bound while the information gives 0.85 of it. The ratio depends on the
+/// noise and the coverage, not on the number of samples, so a subset measures it.
+fn bootstrap_inflation(
+    samples: &[Vec3],
+    frame: &Frame,
+    model: Model,
+    theta: &[f64],
+    sigma2: f64,
+    bias_correction: bool,
+) -> f64 {
+    let (a, b) = radial::unpack(model, theta);
+    let Some(shape) = orthogonal::Shape::new(&a, b) else {
+        return 1.0;
+    };
+    let step = (samples.len() / BOOTSTRAP_SAMPLES).max(1);
+    let subset: Vec<Vec3> = samples
+        .iter()
+        .step_by(step)
+        .map(|x| frame.normalise(*x))
+        .collect();
+    let truth: Vec<Vec3> = subset
+        .iter()
+        .map(|u| mat3::add(b, orthogonal::foot(&shape, *u).q))
+        .collect();
+    let (n, p) = (truth.len(), model.params());
+    if n <= 2 * p {
+        return 1.0;
+    }
+    let frame_u = ([0.0; 3], 1.0);
+    let info = orthogonal::normal(model, &subset, frame_u.0, frame_u.1, theta, Loss::Squares).jtj;
+    let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, n - p);
+    let sigma = sigma2.sqrt();
+    let mut rng = crate::sim::rng::SimRng::new(0x0b00_7577);
+    let mut mse = nalgebra::DMatrix::<f64>::zeros(p, p);
+    let (mut understated, mut counted) = (0.0, 0usize);
+    for _ in 0..BOOTSTRAP_REPLICATES {
+        let xs: Vec<Vec3> = truth
+            .iter()
+            .map(|q| {
+                let e = rng.gaussian3();
+                [
+                    q[0] + sigma * e[0],
+                    q[1] + sigma * e[1],
+                    q[2] + sigma * e[2],
+                ]
+            })
+            .collect();
+        let normal =
+            |t: &[f64]| orthogonal::normal(model, &xs, frame_u.0, frame_u.1, t, Loss::Squares);
+        let sol = lm::minimise(theta.to_vec(), normal, 200, tol);
+        if let Some(chol) = sol.normal.jtj.clone().cholesky() {
+            understated += (&info * chol.inverse()).trace() / p as f64;
+            counted += 1;
+        }
+        let mut t = nalgebra::DVector::from_vec(sol.theta.clone());
+        if bias_correction {
+            let e =
+                orthogonal::evaluate(model, &xs, frame_u.0, frame_u.1, &sol.theta, Loss::Squares);
+            if let Some(chol) = sol.normal.jtj.clone().cholesky() {
+                let s2 = sol.normal.cost / (n - p) as f64;
+                let step = chol.solve(&nalgebra::DVector::from_vec(e.curvature)) * s2;
+                if step.iter().all(|v| v.is_finite()) {
+                    t += step;
+                }
+            }
+        }
+        let d = t - nalgebra::DVector::from_column_slice(theta);
+        mse += &d * d.transpose();
+    }
+    mse /= BOOTSTRAP_REPLICATES as f64;
+    let f = (&info * &mse).trace() / (sigma2 * p as f64) * counted as f64 / understated;
+    if f.is_finite() {
+        f.max(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// `1.4826 ×` the median of `|d|`: the noise standard deviation, robust to outliers.
 fn robust_sigma(d: &[f64]) -> f64 {
     if d.is_empty() {
         return 0.0;
     }
-    let mut a: Vec<f64> = d.iter().map(|v| v.abs()).collect();
-    let mid = a.len() / 2;
-    let (_, m, _) = a.select_nth_unstable_by(mid, f64::total_cmp);
-    1.4826 * *m
+    1.4826 * coverage::median_by(d.len(), |i| d[i].abs())
 }
 
 /// The noise variance per axis in frame units from the distances `d` (input units):
@@ -1376,6 +1506,19 @@ fn radial_lm(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Un
     (frame.unit_to_x(&a, b), sol.iterations)
 }
 
+/// Samples above which the Levenberg–Marquardt iterations far from the minimum run on an evenly
+/// spaced subset of about this many (every k-th sample), and only the last ones on all.
+const SUBSET: usize = 1 << 16;
+
+/// Every k-th sample, about [`SUBSET`] of them; `None` when there are fewer than four times
+/// that (the subset would save little).
+fn subset(samples: &[Vec3]) -> Option<Vec<Vec3>> {
+    (samples.len() >= 4 * SUBSET).then(|| {
+        let k = samples.len() / SUBSET;
+        samples.iter().step_by(k).copied().collect()
+    })
+}
+
 /// The maximum-likelihood solution.
 struct MlSolution {
     unit: Unit,
@@ -1417,22 +1560,56 @@ fn ml(
     let p = model.params();
     let dof = samples.len().saturating_sub(p);
     let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof);
+    let sub = subset(samples);
+    // Levenberg–Marquardt from `theta`: first on the subset while there is one (its minimum is
+    // within a few of the full data's standard errors of the full minimum), then on every
+    // sample, the curvature gradient of every evaluation kept for the bias correction (the
+    // minimisation returns the point of its last accepted evaluation).
     let run = |theta: Vec<f64>, loss: Loss| {
         let theta = volume.map_or(theta.clone(), |v| v.project(&theta));
-        lm::minimise(
+        let penalise = |ne: Normal, t: &[f64]| match volume {
+            Some(v) => v.penalise(ne, t),
+            None => ne,
+        };
+        let (theta, before) = match &sub {
+            Some(s) => {
+                let d = s.len().saturating_sub(p);
+                let pre = lm::minimise(
+                    theta,
+                    |t| {
+                        penalise(
+                            orthogonal::normal(model, s, frame.origin, frame.scale, t, loss),
+                            t,
+                        )
+                    },
+                    200,
+                    lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, d),
+                );
+                (pre.theta, pre.iterations)
+            }
+            None => (theta, 0),
+        };
+        let seen = std::cell::RefCell::new(Vec::new());
+        let mut sol = lm::minimise(
             theta,
             |t| {
-                let ne = orthogonal::normal(model, samples, frame.origin, frame.scale, t, loss);
-                match volume {
-                    Some(v) => v.penalise(ne, t),
-                    None => ne,
-                }
+                let e = orthogonal::evaluate(model, samples, frame.origin, frame.scale, t, loss);
+                seen.borrow_mut().push((t.to_vec(), e.curvature));
+                penalise(e.normal, t)
             },
             200,
             tol,
-        )
+        );
+        sol.iterations += before;
+        let curvature = seen
+            .into_inner()
+            .into_iter()
+            .rev()
+            .find(|(t, _)| *t == sol.theta)
+            .map(|(_, c)| c);
+        (sol, curvature)
     };
-    let mut sol = run(radial::pack(model, &a0, b0), Loss::Squares);
+    let (mut sol, mut curvature) = run(radial::pack(model, &a0, b0), Loss::Squares);
     let mut iterations = sol.iterations;
     // Where the data leaves the fit loosely determined, the likelihood may have more than one
     // minimum: a second run from the other start (the sphere, or the model's own linear fit)
@@ -1444,7 +1621,7 @@ fn ml(
     if loosely_determined(&sol.normal, sigma2, p) {
         if let Some(alt) = alternative.filter(|alt| alt.a != start.a || alt.b != start.b) {
             let (a1, b1) = frame.unit_to_u(&alt);
-            let other = run(radial::pack(model, &a1, b1), Loss::Squares);
+            let (other, other_curvature) = run(radial::pack(model, &a1, b1), Loss::Squares);
             iterations += other.iterations;
             let delta: Vec<f64> = other
                 .theta
@@ -1458,6 +1635,7 @@ fn ml(
                 ambiguous = (other.normal.cost - sol.normal.cost).abs() < 9.0 * sigma2;
                 if other.normal.cost < sol.normal.cost {
                     sol = other;
+                    curvature = other_curvature;
                 }
             }
         }
@@ -1470,7 +1648,7 @@ fn ml(
         let sigma = robust_sigma(&d) / frame.scale;
         if sigma > 0.0 {
             loss = r.loss(sigma);
-            sol = run(sol.theta, loss);
+            (sol, curvature) = run(sol.theta, loss);
             iterations += sol.iterations;
         }
     }
@@ -1486,8 +1664,9 @@ fn ml(
                 noise_variance(&d, frame.scale, loss, p)
             }
         };
-        let hg =
-            orthogonal::curvature_gradient(model, samples, frame.origin, frame.scale, &theta, loss);
+        let hg = curvature.unwrap_or_else(|| {
+            orthogonal::evaluate(model, samples, frame.origin, frame.scale, &theta, loss).curvature
+        });
         if let Some(chol) = sol.normal.jtj.clone().cholesky() {
             let step = chol.solve(&nalgebra::DVector::from_vec(hg)) * sigma2;
             if step.iter().all(|v| v.is_finite()) {
