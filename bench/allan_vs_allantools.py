@@ -1,17 +1,22 @@
 #!/usr/bin/env python3
-"""imucal allan vs allantools on the same 1e7-sample rate file (overlapping ADEV).
+"""imucal allan against pandas + allantools on the same 1e7-sample rate file, end to end.
 
-Usage: python3 bench/allan_vs_allantools.py [--samples 10000000] [--keep]
-Needs: pip install numpy allantools; a release build (cargo build --release -p imucal-cli).
+Usage: python3 bench/allan_vs_allantools.py [--samples 10000000] [--runs 5] [--data DIR]
+Needs: pip install numpy pandas allantools; a release build (cargo build --release -p imucal-cli).
 
-For octave taus and log:100 it reports, for both tools, the compute time (allantools: the
-oadev call on an in-memory array; imucal: its own "computed ... in X s" note), imucal's total
-wall time (reading the text file included), the peak resident memory of each process, and the
-largest relative difference of the deviations (must be <= 1e-9).
+The peer does what a Python user would: `pandas.read_csv` of the text file, then
+`allantools.oadev` on the column (timed inside its process: interpreter start and imports
+are left out, which favours the peer). imucal is timed as a whole process (`imucal allan FILE
+--rate 100 --taus GRID --json`: reading the text, computing, printing). For octave taus and
+log:100, runs in alternation (--runs times each, the median reported), and prints both tools'
+end-to-end and compute times (allantools: the oadev call; imucal: its own "computed ... in
+X s" note), the ratios, the peak resident memory of each process, the versions, the machine's
+load, and the largest relative difference of the deviations (must be <= 1e-9).
 """
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -35,13 +40,15 @@ sys.stderr.write("PEAK_KB %d WALL %.6f RC %d\n" % (resource.getrusage(resource.R
 
 ALLANTOOLS = r"""
 import resource, sys, time, json
-import numpy as np, allantools
-y = np.load(sys.argv[1])
+import numpy as np, pandas as pd, allantools
 taus = np.array(json.loads(sys.argv[2]))
 t = time.perf_counter()
+y = pd.read_csv(sys.argv[1], header=None, engine="c")[0].to_numpy()
+t_read = time.perf_counter() - t
 tau, dev, err, n = allantools.oadev(y, rate=float(sys.argv[3]), data_type="freq", taus=taus)
-dt = time.perf_counter() - t
-print(json.dumps({"tau": list(map(float, tau)), "dev": list(map(float, dev)), "seconds": dt,
+total = time.perf_counter() - t
+print(json.dumps({"tau": list(map(float, tau)), "dev": list(map(float, dev)), "seconds": total,
+                  "read": t_read, "compute": total - t_read,
                   "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
 """
 
@@ -61,55 +68,75 @@ def note_seconds(stderr, word):
     return float("nan")
 
 
+def load():
+    return open("/proc/loadavg").read().split()[0] if os.path.exists("/proc/loadavg") else "?"
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=10_000_000)
-    ap.add_argument("--keep", action="store_true", help="keep the generated files")
-    ap.add_argument("--data", help="directory to keep (and reuse) the generated files in")
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--keep", action="store_true", help="keep the generated file")
+    ap.add_argument("--data", help="directory to keep (and reuse) the generated file in")
     a = ap.parse_args()
     if not os.path.exists(IMUCAL):
         sys.exit("build first: cargo build --release -p imucal-cli")
+    import allantools
+    import pandas
+
+    version = subprocess.run([IMUCAL, "--version"], capture_output=True, text=True).stdout
+    print("imucal %s; pandas %s, allantools %s, numpy %s, Python %s; %d CPUs; load average %s"
+          % (version.split()[-1], pandas.__version__, getattr(allantools, "__version__", "?"),
+             np.__version__, sys.version.split()[0], os.cpu_count(), load()))
     tmp = a.data or tempfile.mkdtemp(prefix="imucal_allan_bench_")
     os.makedirs(tmp, exist_ok=True)
     csv = os.path.join(tmp, "rate_%d.txt" % a.samples)
-    npy = os.path.join(tmp, "rate_%d.npy" % a.samples)
     t = time.perf_counter()
-    if not (os.path.exists(csv) and os.path.exists(npy)):
+    if not os.path.exists(csv):
         rng = np.random.default_rng(20261213)
         # Gyro-like rate: white noise 0.01 deg/s/sqrt(Hz) at 100 Hz plus a rate random walk.
         y = 0.1 * rng.standard_normal(a.samples) + np.cumsum(1e-5 * rng.standard_normal(a.samples))
         np.savetxt(csv, y, fmt="%.17g")
-        np.save(npy, y)
-    print("generated %d samples (%.0f MB text, %.0f MB as f64) in %.1f s"
-          % (a.samples, os.path.getsize(csv) / 1e6, a.samples * 8 / 1e6, time.perf_counter() - t))
-    input_bytes = a.samples * 8
+    print("file: %s (%d samples, %.0f MB text) ready in %.1f s"
+          % (csv, a.samples, os.path.getsize(csv) / 1e6, time.perf_counter() - t))
+    with open(csv, "rb") as f:
+        while f.read(1 << 24):
+            pass
+    med = statistics.median
     ok = True
-    for grid, goal in (("octave", 15.0), ("log:100", 10.0)):
-        out, err, peak_kb, wall = run_peak(
-            [IMUCAL, "allan", csv, "--rate", str(RATE_HZ), "--taus", grid, "--json"])
-        r = json.loads(out)
-        comp = note_seconds(err, "computed")
-        read = note_seconds(err, "read")
-        ref = subprocess.run([sys.executable, "-c", ALLANTOOLS, npy, json.dumps(r["tau"]), str(RATE_HZ)],
-                             capture_output=True, text=True, check=True)
-        ref = json.loads(ref.stdout)
+    for grid, goal in (("octave", 10.0), ("log:100", 10.0)):
+        walls, comps, peaks, refs = [], [], [], []
+        for _ in range(a.runs):
+            out, err, peak_kb, wall = run_peak(
+                [IMUCAL, "allan", csv, "--rate", str(RATE_HZ), "--taus", grid, "--json"])
+            r = json.loads(out)
+            walls.append(wall)
+            comps.append(note_seconds(err, "computed"))
+            peaks.append(peak_kb)
+            ref = subprocess.run([sys.executable, "-c", ALLANTOOLS, csv, json.dumps(r["tau"]),
+                                  str(RATE_HZ)], capture_output=True, text=True, check=True)
+            refs.append(json.loads(ref.stdout))
         ours = dict(zip(r["tau"], r["dev"][0]))
-        rel = max(abs(ours[t] - d) / d for t, d in zip(ref["tau"], ref["dev"]) if t in ours)
-        matched = sum(1 for t in ref["tau"] if t in ours)
-        ratio = ref["seconds"] / comp
-        print("\n%s: %d taus (%d compared)" % (grid, len(r["tau"]), matched))
-        print("  allantools oadev    %8.3f s compute, peak RSS %6.0f MB" % (ref["seconds"], ref["peak_kb"] / 1024))
-        print("  imucal allan        %8.3f s compute, %8.3f s read, %8.3f s total, peak RSS %6.0f MB"
-              % (comp, read, wall, peak_kb / 1024))
-        print("  speed-up (compute)  %8.1fx  (goal %.0fx)  total incl. reading text: %.2fx"
-              % (ratio, goal, ref["seconds"] / wall))
-        print("  peak memory / input array: imucal %.2fx, allantools %.2fx (goal <= 1.5x)"
-              % (peak_kb * 1024 / input_bytes, ref["peak_kb"] * 1024 / input_bytes))
-        print("  max relative difference %.2e (must be <= 1e-9)" % rel)
+        last = refs[-1]
+        rel = max(abs(ours[t] - d) / d for t, d in zip(last["tau"], last["dev"]) if t in ours)
+        matched = sum(1 for t in last["tau"] if t in ours)
+        wall, comp = med(walls), med(comps)
+        ref_total = med(x["seconds"] for x in refs)
+        ref_read = med(x["read"] for x in refs)
+        ref_comp = med(x["compute"] for x in refs)
+        print("\n%s: %d taus (%d compared), median of %d alternating runs" % (grid, len(r["tau"]), matched, a.runs))
+        print("  pandas + allantools %8.3f s end to end [%.3f-%.3f] (read_csv %.3f s, oadev %.3f s), peak RSS %5.0f MB"
+              % (ref_total, min(x["seconds"] for x in refs), max(x["seconds"] for x in refs),
+                 ref_read, ref_comp, max(x["peak_kb"] for x in refs) / 1024))
+        print("  imucal allan        %8.3f s end to end [%.3f-%.3f] (compute %.3f s), peak RSS %5.0f MB"
+              % (wall, min(walls), max(walls), comp, max(peaks) / 1024))
+        print("  speed-up end to end %8.1fx (goal %.0fx); compute alone %.1fx"
+              % (ref_total / wall, goal, ref_comp / comp))
+        print("  max relative difference of the deviations %.2e (must be <= 1e-9)" % rel)
         ok &= rel <= 1e-9
+    print("\nload average %s at the end" % load())
     if not (a.keep or a.data):
         os.remove(csv)
-        os.remove(npy)
         os.rmdir(tmp)
     sys.exit(0 if ok else 1)
 

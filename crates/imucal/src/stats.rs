@@ -39,6 +39,40 @@ pub struct Running {
     max: f64,
 }
 
+/// [`Running::push_rows`] for rows of `W` values.
+#[inline]
+fn rows_fixed<const W: usize>(runs: &mut [Running], rows: &[f64]) {
+    let (rows, _) = rows.as_chunks::<W>();
+    let n = rows.len();
+    // `Iterator::sum` of `f64` starts from -0.0; so does each column's sum.
+    let mut sum = [-0.0; W];
+    for r in rows {
+        for k in 0..W {
+            sum[k] += r[k];
+        }
+    }
+    let nb = n as f64;
+    let mean = sum.map(|s| s / nb);
+    let (mut m2, mut lo, mut hi) = ([0.0; W], [f64::INFINITY; W], [f64::NEG_INFINITY; W]);
+    for r in rows {
+        for k in 0..W {
+            let d = r[k] - mean[k];
+            m2[k] += d * d;
+            lo[k] = lo[k].min(r[k]);
+            hi[k] = hi[k].max(r[k]);
+        }
+    }
+    for (k, run) in runs.iter_mut().enumerate() {
+        run.merge(&Running {
+            n: n as u64,
+            mean: mean[k],
+            m2: m2[k],
+            min: lo[k],
+            max: hi[k],
+        });
+    }
+}
+
 impl Running {
     /// An empty accumulator.
     pub fn new() -> Running {
@@ -87,6 +121,65 @@ impl Running {
             min: lo,
             max: hi,
         });
+    }
+
+    /// [`Running::push_block`] on the columns of a block of rows: `rows` holds rows of
+    /// `runs.len()` values one after the other, and `runs[k]` takes column `k`, with exactly
+    /// `push_block`'s results bit for bit (each column's sums run in row order), all columns
+    /// at once (their additions overlap, and a row's are one vector operation) and without
+    /// copying the columns out. `scratch` is reused between calls.
+    pub fn push_rows(runs: &mut [Running], rows: &[f64], scratch: &mut Vec<f64>) {
+        let width = runs.len();
+        if width == 0 || rows.len() < width {
+            return;
+        }
+        // Rows of a width known at compile time: a row's operations become a few vector ones.
+        macro_rules! fixed {
+            ($($w:literal)*) => {
+                match width {
+                    $($w => return rows_fixed::<$w>(runs, rows),)*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
+        let n = rows.len() / width;
+        let rows = &rows[..n * width];
+        scratch.clear();
+        // `Iterator::sum` of `f64` starts from -0.0; so does each column's sum.
+        scratch.extend(std::iter::repeat_n(-0.0, width));
+        scratch.extend(std::iter::repeat_n(0.0, width));
+        scratch.extend(std::iter::repeat_n(f64::INFINITY, width));
+        scratch.extend(std::iter::repeat_n(f64::NEG_INFINITY, width));
+        let (sum, rest) = scratch.split_at_mut(width);
+        let (m2, rest) = rest.split_at_mut(width);
+        let (lo, hi) = rest.split_at_mut(width);
+        for row in rows.chunks_exact(width) {
+            for (s, x) in sum.iter_mut().zip(row) {
+                *s += *x;
+            }
+        }
+        let nb = n as f64;
+        sum.iter_mut().for_each(|s| *s /= nb);
+        let mean = &*sum;
+        for row in rows.chunks_exact(width) {
+            for k in 0..width {
+                let x = row[k];
+                let d = x - mean[k];
+                m2[k] += d * d;
+                lo[k] = lo[k].min(x);
+                hi[k] = hi[k].max(x);
+            }
+        }
+        for (k, r) in runs.iter_mut().enumerate() {
+            r.merge(&Running {
+                n: n as u64,
+                mean: mean[k],
+                m2: m2[k],
+                min: lo[k],
+                max: hi[k],
+            });
+        }
     }
 
     /// Adds everything `other` has seen (Chan, Golub & LeVeque's merge, as in
@@ -219,6 +312,48 @@ mod tests {
         r.push(1e9 + 16.0);
         assert!((r.mean() - (1e9 + 10.0)).abs() < 1e-6);
         assert!((r.std() - 30.0f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rows_at_once_are_push_block_bit_for_bit() {
+        // One to nine columns of awkward values (offsets, -0.0, mixed magnitudes), in blocks
+        // of uneven lengths (0, 1, 7, 512 rows): every column must give push_block's bits.
+        let mut x: u64 = 7;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            match (x >> 60) % 4 {
+                0 => -0.0,
+                1 => 1e9 + (x >> 40) as f64 * 0.125,
+                2 => ((x >> 20) as f64).sqrt() * -3.0,
+                _ => (x >> 11) as f64 / (1u64 << 53) as f64,
+            }
+        };
+        let mut scratch = Vec::new();
+        for width in [1, 2, 3, 5, 9, 12, 13, 17] {
+            let (mut one, mut all) = (vec![Running::new(); width], vec![Running::new(); width]);
+            for len in [0, 1, 7, 512, 3] {
+                let cols: Vec<Vec<f64>> = (0..width)
+                    .map(|k| {
+                        (0..len)
+                            .map(|_| if k == 1 { -0.0 } else { next() })
+                            .collect()
+                    })
+                    .collect();
+                let rows: Vec<f64> = (0..len)
+                    .flat_map(|i| cols.iter().map(move |c| c[i]))
+                    .collect();
+                Running::push_rows(&mut all, &rows, &mut scratch);
+                for (r, c) in one.iter_mut().zip(&cols) {
+                    r.push_block(c);
+                }
+            }
+            for (a, b) in one.iter().zip(&all) {
+                let bits = |r: &Running| [r.mean, r.m2, r.min, r.max].map(f64::to_bits);
+                assert_eq!((a.n, bits(a)), (b.n, bits(b)), "width {width}");
+            }
+        }
     }
 
     #[test]

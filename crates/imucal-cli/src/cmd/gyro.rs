@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use imucal::core::SensorKind;
 use imucal::gyro::{self, still, Axis, BiasEstimate, Stillness, Turn, TurnPair};
-use imucal::io::{read_path, AtomicFile, Table};
+use imucal::io::{read_path_vec3s, AtomicFile, Vec3Log};
 use imucal::profile::Profile;
 use serde::Serialize;
 
@@ -179,18 +179,17 @@ fn units(input: &InputArgs, ctx: &Ctx, counts: bool) -> Units {
     }
 }
 
-fn read_gyro(path: &Path, input: &InputArgs, ctx: &Ctx) -> Result<(Table, Vec<[f64; 3]>)> {
-    let table = read_path(path, &input.read_options(Some(SensorKind::Gyro))?)?;
+fn read_gyro(path: &Path, input: &InputArgs, ctx: &Ctx) -> Result<Vec3Log> {
+    let table = read_path_vec3s(path, &input.read_options(Some(SensorKind::Gyro))?)?;
     if let Some(w) = table.report.warning(&table.source) {
         ctx.warn(&w);
     }
-    let samples = table.vec3s()?;
-    Ok((table, samples))
+    Ok(table)
 }
 
 /// The time stamps of a table: from its time column or --rate; an error naming the file
 /// when neither was given.
-fn time_base<'a>(table: &'a Table, input: &InputArgs, ctx: &Ctx) -> Result<&'a [f64]> {
+fn time_base<'a>(table: &'a Vec3Log, input: &InputArgs, ctx: &Ctx) -> Result<&'a [f64]> {
     let Some(t) = table.time_s.as_deref() else {
         bail!(imucal::Error::Input(format!(
             "{}: no time base: the log has no time column selected and no rate was given; \
@@ -225,12 +224,17 @@ fn expected_noise(input: &InputArgs, est: &BiasEstimate) -> Option<f64> {
     ))
 }
 
-fn estimate(path: &Path, input: &InputArgs, ctx: &Ctx) -> Result<(Table, BiasEstimate, Stillness)> {
-    let (table, samples) = read_gyro(path, input, ctx)?;
+fn estimate(
+    path: &Path,
+    input: &InputArgs,
+    ctx: &Ctx,
+) -> Result<(Vec3Log, BiasEstimate, Stillness)> {
+    let table = read_gyro(path, input, ctx)?;
+    let samples = &table.samples;
     if let Some(t) = table.time_s.as_deref() {
         gyro::check_time_stamps(&table.source, t)?;
     }
-    let est = gyro::estimate_bias(&table.source, &samples, table.time_s.as_deref())?;
+    let est = gyro::estimate_bias(&table.source, samples, table.time_s.as_deref())?;
     let verdict = gyro::check_still(&est, expected_noise(input, &est));
     for w in &verdict.warnings {
         ctx.warn(&format!("{}: {w}", table.source));
@@ -252,14 +256,14 @@ struct BiasOut<'a> {
     still: &'a Stillness,
 }
 
-/// Whether every value of a table is a whole number (raw counts).
-fn whole_counts(t: &Table) -> bool {
-    t.columns.iter().flatten().all(|v| v.fract() == 0.0)
+/// Whether every value of the samples is a whole number (raw counts).
+fn whole_counts(samples: &[[f64; 3]]) -> bool {
+    samples.iter().flatten().all(|v| v.fract() == 0.0)
 }
 
 fn bias(a: BiasCmd, ctx: &Ctx) -> Result<()> {
     let (table, est, verdict) = estimate(&a.file, &a.input, ctx)?;
-    let u = units(&a.input, ctx, whole_counts(&table));
+    let u = units(&a.input, ctx, whole_counts(&table.samples));
     if expected_noise(&a.input, &est).is_none() && a.input.profile.is_some() {
         ctx.note("give --rate HZ (or --time-column) to compare the noise with the datasheet");
     }
@@ -383,10 +387,11 @@ fn drift(a: DriftCmd, ctx: &Ctx) -> Result<()> {
         .collect();
     a.plot.check(&inputs, &[("-o", a.output.as_deref())])?;
     let bias = resolve_bias(&a.bias, &a.input, ctx)?;
-    let (table, samples) = read_gyro(&a.file, &a.input, ctx)?;
-    let u = units(&a.input, ctx, whole_counts(&table));
+    let table = read_gyro(&a.file, &a.input, ctx)?;
+    let samples = &table.samples;
+    let u = units(&a.input, ctx, whole_counts(&table.samples));
     let t = time_base(&table, &a.input, ctx)?;
-    let d = gyro::drift(&table.source, &samples, t, bias)?;
+    let d = gyro::drift(&table.source, samples, t, bias)?;
     a.plot.save(ctx, || {
         let mut fig = imucal::plot::gyro_drift(&imucal::plot::DriftPlot {
             time_s: &d.time_s,
@@ -452,11 +457,12 @@ fn analyse_turn(
     angle: f64,
     ctx: &Ctx,
 ) -> Result<(String, Turn, TurnSeries)> {
-    let (table, samples) = read_gyro(path, &a.input, ctx)?;
+    let table = read_gyro(path, &a.input, ctx)?;
+    let samples = &table.samples;
     let t = time_base(&table, &a.input, ctx)?;
-    let turn = gyro::turn_scale(&table.source, &samples, t, bias, a.axis, angle)?;
+    let turn = gyro::turn_scale(&table.source, samples, t, bias, a.axis, angle)?;
     let series = if a.plot.plot.is_some() {
-        let d = gyro::drift(&table.source, &samples, t, bias)?;
+        let d = gyro::drift(&table.source, samples, t, bias)?;
         let k = a.axis.index();
         TurnSeries {
             label: format!(

@@ -9,7 +9,7 @@ use imucal::core::SensorKind;
 use imucal::fit::naive::{
     minmax, six_position, split_by_sign, NaiveFit, OffsetRule, SixPositionOptions,
 };
-use imucal::io::{read_path, ColumnSel, ReadOptions};
+use imucal::io::{read_path, read_path_vec3s, ColumnSel, ReadOptions};
 use imucal::profile::Profile;
 use imucal::stats::{norm_stats, MeanStd};
 use serde::Serialize;
@@ -356,17 +356,17 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
         .check(&[&a.file], &[("-o", a.common.output.as_deref())])?;
     let kind = sensor(&a.common)?;
     let opts = a.input.read_options(kind)?;
-    let table = read_path(&a.file, &opts)?;
+    let table = read_path_vec3s(&a.file, &opts)?;
     if let Some(w) = table.report.warning(&table.source) {
         ctx.warn(&w);
     }
-    let samples = table.vec3s()?;
+    let samples = &table.samples;
     let rule = if a.offset == "mean" {
         OffsetRule::Mean
     } else {
         OffsetRule::Midrange
     };
-    let fit = minmax(&samples, rule).with_context(|| format!("min/max of {}", table.source))?;
+    let fit = minmax(samples, rule).with_context(|| format!("min/max of {}", table.source))?;
     let cal = fit.calibration(a.common.field, 1.0)?;
     let calibrated: Vec<[f64; 3]> = samples.iter().map(|s| cal.apply(*s)).collect();
     a.common.plot.save(ctx, || {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use imucal::calfile::CalibrationFile;
-use imucal::io::read_path;
+use imucal::io::read_path_vec3s;
 
 use crate::args::InputArgs;
 use crate::output::Ctx;
@@ -55,13 +55,13 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     imucal::io::check_outputs(&[("-o", &args.output)], &[&args.file, &args.cal])?;
     let cal = CalibrationFile::read(&args.cal)?;
     let opts = args.input.read_options(cal.sensor_kind())?;
-    let table = read_path(&args.file, &opts)?;
+    let table = read_path_vec3s(&args.file, &opts)?;
     if let Some(w) = table.report.warning(&table.source) {
         ctx.warn(&w);
     }
-    let raw = table.vec3s()?;
     let name = args.cal.display().to_string();
-    let (report, summary) = imucal::lab::calreport::build(&name, &cal, &table.source, &raw)?;
+    let (report, summary) =
+        imucal::lab::calreport::build(&name, &cal, &table.source, &table.samples)?;
     report.write(&args.output)?;
     for w in &summary.warnings {
         ctx.warn(w);

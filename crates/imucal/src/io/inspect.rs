@@ -14,7 +14,8 @@ use serde::Serialize;
 
 use super::decode::Decoded;
 use super::matlab::{is_array_start, parse_matlab};
-use super::reader::open_path;
+use super::parallel::BLOCK as PARALLEL_BLOCK;
+use super::reader::{open_path, stream_runs};
 use super::stream::RowReader;
 use super::table::{
     ArrayInfo, ReadError, ReadOptions, Scalar, SkippedColumn, SkippedLine, SKIPPED_KEPT,
@@ -341,9 +342,61 @@ impl Acc {
 
     /// Adds the next values of the column, in order.
     fn push_block(&mut self, xs: &[f64]) {
-        let (Some(&head), Some(&tail)) = (xs.first(), xs.last()) else {
+        Acc::push_rows(std::slice::from_mut(self), xs, &mut Vec::new());
+    }
+
+    /// Adds a block of rows (`accs.len()` values each, one row after the other; `accs[k]`
+    /// takes column `k`), with the results of adding each column's values in order
+    /// ([`Running::push_rows`]); `scratch` is reused between calls.
+    fn push_rows(accs: &mut [Acc], rows: &[f64], scratch: &mut Vec<f64>) {
+        let width = accs.len();
+        if width == 0 || rows.len() < width {
             return;
-        };
+        }
+        let n = rows.len() / width;
+        let rows = &rows[..n * width];
+        // The sums of squared successive differences within the block (as `Iterator::sum`
+        // adds them: in order, from -0.0).
+        let mut inside = vec![-0.0; width];
+        macro_rules! fixed {
+            ($($w:literal)*) => {
+                match width {
+                    $($w => diffs_fixed::<$w>(rows, &mut inside),)*
+                    _ => {
+                        let rows = rows.chunks_exact(width);
+                        for (a, b) in rows.clone().zip(rows.skip(1)) {
+                            for ((s, x), y) in inside.iter_mut().zip(a).zip(b) {
+                                let d = *y - *x;
+                                *s += d * d;
+                            }
+                        }
+                    }
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
+        for (k, (acc, d)) in accs.iter_mut().zip(inside).enumerate() {
+            let column = rows[k..].iter().step_by(width);
+            acc.push_order(rows[k], rows[(n - 1) * width + k], column, n, d);
+        }
+        let mut runs: Vec<Running> = accs.iter().map(|a| a.run).collect();
+        Running::push_rows(&mut runs, rows, scratch);
+        for (acc, run) in accs.iter_mut().zip(runs) {
+            acc.run = run;
+        }
+    }
+
+    /// The order-dependent part of adding the `n` (at least 1) values of `xs`, from `head`
+    /// to `tail`: first and last values, whether still increasing, the successive
+    /// differences (`inside`: the sum of those within `xs`).
+    fn push_order<'a>(
+        &mut self,
+        head: f64,
+        tail: f64,
+        xs: impl Iterator<Item = &'a f64>,
+        n: usize,
+        inside: f64,
+    ) {
         if !self.seen {
             self.seen = true;
             self.first = head;
@@ -351,17 +404,19 @@ impl Acc {
             self.diff_sq += (head - self.prev) * (head - self.prev);
             self.diffs += 1;
         }
-        self.diff_sq += xs
-            .windows(2)
-            .map(|w| (w[1] - w[0]) * (w[1] - w[0]))
-            .sum::<f64>();
-        self.diffs += xs.len() as u64 - 1;
+        self.diff_sq += inside;
+        self.diffs += n as u64 - 1;
         if self.increasing {
-            self.increasing = head > self.prev && xs.windows(2).all(|w| w[1] > w[0]);
+            let mut before = head;
+            self.increasing = head > self.prev
+                && xs.skip(1).all(|&x| {
+                    let up = x > before;
+                    before = x;
+                    up
+                });
         }
         self.prev = tail;
         self.last = tail;
-        self.run.push_block(xs);
     }
 
     fn stats(&self, name: &str) -> ColumnStats {
@@ -374,6 +429,21 @@ impl Acc {
             std: self.run.std(),
         }
     }
+}
+
+/// The sums of squared successive differences within each column of rows of `W` values,
+/// added into `out` (which starts at -0.0, as `Iterator::sum` does) in row order.
+#[inline]
+fn diffs_fixed<const W: usize>(rows: &[f64], out: &mut [f64]) {
+    let (rows, _) = rows.as_chunks::<W>();
+    let mut sum = [-0.0; W];
+    for (a, b) in rows.iter().zip(&rows[1..]) {
+        for k in 0..W {
+            let d = b[k] - a[k];
+            sum[k] += d * d;
+        }
+    }
+    out.copy_from_slice(&sum);
 }
 
 /// Inspects a log at `path` (`-` for standard input) in one streaming pass.
@@ -396,7 +466,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     if matlab_unselected {
         return inspect_matlab(name, buf, opts, encoding);
     }
-    let mut rr = RowReader::new(name, buf, opts)?;
+    let rr = RowReader::new(name, buf, opts)?;
     let names = rr.names().to_vec();
     let fields = rr.fields();
     let mut acc: Vec<Acc> = names.iter().map(|_| Acc::new()).collect();
@@ -415,41 +485,50 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         by_name.clone()
     };
     let mut norms: Vec<Running> = vec![Running::new(); candidates.len()];
-    let mut block: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK); names.len()];
+    let width = names.len();
+    let chunk = BLOCK * width;
+    // A block's rows (row after row) when a run ends inside it, its times, their norms.
+    let mut pending: Vec<f64> = Vec::with_capacity(chunk);
     let mut time_block: Vec<f64> = Vec::with_capacity(BLOCK);
-    let mut norm_block: Vec<f64> = Vec::with_capacity(BLOCK);
-    let mut flush = |block: &mut [Vec<f64>], time_block: &mut Vec<f64>| {
-        for (a, b) in acc.iter_mut().zip(block.iter()) {
-            a.push_block(b);
-        }
+    let mut norm_rows: Vec<f64> = Vec::with_capacity(BLOCK * candidates.len());
+    let mut scratch = Vec::new();
+    let mut flush = |rows: &[f64], time_block: &mut Vec<f64>| {
+        Acc::push_rows(&mut acc, rows, &mut scratch);
         time.push_block(time_block);
-        for (n, c) in norms.iter_mut().zip(&candidates) {
-            norm_block.clear();
-            norm_block.extend(
-                block[c[0]]
-                    .iter()
-                    .zip(&block[c[1]])
-                    .zip(&block[c[2]])
-                    .map(|((x, y), z)| (x * x + y * y + z * z).sqrt()),
-            );
-            n.push_block(&norm_block);
+        norm_rows.clear();
+        for row in rows.chunks_exact(width.max(1)) {
+            norm_rows.extend(candidates.iter().map(|c| {
+                let (x, y, z) = (row[c[0]], row[c[1]], row[c[2]]);
+                (x * x + y * y + z * z).sqrt()
+            }));
         }
-        block.iter_mut().for_each(Vec::clear);
+        Running::push_rows(&mut norms, &norm_rows, &mut scratch);
         time_block.clear();
     };
-    while let Some(row) = rr.next_row()? {
-        for (b, v) in block.iter_mut().zip(row.values) {
-            b.push(*v);
+    // Runs of rows in file order, taken in blocks of `BLOCK` rows whatever the runs'
+    // lengths (in place when a block lies within a run), so the statistics are those of a
+    // row-by-row pass.
+    let report = stream_runs(rr, PARALLEL_BLOCK, |mut values, times| {
+        let mut times = times.unwrap_or(&[]);
+        while !values.is_empty() {
+            let take = (chunk - pending.len()).min(values.len());
+            let rows = take / width.max(1);
+            let (now, later) = times.split_at(rows.min(times.len()));
+            time_block.extend_from_slice(now);
+            times = later;
+            if pending.is_empty() && take == chunk {
+                flush(&values[..take], &mut time_block);
+            } else {
+                pending.extend_from_slice(&values[..take]);
+                if pending.len() == chunk {
+                    flush(&pending, &mut time_block);
+                    pending.clear();
+                }
+            }
+            values = &values[take..];
         }
-        if let Some(t) = row.time_s {
-            time_block.push(t);
-        }
-        if block[0].len() == BLOCK {
-            flush(&mut block, &mut time_block);
-        }
-    }
-    flush(&mut block, &mut time_block);
-    let report = rr.finish()?;
+    })?;
+    flush(&pending, &mut time_block);
     let stats: Vec<ColumnStats> = acc.iter().zip(&names).map(|(a, n)| a.stats(n)).collect();
     let rows = report.data_rows;
     let mut notes = Vec::new();

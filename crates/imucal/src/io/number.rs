@@ -34,12 +34,34 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// The exact fast path; `None` when the token is not of the simple form or not exact.
+/// What the fast path made of a token.
+enum Fast {
+    /// The value, exact.
+    Value(f64),
+    /// A plain decimal (sign, digits, point, exponent: ASCII only) that is not exact in
+    /// the fast path (too many digits, or a large exponent).
+    Plain,
+    /// Anything else.
+    Other,
+}
+
+/// The exact fast path.
 #[inline]
-fn fast(b: &[u8]) -> Option<f64> {
+fn fast(b: &[u8]) -> Fast {
+    match scan(b) {
+        Some(Some(v)) => Fast::Value(v),
+        Some(None) => Fast::Plain,
+        None => Fast::Other,
+    }
+}
+
+/// The exact fast path: `Some(Some(value))`, `Some(None)` for a plain decimal that is not
+/// exact here, `None` when the token is not a plain decimal.
+#[inline]
+fn scan(b: &[u8]) -> Option<Option<f64>> {
     let n = b.len();
     let mut i = 0;
-    let neg = match b.first()? {
+    let neg = match *b.first()? {
         b'-' => {
             i = 1;
             true
@@ -107,15 +129,18 @@ fn fast(b: &[u8]) -> Option<f64> {
             e = -e;
         }
     }
-    if i != n || sig > 19 {
+    if i != n {
         return None;
+    }
+    if sig > 19 {
+        return Some(None);
     }
     let sign = if neg { -1.0 } else { 1.0 };
     if m == 0 {
-        return Some(sign * 0.0);
+        return Some(Some(sign * 0.0));
     }
     if m > (1u64 << 53) {
-        return None;
+        return Some(None);
     }
     let e10 = e - frac_digits as i64;
     let mf = m as f64;
@@ -123,9 +148,9 @@ fn fast(b: &[u8]) -> Option<f64> {
         0 => mf,
         1..=22 => mf * POW10[e10 as usize],
         -22..=-1 => mf / POW10[(-e10) as usize],
-        _ => return None,
+        _ => return Some(None),
     };
-    Some(sign * v)
+    Some(Some(sign * v))
 }
 
 /// Parses one field (already trimmed) as a finite `f64`.
@@ -135,10 +160,24 @@ fn fast(b: &[u8]) -> Option<f64> {
 /// numbers beyond ±1.8·10^308 ([`NumError::OutOfRange`]).
 #[inline]
 pub fn parse_number(b: &[u8]) -> Result<f64, NumError> {
-    if let Some(v) = fast(b) {
-        return Ok(v);
+    match fast(b) {
+        Fast::Value(v) => Ok(v),
+        Fast::Plain => plain(b),
+        Fast::Other => slow(b),
     }
-    slow(b)
+}
+
+/// A plain decimal through the standard library's correctly rounded parser, without the
+/// checks [`slow`] needs for other tokens.
+fn plain(b: &[u8]) -> Result<f64, NumError> {
+    // SAFETY: [`scan`] accepted every byte of a plain decimal: ASCII digits, signs, `.`,
+    // `e` or `E`, so the bytes are valid UTF-8.
+    let s = unsafe { std::str::from_utf8_unchecked(b) };
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(NumError::OutOfRange),
+        Err(_) => Err(NumError::NotNumber),
+    }
 }
 
 #[cold]

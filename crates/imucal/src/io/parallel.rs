@@ -24,6 +24,7 @@ use std::sync::{mpsc, Condvar, Mutex};
 
 use super::blocks::{Block, BlockReader};
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
+use super::number::parse_number;
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
@@ -103,62 +104,82 @@ fn digit_value(lo: u64, d: usize) -> u64 {
 
 /// The vector parser for the commonest row: `width` integers of one to eight digits, each
 /// with an optional `-`, separated by `sep` alone, the line (with its `\n` or `\r`) within
-/// the 32 bytes at `t[i..]`. Fills `raw[..width]` and returns where the line's text ends, as
-/// [`int_row`] does; `None` for any other line (which [`int_row`] then tries), or when fewer
-/// than 40 bytes are left.
+/// the 32 bytes at `t[i..]` (40 bytes left in `t`), or else within 64 (72 left: nine 16-bit
+/// counts take up to 63). Fills `raw[..width]` and returns where the line's text ends, as
+/// [`int_row`] does; `None` for any other line (which [`int_row`] then tries), or when too
+/// few bytes are left.
 ///
-/// The 32 bytes are classified at once, 16 at a time (line ends, separators, minus signs,
-/// digits: one bit per byte each), so every field's bounds come from bit masks rather than
-/// from reading the fields one after the other, and the fields' values (eight bytes each, in
-/// bounds within the 40) are computed independently of each other.
+/// The bytes are classified 16 at a time (line ends, separators, minus signs, digits: one
+/// bit per byte each), the second 32 only when the first hold no line end, so every field's
+/// bounds come from bit masks rather than from reading the fields one after the other, and
+/// the fields' values (eight bytes each, in bounds within the 40 or 72) are computed
+/// independently of each other.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "sse2")]
 #[inline]
 fn int_row_sse2(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     use std::arch::x86_64::{
-        _mm_cmpeq_epi8, _mm_min_epu8, _mm_movemask_epi8, _mm_set1_epi8, _mm_set_epi64x,
-        _mm_sub_epi8,
+        _mm_cmpeq_epi8, _mm_loadu_si128, _mm_min_epu8, _mm_movemask_epi8, _mm_or_si128,
+        _mm_set1_epi8, _mm_sub_epi8,
     };
     let w = t.get(i..i + 40)?;
-    let word = |k: usize| u64::from_le_bytes(w[k..k + 8].try_into().unwrap_or([0; 8]));
-    let halves = [
-        _mm_set_epi64x(word(8) as i64, word(0) as i64),
-        _mm_set_epi64x(word(24) as i64, word(16) as i64),
-    ];
-    // One bit per byte (bit k for w[k]), from a test on each half.
-    macro_rules! mask {
-        (|$h:ident| $test:expr) => {{
-            let [lo, hi] = halves.map(|$h| _mm_movemask_epi8($test) as u32);
-            lo | hi << 16
-        }};
-    }
-    let is = |c: u8| mask!(|h| _mm_cmpeq_epi8(h, _mm_set1_epi8(c as i8)));
-    let ends = is(b'\n') | is(b'\r');
+    // Four masks of 32 bytes (bit k for byte `at + k`): line ends, separators, minus signs,
+    // digits.
+    let masks = |w: &[u8], at: usize| -> [u64; 4] {
+        let mut out = [0u64; 4];
+        for half in 0..2 {
+            let bytes = &w[at + 16 * half..at + 16 * half + 16];
+            // SAFETY: `bytes` holds 16 bytes; the load has no alignment requirement.
+            let h = unsafe { _mm_loadu_si128(bytes.as_ptr().cast()) };
+            let is = |c: u8| _mm_cmpeq_epi8(h, _mm_set1_epi8(c as i8));
+            let d = _mm_sub_epi8(h, _mm_set1_epi8(b'0' as i8));
+            let tests = [
+                _mm_or_si128(is(b'\n'), is(b'\r')),
+                is(sep),
+                is(b'-'),
+                _mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d),
+            ];
+            for (o, m) in out.iter_mut().zip(tests) {
+                *o |= u64::from(_mm_movemask_epi8(m) as u16) << (16 * half);
+            }
+        }
+        out
+    };
+    let [mut ends, mut seps, mut minus, mut digits] = masks(w, 0);
+    let w = if ends == 0 {
+        let w = t.get(i..i + 72)?;
+        let [e, s, m, d] = masks(w, 32);
+        ends = e << 32;
+        seps |= s << 32;
+        minus |= m << 32;
+        digits |= d << 32;
+        w
+    } else {
+        w
+    };
     if ends == 0 {
         return None;
     }
+    let word = |k: usize| u64::from_le_bytes(w[k..k + 8].try_into().unwrap_or([0; 8]));
     let len = ends.trailing_zeros();
-    let inside = (1u32 << len) - 1;
-    let seps = is(sep) & inside;
-    let minus = is(b'-') & inside;
-    let digits = mask!(|h| {
-        let d = _mm_sub_epi8(h, _mm_set1_epi8(b'0' as i8));
-        _mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d)
-    }) & inside;
+    let inside = (1u64 << len) - 1;
+    let seps = seps & inside;
+    let minus = minus & inside;
+    let digits = digits & inside;
     // Field starts: the first byte and the bytes after separators; a sign only there.
     let starts = (seps << 1 | 1) & inside;
     if seps | minus | digits != inside || minus & !starts != 0 {
         return None;
     }
     // Each field ends at the next separator or at the line's end (a line with too few
-    // fields runs out of ends: bit 64, which no field reaches).
-    let mut field_ends = u64::from(seps) | 1u64 << len;
+    // fields runs out of ends: bit 128, which no field reaches).
+    let mut field_ends = u128::from(seps) | 1u128 << len;
     let mut s = 0;
     for slot in raw.iter_mut() {
         let e = field_ends.trailing_zeros() as usize;
         field_ends &= field_ends.wrapping_sub(1);
-        // `s` is at most 32 (a field that ends at bit 64 fails below).
-        let neg = (u64::from(minus) >> s) & 1;
+        // `s` is at most 64 (a field that ends at bit 128 fails below).
+        let neg = (minus.checked_shr(s as u32).unwrap_or(0)) & 1;
         let at = s + neg as usize;
         let n = e.checked_sub(at)?;
         if !(1..=8).contains(&n) {
@@ -244,8 +265,11 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.stop = None;
     let n = t.len();
     let shape = cx.shape;
-    // The fused parsers read plain rows only (every field a value).
+    // The fused parsers read plain rows only (every field a value); a row of one value
+    // whose whole line is a number (`0.049796954240771185`) is that number, whatever the
+    // separator.
     let sep = shape.sep.byte().filter(|_| shape.is_plain());
+    let single = shape.is_plain() && shape.width == 1;
     let mut fast = vec![0.0; shape.width];
     let mut raw = Vec::with_capacity(shape.width);
     let mut scratch = Scratch::default();
@@ -253,7 +277,15 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     let mut line = 0;
     while pos < n {
         line += 1;
-        let fused = sep.and_then(|c| fused_row(t, pos, c, &mut fast));
+        let fused = if single {
+            let end = pos + find_eol(&t[pos..]).unwrap_or(n - pos);
+            parse_number(&t[pos..end]).ok().map(|v| {
+                fast[0] = v;
+                end
+            })
+        } else {
+            sep.and_then(|c| fused_row(t, pos, c, &mut fast))
+        };
         let end = fused.unwrap_or_else(|| pos + find_eol(&t[pos..]).unwrap_or(n - pos));
         let next = if end == n {
             n
@@ -402,16 +434,53 @@ enum Sink<'a, 's> {
         over_rows: usize,
         over_time: Vec<f64>,
     },
+    /// Handed to a consumer run after run, in file order (under the merge lock), and not
+    /// kept: memory stays at the block buffers whatever the input's size.
+    Each {
+        /// Called with the rows' values (row after row) and their times.
+        f: &'a mut Consumer<'s>,
+        /// Whether a time column is read.
+        timed: bool,
+        /// Times from the row index (`--rate`, when no time column is read).
+        rate_hz: Option<f64>,
+        /// The rate-derived times of one run.
+        times: Vec<f64>,
+    },
 }
+
+/// A consumer of kept rows: their selected values, row after row, and their times (`None`
+/// when neither a time column nor a rate is given).
+pub(super) type Consumer<'s> = dyn FnMut(&[f64], Option<&[f64]>) + Send + 's;
 
 /// Room for one block's rows, and for their times.
 type Slots<'a> = (Room<'a>, Option<&'a mut [f64]>);
 
 impl<'a> Sink<'a, '_> {
-    /// Stores rows `from..` of `p`: appends them, or hands back the room to copy them into.
-    fn place(&mut self, p: &Parsed, from: usize) -> Option<Slots<'a>> {
+    /// Stores rows `from..` of `p` (`first` is the index among kept rows of row `from`):
+    /// appends them, hands them to the consumer, or hands back the room to copy them into.
+    fn place(&mut self, p: &Parsed, from: usize, first: usize) -> Option<Slots<'a>> {
         let n = p.rows - from;
         match self {
+            Sink::Each {
+                f,
+                timed,
+                rate_hz,
+                times,
+            } => {
+                if n > 0 {
+                    let t = match rate_hz {
+                        _ if *timed => Some(&p.time[from..]),
+                        Some(hz) => {
+                            times.clear();
+                            times.extend((first..first + n).map(|i| i as f64 / *hz));
+                            Some(&times[..])
+                        }
+                        None => None,
+                    };
+                    f(p.values_from(from), t);
+                }
+                None
+            }
             Sink::Grow { store, time } => {
                 store.extend(p.values_from(from));
                 if let Some(t) = time {
@@ -476,7 +545,8 @@ fn commit(turns: &Shared, seq: usize, block: Result<&Parsed>) -> bool {
             return false;
         }
     };
-    let slots = t.sink.place(p, from);
+    let first = t.merge.report.data_rows - (p.rows - from);
+    let slots = t.sink.place(p, from, first);
     drop(t);
     cv.notify_all();
     if let Some((room, time)) = slots {
@@ -526,24 +596,8 @@ pub(super) fn read_rest<R: Read>(
     block: usize,
     size: Option<u64>,
 ) -> Result<ReadReport> {
-    let name = h.name.as_str();
-    let cx = Ctx {
-        shape: &h.shape,
-        picked: &h.picked,
-        time_idx: h.time_idx,
-        scale: h.opts.scale,
-        time_scale: h.opts.time_scale,
-        strict: h.opts.strict,
-    };
-    let merge = Merge {
-        name: name.to_string(),
-        report: h.report,
-        at_start: h.at_start,
-        keep_zeros: h.opts.keep_zeros,
-        line: h.line,
-        endings: h.endings,
-    };
     let timed = h.time_idx.is_some();
+    let rate_hz = h.opts.rate_hz;
     let start = store.rows();
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
@@ -556,8 +610,7 @@ pub(super) fn read_rest<R: Read>(
             *time = with_room(time, extra);
         }
     }
-    let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
-    let (merge, over, over_rows, over_time, outcome) = {
+    let (done, over, over_rows, over_time) = {
         let sink = match room {
             None => Sink::Grow {
                 store: &mut *store,
@@ -571,33 +624,18 @@ pub(super) fn read_rest<R: Read>(
                 over_time: Vec::new(),
             },
         };
-        let turns: Shared = (
-            Mutex::new(Turns {
-                merge,
-                sink,
-                next: 0,
-                error: None,
-            }),
-            Condvar::new(),
-        );
-        read_blocks(&cx, &turns, &mut reader);
-        let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
-        let outcome = match t.error {
-            Some(e) => Err(e),
-            None => Ok(()),
-        };
-        let (over, over_rows, over_time) = match t.sink {
-            Sink::Grow { .. } => (Vec::new(), 0, Vec::new()),
+        let (done, sink) = run_blocks(h, block, sink);
+        match sink {
             Sink::Room {
                 over,
                 over_rows,
                 over_time,
                 ..
-            } => (over, over_rows, over_time),
-        };
-        (t.merge, over, over_rows, over_time, outcome)
+            } => (done, over, over_rows, over_time),
+            _ => (done, Vec::new(), 0, Vec::new()),
+        }
     };
-    outcome?;
+    let (merge, bom) = done?;
     let filled = merge.report.data_rows;
     if room.is_some() {
         // Rows placed in the room; the rest, if any, are in `over`.
@@ -609,18 +647,86 @@ pub(super) fn read_rest<R: Read>(
             time.shrink_to_fit();
         }
     }
-    if let Some(hz) = h.opts.rate_hz {
+    if let Some(hz) = rate_hz {
         let have = time.len();
         time.extend((have..filled).map(|i| i as f64 / hz));
     }
+    finish(merge, bom)
+}
+
+/// Parses and merges every block after `h` into `sink`; gives back the sink, and the merge's
+/// bookkeeping with whether the input began with a byte-order mark, or the error that
+/// stopped the read.
+fn run_blocks<'a, 's, R: Read>(
+    h: Handoff<R>,
+    block: usize,
+    sink: Sink<'a, 's>,
+) -> (Result<(Merge, bool)>, Sink<'a, 's>) {
+    let cx = Ctx {
+        shape: &h.shape,
+        picked: &h.picked,
+        time_idx: h.time_idx,
+        scale: h.opts.scale,
+        time_scale: h.opts.time_scale,
+        strict: h.opts.strict,
+    };
+    let merge = Merge {
+        name: h.name.clone(),
+        report: h.report,
+        at_start: h.at_start,
+        keep_zeros: h.opts.keep_zeros,
+        line: h.line,
+        endings: h.endings,
+    };
+    let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
+    let turns: Shared = (
+        Mutex::new(Turns {
+            merge,
+            sink,
+            next: 0,
+            error: None,
+        }),
+        Condvar::new(),
+    );
+    read_blocks(&cx, &turns, &mut reader);
+    let t = turns.0.into_inner().unwrap_or_else(|e| e.into_inner());
+    let done = match t.error {
+        Some(e) => Err(e),
+        None => Ok((t.merge, h.bom)),
+    };
+    (done, t.sink)
+}
+
+/// The finished report of a read; an error when it kept no data row.
+fn finish(merge: Merge, bom: bool) -> Result<ReadReport> {
     let mut report = merge.report;
     report.lines = merge.line;
     report.line_endings = merge.endings.describe().into();
-    report.bom = h.bom;
+    report.bom = bom;
     if report.data_rows == 0 {
-        return Err(empty_error(name, &report).into());
+        return Err(empty_error(&merge.name, &report).into());
     }
     Ok(report)
+}
+
+/// Reads the rest of the input after `h` as [`read_rest`] does, but hands the kept rows to
+/// `f` run after run in file order (their values row after row, and their times: the time
+/// column's, or `row / rate` when a rate is given) instead of keeping them, so memory stays
+/// at a few blocks of `block` bytes whatever the input's size. `f` runs on either thread,
+/// one call at a time.
+pub(super) fn stream_rest<R: Read>(
+    h: Handoff<R>,
+    block: usize,
+    f: &mut Consumer<'_>,
+) -> Result<ReadReport> {
+    let sink = Sink::Each {
+        f,
+        timed: h.time_idx.is_some(),
+        rate_hz: h.opts.rate_hz,
+        times: Vec::new(),
+    };
+    let (merge, bom) = run_blocks(h, block, sink).0?;
+    finish(merge, bom)
 }
 
 /// The input's name, as used in messages.
@@ -1149,9 +1255,9 @@ mod tests {
     fn vector_rows_agree_with_the_simple_parser() {
         let alphabet: &[u8] = b"0123456789-+ ,;./:\t\n\r\xb0\x40\x3a\x2f\x00";
         let mut g = Lcg(7);
-        let (mut accepted, mut meant, mut raw, mut slow) = (0, 0, vec![0.0; 8], Vec::new());
+        let (mut accepted, mut meant, mut raw, mut slow) = (0, 0, vec![0.0; 9], Vec::new());
         for _ in 0..300_000 {
-            let width = 1 + g.below(7) as usize;
+            let width = 1 + g.below(9) as usize;
             let sep = [b',', b';', b'\t'][g.below(3) as usize];
             // A plain row of `width` integers, then noise over some of its bytes.
             let mut line = Vec::new();
@@ -1168,7 +1274,7 @@ mod tests {
                 }
             }
             line.push([b'\n', b'\r'][g.below(2) as usize]);
-            let plain = line.len() <= 32;
+            let plain = line.len() <= 64;
             let noisy = g.chance(40);
             if noisy {
                 for _ in 0..1 + g.below(3) {
@@ -1176,7 +1282,10 @@ mod tests {
                     line[at] = alphabet[g.below(alphabet.len() as u64) as usize];
                 }
             }
-            while line.len() < 40 + g.below(8) as usize {
+            // Sometimes fewer than the 72 bytes a line over 32 bytes needs.
+            let room = if g.chance(20) { 40 } else { 72 };
+            let plain = plain && (line.len() <= 32 || room == 72);
+            while line.len() < room + g.below(8) as usize {
                 line.push(alphabet[g.below(alphabet.len() as u64) as usize]);
             }
             let fields = &mut raw[..width];
@@ -1204,8 +1313,8 @@ mod tests {
             }
         }
         assert!(meant > 50_000 && accepted >= meant, "{meant} {accepted}");
-        // Edge cases, each padded to the 40 bytes the parser needs.
-        let cases: [(&str, usize, Option<&[f64]>); 12] = [
+        // Edge cases, each padded to the 72 bytes the parser needs for a line over 32.
+        let cases: [(&str, usize, Option<&[f64]>); 14] = [
             ("1,-2,3\n", 3, Some(&[1.0, -2.0, 3.0])),
             (
                 "-0,00000007,12345678\r\n",
@@ -1225,11 +1334,28 @@ mod tests {
                 4,
                 Some(&[11111111.0, 22222222.0, 33333333.0, 4444.0]),
             ),
-            ("11111111,22222222,33333333,44444\n", 4, None),
+            (
+                "11111111,22222222,33333333,44444\n",
+                4,
+                Some(&[11111111.0, 22222222.0, 33333333.0, 44444.0]),
+            ),
+            (
+                "-1111111,22222222,33333333,44444444,55555555,66666666,7777777\n",
+                7,
+                Some(&[
+                    -1111111.0, 22222222.0, 33333333.0, 44444444.0, 55555555.0, 66666666.0,
+                    7777777.0,
+                ]),
+            ),
+            (
+                "-1111111,22222222,33333333,44444444,55555555,66666666,77777777,88888888\n",
+                8,
+                None,
+            ),
         ];
         for (text, width, want) in cases {
             let mut line = text.as_bytes().to_vec();
-            line.resize(48, b'0');
+            line.resize(80, b'0');
             let fields = &mut raw[..width];
             // SAFETY: SSE2 is part of every x86_64 CPU.
             let got = unsafe { int_row_sse2(&line, 0, b',', fields) };

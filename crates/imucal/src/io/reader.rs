@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
-use super::parallel::{read_rest, BLOCK};
+use super::parallel::{read_rest, stream_rest, BLOCK};
 use super::store::Store;
 use super::stream::{Row, RowReader};
 use super::table::{check_three, ReadOptions, ReadReport, Table, Vec3Log};
@@ -143,6 +143,34 @@ fn read_into<R: Read>(
         },
     };
     Ok((timed.then_some(time), report))
+}
+
+/// Hands the kept rows of `rr`'s input to `f` in file order, a run of rows at a time: their
+/// selected values row after row, and their times (`None` without a time column or a rate).
+/// The rest of a delimited log after the layout sample is parsed in blocks of `block` bytes
+/// on two threads, exactly as [`read_with`] reads it, but nothing is kept: memory stays at a
+/// few blocks whatever the input's size. `f` runs on either thread, one call at a time.
+pub(super) fn stream_runs<R: Read>(
+    mut rr: RowReader<R>,
+    block: usize,
+    mut f: impl FnMut(&[f64], Option<&[f64]>) + Send,
+) -> Result<ReadReport> {
+    let mut one = |row: Row| f(row.values, row.time_s.as_ref().map(std::slice::from_ref));
+    while rr.sample_pending() {
+        match rr.next_row()? {
+            Some(row) => one(row),
+            None => break,
+        }
+    }
+    match rr.into_handoff() {
+        Ok(h) => stream_rest(h, block, &mut f),
+        Err(mut rest) => {
+            while let Some(row) = rest.next_row()? {
+                one(row);
+            }
+            rest.finish()
+        }
+    }
 }
 
 #[cfg(test)]
