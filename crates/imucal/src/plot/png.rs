@@ -10,15 +10,19 @@
 pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
     let stride = width as usize * 3;
     debug_assert_eq!(rgb.len(), stride * height as usize);
-    let mut raw = Vec::with_capacity((stride + 1) * height as usize);
-    for row in rgb.chunks_exact(stride) {
-        raw.push(1);
-        raw.extend_from_slice(&row[..3]);
-        for i in 3..stride {
-            raw.push(row[i].wrapping_sub(row[i - 3]));
+    let mut raw = vec![0u8; (stride + 1) * height as usize];
+    for (out, row) in raw.chunks_exact_mut(stride + 1).zip(rgb.chunks_exact(stride)) {
+        out[0] = 1;
+        let out = &mut out[1..];
+        out[..3].copy_from_slice(&row[..3]);
+        for ((o, b), a) in out[3..].iter_mut().zip(&row[3..]).zip(row) {
+            *o = b.wrapping_sub(*a);
         }
     }
-    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 6);
+    // Level 3: a plot's filtered rows are mostly runs of zeros, which it finds nearly as
+    // well as level 6, in a third of the time (the built-in lab's report grows from 2.42 to
+    // 2.56 MB; level 1 would be faster still but 1.6x larger). The pixels are the same.
+    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 3);
 
     let mut out = Vec::with_capacity(idat.len() + 64);
     out.extend_from_slice(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]);
@@ -41,15 +45,28 @@ fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
     out.extend_from_slice(&crc.to_be_bytes());
 }
 
-/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as PNG requires.
+/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as PNG requires, a byte at a time
+/// from a table of the 256 byte remainders.
 fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut crc = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                let mask = (crc & 1).wrapping_neg();
+                crc = (crc >> 1) ^ (0xedb8_8320 & mask);
+                k += 1;
+            }
+            t[i] = crc;
+            i += 1;
+        }
+        t
+    };
     let mut crc = 0xffff_ffffu32;
     for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            let mask = (crc & 1).wrapping_neg();
-            crc = (crc >> 1) ^ (0xedb8_8320 & mask);
-        }
+        crc = (crc >> 8) ^ TABLE[((crc ^ u32::from(b)) & 0xff) as usize];
     }
     !crc
 }
