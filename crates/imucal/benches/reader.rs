@@ -1,7 +1,7 @@
 //! Reader throughput: bytes per second through the streaming reader on a 9-column integer
 //! CSV (the shape of a 9-DoF IMU log), the whole-table reader, `read_path` of the file
-//! `bench/fit_vs_scipy.py` reads (10^6 rows of three integers, 17 MB), and the number parser
-//! alone.
+//! `bench/fit_vs_scipy.py` reads (10^6 rows of three integers, 17 MB), `read_path_vec3s` of
+//! 10^7 such rows (170 MB), and the number parser alone.
 //!
 //! Run: `cargo bench -p imucal --bench reader`.
 
@@ -90,6 +90,31 @@ fn read_path_fit_file(c: &mut Criterion) {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `read_path_vec3s` (what `fit`, `apply`, `report`, `gyro` and `naive minmax` read with) of
+/// a 10^7 x 3 integer CSV (about 170 MB): the "any command's read of a 1e7 x 3 log" figure.
+fn read_path_1e7(c: &mut Criterion) {
+    let data = fit_csv(10_000_000);
+    let dir = std::env::temp_dir().join(format!("imucal-reader-bench7-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("log1e7.csv");
+    std::fs::write(&path, &data).unwrap();
+    let mut g = c.benchmark_group("read_path_1e7");
+    g.throughput(Throughput::Bytes(data.len() as u64));
+    g.sample_size(10);
+    g.bench_function("1e7 x 3 int csv, into 3-vectors", |b| {
+        b.iter(|| {
+            black_box(
+                read_path_vec3s(&path, &ReadOptions::default())
+                    .unwrap()
+                    .samples
+                    .len(),
+            )
+        })
+    });
+    g.finish();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn reader(c: &mut Criterion) {
     let data = imu_csv(200_000);
     let mut g = c.benchmark_group("reader");
@@ -138,5 +163,5 @@ fn reader(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, read_path_fit_file, reader);
+criterion_group!(benches, read_path_fit_file, read_path_1e7, reader);
 criterion_main!(benches);

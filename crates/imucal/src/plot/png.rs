@@ -11,7 +11,10 @@ pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
     let stride = width as usize * 3;
     debug_assert_eq!(rgb.len(), stride * height as usize);
     let mut raw = vec![0u8; (stride + 1) * height as usize];
-    for (out, row) in raw.chunks_exact_mut(stride + 1).zip(rgb.chunks_exact(stride)) {
+    for (out, row) in raw
+        .chunks_exact_mut(stride + 1)
+        .zip(rgb.chunks_exact(stride))
+    {
         out[0] = 1;
         let out = &mut out[1..];
         out[..3].copy_from_slice(&row[..3]);
