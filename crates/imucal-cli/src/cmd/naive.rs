@@ -390,7 +390,7 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
             "at each axis's extreme",
         )
     })?;
-    let norms = Some((norm_stats(&samples), norm_stats(&calibrated)));
+    let norms = Some((norm_stats(samples), norm_stats(&calibrated)));
     finish(
         &fit,
         &a.common,
