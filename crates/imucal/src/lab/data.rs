@@ -15,7 +15,7 @@ use std::path::{Component, Path, PathBuf};
 
 use crate::core::SensorKind;
 use crate::fit::ellipse::EllipseMethod;
-use crate::io::{read_path, Table};
+use crate::io::{read_path, read_path_vec3s, ReadOptions, ReadReport, Table, Vec3Log};
 use crate::lab::manifest::{Field, InputOptions, Manifest, TurnFiles};
 use crate::lab::steps::{self, TurnLog};
 use crate::lab::{Failure, Lab};
@@ -41,6 +41,7 @@ impl Reader<'_> {
         }
     }
 
+    /// Reads `file` into a table of its selected columns.
     fn read(
         &self,
         lab: &mut Lab,
@@ -48,6 +49,34 @@ impl Reader<'_> {
         input: &InputOptions,
         kind: Option<SensorKind>,
     ) -> Result<Table> {
+        self.read_with(lab, file, input, kind, read_path, |t| {
+            (t.source.as_str(), &t.report)
+        })
+    }
+
+    /// Reads three selected columns of `file` straight into 3-vectors.
+    fn read3(
+        &self,
+        lab: &mut Lab,
+        file: &Path,
+        input: &InputOptions,
+        kind: Option<SensorKind>,
+    ) -> Result<Vec3Log> {
+        self.read_with(lab, file, input, kind, read_path_vec3s, |t| {
+            (t.source.as_str(), &t.report)
+        })
+    }
+
+    /// Reads `file` with `load`; `parts` gives the result's source name and report.
+    fn read_with<T>(
+        &self,
+        lab: &mut Lab,
+        file: &Path,
+        input: &InputOptions,
+        kind: Option<SensorKind>,
+        load: fn(&Path, &ReadOptions) -> Result<T>,
+        parts: fn(&T) -> (&str, &ReadReport),
+    ) -> Result<T> {
         let path = self.m.resolve(file);
         let outside = self.is_outside(&path);
         if outside {
@@ -58,12 +87,12 @@ impl Reader<'_> {
             }
         }
         let opts = input.or(&self.m.defaults).read_options(kind)?;
-        match read_path(&path, &opts) {
+        match load(&path, &opts) {
             Ok(t) => {
-                if let Some(w) = t.report.warning(&t.source) {
+                let (source, r) = parts(&t);
+                if let Some(w) = r.warning(source) {
                     if outside {
                         lab.terminal_notes.push(w);
-                        let r = &t.report;
                         let zeros = if r.zeros_dropped {
                             r.leading_zero_rows
                         } else {
@@ -93,7 +122,19 @@ impl Reader<'_> {
     }
 }
 
-fn rate_and_time(t: &Table) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
+/// The samples and times of `t`, taken out of it (its name and report stay).
+fn rate_and_time(t: &mut Vec3Log) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
+    let time = t.time_s.take().ok_or_else(|| {
+        Error::Input(format!(
+            "{}: no time stamps; give `rate` (Hz) or `time_column` in the manifest",
+            t.source
+        ))
+    })?;
+    Ok((std::mem::take(&mut t.samples), time))
+}
+
+/// The 3-vectors and times of a table of three columns.
+fn table_rate_and_time(t: &Table) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
     let v = t.vec3s()?;
     let time = t.time_s.clone().ok_or_else(|| {
         Error::Input(format!(
@@ -258,8 +299,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     match &m.gyro_bias {
         Some(_) if defaults_bad(&mut lab, "gyro_bias") => {}
         Some(s) => lab.run_step("gyro_bias", |lab| {
-            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
-            let (v, time) = rate_and_time(&t)?;
+            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let (v, time) = rate_and_time(&mut t)?;
             let profile = profile_of(&m, &s.input);
             bias = Some(steps::gyro_bias(lab, &t.source, &v, &time, profile)?.bias);
             Ok(())
@@ -279,8 +320,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         Some(_) if defaults_bad(&mut lab, "gyro_drift") => {}
         Some(s) => lab.run_step("gyro_drift", |lab| {
             let b = bias_or_warn(lab);
-            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
-            let (v, time) = rate_and_time(&t)?;
+            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let (v, time) = rate_and_time(&mut t)?;
             steps::gyro_drift(lab, &t.source, &v, &time, b)?;
             Ok(())
         }),
@@ -294,8 +335,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         Some(s) => lab.run_step("gyro_turns", |lab| {
             let b = match &s.bias_from {
                 Some(f) => {
-                    let t = rd.read(lab, f, &s.input, Some(SensorKind::Gyro))?;
-                    let (v, time) = rate_and_time(&t)?;
+                    let mut t = rd.read3(lab, f, &s.input, Some(SensorKind::Gyro))?;
+                    let (v, time) = rate_and_time(&mut t)?;
                     let est = crate::gyro::estimate_bias(&t.source, &v, Some(&time))?;
                     lab.value3("gyro.turns.bias", est.bias);
                     est.bias
@@ -313,8 +354,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 };
                 let mut logs = Vec::new();
                 for (p, a) in files {
-                    let t = rd.read(lab, p, &s.input, Some(SensorKind::Gyro))?;
-                    let (v, time) = rate_and_time(&t)?;
+                    let mut t = rd.read3(lab, p, &s.input, Some(SensorKind::Gyro))?;
+                    let (v, time) = rate_and_time(&mut t)?;
                     logs.push((t.source.clone(), v, time, a));
                 }
                 data.push((axis, logs));
@@ -357,8 +398,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             continue;
         }
         lab.run_step(&step, |lab| {
-            let t = rd.read(lab, &s.file, &s.input, Some(kind))?;
-            let v = t.vec3s()?;
+            let v = rd.read3(lab, &s.file, &s.input, Some(kind))?.samples;
             let opts = s.input.or(&m.defaults).read_options(Some(kind))?;
             let field = match s.field {
                 Some(Field::Value(f)) => Some(f),
@@ -383,8 +423,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     match &m.allan {
         Some(_) if defaults_bad(&mut lab, "allan") => {}
         Some(s) => lab.run_step("allan", |lab| {
-            let t = rd.read(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
-            let (v, time) = rate_and_time(&t)?;
+            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let (v, time) = rate_and_time(&mut t)?;
             let n = time.len();
             if n < 3 {
                 return Err(Error::Degenerate(format!(
@@ -420,8 +460,8 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             };
             let (acc, acc_t, gyro, gyro_t) = match &s.gyro {
                 Some(g) => {
-                    let (a, at) = rate_and_time(&three(lab, &s.acc, &s.acc_columns)?)?;
-                    let (w, wt) = rate_and_time(&three(lab, g, &s.gyro_columns)?)?;
+                    let (a, at) = table_rate_and_time(&three(lab, &s.acc, &s.acc_columns)?)?;
+                    let (w, wt) = table_rate_and_time(&three(lab, g, &s.gyro_columns)?)?;
                     (a, at, w, wt)
                 }
                 None => {
