@@ -55,6 +55,61 @@ fn fast(b: &[u8]) -> Fast {
     }
 }
 
+const LOW_NIBBLES: u64 = 0x0f0f_0f0f_0f0f_0f0f;
+
+/// Accumulates the decimal digits from `b[i]` on into `m` (wrapping: the caller counts them),
+/// eight at a time while eight bytes are left; returns where they end.
+///
+/// A byte is a digit when its high nibble is 3 and its low nibble at most 9 (`lo + 6` does
+/// not reach bit 4); the value of the `d` leading digits is the SWAR conversion of
+/// [`digit_value`].
+#[inline]
+fn digits(b: &[u8], mut i: usize, m: &mut u64) -> usize {
+    const POW: [u64; 9] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+    ];
+    while let Some(w) = b.get(i..i + 8) {
+        let w = u64::from_le_bytes(w.try_into().unwrap_or([0; 8]));
+        let lo = w & LOW_NIBBLES;
+        let hi = (w & !LOW_NIBBLES) ^ 0x3030_3030_3030_3030;
+        let bad = (hi | hi >> 1 | hi >> 2 | hi >> 3 | (lo + 0x0606_0606_0606_0606))
+            & 0x1010_1010_1010_1010;
+        let d = (bad.trailing_zeros() / 8) as usize;
+        if d == 0 {
+            return i;
+        }
+        *m = m.wrapping_mul(POW[d]).wrapping_add(digit_value(lo, d));
+        i += d;
+        if d < 8 {
+            return i;
+        }
+    }
+    while let Some(d) = b.get(i).map(|c| c.wrapping_sub(b'0')).filter(|d| *d <= 9) {
+        *m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    i
+}
+
+/// The value of the `d` (1 to 8) decimal digits whose values are the low nibbles of the
+/// first `d` bytes of `lo` (little-endian, most significant digit first; the nibbles of the
+/// other bytes are shifted out).
+#[inline]
+pub(super) fn digit_value(lo: u64, d: usize) -> u64 {
+    let v = lo << (8 * (8 - d));
+    let v = (v.wrapping_mul(10 * 256 + 1) >> 8) & 0x00ff_00ff_00ff_00ff;
+    let v = (v.wrapping_mul(100 * 65536 + 1) >> 16) & 0x0000_ffff_0000_ffff;
+    v.wrapping_mul(10000 * (1 << 32) + 1) >> 32
+}
+
 /// The exact fast path: `Some(Some(value))`, `Some(None)` for a plain decimal that is not
 /// exact here, `None` when the token is not a plain decimal.
 #[inline]
@@ -73,31 +128,28 @@ fn scan(b: &[u8]) -> Option<Option<f64>> {
         _ => false,
     };
     let mut m: u64 = 0;
-    let mut sig: u32 = 0;
+    // Significant digits: those from the first non-zero one on (leading zeros are skipped).
+    let mut sig: usize = 0;
     let int_start = i;
-    while i < n {
-        let d = b[i].wrapping_sub(b'0');
-        if d > 9 {
-            break;
-        }
-        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-        sig += u32::from(m != 0);
+    while i < n && b[i] == b'0' {
         i += 1;
     }
+    let end = digits(b, i, &mut m);
+    sig += end - i;
+    i = end;
     let int_digits = i - int_start;
     let mut frac_digits = 0usize;
     if i < n && b[i] == b'.' {
         i += 1;
         let frac_start = i;
-        while i < n {
-            let d = b[i].wrapping_sub(b'0');
-            if d > 9 {
-                break;
+        if m == 0 {
+            while i < n && b[i] == b'0' {
+                i += 1;
             }
-            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            sig += u32::from(m != 0);
-            i += 1;
         }
+        let end = digits(b, i, &mut m);
+        sig += end - i;
+        i = end;
         frac_digits = i - frac_start;
     }
     if int_digits + frac_digits == 0 {

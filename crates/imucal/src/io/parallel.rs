@@ -24,7 +24,7 @@ use std::sync::{mpsc, Condvar, Mutex};
 
 use super::blocks::{Block, BlockReader};
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
-use super::number::parse_number;
+use super::number::{digit_value, parse_number};
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
@@ -89,17 +89,6 @@ fn digits8(t: &[u8], i: usize) -> Option<(u64, usize)> {
         return Some((0, 0));
     }
     Some((digit_value(lo, d), d))
-}
-
-/// The value of the `d` (1 to 8) decimal digits whose values are the low nibbles of the
-/// first `d` bytes of `lo` (little-endian, most significant digit first; the other nibbles
-/// of `lo` are digits or zero, and are shifted out).
-#[inline]
-fn digit_value(lo: u64, d: usize) -> u64 {
-    let v = lo << (8 * (8 - d));
-    let v = (v.wrapping_mul(10 * 256 + 1) >> 8) & 0x00ff_00ff_00ff_00ff;
-    let v = (v.wrapping_mul(100 * 65536 + 1) >> 16) & 0x0000_ffff_0000_ffff;
-    v.wrapping_mul(10000 * (1 << 32) + 1) >> 32
 }
 
 /// The vector parser for the commonest row: `width` integers of one to eight digits, each
