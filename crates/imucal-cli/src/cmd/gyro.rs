@@ -434,15 +434,15 @@ fn drift(a: DriftCmd, ctx: &Ctx) -> Result<()> {
             d.duration_s / 3600.0
         );
         s += &format!(
-            "axis  {:>14}  {:>16}  {:>16}  {:>18}\n",
+            "axis  {:>14}  {:>17}  {:>19}  {:>20}\n",
             format!("bias ({})", u.rate),
-            format!("final ({})", u.angle),
-            format!("max |angle| ({})", u.angle),
-            format!("drift ({})", u.per_hour)
+            format!("final angle ({})", u.angle),
+            format!("max abs angle ({})", u.angle),
+            format!("drift rate ({})", u.per_hour)
         );
         for (k, name) in ["x", "y", "z"].iter().enumerate() {
             s += &format!(
-                "{name:<4}  {:>14.6}  {:>16.4}  {:>16.4}  {:>18.4}\n",
+                "{name:<4}  {:>14.6}  {:>17.4}  {:>19.4}  {:>20.4}\n",
                 bias[k], d.final_angle[k], d.max_abs_angle[k], d.drift_rate_per_h[k]
             );
         }
