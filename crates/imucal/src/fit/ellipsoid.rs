@@ -167,7 +167,7 @@ pub enum Field {
 }
 
 /// When the known field ([`Field::Value`]) also constrains the ellipsoid's size
-/// ([`super::constraint`]): the raw samples are then taken to be in the output's unit by the
+/// (a penalty on `ln det`, see docs/ellipsoid-fit.md): the raw samples are then taken to be in the output's unit by the
 /// sensor's nominal sensitivity, and the fit keeps the ellipsoid's equal-volume radius at `F`
 /// input units (`det M = 1`: the geometric-mean gain is the nominal one). This determines the
 /// scale a partial coverage leaves free (a cap, a flat vehicle); it biases the gains by the
