@@ -21,17 +21,7 @@ mod sim_cli;
 #[test]
 fn every_test_file_is_a_module_of_this_binary() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
-    let listed = include_str!("tests.rs");
-    let mut missing = Vec::new();
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
-        let is_file = path.extension().is_some_and(|e| e == "rs") && stem != "tests";
-        let is_dir = path.join("mod.rs").exists();
-        if (is_file || is_dir) && !listed.contains(&format!("mod {stem};")) {
-            missing.push(stem);
-        }
-    }
+    let missing = imucal_testdata::unlisted_test_modules(&dir, include_str!("tests.rs"));
     assert!(
         missing.is_empty(),
         "add `mod NAME;` to tests/tests.rs for {missing:?}"

@@ -84,3 +84,25 @@ pub fn assert_build_current(built_absent: bool) {
         dir.display()
     );
 }
+
+/// The test files of `tests_dir` (`NAME.rs`, or `NAME/mod.rs`) that `listed` (the text of the
+/// integration binary's `tests/tests.rs`) does not declare as `mod NAME;`: each crate's tests
+/// are one binary, so a file missing there would never be compiled or run.
+pub fn unlisted_test_modules(tests_dir: &std::path::Path, listed: &str) -> Vec<String> {
+    let mut missing = Vec::new();
+    let Ok(entries) = std::fs::read_dir(tests_dir) else {
+        return vec![format!("{} (unreadable)", tests_dir.display())];
+    };
+    for path in entries.flatten().map(|e| e.path()) {
+        let Some(stem) = path.file_stem().map(|s| s.to_string_lossy().into_owned()) else {
+            continue;
+        };
+        let is_file = path.extension().is_some_and(|e| e == "rs") && stem != "tests";
+        let is_dir = path.join("mod.rs").exists();
+        if (is_file || is_dir) && !listed.contains(&format!("mod {stem};")) {
+            missing.push(stem);
+        }
+    }
+    missing.sort();
+    missing
+}
