@@ -144,6 +144,86 @@ mod tests {
         assert!(worst > 0.0, "f32 cannot be exact everywhere");
     }
 
+    /// docs/export.md shows the size of `imucal_mag_apply` as `readelf` gives it for the
+    /// Cortex-M4F build: build that object (in a target directory of its own, as the page's
+    /// command does) and compare. Skipped with a notice where the target or `readelf` is
+    /// missing (CI installs both).
+    #[test]
+    fn the_code_size_the_docs_show_is_the_built_one() {
+        use std::process::Command;
+        let doc = include_str!("../../../docs/export.md");
+        let shown = doc
+            .lines()
+            .find(|l| l.contains(" FUNC ") && l.trim_end().ends_with(" imucal_mag_apply"))
+            .expect("docs/export.md shows readelf's line for imucal_mag_apply");
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let dir = root.join("../../target/firmware-size");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let target = "thumbv7em-none-eabihf";
+        let build = Command::new(cargo)
+            .current_dir(root)
+            .env("CARGO_PROFILE_RELEASE_LTO", "off")
+            .env("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "1")
+            .args([
+                "rustc",
+                "--release",
+                "-q",
+                "-p",
+                "imucal-firmware-example",
+                "--target",
+            ])
+            .arg(target)
+            .arg("--target-dir")
+            .arg(&dir)
+            .args(["--", "--emit=obj"])
+            .output()
+            .expect("cargo runs");
+        let err = std::string::String::from_utf8_lossy(&build.stderr);
+        if !build.status.success() {
+            assert!(
+                err.contains("may not be installed") || err.contains("can't find crate for `core`"),
+                "the firmware build failed:\n{err}"
+            );
+            std::eprintln!(
+                "skipped: the {target} target is not installed (rustup target add {target})"
+            );
+            return;
+        }
+        let deps = dir.join(target).join("release/deps");
+        let object = std::fs::read_dir(&deps)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                let name = p.file_name().unwrap().to_string_lossy();
+                name.starts_with("imucal_firmware_example-") && name.ends_with(".o")
+            })
+            .max_by_key(|p| p.metadata().and_then(|m| m.modified()).ok())
+            .expect("the build wrote an object file");
+        let Ok(elf) = Command::new("readelf").arg("-sW").arg(&object).output() else {
+            std::eprintln!("skipped: readelf is not installed (binutils)");
+            return;
+        };
+        let symbols = std::string::String::from_utf8_lossy(&elf.stdout);
+        let built = symbols
+            .lines()
+            .find(|l| l.trim_end().ends_with(" imucal_mag_apply"))
+            .expect("the object has imucal_mag_apply");
+        // Fields: Num, Value, Size, Type, Bind, Vis, Ndx, Name; the index and section vary.
+        let fields = |l: &str| {
+            let f: std::vec::Vec<std::string::String> = l
+                .split_whitespace()
+                .map(std::string::String::from)
+                .collect();
+            [f[2].clone(), f[3].clone(), f[4].clone()]
+        };
+        assert_eq!(
+            fields(shown),
+            fields(built),
+            "docs/export.md shows\n{shown}\nbut the build gives\n{built}"
+        );
+    }
+
     #[test]
     fn c_entry_point_matches() {
         let mut out = [0.0f32; 3];
