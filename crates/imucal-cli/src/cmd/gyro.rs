@@ -312,7 +312,12 @@ fn bias(a: BiasCmd, ctx: &Ctx) -> Result<()> {
             verdict.wander_ratio[1],
             verdict.wander_ratio[2]
         );
-        s += &format!("--bias {},{},{}\n", est.bias[0], est.bias[1], est.bias[2]);
+        // The option for `gyro drift` / `gyro scale`, to the table's six decimals (far below
+        // the standard error; `--json` keeps every digit).
+        s += &format!(
+            "--bias {:.6},{:.6},{:.6}\n",
+            est.bias[0], est.bias[1], est.bias[2]
+        );
         s
     })
 }
