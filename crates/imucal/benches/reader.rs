@@ -46,15 +46,23 @@ fn fit_csv(rows: usize) -> Vec<u8> {
     out
 }
 
+/// A `rows` x 3 integer CSV written to a temporary directory of its own (page cache warm):
+/// the directory (to remove afterwards), the file and its size in bytes.
+fn temp_fit_file(rows: usize, name: &str) -> (std::path::PathBuf, std::path::PathBuf, u64) {
+    let data = fit_csv(rows);
+    let dir =
+        std::env::temp_dir().join(format!("imucal-reader-bench-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, &data).unwrap();
+    (dir, path, data.len() as u64)
+}
+
 /// `read_path` of a 10^6 x 3 integer CSV written to a temporary directory (page cache warm).
 fn read_path_fit_file(c: &mut Criterion) {
-    let data = fit_csv(1_000_000);
-    let dir = std::env::temp_dir().join(format!("imucal-reader-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("fit1e6.csv");
-    std::fs::write(&path, &data).unwrap();
+    let (dir, path, bytes) = temp_fit_file(1_000_000, "fit1e6.csv");
     let mut g = c.benchmark_group("read_path");
-    g.throughput(Throughput::Bytes(data.len() as u64));
+    g.throughput(Throughput::Bytes(bytes));
     g.sample_size(20);
     g.bench_function("1e6 x 3 int csv", |b| {
         b.iter(|| black_box(read_path(&path, &ReadOptions::default()).unwrap().rows()))
@@ -93,13 +101,9 @@ fn read_path_fit_file(c: &mut Criterion) {
 /// `read_path_vec3s` (what `fit`, `apply`, `report`, `gyro` and `naive minmax` read with) of
 /// a 10^7 x 3 integer CSV (about 170 MB): the "any command's read of a 1e7 x 3 log" figure.
 fn read_path_1e7(c: &mut Criterion) {
-    let data = fit_csv(10_000_000);
-    let dir = std::env::temp_dir().join(format!("imucal-reader-bench7-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("log1e7.csv");
-    std::fs::write(&path, &data).unwrap();
+    let (dir, path, bytes) = temp_fit_file(10_000_000, "log1e7.csv");
     let mut g = c.benchmark_group("read_path_1e7");
-    g.throughput(Throughput::Bytes(data.len() as u64));
+    g.throughput(Throughput::Bytes(bytes));
     g.sample_size(10);
     g.bench_function("1e7 x 3 int csv, into 3-vectors", |b| {
         b.iter(|| {
