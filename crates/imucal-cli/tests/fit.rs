@@ -227,6 +227,65 @@ fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
     );
 }
 
+/// A field given with `--field` has no standard error: the text says `(given)` and the JSON
+/// `field_given`; a fitted one (`--field auto`) is printed with its standard error.
+#[test]
+fn a_given_field_is_printed_as_given_and_a_fitted_one_with_its_error() {
+    let dir = crate::common::Dir::new("fit-field-given");
+    let log = dir.path("tumble.csv");
+    let sim = crate::common::imucal(&[
+        "sim",
+        "tumble",
+        "-n",
+        "1000",
+        "-q",
+        "-o",
+        crate::common::p(&log),
+    ]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let base = [
+        "fit",
+        crate::common::p(&log),
+        "--sensor",
+        "accel",
+        "--columns",
+        "ax,ay,az",
+    ];
+    let given = crate::common::imucal(&[&base[..], &["--field", "1"]].concat());
+    let text = String::from_utf8_lossy(&given.stdout);
+    assert!(
+        given.status.success(),
+        "{}",
+        String::from_utf8_lossy(&given.stderr)
+    );
+    assert!(text.contains("; field 1 (given);"), "{text}");
+    assert!(!text.contains("+/- 0.00e0"), "{text}");
+    let fitted = crate::common::imucal(&[&["--json"], &base[..], &["--field", "auto"]].concat());
+    assert!(
+        fitted.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fitted.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&fitted.stdout).unwrap();
+    assert_eq!(v["field_given"], false);
+    assert!(v["field_std"].as_f64().unwrap() > 0.0);
+    let auto = crate::common::imucal(&[&base[..], &["--field", "auto"]].concat());
+    let text = String::from_utf8_lossy(&auto.stdout);
+    let field = v["field"].as_f64().unwrap();
+    assert!(
+        text.contains(&format!("; field {} +/- ", imucal::report::sig(field, 6))),
+        "{text}"
+    );
+    let json = crate::common::imucal(&[&["--json"], &base[..], &["--field", "1"]].concat());
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["field_given"], true);
+    assert_eq!(v["field_std"], 0.0);
+}
+
 /// A simulated hand tumble with the gyro logged (MPU-9250 counts): 120 still poses of 20
 /// samples (noise 2 mg, rate noise 0.1 deg/s about a bias) joined by turns of 10 samples at
 /// 40 deg/s that add 0.15 g of motion to the accelerometer. The gyro gate drops the turns:

@@ -205,6 +205,8 @@ struct Report {
     matrix: [[f64; 3]; 3],
     offset: [f64; 3],
     field: f64,
+    /// The field was given (`--field`), not fitted: it has no standard error.
+    field_given: bool,
     samples: usize,
     rejected: usize,
     rejected_saturated: usize,
@@ -416,6 +418,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         matrix: fit.matrix,
         offset: fit.offset,
         field: fit.field,
+        field_given: matches!(field, Field::Value(_)),
         samples: fit.samples,
         rejected: fit.rejected,
         rejected_saturated: fit.rejected_saturated,
@@ -646,12 +649,19 @@ fn text(r: &Report) -> String {
         r.residual_rms,
         r.output_unit
     );
+    let field = if r.field_given {
+        format!("{} (given)", imucal::report::sig(r.field, 6))
+    } else {
+        format!(
+            "{} +/- {:.2e}",
+            imucal::report::sig(r.field, 6),
+            r.field_std
+        )
+    };
     s += &format!(
-        "matrix standard errors: largest {:.2e}; field {} +/- {:.2e}; largest relative \
-         standard error {:.2} % (limit {:.0} %)\n",
+        "matrix standard errors: largest {:.2e}; field {field}; largest relative standard \
+         error {:.2} % (limit {:.0} %)\n",
         r.matrix_std.iter().flatten().fold(0.0f64, |a, b| a.max(*b)),
-        imucal::report::sig(r.field, 6),
-        r.field_std,
         100.0 * r.relative_std,
         100.0 * ellipsoid::MAX_RELATIVE_STD
     );

@@ -166,12 +166,13 @@ pub enum Field {
     Auto,
 }
 
-/// When the known field ([`Field::Value`]) also constrains the ellipsoid's size
-/// (a penalty on `ln det`, see docs/ellipsoid-fit.md): the raw samples are then taken to be in the output's unit by the
-/// sensor's nominal sensitivity, and the fit keeps the ellipsoid's equal-volume radius at `F`
-/// input units (`det M = 1`: the geometric-mean gain is the nominal one). This determines the
-/// scale a partial coverage leaves free (a cap, a flat vehicle); it biases the gains by the
-/// error of that assumption (a field 2 % off moves them by about 2 %). `Method::Ml` only.
+/// When the known field ([`Field::Value`]) also constrains the ellipsoid's size (a penalty on
+/// `ln det`, see docs/ellipsoid-fit.md): the raw samples are then taken to be in the output's
+/// unit by the sensor's nominal sensitivity, and the fit keeps the ellipsoid's equal-volume
+/// radius at `F` input units (`det M = 1`: the geometric-mean gain is the nominal one). This
+/// determines the scale a partial coverage leaves free (a cap, a flat vehicle); it biases the
+/// gains by the error of that assumption (a field 2 % off moves them by about 2 %).
+/// `Method::Ml` only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FieldConstraint {
     /// Never: the field only sets the scale of `M` (the samples alone determine the fit).
