@@ -7,6 +7,30 @@ fn imucal() -> Command {
     Command::new(env!("CARGO_BIN_EXE_imucal"))
 }
 
+/// `imucal fit LOG` of the simulator's accelerometer columns.
+fn accel_fit(log: &std::path::Path) -> [&str; 6] {
+    let p = crate::common::p(log);
+    ["fit", p, "--sensor", "accel", "--columns", "ax,ay,az"]
+}
+
+/// Simulates a tumble of `n` samples into `log` (`imucal sim tumble`, extra options such as
+/// `--cap 30` before), panicking with the command's error when it fails.
+fn simulated_tumble(log: &std::path::Path, extra: &[&str], n: &str) {
+    let sim = crate::common::imucal(
+        &[
+            &["sim", "tumble"][..],
+            extra,
+            &["-n", n, "-q", "-o", crate::common::p(log)],
+        ]
+        .concat(),
+    );
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+}
+
 #[test]
 #[cfg_attr(
     imucal_shared_absent,
@@ -169,30 +193,8 @@ fn the_old_microtesla_spelling_is_read_and_written_as_one() {
 fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
     let dir = crate::common::Dir::new("fit-constraint");
     let log = dir.path("cap.csv");
-    let sim = crate::common::imucal(&[
-        "sim",
-        "tumble",
-        "--cap",
-        "30",
-        "-n",
-        "1000",
-        "-q",
-        "-o",
-        crate::common::p(&log),
-    ]);
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
-    let base = [
-        "fit",
-        crate::common::p(&log),
-        "--sensor",
-        "accel",
-        "--columns",
-        "ax,ay,az",
-    ];
+    simulated_tumble(&log, &["--cap", "30"], "1000");
+    let base = accel_fit(&log);
     let alone = crate::common::imucal(&[&base[..], &["--field", "auto"]].concat());
     assert_eq!(
         alone.status.code(),
@@ -233,28 +235,8 @@ fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
 fn a_given_field_is_printed_as_given_and_a_fitted_one_with_its_error() {
     let dir = crate::common::Dir::new("fit-field-given");
     let log = dir.path("tumble.csv");
-    let sim = crate::common::imucal(&[
-        "sim",
-        "tumble",
-        "-n",
-        "1000",
-        "-q",
-        "-o",
-        crate::common::p(&log),
-    ]);
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
-    let base = [
-        "fit",
-        crate::common::p(&log),
-        "--sensor",
-        "accel",
-        "--columns",
-        "ax,ay,az",
-    ];
+    simulated_tumble(&log, &[], "1000");
+    let base = accel_fit(&log);
     let given = crate::common::imucal(&[&base[..], &["--field", "1"]].concat());
     let text = String::from_utf8_lossy(&given.stdout);
     assert!(
@@ -417,17 +399,7 @@ fn the_report_figure_draws_the_coverage_of_a_hemisphere() {
             String::from_utf8_lossy(&out.stderr)
         );
     };
-    ok(crate::common::imucal(&[
-        "sim",
-        "tumble",
-        "--cap",
-        "90",
-        "-n",
-        "3000",
-        "-q",
-        "-o",
-        p(&log),
-    ]));
+    simulated_tumble(&log, &["--cap", "90"], "3000");
     ok(crate::common::imucal(&[
         "fit",
         p(&log),
