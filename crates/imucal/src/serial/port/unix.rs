@@ -22,29 +22,7 @@ pub(super) fn may_exist(path: &Path) -> bool {
     path.exists()
 }
 
-#[cfg(target_os = "linux")]
-const BAUDS: [(u32, libc::speed_t); 18] = [
-    (1200, libc::B1200),
-    (2400, libc::B2400),
-    (4800, libc::B4800),
-    (9600, libc::B9600),
-    (19200, libc::B19200),
-    (38400, libc::B38400),
-    (57600, libc::B57600),
-    (115200, libc::B115200),
-    (230400, libc::B230400),
-    (460800, libc::B460800),
-    (500000, libc::B500000),
-    (576000, libc::B576000),
-    (921600, libc::B921600),
-    (1000000, libc::B1000000),
-    (1500000, libc::B1500000),
-    (2000000, libc::B2000000),
-    (3000000, libc::B3000000),
-    (4000000, libc::B4000000),
-];
-
-#[cfg(not(target_os = "linux"))]
+/// The line speeds every Unix has (POSIX and the BSDs, macOS included).
 const BAUDS: [(u32, libc::speed_t); 9] = [
     (1200, libc::B1200),
     (2400, libc::B2400),
@@ -57,13 +35,31 @@ const BAUDS: [(u32, libc::speed_t); 9] = [
     (230400, libc::B230400),
 ];
 
+/// The faster ones Linux has as well (USB serial adapters run at these).
+#[cfg(target_os = "linux")]
+const MORE_BAUDS: &[(u32, libc::speed_t)] = &[
+    (460800, libc::B460800),
+    (500000, libc::B500000),
+    (576000, libc::B576000),
+    (921600, libc::B921600),
+    (1000000, libc::B1000000),
+    (1500000, libc::B1500000),
+    (2000000, libc::B2000000),
+    (3000000, libc::B3000000),
+    (4000000, libc::B4000000),
+];
+
+#[cfg(not(target_os = "linux"))]
+const MORE_BAUDS: &[(u32, libc::speed_t)] = &[];
+
 fn speed(baud: u32) -> Result<libc::speed_t> {
-    BAUDS
-        .iter()
+    let mut bauds = BAUDS.iter().chain(MORE_BAUDS);
+    bauds
         .find(|(b, _)| *b == baud)
         .map(|(_, s)| *s)
         .ok_or_else(|| {
-            let list: Vec<String> = BAUDS.iter().map(|(b, _)| b.to_string()).collect();
+            let all = BAUDS.iter().chain(MORE_BAUDS);
+            let list: Vec<String> = all.map(|(b, _)| b.to_string()).collect();
             Error::Input(format!(
                 "--baud {baud} is not supported; use one of {}",
                 list.join(", ")
