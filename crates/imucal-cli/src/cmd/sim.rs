@@ -404,6 +404,7 @@ pub struct MultiposArgs {
 }
 
 fn run_multipos(a: MultiposArgs, ctx: &Ctx) -> Result<()> {
+    check_outputs(&a.out)?;
     let mut c = imucal::sim::multipos::Config::new(a.out.seed);
     c.poses = a.poses;
     c.init_still_s = a.init_still;
