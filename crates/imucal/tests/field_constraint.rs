@@ -210,3 +210,23 @@ fn a_wrong_known_field_biases_the_offset_along_the_poorly_seen_axis() {
     assert!((-0.02..-0.01).contains(&wrong.gain_bias[2]), "{wrong:?}");
     assert!(wrong.max_z > 4.0, "{wrong:?}");
 }
+
+/// At 10 % noise (2000 samples, the constraint always applied) the standard errors come from
+/// the sandwich covariance with the constraint's rows in its Hessian, and cover the truth on
+/// a flat vehicle and a 60-degree cap (measured at these seeds, 60 trials: reported/actual
+/// 0.99 and 0.95, 69 % and 70 % inside one standard error, largest error 3.4 and 3.1).
+#[test]
+fn constrained_fits_at_ten_percent_noise_report_honest_errors() {
+    for (scenario, seed) in [(Scenario::FlatVehicle, 21), (Scenario::Cap(60.0), 22)] {
+        let o = study(
+            scenario,
+            0.1,
+            2000,
+            60,
+            &ml(Field::Value(1.0), FieldConstraint::Always),
+            seed,
+        );
+        assert!(o.refused <= 6, "{scenario:?}: {o:?}");
+        check(&o, &format!("{scenario:?} at 10 %"));
+    }
+}

@@ -82,3 +82,25 @@ fn bias_correction_removes_the_gain_bias() {
         "{with:?} {without:?}"
     );
 }
+
+/// A hemisphere of 2000 samples at 10 % noise, where the information understates the errors
+/// (each foot point moves with its sample's tangential noise): the sandwich covariance keeps
+/// the reported standard errors honest. 200 trials, of which about a quarter are refused
+/// (their honest standard error exceeds the 4 % limit), leave about 150 accepted, 450 values
+/// of each kind: the RMS ratio's Monte Carlo standard deviation is about 0.035, the share's
+/// 0.016. Measured at this seed: reported/actual 0.94 (offset) and 0.89 (matrix diagonal),
+/// 68 % inside one standard error, the largest error 4.01 standard errors (the table's seed,
+/// `fit_accuracy 200 200`: 0.94, 0.92, 68 %, 3.6; with the parametric bootstrap the sandwich
+/// replaced 0.78, 0.75, 62 %, 4.1; with the information alone 0.65, 0.64, 58 %, 4.8 at 100
+/// trials). With errors 1.1 times the reported ones, one of 840 Gaussian values lies beyond
+/// 4 standard errors in about one run in five, so the largest is held to 4.5.
+#[test]
+fn hemisphere_at_ten_percent_noise_reports_honest_errors() {
+    let c = study(Scenario::Cap(90.0), 0.1, 2000, 200, &ml(), 7);
+    assert!(c.refused < c.trials / 2, "{c:?}");
+    for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
+        assert!((0.8..=1.2).contains(&r), "{c:?}");
+    }
+    assert!((0.55..=0.80).contains(&c.inside_one_se), "{c:?}");
+    assert!(c.max_z < 4.5, "{c:?}");
+}

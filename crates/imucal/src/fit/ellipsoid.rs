@@ -35,8 +35,9 @@
 //! **Uncertainty.** `offset_std` and `matrix_std` are standard errors from the Fisher
 //! information of the orthogonal model with the directions eliminated, `σ² (Σ gᵢgᵢᵀ)⁻¹` at the
 //! reported solution, `σ² = Σ dᵢ² / (N − p)` (`dᵢ` the orthogonal distances), for every method;
-//! for `ml` at noise above 4 % of the radius they are scaled by a parametric bootstrap of the
-//! fit (the information understates the errors there).
+//! for `ml` at noise above 4 % of the radius they come from the sandwich (Huber–White)
+//! covariance `H⁻¹ (Σ dᵢ² gᵢgᵢᵀ) H⁻¹`, `H` the Hessian of the cost (the information
+//! understates the errors there).
 //!
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
@@ -635,29 +636,35 @@ fn fit_one(
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
     let coverage = Coverage::of(summary.occupied);
-    // At high noise the information's errors fall short of the fit's (see
-    // [`bootstrap_inflation`]): the variance they rest on is scaled by a parametric bootstrap's.
-    let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
-    // (The bootstrap refits without the known-field constraint, so a constrained fit keeps
-    // its information's errors.)
-    let inflation = if solved.minimum.is_some()
-        && volume.is_none()
-        && loss == Loss::Squares
-        && sigma2_u.sqrt() * g_fit > BOOTSTRAP_NOISE
-    {
-        bootstrap_inflation(
-            &used,
-            &frame,
-            opts.model,
-            &theta,
-            sigma2_u,
-            opts.bias_correction,
-        )
-    } else {
-        1.0
+    // The information's covariance; at high noise, where it understates the fit's errors,
+    // the sandwich's (see [`robust_covariance`]) for a least-squares fit from a minimum of
+    // the likelihood (ml).
+    let Some(info_cov) = normal
+        .jtj
+        .clone()
+        .cholesky()
+        .map(|c| c.inverse() * sigma2_u)
+    else {
+        return Ok(Err(undetermined(opts, None, &coverage)));
     };
-    let sigma2_se = sigma2_u * inflation;
-    let Some(unc) = uncertainty(&normal, &frame, opts.model, &theta, opts.field, sigma2_se) else {
+    let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
+    let cov = match (&solved.minimum, loss) {
+        (Some(minimum), Loss::Squares) if sigma2_u.sqrt() * g_fit > SANDWICH_NOISE => {
+            robust_covariance(&used, &frame, opts.model, minimum, volume, &info_cov)
+                .unwrap_or(info_cov)
+        }
+        _ => info_cov,
+    };
+    // By how much the covariance exceeds the information's on average over the parameters
+    // (`tr(C·JᵀJ)/(σ²p)`, at least 1): the sphere's judgement below is scaled by it.
+    let inflation =
+        ((&cov * &normal.jtj).trace() / (sigma2_u * opts.model.params() as f64)).max(1.0);
+    let sigma2_se = if inflation.is_finite() {
+        sigma2_u * inflation
+    } else {
+        sigma2_u
+    };
+    let Some(unc) = uncertainty(cov, &frame, opts.model, &theta, opts.field) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
     // Judged also at the sphere of the same volume about the fitted centre: where the data
@@ -685,15 +692,20 @@ fn fit_one(
         Some(v) => v.penalise(normal_iso, &theta_iso),
         None => normal_iso,
     };
-    let relative_iso = uncertainty(
-        &normal_iso,
-        &frame,
-        opts.model,
-        &theta_iso,
-        opts.field,
-        sigma2_se,
-    )
-    .map_or(f64::INFINITY, |u| u.relative);
+    let relative_iso = normal_iso
+        .jtj
+        .clone()
+        .cholesky()
+        .and_then(|c| {
+            uncertainty(
+                c.inverse() * sigma2_se,
+                &frame,
+                opts.model,
+                &theta_iso,
+                opts.field,
+            )
+        })
+        .map_or(f64::INFINITY, |u| u.relative);
     let mut judged = unc.relative.max(relative_iso);
     // Where the standard errors are not small, the linearisation they rest on is tested
     // about the likelihood's minimum (ml): 3 standard errors along each of the three least
@@ -804,104 +816,138 @@ fn likelihood_rise(
     least
 }
 
-/// Noise (per axis, over the radius) above which the standard errors are calibrated by
-/// [`bootstrap_inflation`].
-const BOOTSTRAP_NOISE: f64 = 0.04;
+/// Noise (per axis, over the radius) above which the standard errors come from the sandwich
+/// covariance ([`robust_covariance`]). Below it the information describes the fit (its
+/// standard errors are within a few % of the Monte Carlo errors from a full sphere down to a
+/// hemisphere), and the sandwich would add only its own sampling noise; on a 60-degree cap at
+/// 2 % noise, where the information already overstates the errors (1.22x), it would
+/// overstate them more (1.27x).
+const SANDWICH_NOISE: f64 = 0.04;
 
-/// Samples (an evenly spaced subset) and replicates of that bootstrap.
-const BOOTSTRAP_SAMPLES: usize = 2000;
-const BOOTSTRAP_REPLICATES: usize = 30;
+/// Samples (an evenly spaced subset) the sandwich covariance is estimated on.
+const SANDWICH_SAMPLES: usize = 2000;
 
-/// The factor (at least 1) by which the information's variances understate the fit's mean
-/// squared errors, by a parametric bootstrap: the foot points of an evenly spaced subset on the
-/// fitted ellipsoid `θ` (frame units) are the truth, each replicate adds Gaussian noise of the
-/// fitted variance `σ²` and is fitted as the data was (least squares from `θ`, then the bias
-/// correction's step). Two ratios make the factor: `tr(I · E[δδᵀ]) / (σ² p)`, the replicates'
-/// errors `δ` against the information `I` of their truth (the subset's, at its foot points),
-/// and `p / E[tr(I · I*⁻¹)]`, by how much the information `I*` each replicate's fit reports (at
-/// its own foot points, as the data's fit does) overstates its truth's; the data's foot points
-/// overstate the true directions' information in the same way.
+/// The step (frame units, where the parameters are of order one) of the central differences
+/// that give the Hessian in [`robust_covariance`].
+const HESSIAN_STEP: f64 = 1e-4;
+
+/// The covariance of the least-squares fit whose minimum is `θ` (frame units) by the sandwich
+/// (Huber–White) estimator: `H⁻¹ (Σ dᵢ² gᵢgᵢᵀ) H⁻¹ · n/(n − p)`, with `gᵢ = ∂dᵢ/∂θ` the rows
+/// of the normal equations and `H` the Hessian of `½ Σ dᵢ²` (the central differences of its
+/// exact gradient `Σ dᵢgᵢ`; with the known field's constraint, plus the penalty's rows). It is
+/// estimated on an evenly spaced subset of [`SANDWICH_SAMPLES`], scaled to all `N` samples,
+/// and returned as the information's covariance `info` (all samples) plus the sandwich's
+/// excess over the subset's own information covariance `σ² (Σ gᵢgᵢᵀ)⁻¹`; `None` where the
+/// Hessian is not positive definite or the sum is not a covariance (then `info` stands).
 ///
-/// Why: at noise of several percent of the radius the fit spends information on the unknown
-/// directions (each foot point moves with its sample's tangential noise, so the information at
-/// the fitted foot points overstates the true directions' on partial coverage, and the
-/// estimator is no longer efficient): on a hemisphere at 10 % noise its errors are 1.2-1.3
-/// times the Cramér–Rao bound while the information gives 0.85 of it. The ratio depends on the
-/// noise and the coverage, not on the number of samples, so a subset measures it.
-fn bootstrap_inflation(
+/// Why: the information `Σ gᵢgᵢᵀ/σ²` (the Gauss–Newton part of `H`) describes the fit only
+/// while the noise is small. Each foot point moves with its sample's tangential noise, so the
+/// rows at the fitted foot points spread wider than at the true directions and overstate the
+/// information; `H` carries the correction (`Σ dᵢ ∇²dᵢ`, which correlates with that spread),
+/// and `Σ dᵢ² gᵢgᵢᵀ` the scores' true variance, σ⁴ terms and heavier tails included. On a
+/// hemisphere at 10 % noise the information gives 0.72 of the actual errors, the sandwich
+/// 0.92; at low noise the two agree within the sandwich's own sampling noise (a few %).
+fn robust_covariance(
     samples: &[Vec3],
     frame: &Frame,
     model: Model,
     theta: &[f64],
-    sigma2: f64,
-    bias_correction: bool,
-) -> f64 {
-    let (a, b) = radial::unpack(model, theta);
-    let Some(shape) = orthogonal::Shape::new(&a, b) else {
-        return 1.0;
-    };
-    let step = (samples.len() / BOOTSTRAP_SAMPLES).max(1);
-    let subset: Vec<Vec3> = samples
+    volume: Option<Volume>,
+    info: &nalgebra::DMatrix<f64>,
+) -> Option<nalgebra::DMatrix<f64>> {
+    let step = (samples.len() / SANDWICH_SAMPLES).max(1);
+    let xs: Vec<Vec3> = samples
         .iter()
         .step_by(step)
         .map(|x| frame.normalise(*x))
         .collect();
-    let truth: Vec<Vec3> = subset
-        .iter()
-        .map(|u| mat3::add(b, orthogonal::foot(&shape, *u).q))
-        .collect();
-    let (n, p) = (truth.len(), model.params());
+    let (n, p) = (xs.len(), model.params());
     if n <= 2 * p {
-        return 1.0;
+        return None;
     }
-    let frame_u = ([0.0; 3], 1.0);
-    let info = orthogonal::normal(model, &subset, frame_u.0, frame_u.1, theta, Loss::Squares).jtj;
-    let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, n - p);
-    let sigma = sigma2.sqrt();
-    let mut rng = crate::sim::rng::SimRng::new(0x0b00_7577);
-    let mut mse = nalgebra::DMatrix::<f64>::zeros(p, p);
-    let (mut understated, mut counted) = (0.0, 0usize);
-    for _ in 0..BOOTSTRAP_REPLICATES {
-        let xs: Vec<Vec3> = truth
-            .iter()
-            .map(|q| {
-                let e = rng.gaussian3();
-                [
-                    q[0] + sigma * e[0],
-                    q[1] + sigma * e[1],
-                    q[2] + sigma * e[2],
-                ]
-            })
-            .collect();
-        let normal =
-            |t: &[f64]| orthogonal::normal(model, &xs, frame_u.0, frame_u.1, t, Loss::Squares);
-        let sol = lm::minimise(theta.to_vec(), normal, 200, tol);
-        if let Some(chol) = sol.normal.jtj.clone().cholesky() {
-            understated += (&info * chol.inverse()).trace() / p as f64;
-            counted += 1;
+    let at = scores(model, &xs, theta)?;
+    let mut hess = nalgebra::DMatrix::<f64>::zeros(p, p);
+    for k in 0..p {
+        let gradient = |sign: f64| {
+            let mut t = theta.to_vec();
+            t[k] += sign * HESSIAN_STEP;
+            scores(model, &xs, &t).map(|s| s.gradient)
+        };
+        let column = (gradient(1.0)? - gradient(-1.0)?) / (2.0 * HESSIAN_STEP);
+        hess.set_column(k, &column);
+    }
+    // The subset's sums scaled to all samples, with the constraint's rows.
+    let to_all = samples.len() as f64 / n as f64;
+    let with_constraint = |m: nalgebra::DMatrix<f64>| {
+        let ne = Normal {
+            jtj: m * to_all,
+            jtr: nalgebra::DVector::zeros(p),
+            cost: 0.0,
+            sum: 0.0,
+        };
+        match volume {
+            Some(v) => v.penalise(ne, theta).jtj,
+            None => ne.jtj,
         }
-        let mut t = nalgebra::DVector::from_vec(sol.theta.clone());
-        if bias_correction {
-            let e =
-                orthogonal::evaluate(model, &xs, frame_u.0, frame_u.1, &sol.theta, Loss::Squares);
-            if let Some(chol) = sol.normal.jtj.clone().cholesky() {
-                let s2 = sol.normal.cost / (n - p) as f64;
-                let step = chol.solve(&nalgebra::DVector::from_vec(e.curvature)) * s2;
-                if step.iter().all(|v| v.is_finite()) {
-                    t += step;
+    };
+    let hess = with_constraint((&hess + hess.transpose()) * 0.5);
+    let jtj = with_constraint(at.jtj);
+    let meat = at.meat * (to_all * n as f64 / (n - p) as f64);
+    let sigma2 = at.cost / (n - p) as f64;
+    let h_inv = hess.cholesky()?.inverse();
+    let sandwich = &h_inv * meat * &h_inv;
+    let cov = info + sandwich - jtj.cholesky()?.inverse() * sigma2;
+    let eig = cov.clone().symmetric_eigen().eigenvalues;
+    let largest = eig.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (eig.iter().all(|v| v.is_finite() && *v >= -1e-9 * largest) && largest > 0.0).then_some(cov)
+}
+
+/// The sums [`robust_covariance`] takes over samples (frame units).
+struct Scores {
+    /// `Σ gᵢgᵢᵀ`.
+    jtj: nalgebra::DMatrix<f64>,
+    /// `Σ dᵢ² gᵢgᵢᵀ`.
+    meat: nalgebra::DMatrix<f64>,
+    /// `Σ dᵢgᵢ`, the gradient of `½ Σ dᵢ²`.
+    gradient: nalgebra::DVector<f64>,
+    /// `Σ dᵢ²`.
+    cost: f64,
+}
+
+/// The [`Scores`] of the normalised samples `xs` at `θ` (the foot points by
+/// [`orthogonal::foot`], the rows by [`orthogonal::gradient`]); `None` unless the matrix is
+/// positive definite.
+fn scores(model: Model, xs: &[Vec3], theta: &[f64]) -> Option<Scores> {
+    fn sums<const P: usize>(shape: &orthogonal::Shape, xs: &[Vec3]) -> Scores {
+        let mut s = Scores {
+            jtj: nalgebra::DMatrix::zeros(P, P),
+            meat: nalgebra::DMatrix::zeros(P, P),
+            gradient: nalgebra::DVector::zeros(P),
+            cost: 0.0,
+        };
+        for x in xs {
+            let f = orthogonal::foot(shape, *x);
+            let g = orthogonal::gradient::<P>(f.u, f.q, f.n, f.m);
+            let d2 = f.d * f.d;
+            s.cost += d2;
+            for i in 0..P {
+                s.gradient[i] += f.d * g[i];
+                for j in 0..P {
+                    let gg = g[i] * g[j];
+                    s.jtj[(i, j)] += gg;
+                    s.meat[(i, j)] += d2 * gg;
                 }
             }
         }
-        let d = t - nalgebra::DVector::from_column_slice(theta);
-        mse += &d * d.transpose();
+        s
     }
-    mse /= BOOTSTRAP_REPLICATES as f64;
-    let f = (&info * &mse).trace() / (sigma2 * p as f64) * counted as f64 / understated;
-    if f.is_finite() {
-        f.max(1.0)
-    } else {
-        1.0
-    }
+    let (a, b) = radial::unpack(model, theta);
+    let shape = orthogonal::Shape::new(&a, b)?;
+    Some(match model {
+        Model::Sphere => sums::<4>(&shape, xs),
+        Model::Diag => sums::<6>(&shape, xs),
+        Model::Full => sums::<9>(&shape, xs),
+    })
 }
 
 /// `1.4826 ×` the median of `|d|`: the noise standard deviation, robust to outliers.
@@ -947,16 +993,13 @@ struct Uncertainty {
 /// `M = a_u·det(a_u)^(−1/3)` and `F = s·det(a_u)^(−1/3)`, whose derivatives carry
 /// `∂ ln det(a_u)/∂θ = tr(a_u⁻¹ ∂a_u/∂θ)`.
 fn uncertainty(
-    ne: &Normal,
+    cov: nalgebra::DMatrix<f64>,
     frame: &Frame,
     model: Model,
     theta: &[f64],
     field: Field,
-    sigma2: f64,
 ) -> Option<Uncertainty> {
     let p = model.params();
-    let chol = ne.jtj.clone().cholesky()?;
-    let cov = chol.inverse() * sigma2;
     if !cov.iter().all(|v| v.is_finite()) {
         return None;
     }
