@@ -623,9 +623,11 @@ fn fit_one(
     // the distances, unless the method computed them (ml).
     let ne = solved.orthogonal.take();
     let need = ne.is_none().then_some(loss);
-    let mut summary =
-        orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta, need)
-            .ok_or_else(not_converged)?;
+    let mut summary = match solved.summary.take() {
+        Some(s) => s,
+        None => orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta, need)
+            .ok_or_else(not_converged)?,
+    };
     let normal = match ne.or_else(|| summary.normal.take()) {
         Some(ne) => ne,
         None => orthogonal::normal(opts.model, &used, frame.origin, frame.scale, &theta, loss),
@@ -1254,6 +1256,8 @@ struct Solved {
     ambiguous: bool,
     /// The known field's constraint the solution satisfies (ml).
     volume: Option<Volume>,
+    /// The summary at the solution, when the method's last pass gave it (ml).
+    summary: Option<orthogonal::Summary>,
 }
 
 /// Coverage checks, then the method's unit-sphere solution.
@@ -1300,6 +1304,7 @@ fn solve(
     let start =
         || linear(&scatter, opts.model.shape()).or_else(|_| linear(&scatter, QuadricShape::Sphere));
     let mut orthogonal = None;
+    let mut summary = None;
     let mut minimum = None;
     let mut ambiguous = false;
     let mut loss = Loss::Squares;
@@ -1325,6 +1330,7 @@ fn solve(
             let sol = ml(samples, &frame, &first, other, opts, volume)?;
             ambiguous = sol.ambiguous;
             orthogonal = Some(sol.normal);
+            summary = sol.summary;
             minimum = Some(sol.minimum);
             loss = sol.loss;
             (sol.unit, sol.iterations)
@@ -1352,6 +1358,7 @@ fn solve(
         minimum,
         ambiguous,
         volume,
+        summary,
     })
 }
 
@@ -1495,15 +1502,26 @@ const LAST_STEP_STANDARD_ERRORS: f64 = 1e-3;
 /// the solution and the iterations.
 fn radial_lm(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Unit, usize) {
     let (a0, b0) = frame.unit_to_u(start);
-    let dof = samples.len().saturating_sub(model.params());
-    let sol = lm::minimise(
-        radial::pack(model, &a0, b0),
-        |t| radial::normal(model, samples, frame.origin, frame.scale, t),
-        200,
-        lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof),
-    );
+    let p = model.params();
+    let minimise = |xs: &[Vec3], theta: Vec<f64>| {
+        lm::minimise(
+            theta,
+            |t| radial::normal(model, xs, frame.origin, frame.scale, t),
+            200,
+            lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, xs.len().saturating_sub(p)),
+        )
+    };
+    // As `ml` does: the iterations far from the minimum on an evenly spaced subset.
+    let (theta, before) = match subset(samples) {
+        Some(s) => {
+            let pre = minimise(&s, radial::pack(model, &a0, b0));
+            (pre.theta, pre.iterations)
+        }
+        None => (radial::pack(model, &a0, b0), 0),
+    };
+    let sol = minimise(samples, theta);
     let (a, b) = radial::unpack(model, &sol.theta);
-    (frame.unit_to_x(&a, b), sol.iterations)
+    (frame.unit_to_x(&a, b), before + sol.iterations)
 }
 
 /// Samples above which the Levenberg–Marquardt iterations far from the minimum run on an evenly
@@ -1530,6 +1548,9 @@ struct MlSolution {
     minimum: Vec<f64>,
     /// Two minima far apart that the data cannot tell apart.
     ambiguous: bool,
+    /// The summary at the solution, when the last evaluation gave it
+    /// ([`orthogonal::evaluate_and_summarise`]).
+    summary: Option<orthogonal::Summary>,
 }
 
 /// Whether the offset's standard error from the normal equations `ne` (noise `σ²`, frame
@@ -1561,17 +1582,17 @@ fn ml(
     let dof = samples.len().saturating_sub(p);
     let tol = lm::tolerance_for(LAST_STEP_STANDARD_ERRORS, dof);
     let sub = subset(samples);
+    let penalise = |ne: Normal, t: &[f64]| match volume {
+        Some(v) => v.penalise(ne, t),
+        None => ne,
+    };
     // Levenberg–Marquardt from `theta`: first on the subset while there is one (its minimum is
     // within a few of the full data's standard errors of the full minimum), then on every
     // sample, the curvature gradient of every evaluation kept for the bias correction (the
     // minimisation returns the point of its last accepted evaluation).
-    let run = |theta: Vec<f64>, loss: Loss| {
+    let presolve = |theta: Vec<f64>, loss: Loss| {
         let theta = volume.map_or(theta.clone(), |v| v.project(&theta));
-        let penalise = |ne: Normal, t: &[f64]| match volume {
-            Some(v) => v.penalise(ne, t),
-            None => ne,
-        };
-        let (theta, before) = match &sub {
+        match &sub {
             Some(s) => {
                 let d = s.len().saturating_sub(p);
                 let pre = lm::minimise(
@@ -1588,7 +1609,9 @@ fn ml(
                 (pre.theta, pre.iterations)
             }
             None => (theta, 0),
-        };
+        }
+    };
+    let full = |(theta, before): (Vec<f64>, usize), loss: Loss| {
         let seen = std::cell::RefCell::new(Vec::new());
         let mut sol = lm::minimise(
             theta,
@@ -1609,7 +1632,14 @@ fn ml(
             .map(|(_, c)| c);
         (sol, curvature)
     };
-    let (mut sol, mut curvature) = run(radial::pack(model, &a0, b0), Loss::Squares);
+    let run = |theta: Vec<f64>, loss: Loss| full(presolve(theta, loss), loss);
+    let first = presolve(radial::pack(model, &a0, b0), Loss::Squares);
+    if sub.is_some() && opts.robust.is_none() {
+        if let Some(done) = one_step(samples, frame, model, volume, &first, tol, opts) {
+            return Ok(done);
+        }
+    }
+    let (mut sol, mut curvature) = full(first, Loss::Squares);
     let mut iterations = sol.iterations;
     // Where the data leaves the fit loosely determined, the likelihood may have more than one
     // minimum: a second run from the other start (the sphere, or the model's own linear fit)
@@ -1687,5 +1717,259 @@ fn ml(
         loss,
         minimum: sol.theta,
         ambiguous,
+        summary: None,
     })
+}
+
+/// The full data's part of [`ml`] in two passes, from the subset's minimum `θ₀` (`first`,
+/// with its iterations) where Gauss–Newton steps reach the full data's minimum: the
+/// evaluation at `θ₀` gives the step to `θ₁` and the bias correction's step from there
+/// (`σ² (JᵀJ)⁻¹ Σ hᵢgᵢ`, with `JᵀJ` and the curvature gradient of `θ₀`, which differ from
+/// `θ₁`'s by the relative size of a few standard errors); the second pass evaluates `θ₁` and
+/// summarises the bias-corrected `θ` ([`orthogonal::evaluate_and_summarise`]). Where `θ₁` is
+/// not yet within the stop of [`lm::minimise`] (its Gauss–Newton step at most
+/// [`LAST_STEP_STANDARD_ERRORS`]) but the steps' contraction shows that one more lands there,
+/// that step is taken without a pass (the summary then belongs to a point within 1 % of a
+/// standard error of the fit's). `None`, for the minimisation to continue from `θ₀`,
+/// otherwise, where the step did not lower the cost, or where the data determines the offset
+/// loosely (the likelihood may have another minimum there, which [`ml`] looks for).
+fn one_step(
+    samples: &[Vec3],
+    frame: &Frame,
+    model: Model,
+    volume: Option<Volume>,
+    (theta0, before): &(Vec<f64>, usize),
+    tol: f64,
+    opts: &FitOptions,
+) -> Option<MlSolution> {
+    let p = model.params();
+    let dof = samples.len().saturating_sub(p).max(1) as f64;
+    let penalise = |ne: Normal, t: &[f64]| match volume {
+        Some(v) => v.penalise(ne, t),
+        None => ne,
+    };
+    let (origin, scale) = (frame.origin, frame.scale);
+    let e0 = orthogonal::evaluate(model, samples, origin, scale, theta0, Loss::Squares);
+    let ne0 = penalise(e0.normal, theta0);
+    if !ne0.cost.is_finite() || loosely_determined(&ne0, ne0.cost / dof, p) {
+        return None;
+    }
+    let chol = ne0.jtj.clone().cholesky()?;
+    let delta = chol.solve(&(-&ne0.jtr));
+    let gain = -0.5 * delta.dot(&ne0.jtr);
+    let (theta1, iterations) = if gain <= tol * ne0.cost {
+        (theta0.clone(), *before)
+    } else {
+        let t: Vec<f64> = theta0
+            .iter()
+            .zip(delta.iter())
+            .map(|(t, d)| t + d)
+            .collect();
+        (t, before + 1)
+    };
+    let mut theta = theta1.clone();
+    if opts.bias_correction {
+        // The cost at θ₁ as the quadratic model predicts it (the evaluation there comes later).
+        let sigma2 = (ne0.cost - 2.0 * gain.max(0.0)) / dof;
+        let step = chol.solve(&nalgebra::DVector::from_vec(e0.curvature)) * sigma2;
+        if step.iter().all(|v| v.is_finite()) {
+            for (t, s) in theta.iter_mut().zip(step.iter()) {
+                *t += s;
+            }
+            if let Some(v) = volume {
+                theta = v.project(&theta);
+            }
+        }
+    }
+    let (e1, summary) =
+        orthogonal::evaluate_and_summarise(model, samples, origin, scale, &theta1, &theta)?;
+    let ne1 = penalise(e1.normal, &theta1);
+    if !ne1.cost.is_finite() || (theta1 != *theta0 && ne1.cost >= ne0.cost) {
+        return None;
+    }
+    // The Gauss–Newton step at θ₁ in standard errors, (δ/σ)² = 2Δ·dof/Σd² ([`lm`]).
+    let gain1 = lm::gauss_newton_gain(&ne1)?;
+    let mut iterations = iterations;
+    let mut minimum = theta1;
+    let normal = ne1;
+    if gain1 > tol * normal.cost {
+        // Not yet within the stop: Gauss–Newton converges linearly here (at the rate of the
+        // noise over the radius, squared), so a second step lands within `|δ₁|²/|δ₀|` of the
+        // minimum. Taken where that is within the stop and `δ₁` is within 1 % of a standard
+        // error (the summary, at the first step's end, then describes the fit to far better
+        // than its own statistical error); otherwise the minimisation continues.
+        let se = |g: f64, cost: f64| (2.0 * g * dof / cost).max(0.0).sqrt();
+        let (s0, s1) = (se(gain, ne0.cost), se(gain1, normal.cost));
+        if !(s1 <= 1e-2 && s1 * s1 <= LAST_STEP_STANDARD_ERRORS * s0) {
+            return None;
+        }
+        let chol = normal.jtj.clone().cholesky()?;
+        let delta = chol.solve(&(-&normal.jtr));
+        minimum = minimum
+            .iter()
+            .zip(delta.iter())
+            .map(|(t, d)| t + d)
+            .collect();
+        iterations += 1;
+        theta = minimum.clone();
+        if opts.bias_correction {
+            let sigma2 = (normal.cost - 2.0 * gain1) / dof;
+            let step = chol.solve(&nalgebra::DVector::from_vec(e1.curvature)) * sigma2;
+            if step.iter().all(|v| v.is_finite()) {
+                for (t, s) in theta.iter_mut().zip(step.iter()) {
+                    *t += s;
+                }
+                if let Some(v) = volume {
+                    theta = v.project(&theta);
+                }
+            }
+        }
+    }
+    let (a, b) = radial::unpack(model, &theta);
+    Some(MlSolution {
+        unit: frame.unit_to_x(&a, b),
+        iterations,
+        normal,
+        loss: Loss::Squares,
+        minimum,
+        ambiguous: false,
+        summary: Some(summary),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tilted ellipsoid's `a⁻¹` (input units, radius about 1000).
+    const TILTED: Mat3 = [
+        [1020.0, 15.0, -8.0],
+        [15.0, 990.0, 11.0],
+        [-8.0, 11.0, 1005.0],
+    ];
+
+    /// `n` samples of the ellipsoid `inv` (its `a⁻¹`), offset, over the whole sphere with
+    /// Gaussian noise `sigma` per axis.
+    fn tumble(n: usize, inv: Mat3, sigma: f64) -> Vec<Vec3> {
+        let mut rng = crate::sim::rng::SimRng::new(41);
+        let b = [35.0, -20.0, 12.0];
+        (0..n)
+            .map(|_| {
+                let g = rng.gaussian3();
+                let u = mat3::scale(g, 1.0 / mat3::norm(g));
+                let e = rng.gaussian3();
+                let p = mat3::add(b, mat3::mul_vec(&inv, u));
+                [0, 1, 2].map(|k| p[k] + sigma * e[k])
+            })
+            .collect()
+    }
+
+    /// `|δ|` in standard errors, `√(δᵀ JᵀJ δ / σ²)`.
+    fn standard_errors(ne: &Normal, sigma2: f64, x: &[f64], y: &[f64]) -> f64 {
+        let d = nalgebra::DVector::from_iterator(x.len(), x.iter().zip(y).map(|(x, y)| x - y));
+        ((d.transpose() * &ne.jtj * &d)[(0, 0)] / sigma2).sqrt()
+    }
+
+    /// On many samples `ml` takes two passes over them from the subset's minimum (one
+    /// Gauss–Newton step, then the evaluation fused with the summary at the bias-corrected
+    /// parameters): the straightforward computation (Levenberg–Marquardt on every sample to
+    /// a tight stop, the bias step from its minimum, a summary there) gives the same minimum
+    /// within 1e-3 of a standard error (the minimisation's own stop), the same corrected
+    /// parameters within 1e-2, and the same summary; at 0.1 % noise after one step, at 1 %
+    /// after the second step the contraction allows.
+    #[test]
+    fn two_passes_give_the_straightforward_fit() {
+        let diagonal = [[1020.0, 0.0, 0.0], [0.0, 990.0, 0.0], [0.0, 0.0, 1005.0]];
+        for (model, inv, sigma) in [
+            (Model::Full, TILTED, 1.0),
+            (Model::Full, TILTED, 10.0),
+            (Model::Diag, diagonal, 10.0),
+        ] {
+            let xs = tumble(5 * SUBSET, inv, sigma);
+            let survey = coverage::survey(&xs);
+            let opts = FitOptions {
+                model,
+                ..FitOptions::default()
+            };
+            let s = solve(&xs, &opts, &survey, false).unwrap();
+            let fused = s.summary.as_ref().expect("the two-pass path ran");
+            let (frame, p) = (s.frame, model.params());
+            let dof = xs.len() - p;
+            let minimum = s.minimum.clone().unwrap();
+            let reference = lm::minimise(
+                minimum.clone(),
+                |t| orthogonal::normal(model, &xs, frame.origin, frame.scale, t, Loss::Squares),
+                200,
+                lm::tolerance_for(1e-6, dof),
+            );
+            let sigma2 = reference.normal.cost / dof as f64;
+            let off = standard_errors(&reference.normal, sigma2, &minimum, &reference.theta);
+            assert!(off < 1e-3, "{model:?}: minimum {off} standard errors off");
+            let e = orthogonal::evaluate(
+                model,
+                &xs,
+                frame.origin,
+                frame.scale,
+                &reference.theta,
+                Loss::Squares,
+            );
+            let chol = reference.normal.jtj.clone().cholesky().unwrap();
+            let step = chol.solve(&nalgebra::DVector::from_vec(e.curvature)) * sigma2;
+            let corrected: Vec<f64> = reference
+                .theta
+                .iter()
+                .zip(&step)
+                .map(|(t, s)| t + s)
+                .collect();
+            let (a_u, b_u) = frame.unit_to_u(&s.unit);
+            let theta = radial::pack(model, &a_u, b_u);
+            let off = standard_errors(&reference.normal, sigma2, &theta, &corrected);
+            assert!(off < 1e-2, "{model:?}: corrected {off} standard errors off");
+            // The bias step is several standard errors here: the test sees it.
+            let moved = standard_errors(&reference.normal, sigma2, &reference.theta, &corrected);
+            assert!(
+                moved > 0.05 * sigma,
+                "{model:?}: bias step {moved} standard errors"
+            );
+            let at = orthogonal::summary(model, &xs, frame.origin, frame.scale, &corrected, None)
+                .unwrap();
+            let rms = |d: &[f64]| (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+            let (x, y) = (rms(&fused.d), rms(&at.d));
+            assert!(
+                (x - y).abs() < 1e-6 * y,
+                "{model:?}: distance RMS {x} vs {y}"
+            );
+            let n = xs.len() as f64;
+            let (x, y) = (fused.radial.0 / n, at.radial.0 / n);
+            let se = sigma2.sqrt() / n.sqrt();
+            assert!((x - y).abs() < 1e-2 * se, "{model:?}: mean r {x} vs {y}");
+            assert_eq!(fused.occupied, at.occupied);
+        }
+    }
+
+    /// The radial fit's iterations on the subset first end at the full data's minimum (to
+    /// the minimisation's stop, 1e-3 standard errors).
+    #[test]
+    fn radial_fit_from_the_subset_reaches_the_full_minimum() {
+        let xs = tumble(5 * SUBSET, TILTED, 10.0);
+        let survey = coverage::survey(&xs);
+        let opts = FitOptions {
+            method: Method::Radial,
+            ..FitOptions::default()
+        };
+        let s = solve(&xs, &opts, &survey, false).unwrap();
+        let frame = s.frame;
+        let (a_u, b_u) = frame.unit_to_u(&s.unit);
+        let theta = radial::pack(Model::Full, &a_u, b_u);
+        let dof = xs.len() - 9;
+        let reference = lm::minimise(
+            theta.clone(),
+            |t| radial::normal(Model::Full, &xs, frame.origin, frame.scale, t),
+            200,
+            lm::tolerance_for(1e-6, dof),
+        );
+        let sigma2 = reference.normal.cost / dof as f64;
+        let off = standard_errors(&reference.normal, sigma2, &theta, &reference.theta);
+        assert!(off < 1e-3, "{off} standard errors off");
+    }
 }

@@ -100,7 +100,7 @@ pub fn tolerance_for(steps: f64, dof: usize) -> f64 {
 
 /// The gain the quadratic model predicts for the Gauss–Newton step at `ne`,
 /// `½ (Jᵀr)ᵀ(JᵀJ)⁻¹Jᵀr`; `None` when `JᵀJ` is not positive definite.
-fn gauss_newton_gain(ne: &Normal) -> Option<f64> {
+pub(crate) fn gauss_newton_gain(ne: &Normal) -> Option<f64> {
     let delta = ne.jtj.clone().cholesky()?.solve(&ne.jtr);
     Some(0.5 * delta.dot(&ne.jtr))
 }

@@ -775,6 +775,94 @@ impl<const P: usize> Part<P> {
     }
 }
 
+/// [`evaluate`] of least squares at `θ` and, from the same foot points, the [`Summary`] at a
+/// nearby `θ'` (`then`; its `normal` is `None`), in one pass: where a fit's last evaluation is
+/// followed by a small step (the bias correction's, about `σ²` times the curvature), the
+/// summary at the step's end needs no pass of its own. The radial residuals and the
+/// directions are exact at `θ'`: `a'(u − b') = T·a(u − b) + c` with `T = a' a⁻¹` and
+/// `c = a'(b − b')`, an affine map of what the pass has. Each distance is taken to first
+/// order, `dᵢ(θ') = dᵢ(θ) + gᵢ·(θ' − θ)` (`gᵢ` its gradient, [`gradient`]): the error is of the
+/// second order in the step (`|θ' − θ|²` times the curvature). `None` unless both matrices
+/// are positive definite.
+pub(crate) fn evaluate_and_summarise(
+    model: Model,
+    samples: &[Vec3],
+    origin: Vec3,
+    scale: f64,
+    theta: &[f64],
+    then: &[f64],
+) -> Option<(Evaluation, Summary)> {
+    fn go<const P: usize, const W: usize>(
+        pass: &Pass,
+        samples: &[Vec3],
+        scale: f64,
+        step: (Mat3, Vec3),
+        (t, c): (Mat3, Vec3),
+    ) -> (Evaluation, Summary) {
+        let (part, (s, curvature)) = par_sum(
+            samples,
+            |xs| {
+                let mut d = Vec::with_capacity(xs.len());
+                let mut radial = (0.0, 0.0);
+                let mut occupied = Occupancy::new();
+                let block = scan_fast::<P, W>(pass, xs, Some(Loss::Squares), |f, real| {
+                    for l in 0..real {
+                        // gᵢ·δ = uᵀ δa q / m − n·δb ([`gradient`]'s rows, summed).
+                        let u = [f.u[0][l], f.u[1][l], f.u[2][l]];
+                        let q = [f.q[0][l], f.q[1][l], f.q[2][l]];
+                        let n = [f.n[0][l], f.n[1][l], f.n[2][l]];
+                        let moved = mat3::dot(u, mat3::mul_vec(&step.0, q)) * f.inv_m[l]
+                            - mat3::dot(n, step.1);
+                        d.push(scale * (f.d[l] + moved));
+                        let v =
+                            mat3::add(mat3::mul_vec(&t, [f.ye[0][l], f.ye[1][l], f.ye[2][l]]), c);
+                        let r = mat3::norm(v) - 1.0;
+                        radial.0 += r;
+                        radial.1 += r * r;
+                        occupied.add(v);
+                    }
+                });
+                let part = Part::<P> {
+                    d,
+                    radial,
+                    occupied,
+                    sums: None,
+                };
+                (part, block.sums::<P, W>())
+            },
+            |(p, (s, c)), (q, (t, e))| (p.add(q), (s.add(t), std::array::from_fn(|k| c[k] + e[k]))),
+        );
+        (
+            Evaluation {
+                normal: s.normal(),
+                curvature: curvature.to_vec(),
+            },
+            Summary {
+                d: part.d,
+                radial: part.radial,
+                occupied: part.occupied.regions(),
+                normal: None,
+            },
+        )
+    }
+    let (a, b) = unpack(model, theta);
+    let (a1, b1) = unpack(model, then);
+    let shape = Shape::new(&a, b)?;
+    Shape::new(&a1, b1)?;
+    // a(u − b) = Q·ye in the pass, so a'(u − b') = (a' a⁻¹ Q)·ye + a'(b − b').
+    let t = mat3::mul(&mat3::mul(&a1, &mat3::inverse(&a)?), &shape.q);
+    let c = mat3::mul_vec(&a1, mat3::sub(b, b1));
+    let pass = Pass::new(shape, origin, scale);
+    // The step as a matrix and an offset: θ is linear in them.
+    let delta: Vec<f64> = then.iter().zip(theta).map(|(x, y)| x - y).collect();
+    let step = unpack(model, &delta);
+    Some(match model {
+        Model::Sphere => go::<4, 6>(&pass, samples, scale, step, (t, c)),
+        Model::Diag => go::<6, 8>(&pass, samples, scale, step, (t, c)),
+        Model::Full => go::<9, 11>(&pass, samples, scale, step, (t, c)),
+    })
+}
+
 /// The [`Summary`] of `samples` at `θ` (frame `origin`, `scale`), with the normal equations
 /// of `loss` when `normal` is given; `None` unless the matrix is positive definite.
 pub(crate) fn summary(
@@ -1185,6 +1273,98 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The fused pass gives the evaluation at `θ` as [`evaluate`] does and the summary at a
+    /// nearby `θ'` as [`summary`] does: radial sums and regions to rounding, each distance to
+    /// the second order of the step.
+    #[test]
+    fn fused_summary_matches_the_separate_passes() {
+        let (a, b, _) = shape();
+        let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
+        let mut state: u64 = 5;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let inv = mat3::inverse(&a).unwrap();
+        // More than two threads' minimum, and not a multiple of the lanes.
+        let xs: Vec<Vec3> = (0..200_003)
+            .map(|_| {
+                let g = [next(), next(), next()];
+                let u = mat3::scale(g, 1.0 / mat3::norm(g));
+                let p = mat3::add(b, mat3::mul_vec(&inv, u));
+                let p = mat3::add(p, [0.02 * next(), 0.02 * next(), 0.02 * next()]);
+                mat3::add(origin, mat3::scale(p, scale))
+            })
+            .collect();
+        for model in [Model::Sphere, Model::Diag, Model::Full] {
+            let theta = pack(model, &a, b);
+            // A step of the bias correction's size (1e-4 of the radius per parameter), and
+            // its half: the distances' error is of the second order, a quarter at the half.
+            let at_step = |h: f64| {
+                let then: Vec<f64> = theta
+                    .iter()
+                    .enumerate()
+                    .map(|(k, t)| t + h * (1.0 + k as f64 / 4.0))
+                    .collect();
+                let (e, s) =
+                    evaluate_and_summarise(model, &xs, origin, scale, &theta, &then).unwrap();
+                let at = summary(model, &xs, origin, scale, &then, None).unwrap();
+                (e, s, at)
+            };
+            let (e, s, at) = at_step(1e-4);
+            let reference = evaluate(model, &xs, origin, scale, &theta, Loss::Squares);
+            let n = xs.len() as f64;
+            let close = |x: f64, y: f64, tol: f64, what: &str| {
+                assert!((x - y).abs() <= tol, "{model:?} {what}: {x} vs {y}");
+            };
+            let p = model.params();
+            close(e.normal.cost, reference.normal.cost, 1e-12 * n, "cost");
+            for i in 0..p {
+                close(e.normal.jtr[i], reference.normal.jtr[i], 1e-12 * n, "jtr");
+                close(
+                    e.curvature[i],
+                    reference.curvature[i],
+                    1e-12 * n,
+                    "curvature",
+                );
+                for j in 0..p {
+                    let (x, y) = (e.normal.jtj[(i, j)], reference.normal.jtj[(i, j)]);
+                    close(x, y, 1e-12 * n, "jtj");
+                }
+            }
+            assert!(s.normal.is_none());
+            close(s.radial.0, at.radial.0, 1e-12 * n, "Σr");
+            close(s.radial.1, at.radial.1, 1e-12 * n, "Σr²");
+            assert_eq!(s.occupied, at.occupied, "{model:?}");
+            assert_eq!(s.d.len(), at.d.len());
+            let worst = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            };
+            let before = summary(model, &xs, origin, scale, &theta, None).unwrap();
+            let shift = worst(&before.d, &at.d);
+            let off = worst(&s.d, &at.d);
+            assert!(
+                shift > 1e-4,
+                "{model:?}: the step moves the distances ({shift})"
+            );
+            assert!(
+                off < 1e-2 * shift,
+                "{model:?}: distances off by {off} of {shift}"
+            );
+            let (_, s_half, at_half) = at_step(0.5e-4);
+            let off_half = worst(&s_half.d, &at_half.d);
+            assert!(
+                off_half < 0.3 * off,
+                "{model:?}: not second order: {off} at the step, {off_half} at its half"
+            );
         }
     }
 
