@@ -358,12 +358,14 @@ pub fn local_noise(samples: &[Vec3]) -> Option<f64> {
 /// Which equal-area regions hold a direction, filled one direction at a time: the same
 /// regions as [`region`], but a direction whose ring has no empty region left costs no
 /// longitude (an `atan2`), so a well-covered tumble is counted at the price of a square root
-/// per sample.
+/// per sample, and once every region holds a direction, of a comparison.
 #[derive(Debug, Clone)]
 pub(crate) struct Occupancy {
     occupied: [bool; REGIONS],
     /// Empty regions left in each ring.
     empty: [usize; RINGS.len()],
+    /// Empty regions left in all.
+    left: usize,
 }
 
 impl Occupancy {
@@ -371,6 +373,7 @@ impl Occupancy {
         Occupancy {
             occupied: [false; REGIONS],
             empty: RINGS,
+            left: REGIONS,
         }
     }
 
@@ -378,12 +381,16 @@ impl Occupancy {
         if !self.occupied[region] {
             self.occupied[region] = true;
             self.empty[ring] -= 1;
+            self.left -= 1;
         }
     }
 
     /// Counts the direction `v` (any length).
     #[inline]
     pub(crate) fn add(&mut self, v: Vec3) {
+        if self.left == 0 {
+            return;
+        }
         match ring(v) {
             None => self.mark(0, 0),
             Some((j, start)) if self.empty[j] > 0 => self.mark(sector(v, j, start), j),
