@@ -31,6 +31,7 @@
 
 mod atomic;
 mod blocks;
+mod decimal;
 pub mod decode;
 pub mod detect;
 pub mod inspect;

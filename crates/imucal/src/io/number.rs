@@ -1,11 +1,14 @@
 //! Fast decimal number parsing for log fields.
 //!
-//! Raw IMU logs are mostly short integers (`-16384`) and short decimals (`0.9347`,
-//! `2.9840000e-02`). [`parse_number`] handles those with an exact fast path: the significant
-//! digits are accumulated into an integer `m < 2^53` and the value is `m · 10^e` with
-//! `|e| ≤ 22`, where both `m` and `10^e` are exact in `f64`, so one IEEE multiplication or
-//! division gives the correctly rounded result (Clinger's fast path). Everything else falls
-//! back to `str::parse::<f64>`, which is also correctly rounded; the two agree bit for bit.
+//! Raw IMU logs hold short integers (`-16384`), short decimals (`0.9347`, `2.9840000e-02`)
+//! and, from numpy or a `printf("%.17g")`, full-precision decimals of 17 significant digits
+//! (`0.0033156174779407103`). [`parse_number`] scans a token once into its significant digits
+//! as an integer `m` and a decimal exponent `e` (value `m · 10^e`), then rounds it correctly:
+//! with Clinger's fast path when `m ≤ 2^53` and `|e| ≤ 22` (both exact in `f64`, so one IEEE
+//! multiplication or division is correctly rounded), else with the Eisel-Lemire method of
+//! `decimal` for up to 19 digits and `|e| ≤ 128`. Everything else (more digits, larger
+//! exponents, the rare rounding too close to decide there) falls back to `str::parse::<f64>`,
+//! which is also correctly rounded; all paths agree bit for bit.
 
 /// Why a field is not a usable number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,25 +37,15 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// What the fast path made of a token.
-enum Fast {
-    /// The value, exact.
-    Value(f64),
-    /// A plain decimal (sign, digits, point, exponent: ASCII only) that is not exact in
-    /// the fast path (too many digits, or a large exponent).
-    Plain,
-    /// Anything else.
-    Other,
-}
-
-/// The exact fast path.
-#[inline]
-fn fast(b: &[u8]) -> Fast {
-    match scan(b) {
-        Some(Some(v)) => Fast::Value(v),
-        Some(None) => Fast::Plain,
-        None => Fast::Other,
-    }
+/// A plain decimal (sign, digits, point, exponent: ASCII only): `±m · 10^e10`, where `m`
+/// holds the significant digits exactly when there are at most 19 of them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Decimal {
+    neg: bool,
+    m: u64,
+    e10: i64,
+    /// More than 19 significant digits: `m` is not exact.
+    long: bool,
 }
 
 const LOW_NIBBLES: u64 = 0x0f0f_0f0f_0f0f_0f0f;
@@ -110,10 +103,12 @@ pub(super) fn digit_value(lo: u64, d: usize) -> u64 {
     v.wrapping_mul(10000 * (1 << 32) + 1) >> 32
 }
 
-/// The exact fast path: `Some(Some(value))`, `Some(None)` for a plain decimal that is not
-/// exact here, `None` when the token is not a plain decimal.
+/// The plain decimal at the start of `b` and where it ends (the first byte that cannot
+/// continue it); `None` when none starts there: no digit before the exponent, or an `e` with
+/// no digit after it. An exponent is read to at most six digits (a seventh stops the scan,
+/// so that token is not whole).
 #[inline]
-fn scan(b: &[u8]) -> Option<Option<f64>> {
+pub(super) fn scan(b: &[u8]) -> Option<(Decimal, usize)> {
     let n = b.len();
     let mut i = 0;
     let neg = match *b.first()? {
@@ -181,28 +176,64 @@ fn scan(b: &[u8]) -> Option<Option<f64>> {
             e = -e;
         }
     }
-    if i != n {
+    let d = Decimal {
+        neg,
+        m,
+        e10: e - frac_digits as i64,
+        long: sig > 19,
+    };
+    Some((d, i))
+}
+
+impl Decimal {
+    /// The correctly rounded value, when the fast paths decide it: zero; Clinger's exact
+    /// path (`m ≤ 2^53` and `10^|e10|` exact: one IEEE multiplication or division); else the
+    /// Eisel-Lemire method of [`super::decimal`] for up to 19 digits. `None` leaves the token
+    /// to the standard library's parser (more digits, an exponent outside the table, or a
+    /// rounding too close to call there).
+    #[inline]
+    pub(super) fn value(self) -> Option<f64> {
+        if self.long {
+            return None;
+        }
+        let sign = if self.neg { -1.0 } else { 1.0 };
+        if self.m == 0 {
+            return Some(sign * 0.0);
+        }
+        if self.m <= 1 << 53 {
+            let mf = self.m as f64;
+            match self.e10 {
+                0 => return Some(sign * mf),
+                1..=22 => return Some(sign * (mf * POW10[self.e10 as usize])),
+                -22..=-1 => return Some(sign * (mf / POW10[(-self.e10) as usize])),
+                _ => {}
+            }
+        }
+        super::decimal::to_f64(self.neg, self.m, self.e10)
+    }
+}
+
+impl Decimal {
+    /// The finite value of the token `text` this was scanned from: [`Decimal::value`], or
+    /// else the standard library's; `None` when it is out of range.
+    #[inline]
+    pub(super) fn finite(self, text: &[u8]) -> Option<f64> {
+        self.value().or_else(|| plain(text).ok())
+    }
+}
+
+/// The number a line of `t` from `i` on consists of, as [`parse_number`] reads that line's
+/// text, and where the line's text ends (at `\n`, `\r` or the end of `t`); `None` when
+/// anything but a plain decimal precedes the line end, or the number is not finite. One scan
+/// finds both, so a one-value line is read once.
+#[inline]
+pub(super) fn number_line(t: &[u8], i: usize) -> Option<(f64, usize)> {
+    let (d, len) = scan(&t[i..])?;
+    let end = i + len;
+    if end < t.len() && t[end] != b'\n' && t[end] != b'\r' {
         return None;
     }
-    if sig > 19 {
-        return Some(None);
-    }
-    let sign = if neg { -1.0 } else { 1.0 };
-    if m == 0 {
-        return Some(Some(sign * 0.0));
-    }
-    if m > (1u64 << 53) {
-        return Some(None);
-    }
-    let e10 = e - frac_digits as i64;
-    let mf = m as f64;
-    let v = match e10 {
-        0 => mf,
-        1..=22 => mf * POW10[e10 as usize],
-        -22..=-1 => mf / POW10[(-e10) as usize],
-        _ => return Some(None),
-    };
-    Some(Some(sign * v))
+    Some((d.finite(&t[i..end])?, end))
 }
 
 /// Parses one field (already trimmed) as a finite `f64`.
@@ -212,18 +243,17 @@ fn scan(b: &[u8]) -> Option<Option<f64>> {
 /// numbers beyond ±1.8·10^308 ([`NumError::OutOfRange`]).
 #[inline]
 pub fn parse_number(b: &[u8]) -> Result<f64, NumError> {
-    match fast(b) {
-        Fast::Value(v) => Ok(v),
-        Fast::Plain => plain(b),
-        Fast::Other => slow(b),
+    match scan(b) {
+        Some((d, end)) if end == b.len() => d.value().map_or_else(|| plain(b), Ok),
+        _ => slow(b),
     }
 }
 
 /// A plain decimal through the standard library's correctly rounded parser, without the
 /// checks [`slow`] needs for other tokens.
 fn plain(b: &[u8]) -> Result<f64, NumError> {
-    // SAFETY: [`scan`] accepted every byte of a plain decimal: ASCII digits, signs, `.`,
-    // `e` or `E`, so the bytes are valid UTF-8.
+    // SAFETY: [`scan`] read every byte as part of a plain decimal: ASCII digits, signs,
+    // `.`, `e` or `E`, so the bytes are valid UTF-8.
     let s = unsafe { std::str::from_utf8_unchecked(b) };
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
@@ -289,6 +319,31 @@ mod tests {
             "99999999999999999999",
             "1E5",
             "7e-3",
+            // numpy's `%.17g`: 17 significant digits, beyond Clinger's path.
+            "0.0033156174779407103",
+            "-0.008212197640776837",
+            "0.0090768261654700557",
+            "-0.0073052407530021469",
+            "3.3156174779407103e-05",
+            "-1.2345678901234567e+20",
+            "1.2345678901234567e-100",
+            "9223372036854775807",
+            "9999999999999999999",
+            "18446744073709551615e-5",
+            "9007199254740993",
+            "9007199254740995e3",
+            "1e-128",
+            "9999999999999999999e-128",
+            "1e128",
+            "9999999999999999999e128",
+            "1e-129",
+            "1e129",
+            "2.2250738585072011e-308",
+            "2.2250738585072014e-308",
+            "2.4703282292062327e-324",
+            "2.4703282292062328e-324",
+            "1.7976931348623158e308",
+            "1e-400",
         ];
         for c in cases {
             let got = parse_number(c.as_bytes()).unwrap();
@@ -317,6 +372,180 @@ mod tests {
                 assert_eq!(got.to_bits(), std_parse(&s).to_bits(), "{s}");
             }
         }
+    }
+
+    /// A small deterministic generator (64-bit LCG, high bits).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            self.0 >> 32 | (self.0 << 32)
+        }
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+        /// A uniform integer of `k` decimal digits (1 to 19).
+        fn digits(&mut self, k: u32) -> u64 {
+            let lo = 10u64.pow(k - 1);
+            lo + self.below(9 * lo)
+        }
+        /// A uniform integer of 1 to 19 digits, the count uniform.
+        fn any_digits(&mut self) -> u64 {
+            let k = 1 + self.below(19) as u32;
+            self.digits(k)
+        }
+    }
+
+    /// `parse_number(s)` is `str::parse`'s value bit for bit, or `OutOfRange` where that is
+    /// infinite. Returns whether the Eisel-Lemire path decided it (neither Clinger's path
+    /// nor the standard parser).
+    fn check(s: &str) -> bool {
+        let want = std_parse(s);
+        match parse_number(s.as_bytes()) {
+            Ok(v) => assert_eq!(v.to_bits(), want.to_bits(), "{s}"),
+            Err(e) => {
+                assert!(want.is_infinite(), "{s}: {e:?}");
+                assert_eq!(e, NumError::OutOfRange, "{s}");
+            }
+        }
+        let (d, _) = scan(s.as_bytes()).unwrap();
+        let clinger = d.m <= 1 << 53 && d.e10.abs() <= 22;
+        !d.long
+            && d.m != 0
+            && !clinger
+            && super::super::decimal::to_f64(d.neg, d.m, d.e10).is_some()
+    }
+
+    /// `m` with its decimal point at a random place (or none) and the exponent that keeps the
+    /// value `m · 10^q`, a random sign, sometimes leading zeros and an upper-case `E`.
+    fn spell(g: &mut Lcg, m: u64, q: i64) -> String {
+        let digits = m.to_string();
+        let sign = ["", "-", "+"][g.below(3) as usize];
+        let zeros = if g.below(8) == 0 { "00" } else { "" };
+        let e = if g.below(4) == 0 { "E" } else { "e" };
+        let point = g.below(digits.len() as u64 + 2) as usize;
+        if point > digits.len() {
+            return format!("{sign}{zeros}{digits}{e}{q}");
+        }
+        let (a, b) = digits.split_at(point);
+        let q = q + b.len() as i64;
+        let a = if a.is_empty() { "0" } else { a };
+        if q == 0 && g.below(2) == 0 {
+            format!("{sign}{zeros}{a}.{b}")
+        } else {
+            format!("{sign}{zeros}{a}.{b}{e}{q:+}")
+        }
+    }
+
+    #[test]
+    fn millions_of_random_decimals_agree_with_std_bit_for_bit() {
+        let mut g = Lcg(0x9e37_79b9_7f4a_7c15);
+        let (mut cases, mut lemire) = (0u64, 0u64);
+        let mut count = |s: &str| {
+            cases += 1;
+            lemire += u64::from(check(s));
+        };
+        // 1 to 19 random digits times every exponent of the table and beyond its ends.
+        for _ in 0..600_000 {
+            let m = g.any_digits();
+            let q = g.below(2 * 140 + 1) as i64 - 140;
+            count(&spell(&mut g, m, q));
+        }
+        // Random doubles over the whole range (subnormals too), printed as numpy prints
+        // them (17 significant digits) and as the shortest round trip.
+        for _ in 0..400_000 {
+            let v = f64::from_bits(g.next() & !(0x7ff << 52) | (g.below(0x7ff) << 52));
+            count(&format!("{v:.16e}"));
+            count(&format!("{v:e}"));
+            count(&format!("{v}"));
+        }
+        // The hard cases: integers in [2^53, 2^64) halfway between two doubles, and their
+        // neighbours, spelled as integers and with points and exponents.
+        for _ in 0..200_000 {
+            let bits = 54 + g.below(11) as u32;
+            let odd = (1u64 << 53) | g.next() >> 11 | 1;
+            let tie = odd << (bits - 54);
+            for m in [tie - 1, tie, tie + 1] {
+                count(&m.to_string());
+                count(&spell(&mut g, m, 0));
+            }
+        }
+        // Ties with a decimal exponent: c · 5^q · 2^j (c odd, c · 5^q of 54 bits) is
+        // halfway between two doubles for q = 0..23; m = c · 2^j at 10^q. For q < 0, c · 5^n
+        // · 2^j at 10^-n (n <= 3, as m < 10^19).
+        for _ in 0..200_000 {
+            let q = g.below(28) as u32;
+            let p5 = 5u128.pow(q);
+            let lo = ((1u128 << 53) / p5).max(1);
+            let hi = (1u128 << 54) / p5;
+            if hi <= lo {
+                continue;
+            }
+            let c = (lo + u128::from(g.next()) % (hi - lo)) | 1;
+            if c * p5 >= 1 << 54 || c * p5 < 1 << 53 {
+                continue;
+            }
+            let room = 63 - (128 - c.leading_zeros());
+            let m = (c << g.below(u64::from(room) + 1)) as u64;
+            for m in [m - 1, m, m + 1] {
+                count(&format!("{m}e{q}"));
+                count(&spell(&mut g, m, i64::from(q)));
+            }
+            let n = 1 + g.below(3) as u32;
+            let odd = (1u64 << 53) | g.next() >> 11 | 1;
+            let base = u128::from(odd) * 5u128.pow(n);
+            let room = 63 - (128 - base.leading_zeros());
+            let m = (base << g.below(u64::from(room) + 1)) as u64;
+            for m in [m - 1, m, m + 1] {
+                count(&format!("{m}e-{n}"));
+            }
+        }
+        // Subnormal, smallest-normal and overflow edges, and the table's ends.
+        for s in [
+            "4.9406564584124654e-324",
+            "2.4703282292062327e-324",
+            "2.4703282292062328e-324",
+            "2.2250738585072009e-308",
+            "2.2250738585072014e-308",
+            "1.7976931348623157e308",
+            "1.7976931348623158e308",
+            "1.7976931348623159e308",
+            "1e309",
+            "-1e-400",
+        ] {
+            count(s);
+        }
+        for _ in 0..20_000 {
+            let m = g.any_digits();
+            for q in [-130, -129, -128, -127, 127, 128, 129, 130] {
+                count(&format!("{m}e{q}"));
+            }
+            let m = g.any_digits();
+            for q in [-345, -330, -324, -310, -308, -300, 290, 300, 305, 308, 309] {
+                count(&format!("{m}e{q}"));
+            }
+        }
+        assert!(cases > 3_000_000, "{cases}");
+        // The new path must really have been taken (most random 17-19 digit cases).
+        assert!(lemire > 1_000_000, "{lemire} of {cases}");
+    }
+
+    #[test]
+    fn a_line_of_one_number_is_read_with_its_end() {
+        let t = b"0.0033156174779407103\n-0.008212197640776837\r\n1e5\r7,\n 3\n2.5e";
+        assert_eq!(number_line(t, 0), Some((0.0033156174779407103, 21)));
+        assert_eq!(number_line(t, 22), Some((-0.008212197640776837, 43)));
+        assert_eq!(number_line(t, 45), Some((1e5, 48)));
+        // Not alone on its line, a leading space, an exponent without digits: not here.
+        assert_eq!(number_line(t, 49), None);
+        assert_eq!(number_line(t, 52), None);
+        assert_eq!(number_line(t, 55), None);
+        assert_eq!(number_line(b"1e999\n", 0), None);
+        assert_eq!(number_line(b"-7", 0), Some((-7.0, 2)));
     }
 
     #[test]

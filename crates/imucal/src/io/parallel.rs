@@ -24,7 +24,7 @@ use std::sync::{mpsc, Condvar, Mutex};
 
 use super::blocks::{Block, BlockReader};
 use super::lines::{find_eol, Endings, LineError, MAX_LINE};
-use super::number::{digit_value, parse_number};
+use super::number::{digit_value, number_line, scan};
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
@@ -232,7 +232,40 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
 }
 
-/// The fused parsers in turn: the vector one where the CPU has it, then [`int_row`].
+/// The fused parser for a row of `width` plain decimals (`0.9347,-2.2060,1.5444`,
+/// `2.984e-02`) separated by `sep` (spaces around fields allowed), starting at `t[i]`: each
+/// field is scanned once by [`scan`], which stops at the first byte that cannot continue the
+/// number. Fills `raw[..width]` and returns where the line's text ends, `None` for any other
+/// line (or a number out of range). Every line it accepts, the row-by-row reader reads as
+/// the same values ([`super::line::parse_simple`], or [`super::line::parse_line`] when that
+/// declines: both read such a field with [`super::number::parse_number`]).
+#[inline]
+fn float_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    let n = t.len();
+    let width = raw.len();
+    for (k, slot) in raw.iter_mut().enumerate() {
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        let start = i;
+        let (d, len) = scan(&t[i..])?;
+        i += len;
+        *slot = d.finite(&t[start..i])?;
+        while i < n && t[i] == b' ' {
+            i += 1;
+        }
+        if k + 1 < width {
+            if i >= n || t[i] != sep {
+                return None;
+            }
+            i += 1;
+        }
+    }
+    (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
+}
+
+/// The fused parsers in turn: the vector one where the CPU has it, [`int_row`], then
+/// [`float_row`].
 #[inline]
 fn fused_row(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     #[cfg(target_arch = "x86_64")]
@@ -240,7 +273,7 @@ fn fused_row(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     if let Some(end) = unsafe { int_row_sse2(t, i, sep, raw) } {
         return Some(end);
     }
-    int_row(t, i, sep, raw)
+    int_row(t, i, sep, raw).or_else(|| float_row(t, i, sep, raw))
 }
 
 /// Parses the block `t` (whole lines; the last may be unterminated) into `out`.
@@ -256,7 +289,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     let shape = cx.shape;
     // The fused parsers read plain rows only (every field a value); a row of one value
     // whose whole line is a number (`0.049796954240771185`) is that number, whatever the
-    // separator.
+    // separator, and one scan finds both the number and the line's end.
     let sep = shape.sep.byte().filter(|_| shape.is_plain());
     let single = shape.is_plain() && shape.width == 1;
     let mut fast = vec![0.0; shape.width];
@@ -267,8 +300,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     while pos < n {
         line += 1;
         let fused = if single {
-            let end = pos + find_eol(&t[pos..]).unwrap_or(n - pos);
-            parse_number(&t[pos..end]).ok().map(|v| {
+            number_line(t, pos).map(|(v, end)| {
                 fast[0] = v;
                 end
             })
@@ -842,6 +874,7 @@ impl Drop for StopOnPanic<'_, '_, '_> {
 #[cfg(test)]
 mod tests {
     use super::super::line::parse_simple;
+    use super::super::number::number_line;
     use super::super::reader::{read_vec3s_with, read_with};
     use super::*;
     use crate::io::trickle::Trickle;
@@ -886,6 +919,8 @@ mod tests {
         let mut t = String::new();
         let endings = ["\n", "\r\n", "\r"];
         let ending_mix = g.below(4);
+        // A third of the logs hold mostly full-precision decimals (numpy's `%.17g`).
+        let decimals = g.chance(33);
         let end = |g: &mut Lcg, t: &mut String| {
             let e = match ending_mix {
                 0..=2 => endings[ending_mix as usize],
@@ -918,6 +953,9 @@ mod tests {
                         return if g.chance(10) { "-0" } else { "0" }.to_string();
                     }
                     let v = g.below(60001) as i64 - 30000;
+                    if decimals && g.chance(80) {
+                        return format!("{}", v as f64 * 1.37e-7);
+                    }
                     match g.below(10) {
                         0 => format!("{v}.{}", g.below(1000)),
                         1 => format!(" {v} "),
@@ -1233,6 +1271,91 @@ mod tests {
             }
         }
         assert!(accepted > 10_000, "{accepted}");
+    }
+
+    /// A random decimal as logs and numpy spell them: 17 significant digits (`%.17g`),
+    /// short decimals, exponents, integers, signs, leading zeros.
+    fn decimal(g: &mut Lcg) -> String {
+        let v = (g.next() as f64 / (1u64 << 31) as f64 - 0.5) * 10f64.powi(g.below(9) as i32 - 4);
+        match g.below(7) {
+            0 => format!("{v:.17}"),
+            1 => format!("{v:.16e}"),
+            2 => format!("{v}"),
+            3 => format!("{v:.4}"),
+            4 => format!("{:+}", g.below(100_000)),
+            5 => format!("{:.7e}", v * 1e30),
+            _ => format!("-00{:.3}", v.abs()),
+        }
+    }
+
+    /// The fused decimal readers: every line `float_row` (and, for one value, `number_line`)
+    /// accepts, the row-by-row parser reads with the same bits and the same end (random
+    /// rows of decimals with noise bytes over them, cut anywhere); and every clean row of
+    /// decimals is accepted, so the fast path is really taken.
+    #[test]
+    fn fused_decimal_rows_agree_with_the_row_by_row_parser() {
+        use super::super::line::{parse_line, Sep};
+        let alphabet: &[u8] = b"0123456789-+ ,;.eE/:\t\n\r\xb0\x40\x3a\x2f\x00";
+        let mut g = Lcg(1817);
+        let (mut accepted, mut clean, mut raw, mut slow) = (0, 0, vec![0.0; 4], Vec::new());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for _ in 0..200_000 {
+            let width = 1 + g.below(4) as usize;
+            let (sep, sep_kind) = [
+                (b',', Sep::Comma),
+                (b';', Sep::Semicolon),
+                (b'\t', Sep::Tab),
+            ][g.below(3) as usize];
+            let mut line = Vec::new();
+            for k in 0..width {
+                if k > 0 {
+                    line.push(sep);
+                }
+                if g.chance(5) {
+                    line.push(b' ');
+                }
+                line.extend_from_slice(decimal(&mut g).as_bytes());
+            }
+            let noisy = g.chance(40);
+            if noisy {
+                for _ in 0..1 + g.below(3) {
+                    let at = g.below(line.len() as u64) as usize;
+                    line[at] = alphabet[g.below(alphabet.len() as u64) as usize];
+                }
+            }
+            let cut = g.chance(20);
+            if cut {
+                line.truncate(g.below(line.len() as u64 + 1) as usize);
+            }
+            let whole = line.len();
+            line.push([b'\n', b'\r'][g.below(2) as usize]);
+            line.extend_from_slice(b"1.5,2\n");
+            let fields = &mut raw[..width];
+            let got = float_row(&line, 0, sep, fields);
+            if !noisy && !cut {
+                clean += 1;
+                assert_eq!(got, Some(whole), "{:?}", String::from_utf8_lossy(&line));
+            }
+            if let Some(end) = got {
+                accepted += 1;
+                let text = &line[..end];
+                assert!(matches!(line[end], b'\n' | b'\r'), "{line:?}");
+                let simple = parse_simple(text, sep, width, &mut slow);
+                if !simple {
+                    assert_eq!(parse_line(text, sep_kind, &mut slow, None), Ok(width));
+                }
+                assert_eq!(bits(fields), bits(&slow), "{line:?}");
+            }
+            if let Some((v, end)) = number_line(&line, 0) {
+                let text = &line[..end];
+                assert!(matches!(line[end], b'\n' | b'\r'), "{line:?}");
+                for sep in [Sep::Comma, Sep::Whitespace] {
+                    assert_eq!(parse_line(text, sep, &mut slow, None), Ok(1), "{line:?}");
+                    assert_eq!(bits(&slow), bits(&[v]), "{line:?}");
+                }
+            }
+        }
+        assert!(clean > 50_000 && accepted >= clean, "{clean} {accepted}");
     }
 
     /// The vector row parser: every line it accepts, `parse_simple` accepts with the same
