@@ -225,14 +225,133 @@ impl Decimal {
 /// The number a line of `t` from `i` on consists of, as [`parse_number`] reads that line's
 /// text, and where the line's text ends (at `\n`, `\r` or the end of `t`); `None` when
 /// anything but a plain decimal precedes the line end, or the number is not finite. One scan
-/// finds both, so a one-value line is read once.
+/// finds both, so a one-value line is read once; the commonest such line (see
+/// [`line_sse2`]) is read without a branch per digit.
 #[inline]
 pub(super) fn number_line(t: &[u8], i: usize) -> Option<(f64, usize)> {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of every x86_64 CPU (the target's baseline).
+    if let Some(found) = unsafe { line_sse2(t, i) } {
+        return Some(found);
+    }
     let (d, len) = scan(&t[i..])?;
     let end = i + len;
     if end < t.len() && t[end] != b'\n' && t[end] != b'\r' {
         return None;
     }
+    Some((d.finite(&t[i..end])?, end))
+}
+
+/// `10^k` for `k` up to 19, the largest power below `2^64`.
+const POW10_U64: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut k = 1;
+    while k < 20 {
+        p[k] = p[k - 1] * 10;
+        k += 1;
+    }
+    p
+};
+
+/// The value of the decimal digits among the eight bytes of `t` that end at `end`, counting
+/// only those from `from` on (`from` and `end` relative to `t`'s index `base`; earlier bytes,
+/// the line before among them, count as zero). The bytes from `from` to `end` must be digits.
+#[inline]
+fn digits_before(t: &[u8], base: usize, from: isize, end: isize) -> u64 {
+    let start = base as isize + end - 8;
+    let w = t
+        .get(start as usize..start as usize + 8)
+        .map_or(0, |b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])));
+    // Bytes below `from` (the lowest ones, little-endian) are masked out.
+    let skip = (from - (end - 8)).clamp(0, 8) as u32;
+    let keep = u64::MAX.checked_shl(8 * skip).unwrap_or(0);
+    digit_value(w & LOW_NIBBLES & keep, 8)
+}
+
+/// The vector reader of a one-value line: an optional `-`, at most eight digits, an optional
+/// `.` and digits, at most 19 significant digits in all, the line end within the 32 bytes at
+/// `t[i..]` and at least 24 bytes before `i` (the line before). The bytes are classified 16
+/// at a time (digits, zeros, points, signs, line ends: one bit per byte each), which gives the
+/// shape; the integer part and the last 24 bytes of the fraction are then read eight bytes at
+/// a time, right-aligned, with the bytes outside the part masked out, so no loop depends on
+/// the digit count. `None` for any other line (which [`scan`] then reads).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+pub(super) fn line_sse2(t: &[u8], i: usize) -> Option<(f64, usize)> {
+    use std::arch::x86_64::{
+        _mm_cmpeq_epi8, _mm_loadu_si128, _mm_min_epu8, _mm_movemask_epi8, _mm_or_si128,
+        _mm_set1_epi8, _mm_sub_epi8,
+    };
+    if i < 24 {
+        return None;
+    }
+    let w = t.get(i..i + 32)?;
+    let mut masks = [0u32; 5];
+    for half in 0..2 {
+        let bytes = &w[16 * half..16 * half + 16];
+        // SAFETY: `bytes` holds 16 bytes; the load has no alignment requirement.
+        let h = unsafe { _mm_loadu_si128(bytes.as_ptr().cast()) };
+        let is = |c: u8| _mm_cmpeq_epi8(h, _mm_set1_epi8(c as i8));
+        let d = _mm_sub_epi8(h, _mm_set1_epi8(b'0' as i8));
+        let tests = [
+            _mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d),
+            is(b'0'),
+            is(b'.'),
+            is(b'-'),
+            _mm_or_si128(is(b'\n'), is(b'\r')),
+        ];
+        for (m, v) in masks.iter_mut().zip(tests) {
+            *m |= u32::from(_mm_movemask_epi8(v) as u16) << (16 * half);
+        }
+    }
+    let [digits, zeros, points, minus, ends] = masks;
+    if ends == 0 {
+        return None;
+    }
+    let len = ends.trailing_zeros();
+    let inside = (1u32 << len) - 1;
+    let neg = minus & 1;
+    let body = inside & !neg;
+    let points = points & body;
+    let digits = digits & body;
+    if digits | points != body || points & points.wrapping_sub(1) != 0 || digits == 0 {
+        return None;
+    }
+    let point = if points == 0 {
+        len
+    } else {
+        points.trailing_zeros()
+    };
+    if point - neg > 8 {
+        return None;
+    }
+    let significant = digits & !zeros;
+    if significant == 0 {
+        return Some((if neg == 1 { -0.0 } else { 0.0 }, i + len as usize));
+    }
+    let first = significant.trailing_zeros();
+    let sig = len - first - u32::from(points >> first != 0);
+    if sig > 19 {
+        return None;
+    }
+    let frac = len - (point + 1).min(len);
+    let (len, point) = (len as isize, point as isize);
+    let int = digits_before(t, i, neg as isize, point);
+    let f = point + 1;
+    let fraction = digits_before(t, i, f, len)
+        + digits_before(t, i, f, len - 8) * 100_000_000
+        + digits_before(t, i, f, len - 16) * 10_000_000_000_000_000;
+    let m = int
+        .wrapping_mul(POW10_U64[frac.min(19) as usize])
+        .wrapping_add(fraction);
+    let d = Decimal {
+        neg: neg == 1,
+        m,
+        e10: -i64::from(frac),
+        long: false,
+    };
+    let end = i + len as usize;
     Some((d.finite(&t[i..end])?, end))
 }
 

@@ -1298,6 +1298,7 @@ mod tests {
         let alphabet: &[u8] = b"0123456789-+ ,;.eE/:\t\n\r\xb0\x40\x3a\x2f\x00";
         let mut g = Lcg(1817);
         let (mut accepted, mut clean, mut raw, mut slow) = (0, 0, vec![0.0; 4], Vec::new());
+        let mut meant = 0;
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for _ in 0..200_000 {
             let width = 1 + g.below(4) as usize;
@@ -1346,16 +1347,52 @@ mod tests {
                 }
                 assert_eq!(bits(fields), bits(&slow), "{line:?}");
             }
-            if let Some((v, end)) = number_line(&line, 0) {
-                let text = &line[..end];
-                assert!(matches!(line[end], b'\n' | b'\r'), "{line:?}");
-                for sep in [Sep::Comma, Sep::Whitespace] {
-                    assert_eq!(parse_line(text, sep, &mut slow, None), Ok(1), "{line:?}");
-                    assert_eq!(bits(&slow), bits(&[v]), "{line:?}");
+            // One value: at the block's start (the scan), and after a line of digits with
+            // the 32 bytes the vector reader needs (the previous line's digits must not
+            // count).
+            let mut after = b"98765432109876543210987654321\n".to_vec();
+            let at = after.len();
+            after.extend_from_slice(&line);
+            after.extend_from_slice(b"12345678901234567890123456789012\n");
+            for (buf, i) in [(&line, 0), (&after, at)] {
+                if let Some((v, end)) = number_line(buf, i) {
+                    let text = &buf[i..end];
+                    assert!(matches!(buf[end], b'\n' | b'\r'), "{buf:?}");
+                    for sep in [Sep::Comma, Sep::Whitespace] {
+                        assert_eq!(parse_line(text, sep, &mut slow, None), Ok(1), "{buf:?}");
+                        assert_eq!(bits(&slow), bits(&[v]), "{buf:?}");
+                    }
+                }
+            }
+            // The vector reader takes every one-value line it is meant for.
+            if !noisy && !cut && width == 1 {
+                let text = &line[..whole];
+                let digits = text.iter().filter(|b| b.is_ascii_digit()).count();
+                let int = text
+                    .iter()
+                    .take_while(|b| **b != b'.')
+                    .filter(|b| b.is_ascii_digit());
+                let lead = text
+                    .iter()
+                    .take_while(|b| matches!(b, b'0' | b'.' | b'-'))
+                    .count();
+                let plain = text
+                    .iter()
+                    .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'-'));
+                let sig = digits - text[..lead].iter().filter(|b| **b == b'0').count();
+                if plain && int.count() <= 8 && sig <= 19 && whole < 32 {
+                    meant += 1;
+                    // SAFETY: SSE2 is part of every x86_64 CPU.
+                    #[cfg(target_arch = "x86_64")]
+                    assert!(
+                        unsafe { super::super::number::line_sse2(&after, at) }.is_some(),
+                        "{text:?}"
+                    );
                 }
             }
         }
         assert!(clean > 50_000 && accepted >= clean, "{clean} {accepted}");
+        assert!(meant > 10_000, "{meant}");
     }
 
     /// The vector row parser: every line it accepts, `parse_simple` accepts with the same
