@@ -135,7 +135,7 @@ const fn pow5_table() -> [(u64, u64, i32); ENTRIES] {
 /// The `f64` nearest `m · 10^q` (ties to even), negated when `neg`; `None` when `m` is zero,
 /// `q` is outside the table, or the rounding cannot be decided here (the caller then asks
 /// the standard library's parser).
-#[inline]
+#[inline(always)]
 pub(super) fn to_f64(neg: bool, m: u64, q: i64) -> Option<f64> {
     let &(p_hi, p_lo, e5) = POW5.get(usize::try_from(q - Q_MIN).ok()?)?;
     if m == 0 {

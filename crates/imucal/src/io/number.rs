@@ -191,7 +191,7 @@ impl Decimal {
     /// Eisel-Lemire method of [`super::decimal`] for up to 19 digits. `None` leaves the token
     /// to the standard library's parser (more digits, an exponent outside the table, or a
     /// rounding too close to call there).
-    #[inline]
+    #[inline(always)]
     pub(super) fn value(self) -> Option<f64> {
         if self.long {
             return None;
