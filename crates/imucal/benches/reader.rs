@@ -1,7 +1,9 @@
 //! Reader throughput: bytes per second through the streaming reader on a 9-column integer
 //! CSV (the shape of a 9-DoF IMU log), the whole-table reader, `read_path` of the file
 //! `bench/fit_vs_scipy.py` reads (10^6 rows of three integers, 17 MB), `read_path_vec3s` of
-//! 10^7 such rows (170 MB), and the number parser alone.
+//! 10^7 such rows (170 MB), `read_path` of a one-column rate file as numpy's `savetxt(fmt=
+//! "%.17g")` writes it (the file `bench/allan_vs_allantools.py` reads, 10^6 lines), and the
+//! number parser alone on integers and on 17-digit decimals.
 //!
 //! Run: `cargo bench -p imucal --bench reader`.
 
@@ -56,6 +58,43 @@ fn temp_fit_file(rows: usize, name: &str) -> (std::path::PathBuf, std::path::Pat
     let path = dir.join(name);
     std::fs::write(&path, &data).unwrap();
     (dir, path, data.len() as u64)
+}
+
+/// `n` values of a gyro-like rate (±0.03, from a fixed LCG) with 17 significant digits, as
+/// numpy's `%.17g` prints them (`0.0033156174779407103`, `-0.008212197640776837`).
+fn rate_values(n: usize) -> Vec<String> {
+    let mut x: u64 = 7;
+    (0..n)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.06;
+            let decimals = (16 - v.abs().log10().floor() as i32).max(0) as usize;
+            format!("{v:.decimals$}")
+        })
+        .collect()
+}
+
+/// `read_path` of a one-column file of 10^6 17-digit rates (about 22 MB): the read `imucal
+/// allan` does.
+fn read_path_rate_file(c: &mut Criterion) {
+    let text: String = rate_values(1_000_000)
+        .iter()
+        .map(|v| v.clone() + "\n")
+        .collect();
+    let dir = std::env::temp_dir().join(format!("imucal-reader-bench-rate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rate1e6.txt");
+    std::fs::write(&path, &text).unwrap();
+    let mut g = c.benchmark_group("read_path");
+    g.throughput(Throughput::Bytes(text.len() as u64));
+    g.sample_size(20);
+    g.bench_function("1e6 x 1 17-digit rate file", |b| {
+        b.iter(|| black_box(read_path(&path, &ReadOptions::default()).unwrap().rows()))
+    });
+    g.finish();
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// `read_path` of a 10^6 x 3 integer CSV written to a temporary directory (page cache warm).
@@ -164,8 +203,26 @@ fn reader(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
+    let rates = rate_values(100_000);
+    g.bench_function("parse_number 17-digit decimals", |b| {
+        b.iter(|| {
+            rates
+                .iter()
+                .map(|t| parse_number(t.as_bytes()).unwrap())
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("str::parse 17-digit decimals", |b| {
+        b.iter(|| rates.iter().map(|t| t.parse::<f64>().unwrap()).sum::<f64>())
+    });
     g.finish();
 }
 
-criterion_group!(benches, read_path_fit_file, read_path_1e7, reader);
+criterion_group!(
+    benches,
+    read_path_fit_file,
+    read_path_rate_file,
+    read_path_1e7,
+    reader
+);
 criterion_main!(benches);
