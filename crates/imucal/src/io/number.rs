@@ -502,7 +502,7 @@ mod tests {
                 .0
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            self.0 >> 32 | (self.0 << 32)
+            self.0.rotate_left(32)
         }
         fn below(&mut self, n: u64) -> u64 {
             self.next() % n

@@ -14,10 +14,11 @@
 //! so each thread then copies its rows into its own part of it without holding the lock.
 //!
 //! A line is classified exactly as the sequential reader does it (the same
-//! [`super::stream::classify`]); the common row of plain integers is first tried by a fused
-//! parser that finds the line's end while reading its numbers and gives the same bits as
-//! [`super::line::parse_simple`]. The header row is always inside the detection sample, so
-//! no block holds it.
+//! [`super::stream::classify`]); the common rows are first tried by fused parsers that find
+//! the line's end while reading its numbers (a row of plain integers, a row of plain
+//! decimals, a line of one number: [`super::number::number_line`]) and give the same bits as
+//! the row-by-row reader. The header row is always inside the detection sample, so no block
+//! holds it.
 
 use std::io::Read;
 use std::sync::{mpsc, Condvar, Mutex};
