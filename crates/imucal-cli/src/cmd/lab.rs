@@ -264,23 +264,7 @@ impl Plan {
 }
 
 fn write_all(lab: &Lab, out: &Path) -> Result<()> {
-    let mut written = Vec::new();
-    for (stem, fig) in &lab.figures {
-        for ext in ["png", "svg"] {
-            let name = format!("{stem}.{ext}");
-            fig.save(&out.join(&name))?;
-            written.push(name);
-        }
-    }
-    for (name, file) in &lab.calfiles {
-        file.write(&out.join(name))?;
-        written.push(name.clone());
-    }
-    lab.report.write(&out.join("report.html"))?;
-    written.push("report.html".into());
-    let json = serde_json::to_string_pretty(&lab.summary)? + "\n";
-    imucal::io::write_atomic(&out.join("summary.json"), json.as_bytes())?;
-    written.push("summary.json".into());
+    let written = lab::output::write(lab, out)?;
     let marker = format!("{MARKER_HEAD}\n{}\n", written.join("\n"));
     imucal::io::write_atomic(&out.join(MARKER), marker.as_bytes())?;
     Ok(())

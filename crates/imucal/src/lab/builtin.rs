@@ -62,13 +62,43 @@ impl EllipseTruth {
     }
 }
 
-/// Runs the built-in lab; `progress(step)` is called before each step.
+/// Runs the built-in lab; `progress(step)` is called, on the calling thread, as the steps
+/// start.
+///
+/// The steps run on two threads: the gyro steps (whose hour-long log is the longest
+/// simulation) on the calling one; the ellipse, six-position and tumble steps on another.
+/// Each thread records into parts of its own, put together in the steps' order afterwards,
+/// so the lab is the one a run of the steps one after another gives, whatever the timing.
 pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     let mut lab = Lab::new("built-in simulated data (fixed seeds)");
     let profile = *Profile::find("icm20948")
         .ok_or_else(|| crate::Error::Input("the built-in profile icm20948 is missing".into()))?;
-
     progress("ellipse");
+    let ((planar, tumbles), (gyro, allan)) = std::thread::scope(|s| {
+        let other = s.spawn(|| {
+            let mut planar = Lab::part();
+            ellipse_step(&mut planar);
+            six_position_steps(&mut planar);
+            let mut tumbles = Lab::part();
+            tumble_steps(&mut tumbles);
+            (planar, tumbles)
+        });
+        let mine = gyro_steps(profile, progress);
+        match other.join() {
+            Ok(theirs) => (theirs, mine),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    });
+    lab.append(planar);
+    lab.append(gyro);
+    lab.append(tumbles);
+    lab.append(allan);
+    lab.finish();
+    Ok(lab)
+}
+
+/// The 2-D ellipse step.
+fn ellipse_step(lab: &mut Lab) {
     lab.run_step("ellipse", |lab| {
         let e = ELLIPSE_TRUTH;
         let pts = e.points(11);
@@ -84,8 +114,10 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         lab.check("ellipse.angle_deg (error)", da, 0.0, 0.5, "deg");
         Ok(())
     });
+}
 
-    progress("six_position");
+/// The six-position accelerometer and magnetometer steps.
+fn six_position_steps(lab: &mut Lab) {
     let six = six_position::generate(&six_position::Config::new(21));
     match six {
         Ok(six) => {
@@ -153,7 +185,13 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             &format!("simulating: {e}"),
         ),
     }
+}
 
+/// The gyro bias, drift and turn steps, then (in a part of its own, as the report prints it
+/// after the tumbles) the Allan deviation of the hour-long log.
+fn gyro_steps(profile: Profile, progress: &mut dyn FnMut(&str)) -> (Lab, Lab) {
+    let mut gyro = Lab::part();
+    let lab = &mut gyro;
     progress("gyro_bias");
     let still = simgyro::Config {
         bias_dps: Some(GYRO_BIAS_DPS),
@@ -273,7 +311,46 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
         Ok(())
     });
 
-    progress("tumble");
+    let mut allan = Lab::part();
+    let lab = &mut allan;
+    progress("allan");
+    if let Some(rate) = hour_rate {
+        lab.run_step("allan", |lab| {
+            let p = steps::allan(lab, &rate, hour.rate_hz, Some(&profile))?;
+            let arw = hour.arw.unwrap_or(profile.gyro_noise_dps_per_rthz);
+            for k in 0..3 {
+                let ax = ["x", "y", "z"][k];
+                lab.check(
+                    &format!("allan.noise.arw.{ax}"),
+                    p[0][k],
+                    arw,
+                    0.15 * arw,
+                    "deg/s/sqrt(Hz)",
+                );
+                if p[1][k].is_finite() {
+                    lab.check(
+                        &format!("allan.noise.bias_instability.{ax}"),
+                        p[1][k],
+                        hour.bias_instability,
+                        0.6 * hour.bias_instability,
+                        "deg/s",
+                    );
+                }
+            }
+            Ok(())
+        });
+    } else {
+        lab.fail(
+            "allan",
+            crate::lab::Failure::Data,
+            "the hour-long drift log could not be simulated",
+        );
+    }
+    (gyro, allan)
+}
+
+/// The course and hand-held tumbles, accelerometer and magnetometer each.
+fn tumble_steps(lab: &mut Lab) {
     for (prefix, cfg, angle_tol, norm_tol) in [
         (
             "tumble",
@@ -358,42 +435,6 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             ),
         }
     }
-
-    progress("allan");
-    if let Some(rate) = hour_rate {
-        lab.run_step("allan", |lab| {
-            let p = steps::allan(lab, &rate, hour.rate_hz, Some(&profile))?;
-            let arw = hour.arw.unwrap_or(profile.gyro_noise_dps_per_rthz);
-            for k in 0..3 {
-                let ax = ["x", "y", "z"][k];
-                lab.check(
-                    &format!("allan.noise.arw.{ax}"),
-                    p[0][k],
-                    arw,
-                    0.15 * arw,
-                    "deg/s/sqrt(Hz)",
-                );
-                if p[1][k].is_finite() {
-                    lab.check(
-                        &format!("allan.noise.bias_instability.{ax}"),
-                        p[1][k],
-                        hour.bias_instability,
-                        0.6 * hour.bias_instability,
-                        "deg/s",
-                    );
-                }
-            }
-            Ok(())
-        });
-    } else {
-        lab.fail(
-            "allan",
-            crate::lab::Failure::Data,
-            "the hour-long drift log could not be simulated",
-        );
-    }
-    lab.finish();
-    Ok(lab)
 }
 
 fn sensor_unit(kind: SensorKind) -> &'static str {

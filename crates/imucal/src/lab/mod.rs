@@ -35,6 +35,7 @@ pub mod calreport;
 pub mod data;
 pub mod init;
 pub mod manifest;
+pub mod output;
 pub mod steps;
 
 use std::collections::BTreeMap;
@@ -228,6 +229,60 @@ impl Lab {
             current: None,
             pending: Vec::new(),
         }
+    }
+
+    /// An empty part of a lab (no report title or source paragraph), built apart (e.g. on
+    /// another thread) and added to a lab with [`Lab::append`].
+    pub fn part() -> Lab {
+        Lab {
+            summary: Summary {
+                passed: true,
+                ..Summary::default()
+            },
+            report: Report::new(""),
+            figures: Vec::new(),
+            calfiles: Vec::new(),
+            terminal_notes: Vec::new(),
+            current: None,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Adds everything `part` recorded after what this lab holds: the same lab as if its
+    /// steps had run here, in this order.
+    pub fn append(&mut self, part: Lab) {
+        let (mine, theirs) = (&mut self.summary, part.summary);
+        mine.values.extend(theirs.values);
+        mine.checks.extend(theirs.checks);
+        mine.steps.extend(theirs.steps);
+        mine.verdicts.extend(theirs.verdicts);
+        mine.warnings.extend(theirs.warnings);
+        mine.files_outside_dir.extend(theirs.files_outside_dir);
+        mine.failed.extend(theirs.failed);
+        mine.failed_checks.extend(theirs.failed_checks);
+        mine.passed &= theirs.passed;
+        self.report.append(part.report);
+        self.figures.extend(part.figures);
+        self.calfiles.extend(part.calfiles);
+        self.terminal_notes.extend(part.terminal_notes);
+        self.pending.extend(part.pending);
+    }
+
+    /// Adds a figure, written as `stem.png` and `stem.svg`, and shows it in the report
+    /// (as PNG when `png`, for dense point clouds, else as inline SVG) with a caption. The
+    /// figure is rendered once per format when the lab is written ([`output`]).
+    ///
+    /// Errors: the figure's size out of range.
+    pub fn figure(
+        &mut self,
+        stem: &str,
+        figure: Figure,
+        png: bool,
+        caption: &str,
+    ) -> crate::Result<()> {
+        self.report.figure_deferred(stem, &figure, png, caption)?;
+        self.figures.push((stem.to_string(), figure));
+        Ok(())
     }
 
     /// Records a figure under a dotted name.

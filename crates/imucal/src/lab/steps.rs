@@ -143,9 +143,12 @@ pub fn ellipse(
         )),
     ];
     lab.verdict(name, good, fair, sentence);
-    lab.report
-        .figure(&fig, "Raw and corrected points, fitted ellipse and circle.")?;
-    lab.figures.push(("ellipse".into(), fig));
+    lab.figure(
+        "ellipse",
+        fig,
+        false,
+        "Raw and corrected points, fitted ellipse and circle.",
+    )?;
     Ok(fit)
 }
 
@@ -228,11 +231,12 @@ pub fn six_position(
         )),
     ];
     lab.verdict(&vname, good, fair, sentence);
-    lab.report.figure(
-        &fig,
+    lab.figure(
+        &format!("naive_{name}"),
+        fig,
+        false,
         "Deviation of each axis from the ideal: scale error and null shift.",
     )?;
-    lab.figures.push((format!("naive_{name}"), fig));
     let fname = format!("naive_{name}.cal.json");
     lab.calfiles.push((fname, file.clone()));
     Ok(file)
@@ -392,11 +396,12 @@ pub fn gyro_drift(
         )),
     ];
     lab.verdict(name, good, fair, sentence);
-    lab.report.figure(
-        &fig,
+    lab.figure(
+        "gyro_drift",
+        fig,
+        false,
         "Bias-corrected rate and integrated angle versus time.",
     )?;
-    lab.figures.push(("gyro_drift".into(), fig));
     Ok(d)
 }
 
@@ -517,11 +522,12 @@ pub fn gyro_turns(
         )),
     ];
     lab.verdict(name, good, fair, sentence);
-    lab.report.figure(
-        &fig,
+    lab.figure(
+        "gyro_turns",
+        fig,
+        false,
         "Integrated angle of each turn (bias removed, before scaling).",
     )?;
-    lab.figures.push(("gyro_turns".into(), fig));
     Ok(out)
 }
 
@@ -752,16 +758,17 @@ pub fn tumble(
         )),
     ];
     lab.verdict(&name, good, fair, sentence);
-    lab.report.figure_png(
-        &fig,
-        "Raw, naive and least-squares calibrated samples; distribution of the norms.",
-    )?;
     let stem = if prefix.ends_with("_mag") {
         prefix.to_string()
     } else {
         format!("{prefix}_{}", kind.name())
     };
-    lab.figures.push((stem.clone(), fig));
+    lab.figure(
+        &stem,
+        fig,
+        true,
+        "Raw, naive and least-squares calibrated samples; distribution of the norms.",
+    )?;
     lab.calfiles
         .push((format!("{stem}_naive.cal.json"), naive_file.clone()));
     lab.calfiles
@@ -886,12 +893,13 @@ pub fn allan(
             lab.verdict(name, read >= 6, read >= 3, sentence);
         }
     }
-    lab.report.figure(
-        &fig,
+    lab.figure(
+        "allan",
+        fig,
+        false,
         "Overlapping Allan deviation per axis (x red, y green, z blue) with confidence bars, \
          the fitted N (dashed) and K (dotted) lines and the N, B, K read points.",
     )?;
-    lab.figures.push(("allan".into(), fig));
     Ok(params)
 }
 

@@ -95,7 +95,7 @@ impl Format {
 }
 
 impl Figure {
-    fn check_size(&self) -> Result<()> {
+    pub(crate) fn check_size(&self) -> Result<()> {
         let ok = |v: u32| (MIN_SIDE..=MAX_SIDE).contains(&v);
         if ok(self.width) && ok(self.height) {
             Ok(())

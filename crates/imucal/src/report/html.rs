@@ -21,7 +21,7 @@ fn inline(out: &mut String, parts: &[Inline]) {
 }
 
 /// Standard base64 (RFC 4648, with padding), for data URIs.
-fn base64(bytes: &[u8]) -> String {
+pub(crate) fn base64(bytes: &[u8]) -> String {
     const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
@@ -145,6 +145,9 @@ pub(super) fn render(title: &str, blocks: &[Block]) -> String {
                     escape(caption)
                 );
             }
+            // The callers (`Report::to_html*`) render deferred figures into `Figure` or
+            // `Image` blocks first.
+            Block::Deferred(..) => {}
             Block::Warning(w) => {
                 let _ = writeln!(out, "<p class=\"warning\">{}</p>", escape(w));
             }

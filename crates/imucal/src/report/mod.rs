@@ -16,7 +16,7 @@
 //! assert!(html.contains("coverage of -Z is thin"));
 //! ```
 
-mod html;
+pub(crate) mod html;
 
 use std::path::Path;
 
@@ -73,6 +73,8 @@ enum Block {
     Verdict(String, Vec<Inline>),
     /// An image (PNG bytes, embedded as a data URI) and its caption.
     Image(Vec<u8>, String),
+    /// A figure rendered when the report is: its key, the figure, PNG (else SVG), caption.
+    Deferred(String, Box<Figure>, bool, String),
 }
 
 /// A piece of rich text: plain text, or a figure printed with the name it has elsewhere (a
@@ -187,6 +189,33 @@ impl Report {
         Ok(self)
     }
 
+    /// A figure rendered when the document is (as PNG when `png`, else as inline SVG), with a
+    /// caption; `key` names it for [`Report::to_html_with`], which takes the figure already
+    /// rendered (the same bytes as the figure's own file) instead of rendering it again.
+    ///
+    /// Errors: the figure's size out of range (checked now).
+    pub fn figure_deferred(
+        &mut self,
+        key: &str,
+        figure: &Figure,
+        png: bool,
+        caption: &str,
+    ) -> Result<&mut Self> {
+        figure.check_size()?;
+        self.blocks.push(Block::Deferred(
+            key.to_string(),
+            Box::new(figure.clone()),
+            png,
+            caption.to_string(),
+        ));
+        Ok(self)
+    }
+
+    /// Appends every block of `other` (a report built apart, e.g. on another thread).
+    pub fn append(&mut self, other: Report) {
+        self.blocks.extend(other.blocks);
+    }
+
     /// A warning in plain words (shown highlighted), e.g.
     /// `"coverage of -Z is thin: rotate about X"`.
     pub fn warning(&mut self, text: &str) -> &mut Self {
@@ -209,15 +238,66 @@ impl Report {
             .count()
     }
 
-    /// The whole document.
+    /// The whole document; deferred figures are rendered now (one that fails to render is
+    /// replaced by a warning saying why; [`Report::write`] and [`Report::to_html_with`] fail
+    /// instead).
     pub fn to_html(&self) -> String {
-        html::render(&self.title, &self.blocks)
+        let blocks: Vec<Block> = self
+            .blocks
+            .iter()
+            .map(|b| match b {
+                Block::Deferred(key, ..) => resolve(b, None).unwrap_or_else(|e| {
+                    Block::Warning(format!("figure {key} could not be rendered: {e}"))
+                }),
+                other => other.clone(),
+            })
+            .collect();
+        html::render(&self.title, &blocks)
+    }
+
+    /// The whole document, taking each deferred figure from `rendered(key, png)` (PNG bytes,
+    /// or SVG text as bytes) when it returns some, else rendering it now.
+    ///
+    /// Errors: a deferred figure's rendering failure; rendered SVG that is not UTF-8.
+    pub fn to_html_with<'a>(
+        &self,
+        rendered: &dyn Fn(&str, bool) -> Option<&'a [u8]>,
+    ) -> Result<String> {
+        let blocks = self
+            .blocks
+            .iter()
+            .map(|b| match b {
+                Block::Deferred(key, _, png, _) => resolve(b, rendered(key, *png)),
+                other => Ok(other.clone()),
+            })
+            .collect::<Result<Vec<Block>>>()?;
+        Ok(html::render(&self.title, &blocks))
     }
 
     /// Writes the document atomically to `path` (replacing an existing file).
     pub fn write(&self, path: &Path) -> Result<()> {
-        crate::io::write_atomic(path, self.to_html().as_bytes())
+        crate::io::write_atomic(path, self.to_html_with(&|_, _| None)?.as_bytes())
     }
+}
+
+/// A deferred figure block as the block it renders to: from `rendered` (PNG bytes or SVG
+/// text) when given, else rendered now. Other blocks are returned as they are.
+fn resolve(block: &Block, rendered: Option<&[u8]>) -> Result<Block> {
+    let Block::Deferred(key, figure, png, caption) = block else {
+        return Ok(block.clone());
+    };
+    let caption = caption.clone();
+    Ok(match (rendered, png) {
+        (Some(bytes), true) => Block::Image(bytes.to_vec(), caption),
+        (None, true) => Block::Image(figure.to_png()?, caption),
+        (Some(bytes), false) => {
+            let svg = std::str::from_utf8(bytes).map_err(|e| {
+                crate::Error::Input(format!("figure {key}: SVG that is not UTF-8: {e}"))
+            })?;
+            Block::Figure(strip_namespace(svg), caption)
+        }
+        (None, false) => Block::Figure(strip_namespace(&figure.to_svg()?), caption),
+    })
 }
 
 /// Inline SVG in HTML needs no namespace declaration; dropping it keeps the report free of

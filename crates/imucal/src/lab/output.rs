@@ -1,0 +1,242 @@
+//! A finished lab as files: every figure rendered once per format (the report embeds the
+//! very bytes of the figure's own file), the renderings shared out over the machine's cores,
+//! then every file written atomically, several at a time.
+//!
+//! The bytes do not depend on the number of threads: each file is rendered by one thread
+//! from the lab alone, and the files are put together in a fixed order.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::lab::Lab;
+use crate::{Error, Result};
+
+/// Files written at the same time: writing is mostly waiting for the disk to sync each file,
+/// so more writers than cores keep it busy.
+const WRITERS: usize = 8;
+
+/// One output file: its name in the output directory and its bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LabFile {
+    /// The file name (`tumble_accel.png`, `report.html`...).
+    pub name: String,
+    /// The bytes.
+    pub bytes: Vec<u8>,
+}
+
+/// The number of threads the machine runs at once (1 when it cannot tell).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Every file of `lab`, in this order: `STEM.png` and `STEM.svg` for each figure, the
+/// calibration files, `report.html` and `summary.json`. The figures are rendered on up to
+/// `threads` threads (at least one); the bytes are the same for any number.
+///
+/// Errors: a figure that cannot be rendered (named by its file).
+pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
+    let mut jobs: Vec<(usize, bool)> = (0..lab.figures.len())
+        .flat_map(|k| [(k, true), (k, false)])
+        .collect();
+    let name = |&(k, png): &(usize, bool)| {
+        format!("{}.{}", lab.figures[k].0, if png { "png" } else { "svg" })
+    };
+    // Longest first, so no thread is left with a big figure at the end: PNGs before SVGs
+    // (rasterising and compressing is the larger part), larger images first.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&j| {
+        let (k, png) = jobs[j];
+        let f = &lab.figures[k].1;
+        (
+            !png,
+            std::cmp::Reverse(u64::from(f.width) * u64::from(f.height)),
+            j,
+        )
+    });
+    let rendered = par_map(&order, threads, |&j| {
+        let (k, png) = jobs[j];
+        let fig = &lab.figures[k].1;
+        if png {
+            fig.to_png()
+        } else {
+            fig.to_svg().map(String::into_bytes)
+        }
+    });
+    let mut bytes: Vec<Option<Vec<u8>>> = vec![None; jobs.len()];
+    for (&j, r) in order.iter().zip(rendered) {
+        bytes[j] = Some(r.map_err(|e| named(e, &name(&jobs[j])))?);
+    }
+    let mut out: Vec<LabFile> = jobs
+        .drain(..)
+        .zip(bytes)
+        .map(|(job, b)| LabFile {
+            name: name(&job),
+            bytes: b.unwrap_or_default(),
+        })
+        .collect();
+    let report = {
+        let lookup = |key: &str, png: bool| {
+            let want = format!("{key}.{}", if png { "png" } else { "svg" });
+            out.iter()
+                .find(|f| f.name == want)
+                .map(|f| f.bytes.as_slice())
+        };
+        lab.report.to_html_with(&lookup)?
+    };
+    for (name, file) in &lab.calfiles {
+        out.push(LabFile {
+            name: name.clone(),
+            bytes: file.to_json().into_bytes(),
+        });
+    }
+    out.push(LabFile {
+        name: "report.html".into(),
+        bytes: report.into_bytes(),
+    });
+    let json = serde_json::to_string_pretty(&lab.summary)
+        .map_err(|e| Error::Input(format!("summary.json: {e}")))?;
+    out.push(LabFile {
+        name: "summary.json".into(),
+        bytes: (json + "\n").into_bytes(),
+    });
+    Ok(out)
+}
+
+/// Renders `lab` ([`files`], on every core) and writes each file atomically into `dir`
+/// (several at a time). Returns the names written, in [`files`]' order.
+///
+/// Errors: rendering as [`files`]; the first file (in that order) that could not be written.
+pub fn write(lab: &Lab, dir: &Path) -> Result<Vec<String>> {
+    let files = files(lab, cores())?;
+    let written = par_map(&files, WRITERS, |f| {
+        crate::io::write_atomic(&dir.join(&f.name), &f.bytes)
+    });
+    written.into_iter().collect::<Result<Vec<()>>>()?;
+    Ok(files.into_iter().map(|f| f.name).collect())
+}
+
+/// `f` of every item, on up to `threads` threads taking the next item as they finish one;
+/// the results in the items' order.
+fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = threads.clamp(1, items.len().max(1));
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(item) = items.get(i) else {
+                return done;
+            };
+            done.push((i, f(item)));
+        }
+    };
+    let mut all: Vec<(usize, R)> = std::thread::scope(|s| {
+        let others: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
+        let mut all = work();
+        for h in others {
+            match h.join() {
+                Ok(done) => all.extend(done),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        all
+    });
+    all.sort_by_key(|(i, _)| *i);
+    all.into_iter().map(|(_, r)| r).collect()
+}
+
+/// A rendering error named by the file it was for.
+fn named(e: Error, file: &str) -> Error {
+    match e {
+        Error::Io { source, .. } => Error::io(PathBuf::from(file), source),
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The files of a built-in lab, without the calibration files' `created` stamp (the
+    /// clock's second).
+    fn stamped_out(files: &[LabFile]) -> Vec<(String, Vec<u8>)> {
+        files
+            .iter()
+            .map(|f| {
+                let bytes = if f.name.ends_with(".cal.json") {
+                    let text = String::from_utf8(f.bytes.clone()).expect("JSON is UTF-8");
+                    let kept: Vec<&str> = text
+                        .lines()
+                        .filter(|l| !l.contains("\"created\""))
+                        .collect();
+                    kept.join("\n").into_bytes()
+                } else {
+                    f.bytes.clone()
+                };
+                (f.name.clone(), bytes)
+            })
+            .collect()
+    }
+
+    /// Rendering on several threads gives the bytes of a one-thread run, file for file; the
+    /// report embeds the figures' own files; and two runs of the lab (each with its steps on
+    /// two threads) give the same files.
+    #[test]
+    fn parallel_rendering_gives_the_bytes_of_one_thread() {
+        let lab = crate::lab::builtin::run(&mut |_| {}).expect("the built-in lab runs");
+        let one = files(&lab, 1).expect("renders");
+        for threads in [2, 3, 8] {
+            let many = files(&lab, threads).expect("renders");
+            assert_eq!(many.len(), one.len());
+            for (a, b) in one.iter().zip(&many) {
+                assert_eq!(a.name, b.name);
+                assert!(
+                    a.bytes == b.bytes,
+                    "{} differs with {threads} threads",
+                    a.name
+                );
+            }
+        }
+        // Each figure's files are what rendering it alone gives.
+        for (stem, fig) in &lab.figures {
+            let get = |ext: &str| {
+                let name = format!("{stem}.{ext}");
+                &one.iter().find(|f| f.name == name).expect("listed").bytes
+            };
+            assert!(*get("png") == fig.to_png().unwrap(), "{stem}.png");
+            assert!(
+                *get("svg") == fig.to_svg().unwrap().into_bytes(),
+                "{stem}.svg"
+            );
+        }
+        let names: Vec<&str> = one.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names.len(), 2 * 10 + 10 + 2, "{names:?}");
+        assert_eq!(names[names.len() - 2..], ["report.html", "summary.json"]);
+        // The report's tumble image is the tumble's PNG file, its ellipse the SVG file.
+        let file = |name: &str| &one.iter().find(|f| f.name == name).expect("listed").bytes;
+        let html = String::from_utf8(file("report.html").clone()).unwrap();
+        assert!(html.contains(&crate::report::html::base64(file("tumble_accel.png"))));
+        let svg = String::from_utf8(file("ellipse.svg").clone()).unwrap();
+        let drawing = &svg[svg.find("<rect").expect("a background")..];
+        assert!(
+            html.contains(drawing),
+            "the report lacks ellipse.svg's drawing"
+        );
+        let again = crate::lab::builtin::run(&mut |_| {}).expect("runs");
+        let again = files(&again, 2).expect("renders");
+        assert!(stamped_out(&one) == stamped_out(&again), "two runs differ");
+    }
+
+    #[test]
+    fn par_map_keeps_the_order_for_any_number_of_threads() {
+        let items: Vec<u64> = (0..37).collect();
+        let one = par_map(&items, 1, |x| x * x);
+        for threads in [2, 3, 8, 100] {
+            assert_eq!(par_map(&items, threads, |x| x * x), one);
+        }
+        assert!(par_map(&[] as &[u64], 4, |x| *x).is_empty());
+    }
+}
