@@ -5,8 +5,12 @@ Runs `imucal -q lab -o DIR` (release build) --runs times into fresh temporary di
 prints the median wall time with its range, the CPU time (user + system, both threads), the
 machine's load before and after, and checks that every run passed and wrote the same
 summary.json (the lab is deterministic: same seeds, same numbers). Goal: under 0.5 s wall.
+With --realtime (Linux, root) every run is started under `chrt -f 10`: first-in-first-out
+real-time priority, so other processes' load (builds on a shared machine) does not count;
+a stand-in for a quiet machine, printed as such. With --breakdown, one more run (not timed with the others) with `--timings` prints where its
+wall time went: each step, each figure file's rendering, the writing.
 
-Usage: python3 bench/lab_timing.py [--runs 7] [--imucal target/release/imucal]
+Usage: python3 bench/lab_timing.py [--runs 7] [--realtime] [--breakdown] [--imucal target/release/imucal]
 """
 
 import argparse
@@ -29,19 +33,26 @@ def load():
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--realtime", action="store_true",
+                    help="run under chrt -f 10 (real-time priority: the machine's load does not count)")
+    ap.add_argument("--breakdown", action="store_true",
+                    help="print one more run's per-step times (imucal lab --timings)")
     ap.add_argument("--imucal", default=os.path.join(ROOT, "target", "release", "imucal"))
     a = ap.parse_args()
+    prefix = ["chrt", "-f", "10"] if a.realtime else []
     version = subprocess.run([a.imucal, "--version"], capture_output=True, text=True).stdout
     print(f"imucal {version.split()[-1]} ({a.imucal}); {os.cpu_count()} CPUs; "
-          f"load average {load()} at the start")
-    walls, cpus, summaries = [], [], set()
+          f"load average {load()} at the start"
+          + ("; runs at real-time priority (chrt -f 10): the load does not count" if a.realtime else ""))
+    walls, cpus, summaries, breakdown = [], [], set(), ""
     tmp = tempfile.mkdtemp(prefix="imucal_lab_bench_")
     try:
         for i in range(a.runs):
             out = os.path.join(tmp, f"run{i}")
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
-            p = subprocess.run([a.imucal, "-q", "lab", "-o", out], capture_output=True, text=True)
+            p = subprocess.run(prefix + [a.imucal, "-q", "lab", "-o", out],
+                               capture_output=True, text=True)
             walls.append(time.perf_counter() - t)
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -50,6 +61,13 @@ def main():
             with open(os.path.join(out, "summary.json")) as f:
                 summaries.add(f.read())
             shutil.rmtree(out)
+        if a.breakdown:
+            out = os.path.join(tmp, "breakdown")
+            p = subprocess.run(prefix + [a.imucal, "-q", "lab", "--timings", "-o", out],
+                               capture_output=True, text=True)
+            if p.returncode != 0:
+                sys.exit(f"imucal lab --timings failed (exit {p.returncode}): {p.stderr}")
+            breakdown = p.stderr
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     med = statistics.median
@@ -57,6 +75,9 @@ def main():
           f"{med(cpus):.3f} s CPU (user + system), median of {a.runs} runs (goal < 0.5 s wall)")
     print(f"every run passed; summary.json identical across runs: {len(summaries) == 1}; "
           f"load average {load()} at the end")
+    if breakdown:
+        print(f"one more run with --timings (load average {load()}):")
+        print(breakdown, end="")
     sys.exit(0 if len(summaries) == 1 else 1)
 
 

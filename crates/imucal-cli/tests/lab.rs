@@ -877,3 +877,57 @@ fn files_outside_the_data_directory_are_listed_and_never_quoted() {
         "{msg}"
     );
 }
+
+/// `--timings` lists every step and every figure file with its wall time on stderr, and
+/// changes nothing else: the same files, the same summary and text on stdout.
+#[test]
+fn timings_list_every_step_and_figure_file_on_stderr_only() {
+    let d = Dir::new("timings");
+    let (plain, timed) = (d.0.join("plain"), d.0.join("timed"));
+    let (code, out_plain, err_plain) = lab(&["--out", p(&plain)]);
+    assert_eq!(code, Some(0), "{err_plain}");
+    let (code, out_timed, err) = lab(&["--timings", "--out", p(&timed)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err_plain.contains("timings"), "{err_plain}");
+    assert_eq!(
+        out_timed.replace(p(&timed), "OUT"),
+        out_plain.replace(p(&plain), "OUT")
+    );
+    assert_eq!(
+        std::fs::read(timed.join("summary.json")).unwrap(),
+        std::fs::read(plain.join("summary.json")).unwrap()
+    );
+    let ms = |line: &str| -> f64 {
+        let v = line.trim_end().strip_suffix(" ms").expect("a time in ms");
+        v.rsplit(' ').next().unwrap().parse().expect("a number")
+    };
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines[0], "timings (wall):", "{err}");
+    let s = summary(&timed);
+    for step in s["steps"].as_array().unwrap() {
+        let name = step["step"].as_str().unwrap();
+        let line = lines
+            .iter()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no line for step {name}: {err}"));
+        assert!(ms(line) >= 0.0);
+    }
+    for ext in ["png", "svg"] {
+        for stem in ["ellipse", "tumble_accel", "gyro_drift", "allan"] {
+            let f = format!("{stem}.{ext}");
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.split_whitespace().next() == Some(f.as_str())),
+                "no line for {f}: {err}"
+            );
+        }
+    }
+    let total = lines.last().unwrap();
+    assert!(total.trim_start().starts_with("total"), "{err}");
+    let steps = lines
+        .iter()
+        .find(|l| l.trim_start().starts_with("steps"))
+        .unwrap();
+    assert!(ms(total) >= ms(steps), "{err}");
+}

@@ -3,7 +3,10 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+use std::time::{Duration, Instant};
+
 use anyhow::{bail, Context, Result};
+use imucal::lab::output::LabFile;
 use imucal::lab::{self, Lab};
 
 use crate::output::Ctx;
@@ -64,6 +67,10 @@ pub struct Args {
     /// lab.toml.
     #[arg(long)]
     pub force: bool,
+
+    /// Print to stderr how long each step, each figure file and the writing took (wall time).
+    #[arg(long)]
+    pub timings: bool,
 }
 
 /// Runs `imucal lab`.
@@ -83,10 +90,12 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             bar.inc(1);
         }
     };
+    let start = Instant::now();
     let lab = match &args.data {
         None => lab::builtin::run(&mut progress)?,
         Some(dir) => lab::data::run(dir, &mut progress)?,
     };
+    let steps = start.elapsed();
     bar.finish_and_clear();
     // The details of warnings about files outside DIR (kept out of the summary): the same
     // events, so the same word.
@@ -106,7 +115,22 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     for w in &lab.summary.warnings {
         ctx.warn(w);
     }
-    plan.write(&lab)?;
+    let threads = lab::output::cores();
+    let rendering = Instant::now();
+    let files = lab::output::files(&lab, threads)?;
+    let rendered = rendering.elapsed();
+    let writing = Instant::now();
+    plan.write(&files)?;
+    if args.timings {
+        let times = Timings {
+            steps,
+            rendered,
+            written: writing.elapsed(),
+            total: start.elapsed(),
+            threads,
+        };
+        eprint!("{}", times.text(&lab, &files));
+    }
     ctx.emit(&lab.summary, || text(&lab, &args.out))?;
     let s = &lab.summary;
     if !s.passed {
@@ -222,11 +246,11 @@ fn plan_out(out: &Path, force: bool) -> Result<Plan> {
 }
 
 impl Plan {
-    fn write(&self, lab: &Lab) -> Result<()> {
+    fn write(&self, files: &[LabFile]) -> Result<()> {
         match self {
             Plan::Swap { out, fresh } => {
                 std::fs::create_dir_all(fresh).map_err(|e| imucal::Error::io(fresh, e))?;
-                if let Err(e) = write_all(lab, fresh) {
+                if let Err(e) = write_all(files, fresh) {
                     let _ = std::fs::remove_dir_all(fresh);
                     return Err(e);
                 }
@@ -257,17 +281,55 @@ impl Plan {
                         }
                     }
                 }
-                write_all(lab, out)
+                write_all(files, out)
             }
         }
     }
 }
 
-fn write_all(lab: &Lab, out: &Path) -> Result<()> {
-    let written = lab::output::write(lab, out)?;
+fn write_all(files: &[LabFile], out: &Path) -> Result<()> {
+    lab::output::write_files(files, out)?;
+    let written: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
     let marker = format!("{MARKER_HEAD}\n{}\n", written.join("\n"));
     imucal::io::write_atomic(&out.join(MARKER), marker.as_bytes())?;
     Ok(())
+}
+
+/// Wall times of one run, for `--timings`.
+struct Timings {
+    steps: Duration,
+    rendered: Duration,
+    written: Duration,
+    total: Duration,
+    threads: usize,
+}
+
+impl Timings {
+    fn text(&self, lab: &Lab, files: &[LabFile]) -> String {
+        let ms = |d: Duration| format!("{:8.1} ms", d.as_secs_f64() * 1e3);
+        let mut t = format!(
+            "timings (wall):\n  steps                         {}\n",
+            ms(self.steps)
+        );
+        for (what, took) in &lab.timings {
+            t += &format!("    {what:<26} {}\n", ms(*took));
+        }
+        t += &format!(
+            "  rendering on {} thread(s)     {}\n",
+            self.threads,
+            ms(self.rendered)
+        );
+        for f in files.iter().filter(|f| !f.took.is_zero()) {
+            t += &format!("    {:<26} {}\n", f.name, ms(f.took));
+        }
+        t += &format!(
+            "  writing {} files             {}\n  total                         {}\n",
+            files.len() + 1,
+            ms(self.written),
+            ms(self.total)
+        );
+        t
+    }
 }
 
 fn text(lab: &Lab, out: &Path) -> String {

@@ -118,7 +118,9 @@ fn ellipse_step(lab: &mut Lab) {
 
 /// The six-position accelerometer and magnetometer steps.
 fn six_position_steps(lab: &mut Lab) {
-    let six = six_position::generate(&six_position::Config::new(21));
+    let six = lab.timed("six_position (simulation)", || {
+        six_position::generate(&six_position::Config::new(21))
+    });
     match six {
         Ok(six) => {
             for kind in [SensorKind::Accel, SensorKind::Mag] {
@@ -371,7 +373,9 @@ fn tumble_steps(lab: &mut Lab) {
             0.05,
         ),
     ] {
-        match simtumble::generate(&cfg) {
+        match lab.timed(&format!("{prefix} (simulation)"), || {
+            simtumble::generate(&cfg)
+        }) {
             Ok(d) => {
                 for kind in [SensorKind::Accel, SensorKind::Mag] {
                     let (sensor, raw) = if kind == SensorKind::Accel {

@@ -187,6 +187,10 @@ pub struct Lab {
     /// Messages for the user's terminal only, never the report or the summary (they may
     /// quote files outside the data directory).
     pub terminal_notes: Vec<String>,
+    /// How long each step (and each simulation run outside a step) took, wall time, in the
+    /// order they are listed in the summary; for the user's terminal (`imucal lab
+    /// --timings`), never the summary, which stays the same from run to run.
+    pub timings: Vec<(String, std::time::Duration)>,
     /// The step running now (warnings are filed under it).
     current: Option<String>,
     /// Warnings of the current step.
@@ -226,6 +230,7 @@ impl Lab {
             figures: Vec::new(),
             calfiles: Vec::new(),
             terminal_notes: Vec::new(),
+            timings: Vec::new(),
             current: None,
             pending: Vec::new(),
         }
@@ -243,6 +248,7 @@ impl Lab {
             figures: Vec::new(),
             calfiles: Vec::new(),
             terminal_notes: Vec::new(),
+            timings: Vec::new(),
             current: None,
             pending: Vec::new(),
         }
@@ -265,6 +271,7 @@ impl Lab {
         self.figures.extend(part.figures);
         self.calfiles.extend(part.calfiles);
         self.terminal_notes.extend(part.terminal_notes);
+        self.timings.extend(part.timings);
         self.pending.extend(part.pending);
     }
 
@@ -456,12 +463,22 @@ impl Lab {
     /// Runs one step: an error marks it failed (with the message) and the lab goes on.
     pub fn run_step(&mut self, step: &str, f: impl FnOnce(&mut Lab) -> crate::Result<()>) {
         self.current = Some(step.to_string());
+        let start = std::time::Instant::now();
         let r = f(self);
+        self.timings.push((step.to_string(), start.elapsed()));
         match r {
             Ok(()) => self.status(step, "ran", ""),
             Err(e) => self.fail(step, Failure::of(&e), &format!("step {step}: {e}")),
         }
         self.current = None;
+    }
+
+    /// Runs `f` (a simulation outside any step) and records how long it took as `what`.
+    pub fn timed<T>(&mut self, what: &str, f: impl FnOnce() -> T) -> T {
+        let start = std::time::Instant::now();
+        let r = f();
+        self.timings.push((what.to_string(), start.elapsed()));
+        r
     }
 
     /// Adds the check table to the report (when there are checks).

@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use crate::lab::Lab;
 use crate::{Error, Result};
@@ -16,12 +17,14 @@ use crate::{Error, Result};
 const WRITERS: usize = 8;
 
 /// One output file: its name in the output directory and its bytes.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct LabFile {
     /// The file name (`tumble_accel.png`, `report.html`...).
     pub name: String,
     /// The bytes.
     pub bytes: Vec<u8>,
+    /// How long rendering it took (wall time on its thread; zero for the small text files).
+    pub took: Duration,
 }
 
 /// The number of threads the machine runs at once (1 when it cannot tell).
@@ -56,24 +59,31 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
     let rendered = par_map(&order, threads, |&j| {
         let (k, png) = jobs[j];
         let fig = &lab.figures[k].1;
-        if png {
+        let start = Instant::now();
+        let bytes = if png {
             fig.to_png()
         } else {
             fig.to_svg().map(String::into_bytes)
-        }
+        };
+        bytes.map(|b| (b, start.elapsed()))
     });
-    let mut bytes: Vec<Option<Vec<u8>>> = vec![None; jobs.len()];
+    let mut done: Vec<Option<(Vec<u8>, Duration)>> = vec![None; jobs.len()];
     for (&j, r) in order.iter().zip(rendered) {
-        bytes[j] = Some(r.map_err(|e| named(e, &name(&jobs[j])))?);
+        done[j] = Some(r.map_err(|e| named(e, &name(&jobs[j])))?);
     }
     let mut out: Vec<LabFile> = jobs
         .drain(..)
-        .zip(bytes)
-        .map(|(job, b)| LabFile {
-            name: name(&job),
-            bytes: b.unwrap_or_default(),
+        .zip(done)
+        .map(|(job, d)| {
+            let (bytes, took) = d.unwrap_or_default();
+            LabFile {
+                name: name(&job),
+                bytes,
+                took,
+            }
         })
         .collect();
+    let start = Instant::now();
     let report = {
         let lookup = |key: &str, png: bool| {
             let want = format!("{key}.{}", if png { "png" } else { "svg" });
@@ -87,32 +97,43 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
         out.push(LabFile {
             name: name.clone(),
             bytes: file.to_json().into_bytes(),
+            took: Duration::ZERO,
         });
     }
     out.push(LabFile {
         name: "report.html".into(),
         bytes: report.into_bytes(),
+        took: start.elapsed(),
     });
     let json = serde_json::to_string_pretty(&lab.summary)
         .map_err(|e| Error::Input(format!("summary.json: {e}")))?;
     out.push(LabFile {
         name: "summary.json".into(),
         bytes: (json + "\n").into_bytes(),
+        took: Duration::ZERO,
     });
     Ok(out)
 }
 
 /// Renders `lab` ([`files`], on every core) and writes each file atomically into `dir`
-/// (several at a time). Returns the names written, in [`files`]' order.
+/// ([`write_files`]). Returns the names written, in [`files`]' order.
 ///
-/// Errors: rendering as [`files`]; the first file (in that order) that could not be written.
+/// Errors: rendering as [`files`]; writing as [`write_files`].
 pub fn write(lab: &Lab, dir: &Path) -> Result<Vec<String>> {
     let files = files(lab, cores())?;
-    let written = par_map(&files, WRITERS, |f| {
+    write_files(&files, dir)?;
+    Ok(files.into_iter().map(|f| f.name).collect())
+}
+
+/// Writes each file atomically into `dir`, several at a time.
+///
+/// Errors: the first file (in the list's order) that could not be written.
+pub fn write_files(files: &[LabFile], dir: &Path) -> Result<()> {
+    let written = par_map(files, WRITERS, |f| {
         crate::io::write_atomic(&dir.join(&f.name), &f.bytes)
     });
     written.into_iter().collect::<Result<Vec<()>>>()?;
-    Ok(files.into_iter().map(|f| f.name).collect())
+    Ok(())
 }
 
 /// `f` of every item, on up to `threads` threads taking the next item as they finish one;

@@ -2,12 +2,23 @@
 //!
 //! Layout (PNG specification, ISO/IEC 15948): the 8-byte signature, an `IHDR` chunk (width,
 //! height, bit depth 8, colour type 2 = RGB), one `IDAT` chunk with the zlib-compressed
-//! scanlines, each prefixed by filter type 1 ("Sub": every byte minus the byte of the pixel to
-//! its left, which turns flat plot backgrounds into runs of zeros), and `IEND`. Every chunk is
-//! length, type, data and the CRC-32 of type and data.
+//! scanlines, each prefixed by filter type 0 ("None": the bytes as they are), and `IEND`.
+//! Every chunk is length, type, data and the CRC-32 of type and data.
+//!
+//! Why "None" and zlib-rs at level 4: a plot repeats the same few colours (white background,
+//! anti-aliased lines and markers), which LZ77 finds as they are; differencing them ("Sub")
+//! made the built-in lab's tumble figure 12 % larger. Measured on that 1500 x 1800 figure
+//! (8.1 MB of scanlines): `miniz_oxide` level 3 with "Sub" (the previous encoder) 427 KB in
+//! 115 ms; zlib-rs level 4 with "None" 395 KB in 85 ms; level 2 500 KB in 50 ms (the built-in
+//! report, which embeds four such figures, would pass its 3 MB bound).
+
+/// zlib-rs's compression level (1 fastest .. 9 smallest); see the module docs.
+const LEVEL: i32 = 4;
 
 /// Encodes `rgb` (`width * height * 3` bytes, rows top to bottom) as a PNG file.
-pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
+///
+/// Errors: deflate's own (none expected: the output buffer has room for any input).
+pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
     let stride = width as usize * 3;
     debug_assert_eq!(rgb.len(), stride * height as usize);
     let mut raw = vec![0u8; (stride + 1) * height as usize];
@@ -15,17 +26,16 @@ pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
         .chunks_exact_mut(stride + 1)
         .zip(rgb.chunks_exact(stride))
     {
-        out[0] = 1;
-        let out = &mut out[1..];
-        out[..3].copy_from_slice(&row[..3]);
-        for ((o, b), a) in out[3..].iter_mut().zip(&row[3..]).zip(row) {
-            *o = b.wrapping_sub(*a);
-        }
+        // Filter type 0 is the byte already there.
+        out[1..].copy_from_slice(row);
     }
-    // Level 3: a plot's filtered rows are mostly runs of zeros, which it finds nearly as
-    // well as level 6, in a third of the time (the built-in lab's report grows from 2.42 to
-    // 2.56 MB; level 1 would be faster still but 1.6x larger). The pixels are the same.
-    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 3);
+    let mut idat = vec![0u8; zlib_rs::compress_bound(raw.len())];
+    let (packed, rc) = zlib_rs::compress_slice(&mut idat, &raw, zlib_rs::DeflateConfig::new(LEVEL));
+    if rc != zlib_rs::ReturnCode::Ok {
+        return Err(format!("deflate failed ({rc:?})"));
+    }
+    let packed = packed.len();
+    idat.truncate(packed);
 
     let mut out = Vec::with_capacity(idat.len() + 64);
     out.extend_from_slice(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]);
@@ -36,7 +46,7 @@ pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
     chunk(&mut out, b"IHDR", &ihdr);
     chunk(&mut out, b"IDAT", &idat);
     chunk(&mut out, b"IEND", &[]);
-    out
+    Ok(out)
 }
 
 fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
@@ -89,7 +99,7 @@ mod tests {
     fn png_crate_decodes_our_pixels() {
         let (w, h) = (37u32, 11u32);
         let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
-        let bytes = encode_rgb(w, h, &rgb);
+        let bytes = encode_rgb(w, h, &rgb).expect("encodes");
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = decoder.read_info().expect("valid header");
         let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of our own size")];

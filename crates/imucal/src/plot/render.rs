@@ -71,7 +71,7 @@ pub(crate) fn to_png(fig: &Figure) -> Result<Vec<u8>, Failure> {
         draw_figure(fig, &root)?;
         root.present().map_err(fail)?;
     }
-    Ok(png::encode_rgb(fig.width, fig.height, &rgb))
+    png::encode_rgb(fig.width, fig.height, &rgb)
 }
 
 fn color(c: Rgb) -> RGBColor {
