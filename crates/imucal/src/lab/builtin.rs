@@ -1,6 +1,8 @@
 //! The built-in lab: every step on simulated data with fixed seeds, all in memory, each
 //! recovered figure checked against the simulator's truth.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::compare::compare;
 use crate::core::SensorKind;
 use crate::fit::ellipse::EllipseMethod;
@@ -69,11 +71,14 @@ impl EllipseTruth {
 /// simulation) on the calling one; the ellipse, six-position and tumble steps on another.
 /// Each thread records into parts of its own, put together in the steps' order afterwards,
 /// so the lab is the one a run of the steps one after another gives, whatever the timing.
+/// The second thread, done first, renders its figure files until the gyro steps end (the
+/// bytes are the same whichever thread renders them).
 pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     let mut lab = Lab::new("built-in simulated data (fixed seeds)");
     let profile = *Profile::find("icm20948")
         .ok_or_else(|| crate::Error::Input("the built-in profile icm20948 is missing".into()))?;
     progress("ellipse");
+    let gyro_done = AtomicBool::new(false);
     let ((planar, tumbles), (gyro, allan)) = std::thread::scope(|s| {
         let other = s.spawn(|| {
             let mut planar = Lab::part();
@@ -81,9 +86,13 @@ pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             six_position_steps(&mut planar);
             let mut tumbles = Lab::part();
             tumble_steps(&mut tumbles);
+            // The hour-long gyro log takes longer: render this thread's figures meanwhile.
+            tumbles.render_ahead(&gyro_done);
+            planar.render_ahead(&gyro_done);
             (planar, tumbles)
         });
         let mine = gyro_steps(profile, progress);
+        gyro_done.store(true, Ordering::Relaxed);
         match other.join() {
             Ok(theirs) => (theirs, mine),
             Err(panic) => std::panic::resume_unwind(panic),

@@ -195,6 +195,8 @@ pub struct Lab {
     current: Option<String>,
     /// Warnings of the current step.
     pending: Vec<String>,
+    /// Figure files rendered ahead of [`output::files`] (which then takes them as they are).
+    rendered: Vec<output::LabFile>,
 }
 
 /// A figure as the report prints it: whole numbers as they are, else 6 significant digits,
@@ -233,6 +235,7 @@ impl Lab {
             timings: Vec::new(),
             current: None,
             pending: Vec::new(),
+            rendered: Vec::new(),
         }
     }
 
@@ -251,6 +254,7 @@ impl Lab {
             timings: Vec::new(),
             current: None,
             pending: Vec::new(),
+            rendered: Vec::new(),
         }
     }
 
@@ -273,6 +277,7 @@ impl Lab {
         self.terminal_notes.extend(part.terminal_notes);
         self.timings.extend(part.timings);
         self.pending.extend(part.pending);
+        self.rendered.extend(part.rendered);
     }
 
     /// Adds a figure, written as `stem.png` and `stem.svg`, and shows it in the report
@@ -471,6 +476,28 @@ impl Lab {
             Err(e) => self.fail(step, Failure::of(&e), &format!("step {step}: {e}")),
         }
         self.current = None;
+    }
+
+    /// Renders this lab's figure files (PNG, then SVG, figure by figure) ahead of
+    /// [`output::files`], until `stop` is set: a thread whose steps are done renders while
+    /// another's still run. A figure that fails to render is left to [`output::files`], which
+    /// reports the error.
+    pub(crate) fn render_ahead(&mut self, stop: &std::sync::atomic::AtomicBool) {
+        for (stem, figure) in &self.figures {
+            for png in [true, false] {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return;
+                }
+                if let Ok(file) = output::render(stem, figure, png) {
+                    self.rendered.push(file);
+                }
+            }
+        }
+    }
+
+    /// The figure file `name` if [`Lab::render_ahead`] rendered it.
+    pub(crate) fn rendered(&self, name: &str) -> Option<&output::LabFile> {
+        self.rendered.iter().find(|f| f.name == name)
     }
 
     /// Runs `f` (a simulation outside any step) and records how long it took as `what`.

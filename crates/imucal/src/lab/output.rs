@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::lab::Lab;
+use crate::plot::Figure;
 use crate::{Error, Result};
 
 /// Files written at the same time: writing is mostly waiting for the disk to sync each file,
@@ -58,14 +59,11 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
     });
     let rendered = par_map(&order, threads, |&j| {
         let (k, png) = jobs[j];
-        let fig = &lab.figures[k].1;
-        let start = Instant::now();
-        let bytes = if png {
-            fig.to_png()
-        } else {
-            fig.to_svg().map(String::into_bytes)
-        };
-        bytes.map(|b| (b, start.elapsed()))
+        let (stem, fig) = &lab.figures[k];
+        match lab.rendered(&name(&jobs[j])) {
+            Some(f) => Ok((f.bytes.clone(), f.took)),
+            None => render(stem, fig, png).map(|f| (f.bytes, f.took)),
+        }
     });
     let mut done: Vec<Option<(Vec<u8>, Duration)>> = vec![None; jobs.len()];
     for (&j, r) in order.iter().zip(rendered) {
@@ -113,6 +111,23 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
         took: Duration::ZERO,
     });
     Ok(out)
+}
+
+/// `STEM.png` (when `png`) or `STEM.svg` of `figure`, with the time rendering it took.
+///
+/// Errors: the figure's own (size out of range, rendering failure).
+pub(crate) fn render(stem: &str, figure: &Figure, png: bool) -> Result<LabFile> {
+    let start = Instant::now();
+    let bytes = if png {
+        figure.to_png()
+    } else {
+        figure.to_svg().map(String::into_bytes)
+    }?;
+    Ok(LabFile {
+        name: format!("{stem}.{}", if png { "png" } else { "svg" }),
+        bytes,
+        took: start.elapsed(),
+    })
 }
 
 /// Renders `lab` ([`files`], on every core) and writes each file atomically into `dir`
