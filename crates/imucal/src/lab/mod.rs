@@ -35,6 +35,7 @@ pub mod calreport;
 pub mod data;
 pub mod init;
 pub mod manifest;
+pub mod output;
 pub mod steps;
 
 use std::collections::BTreeMap;
@@ -186,10 +187,16 @@ pub struct Lab {
     /// Messages for the user's terminal only, never the report or the summary (they may
     /// quote files outside the data directory).
     pub terminal_notes: Vec<String>,
+    /// How long each step (and each simulation run outside a step) took, wall time, in the
+    /// order they are listed in the summary; for the user's terminal (`imucal lab
+    /// --timings`), never the summary, which stays the same from run to run.
+    pub timings: Vec<(String, std::time::Duration)>,
     /// The step running now (warnings are filed under it).
     current: Option<String>,
     /// Warnings of the current step.
     pending: Vec<String>,
+    /// Figure files rendered ahead of [`output::files`] (which then takes them as they are).
+    rendered: Vec<output::LabFile>,
 }
 
 /// A figure as the report prints it: whole numbers as they are, else 6 significant digits,
@@ -225,9 +232,69 @@ impl Lab {
             figures: Vec::new(),
             calfiles: Vec::new(),
             terminal_notes: Vec::new(),
+            timings: Vec::new(),
             current: None,
             pending: Vec::new(),
+            rendered: Vec::new(),
         }
+    }
+
+    /// An empty part of a lab (no report title or source paragraph), built apart (e.g. on
+    /// another thread) and added to a lab with [`Lab::append`].
+    pub fn part() -> Lab {
+        Lab {
+            summary: Summary {
+                passed: true,
+                ..Summary::default()
+            },
+            report: Report::new(""),
+            figures: Vec::new(),
+            calfiles: Vec::new(),
+            terminal_notes: Vec::new(),
+            timings: Vec::new(),
+            current: None,
+            pending: Vec::new(),
+            rendered: Vec::new(),
+        }
+    }
+
+    /// Adds everything `part` recorded after what this lab holds: the same lab as if its
+    /// steps had run here, in this order.
+    pub fn append(&mut self, part: Lab) {
+        let (mine, theirs) = (&mut self.summary, part.summary);
+        mine.values.extend(theirs.values);
+        mine.checks.extend(theirs.checks);
+        mine.steps.extend(theirs.steps);
+        mine.verdicts.extend(theirs.verdicts);
+        mine.warnings.extend(theirs.warnings);
+        mine.files_outside_dir.extend(theirs.files_outside_dir);
+        mine.failed.extend(theirs.failed);
+        mine.failed_checks.extend(theirs.failed_checks);
+        mine.passed &= theirs.passed;
+        self.report.append(part.report);
+        self.figures.extend(part.figures);
+        self.calfiles.extend(part.calfiles);
+        self.terminal_notes.extend(part.terminal_notes);
+        self.timings.extend(part.timings);
+        self.pending.extend(part.pending);
+        self.rendered.extend(part.rendered);
+    }
+
+    /// Adds a figure, written as `stem.png` and `stem.svg`, and shows it in the report
+    /// (as PNG when `png`, for dense point clouds, else as inline SVG) with a caption. The
+    /// figure is rendered once per format when the lab is written ([`output`]).
+    ///
+    /// Errors: the figure's size out of range.
+    pub fn figure(
+        &mut self,
+        stem: &str,
+        figure: Figure,
+        png: bool,
+        caption: &str,
+    ) -> crate::Result<()> {
+        self.report.figure_deferred(stem, &figure, png, caption)?;
+        self.figures.push((stem.to_string(), figure));
+        Ok(())
     }
 
     /// Records a figure under a dotted name.
@@ -401,12 +468,44 @@ impl Lab {
     /// Runs one step: an error marks it failed (with the message) and the lab goes on.
     pub fn run_step(&mut self, step: &str, f: impl FnOnce(&mut Lab) -> crate::Result<()>) {
         self.current = Some(step.to_string());
+        let start = std::time::Instant::now();
         let r = f(self);
+        self.timings.push((step.to_string(), start.elapsed()));
         match r {
             Ok(()) => self.status(step, "ran", ""),
             Err(e) => self.fail(step, Failure::of(&e), &format!("step {step}: {e}")),
         }
         self.current = None;
+    }
+
+    /// Renders this lab's figure files (PNG, then SVG, figure by figure) ahead of
+    /// [`output::files`], until `stop` is set: a thread whose steps are done renders while
+    /// another's still run. A figure that fails to render is left to [`output::files`], which
+    /// reports the error.
+    pub(crate) fn render_ahead(&mut self, stop: &std::sync::atomic::AtomicBool) {
+        for (stem, figure) in &self.figures {
+            for png in [true, false] {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return;
+                }
+                if let Ok(file) = output::render(stem, figure, png) {
+                    self.rendered.push(file);
+                }
+            }
+        }
+    }
+
+    /// The figure file `name` if [`Lab::render_ahead`] rendered it.
+    pub(crate) fn rendered(&self, name: &str) -> Option<&output::LabFile> {
+        self.rendered.iter().find(|f| f.name == name)
+    }
+
+    /// Runs `f` (a simulation outside any step) and records how long it took as `what`.
+    pub fn timed<T>(&mut self, what: &str, f: impl FnOnce() -> T) -> T {
+        let start = std::time::Instant::now();
+        let r = f();
+        self.timings.push((what.to_string(), start.elapsed()));
+        r
     }
 
     /// Adds the check table to the report (when there are checks).
