@@ -220,23 +220,11 @@ pub fn format_value(v: f64) -> String {
 impl Lab {
     /// An empty lab reading from `source`.
     pub fn new(source: &str) -> Lab {
-        let mut report = Report::new("imucal lab");
-        report.paragraph(&format!("Data: {source}."));
-        Lab {
-            summary: Summary {
-                source: source.to_string(),
-                passed: true,
-                ..Summary::default()
-            },
-            report,
-            figures: Vec::new(),
-            calfiles: Vec::new(),
-            terminal_notes: Vec::new(),
-            timings: Vec::new(),
-            current: None,
-            pending: Vec::new(),
-            rendered: Vec::new(),
-        }
+        let mut lab = Lab::part();
+        lab.summary.source = source.to_string();
+        lab.report = Report::new("imucal lab");
+        lab.report.paragraph(&format!("Data: {source}."));
+        lab
     }
 
     /// An empty part of a lab (no report title or source paragraph), built apart (e.g. on
