@@ -304,9 +304,22 @@ const FAR_FROM_THE_MEDIAL_SURFACE: f64 = 1e-3;
 /// and `Σ w h g` as its last two columns): `Σ_{p<P} (W − p)`, at most 63 for `P = 9`.
 const ACCUMULATORS: usize = 63;
 
+// `std::array::from_fn` and `array::map` are not inlined into the AVX2 scan (their bodies are
+// compiled without its target features, each a call with a `vzeroupper`, lanes one at a time):
+// these loops are, so the lane loops become vector instructions.
 #[inline(always)]
-fn wide(f: impl FnMut(usize) -> f64) -> Wide {
-    std::array::from_fn(f)
+fn wide(mut f: impl FnMut(usize) -> f64) -> Wide {
+    let mut out = [0.0; SOLVE];
+    for (l, v) in out.iter_mut().enumerate() {
+        *v = f(l);
+    }
+    out
+}
+
+/// `[f(0), f(1), f(2)]`, inlined (see [`wide`]).
+#[inline(always)]
+fn three<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
 }
 
 /// A pass's constants: the shape, and the map from input units to the frame,
@@ -356,9 +369,9 @@ struct Feet {
 #[inline(always)]
 fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F) -> Feet {
     let sh = &p.shape;
-    let dx: [Wide; 3] = [0, 1, 2].map(|j| wide(|l| fma(x[l][j], p.inv_s, -p.c0[j])));
+    let dx: [Wide; 3] = three(|j| wide(|l| fma(x[l][j], p.inv_s, -p.c0[j])));
     let qm = &sh.q;
-    let y: [Wide; 3] = [0, 1, 2].map(|k| {
+    let y: [Wide; 3] = three(|k| {
         wide(|l| {
             fma(
                 qm[0][k],
@@ -367,17 +380,17 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
             )
         })
     });
-    let ye: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e[k]));
+    let ye: [Wide; 3] = three(|k| wide(|l| y[k][l] * sh.inv_e[k]));
     let norm2 =
         |v: &[Wide; 3]| wide(|l| fma(v[0][l], v[0][l], fma(v[1][l], v[1][l], v[2][l] * v[2][l])));
     let rho2 = norm2(&ye);
     let rho = wide(|l| rho2[l].sqrt());
-    let yd: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * sh.inv_e2[k]));
+    let yd: [Wide; 3] = three(|k| wide(|l| y[k][l] * sh.inv_e2[k]));
     let g2 = norm2(&yd);
-    let ey: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e[k] * y[k][l]));
+    let ey: [Wide; 3] = three(|k| wide(|l| sh.e[k] * y[k][l]));
     let mut t = wide(|l| (rho[l] - 1.0) * rho2[l] / g2[l]);
     let reciprocals = |t: &Wide| -> [Wide; 3] {
-        let den: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e2[k] + t[l]));
+        let den: [Wide; 3] = three(|k| wide(|l| sh.e2[k] + t[l]));
         let d01 = wide(|l| den[0][l] * den[1][l]);
         let inv = wide(|l| 1.0 / (d01[l] * den[2][l]));
         [
@@ -389,7 +402,7 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
     let mut done = [false; SOLVE];
     for _ in 0..NEWTON_MAX {
         let r = reciprocals(&t);
-        let c2: [Wide; 3] = [0, 1, 2].map(|k| {
+        let c2: [Wide; 3] = three(|k| {
             wide(|l| {
                 let c = ey[k][l] * r[k][l];
                 c * c
@@ -406,14 +419,16 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
         let step: Wide = wide(|l| s[l] * (1.0 - s[l].sqrt()) / s3[l]);
         t = wide(|l| t[l] - step[l]);
         // Quadratic convergence: after a step this small the error is below the rounding.
-        done = std::array::from_fn(|l| step[l].abs() <= 1e-8 * (1.0 + t[l].abs()));
+        for (l, done) in done.iter_mut().enumerate() {
+            *done = step[l].abs() <= 1e-8 * (1.0 + t[l].abs());
+        }
         if done.iter().all(|v| *v) {
             break;
         }
     }
     let r = reciprocals(&t);
-    let np: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| y[k][l] * r[k][l]));
-    let z: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| sh.e2[k] * np[k][l]));
+    let np: [Wide; 3] = three(|k| wide(|l| y[k][l] * r[k][l]));
+    let z: [Wide; 3] = three(|k| wide(|l| sh.e2[k] * np[k][l]));
     let m2 = norm2(&np);
     let inv_m = wide(|l| 1.0 / m2[l].sqrt());
     let gdg = wide(|l| {
@@ -428,10 +443,10 @@ fn feet<F: Fn(f64, f64, f64) -> f64 + Copy>(p: &Pass, x: &[Vec3; SOLVE], fma: F)
         )
     });
     let h = wide(|l| 0.5 * inv_m[l] * (sh.trace_d - gdg[l] * inv_m[l] * inv_m[l]));
-    let up: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| z[k][l] * sh.inv_e[k]));
-    let nn: [Wide; 3] = [0, 1, 2].map(|k| wide(|l| np[k][l] * inv_m[l]));
+    let up: [Wide; 3] = three(|k| wide(|l| z[k][l] * sh.inv_e[k]));
+    let nn: [Wide; 3] = three(|k| wide(|l| np[k][l] * inv_m[l]));
     let rot = |v: &[Wide; 3]| -> [Wide; 3] {
-        [0, 1, 2].map(|i| {
+        three(|i| {
             wide(|l| {
                 fma(
                     qm[i][0],
@@ -620,7 +635,8 @@ fn scan<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
         for g in 0..groups {
             let start = g * SOLVE;
             let real = (block.len() - start).min(SOLVE);
-            let x: [Vec3; SOLVE] = std::array::from_fn(|l| *block.get(start + l).unwrap_or(last));
+            let mut x = [*last; SOLVE];
+            x[..real].copy_from_slice(&block[start..start + real]);
             let f = feet(p, &x, fma);
             each(&f, real);
             if let Some(loss) = loss {
@@ -635,7 +651,8 @@ fn scan<const P: usize, const W: usize, F: Fn(f64, f64, f64) -> f64 + Copy>(
                     };
                 }
                 for half in 0..SOLVE / LANES {
-                    let lane = std::array::from_fn(|w| sw[half * LANES + w]);
+                    let mut lane = [0.0; LANES];
+                    lane.copy_from_slice(&sw[half * LANES..(half + 1) * LANES]);
                     rows[g * (SOLVE / LANES) + half] = weighted_row::<P, W>(&f, half, lane);
                 }
             }
