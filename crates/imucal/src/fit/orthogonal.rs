@@ -689,7 +689,10 @@ fn scan_avx2<const P: usize, const W: usize>(
     loss: Option<Loss>,
     each: impl FnMut(&Feet, usize),
 ) -> Block {
-    scan::<P, W, _>(p, xs, loss, |a, b, c| a.mul_add(b, c), each)
+    // `f64::mul_add` itself, not a closure defined here: such a closure carries this
+    // function's target features, so the closures of [`feet`] (which have none) could not
+    // inline it, and were themselves left as calls, one sample at a time.
+    scan::<P, W, _>(p, xs, loss, f64::mul_add, each)
 }
 
 /// The normal equations of `Σ 2ρ(dᵢ)` at `θ` and the curvature gradient `Σ wᵢ hᵢ gᵢ` from the
