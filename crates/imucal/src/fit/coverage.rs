@@ -447,14 +447,24 @@ pub(crate) fn median_by(n: usize, value: impl Fn(usize) -> f64 + Sync) -> f64 {
     let (below, mut band) = par_ranges(
         n,
         |ix| {
+            // Without a branch per value (whether a value is in the bracket is a coin toss
+            // near its edges): each is written to a buffer and kept by advancing its end.
+            const CHUNK: usize = 512;
             let mut below = 0usize;
             let mut band = Vec::with_capacity(ix.len() / 8);
-            for i in ix {
-                let v = value(i);
-                below += usize::from(v < lo);
-                if v >= lo && v <= hi {
-                    band.push(v);
+            let mut buf = [0.0; CHUNK];
+            let mut start = ix.start;
+            while start < ix.end {
+                let end = (start + CHUNK).min(ix.end);
+                let mut kept = 0;
+                for i in start..end {
+                    let v = value(i);
+                    below += usize::from(v < lo);
+                    buf[kept] = v;
+                    kept += usize::from(v >= lo && v <= hi);
                 }
+                band.extend_from_slice(&buf[..kept]);
+                start = end;
             }
             (below, band)
         },
