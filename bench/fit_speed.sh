@@ -10,7 +10,8 @@
 # build's name of its radial fit) to ml. Runs old radial, new radial and new ml one after the
 # other RUNS times (alternating, so that a change of the machine's load hits all three), each
 # `BINARY --json fit FILE --sensor accel --columns ax,ay,az --method M --model full --field
-# auto` under /usr/bin/time, and prints the median wall and user CPU seconds of each, the load
+# auto`, and prints the median wall and user CPU seconds of each (user CPU from the child's
+# rusage, to the microsecond), their ratios new ml / old radial, the load
 # average before and after, and the largest difference of the offsets between the builds'
 # radial fits and between the new radial and ml fits.
 #
@@ -30,34 +31,37 @@ old_method=${5:-ml}
 if [ ! -f "$file" ]; then
     "$new" sim tumble -q -n 1000000 --seed 7 -o "$file"
 fi
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
-fit() { # label binary method
-    /usr/bin/time -f "%e %U" -a -o "$out/$1.time" "$2" --json fit "$file" --sensor accel \
-        --columns ax,ay,az --method "$3" --model full --field auto >"$out/$1.json"
-}
-i=0
-while [ "$i" -lt "$runs" ]; do
-    fit old_radial "$old" "$old_method"
-    fit new_radial "$new" radial
-    fit new_ml "$new" ml
-    i=$((i + 1))
-done
-echo "load after:  $(cut -d' ' -f1-3 /proc/loadavg)"
-python3 - "$out" "$runs" <<'EOF'
-import json, statistics, sys
-out, runs = sys.argv[1], int(sys.argv[2])
+python3 - "$old" "$new" "$file" "$runs" "$old_method" <<'EOF'
+import json, os, statistics, subprocess, sys, time
+old, new, file, runs, old_method = sys.argv[1:4] + [int(sys.argv[4]), sys.argv[5]]
+fits = [("old_radial", old, old_method), ("new_radial", new, "radial"), ("new_ml", new, "ml")]
+times = {label: [] for label, _, _ in fits}
+res = {}
+for _ in range(runs):
+    for label, binary, method in fits:
+        # Wall time by the clock, user CPU from the child's rusage (to the microsecond, where
+        # /usr/bin/time rounds to 10 ms).
+        start = time.perf_counter()
+        child = subprocess.Popen([binary, "--json", "fit", file, "--sensor", "accel",
+                                  "--columns", "ax,ay,az", "--method", method, "--model",
+                                  "full", "--field", "auto"], stdout=subprocess.PIPE)
+        stdout = child.stdout.read()
+        _, status, usage = os.wait4(child.pid, 0)
+        wall = time.perf_counter() - start
+        if status != 0:
+            sys.exit(f"{label} failed: status {status}")
+        times[label].append((wall, usage.ru_utime))
+        res[label] = json.loads(stdout)
+print(f"load after:  {' '.join(open('/proc/loadavg').read().split()[:3])}")
 print(f"median of {runs} runs, wall / user CPU seconds:")
-walls = {}
-for label in ["old_radial", "new_radial", "new_ml"]:
-    rows = [l.split() for l in open(f"{out}/{label}.time") if l.strip()]
-    wall = statistics.median(float(r[0]) for r in rows)
-    user = statistics.median(float(r[1]) for r in rows)
-    walls[label] = wall
-    print(f"  {label:<11} {wall:.3f} s / {user:.3f} s")
-print(f"new ml / old radial, wall: {walls['new_ml'] / walls['old_radial']:.2f}x")
-res = {l: json.load(open(f"{out}/{l}.json")) for l in walls}
+walls, users = {}, {}
+for label in times:
+    walls[label] = statistics.median(w for w, _ in times[label])
+    users[label] = statistics.median(u for _, u in times[label])
+    print(f"  {label:<11} {walls[label]:.3f} s / {users[label]:.3f} s")
+print(f"new ml / old radial: wall {walls['new_ml'] / walls['old_radial']:.2f}x, "
+      f"user CPU {users['new_ml'] / users['old_radial']:.2f}x")
 def off(a, b):
     return max(abs(x - y) for x, y in zip(res[a]["offset"], res[b]["offset"]))
 print(f"offsets: old vs new radial differ by at most {off('old_radial', 'new_radial'):.3g} LSB; "
