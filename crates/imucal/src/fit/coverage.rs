@@ -348,10 +348,9 @@ pub fn local_noise(samples: &[Vec3]) -> Option<f64> {
         return None;
     }
     let n = 3 * (samples.len() - 2);
-    let m = median_by(n, |i| {
-        let (j, k) = (i / 3, i % 3);
-        (samples[j + 2][k] - 2.0 * samples[j + 1][k] + samples[j][k]).abs()
-    });
+    // Component k of sample j is flat[3j + k]: the value of index i = 3j + k needs no division.
+    let flat = samples.as_flattened();
+    let m = median_by(n, |i| (flat[i + 6] - 2.0 * flat[i + 3] + flat[i]).abs());
     Some(1.4826 * m / 6f64.sqrt())
 }
 
@@ -438,8 +437,9 @@ pub(crate) fn median_by(n: usize, value: impl Fn(usize) -> f64 + Sync) -> f64 {
     if n < 8 * SUBSET {
         return all();
     }
-    let step = n / SUBSET;
-    let mut subset: Vec<f64> = (0..SUBSET).map(|i| value(i * step)).collect();
+    // Spaced by n/SUBSET exactly, not rounded down to a whole step: interleaved series (such
+    // as the three axes of local_noise) then all appear in the subset, whatever n is.
+    let mut subset: Vec<f64> = (0..SUBSET).map(|i| value(i * n / SUBSET)).collect();
     subset.sort_unstable_by(f64::total_cmp);
     // ±5 standard deviations of the subset's median rank, 0.5/√4096 = 1/128 of the ranks.
     let width = 5 * SUBSET / 128;
@@ -749,6 +749,37 @@ mod tests {
         assert!(want.iter().any(|o| !o) && want.iter().filter(|o| **o).count() > 20);
     }
 
+    /// The local noise is the median of every axis's second differences, selected over all of
+    /// them, on 100,000 samples whose axes have noise of 1, 2 and 3 (so the subset must see all
+    /// three axes for its bracket to hold), and near the noise itself on white noise.
+    #[test]
+    fn local_noise_is_the_median_of_every_second_difference() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut gauss = move || {
+            let (u, v) = (uniform().max(1e-300), uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let samples: Vec<Vec3> = (0..100_000)
+            .map(|_| [1.0 * gauss(), 2.0 * gauss(), 3.0 * gauss()])
+            .collect();
+        let mut d: Vec<f64> = samples
+            .windows(3)
+            .flat_map(|w| (0..3).map(move |k| (w[2][k] - 2.0 * w[1][k] + w[0][k]).abs()))
+            .collect();
+        let mid = d.len() / 2;
+        let want = 1.4826 * *d.select_nth_unstable_by(mid, f64::total_cmp).1 / 6f64.sqrt();
+        assert_eq!(local_noise(&samples), Some(want));
+        let white: Vec<Vec3> = samples.iter().map(|x| [x[0], x[1] / 2.0, x[2] / 3.0]).collect();
+        let sigma = local_noise(&white).unwrap();
+        assert!((0.97..1.03).contains(&sigma), "{sigma}");
+    }
+
     /// The bracketed median equals the selected one, including where the evenly spaced subset
     /// misleads the bracket (every subset value an outlier) and for small counts.
     #[test]
@@ -762,16 +793,11 @@ mod tests {
         let spread: Vec<f64> = (0..n)
             .map(|i| ((i as f64) * 0.618_034).fract() * 7.0 - 1.0)
             .collect();
-        let step = n / 4096;
-        let tricky: Vec<f64> = (0..n)
-            .map(|i| {
-                if i % step == 0 {
-                    1e9
-                } else {
-                    (i % 1000) as f64
-                }
-            })
-            .collect();
+        // The subset's values (indices i·n/4096) all outliers.
+        let mut tricky: Vec<f64> = (0..n).map(|i| (i % 1000) as f64).collect();
+        for i in 0..4096 {
+            tricky[i * n / 4096] = 1e9;
+        }
         for v in [
             &spread,
             &tricky,
