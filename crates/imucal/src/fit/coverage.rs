@@ -775,7 +775,10 @@ mod tests {
         let mid = d.len() / 2;
         let want = 1.4826 * *d.select_nth_unstable_by(mid, f64::total_cmp).1 / 6f64.sqrt();
         assert_eq!(local_noise(&samples), Some(want));
-        let white: Vec<Vec3> = samples.iter().map(|x| [x[0], x[1] / 2.0, x[2] / 3.0]).collect();
+        let white: Vec<Vec3> = samples
+            .iter()
+            .map(|x| [x[0], x[1] / 2.0, x[2] / 3.0])
+            .collect();
         let sigma = local_noise(&white).unwrap();
         assert!((0.97..1.03).contains(&sigma), "{sigma}");
     }

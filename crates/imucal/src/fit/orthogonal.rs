@@ -774,6 +774,16 @@ pub(crate) struct Summary {
     pub normal: Option<Normal>,
 }
 
+/// The vector of a part's distances: for the first part, room for every sample's, so that the
+/// other parts' are appended ([`Part::add`]) without moving it to a larger allocation.
+fn distances_for(samples: &[Vec3], part: &[Vec3]) -> Vec<f64> {
+    if part.as_ptr() == samples.as_ptr() {
+        Vec::with_capacity(samples.len())
+    } else {
+        Vec::with_capacity(part.len())
+    }
+}
+
 /// One part's share of a [`Summary`].
 struct Part<const P: usize> {
     d: Vec<f64>,
@@ -822,7 +832,7 @@ pub(crate) fn evaluate_and_summarise(
         let (part, (s, curvature)) = par_sum(
             samples,
             |xs| {
-                let mut d = Vec::with_capacity(xs.len());
+                let mut d = distances_for(samples, xs);
                 let mut radial = (0.0, 0.0);
                 let mut occupied = Occupancy::new();
                 let block = scan_fast::<P, W>(pass, xs, Some(Loss::Squares), |f, real| {
@@ -903,7 +913,7 @@ pub(crate) fn summary(
         let part = par_sum(
             samples,
             |xs| {
-                let mut d = Vec::with_capacity(xs.len());
+                let mut d = distances_for(samples, xs);
                 let mut radial = (0.0, 0.0);
                 let mut occupied = Occupancy::new();
                 let block = scan_fast::<P, W>(pass, xs, loss, |f, real| {
