@@ -243,6 +243,7 @@ pub(super) fn number_line(t: &[u8], i: usize) -> Option<(f64, usize)> {
 }
 
 /// `10^k` for `k` up to 19, the largest power below `2^64`.
+#[cfg(target_arch = "x86_64")]
 const POW10_U64: [u64; 20] = {
     let mut p = [1u64; 20];
     let mut k = 1;
@@ -256,6 +257,7 @@ const POW10_U64: [u64; 20] = {
 /// The value of the decimal digits among the eight bytes of `t` that end at `end`, counting
 /// only those from `from` on (`from` and `end` relative to `t`'s index `base`; earlier bytes,
 /// the line before among them, count as zero). The bytes from `from` to `end` must be digits.
+#[cfg(target_arch = "x86_64")]
 #[inline]
 fn digits_before(t: &[u8], base: usize, from: isize, end: isize) -> u64 {
     let start = base as isize + end - 8;
