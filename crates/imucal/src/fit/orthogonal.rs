@@ -1233,30 +1233,43 @@ mod tests {
         }
     }
 
-    /// The pass's normal equations and curvature gradient (threads, lanes, padding, weights)
-    /// against the per-sample reference sums, for every model and loss.
-    #[test]
-    fn evaluation_matches_per_sample_sums() {
-        let (a, b, _) = shape();
-        let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
-        let mut state: u64 = 3;
+    /// 200,003 samples (more than two threads' minimum, and not a multiple of the lanes) on
+    /// the ellipsoid `(a, b)` in the frame `(x − origin)/scale`, each moved by uniform noise of
+    /// `noise` (frame units) per axis, from a seeded generator.
+    fn samples_about(
+        a: &Mat3,
+        b: Vec3,
+        origin: Vec3,
+        scale: f64,
+        seed: u64,
+        noise: f64,
+    ) -> Vec<Vec3> {
+        let mut state = seed;
         let mut next = move || {
             state = state
                 .wrapping_mul(6_364_136_223_846_793_005)
                 .wrapping_add(1_442_695_040_888_963_407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let inv = mat3::inverse(&a).unwrap();
-        // More than two threads' minimum, and not a multiple of the lanes.
-        let xs: Vec<Vec3> = (0..200_003)
+        let inv = mat3::inverse(a).unwrap();
+        (0..200_003)
             .map(|_| {
                 let g = [next(), next(), next()];
                 let u = mat3::scale(g, 1.0 / mat3::norm(g));
                 let p = mat3::add(b, mat3::mul_vec(&inv, u));
-                let p = mat3::add(p, [0.05 * next(), 0.05 * next(), 0.05 * next()]);
+                let p = mat3::add(p, [noise * next(), noise * next(), noise * next()]);
                 mat3::add(origin, mat3::scale(p, scale))
             })
-            .collect();
+            .collect()
+    }
+
+    /// The pass's normal equations and curvature gradient (threads, lanes, padding, weights)
+    /// against the per-sample reference sums, for every model and loss.
+    #[test]
+    fn evaluation_matches_per_sample_sums() {
+        let (a, b, _) = shape();
+        let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
+        let xs = samples_about(&a, b, origin, scale, 3, 0.05);
         for model in [Model::Sphere, Model::Diag, Model::Full] {
             let theta = pack(model, &a, b);
             let (am, bm) = unpack(model, &theta);
@@ -1313,24 +1326,7 @@ mod tests {
     fn fused_summary_matches_the_separate_passes() {
         let (a, b, _) = shape();
         let (origin, scale) = ([0.05, 0.1, -0.2], 2.5);
-        let mut state: u64 = 5;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let inv = mat3::inverse(&a).unwrap();
-        // More than two threads' minimum, and not a multiple of the lanes.
-        let xs: Vec<Vec3> = (0..200_003)
-            .map(|_| {
-                let g = [next(), next(), next()];
-                let u = mat3::scale(g, 1.0 / mat3::norm(g));
-                let p = mat3::add(b, mat3::mul_vec(&inv, u));
-                let p = mat3::add(p, [0.02 * next(), 0.02 * next(), 0.02 * next()]);
-                mat3::add(origin, mat3::scale(p, scale))
-            })
-            .collect();
+        let xs = samples_about(&a, b, origin, scale, 5, 0.02);
         for model in [Model::Sphere, Model::Diag, Model::Full] {
             let theta = pack(model, &a, b);
             // A step of the bias correction's size (1e-4 of the radius per parameter), and
