@@ -229,6 +229,14 @@ struct Report {
     output: Option<String>,
 }
 
+/// Keeps the samples whose `keep` flag is set (in order); returns how many were dropped.
+fn keep_only<T>(samples: &mut Vec<T>, keep: &[bool]) -> usize {
+    let before = samples.len();
+    let mut flags = keep.iter();
+    samples.retain(|_| flags.next().copied().unwrap_or(false));
+    before - samples.len()
+}
+
 /// Runs `imucal fit`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let kind = match args.sensor {
@@ -261,12 +269,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     if let Some(rates) = rates {
         let keep = imucal::fit::still::gyro_still(&rates, args.gyro_max)?;
         let before = samples.len();
-        samples = samples
-            .iter()
-            .zip(&keep)
-            .filter_map(|(s, k)| k.then_some(*s))
-            .collect();
-        rejected_motion = before - samples.len();
+        rejected_motion = keep_only(&mut samples, &keep);
         ctx.warn(&format!(
             "--gyro-max {} deg/s: dropped {rejected_motion} of {before} samples taken while the \
              sensor turned; fitting the {} still ones",
@@ -277,16 +280,11 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     if let Some(window) = args.still {
         let keep = imucal::fit::still::still_samples(&samples, window)?;
         let before = samples.len();
-        samples = samples
-            .iter()
-            .zip(&keep)
-            .filter_map(|(s, k)| k.then_some(*s))
-            .collect();
-        rejected_motion += before - samples.len();
+        let dropped = keep_only(&mut samples, &keep);
+        rejected_motion += dropped;
         ctx.warn(&format!(
-            "--still {window}: dropped {} of {before} samples taken while the sensor moved; \
-             fitting the {} still ones",
-            before - samples.len(),
+            "--still {window}: dropped {dropped} of {before} samples taken while the sensor \
+             moved; fitting the {} still ones",
             samples.len()
         ));
     }
