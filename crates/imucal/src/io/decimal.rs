@@ -135,12 +135,45 @@ const fn pow5_table() -> [(u64, u64, i32); ENTRIES] {
 /// The `f64` nearest `m · 10^q` (ties to even), negated when `neg`; `None` when `m` is zero,
 /// `q` is outside the table, or the rounding cannot be decided here (the caller then asks
 /// the standard library's parser).
+///
+/// Most inputs are decided by the high product `w · P_hi` alone. The low product `w · P_lo`
+/// and the error of `P` (under `w` either way) move the 192-bit `X` by less than `2^128`, so
+/// its bits from 128 up by at most one, up or down: unless their remainder bits `r` are at a
+/// rounding boundary (`r` zero or all ones, or within one of one half: five values in
+/// `2^10`), the rounding is the same for all three neighbours. The rest take the full
+/// product ([`to_f64_full`]).
 #[inline(always)]
 pub(super) fn to_f64(neg: bool, m: u64, q: i64) -> Option<f64> {
-    let &(p_hi, p_lo, e5) = POW5.get(usize::try_from(q - Q_MIN).ok()?)?;
+    let &(p_hi, _, e5) = POW5.get(usize::try_from(q - Q_MIN).ok()?)?;
     if m == 0 {
         return None;
     }
+    let lz = m.leading_zeros();
+    let w = m << lz;
+    // The top 64 bits of X (bits 128 to 191), short of a possible carry from below.
+    let x_top = ((u128::from(w) * u128::from(p_hi)) >> 64) as u64;
+    // X's top bit is 190 + upper; the 53 significand bits sit above `s` remainder bits here.
+    let upper = (x_top >> 63) as u32;
+    let s = 10 + upper;
+    let mask = (1u64 << s) - 1;
+    let rem = x_top & mask;
+    let half = 1u64 << (s - 1);
+    if (rem == 0) | (rem.abs_diff(half) <= 1) | (rem == mask) {
+        return to_f64_full(neg, m, q);
+    }
+    let sig = (x_top >> s) + u64::from(rem > half);
+    finish(
+        neg,
+        sig,
+        i64::from(s) + 128 + i64::from(e5) + q - i64::from(lz),
+    )
+}
+
+/// [`to_f64`] from the full 192-bit product: the cases whose rounding the high product alone
+/// cannot decide.
+#[cold]
+fn to_f64_full(neg: bool, m: u64, q: i64) -> Option<f64> {
+    let &(p_hi, p_lo, e5) = POW5.get(usize::try_from(q - Q_MIN).ok()?)?;
     let lz = m.leading_zeros();
     let w = u128::from(m << lz);
     // X = w · P = a · 2^64 + b; `top` is X >> 64 (below 2^128, as X < 2^192) and `low` the
@@ -167,9 +200,19 @@ pub(super) fn to_f64(neg: bool, m: u64, q: i64) -> Option<f64> {
         }
         rem > half
     };
-    // v ≈ sig · 2^(sh + 64 + e5 + q - lz); the biased exponent adds 52 + 1023.
-    let mut biased = i64::from(sh) + 64 + i64::from(e5) + q - i64::from(lz) + 1075;
-    let mut sig = sig + u64::from(up);
+    finish(
+        neg,
+        sig + u64::from(up),
+        i64::from(sh) + 64 + i64::from(e5) + q - i64::from(lz),
+    )
+}
+
+/// The `f64` `±sig · 2^e2` for a rounded 53- or 54-bit `sig` (`2^53` after rounding up
+/// carries into the exponent); `None` outside the normal range.
+#[inline(always)]
+fn finish(neg: bool, mut sig: u64, e2: i64) -> Option<f64> {
+    // v = sig · 2^e2; the biased exponent adds 52 + 1023.
+    let mut biased = e2 + 1075;
     if sig == 1 << 53 {
         sig = 1 << 52;
         biased += 1;

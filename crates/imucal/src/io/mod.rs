@@ -39,6 +39,8 @@ pub mod line;
 pub mod lines;
 pub mod matlab;
 pub mod number;
+#[cfg(target_arch = "x86_64")]
+mod number_lines;
 mod outpath;
 mod parallel;
 mod reader;

@@ -196,20 +196,28 @@ impl Decimal {
         if self.long {
             return None;
         }
-        let sign = if self.neg { -1.0 } else { 1.0 };
         if self.m == 0 {
-            return Some(sign * 0.0);
+            return Some(if self.neg { -0.0 } else { 0.0 });
         }
-        if self.m <= 1 << 53 {
-            let mf = self.m as f64;
-            match self.e10 {
-                0 => return Some(sign * mf),
-                1..=22 => return Some(sign * (mf * POW10[self.e10 as usize])),
-                -22..=-1 => return Some(sign * (mf / POW10[(-self.e10) as usize])),
-                _ => {}
-            }
-        }
-        super::decimal::to_f64(self.neg, self.m, self.e10)
+        clinger(self.neg, self.m, self.e10)
+            .or_else(|| super::decimal::to_f64(self.neg, self.m, self.e10))
+    }
+}
+
+/// `±m · 10^e10` by Clinger's exact path: when `m ≤ 2^53` and `|e10| ≤ 22` both are exact in
+/// `f64`, so one IEEE multiplication or division rounds correctly; `None` otherwise.
+#[inline(always)]
+pub(super) fn clinger(neg: bool, m: u64, e10: i64) -> Option<f64> {
+    if m > 1 << 53 {
+        return None;
+    }
+    let sign = if neg { -1.0 } else { 1.0 };
+    let mf = m as f64;
+    match e10 {
+        0 => Some(sign * mf),
+        1..=22 => Some(sign * (mf * POW10[e10 as usize])),
+        -22..=-1 => Some(sign * (mf / POW10[(-e10) as usize])),
+        _ => None,
     }
 }
 

@@ -1,8 +1,8 @@
 //! Reading the body of a delimited log on two cores, with exactly the sequential result.
 //!
 //! After [`super::stream::RowReader`] has detected the layout and served its sample, the rest
-//! of the input is cut into blocks of whole lines ([`super::blocks`]). A helper thread parses
-//! every other block while the calling thread reads and parses the ones in between; each
+//! of the input is cut into blocks of whole lines ([`super::blocks`]). The calling thread reads
+//! them and two parsing threads take every other block each; each
 //! block becomes a [`Parsed`]: the selected values (× scale, row after row) and time values
 //! of its data rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
 //! of them (block-relative line numbers) and the first line that stops the read (a line over
@@ -44,6 +44,9 @@ struct Ctx<'a> {
     scale: f64,
     time_scale: f64,
     strict: bool,
+    /// Runs of one-number lines go to [`super::number_lines::run`] (the CPU has AVX2).
+    #[cfg(target_arch = "x86_64")]
+    number_lines: bool,
 }
 
 /// A line that ends the read.
@@ -298,7 +301,31 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     let mut scratch = Scratch::default();
     let mut pos = 0;
     let mut line = 0;
+    // A run of one-number lines (a rate log) is read 64 bytes at a time; after a line it
+    // does not take, the next few lines are read one by one before it is tried again.
+    #[cfg(target_arch = "x86_64")]
+    let runs = single && cx.number_lines && cx.picked == [0] && cx.time_idx.is_none();
+    #[cfg(target_arch = "x86_64")]
+    let mut pause = 0u32;
     while pos < n {
+        #[cfg(target_arch = "x86_64")]
+        if runs && pause == 0 {
+            // SAFETY: `cx.number_lines` says the CPU has what `run` needs.
+            let r = unsafe { super::number_lines::run(t, pos, cx.scale, &mut out.values) };
+            line += r.lines;
+            out.rows += r.lines;
+            out.endings.crlf += r.crlf;
+            out.endings.lf += r.lines - r.crlf;
+            if r.lines == 0 && pos >= 64 {
+                pause = 64;
+            }
+            pos = r.pos;
+            if pos == n {
+                break;
+            }
+        } else {
+            pause = pause.saturating_sub(1);
+        }
         line += 1;
         let fused = if single {
             number_line(t, pos).map(|(v, end)| {
@@ -691,6 +718,8 @@ fn run_blocks<'a, 's, R: Read>(
         scale: h.opts.scale,
         time_scale: h.opts.time_scale,
         strict: h.opts.strict,
+        #[cfg(target_arch = "x86_64")]
+        number_lines: super::number_lines::available(),
     };
     let merge = Merge {
         name: h.name.clone(),
@@ -763,7 +792,7 @@ fn source_name(turns: &Shared) -> String {
 }
 
 /// Reads and merges every block: on this thread alone when the input is one block, else with
-/// a helper thread. The outcome is in `turns`.
+/// two parsing threads. The outcome is in `turns`.
 fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
     let name = source_name(turns);
     let io = |e| Error::io(&name, e);
@@ -791,10 +820,11 @@ fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
     }
 }
 
-/// The two-thread read: blocks in file order are numbered; the helper parses and merges the
-/// even ones, this thread reads every block and parses and merges the odd ones. Each thread
-/// merges its own block as soon as the one before it is merged, and copies its rows into the
-/// columns after that, at the same time as the other thread works.
+/// The parallel read: blocks in file order are numbered; this thread reads every block and
+/// hands them out in turn to two parsing threads (the even ones to one, the odd ones to the
+/// other), a few ahead. Each parser merges its block as soon as the one before it is merged,
+/// and copies its rows into the columns after that, at the same time as the other parses.
+/// With the reading on a thread of its own, neither parser waits for the other's reading.
 fn two_threads<R: Read>(
     cx: &Ctx,
     turns: &Shared,
@@ -802,56 +832,60 @@ fn two_threads<R: Read>(
     first: Block,
     second: Block,
 ) {
+    /// Blocks queued for each parser beyond the one it is parsing.
+    const AHEAD: usize = 2;
     let name = source_name(turns);
     let io = |e| Error::io(&name, e);
     std::thread::scope(|s| {
-        let (job_tx, job_rx) = mpsc::channel::<(usize, Block, Parsed)>();
         let (free_tx, free_rx) = mpsc::channel::<(Block, Parsed)>();
-        s.spawn(move || {
-            let _stop = StopOnPanic(turns);
-            for (seq, block, mut parsed) in job_rx {
-                parse_block(block.text(), cx, &mut parsed);
-                let go = commit(turns, seq, Ok(&parsed));
-                // The reader may be done and gone; the buffers are then simply dropped.
-                let _ = free_tx.send((block, parsed));
-                if !go {
-                    break;
-                }
-            }
-        });
-        let mut sent = job_tx.send((0, first, Parsed::default())).is_ok();
-        let (mut ours, mut our_seq, mut seq) = (second, 1, 2);
-        let mut parsed = Parsed::default();
-        while sent {
-            parse_block(ours.text(), cx, &mut parsed);
-            let (mut block, spare) = free_rx
-                .try_recv()
-                .unwrap_or_else(|_| (Block::new(), Parsed::default()));
-            let ahead = reader.next_block(&mut block);
-            if let Ok(true) = ahead {
-                sent = job_tx.send((seq, block, spare)).is_ok();
-                seq += 1;
-            }
-            if !commit(turns, our_seq, Ok(&parsed)) {
+        let parsers: Vec<_> = (0..2)
+            .map(|_| {
+                let (job_tx, job_rx) = mpsc::sync_channel::<(usize, Block, Parsed)>(AHEAD);
+                let free_tx = free_tx.clone();
+                s.spawn(move || {
+                    let _stop = StopOnPanic(turns);
+                    for (seq, block, mut parsed) in job_rx {
+                        parse_block(block.text(), cx, &mut parsed);
+                        let go = commit(turns, seq, Ok(&parsed));
+                        // The reader may be done and gone; the buffers are then simply dropped.
+                        let _ = free_tx.send((block, parsed));
+                        if !go {
+                            break;
+                        }
+                    }
+                });
+                job_tx
+            })
+            .collect();
+        drop(free_tx);
+        let hand_out = |seq: usize, block: Block, parsed: Parsed| {
+            parsers[seq % 2].send((seq, block, parsed)).is_ok()
+        };
+        for (seq, block) in [first, second].into_iter().enumerate() {
+            if !hand_out(seq, block, Parsed::default()) {
+                commit(turns, seq, Err(helper_gone(&name)));
                 return;
             }
-            let next = match ahead {
-                Ok(true) => reader.next_block(&mut ours),
-                other => other,
-            };
-            match next {
-                Ok(true) => {
-                    our_seq = seq;
-                    seq += 1;
-                }
+        }
+        let mut seq = 2;
+        loop {
+            let (mut block, parsed) = free_rx
+                .try_recv()
+                .unwrap_or_else(|_| (Block::new(), Parsed::default()));
+            match reader.next_block(&mut block) {
+                Ok(true) => {}
                 Ok(false) => return,
                 Err(e) => {
                     commit(turns, seq, Err(io(e)));
                     return;
                 }
             }
+            if !hand_out(seq, block, parsed) {
+                commit(turns, seq, Err(helper_gone(&name)));
+                return;
+            }
+            seq += 1;
         }
-        commit(turns, seq, Err(helper_gone(&name)));
     });
 }
 
@@ -1394,6 +1428,72 @@ mod tests {
         }
         assert!(clean > 50_000 && accepted >= clean, "{clean} {accepted}");
         assert!(meant > 10_000, "{meant}");
+    }
+
+    /// Rate logs of one number a line (numpy's `%.17g` and `%.18e`, short decimals,
+    /// integers, exponents; now and then a noisy, cut, blank or text line; LF, CRLF or CR
+    /// ends): read in blocks, with the 64-byte run reader where the CPU has it, they give
+    /// exactly the row-by-row table; and most of their lines are taken by that reader.
+    #[test]
+    fn rate_logs_give_exactly_the_row_by_row_result() {
+        let alphabet: &[u8] = b"0123456789-+ ,.eE\t\r\n#x\x00";
+        let mut g = Lcg(4242);
+        let mut taken = 0;
+        for case in 0..60 {
+            let bad = [0, 1, 10][g.below(3) as usize];
+            let ends = [["\n"; 3], ["\r\n"; 3], ["\n", "\r\n", "\r"]][g.below(3) as usize];
+            let mut text = Vec::new();
+            let mut lines = Vec::new();
+            for _ in 0..3000 + g.below(3000) {
+                let v = (g.next() as f64 / (1u64 << 32) as f64 - 2e9) * 1e-12;
+                let mut line = match g.below(6) {
+                    0 => format!("{v:.18e}").into_bytes(),
+                    1 => format!("{}", v * 10f64.powi(g.below(30) as i32 - 15)).into_bytes(),
+                    _ => decimal(&mut g).into_bytes(),
+                };
+                if g.chance(bad) {
+                    for _ in 0..1 + g.below(2) {
+                        let at = g.below(line.len() as u64) as usize;
+                        line[at] = alphabet[g.below(alphabet.len() as u64) as usize];
+                    }
+                }
+                if g.chance(bad) {
+                    line.truncate(g.below(line.len() as u64 + 1) as usize);
+                }
+                text.extend_from_slice(&line);
+                text.extend_from_slice(ends[g.below(3) as usize].as_bytes());
+                lines.push(line);
+            }
+            let opts = ReadOptions {
+                scale: [1.0, 1.0 / 131.0][g.below(2) as usize],
+                ..ReadOptions::default()
+            };
+            let want = outcome(read_with("r.txt", &text[..], &opts, None, None));
+            for block in [1000, 1 << 16, 1 << 20] {
+                let got = outcome(read_with(
+                    "r.txt",
+                    Trickle::new(&text, 1 << 16),
+                    &opts,
+                    Some(block),
+                    Some(text.len() as u64),
+                ));
+                assert_eq!(got, want, "case {case} block {block}");
+            }
+            #[cfg(target_arch = "x86_64")]
+            if super::super::number_lines::available() {
+                let (mut pos, mut out) = (64, Vec::new());
+                while pos + 64 < text.len() {
+                    // SAFETY: `available()` above.
+                    let r = unsafe { super::super::number_lines::run(&text, pos, 1.0, &mut out) };
+                    taken += r.lines;
+                    pos = r.pos + 1 + find_eol(&text[r.pos..]).unwrap_or(0);
+                }
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if super::super::number_lines::available() {
+            assert!(taken > 150_000, "{taken} lines taken by the run reader");
+        }
     }
 
     /// The vector row parser: every line it accepts, `parse_simple` accepts with the same
