@@ -1438,6 +1438,7 @@ mod tests {
     fn rate_logs_give_exactly_the_row_by_row_result() {
         let alphabet: &[u8] = b"0123456789-+ ,.eE\t\r\n#x\x00";
         let mut g = Lcg(4242);
+        #[cfg(target_arch = "x86_64")]
         let mut taken = 0;
         for case in 0..60 {
             let bad = [0, 1, 10][g.below(3) as usize];
