@@ -6,11 +6,10 @@
 //!   controlling terminal, then set to raw mode with `termios`: no echo, no line editing, no
 //!   CR/LF translation, 8 data bits, no parity, one stop bit, receiver on, modem control
 //!   lines ignored. Reads wait with `poll`.
-//! * Windows (`windows` backend, through the `serialport` crate): the COM port (`COM3`;
-//!   `COM10` and above are opened as `\\.\COM10`, which may also be given) with the same
-//!   8N1 settings, no flow control and DTR raised (boards with a native USB port, such as
-//!   the Arduino Leonardo or Nano 33, only send once DTR is up). Reads wait with the port's
-//!   read timeout.
+//! * Windows (`windows` backend, the COM port API): the COM port (`COM3`; `COM10` and above
+//!   are opened as `\\.\COM10`, which may also be given) with the same 8N1 settings, no flow
+//!   control and DTR raised (boards with a native USB port, such as the Arduino Leonardo or
+//!   Nano 33, only send once DTR is up). Reads wait with the port's read timeout.
 //!
 //! Either way a read ends with data, a timeout, or [`ReadEvent::Closed`] when the device is
 //! gone (a USB adapter unplugged, a pty master closed).

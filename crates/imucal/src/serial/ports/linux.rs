@@ -71,14 +71,10 @@ fn from_sysfs(class: &Path, dev: &Path) -> Vec<PortInfo> {
             .take(4)
             .find(|d| d.join("idVendor").is_file())
         {
-            let words: Vec<String> = [
-                read_trim(&usb.join("manufacturer")),
-                read_trim(&usb.join("product")),
-            ]
-            .into_iter()
-            .flatten()
-            .collect();
-            port.description = (!words.is_empty()).then(|| words.join(" "));
+            port.describe(
+                read_trim(&usb.join("manufacturer")).as_deref(),
+                read_trim(&usb.join("product")).as_deref(),
+            );
             port.vendor_id = read_trim(&usb.join("idVendor"));
             port.product_id = read_trim(&usb.join("idProduct"));
             port.serial_number = read_trim(&usb.join("serial"));

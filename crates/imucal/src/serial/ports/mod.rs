@@ -4,31 +4,48 @@
 //! * Linux ([`linux`](self) backend, no libudev): sysfs `class/tty` entries with a device
 //!   behind them, their driver, and the USB vendor/product ids and strings found above the
 //!   device; stable `/dev/serial/by-id` names matched by target;
-//! * macOS: the IOKit serial services (`/dev/cu.*`; the `/dev/tty.*` twin of a `cu` port is
-//!   left out), with USB ids and strings, through the `serialport` crate;
-//! * Windows: the COM ports of the SetupAPI "Ports" class and the registry's SERIALCOMM map,
-//!   with USB ids and strings, through the `serialport` crate.
+//! * macOS ([`macos`](self) backend, IOKit and CoreFoundation called directly): the
+//!   `IOSerialBSDClient` services' device nodes (`/dev/cu.*`; the `/dev/tty.*` twin of a `cu`
+//!   port is left out), with the USB device's ids, serial number and vendor and product
+//!   strings;
+//! * Windows ([`windows`](self) backend, SetupAPI and the registry): the COM ports of the
+//!   "Ports" and "Modem" device classes and of the COM port device interface, with the USB
+//!   vendor/product ids and serial number read from the device instance id (the parent's for
+//!   one function of a composite device), the friendly name, manufacturer and driver service;
+//!   then any port of the registry's `HARDWARE\DEVICEMAP\SERIALCOMM` map not already listed.
+//!
+//! What can be stated without the OS (reading instance ids, UTF-16 text, the `cu`/`tty` twin
+//! rule) lives in plain functions that are tested on every platform.
 
 use std::path::PathBuf;
 
 use serde::Serialize;
 
-#[cfg(any(target_os = "macos", windows))]
-mod enumerated;
 #[cfg(not(any(target_os = "macos", windows)))]
 mod linux;
+#[cfg(target_os = "macos")]
+mod macos;
+#[cfg(any(target_os = "macos", test))]
+mod macos_names;
+#[cfg(windows)]
+mod windows;
+#[cfg(any(windows, test))]
+mod windows_ids;
 
-#[cfg(any(target_os = "macos", windows))]
-use enumerated as backend;
 #[cfg(not(any(target_os = "macos", windows)))]
 use linux as backend;
+#[cfg(target_os = "macos")]
+use macos as backend;
+#[cfg(windows)]
+use windows as backend;
 
 /// One serial port.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct PortInfo {
     /// The name to pass to `--port`: `/dev/ttyACM0`, `/dev/cu.usbmodem1101`, `COM3`.
     pub path: PathBuf,
-    /// The kernel driver, e.g. `cdc_acm`, `ftdi_sio`, `cp210x`, when known (Linux).
+    /// The driver, when known: the kernel driver on Linux (`cdc_acm`, `ftdi_sio`, `cp210x`),
+    /// the driver service on Windows (`usbser`, `FTSER2K`, `silabser`).
     pub driver: Option<String>,
     /// Manufacturer and product as the device reports them, when known.
     pub description: Option<String>,
@@ -57,6 +74,18 @@ impl PortInfo {
         }
     }
 
+    /// Sets the description from the manufacturer and product strings (either may be
+    /// missing or blank): `Arduino LLC` and `Nano 33 IoT` give `Arduino LLC Nano 33 IoT`.
+    fn describe(&mut self, manufacturer: Option<&str>, product: Option<&str>) {
+        let words: Vec<&str> = [manufacturer, product]
+            .into_iter()
+            .flatten()
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        self.description = (!words.is_empty()).then(|| words.join(" "));
+    }
+
     /// `vendor:product` (`2341:8057`) for a USB device.
     pub fn usb_id(&self) -> Option<String> {
         Some(format!(
@@ -72,6 +101,12 @@ pub fn list_ports() -> Vec<PortInfo> {
     let mut ports = backend::list();
     ports.sort_by_cached_key(|p| natural_key(&p.path.to_string_lossy()));
     ports
+}
+
+/// A USB id as four lower-case hex digits, as `lsusb` and sysfs print them.
+#[cfg(any(target_os = "macos", windows, test))]
+fn hex_id(id: u16) -> String {
+    format!("{id:04x}")
 }
 
 /// Sorts names with their digit runs as numbers: `ttyUSB2` before `ttyUSB10`.
@@ -117,5 +152,23 @@ mod tests {
         let json = serde_json::to_value(&p).unwrap();
         assert_eq!(json["vendor_id"], "2341");
         assert_eq!(json["path"], "COM3");
+    }
+
+    #[test]
+    fn descriptions_join_what_is_there() {
+        let mut p = PortInfo::bare("COM3".into());
+        p.describe(Some("Arduino LLC"), Some(" Nano 33 IoT\n"));
+        assert_eq!(p.description.as_deref(), Some("Arduino LLC Nano 33 IoT"));
+        p.describe(Some("  "), Some("USB Serial Device"));
+        assert_eq!(p.description.as_deref(), Some("USB Serial Device"));
+        p.describe(None, Some(""));
+        assert_eq!(p.description, None);
+    }
+
+    #[test]
+    fn hex_ids_have_four_lower_case_digits() {
+        assert_eq!(hex_id(0x2341), "2341");
+        assert_eq!(hex_id(0xF055), "f055");
+        assert_eq!(hex_id(0x3), "0003");
     }
 }
