@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Smoke test of the Windows build under Wine: the lab, a CRLF log through inspect / fit /
-# record --from, allan, Windows paths (drive letter, backslashes, \\?\), what `sim device` and
-# `ports` say on Windows, and, when a Linux imucal is given, `record --port COMn` from a COM
+# record --from, allan, Windows paths (drive letter, backslashes, \\?\), what `sim device` says
+# on Windows, `ports` over devices made with SetupAPI and values added to SERIALCOMM, and, when a Linux imucal is given, `record --port COMn` from a COM
 # port that Wine maps onto the pty of a Linux `imucal sim device`.
 #
 #   scripts/wine-smoke.sh target/x86_64-pc-windows-gnu/debug/imucal.exe [target/debug/imucal]
@@ -111,6 +111,70 @@ test ! -e never.csv
 echo "-- imucal ports --json"
 imucal --json ports | tee ports.json
 check "^\[" ports.json
+
+# Port listing through SetupAPI and the registry: devices of the Ports class (one also with
+# the COM port interface), a device of another class with only the interface, one with
+# neither, a parallel port, then two SERIALCOMM values (a string and a number).
+echo "-- imucal ports: devices made in this prefix with SetupAPI, and SERIALCOMM values"
+cat > mkports.c <<'C'
+#include <windows.h>
+#include <setupapi.h>
+#include <initguid.h>
+#include <devguid.h>
+#include <stdio.h>
+DEFINE_GUID(COMPORT_INTERFACE, 0x86e0d1e0, 0x8089, 0x11d0, 0x9c, 0xe4, 0x08, 0x00, 0x3e, 0x30, 0x1f, 0x73);
+DEFINE_GUID(OTHER_CLASS, 0xdf799e12, 0x3c56, 0x421b, 0xb2, 0x98, 0xb6, 0xd3, 0x64, 0x2b, 0xc8, 0x78);
+static BOOL text(HDEVINFO set, SP_DEVINFO_DATA *d, DWORD prop, const WCHAR *s) {
+    return SetupDiSetDeviceRegistryPropertyW(set, d, prop, (const BYTE *)s, (lstrlenW(s) + 1) * 2);
+}
+static BOOL add(const GUID *cls, BOOL iface, const WCHAR *id, const WCHAR *friendly,
+                const WCHAR *mfg, const WCHAR *port) {
+    HDEVINFO set = SetupDiCreateDeviceInfoList(cls, NULL);
+    SP_DEVINFO_DATA d = { sizeof d };
+    SP_DEVICE_INTERFACE_DATA i = { sizeof i };
+    HKEY key;
+    BOOL ok = SetupDiCreateDeviceInfoW(set, id, cls, NULL, NULL, 0, &d)
+        && text(set, &d, SPDRP_FRIENDLYNAME, friendly) && text(set, &d, SPDRP_MFG, mfg)
+        && text(set, &d, SPDRP_SERVICE, L"usbser")
+        && SetupDiRegisterDeviceInfo(set, &d, 0, NULL, NULL, NULL)
+        && (!iface || SetupDiCreateDeviceInterfaceW(set, &d, &COMPORT_INTERFACE, NULL, 0, &i));
+    if (ok) {
+        key = SetupDiCreateDevRegKeyW(set, &d, DICS_FLAG_GLOBAL, 0, DIREG_DEV, NULL, NULL);
+        ok = key != INVALID_HANDLE_VALUE && RegSetValueExW(key, L"PortName", 0, REG_SZ,
+            (const BYTE *)port, (lstrlenW(port) + 1) * 2) == ERROR_SUCCESS;
+        if (key != INVALID_HANDLE_VALUE) RegCloseKey(key);
+    }
+    if (!ok) printf("%ls: error %lu\n", id, GetLastError());
+    SetupDiDestroyDeviceInfoList(set);
+    return ok;
+}
+int wmain(void) {
+    const GUID *ports = &GUID_DEVCLASS_PORTS;
+    BOOL ok = add(ports, TRUE, L"USB\\VID_2341&PID_0043\\85736323838351F0A0A1",
+                  L"Arduino Uno (COM9)", L"Arduino LLC", L"COM9")
+        & add(ports, FALSE, L"FTDIBUS\\VID_0403+PID_6001+A702TB52A\\0000",
+              L"USB Serial Port (COM12)", L"FTDI5.inf,%ftdi%;FTDI", L"COM12")
+        & add(ports, FALSE, L"USB\\VID_1A86&PID_7523\\5&2B1C9C6A&0&2",
+              L"USB-SERIAL CH340 (COM10)", L"wch.cn", L"COM10")
+        & add(ports, FALSE, L"ACPI\\PNP0400\\1", L"Printer Port (LPT1)", L"(Standard)", L"LPT1")
+        & add(&OTHER_CLASS, TRUE, L"ROOT\\VIRTUALPORT\\0000", L"Virtual port (CNCA0)", L"V", L"CNCA0")
+        & add(&OTHER_CLASS, FALSE, L"ROOT\\NOTAPORT\\0000", L"Not a port (COM20)", L"V", L"COM20");
+    return ok ? 0 : 1;
+}
+C
+x86_64-w64-mingw32-gcc -municode -O1 -o mkports.exe mkports.c -lsetupapi -ladvapi32
+wine mkports.exe
+serialcomm='HKLM\HARDWARE\DEVICEMAP\SERIALCOMM'
+wine reg add "$serialcomm" /v '\Device\Test7' /t REG_SZ /d COM7 /f >/dev/null 2>&1
+wine reg add "$serialcomm" /v '\Device\Number' /t REG_DWORD /d 5 /f >/dev/null 2>&1
+imucal ports | tee ports.txt
+check '^COM9 *usbser *2341:0043 Arduino LLC Arduino Uno \[serial 85736323838351F0A0A1\]$' ports.txt
+check '^COM12 *usbser *0403:6001 FTDI USB Serial Port \[serial A702TB52A\]$' ports.txt
+check '^COM10 *usbser *1a86:7523 wch.cn USB-SERIAL CH340$' ports.txt
+check '^CNCA0 *usbser *- *Virtual port$' ports.txt
+check '^COM7 *- *- *-$' ports.txt
+test "$(grep -c '^COM9 ' ports.txt)" = 1
+if grep -q 'LPT1\|COM20' ports.txt; then echo "FAIL: a parallel or unlisted port"; exit 1; fi
 
 if [ -n "$linux_imucal" ]; then
     echo "-- record --port COM33 under Wine from a Linux sim device (COM33 -> its pty)"
