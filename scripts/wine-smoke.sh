@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Smoke test of the Windows build under Wine: the lab, a CRLF log through inspect / fit /
 # record --from, allan, Windows paths (drive letter, backslashes, \\?\), what `sim device` says
-# on Windows, `ports` over devices made with SetupAPI and values added to SERIALCOMM, and, when a Linux imucal is given, `record --port COMn` from a COM
-# port that Wine maps onto the pty of a Linux `imucal sim device`.
+# on Windows, `ports` over devices made with SetupAPI and values added to SERIALCOMM, and,
+# when a Linux imucal is given, `record --port COMn` from a COM port that Wine maps onto the
+# pty of a Linux `imucal sim device`.
 #
 #   scripts/wine-smoke.sh target/x86_64-pc-windows-gnu/debug/imucal.exe [target/debug/imucal]
 #
