@@ -33,7 +33,7 @@ struct Parsed<'a> {
     vendor_id: u16,
     product_id: u16,
     /// `MI_xx`: one interface of a composite device.
-    interface: Option<u8>,
+    interface: Option<u16>,
     serial_number: Option<&'a str>,
 }
 
@@ -63,11 +63,11 @@ fn parse(id: &str) -> Option<Parsed<'_>> {
     let (mut vendor, mut product, mut interface, mut token_serial) = (None, None, None, None);
     for token in device.split(['&', '+']) {
         if let Some(v) = strip_prefix_ignore_case(token, "VID_") {
-            vendor = Some(hex_u16(v)?);
+            vendor = Some(hex(v, 4)?);
         } else if let Some(p) = strip_prefix_ignore_case(token, "PID_") {
-            product = Some(hex_u16(p)?);
+            product = Some(hex(p, 4)?);
         } else if let Some(i) = strip_prefix_ignore_case(token, "MI_") {
-            interface = Some(hex_u8(i)?);
+            interface = Some(hex(i, 2)?);
         } else if strip_prefix_ignore_case(token, "REV_").is_none()
             && vendor.is_some()
             && product.is_some()
@@ -104,17 +104,11 @@ fn strip_prefix_ignore_case<'a>(s: &'a str, prefix: &str) -> Option<&'a str> {
         .then(|| &s[prefix.len()..])
 }
 
-/// Exactly four hex digits.
-fn hex_u16(s: &str) -> Option<u16> {
-    (s.len() == 4 && s.bytes().all(|b| b.is_ascii_hexdigit()))
+/// A number written in exactly `digits` hex digits (`2341` for an id, `02` for an
+/// interface).
+fn hex(s: &str, digits: usize) -> Option<u16> {
+    (s.len() == digits && digits <= 4 && s.bytes().all(|b| b.is_ascii_hexdigit()))
         .then(|| u16::from_str_radix(s, 16).ok())
-        .flatten()
-}
-
-/// Exactly two hex digits.
-fn hex_u8(s: &str) -> Option<u8> {
-    (s.len() == 2 && s.bytes().all(|b| b.is_ascii_hexdigit()))
-        .then(|| u8::from_str_radix(s, 16).ok())
         .flatten()
 }
 
