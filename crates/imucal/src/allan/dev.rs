@@ -628,17 +628,102 @@ fn chunk_partials(x: &[f64], ms: &[usize], chunks: usize, threads: usize) -> Vec
 
 /// Adds, for every `m` of `ms`, the squared second differences of the terms in blocks
 /// `blk0 .. blk0 + CHUNK_BLOCKS` to `row`, block by block, ascending `m` inside a block.
+///
+/// Three octave taus `m, 2m, 4m` whose terms fill the whole block are summed in one pass
+/// ([`octave_three`]), with exactly the bits of three [`sq_second_diff`] calls.
 fn chunk_sums(x: &[f64], ms: &[usize], blk0: usize, row: &mut [f64]) {
     for blk in blk0..blk0 + CHUNK_BLOCKS {
         let lo = blk * SWEEP_BLOCK;
-        for (slot, &m) in row.iter_mut().zip(ms) {
+        let mut k = 0;
+        while k < ms.len() {
+            let m = ms[k];
             let hi = (lo + SWEEP_BLOCK).min(x.len() - 2 * m);
             if lo >= hi {
                 break;
             }
-            *slot += sq_second_diff(&x[lo..hi], &x[lo + m..hi + m], &x[lo + 2 * m..hi + 2 * m]);
+            if ms.get(k + 1) == Some(&(2 * m))
+                && ms.get(k + 2) == Some(&(4 * m))
+                && lo + SWEEP_BLOCK + 8 * m <= x.len()
+            {
+                if let Some(s) = octave_three(&x[lo..lo + SWEEP_BLOCK + 8 * m], m) {
+                    for (slot, v) in row[k..k + 3].iter_mut().zip(s) {
+                        *slot += v;
+                    }
+                    k += 3;
+                    continue;
+                }
+            }
+            row[k] += sq_second_diff(&x[lo..hi], &x[lo + m..hi + m], &x[lo + 2 * m..hi + 2 * m]);
+            k += 1;
         }
     }
+}
+
+/// [`sq_second_diff`] for `m`, `2m` and `4m` over the first [`SWEEP_BLOCK`] terms of `x`
+/// (which holds `SWEEP_BLOCK + 8m` samples), in one pass that loads each of the five
+/// streams `x[i]`, `x[i+m]`, `x[i+2m]`, `x[i+4m]`, `x[i+8m]` once (three calls load nine):
+/// the same terms accumulated in the same lanes and order, so the same bits. `None` where
+/// the CPU lacks AVX2 or FMA (the separate calls are then the portable ones).
+fn octave_three(x: &[f64], m: usize) -> Option<[f64; 3]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            assert!(x.len() >= SWEEP_BLOCK + 8 * m);
+            // SAFETY: the CPU supports AVX2 and FMA (checked above), and `x` holds the
+            // `SWEEP_BLOCK + 8m` samples the loads reach (asserted).
+            return Some(unsafe { octave_three_avx2(x, m) });
+        }
+    }
+    let _ = (x, m);
+    None
+}
+
+/// [`octave_three`] with AVX2 and FMA: per tau the four accumulators of
+/// [`sq_second_diff_avx2`], element `i` in lane `i mod 16`.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA, and `x.len() >= SWEEP_BLOCK + 8m`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn octave_three_avx2(x: &[f64], m: usize) -> [f64; 3] {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_set1_pd,
+        _mm256_setzero_pd, _mm256_storeu_pd,
+    };
+    const L: usize = 16;
+    let minus2 = _mm256_set1_pd(-2.0);
+    let mut acc: [[__m256d; 4]; 3] = [[_mm256_setzero_pd(); 4]; 3];
+    let p = x.as_ptr();
+    let mut i = 0;
+    while i < SWEEP_BLOCK {
+        for v in 0..4 {
+            let o = i + 4 * v;
+            // SAFETY: o + 4 + 8m <= SWEEP_BLOCK + 8m <= x.len().
+            let (x0, x1, x2, x4, x8) = unsafe {
+                (
+                    _mm256_loadu_pd(p.add(o)),
+                    _mm256_loadu_pd(p.add(o + m)),
+                    _mm256_loadu_pd(p.add(o + 2 * m)),
+                    _mm256_loadu_pd(p.add(o + 4 * m)),
+                    _mm256_loadu_pd(p.add(o + 8 * m)),
+                )
+            };
+            for (a, (b, c)) in acc.iter_mut().zip([(x1, x2), (x2, x4), (x4, x8)]) {
+                let d = _mm256_add_pd(_mm256_fmadd_pd(minus2, b, c), x0);
+                a[v] = _mm256_fmadd_pd(d, d, a[v]);
+            }
+        }
+        i += L;
+    }
+    acc.map(|a| {
+        let mut lanes = [0.0f64; L];
+        for (v, s) in a.iter().enumerate() {
+            // SAFETY: lanes has room for 4 values at 4v (v < 4).
+            unsafe { _mm256_storeu_pd(lanes.as_mut_ptr().add(4 * v), *s) };
+        }
+        sq_second_diff_finish(&mut lanes, &[], &[], &[])
+    })
 }
 
 /// `Σ (x[i+3m] − 3x[i+2m] + 3x[i+m] − x[i])²` over `i = 0, s, 2s, …` with `i + 3m < N`.
@@ -897,6 +982,31 @@ mod tests {
             .sum();
         let tau = m as f64 * tau0;
         (s / (2.0 * tau * tau * n as f64)).sqrt()
+    }
+
+    #[test]
+    fn three_octave_taus_in_one_pass_give_the_bits_of_three_calls() {
+        let mut x = biased_rate(SWEEP_BLOCK + 8 * 3000 + 17, 5);
+        rate_to_phase_threads(&mut x, 0.1, 1);
+        let mut fused = 0;
+        for m in [1, 2, 3, 7, 64, 1000, 3000] {
+            let block = &x[..SWEEP_BLOCK + 8 * m];
+            let Some(got) = octave_three(block, m) else {
+                eprintln!("note: no AVX2 and FMA here; the three-tau pass is not used");
+                return;
+            };
+            let one = |m: usize| {
+                sq_second_diff(
+                    &x[..SWEEP_BLOCK],
+                    &x[m..SWEEP_BLOCK + m],
+                    &x[2 * m..SWEEP_BLOCK + 2 * m],
+                )
+            };
+            let want = [one(m), one(2 * m), one(4 * m)];
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "m={m}");
+            fused += 1;
+        }
+        assert_eq!(fused, 7);
     }
 
     #[test]
