@@ -7,7 +7,8 @@
 //!
 //! * `note:` information, nothing lost and nothing to doubt: where a value came from
 //!   (`radius R = 1, from the file's ...`), a file written ([`Ctx::wrote`]: `wrote the plot
-//!   to allan.svg`), how long a step took, a step that was not asked for. `--quiet` hides them.
+//!   to allan.svg`), how long a step took, a step that was not asked for, the comment lines
+//!   a log held ([`Ctx::read_report`]). `--quiet` hides them.
 //! * `warning:` data was dropped, or a result should be doubted: lines skipped as not data,
 //!   saturated samples removed, a step that failed while the others ran, a fit that does not
 //!   match the log. Always shown, and repeated in `--json` output where the command has a
@@ -101,6 +102,18 @@ impl Ctx {
     /// A warning on stderr (always shown): data dropped or a result to doubt.
     pub fn warn(&self, msg: &str) {
         eprintln!("warning: {msg}");
+    }
+
+    /// What the reader passed over in a log (`source`, as its [`imucal::io::ReadReport`]
+    /// says): comment lines as a note (nothing lost), skipped lines and dropped zero rows as a
+    /// warning. Every command that reads a log says it so.
+    pub fn read_report(&self, source: &str, report: &imucal::io::ReadReport) {
+        if let Some(n) = report.note(source) {
+            self.note(&n);
+        }
+        if let Some(w) = report.warning(source) {
+            self.warn(&w);
+        }
     }
 
     /// The note for a file written besides the result: `wrote the <what> to <path>`.

@@ -113,3 +113,52 @@ fn errors_have_exit_codes_and_say_what_to_do() {
     assert_eq!(code, 3);
     assert!(err.contains("too short"), "{err}");
 }
+
+/// Comment lines are passed over with a note (nothing is lost); lines that are not data stay
+/// warnings; the other commands that read a log say the same.
+#[test]
+fn comment_lines_are_a_note_and_junk_lines_a_warning() {
+    // Stable32's PHASE.DAT opens with two `#` lines: a note, no warning.
+    if let Some(phase) = imucal_testdata::shared_file("allan/PHASE.DAT") {
+        let phase = phase.to_str().unwrap();
+        let (code, _, err) = imucal(&["allan", phase, "--input", "phase", "--rate", "1"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            err.contains(&format!("note: {phase}: 2 comment lines skipped\n")),
+            "{err}"
+        );
+        assert!(!err.contains("warning"), "{err}");
+        let (_, _, quiet) = imucal(&["allan", phase, "--input", "phase", "--rate", "1", "-q"]);
+        assert!(!quiet.contains("comment"), "{quiet}");
+    }
+    let dir = Dir::new("comments");
+    let mut text = String::from("# logged at 100 Hz\n% still, on the bench\n");
+    for i in 0..400 {
+        if i == 200 {
+            text += "  # moved the cable\nsensor reset\n";
+        }
+        text += &format!("{},{},{}\n", i % 7, (i * 3) % 11, (i * 5) % 13);
+    }
+    let f = dir.file("log.csv", &text);
+    let f = f.to_str().unwrap();
+    let note = format!("note: {f}: 3 comment lines skipped\n");
+    let warning = format!("warning: {f}: skipped 1 line that are not data (first: line 204: ");
+    for args in [
+        &["allan", f, "--rate", "100"][..],
+        &["gyro", "bias", f, "--rate", "100"],
+        &["naive", "minmax", f],
+    ] {
+        let (code, _, err) = imucal(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(err.contains(&note), "{args:?}: {err}");
+        assert!(err.contains(&warning), "{args:?}: {err}");
+        assert_eq!(err.matches("warning").count(), 1, "{args:?}: {err}");
+    }
+    let (code, out, _) = imucal(&["inspect", f, "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (v["comment_lines"].as_u64(), v["skipped"].as_u64()),
+        (Some(3), Some(1))
+    );
+}

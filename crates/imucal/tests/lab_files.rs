@@ -15,7 +15,8 @@
 //! * first/last values: `head`/`tail` of the rows that fit, after the dropped zero rows.
 //!
 //! So `rows` = matching rows − leading zero rows, and `skipped` = non-empty lines − matching
-//! rows − header line.
+//! rows − header line − comment lines; comment lines (counted apart, [`COMMENTS`]):
+//! `tr '\r' '\n' < F | grep -caE '^[[:space:]]*[#%]'`.
 
 use imucal::io::{read_path, ColumnSel, ReadOptions, Table};
 use imucal_testdata::shared_file;
@@ -118,14 +119,17 @@ const CASES: &[Case] = &[
     case("magnetometer/icm20948_acc.csv", 300, 3, 0, 0, &[-1416.0, 6632.0, 15360.0], &[-15472.0, 4296.0, -1664.0]),
     case("magnetometer/icm20948_mag.csv", 300, 3, 0, 0, &[-231.0, 29.0, 161.0], &[155.0, -88.0, -142.0]),
     // Two `#` comment lines, then 1001 phase values of which the first is 0.
-    case("allan/PHASE.DAT", 1000, 1, 2, 1, &[8.511601033439709e-02], &[9.908740494779522e-14]),
+    case("allan/PHASE.DAT", 1000, 1, 0, 1, &[8.511601033439709e-02], &[9.908740494779522e-14]),
     // Three `#` comment lines, the header `index,phase,freq`, ten rows; the last, `9,0.00000,`,
     // has no freq (9 values, as its comment says).
-    case("allan/nbs14_10point.csv", 9, 3, 4, 0, &[0.0, 0.0, 892.0], &[8.0, 111.88889, 677.0]),
+    case("allan/nbs14_10point.csv", 9, 3, 1, 0, &[0.0, 0.0, 892.0], &[8.0, 111.88889, 677.0]),
     // Whitespace-separated, time in column 1 (see xsens_matrices_with_time).
     case("multiposition/xsens_acc.txt", 51175, 4, 0, 0, &[0.02984, 33108.0, 33329.0, 36429.0], &[511.718, 35290.0, 35137.0, 27631.0]),
     case("multiposition/xsens_gyro.txt", 51175, 4, 0, 0, &[0.02984, 32786.0, 32429.0, 32499.0], &[511.718, 48789.0, 17563.0, 13676.0]),
 ];
+
+/// The logs of [`CASES`] with `#` or `%` comment lines, and how many; every other has none.
+const COMMENTS: &[(&str, usize)] = &[("allan/PHASE.DAT", 2), ("allan/nbs14_10point.csv", 3)];
 
 /// MATLAB scripts, read by the tests below (`matlab_*`); and the files under the shared
 /// directory that are not logs but reference results (tool outputs, calibration files).
@@ -208,12 +212,17 @@ fn every_lab_log_reads_with_the_right_rows_and_values() {
             t.rows(),
             t.columns.len(),
             t.report.skipped,
+            t.report.comment_lines,
             t.report.leading_zero_rows,
         );
-        let want = (c.rows, c.cols, c.skipped, c.zeros);
+        let comments = COMMENTS
+            .iter()
+            .find(|(p, _)| *p == c.path)
+            .map_or(0, |(_, n)| *n);
+        let want = (c.rows, c.cols, c.skipped, comments, c.zeros);
         if got != want {
             failures.push(format!(
-                "{}: (rows, cols, skipped, zeros) {got:?} != {want:?}",
+                "{}: (rows, cols, skipped, comments, zeros) {got:?} != {want:?}",
                 c.path
             ));
             continue;

@@ -299,8 +299,17 @@ fn comment_lines_are_never_the_header() {
     assert_eq!((t.rows(), t.columns.len()), (ROWS, 3));
     assert_eq!(t.names, ["mx", "my", "mz"]);
     assert_eq!(t.report.header_line, Some(3));
-    assert_eq!(t.report.skipped, 3 + ROWS / 500);
-    assert!(t.report.skipped_lines.iter().all(|s| s.reason == "comment"));
+    // Comments are counted apart from the skipped lines, which list none of them.
+    assert_eq!(
+        (t.report.comment_lines, t.report.skipped),
+        (3 + ROWS / 500, 0)
+    );
+    assert!(t.report.skipped_lines.is_empty());
+    assert_eq!(t.report.warning("comments.txt"), None);
+    assert_eq!(
+        t.report.note("comments.txt").as_deref(),
+        Some(format!("comments.txt: {} comment lines skipped", 3 + ROWS / 500).as_str())
+    );
     for (k, c) in [1, 2, 3].into_iter().enumerate() {
         assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
     }
@@ -311,8 +320,12 @@ fn comment_lines_are_never_the_header() {
     let f = Scratch::new("bare.csv", bare.as_bytes());
     let t = read_both(f.path(), &ReadOptions::default());
     assert_eq!(
-        (t.rows(), t.report.skipped, t.report.header_line),
+        (t.rows(), t.report.comment_lines, t.report.header_line),
         (ROWS, 1, None)
+    );
+    assert_eq!(
+        t.report.note("bare.csv").as_deref(),
+        Some("bare.csv: 1 comment line skipped")
     );
     assert_eq!(t.names, ["c1", "c2", "c3"]);
     let e = read_path(f.path(), &strict()).unwrap_err().to_string();

@@ -155,9 +155,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     // With --rate the time base is tau0 alone: a time vector per sample would double the memory.
     opts_read.rate_hz = None;
     let table = imucal::io::read_path(&args.file, &opts_read)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let samples = table.rows();
     let file = table.source.clone();
     let tau0 = match (args.input.rate, &table.time_s) {

@@ -52,9 +52,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     }
     let opts = args.input.read_options(cal.sensor_kind())?;
     let table = read_path_vec3s(&args.file, &opts)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let Some(out) = &args.output else {
         if ctx.json {
             bail!(imucal::Error::Input(

@@ -96,9 +96,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         )),
     }
     let table = read_path(&args.file, &opts)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let radius = match (args.radius, table.report.scalar("R")) {
         (Some(r), _) => r,
         (None, Some(r)) => {

@@ -254,9 +254,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     } = match &args.gyro_columns {
         None => {
             let table = imucal::io::read_path_vec3s(&args.file, &read)?;
-            if let Some(w) = table.report.warning(&table.source) {
-                ctx.warn(&w);
-            }
+            ctx.read_report(&table.source, &table.report);
             Samples {
                 source: table.source,
                 samples: table.samples,
@@ -495,9 +493,7 @@ fn read_with_gyro(
     read.columns = Some(columns);
     read.scale = 1.0;
     let table = imucal::io::read_path(&args.file, &read)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     if table.columns.len() != 6 {
         bail!(input(format!(
             "{}: expected the six columns of --columns and --gyro-columns, read {}",

@@ -181,9 +181,7 @@ fn units(input: &InputArgs, ctx: &Ctx, counts: bool) -> Units {
 
 fn read_gyro(path: &Path, input: &InputArgs, ctx: &Ctx) -> Result<Vec3Log> {
     let table = read_path_vec3s(path, &input.read_options(Some(SensorKind::Gyro))?)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     Ok(table)
 }
 

@@ -111,6 +111,9 @@ fn text(r: &Inspection) -> String {
             }
         );
     }
+    if r.comment_lines > 0 {
+        s += &format!("comments  {} line(s)\n", r.comment_lines);
+    }
     s += &format!("skipped   {} line(s)\n", r.skipped);
     for k in &r.skipped_lines {
         s += &format!("  line {}: {}  | {}\n", k.line, k.reason, k.text);

@@ -102,6 +102,9 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     for n in &lab.terminal_notes {
         ctx.warn(n);
     }
+    for n in &lab.terminal_info {
+        ctx.note(n);
+    }
     // A step that failed while the others ran: a result to doubt, so a warning (the run's
     // verdict is the `error:` at the end).
     for s in lab.summary.steps.iter().filter(|s| s.status == "failed") {

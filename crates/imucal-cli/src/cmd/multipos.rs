@@ -164,10 +164,8 @@ fn split3(table: &imucal::io::Table, at: usize) -> Vec<[f64; 3]> {
 }
 
 fn read(a: &Args, ctx: &Ctx) -> Result<Read> {
-    let warn = |t: &imucal::io::Table| {
-        if let Some(w) = t.report.warning(&t.source) {
-            ctx.warn(&w);
-        }
+    let reported = |t: &imucal::io::Table| {
+        ctx.read_report(&t.source, &t.report);
     };
     let times = |t: &imucal::io::Table| -> Result<Vec<f64>> {
         let ts = t.time_s.clone().unwrap_or_default();
@@ -196,7 +194,7 @@ fn read(a: &Args, ctx: &Ctx) -> Result<Read> {
                 ));
             };
             let t = read_path(&a.acc, &options(a, Some(&format!("{ac},{gc}")))?)?;
-            warn(&t);
+            reported(&t);
             if t.names.len() != 6 {
                 bail!(imucal::Error::Input(format!(
                     "{}: --acc-columns and --gyro-columns must name 3 columns each ({} given)",
@@ -215,10 +213,10 @@ fn read(a: &Args, ctx: &Ctx) -> Result<Read> {
         Some(g) => {
             let cols = |own: &Option<String>| own.clone().or_else(|| a.columns.clone());
             let ta = read_path(&a.acc, &options(a, cols(&a.acc_columns).as_deref())?)?;
-            warn(&ta);
+            reported(&ta);
             three(&ta, "acc")?;
             let tg = read_path(g, &options(a, cols(&a.gyro_columns).as_deref())?)?;
-            warn(&tg);
+            reported(&tg);
             three(&tg, "gyro")?;
             Ok(Read {
                 acc: split3(&ta, 0),

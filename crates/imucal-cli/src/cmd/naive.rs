@@ -217,9 +217,7 @@ fn axis_values(
         opts.arrays = Some(vec![a]);
     }
     let table = read_path(&path, &opts)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let n = table.columns.len();
     let col = match (n, columns) {
         (1, _) => 0,
@@ -357,9 +355,7 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
     let kind = sensor(&a.common)?;
     let opts = a.input.read_options(kind)?;
     let table = read_path_vec3s(&a.file, &opts)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let samples = &table.samples;
     let rule = if a.offset == "mean" {
         OffsetRule::Mean

@@ -56,9 +56,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let cal = CalibrationFile::read(&args.cal)?;
     let opts = args.input.read_options(cal.sensor_kind())?;
     let table = read_path_vec3s(&args.file, &opts)?;
-    if let Some(w) = table.report.warning(&table.source) {
-        ctx.warn(&w);
-    }
+    ctx.read_report(&table.source, &table.report);
     let name = args.cal.display().to_string();
     let (report, summary) =
         imucal::lab::calreport::build(&name, &cal, &table.source, &table.samples)?;

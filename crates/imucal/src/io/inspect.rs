@@ -118,10 +118,12 @@ pub struct Inspection {
     pub columns: usize,
     /// Names of the columns described.
     pub column_names: Vec<String>,
-    /// Lines skipped, total.
+    /// Lines skipped, total (comment lines apart).
     pub skipped: usize,
     /// The first skipped lines, with line number and reason.
     pub skipped_lines: Vec<SkippedLine>,
+    /// Comment lines (`#`, `%`), passed over and counted.
+    pub comment_lines: usize,
     /// Leading all-zero rows (dropped unless `keep_zeros`).
     pub leading_zero_rows: usize,
     /// Whether they were dropped.
@@ -633,6 +635,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         column_names: names,
         skipped: report.skipped,
         skipped_lines: report.skipped_lines.clone(),
+        comment_lines: report.comment_lines,
         leading_zero_rows: report.leading_zero_rows,
         zeros_dropped: report.zeros_dropped,
         stats,
@@ -926,6 +929,7 @@ fn inspect_matlab<R: Read>(
         column_names: stats.iter().map(|s| s.name.clone()).collect(),
         skipped: m.skipped.len(),
         skipped_lines: m.skipped.iter().take(SKIPPED_KEPT).cloned().collect(),
+        comment_lines: 0,
         leading_zero_rows: 0,
         zeros_dropped: false,
         stats,

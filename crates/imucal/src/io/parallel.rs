@@ -66,6 +66,7 @@ struct Parsed {
     endings: Endings,
     skipped: usize,
     kept: Vec<SkippedLine>,
+    comments: usize,
     stop: Option<(usize, Stop)>,
 }
 
@@ -285,6 +286,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.kept.clear();
     out.endings = Endings::default();
     out.skipped = 0;
+    out.comments = 0;
     out.stop = None;
     let n = t.len();
     let shape = cx.shape;
@@ -333,6 +335,10 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
             let reason = match shape.classify(text, &mut raw, &mut scratch) {
                 LineKind::Data => None,
                 LineKind::Blank => continue,
+                LineKind::Comment if !cx.strict => {
+                    out.comments += 1;
+                    continue;
+                }
                 k => shape.reason(&k),
             };
             if let Some(reason) = reason {
@@ -385,6 +391,7 @@ impl Merge {
                 ..s.clone()
             }));
         self.report.skipped += p.skipped;
+        self.report.comment_lines += p.comments;
         match &p.stop {
             Some((l, Stop::TooLong)) => {
                 return Err(line_error(

@@ -388,6 +388,10 @@ impl<R: Read> RowReader<R> {
                     match kind {
                         LineKind::Data => return Ok(Some(lineno)),
                         _ if Some(lineno) == layout.header_line => continue,
+                        LineKind::Comment if !self.opts.strict => {
+                            self.report.comment_lines += 1;
+                            continue;
+                        }
                         k => (lineno, layout.shape.reason(&k).map(|r| (r, line.to_vec()))),
                     }
                 }

@@ -155,10 +155,15 @@ pub struct ReadReport {
     pub bom: bool,
     /// Rows of data kept.
     pub data_rows: usize,
-    /// Lines skipped (banners, junk, rows that do not fit), total.
+    /// Lines skipped (banners, junk, rows that do not fit), total; comment lines are counted
+    /// in [`ReadReport::comment_lines`] instead.
     pub skipped: usize,
     /// The first [`SKIPPED_KEPT`] skipped lines.
     pub skipped_lines: Vec<SkippedLine>,
+    /// Comment lines (first non-blank character `#` or `%`): passed over and counted, not
+    /// listed, nothing lost (under `strict` a comment is an error as any line that is not
+    /// data).
+    pub comment_lines: usize,
     /// Leading rows whose selected values were all zero.
     pub leading_zero_rows: usize,
     /// Whether those rows were dropped.
@@ -192,6 +197,18 @@ impl ReadReport {
             ));
         }
         (!parts.is_empty()).then(|| format!("{source}: {}", parts.join("; ")))
+    }
+
+    /// A one-line account of the comment lines passed over, for a note on stderr (nothing
+    /// was lost); `None` when the file has none. `source` names the file.
+    pub fn note(&self, source: &str) -> Option<String> {
+        let n = self.comment_lines;
+        (n > 0).then(|| {
+            format!(
+                "{source}: {n} comment line{} skipped",
+                if n == 1 { "" } else { "s" }
+            )
+        })
     }
 
     /// The value of a MATLAB scalar, by name (case-sensitive, as in MATLAB).

@@ -90,6 +90,7 @@ impl Reader<'_> {
         match load(&path, &opts) {
             Ok(t) => {
                 let (source, r) = parts(&t);
+                lab.terminal_info.extend(r.note(source));
                 if let Some(w) = r.warning(source) {
                     if outside {
                         lab.terminal_notes.push(w);

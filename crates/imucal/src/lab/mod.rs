@@ -187,6 +187,9 @@ pub struct Lab {
     /// Messages for the user's terminal only, never the report or the summary (they may
     /// quote files outside the data directory).
     pub terminal_notes: Vec<String>,
+    /// Information for the user's terminal only (a note, nothing lost: the comment lines a
+    /// log held).
+    pub terminal_info: Vec<String>,
     /// How long each step (and each simulation run outside a step) took, wall time, in the
     /// order they are listed in the summary; for the user's terminal (`imucal lab
     /// --timings`), never the summary, which stays the same from run to run.
@@ -239,6 +242,7 @@ impl Lab {
             figures: Vec::new(),
             calfiles: Vec::new(),
             terminal_notes: Vec::new(),
+            terminal_info: Vec::new(),
             timings: Vec::new(),
             current: None,
             pending: Vec::new(),
@@ -263,6 +267,7 @@ impl Lab {
         self.figures.extend(part.figures);
         self.calfiles.extend(part.calfiles);
         self.terminal_notes.extend(part.terminal_notes);
+        self.terminal_info.extend(part.terminal_info);
         self.timings.extend(part.timings);
         self.pending.extend(part.pending);
         self.rendered.extend(part.rendered);
