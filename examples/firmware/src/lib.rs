@@ -144,10 +144,32 @@ mod tests {
         assert!(worst > 0.0, "f32 cannot be exact everywhere");
     }
 
+    /// A tool the size check needs is missing: a failure under `IMUCAL_REQUIRE_SHARED=1`
+    /// (`required`; CI sets it and installs the tools, so a skip there would hide that the
+    /// check never ran), else the notice on stderr and the test passes as skipped.
+    fn skip_or_fail(required: bool, notice: &str) {
+        assert!(
+            !required,
+            "{notice}, and IMUCAL_REQUIRE_SHARED=1 requires the size check to run"
+        );
+        std::eprintln!("skipped: {notice}");
+    }
+
+    #[test]
+    #[should_panic(expected = "IMUCAL_REQUIRE_SHARED=1 requires the size check to run")]
+    fn a_missing_tool_fails_the_size_check_when_required() {
+        skip_or_fail(true, "the thumbv7em-none-eabihf target is not installed");
+    }
+
+    #[test]
+    fn a_missing_tool_skips_the_size_check_otherwise() {
+        skip_or_fail(false, "the thumbv7em-none-eabihf target is not installed");
+    }
+
     /// docs/export.md shows the size of `imucal_mag_apply` as `readelf` gives it for the
     /// Cortex-M4F build: build that object (in a target directory of its own, as the page's
     /// command does) and compare. Skipped with a notice where the target or `readelf` is
-    /// missing (CI installs both).
+    /// missing, a failure then under `IMUCAL_REQUIRE_SHARED=1` (CI installs both).
     #[test]
     fn the_code_size_the_docs_show_is_the_built_one() {
         use std::process::Command;
@@ -159,6 +181,8 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let dir = root.join("../../target/firmware-size");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        // imucal-testdata's rule (this crate does not depend on it).
+        let required = std::env::var("IMUCAL_REQUIRE_SHARED").is_ok_and(|v| v == "1");
         let target = "thumbv7em-none-eabihf";
         let build = Command::new(cargo)
             .current_dir(root)
@@ -184,8 +208,9 @@ mod tests {
                 err.contains("may not be installed") || err.contains("can't find crate for `core`"),
                 "the firmware build failed:\n{err}"
             );
-            std::eprintln!(
-                "skipped: the {target} target is not installed (rustup target add {target})"
+            skip_or_fail(
+                required,
+                &std::format!("the {target} target is not installed (rustup target add {target})"),
             );
             return;
         }
@@ -201,7 +226,7 @@ mod tests {
             .max_by_key(|p| p.metadata().and_then(|m| m.modified()).ok())
             .expect("the build wrote an object file");
         let Ok(elf) = Command::new("readelf").arg("-sW").arg(&object).output() else {
-            std::eprintln!("skipped: readelf is not installed (binutils)");
+            skip_or_fail(required, "readelf is not installed (binutils)");
             return;
         };
         let symbols = std::string::String::from_utf8_lossy(&elf.stdout);
