@@ -8,6 +8,7 @@ mod fit2d_lab;
 mod gyro_lab;
 mod gyro_sim;
 mod lab_files;
+mod lab_threads;
 mod ml_accuracy;
 mod multipos;
 mod plot;

@@ -1,13 +1,11 @@
 //! The built-in lab: every step on simulated data with fixed seeds, all in memory, each
 //! recovered figure checked against the simulator's truth.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use crate::compare::compare;
 use crate::core::SensorKind;
 use crate::fit::ellipse::EllipseMethod;
 use crate::lab::steps::{self, TurnLog};
-use crate::lab::Lab;
+use crate::lab::{beside, Lab};
 use crate::profile::Profile;
 use crate::sim::rng::SimRng;
 use crate::sim::{gyro as simgyro, six_position, tumble as simtumble, turns as simturns};
@@ -67,37 +65,27 @@ impl EllipseTruth {
 /// Runs the built-in lab; `progress(step)` is called, on the calling thread, as the steps
 /// start.
 ///
-/// The steps run on two threads: the gyro steps (whose hour-long log is the longest
-/// simulation) on the calling one; the ellipse, six-position and tumble steps on another.
-/// Each thread records into parts of its own, put together in the steps' order afterwards,
-/// so the lab is the one a run of the steps one after another gives, whatever the timing.
-/// The second thread, done first, renders its figure files until the gyro steps end (the
-/// bytes are the same whichever thread renders them).
+/// The steps run on two threads (one on a machine of one core; see [`beside`]): the gyro
+/// steps (whose hour-long log is the longest simulation) on the calling one; the ellipse,
+/// six-position and tumble steps on another, which then renders its figure files until the
+/// gyro steps end. A manifest run ([`super::data::run`]) is scheduled the same way.
 pub fn run(progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     let mut lab = Lab::new("built-in simulated data (fixed seeds)");
     let profile = *Profile::find("icm20948")
         .ok_or_else(|| crate::Error::Input("the built-in profile icm20948 is missing".into()))?;
     progress("ellipse");
-    let gyro_done = AtomicBool::new(false);
-    let ((planar, tumbles), (gyro, allan)) = std::thread::scope(|s| {
-        let other = s.spawn(|| {
+    let ([planar, tumbles], (gyro, allan)) = beside(
+        super::output::cores(),
+        || gyro_steps(profile, progress),
+        || {
             let mut planar = Lab::part();
             ellipse_step(&mut planar);
             six_position_steps(&mut planar);
             let mut tumbles = Lab::part();
             tumble_steps(&mut tumbles);
-            // The hour-long gyro log takes longer: render this thread's figures meanwhile.
-            tumbles.render_ahead(&gyro_done);
-            planar.render_ahead(&gyro_done);
-            (planar, tumbles)
-        });
-        let mine = gyro_steps(profile, progress);
-        gyro_done.store(true, Ordering::Relaxed);
-        match other.join() {
-            Ok(theirs) => (theirs, mine),
-            Err(panic) => std::panic::resume_unwind(panic),
-        }
-    });
+            [planar, tumbles]
+        },
+    );
     lab.append(planar);
     lab.append(gyro);
     lab.append(tumbles);

@@ -10,7 +10,6 @@
 //! read error on it says only where it failed (the full message, which may quote the line,
 //! goes to [`Lab::terminal_notes`] for the user's terminal).
 
-use std::cell::RefCell;
 use std::path::{Component, Path, PathBuf};
 
 use crate::core::SensorKind;
@@ -18,15 +17,15 @@ use crate::fit::ellipse::EllipseMethod;
 use crate::io::{read_path, read_path_vec3s, ReadOptions, ReadReport, Table, Vec3Log};
 use crate::lab::manifest::{Field, InputOptions, Manifest, TurnFiles};
 use crate::lab::steps::{self, TurnLog};
-use crate::lab::{Failure, Lab};
+use crate::lab::{beside, output, Failure, Lab};
 use crate::profile::Profile;
 use crate::{Error, Result};
 
-/// Reads the manifest's files, keeping a list of those outside the data directory.
+/// Reads the manifest's files; those outside the data directory are listed in the reading
+/// lab's summary (`files_outside_dir`), in the order they are first read.
 struct Reader<'a> {
     m: &'a Manifest,
     root: Option<PathBuf>,
-    outside: RefCell<Vec<String>>,
 }
 
 impl Reader<'_> {
@@ -81,7 +80,7 @@ impl Reader<'_> {
         let outside = self.is_outside(&path);
         if outside {
             let shown = path.display().to_string();
-            let mut list = self.outside.borrow_mut();
+            let list = &mut lab.summary.files_outside_dir;
             if !list.contains(&shown) {
                 list.push(shown);
             }
@@ -164,33 +163,32 @@ fn profile_of(m: &Manifest, input: &InputOptions) -> Option<&'static Profile> {
         .and_then(Profile::find)
 }
 
-/// Runs the steps `dir/lab.toml` describes; `progress(step)` is called before each.
-///
-/// Errors: only a missing or unparsable manifest (a missing one says to run
-/// `imucal lab --init DIR`); everything else is a step's status.
-pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
-    let m = Manifest::load(dir)?;
-    let rd = Reader {
-        m: &m,
-        root: dir.canonicalize().ok(),
-        outside: RefCell::new(Vec::new()),
-    };
-    let mut lab = Lab::new(&dir.display().to_string());
-    for p in &m.problems {
-        lab.fail(&p.step, Failure::Manifest, &p.message);
-    }
-    let manifest_path = dir.join(crate::lab::manifest::MANIFEST_NAME);
-    let absent = |lab: &mut Lab, step: &str| {
+/// What every step of a manifest run reads: the manifest, its files, and the words for a
+/// step it leaves out or describes wrongly.
+struct Steps<'a> {
+    m: &'a Manifest,
+    rd: Reader<'a>,
+    manifest_path: PathBuf,
+}
+
+impl Steps<'_> {
+    /// Records `step` as skipped: the manifest leaves it out.
+    fn absent(&self, lab: &mut Lab, step: &str) {
         lab.status(
             step,
             "skipped",
-            &format!("[{step}] is not in {}", manifest_path.display()),
+            &format!("[{step}] is not in {}", self.manifest_path.display()),
         )
-    };
-    let described = |step: &str| m.problems.iter().any(|p| p.step == step);
-    // A bad [defaults] fails every step it would feed.
-    let defaults_bad = |lab: &mut Lab, step: &str| -> bool {
-        match &m.defaults_problem {
+    }
+
+    /// Whether the manifest describes `step` wrongly (it failed as such already).
+    fn described(&self, step: &str) -> bool {
+        self.m.problems.iter().any(|p| p.step == step)
+    }
+
+    /// A bad `[defaults]` fails every step it would feed: fails `step` and says so.
+    fn defaults_bad(&self, lab: &mut Lab, step: &str) -> bool {
+        match &self.m.defaults_problem {
             Some(msg) => {
                 lab.fail(
                     step,
@@ -201,11 +199,81 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             }
             None => false,
         }
-    };
+    }
+}
 
+/// Runs the steps `dir/lab.toml` describes; `progress(step)` is called, on the calling
+/// thread, as its steps start.
+///
+/// Errors: only a missing or unparsable manifest (a missing one says to run
+/// `imucal lab --init DIR`); everything else is a step's status.
+pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
+    run_on(dir, output::cores(), progress)
+}
+
+/// [`run`] on up to `threads` threads, scheduled as the built-in lab's
+/// ([`super::builtin::run`]): the gyro, Allan and multi-position steps on the calling thread,
+/// the ellipse, six-position and tumble steps on a second one (with `threads` below 2, all
+/// on the calling thread). The lab is the same for any number: each thread records into
+/// parts of its own, appended in the steps' order.
+pub fn run_on(dir: &Path, threads: usize, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
+    let m = Manifest::load(dir)?;
+    let cx = Steps {
+        m: &m,
+        rd: Reader {
+            m: &m,
+            root: dir.canonicalize().ok(),
+        },
+        manifest_path: dir.join(crate::lab::manifest::MANIFEST_NAME),
+    };
+    let mut lab = Lab::new(&dir.display().to_string());
+    for p in &m.problems {
+        lab.fail(&p.step, Failure::Manifest, &p.message);
+    }
     progress("ellipse");
-    match &m.ellipse {
-        Some(_) if defaults_bad(&mut lab, "ellipse") => {}
+    let ([planar, tumbles], [gyro, allan, multi]) = beside(
+        threads,
+        || {
+            let mut gyro = Lab::part();
+            gyro_steps(&cx, &mut gyro, progress);
+            let mut allan = Lab::part();
+            progress("allan");
+            allan_step(&cx, &mut allan);
+            let mut multi = Lab::part();
+            multipos_step(&cx, &mut multi, progress);
+            [gyro, allan, multi]
+        },
+        || {
+            let mut planar = Lab::part();
+            ellipse_step(&cx, &mut planar);
+            six_position_steps(&cx, &mut planar);
+            let mut tumbles = Lab::part();
+            tumble_steps(&cx, &mut tumbles);
+            [planar, tumbles]
+        },
+    );
+    for part in [planar, gyro, tumbles, allan, multi] {
+        lab.append(part);
+    }
+    let outside = &lab.summary.files_outside_dir;
+    if !outside.is_empty() {
+        let text = format!(
+            "The manifest named {} file(s) outside {}, which were read: {}.",
+            outside.len(),
+            dir.display(),
+            outside.join(", ")
+        );
+        lab.report.section("Files outside the data directory");
+        lab.report.paragraph(&text);
+    }
+    lab.finish();
+    Ok(lab)
+}
+
+/// The 2-D ellipse step.
+fn ellipse_step(cx: &Steps, lab: &mut Lab) {
+    match &cx.m.ellipse {
+        Some(_) if cx.defaults_bad(lab, "ellipse") => {}
         Some(e) => lab.run_step("ellipse", |lab| {
             let mut input = e.input.clone();
             // The ellipse is in its file's own units unless the step says otherwise.
@@ -218,7 +286,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             } else {
                 input.columns = Some(arrays);
             }
-            let t = rd.read(lab, &e.file, &input, None)?;
+            let t = cx.rd.read(lab, &e.file, &input, None)?;
             if t.columns.len() != 2 {
                 return Err(Error::Input(format!(
                     "{}: expected 2 columns (x, y), found {}",
@@ -236,23 +304,25 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             steps::ellipse(lab, &pts, r, "input units", method)?;
             Ok(())
         }),
-        None if !described("ellipse") => absent(&mut lab, "ellipse"),
+        None if !cx.described("ellipse") => cx.absent(lab, "ellipse"),
         None => {}
     }
+}
 
-    progress("six_position");
+/// The six-position accelerometer and magnetometer steps.
+fn six_position_steps(cx: &Steps, lab: &mut Lab) {
     for (kind, s) in [
-        (SensorKind::Accel, &m.six_position.accel),
-        (SensorKind::Mag, &m.six_position.mag),
+        (SensorKind::Accel, &cx.m.six_position.accel),
+        (SensorKind::Mag, &cx.m.six_position.mag),
     ] {
         let step = format!("six_position.{}", kind.name());
         let Some(s) = s else {
-            if !described("six_position") && !described(&step) {
-                absent(&mut lab, &step);
+            if !cx.described("six_position") && !cx.described(&step) {
+                cx.absent(lab, &step);
             }
             continue;
         };
-        if defaults_bad(&mut lab, &step) {
+        if cx.defaults_bad(lab, &step) {
             continue;
         }
         lab.run_step(&step, |lab| {
@@ -266,9 +336,11 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                     Some(f) => {
                         let mut input = s.input.clone();
                         input.array = Some((*n).clone());
-                        rd.read(lab, f, &input, Some(kind))?
+                        cx.rd.read(lab, f, &input, Some(kind))?
                     }
-                    None => rd.read(lab, Path::new(n.as_str()), &s.input, Some(kind))?,
+                    None => cx
+                        .rd
+                        .read(lab, Path::new(n.as_str()), &s.input, Some(kind))?,
                 };
                 let col = if t.columns.len() == 1 { 0 } else { axis };
                 let c = t.columns.get(col).ok_or_else(|| {
@@ -281,7 +353,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 })?;
                 vals.push(c.clone());
             }
-            let opts = s.input.or(&m.defaults).read_options(Some(kind))?;
+            let opts = s.input.or(&cx.m.defaults).read_options(Some(kind))?;
             let field = s.field.unwrap_or(1.0);
             steps::six_position(
                 lab,
@@ -294,19 +366,24 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             Ok(())
         });
     }
+}
 
+/// The gyro bias, drift and turn steps (the last two use the first's bias).
+fn gyro_steps(cx: &Steps, lab: &mut Lab, progress: &mut dyn FnMut(&str)) {
     progress("gyro_bias");
     let mut bias = None;
-    match &m.gyro_bias {
-        Some(_) if defaults_bad(&mut lab, "gyro_bias") => {}
+    match &cx.m.gyro_bias {
+        Some(_) if cx.defaults_bad(lab, "gyro_bias") => {}
         Some(s) => lab.run_step("gyro_bias", |lab| {
-            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let mut t = cx
+                .rd
+                .read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
             let (v, time) = rate_and_time(&mut t)?;
-            let profile = profile_of(&m, &s.input);
+            let profile = profile_of(cx.m, &s.input);
             bias = Some(steps::gyro_bias(lab, &t.source, &v, &time, profile)?.bias);
             Ok(())
         }),
-        None if !described("gyro_bias") => absent(&mut lab, "gyro_bias"),
+        None if !cx.described("gyro_bias") => cx.absent(lab, "gyro_bias"),
         None => {}
     }
     let bias_or_warn = |lab: &mut Lab| {
@@ -317,26 +394,28 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
     };
 
     progress("gyro_drift");
-    match &m.gyro_drift {
-        Some(_) if defaults_bad(&mut lab, "gyro_drift") => {}
+    match &cx.m.gyro_drift {
+        Some(_) if cx.defaults_bad(lab, "gyro_drift") => {}
         Some(s) => lab.run_step("gyro_drift", |lab| {
             let b = bias_or_warn(lab);
-            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let mut t = cx
+                .rd
+                .read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
             let (v, time) = rate_and_time(&mut t)?;
             steps::gyro_drift(lab, &t.source, &v, &time, b)?;
             Ok(())
         }),
-        None if !described("gyro_drift") => absent(&mut lab, "gyro_drift"),
+        None if !cx.described("gyro_drift") => cx.absent(lab, "gyro_drift"),
         None => {}
     }
 
     progress("gyro_turns");
-    match &m.gyro_turns {
-        Some(_) if defaults_bad(&mut lab, "gyro_turns") => {}
+    match &cx.m.gyro_turns {
+        Some(_) if cx.defaults_bad(lab, "gyro_turns") => {}
         Some(s) => lab.run_step("gyro_turns", |lab| {
             let b = match &s.bias_from {
                 Some(f) => {
-                    let mut t = rd.read3(lab, f, &s.input, Some(SensorKind::Gyro))?;
+                    let mut t = cx.rd.read3(lab, f, &s.input, Some(SensorKind::Gyro))?;
                     let (v, time) = rate_and_time(&mut t)?;
                     let est = crate::gyro::estimate_bias(&t.source, &v, Some(&time))?;
                     lab.value3("gyro.turns.bias", est.bias);
@@ -355,7 +434,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 };
                 let mut logs = Vec::new();
                 for (p, a) in files {
-                    let mut t = rd.read3(lab, p, &s.input, Some(SensorKind::Gyro))?;
+                    let mut t = cx.rd.read3(lab, p, &s.input, Some(SensorKind::Gyro))?;
                     let (v, time) = rate_and_time(&mut t)?;
                     logs.push((t.source.clone(), v, time, a));
                 }
@@ -379,28 +458,30 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             steps::gyro_turns(lab, &turn_logs, b, s.angle.abs())?;
             Ok(())
         }),
-        None if !described("gyro_turns") => absent(&mut lab, "gyro_turns"),
+        None if !cx.described("gyro_turns") => cx.absent(lab, "gyro_turns"),
         None => {}
     }
+}
 
-    progress("tumble");
+/// The accelerometer and magnetometer tumble steps.
+fn tumble_steps(cx: &Steps, lab: &mut Lab) {
     for (kind, s) in [
-        (SensorKind::Accel, &m.tumble.accel),
-        (SensorKind::Mag, &m.tumble.mag),
+        (SensorKind::Accel, &cx.m.tumble.accel),
+        (SensorKind::Mag, &cx.m.tumble.mag),
     ] {
         let step = format!("tumble.{}", kind.name());
         let Some(s) = s else {
-            if !described("tumble") && !described(&step) {
-                absent(&mut lab, &step);
+            if !cx.described("tumble") && !cx.described(&step) {
+                cx.absent(lab, &step);
             }
             continue;
         };
-        if defaults_bad(&mut lab, &step) {
+        if cx.defaults_bad(lab, &step) {
             continue;
         }
         lab.run_step(&step, |lab| {
-            let v = rd.read3(lab, &s.file, &s.input, Some(kind))?.samples;
-            let opts = s.input.or(&m.defaults).read_options(Some(kind))?;
+            let v = cx.rd.read3(lab, &s.file, &s.input, Some(kind))?.samples;
+            let opts = s.input.or(&cx.m.defaults).read_options(Some(kind))?;
             let field = match s.field {
                 Some(Field::Value(f)) => Some(f),
                 Some(Field::Auto) => None,
@@ -413,18 +494,22 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 "tumble_mag"
             };
             // Full scale of a profile's raw counts: the largest count of its sample width.
-            let saturation = profile_of(&m, &s.input)
+            let saturation = profile_of(cx.m, &s.input)
                 .map(|p| f64::from((1u32 << (p.bits - 1)) - 1) * opts.scale.abs());
             steps::tumble(lab, prefix, kind, &v, field, opts.scale, saturation)?;
             Ok(())
         });
     }
+}
 
-    progress("allan");
-    match &m.allan {
-        Some(_) if defaults_bad(&mut lab, "allan") => {}
+/// The Allan deviation step.
+fn allan_step(cx: &Steps, lab: &mut Lab) {
+    match &cx.m.allan {
+        Some(_) if cx.defaults_bad(lab, "allan") => {}
         Some(s) => lab.run_step("allan", |lab| {
-            let mut t = rd.read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
+            let mut t = cx
+                .rd
+                .read3(lab, &s.file, &s.input, Some(SensorKind::Gyro))?;
             let (v, time) = rate_and_time(&mut t)?;
             let n = time.len();
             if n < 3 {
@@ -434,18 +519,20 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 )));
             }
             let rate_hz = (n - 1) as f64 / (time[n - 1] - time[0]);
-            steps::allan(lab, &v, rate_hz, profile_of(&m, &s.input))?;
+            steps::allan(lab, &v, rate_hz, profile_of(cx.m, &s.input))?;
             Ok(())
         }),
-        None if !described("allan") => absent(&mut lab, "allan"),
+        None if !cx.described("allan") => cx.absent(lab, "allan"),
         None => {}
     }
+}
 
-    // Optional: no status when the manifest leaves it out.
-    if let Some(s) = m
-        .multipos
-        .as_ref()
-        .filter(|_| !defaults_bad(&mut lab, "multipos"))
+/// The multi-position step (optional: no status when the manifest leaves it out).
+fn multipos_step(cx: &Steps, lab: &mut Lab, progress: &mut dyn FnMut(&str)) {
+    if let Some(s) =
+        cx.m.multipos
+            .as_ref()
+            .filter(|_| !cx.defaults_bad(lab, "multipos"))
     {
         progress("multipos");
         lab.run_step("multipos", |lab| {
@@ -457,7 +544,7 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
                 if cols.is_some() {
                     input.columns = cols.clone();
                 }
-                rd.read(lab, file, &input, None)
+                cx.rd.read(lab, file, &input, None)
             };
             let (acc, acc_t, gyro, gyro_t) = match &s.gyro {
                 Some(g) => {
@@ -508,17 +595,4 @@ pub fn run(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<Lab> {
             steps::multipos(lab, &r, &acc, &acc_t, s.gravity)
         });
     }
-    let outside = rd.outside.into_inner();
-    if !outside.is_empty() {
-        lab.report.section("Files outside the data directory");
-        lab.report.paragraph(&format!(
-            "The manifest named {} file(s) outside {}, which were read: {}.",
-            outside.len(),
-            dir.display(),
-            outside.join(", ")
-        ));
-    }
-    lab.summary.files_outside_dir = outside;
-    lab.finish();
-    Ok(lab)
 }

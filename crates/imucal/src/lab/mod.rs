@@ -202,6 +202,39 @@ pub struct Lab {
     rendered: Vec<output::LabFile>,
 }
 
+/// Runs two groups of a lab's steps: `mine` on the calling thread and `theirs` on a second
+/// one (with `threads` below 2, `theirs` then `mine`, both on the calling thread). Each group
+/// records into parts of its own, which the caller appends in the steps' order, so the lab is
+/// the one a run of the steps one after another gives, whatever the timing. `theirs`, done
+/// first, renders its parts' figure files (last part first) until `mine` ends: the bytes are
+/// the same whichever thread renders them.
+pub(crate) fn beside<T, const N: usize>(
+    threads: usize,
+    mine: impl FnOnce() -> T,
+    theirs: impl FnOnce() -> [Lab; N] + Send,
+) -> ([Lab; N], T) {
+    if threads < 2 {
+        let parts = theirs();
+        return (parts, mine());
+    }
+    let done = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let other = s.spawn(|| {
+            let mut parts = theirs();
+            for part in parts.iter_mut().rev() {
+                part.render_ahead(&done);
+            }
+            parts
+        });
+        let result = mine();
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        match other.join() {
+            Ok(parts) => (parts, result),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    })
+}
+
 /// A figure as the report prints it: whole numbers as they are, else 6 significant digits,
 /// in exponent form when very large or small.
 pub fn format_value(v: f64) -> String {
@@ -259,7 +292,11 @@ impl Lab {
         mine.steps.extend(theirs.steps);
         mine.verdicts.extend(theirs.verdicts);
         mine.warnings.extend(theirs.warnings);
-        mine.files_outside_dir.extend(theirs.files_outside_dir);
+        for f in theirs.files_outside_dir {
+            if !mine.files_outside_dir.contains(&f) {
+                mine.files_outside_dir.push(f);
+            }
+        }
         mine.failed.extend(theirs.failed);
         mine.failed_checks.extend(theirs.failed_checks);
         mine.passed &= theirs.passed;
