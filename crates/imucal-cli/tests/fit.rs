@@ -8,6 +8,15 @@ fn imucal() -> Command {
 }
 
 /// `imucal fit LOG` of the simulator's accelerometer columns.
+/// Fails the test with the command's stderr unless it succeeded.
+fn succeeded(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn accel_fit(log: &std::path::Path) -> [&str; 6] {
     let p = crate::common::p(log);
     ["fit", p, "--sensor", "accel", "--columns", "ax,ay,az"]
@@ -24,11 +33,7 @@ fn simulated_tumble(log: &std::path::Path, extra: &[&str], n: &str) {
         ]
         .concat(),
     );
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
+    succeeded(&sim);
 }
 
 #[test]
@@ -60,11 +65,7 @@ fn course_reference_through_the_cli() {
         .arg(&cal)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "model",
@@ -158,11 +159,7 @@ fn the_old_microtesla_spelling_is_read_and_written_as_one() {
         .arg(d.path("out.csv"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["unit"], "\u{b5}T");
     let header = std::fs::read_to_string(d.path("out.csv")).unwrap();
@@ -176,11 +173,7 @@ fn the_old_microtesla_spelling_is_read_and_written_as_one() {
         .arg(d.path("naive.json"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.path("naive.json")).unwrap()).unwrap();
     assert_eq!(f["output_unit"], "\u{b5}T");
@@ -239,19 +232,11 @@ fn a_given_field_is_printed_as_given_and_a_fitted_one_with_its_error() {
     let base = accel_fit(&log);
     let given = crate::common::imucal(&[&base[..], &["--field", "1"]].concat());
     let text = String::from_utf8_lossy(&given.stdout);
-    assert!(
-        given.status.success(),
-        "{}",
-        String::from_utf8_lossy(&given.stderr)
-    );
+    succeeded(&given);
     assert!(text.contains("; field 1 (given);"), "{text}");
     assert!(!text.contains("+/- 0.00e0"), "{text}");
     let fitted = crate::common::imucal(&[&["--json"], &base[..], &["--field", "auto"]].concat());
-    assert!(
-        fitted.status.success(),
-        "{}",
-        String::from_utf8_lossy(&fitted.stderr)
-    );
+    succeeded(&fitted);
     let v: serde_json::Value = serde_json::from_slice(&fitted.stdout).unwrap();
     assert_eq!(v["field_given"], false);
     assert!(v["field_std"].as_f64().unwrap() > 0.0);
@@ -325,11 +310,7 @@ fn the_gyro_gate_recovers_the_truth_of_a_hand_tumble() {
     ];
     let run = |extra: &[&str]| {
         let out = crate::common::imucal(&[&base[..], extra].concat());
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
     let plain = run(&[]);
@@ -393,11 +374,7 @@ fn the_report_figure_draws_the_coverage_of_a_hemisphere() {
     );
     let p = crate::common::p;
     let ok = |out: std::process::Output| {
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
     };
     simulated_tumble(&log, &["--cap", "90"], "3000");
     ok(crate::common::imucal(&[

@@ -6,6 +6,8 @@ use std::process::{Command, Output};
 use imucal_testdata::shared_file;
 use serde_json::Value;
 
+use crate::common::six_position;
+
 fn imucal(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_imucal"))
         .args(args)
@@ -175,28 +177,13 @@ fn six_position_from_matlab_arrays() {
     );
     let dir = tempdir("six");
     let cal = dir.join("accel.json");
-    let v = json(&[
-        "naive",
-        "six-position",
-        "--x-plus",
-        &xp,
-        "--x-minus",
-        &xm,
-        "--y-plus",
-        &yp,
-        "--y-minus",
-        &ym,
-        "--z-plus",
-        &zp,
-        "--z-minus",
-        &zm,
-        "--scale",
-        "0.001",
-        "--sensor",
-        "accel",
-        "-o",
-        s(&cal),
-    ]);
+    let v = json(
+        &[
+            &six_position([&xp, &xm, &yp, &ym, &zp, &zm])[..],
+            &["--scale", "0.001", "--sensor", "accel", "-o", s(&cal)],
+        ]
+        .concat(),
+    );
     let want_s = [1.004865, 0.994885, 0.999205];
     let want_o = [-0.020289, 0.008379, -0.011287];
     for i in 0..3 {
@@ -212,39 +199,11 @@ fn six_position_from_matlab_arrays() {
     close(num(&file["matrix"][0][1]), 0.0, 0.0, "M01");
 
     // A missing position is named.
-    let o = imucal(&[
-        "naive",
-        "six-position",
-        "--x-plus",
-        &xp,
-        "--x-minus",
-        &xm,
-        "--y-plus",
-        &yp,
-        "--y-minus",
-        &ym,
-        "--z-plus",
-        &zp,
-    ]);
+    let o = imucal(&six_position([&xp, &xm, &yp, &ym, &zp, &zm])[..12]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing --z-minus"));
     // The same position given for + and − of z (not flipped): exit 3.
-    let o = imucal(&[
-        "naive",
-        "six-position",
-        "--x-plus",
-        &xp,
-        "--x-minus",
-        &xm,
-        "--y-plus",
-        &yp,
-        "--y-minus",
-        &ym,
-        "--z-plus",
-        &zp,
-        "--z-minus",
-        &xp,
-    ]);
+    let o = imucal(&six_position([&xp, &xm, &yp, &ym, &zp, &xp]));
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not flipped"));
     std::fs::remove_dir_all(&dir).unwrap();

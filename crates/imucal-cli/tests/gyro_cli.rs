@@ -223,17 +223,21 @@ fn turn_log(angle: f64, gain: f64, back: bool) -> String {
         .collect()
 }
 
+/// `imucal gyro scale FILES --axis AXIS` on logs of [`turn_log`] (turns of 180 deg at 10 Hz on
+/// the bias 5, -3, 2 LSB), then `more`.
+fn turn_scale(files: &[&str], axis: &str, more: &[&str]) -> Output {
+    let turn = [
+        "--axis", axis, "--angle", "180", "--rate", "10", "--bias", "5,-3,2",
+    ];
+    imucal(&[&["gyro", "scale"][..], files, &turn, more].concat())
+}
+
 #[test]
 fn scale_single_and_pair() {
     let d = Dir::new("scale");
     let plus = d.file("plus.csv", &turn_log(180.0, 1.05, true));
     let minus = d.file("minus.csv", &turn_log(-180.0, 0.95, false));
-    let common = [
-        "--axis", "z", "--angle", "180", "--scale", "1", "--rate", "10", "--bias", "5,-3,2",
-    ];
-    let mut args = vec!["--json", "gyro", "scale", p(&plus)];
-    args.extend(common);
-    let o = imucal(&args);
+    let o = turn_scale(&[p(&plus)], "z", &["--scale", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["axis"], "z");
@@ -242,9 +246,7 @@ fn scale_single_and_pair() {
         "{v}"
     );
     assert!((v["scale_factor"].as_f64().unwrap() - 1.0 / 1.05).abs() < 1e-12);
-    let mut args = vec!["--json", "gyro", "scale", p(&plus), p(&minus)];
-    args.extend(common);
-    let o = imucal(&args);
+    let o = turn_scale(&[p(&plus), p(&minus)], "z", &["--scale", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let sp = v["scale_factor_plus"].as_f64().unwrap();
@@ -261,38 +263,14 @@ fn a_turn_that_never_peaks_is_exit_3() {
     // Keep rows up to t = 1.9 s: still accelerating... rather, still turning.
     let cut: String = full.lines().take(20).map(|l| format!("{l}\n")).collect();
     let f = d.file("cut.csv", &cut);
-    let o = imucal(&[
-        "gyro",
-        "scale",
-        p(&f),
-        "--axis",
-        "z",
-        "--angle",
-        "180",
-        "--rate",
-        "10",
-        "--bias",
-        "5,-3,2",
-    ]);
+    let o = turn_scale(&[p(&f)], "z", &[]);
     assert_eq!(o.status.code(), Some(3));
     assert!(
         stderr(&o).contains("never reached its peak"),
         "{}",
         stderr(&o)
     );
-    let o = imucal(&[
-        "gyro",
-        "scale",
-        p(&f),
-        "--axis",
-        "x",
-        "--angle",
-        "180",
-        "--rate",
-        "10",
-        "--bias",
-        "5,-3,2",
-    ]);
+    let o = turn_scale(&[p(&f)], "x", &[]);
     assert_eq!(o.status.code(), Some(3));
     assert!(stderr(&o).contains("no turn"), "{}", stderr(&o));
 }

@@ -71,15 +71,21 @@ fn log_text(rows: usize) -> String {
     s
 }
 
+/// A scratch directory `name` holding the default `cal.json` and a 50-row `log.csv`.
+fn cal_and_log(name: &str) -> (Dir, PathBuf, PathBuf) {
+    let d = Dir::new(name);
+    let cal = d.file("cal.json", &cal_json(|_| {}));
+    let log = d.file("log.csv", &log_text(50));
+    (d, cal, log)
+}
+
 // ---- data loss --------------------------------------------------------------------------
 
 #[cfg(unix)]
 #[test]
 fn output_onto_a_device_writes_into_it_and_keeps_it() {
     use std::os::unix::fs::FileTypeExt;
-    let d = Dir::new("device");
-    let cal = d.file("cal.json", &cal_json(|_| {}));
-    let log = d.file("log.csv", &log_text(50));
+    let (d, cal, log) = cal_and_log("device");
     let out = imucal(&["apply", "--cal", p(&cal), p(&log), "-o", "/dev/null"]);
     expect(&out, 0, &[]);
     assert!(std::fs::metadata("/dev/null")
@@ -541,9 +547,7 @@ fn a_replaced_file_keeps_its_permission_bits() {
 #[cfg(unix)]
 #[test]
 fn a_closed_or_broken_stdout_is_exit_1() {
-    let d = Dir::new("stdout");
-    let cal = d.file("cal.json", &cal_json(|_| {}));
-    let log = d.file("log.csv", &log_text(50));
+    let (_dir, cal, log) = cal_and_log("stdout");
     let script = format!(
         "exec '{}' apply --cal '{}' '{}' >&-",
         env!("CARGO_BIN_EXE_imucal"),

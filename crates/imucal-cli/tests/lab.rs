@@ -175,9 +175,7 @@ fn manifest_over_the_mpu9250_logs_runs_every_step_it_supports() {
     ) else {
         return;
     };
-    let d = Dir::new("mpu");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("mpu");
     let manifest = format!(
         "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n\
          [ellipse]\nfile = {ell:?}\nx = \"Xmeas\"\ny = \"Ymeas\"\n\
@@ -251,9 +249,7 @@ fn manifest_over_the_mpu9250_logs_runs_every_step_it_supports() {
 
 #[test]
 fn bad_steps_are_skipped_with_the_step_and_file_named() {
-    let d = Dir::new("bad");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("bad");
     // A still log written here: a bias of (131, -262, 0) LSB = (1, -2, 0) deg/s plus a
     // zero-mean pattern.
     let mut still = String::new();
@@ -263,15 +259,14 @@ fn bad_steps_are_skipped_with_the_step_and_file_named() {
     }
     std::fs::write(data.join("still.csv"), still).unwrap();
     std::fs::write(data.join("garbage.csv"), "hello\nworld\n").unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n\
+    manifest(
+        &data,
+        "\
          [gyro_bias]\nfile = \"still.csv\"\n\
          [gyro_drift]\nfiel = \"still.csv\"\n\
          [allan]\nfile = \"missing.csv\"\n\
          [tumble.accel]\nfile = \"garbage.csv\"\n",
-    )
-    .unwrap();
+    );
     let out = d.0.join("out");
     let o = imucal(&["lab", "--data", p(&data), "--out", p(&out)]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -542,18 +537,29 @@ fn turn_log(b: [i64; 3], k: usize, rate: i64, secs: usize) -> String {
     t
 }
 
-#[test]
-fn exit_status_and_passed_for_good_skipped_and_failing_manifests() {
-    let d = Dir::new("exit");
+/// A scratch directory `name` with an empty `data` directory in it for a lab's logs.
+fn data_dir(name: &str) -> (Dir, PathBuf) {
+    let d = Dir::new(name);
     let data = d.0.join("data");
     std::fs::create_dir_all(&data).unwrap();
-    std::fs::write(data.join("still.csv"), still_log([131, -262, 0], 600)).unwrap();
+    (d, data)
+}
+
+/// Writes `data/lab.toml`: the MPU-9250 defaults (its profile, 50 Hz), then `steps`.
+fn manifest(data: &Path, steps: &str) {
+    let text = format!("[defaults]\nprofile = \"mpu9250\"\nrate = 50\n{steps}");
+    std::fs::write(data.join("lab.toml"), text).unwrap();
+}
+
+/// The still log of (131, -262, 0) LSB = (1, -2, 0) deg/s the manifests' `[gyro_bias]` reads.
+const STILL: [i64; 3] = [131, -262, 0];
+
+#[test]
+fn exit_status_and_passed_for_good_skipped_and_failing_manifests() {
+    let (d, data) = data_dir("exit");
+    std::fs::write(data.join("still.csv"), still_log(STILL, 600)).unwrap();
     // Good: every step it names runs; the others are skipped, which is not a failure.
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n",
-    )
-    .unwrap();
+    manifest(&data, "[gyro_bias]\nfile = \"still.csv\"\n");
     let out = d.0.join("out");
     let (code, _, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(0), "{err}");
@@ -564,11 +570,10 @@ fn exit_status_and_passed_for_good_skipped_and_failing_manifests() {
     assert_eq!(status(&s, "tumble.mag").0, "skipped");
     // Data that cannot support a step: a 2-row still log is too short for a bias: exit 3.
     std::fs::write(data.join("short.csv"), "1,2,3\n1,2,3\n").unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n[allan]\nfile = \"short.csv\"\n",
-    )
-    .unwrap();
+    manifest(
+        &data,
+        "[gyro_bias]\nfile = \"still.csv\"\n[allan]\nfile = \"short.csv\"\n",
+    );
     let (code, _, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(3), "{err}");
     let s = summary(&out);
@@ -604,16 +609,13 @@ fn exit_status_and_passed_for_good_skipped_and_failing_manifests() {
 
 #[test]
 fn a_bad_value_in_one_sensor_table_fails_only_that_sensor() {
-    let d = Dir::new("onetable");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
-    std::fs::write(data.join("still.csv"), still_log([131, -262, 0], 600)).unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n\
+    let (d, data) = data_dir("onetable");
+    std::fs::write(data.join("still.csv"), still_log(STILL, 600)).unwrap();
+    manifest(
+        &data,
+        "[gyro_bias]\nfile = \"still.csv\"\n\
          [tumble.accel]\nfile = \"missing.csv\"\n[tumble.mag]\nfile = \"m.csv\"\nfield = \"atuo\"\n",
-    )
-    .unwrap();
+    );
     let out = d.0.join("out");
     let (code, _, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(2), "{err}");
@@ -634,9 +636,7 @@ fn a_bad_value_in_one_sensor_table_fails_only_that_sensor() {
 
 #[test]
 fn turns_with_a_negative_angle_and_their_own_bias_and_step_warnings_reach_the_summary() {
-    let d = Dir::new("turns");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("turns");
     // The turns' bias (262, 131, -131 LSB) differs from [gyro_bias]'s (0, 0, 0): with the
     // wrong bias the 4 s turns would integrate 8 deg of error per axis.
     let b = [262, 131, -131];
@@ -647,12 +647,11 @@ fn turns_with_a_negative_angle_and_their_own_bias_and_step_warnings_reach_the_su
     // +90 deg about x read with `angle = -90`... not here: x turns -120 deg, so the
     // factor is 0.75 and the lab warns (more than 10 % from 1).
     std::fs::write(data.join("turn_x.csv"), turn_log(b, 0, -3930, 4)).unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n\
+    manifest(
+        &data,
+        "[gyro_bias]\nfile = \"still.csv\"\n\
          [gyro_turns]\nangle = -90\nz = \"turn_z.csv\"\nx = \"turn_x.csv\"\nbias_from = \"turn_still.csv\"\n",
-    )
-    .unwrap();
+    );
     let out = d.0.join("out");
     let (code, stdout, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(0), "{err}");
@@ -697,9 +696,7 @@ fn turns_with_a_negative_angle_and_their_own_bias_and_step_warnings_reach_the_su
 
 #[test]
 fn ellipse_method_defaults_to_the_ellipse_commands() {
-    let d = Dir::new("ellmethod");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("ellmethod");
     // An axis-aligned ellipse: centre (3, -2), semi-axes 5 and 2.
     let mut pts = String::from("x,y\n");
     for i in 0..360 {
@@ -733,12 +730,8 @@ fn out_never_keeps_an_earlier_runs_files() {
     // A run with fewer outputs into the same directory: nothing of the first run remains.
     let data = d.0.join("data");
     std::fs::create_dir_all(&data).unwrap();
-    std::fs::write(data.join("still.csv"), still_log([131, -262, 0], 600)).unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n",
-    )
-    .unwrap();
+    std::fs::write(data.join("still.csv"), still_log(STILL, 600)).unwrap();
+    manifest(&data, "[gyro_bias]\nfile = \"still.csv\"\n");
     let (code, _, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(0), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)
@@ -785,9 +778,7 @@ fn init_guesses_a_manifest_for_the_mpu9250_logs_whose_run_passes() {
         return;
     };
     let src = first.parent().unwrap();
-    let d = Dir::new("init");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("init");
     for e in std::fs::read_dir(src).unwrap() {
         let e = e.unwrap();
         std::fs::copy(e.path(), data.join(e.file_name())).unwrap();
@@ -835,19 +826,16 @@ fn init_guesses_a_manifest_for_the_mpu9250_logs_whose_run_passes() {
 
 #[test]
 fn files_outside_the_data_directory_are_listed_and_never_quoted() {
-    let d = Dir::new("outside");
-    let data = d.0.join("data");
-    std::fs::create_dir_all(&data).unwrap();
+    let (d, data) = data_dir("outside");
     let elsewhere = d.0.join("elsewhere");
     std::fs::create_dir_all(&elsewhere).unwrap();
-    std::fs::write(elsewhere.join("still.csv"), still_log([131, -262, 0], 600)).unwrap();
+    std::fs::write(elsewhere.join("still.csv"), still_log(STILL, 600)).unwrap();
     std::fs::write(elsewhere.join("secret.txt"), "root:x:0:0:TOPSECRET\nmore\n").unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"../elsewhere/still.csv\"\n\
+    manifest(
+        &data,
+        "[gyro_bias]\nfile = \"../elsewhere/still.csv\"\n\
          [allan]\nfile = \"../elsewhere/secret.txt\"\n",
-    )
-    .unwrap();
+    );
     let out = d.0.join("out");
     let (code, _, err) = lab(&["--data", p(&data), "--out", p(&out)]);
     assert_eq!(code, Some(2), "{err}");

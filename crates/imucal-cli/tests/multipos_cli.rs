@@ -34,9 +34,8 @@ fn sim(dir: &Path, poses: &str) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-const ONE_LOG: [&str; 9] = [
-    "multipos",
-    "s.csv",
+/// The columns of the simulated session's logs, and `--init-still` (its value follows).
+const COLUMNS: [&str; 7] = [
     "--acc-columns",
     "ax,ay,az",
     "--gyro-columns",
@@ -46,13 +45,18 @@ const ONE_LOG: [&str; 9] = [
     "--init-still",
 ];
 
+/// `imucal multipos` on the one log `s.csv` holding both sensors.
+fn one_log() -> Vec<&'static str> {
+    [&["multipos", "s.csv"][..], &COLUMNS].concat()
+}
+
 /// A simulated session comes back to its truth within a few standard errors, and the
 /// calibration files hold T, K, b and the matrix T K.
 #[test]
 fn simulated_session_recovers_its_truth() {
     let d = tmp("truth");
     sim(&d, "30");
-    let mut args = ONE_LOG.to_vec();
+    let mut args = one_log();
     args.extend(["10", "-o", "cal", "--plot", "mp.svg", "--json"]);
     let o = imucal(&args, &d);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -158,7 +162,7 @@ fn refused(o: &std::process::Output, words: &[&str]) {
 fn too_few_poses_are_refused() {
     let d = tmp("few");
     sim(&d, "6");
-    let mut args = ONE_LOG.to_vec();
+    let mut args = one_log();
     args.push("10");
     refused(&imucal(&args, &d), &["6 still poses", "at least 9"]);
 }
@@ -168,7 +172,7 @@ fn too_few_poses_are_refused() {
 fn no_still_interval_is_refused() {
     let d = tmp("nostill");
     sim(&d, "12");
-    let mut args = ONE_LOG.to_vec();
+    let mut args = one_log();
     args.extend(["10", "--min-still", "60"]);
     refused(&imucal(&args, &d), &["no still interval of 60 s"]);
 }
@@ -186,19 +190,7 @@ fn no_rotation_between_poses_is_refused() {
     }
     std::fs::write(d.join("flat.csv"), flat).unwrap();
     let o = imucal(
-        &[
-            "multipos",
-            "s.csv",
-            "flat.csv",
-            "--acc-columns",
-            "ax,ay,az",
-            "--gyro-columns",
-            "gx,gy,gz",
-            "--time-column",
-            "t_s",
-            "--init-still",
-            "10",
-        ],
+        &[&["multipos", "s.csv", "flat.csv"][..], &COLUMNS, &["10"]].concat(),
         &d,
     );
     refused(&o, &["shows no rotation between the still poses"]);

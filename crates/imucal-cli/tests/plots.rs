@@ -9,7 +9,7 @@ use std::path::Path;
 
 use imucal_testdata::shared_file;
 
-use crate::common::{imucal, p as s, Dir};
+use crate::common::{imucal, p as s, six_position, Dir};
 
 /// Writes a file in `d` and returns its path as a string, for argument lists.
 fn file(d: &Dir, name: &str, text: &str) -> String {
@@ -139,50 +139,25 @@ impl Lcg {
     }
 }
 
-const ELLIPSE: Expect = Expect {
-    width: 1400,
-    height: 640,
-    title: "2-D ellipse fit",
-    min_markers: 0,
-};
-const NAIVE: Expect = Expect {
-    width: 1500,
-    height: 560,
-    title: "Naive",
-    min_markers: 0,
-};
+const ELLIPSE: Expect = expect(1400, 640, "2-D ellipse fit");
+const NAIVE: Expect = expect(1500, 560, "Naive");
 /// Six-position: each position reads ±reference on its own axis by construction, so the
 /// per-position panel is dropped and two panels remain.
-const NAIVE_SIX: Expect = Expect {
-    width: 1000,
-    height: 560,
-    title: "Naive",
-    min_markers: 0,
-};
-const TUMBLE: Expect = Expect {
-    width: 1500,
-    height: 1800,
-    title: "3-D tumble",
-    min_markers: 0,
-};
-const DRIFT: Expect = Expect {
-    width: 1400,
-    height: 900,
-    title: "drift",
-    min_markers: 0,
-};
-const TURN: Expect = Expect {
-    width: 1200,
-    height: 640,
-    title: "turns",
-    min_markers: 0,
-};
-const ALLAN: Expect = Expect {
-    width: 1100,
-    height: 800,
-    title: "Overlapping Allan deviation",
-    min_markers: 0,
-};
+const NAIVE_SIX: Expect = expect(1000, 560, "Naive");
+const TUMBLE: Expect = expect(1500, 1800, "3-D tumble");
+const DRIFT: Expect = expect(1400, 900, "drift");
+const TURN: Expect = expect(1200, 640, "turns");
+const ALLAN: Expect = expect(1100, 800, "Overlapping Allan deviation");
+
+/// An image of `width` x `height` pixels whose title holds `title`, markers or not.
+const fn expect(width: u32, height: u32, title: &'static str) -> Expect {
+    Expect {
+        width,
+        height,
+        title,
+        min_markers: 0,
+    }
+}
 
 fn with_markers(e: &Expect, n: usize) -> Expect {
     Expect {
@@ -235,25 +210,10 @@ fn naive_plots_real_and_simulated() {
             a("zAccelDwn"),
         );
         let args = [
-            "naive",
-            "six-position",
-            "--x-plus",
-            &xp,
-            "--x-minus",
-            &xm,
-            "--y-plus",
-            &yp,
-            "--y-minus",
-            &ym,
-            "--z-plus",
-            &zp,
-            "--z-minus",
-            &zm,
-            "--profile",
-            "bno055",
-            "--sensor",
-            "accel",
-        ];
+            &six_position([&xp, &xm, &yp, &ym, &zp, &zm])[..],
+            &["--profile", "bno055", "--sensor", "accel"],
+        ]
+        .concat();
         check_both(&d, "six-real", &args, &NAIVE_SIX);
     }
     if let Some(f) = shared_file("lab/xingyuzhou_2020_MPU9250/part8_tumble_accel_3min.csv") {

@@ -102,6 +102,11 @@ fn record(args: &[&str]) -> Recording {
     Recording { child }
 }
 
+/// `imucal record --port PORT -o LOG` and the further arguments `more`.
+fn record_from(port: &str, log: &Path, more: &[&str]) -> Recording {
+    record(&[&["--port", port, "-o", log.to_str().unwrap()][..], more].concat())
+}
+
 fn finish(mut r: Recording, limit: Duration) -> (ExitStatus, Value, String) {
     let status = wait(&mut r.child, limit);
     let mut out = String::new();
@@ -177,16 +182,11 @@ fn thirty_seconds_at_1khz_lose_no_sample() {
         "--samples",
         "30000",
     ]);
-    let rec = record(&[
-        "--port",
+    let rec = record_from(
         dev.path.to_str().unwrap(),
-        "-o",
-        log.to_str().unwrap(),
-        "--columns",
-        "seq,ax,ay,az",
-        "--samples",
-        "30000",
-    ]);
+        &log,
+        &["--columns", "seq,ax,ay,az", "--samples", "30000"],
+    );
     let (status, summary, err) = finish(rec, Duration::from_secs(90));
     assert!(status.success(), "record failed: {err}");
     let sent = device_summary(dev, Duration::from_secs(30));
@@ -235,14 +235,7 @@ fn garbage_cr_only_and_pause_are_counted_not_written() {
         "--seed",
         "11",
     ]);
-    let rec = record(&[
-        "--port",
-        dev.path.to_str().unwrap(),
-        "-o",
-        log.to_str().unwrap(),
-        "--samples",
-        "2000",
-    ]);
+    let rec = record_from(dev.path.to_str().unwrap(), &log, &["--samples", "2000"]);
     let (status, summary, err) = finish(rec, Duration::from_secs(30));
     assert!(status.success(), "record failed: {err}");
     let sent = device_summary(dev, Duration::from_secs(30));
@@ -278,12 +271,7 @@ fn sigterm_leaves_a_valid_log_of_everything_received() {
     let dir = temp_dir("sigterm");
     let log = dir.join("log.csv");
     let dev = device(&["--rate", "1000", "--counter", "--partial-first"]);
-    let mut rec = record(&[
-        "--port",
-        dev.path.to_str().unwrap(),
-        "-o",
-        log.to_str().unwrap(),
-    ]);
+    let mut rec = record_from(dev.path.to_str().unwrap(), &log, &[]);
     std::thread::sleep(Duration::from_millis(1500));
     terminate(&rec.child);
     let status = wait(&mut rec.child, Duration::from_secs(10));
@@ -320,15 +308,11 @@ fn reconnect_goes_on_in_the_same_file_after_an_unplug() {
         "--link",
         link.to_str().unwrap(),
     ]);
-    let rec = record(&[
-        "--port",
+    let rec = record_from(
         link.to_str().unwrap(),
-        "-o",
-        log.to_str().unwrap(),
-        "--reconnect",
-        "--samples",
-        "1500",
-    ]);
+        &log,
+        &["--reconnect", "--samples", "1500"],
+    );
     let (status, summary, err) = finish(rec, Duration::from_secs(30));
     assert!(status.success(), "record failed: {err}");
     let sent = device_summary(dev, Duration::from_secs(30));
@@ -359,12 +343,7 @@ fn an_unplug_without_reconnect_keeps_the_log_and_exits_1() {
         "--link",
         link.to_str().unwrap(),
     ]);
-    let rec = record(&[
-        "--port",
-        link.to_str().unwrap(),
-        "-o",
-        log.to_str().unwrap(),
-    ]);
+    let rec = record_from(link.to_str().unwrap(), &log, &[]);
     let (status, summary, err) = finish(rec, Duration::from_secs(20));
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("--reconnect"), "{err}");
@@ -386,28 +365,13 @@ fn an_existing_log_is_not_overwritten_and_append_checks_columns() {
     let mut dev = device(&["--rate", "200"]);
     let port = dev.path.to_str().unwrap().to_string();
     let (status, _, err) = finish(
-        record(&[
-            "--port",
-            &port,
-            "-o",
-            log.to_str().unwrap(),
-            "--samples",
-            "5",
-        ]),
+        record_from(&port, &log, &["--samples", "5"]),
         Duration::from_secs(20),
     );
     assert_eq!(status.code(), Some(2));
     assert!(err.contains("exists") && err.contains("--force"), "{err}");
     let (status, _, err) = finish(
-        record(&[
-            "--port",
-            &port,
-            "-o",
-            log.to_str().unwrap(),
-            "--append",
-            "--columns",
-            "mx,my,mz",
-        ]),
+        record_from(&port, &log, &["--append", "--columns", "mx,my,mz"]),
         Duration::from_secs(20),
     );
     assert_eq!(status.code(), Some(2));
@@ -417,15 +381,7 @@ fn an_existing_log_is_not_overwritten_and_append_checks_columns() {
         "host_time_s,ax,ay,az\n1.0,1,2,3\n"
     );
     let (status, summary, err) = finish(
-        record(&[
-            "--port",
-            &port,
-            "-o",
-            log.to_str().unwrap(),
-            "--append",
-            "--samples",
-            "5",
-        ]),
+        record_from(&port, &log, &["--append", "--samples", "5"]),
         Duration::from_secs(20),
     );
     assert!(status.success(), "{err}");

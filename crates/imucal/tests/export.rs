@@ -220,6 +220,36 @@ fn params(text: &str) -> HashMap<String, f64> {
     p
 }
 
+/// The parameters `format` exports for `cal` with the default options.
+fn exported(cal: &CalibrationFile, format: Format) -> HashMap<String, f64> {
+    params(&export(cal, format, &ExportOptions::default()).unwrap().text)
+}
+
+/// An autopilot's accelerometer formula on the "accel fit diag" case, a in m/s²:
+/// `(a − offset) ∘ scale`, with the parameter names `offset(axis)` and `scale(axis)` (axis
+/// `X`, `Y`, `Z`), gives imucal's vector.
+fn accel_formula_gives_imucal_vectors(
+    format: Format,
+    offset: impl Fn(&str) -> String,
+    scale: impl Fn(&str) -> String,
+) {
+    let c = case("accel fit diag");
+    let p = exported(&c.cal, format);
+    for r in &c.raw {
+        let a = r.map(|x| x * c.cal.input_scale * G);
+        let v = [0, 1, 2].map(|i| {
+            let ax = ["X", "Y", "Z"][i];
+            (a[i] - p[&offset(ax)]) * p[&scale(ax)]
+        });
+        close(
+            v,
+            apply(&c.cal, *r).map(|x| x * G),
+            1e-9,
+            &format!("{format:?} accel"),
+        );
+    }
+}
+
 fn case(name: &str) -> Case {
     cases().into_iter().find(|c| c.name == name).unwrap()
 }
@@ -229,11 +259,7 @@ fn ardupilot_formula_gives_imucal_vectors() {
     // Compass: the driver's field in milligauss (1 uT = 10 mGauss) is raw·s·10;
     // ArduPilot adds OFS, then multiplies by D = [DIA_X ODI_X ODI_Y; ODI_X DIA_Y ODI_Z; ...].
     let c = case("mag fit full");
-    let p = params(
-        &export(&c.cal, Format::Ardupilot, &ExportOptions::default())
-            .unwrap()
-            .text,
-    );
+    let p = exported(&c.cal, Format::Ardupilot);
     let ofs = [p["COMPASS_OFS_X"], p["COMPASS_OFS_Y"], p["COMPASS_OFS_Z"]];
     let d = [
         [p["COMPASS_DIA_X"], p["COMPASS_ODI_X"], p["COMPASS_ODI_Y"]],
@@ -252,20 +278,11 @@ fn ardupilot_formula_gives_imucal_vectors() {
         );
     }
     // Accelerometer: a in m/s², (a − INS_ACCOFFS) ∘ INS_ACCSCAL.
-    let c = case("accel fit diag");
-    let p = params(
-        &export(&c.cal, Format::Ardupilot, &ExportOptions::default())
-            .unwrap()
-            .text,
+    accel_formula_gives_imucal_vectors(
+        Format::Ardupilot,
+        |ax| format!("INS_ACCOFFS_{ax}"),
+        |ax| format!("INS_ACCSCAL_{ax}"),
     );
-    for r in &c.raw {
-        let a = r.map(|x| x * c.cal.input_scale * G);
-        let v = [0, 1, 2].map(|i| {
-            let ax = ["X", "Y", "Z"][i];
-            (a[i] - p[&format!("INS_ACCOFFS_{ax}")]) * p[&format!("INS_ACCSCAL_{ax}")]
-        });
-        close(v, apply(&c.cal, *r).map(|x| x * G), 1e-9, "ArduPilot accel");
-    }
     // Gyro: g in rad/s, g − INS_GYROFFS; the second IMU's names for --instance 1.
     let c = case("gyro bias");
     let opts = ExportOptions {
@@ -290,11 +307,7 @@ fn ardupilot_formula_gives_imucal_vectors() {
 fn px4_formula_gives_imucal_vectors() {
     // Magnetometer: m in gauss (1 gauss = 100 uT), S (m − OFF), S from SCALE and ODIAG.
     let c = case("mag fit full");
-    let p = params(
-        &export(&c.cal, Format::Px4, &ExportOptions::default())
-            .unwrap()
-            .text,
-    );
+    let p = exported(&c.cal, Format::Px4);
     let off = [p["CAL_MAG0_XOFF"], p["CAL_MAG0_YOFF"], p["CAL_MAG0_ZOFF"]];
     let s = [
         [
@@ -319,20 +332,11 @@ fn px4_formula_gives_imucal_vectors() {
         close(field, apply(&c.cal, *r).map(|x| x / 100.0), 1e-9, "PX4 mag");
     }
     // Accelerometer: (a − OFF) ∘ SCALE in m/s².
-    let c = case("accel fit diag");
-    let p = params(
-        &export(&c.cal, Format::Px4, &ExportOptions::default())
-            .unwrap()
-            .text,
+    accel_formula_gives_imucal_vectors(
+        Format::Px4,
+        |ax| format!("CAL_ACC0_{ax}OFF"),
+        |ax| format!("CAL_ACC0_{ax}SCALE"),
     );
-    for r in &c.raw {
-        let a = r.map(|x| x * c.cal.input_scale * G);
-        let v = [0, 1, 2].map(|i| {
-            let ax = ["X", "Y", "Z"][i];
-            (a[i] - p[&format!("CAL_ACC0_{ax}OFF")]) * p[&format!("CAL_ACC0_{ax}SCALE")]
-        });
-        close(v, apply(&c.cal, *r).map(|x| x * G), 1e-9, "PX4 accel");
-    }
 }
 
 /// The numbers inside `[...]` after `name =` in a MATLAB line.

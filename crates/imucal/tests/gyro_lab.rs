@@ -10,7 +10,7 @@
 //! turn:  same on one axis; peak = ang.max() (ang.min() for the −90 turn)
 //! ```
 
-use imucal::gyro::{self, Axis, TurnKind};
+use imucal::gyro::{self, Axis, BiasEstimate, TurnKind};
 use imucal::io::{read_path, ReadOptions, Table};
 use imucal_testdata::shared_file;
 
@@ -32,23 +32,48 @@ fn close(a: f64, b: f64, tol: f64) {
     assert!((a - b).abs() <= tol, "{a} vs {b} (tol {tol})");
 }
 
+/// The reference figures of a still log's bias: samples, per-axis mean and std (N−1).
+struct Still {
+    samples: usize,
+    mean: [f64; 3],
+    std: [f64; 3],
+    tol: f64,
+}
+
+/// The bias of the still log `rel` (read at `scale`, with its time stamps when `timed`),
+/// checked against `want`; `None` when the shared file is absent.
+fn checked_bias(rel: &str, scale: f64, timed: bool, want: Still) -> Option<(Table, BiasEstimate)> {
+    let (t, s) = read(rel, scale)?;
+    let time = if timed { t.time_s.as_deref() } else { None };
+    let b = gyro::estimate_bias(&t.source, &s, time).unwrap();
+    assert_eq!(b.samples, want.samples, "{rel}");
+    for k in 0..3 {
+        close(b.bias[k], want.mean[k], want.tol);
+        close(b.std[k], want.std[k], want.tol);
+    }
+    Some((t, b))
+}
+
 #[test]
 #[cfg_attr(
     imucal_shared_absent,
     ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
 )]
 fn mpu9250_ten_second_bias() {
-    let Some((t, s)) = read("lab/xingyuzhou_2020_MPU9250/GYRO_DATA.csv", MPU_DPS_PER_LSB) else {
+    let want = Still {
+        samples: 501,
+        mean: [-2.8709451326, 1.2637016044, 0.0324389389],
+        std: [0.0627707383, 0.0508516589, 0.054195046],
+        tol: 1e-9,
+    };
+    let Some((_, b)) = checked_bias(
+        "lab/xingyuzhou_2020_MPU9250/GYRO_DATA.csv",
+        MPU_DPS_PER_LSB,
+        true,
+        want,
+    ) else {
         return;
     };
-    let b = gyro::estimate_bias(&t.source, &s, t.time_s.as_deref()).unwrap();
-    assert_eq!(b.samples, 501);
-    let mean = [-2.8709451326, 1.2637016044, 0.0324389389];
-    let std = [0.0627707383, 0.0508516589, 0.054195046];
-    for k in 0..3 {
-        close(b.bias[k], mean[k], 1e-9);
-        close(b.std[k], std[k], 1e-9);
-    }
     close(b.duration_s.unwrap(), 10.0, 1e-12);
     let v = gyro::check_still(&b, Some(gyro::still::datasheet_noise(0.01, 50.0)));
     assert!(v.still, "{:?}", v.warnings);
@@ -145,18 +170,21 @@ fn a_turn_log_is_not_still() {
 )]
 fn bno055_start_up_zero_row_is_dropped() {
     // Gyro10sec_data.csv starts with one "0,0,0" row; raw counts (no scale).
-    let Some((t, s)) = read("lab/jakerevino_2022_BNO055/Gyro10sec_data.csv", 1.0) else {
+    let want = Still {
+        samples: 499,
+        mean: [-7.7595190381, -17.9138276553, 29.0721442886],
+        std: [15.6138867167, 22.5746994976, 22.1238483151],
+        tol: 1e-9,
+    };
+    let Some((t, _)) = checked_bias(
+        "lab/jakerevino_2022_BNO055/Gyro10sec_data.csv",
+        1.0,
+        false,
+        want,
+    ) else {
         return;
     };
     assert_eq!(t.report.leading_zero_rows, 1);
-    let b = gyro::estimate_bias(&t.source, &s, None).unwrap();
-    assert_eq!(b.samples, 499);
-    let mean = [-7.7595190381, -17.9138276553, 29.0721442886];
-    let std = [15.6138867167, 22.5746994976, 22.1238483151];
-    for k in 0..3 {
-        close(b.bias[k], mean[k], 1e-9);
-        close(b.std[k], std[k], 1e-9);
-    }
 }
 
 #[test]
@@ -166,17 +194,13 @@ fn bno055_start_up_zero_row_is_dropped() {
 )]
 fn bno055_cr_only_log() {
     // gyro_10sec.csv has CR-only line endings and ", " separators; raw counts.
-    let Some((t, s)) = read("lab/jameshuan_2025_BNO055/gyro_10sec.csv", 1.0) else {
-        return;
+    let want = Still {
+        samples: 498,
+        mean: [-14.4417670683, -16.3152610442, 5.8473895582],
+        std: [70.8660539902, 51.257143665, 70.5267961634],
+        tol: 1e-9,
     };
-    let b = gyro::estimate_bias(&t.source, &s, None).unwrap();
-    assert_eq!(b.samples, 498);
-    let mean = [-14.4417670683, -16.3152610442, 5.8473895582];
-    let std = [70.8660539902, 51.257143665, 70.5267961634];
-    for k in 0..3 {
-        close(b.bias[k], mean[k], 1e-9);
-        close(b.std[k], std[k], 1e-9);
-    }
+    checked_bias("lab/jameshuan_2025_BNO055/gyro_10sec.csv", 1.0, false, want);
 }
 
 #[test]
@@ -187,17 +211,16 @@ fn bno055_cr_only_log() {
 fn bno055_labelled_putty_log() {
     // gyro_XYZ_hour.txt holds "X: 19, Y: -40, Z: 24" lines; expected values from the lines
     // matching r"X:\s*(-?\d+),\s*Y:\s*(-?\d+),\s*Z:\s*(-?\d+)" with numpy as above.
-    let Some((t, s)) = read("lab/kuipman_2022_BNO055/gyro_XYZ_hour.txt", 1.0) else {
+    let want = Still {
+        samples: 2023,
+        mean: [-4.72367771, -41.80177954, 11.70242215],
+        std: [15.67789866, 22.04854272, 20.16145094],
+        tol: 1e-7,
+    };
+    let Some((_, b)) = checked_bias("lab/kuipman_2022_BNO055/gyro_XYZ_hour.txt", 1.0, true, want)
+    else {
         return;
     };
-    let b = gyro::estimate_bias(&t.source, &s, t.time_s.as_deref()).unwrap();
-    assert_eq!(b.samples, 2023);
-    let mean = [-4.72367771, -41.80177954, 11.70242215];
-    let std = [15.67789866, 22.04854272, 20.16145094];
-    for k in 0..3 {
-        close(b.bias[k], mean[k], 1e-7);
-        close(b.std[k], std[k], 1e-7);
-    }
     // White noise (still), though far noisier than the BNO055 datasheet.
     let v = gyro::check_still(&b, Some(gyro::still::datasheet_noise(0.014 * 16.0, 50.0)));
     assert!(v.still && v.noisy, "{:?}", v.warnings);

@@ -131,6 +131,15 @@ const CASES: &[Case] = &[
 /// The logs of [`CASES`] with `#` or `%` comment lines, and how many; every other has none.
 const COMMENTS: &[(&str, usize)] = &[("allan/PHASE.DAT", 2), ("allan/nbs14_10point.csv", 3)];
 
+/// The MATLAB array `name` of the script `path`, read alone.
+fn read_array(path: &std::path::Path, name: &str) -> Table {
+    let opts = ReadOptions {
+        arrays: Some(vec![name.into()]),
+        ..ReadOptions::default()
+    };
+    read_path(path, &opts).unwrap()
+}
+
 /// MATLAB scripts, read by the tests below (`matlab_*`); and the files under the shared
 /// directory that are not logs but reference results (tool outputs, calibration files).
 const OTHER_FILES: &[&str] = &[
@@ -360,14 +369,7 @@ fn matlab_six_position_arrays() {
             ("magXNeg", 496),
         ];
         assert_eq!(sizes, want.map(|(n, r)| (n.to_string(), r)));
-        let t = read_path(
-            &p,
-            &ReadOptions {
-                arrays: Some(vec!["magZPos".into()]),
-                ..ReadOptions::default()
-            },
-        )
-        .unwrap();
+        let t = read_array(&p, "magZPos");
         assert_eq!((t.columns[0][0], t.columns[0][495]), (274.0, 118.0));
         assert_eq!(t.report.scalar("HorizInt"), Some(23.3328));
     }
@@ -378,14 +380,7 @@ fn matlab_six_position_arrays() {
         assert_eq!(t.report.leading_zero_rows, 1);
     }
     if let Some(p) = shared_file("lab/jakerevino_2022_BNO055/AccelMagXYZData.m") {
-        let t = read_path(
-            &p,
-            &ReadOptions {
-                arrays: Some(vec!["magXNeg".into()]),
-                ..ReadOptions::default()
-            },
-        )
-        .unwrap();
+        let t = read_array(&p, "magXNeg");
         assert_eq!(t.rows(), 496);
         assert_eq!(t.report.arrays.len(), 12);
     }

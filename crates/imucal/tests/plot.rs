@@ -174,6 +174,22 @@ fn ellipse_figure_draws_every_point_the_fit_and_the_circle() {
     assert!(img.count_near(palette::FIT, 1.0, 30) > 300);
 }
 
+/// The naive figure of a calibration of scale (1.02, 0.98, 1.01) and null shift (0.03,
+/// -0.02, 0.05) g with the readings `positions`.
+fn naive_figure(positions: &[(&str, [f64; 3])]) -> plot::Figure {
+    plot::naive(&plot::NaivePlot {
+        scale: [1.02, 0.98, 1.01],
+        ideal_scale: Some(1.0),
+        scale_unit: "1",
+        null_shift: [0.03, -0.02, 0.05],
+        null_unit: "g",
+        positions,
+        reference: 1.0,
+        unit: "g",
+    })
+    .unwrap()
+}
+
 #[test]
 fn naive_figure_shows_deviations_from_ideal_per_axis_and_position() {
     let positions = [
@@ -182,17 +198,7 @@ fn naive_figure_shows_deviations_from_ideal_per_axis_and_position() {
         ("+Z up", [0.005, -0.003, 1.003]),
         ("-Z up", [-0.004, 0.002, -0.997]),
     ];
-    let fig = plot::naive(&plot::NaivePlot {
-        scale: [1.02, 0.98, 1.01],
-        ideal_scale: Some(1.0),
-        scale_unit: "1",
-        null_shift: [0.03, -0.02, 0.05],
-        null_unit: "g",
-        positions: &positions,
-        reference: 1.0,
-        unit: "g",
-    })
-    .unwrap();
+    let fig = naive_figure(&positions);
     let (img, svg) = render_both(&fig, "naive");
     // Per axis colour: 1 scale-error bar + 1 shift bar + 4 position bars + 1 legend swatch.
     for c in palette::AXES {
@@ -214,17 +220,7 @@ fn naive_figure_shows_deviations_from_ideal_per_axis_and_position() {
     // Readings that are exactly ideal (a six-position fit's own axes) carry nothing: the
     // per-position panel is dropped.
     let exact = [("+X up", [1.0, 0.0, 0.0]), ("-X up", [-1.0, 0.0, 0.0])];
-    let fig = plot::naive(&plot::NaivePlot {
-        scale: [1.02, 0.98, 1.01],
-        ideal_scale: Some(1.0),
-        scale_unit: "1",
-        null_shift: [0.03, -0.02, 0.05],
-        null_unit: "g",
-        positions: &exact,
-        reference: 1.0,
-        unit: "g",
-    })
-    .unwrap();
+    let fig = naive_figure(&exact);
     assert_eq!(fig.panels.len(), 2);
 }
 

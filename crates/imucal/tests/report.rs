@@ -4,9 +4,10 @@ use crate::support::demo_data;
 use imucal::plot;
 use imucal::report::Report;
 
-fn demo() -> Report {
+/// The figure of a demo turn of 180.7 deg about +Z.
+fn turn_figure() -> plot::Figure {
     let (t, a) = demo_data::turn(180.7);
-    let fig = plot::gyro_turn(
+    plot::gyro_turn(
         &[plot::Turn {
             label: "+Z turn",
             axis: 2,
@@ -15,7 +16,11 @@ fn demo() -> Report {
         }],
         180.0,
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn demo() -> Report {
+    let fig = turn_figure();
     let mut r = Report::new("Lab <1> & \"friends\"");
     r.paragraph("Recorded at 50 Hz; <script>alert(1)</script> stays text.")
         .section("Gyroscope")
@@ -99,17 +104,7 @@ fn report_is_written_atomically_and_replaces_the_old_file() {
 #[test]
 fn named_figures_verdicts_and_png_images_render_self_contained() {
     use imucal::report::Inline;
-    let (t, a) = demo_data::turn(180.7);
-    let fig = plot::gyro_turn(
-        &[plot::Turn {
-            label: "+Z turn",
-            axis: 2,
-            time_s: &t,
-            angle_deg: &a,
-        }],
-        180.0,
-    )
-    .unwrap();
+    let fig = turn_figure();
     let mut r = Report::new("rich");
     r.figures(
         "Fit",

@@ -61,3 +61,19 @@ pub fn imucal_in(args: &[&str], dir: &Path) -> Output {
         .output()
         .unwrap()
 }
+
+/// `naive six-position` on six logs, each after its flag, in the order +x, −x, +y, −y, +z,
+/// −z: `naive six-position --x-plus F1 --x-minus F2 ... --z-minus F6`.
+pub fn six_position(files: [&str; 6]) -> Vec<&str> {
+    const FLAGS: [&str; 6] = [
+        "--x-plus",
+        "--x-minus",
+        "--y-plus",
+        "--y-minus",
+        "--z-plus",
+        "--z-minus",
+    ];
+    let mut args = vec!["naive", "six-position"];
+    args.extend(FLAGS.into_iter().zip(files).flat_map(|(f, v)| [f, v]));
+    args
+}

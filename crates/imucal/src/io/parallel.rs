@@ -184,46 +184,31 @@ fn int_row_sse2(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
     (s == len as usize + 1).then_some(i + len as usize)
 }
 
-/// The fused parser for a row of `width` plain integers of at most 15 digits separated by
-/// `sep` (spaces around fields allowed), starting at `t[i]`. Fills `raw[..width]` and returns
-/// where the line's text ends (at `\n`, `\r` or the end of `t`), `None` for any other line.
-/// Every line it accepts is one [`super::line::parse_simple`] accepts, with the same values.
-#[inline]
-fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+/// The row loop of the fused parsers: each of `raw.len()` fields is spaces, the field
+/// (`field(t, i)` reads the one starting at `t[i]`: its value and where it ends, `None` for
+/// anything else), spaces, then `sep` before the next field; the row must end the line.
+/// Fills `raw` and returns where the line's text ends (at `\n`, `\r` or the end of `t`),
+/// `None` for any other line.
+#[inline(always)]
+fn fused_fields(
+    t: &[u8],
+    mut i: usize,
+    sep: u8,
+    raw: &mut [f64],
+    field: impl Fn(&[u8], usize) -> Option<(f64, usize)>,
+) -> Option<usize> {
     let n = t.len();
     let width = raw.len();
     for (k, slot) in raw.iter_mut().enumerate() {
         while i < n && t[i] == b' ' {
             i += 1;
         }
-        // The sign without a branch (half the numbers of a log are negative, at random).
-        let c = t.get(i).copied().unwrap_or(0);
-        let neg = c == b'-';
-        i += usize::from(neg | (c == b'+'));
-        let digits = i;
-        let mut m: u64 = 0;
-        // Eight bytes at once, then byte by byte for longer runs (and near the block's end).
-        if let Some((v, d)) = digits8(t, i) {
-            m = v;
-            i += d;
-        }
-        while i < n {
-            let d = t[i].wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-        }
-        if i == digits || i - digits > 15 {
-            return None;
-        }
+        let (v, end) = field(t, i)?;
+        *slot = v;
+        i = end;
         while i < n && t[i] == b' ' {
             i += 1;
         }
-        // `m < 10^15` is exact (and converts in one instruction as an `i64`); the sign bit
-        // alone gives `-x` (and `-0.0` for `-0`).
-        *slot = f64::from_bits(((m as i64) as f64).to_bits() | (u64::from(neg) << 63));
         if k + 1 < width {
             if i >= n || t[i] != sep {
                 return None;
@@ -232,6 +217,48 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
         }
     }
     (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
+}
+
+/// A plain integer of at most 15 digits at `t[i]`, read without looking for its end first:
+/// its value and where it ends.
+#[inline(always)]
+fn int_field(t: &[u8], mut i: usize) -> Option<(f64, usize)> {
+    let n = t.len();
+    // The sign without a branch (half the numbers of a log are negative, at random).
+    let c = t.get(i).copied().unwrap_or(0);
+    let neg = c == b'-';
+    i += usize::from(neg | (c == b'+'));
+    let digits = i;
+    let mut m: u64 = 0;
+    // Eight bytes at once, then byte by byte for longer runs (and near the block's end).
+    if let Some((v, d)) = digits8(t, i) {
+        m = v;
+        i += d;
+    }
+    while i < n {
+        let d = t[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    if i == digits || i - digits > 15 {
+        return None;
+    }
+    // `m < 10^15` is exact (and converts in one instruction as an `i64`); the sign bit
+    // alone gives `-x` (and `-0.0` for `-0`).
+    let v = f64::from_bits(((m as i64) as f64).to_bits() | (u64::from(neg) << 63));
+    Some((v, i))
+}
+
+/// The fused parser for a row of `width` plain integers of at most 15 digits separated by
+/// `sep` (spaces around fields allowed), starting at `t[i]`. Fills `raw[..width]` and returns
+/// where the line's text ends (at `\n`, `\r` or the end of `t`), `None` for any other line.
+/// Every line it accepts is one [`super::line::parse_simple`] accepts, with the same values.
+#[inline]
+fn int_row(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    fused_fields(t, i, sep, raw, int_field)
 }
 
 /// The fused parser for a row of `width` plain decimals (`0.9347,-2.2060,1.5444`,
@@ -242,28 +269,11 @@ fn int_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
 /// the same values ([`super::line::parse_simple`], or [`super::line::parse_line`] when that
 /// declines: both read such a field with [`super::number::parse_number`]).
 #[inline]
-fn float_row(t: &[u8], mut i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
-    let n = t.len();
-    let width = raw.len();
-    for (k, slot) in raw.iter_mut().enumerate() {
-        while i < n && t[i] == b' ' {
-            i += 1;
-        }
-        let start = i;
+fn float_row(t: &[u8], i: usize, sep: u8, raw: &mut [f64]) -> Option<usize> {
+    fused_fields(t, i, sep, raw, |t, i| {
         let (d, len) = scan(&t[i..])?;
-        i += len;
-        *slot = d.finite(&t[start..i])?;
-        while i < n && t[i] == b' ' {
-            i += 1;
-        }
-        if k + 1 < width {
-            if i >= n || t[i] != sep {
-                return None;
-            }
-            i += 1;
-        }
-    }
-    (i == n || t[i] == b'\n' || t[i] == b'\r').then_some(i)
+        Some((d.finite(&t[i..i + len])?, i + len))
+    })
 }
 
 /// The fused parsers in turn: the vector one where the CPU has it, [`int_row`], then

@@ -42,6 +42,36 @@ fn judged(value: f64, good: f64, fair: f64, unit: &str, advice: &str) -> String 
     }
 }
 
+/// The limits of a figure's rating: below `good` it is good, below `fair` fair, else to
+/// check, with `advice`; `unit` follows each limit in the words.
+struct Limits<'a> {
+    good: f64,
+    fair: f64,
+    unit: &'a str,
+    advice: &'a str,
+}
+
+/// One verdict on one figure: `lead`, the figure `name` = `value` (recorded), `after` (its
+/// unit and words), then its rating by `limits` ([`judged`]).
+fn verdict_on(lab: &mut Lab, name: &str, value: f64, lead: &str, after: &str, limits: Limits) {
+    let Limits {
+        good,
+        fair,
+        unit,
+        advice,
+    } = limits;
+    let (is_good, is_fair) = rating(value, good, fair);
+    let sentence = vec![
+        Inline::text(lead),
+        lab.fig(name, value),
+        Inline::text(&format!(
+            "{after}{}",
+            judged(value, good, fair, unit, advice)
+        )),
+    ];
+    lab.verdict(name, is_good, is_fair, sentence);
+}
+
 /// The 2-D ellipse fit of `points` (units `unit`) to a circle of `radius`, by `method`.
 pub fn ellipse(
     lab: &mut Lab,
@@ -133,16 +163,19 @@ pub fn ellipse(
     };
     lab.report.figures(caption, rows);
     let name = "ellipse.norm_after.rel_std_percent";
-    let (good, fair) = rating(rel, 1.0, 5.0);
-    let sentence = vec![
-        Inline::text("Corrected radius std "),
-        lab.fig(name, rel),
-        Inline::text(&format!(
-            " % of its mean{}",
-            judged(rel, 1.0, 5.0, " %", "the points may not lie on one ellipse")
-        )),
-    ];
-    lab.verdict(name, good, fair, sentence);
+    verdict_on(
+        lab,
+        name,
+        rel,
+        "Corrected radius std ",
+        " % of its mean",
+        Limits {
+            good: 1.0,
+            fair: 5.0,
+            unit: " %",
+            advice: "the points may not lie on one ellipse",
+        },
+    );
     lab.figure(
         "ellipse",
         fig,
@@ -215,22 +248,19 @@ pub fn six_position(
     lab.report.figures("Per-axis scale and null shift", rows);
     let worst = scale_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     let vname = format!("naive.{name}.max_abs_scale_error_percent");
-    let (good, fair) = rating(worst, 3.0, 10.0);
-    let sentence = vec![
-        Inline::text("Largest scale error "),
-        lab.fig(&vname, worst),
-        Inline::text(&format!(
-            " %{}",
-            judged(
-                worst,
-                3.0,
-                10.0,
-                " %",
-                "check the reference magnitude, the units and that each position was aligned"
-            )
-        )),
-    ];
-    lab.verdict(&vname, good, fair, sentence);
+    verdict_on(
+        lab,
+        &vname,
+        worst,
+        "Largest scale error ",
+        " %",
+        Limits {
+            good: 3.0,
+            fair: 10.0,
+            unit: " %",
+            advice: "check the reference magnitude, the units and that each position was aligned",
+        },
+    );
     lab.figure(
         &format!("naive_{name}"),
         fig,
@@ -380,22 +410,19 @@ pub fn gyro_drift(
         .iter()
         .fold(0.0f64, |m, x| m.max(x.abs()));
     let name = "gyro.drift.max_abs_rate_per_h";
-    let (good, fair) = rating(worst, 10.0, 60.0);
-    let sentence = vec![
-        Inline::text("Largest drift rate after removing the bias "),
-        lab.fig(name, worst),
-        Inline::text(&format!(
-            " deg/h{}",
-            judged(
-                worst,
-                10.0,
-                60.0,
-                " deg/h",
-                "the bias changed between the two logs (warm-up?) or was estimated from a log that was not still"
-            )
-        )),
-    ];
-    lab.verdict(name, good, fair, sentence);
+    verdict_on(
+        lab,
+        name,
+        worst,
+        "Largest drift rate after removing the bias ",
+        " deg/h",
+        Limits {
+            good: 10.0,
+            fair: 60.0,
+            unit: " deg/h",
+            advice: "the bias changed between the two logs (warm-up?) or was estimated from a log that was not still",
+        },
+    );
     lab.figure(
         "gyro_drift",
         fig,
@@ -506,22 +533,19 @@ pub fn gyro_turns(
         .map(|(a, f)| (100.0 * (f - 1.0).abs(), *a))
         .fold((0.0f64, 0), |m, x| if x.0 > m.0 { x } else { m });
     let name = "gyro.turns.max_abs_scale_error_percent";
-    let (good, fair) = rating(worst, 2.0, 10.0);
-    let sentence = vec![
-        Inline::text(&format!("Largest |scale factor − 1| ({} axis) ", AXES[wax])),
-        lab.fig(name, worst),
-        Inline::text(&format!(
-            " %{}",
-            judged(
-                worst,
-                2.0,
-                10.0,
-                " %",
-                "check the turn angle, the units (scale/profile) and that the turn was about one axis"
-            )
-        )),
-    ];
-    lab.verdict(name, good, fair, sentence);
+    verdict_on(
+        lab,
+        name,
+        worst,
+        &format!("Largest |scale factor − 1| ({} axis) ", AXES[wax]),
+        " %",
+        Limits {
+            good: 2.0,
+            fair: 10.0,
+            unit: " %",
+            advice: "check the turn angle, the units (scale/profile) and that the turn was about one axis",
+        },
+    );
     lab.figure(
         "gyro_turns",
         fig,
