@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use imucal::compare::{load_any, LoadOptions};
-use imucal::core::SensorKind;
 use imucal::export::import::ImportOptions;
 use imucal::export::Format;
 
@@ -71,12 +70,7 @@ pub struct Args {
 
 /// Runs `imucal compare`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
-    let sensor = match &args.sensor {
-        None => None,
-        Some(s) => Some(SensorKind::from_name(s).ok_or_else(|| {
-            imucal::Error::Input(format!("--sensor {s:?}: expected accel, gyro or mag"))
-        })?),
-    };
+    let sensor = super::sensor_named(args.sensor.as_deref())?;
     let import = ImportOptions {
         sensor,
         instance: args.instance,

@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use imucal::core::SensorKind;
 use imucal::export::{self, ExportOptions, Format};
 use serde::Serialize;
 
@@ -73,12 +72,7 @@ struct Summary<'a> {
 
 /// Runs `imucal export`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
-    let sensor = match &args.sensor {
-        None => None,
-        Some(s) => Some(SensorKind::from_name(s).ok_or_else(|| {
-            imucal::Error::Input(format!("--sensor {s:?}: expected accel, gyro or mag"))
-        })?),
-    };
+    let sensor = super::sensor_named(args.sensor.as_deref())?;
     if let Some(out) = args
         .output
         .as_ref()

@@ -17,3 +17,14 @@ pub mod profiles;
 pub mod record;
 pub mod report;
 pub mod sim;
+
+/// The sensor a `--sensor accel|gyro|mag` names (`None` when not given); an error naming
+/// the choices otherwise.
+pub fn sensor_named(name: Option<&str>) -> anyhow::Result<Option<imucal::core::SensorKind>> {
+    name.map(|s| {
+        imucal::core::SensorKind::from_name(s).ok_or_else(|| {
+            imucal::Error::Input(format!("--sensor {s:?}: expected accel, gyro or mag")).into()
+        })
+    })
+    .transpose()
+}

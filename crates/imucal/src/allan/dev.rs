@@ -364,33 +364,17 @@ pub fn deviation(kind: Kind, x: &[f64], tau0: f64, m: usize) -> Option<DevPoint>
         return None;
     }
     let tau = m as f64 * tau0;
-    let (var, n) = match kind {
-        Kind::Oadev => {
-            let (s, n) = sum_sq_second_diff(x, m, 1);
-            (s / (2.0 * tau * tau * n as f64), n)
-        }
-        Kind::Adev => {
-            let (s, n) = sum_sq_second_diff(x, m, m);
-            (s / (2.0 * tau * tau * n as f64), n)
-        }
-        Kind::Mdev | Kind::Tdev => {
-            let (s, n) = sum_sq_modified(x, m);
-            let mf = m as f64;
-            (s / (2.0 * mf * mf * tau * tau * n as f64), n)
-        }
-        Kind::Ohdev => {
-            let (s, n) = sum_sq_third_diff(x, m, 1);
-            (s / (6.0 * tau * tau * n as f64), n)
-        }
-        Kind::Hdev => {
-            let (s, n) = sum_sq_third_diff(x, m, m);
-            (s / (6.0 * tau * tau * n as f64), n)
-        }
-        Kind::Totdev => {
-            let (s, n) = sum_sq_total(x, m);
-            (s / (2.0 * tau * tau * n as f64), n)
-        }
+    // Each variance is its sum of squares over `k tau^2 n` (NIST SP 1065's normalisations).
+    let mf = m as f64;
+    let ((s, n), k) = match kind {
+        Kind::Oadev => (sum_sq_second_diff(x, m, 1), 2.0),
+        Kind::Adev => (sum_sq_second_diff(x, m, m), 2.0),
+        Kind::Mdev | Kind::Tdev => (sum_sq_modified(x, m), 2.0 * mf * mf),
+        Kind::Ohdev => (sum_sq_third_diff(x, m, 1), 6.0),
+        Kind::Hdev => (sum_sq_third_diff(x, m, m), 6.0),
+        Kind::Totdev => (sum_sq_total(x, m), 2.0),
     };
+    let var = s / (k * tau * tau * n as f64);
     let dev = if kind == Kind::Tdev {
         tau / 3f64.sqrt() * var.sqrt()
     } else {

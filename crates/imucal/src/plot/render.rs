@@ -37,6 +37,22 @@ fn fail<E: std::fmt::Display>(e: E) -> Failure {
     e.to_string()
 }
 
+/// The legend of the labelled series of `chart` (2-D or 3-D), at `position`, in the figures'
+/// one style: a light box over the plot.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), Failure> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(fail)
+}
+
 fn ensure_font() -> Result<(), Failure> {
     static LOADED: OnceLock<bool> = OnceLock::new();
     let ok = *LOADED.get_or_init(|| {
@@ -394,14 +410,7 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
             LegendPos::LowerRight => SeriesLabelPosition::LowerRight,
             LegendPos::LowerLeft => SeriesLabelPosition::LowerLeft,
         };
-        chart
-            .configure_series_labels()
-            .position(position)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .draw()
-            .map_err(fail)?;
+        draw_legend(&mut chart, position)?;
     }
     Ok(())
 }
@@ -507,14 +516,7 @@ fn draw_3d<DB: DrawingBackend>(
         }
     }
     if labelled {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .draw()
-            .map_err(fail)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     }
     Ok(())
 }
