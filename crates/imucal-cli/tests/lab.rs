@@ -34,6 +34,13 @@ fn status<'a>(s: &'a Value, step: &str) -> (&'a str, &'a str) {
     )
 }
 
+/// Every one of `steps` ran, by the summary `s` (else its message).
+fn assert_ran(s: &Value, steps: &[&str]) {
+    for step in steps {
+        assert_eq!(status(s, step).0, "ran", "{step}: {}", status(s, step).1);
+    }
+}
+
 fn assert_png(path: &Path) {
     let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert!(
@@ -189,17 +196,18 @@ fn manifest_over_the_mpu9250_logs_runs_every_step_it_supports() {
     let o = imucal(&["lab", "--data", p(&data), "--out", p(&out)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out);
-    for step in [
-        "ellipse",
-        "gyro_bias",
-        "gyro_drift",
-        "gyro_turns",
-        "tumble.accel",
-        "tumble.mag",
-        "allan",
-    ] {
-        assert_eq!(status(&s, step).0, "ran", "{step}: {}", status(&s, step).1);
-    }
+    assert_ran(
+        &s,
+        &[
+            "ellipse",
+            "gyro_bias",
+            "gyro_drift",
+            "gyro_turns",
+            "tumble.accel",
+            "tumble.mag",
+            "allan",
+        ],
+    );
     assert_eq!(status(&s, "six_position.accel").0, "skipped");
     // The hour's drift is the integral of what the 10 s bias missed: its rate per hour is
     // the difference of the two logs' means, computed here independently.
@@ -811,16 +819,17 @@ fn init_guesses_a_manifest_for_the_mpu9250_logs_whose_run_passes() {
     assert_eq!(code, Some(0), "{err}");
     let s = summary(&out);
     assert_eq!(s["passed"], true);
-    for step in [
-        "gyro_bias",
-        "gyro_drift",
-        "gyro_turns",
-        "tumble.accel",
-        "tumble.mag",
-        "allan",
-    ] {
-        assert_eq!(status(&s, step).0, "ran", "{step}: {}", status(&s, step).1);
-    }
+    assert_ran(
+        &s,
+        &[
+            "gyro_bias",
+            "gyro_drift",
+            "gyro_turns",
+            "tumble.accel",
+            "tumble.mag",
+            "allan",
+        ],
+    );
     assert!(s["files_outside_dir"].as_array().unwrap().is_empty());
 }
 

@@ -13,39 +13,33 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use imucal::io::number::parse_number;
 use imucal::io::{for_each_row, read_bytes, read_path, read_path_vec3s, ReadOptions};
 
-/// `rows` lines of nine signed integers in IMU ranges, from a fixed LCG (no I/O, no rand).
-fn imu_csv(rows: usize) -> Vec<u8> {
-    let mut x: u64 = 42;
-    let mut out = Vec::with_capacity(rows * 56);
+/// `rows` lines of `cols` signed integers, uniform in `-half..span - half`, from a fixed
+/// LCG started at `seed` (no I/O, no rand).
+fn lcg_int_csv(rows: usize, cols: usize, seed: u64, span: u64, half: i64) -> Vec<u8> {
+    let mut x = seed;
+    let mut out = Vec::with_capacity(rows * cols * 6);
     for _ in 0..rows {
-        for c in 0..9 {
+        for c in 0..cols {
             x = x
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            let v = ((x >> 33) % 65536) as i64 - 32768;
+            let v = ((x >> 33) % span) as i64 - half;
             out.extend_from_slice(v.to_string().as_bytes());
-            out.push(if c == 8 { b'\n' } else { b',' });
+            out.push(if c + 1 == cols { b'\n' } else { b',' });
         }
     }
     out
 }
 
+/// `rows` lines of nine signed integers in IMU ranges (16-bit counts).
+fn imu_csv(rows: usize) -> Vec<u8> {
+    lcg_int_csv(rows, 9, 42, 65536, 32768)
+}
+
 /// `rows` lines of three integers of about the spread of `round(normal(0, 9000))` (the fit
-/// benchmark's tumble file): uniform in ±24000 from a fixed LCG, about 17 bytes a line.
+/// benchmark's tumble file): uniform in ±24000, about 17 bytes a line.
 fn fit_csv(rows: usize) -> Vec<u8> {
-    let mut x: u64 = 1;
-    let mut out = Vec::with_capacity(rows * 18);
-    for _ in 0..rows {
-        for c in 0..3 {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let v = ((x >> 33) % 48001) as i64 - 24000;
-            out.extend_from_slice(v.to_string().as_bytes());
-            out.push(if c == 2 { b'\n' } else { b',' });
-        }
-    }
-    out
+    lcg_int_csv(rows, 3, 1, 48001, 24000)
 }
 
 /// A `rows` x 3 integer CSV written to a temporary directory of its own (page cache warm):

@@ -6,17 +6,17 @@ use std::path::PathBuf;
 use imucal::lab::{data, output, Lab};
 use imucal_testdata::shared_file;
 
-/// Everything a run leaves besides its wall times: the files (names and bytes; a
-/// calibration file's `created` time of day left out), the terminal messages, and the steps'
-/// order as the timings list them.
-fn outcome(
-    lab: &Lab,
-) -> (
-    Vec<(String, Vec<u8>)>,
-    Vec<String>,
-    Vec<String>,
-    Vec<String>,
-) {
+/// Everything a run leaves besides its wall times.
+struct Outcome {
+    /// The files, names and bytes (a calibration file's `created` time of day left out).
+    files: Vec<(String, Vec<u8>)>,
+    terminal_notes: Vec<String>,
+    terminal_info: Vec<String>,
+    /// The steps (and simulations) in the order the timings list them.
+    timed: Vec<String>,
+}
+
+fn outcome(lab: &Lab) -> Outcome {
     let undated = |bytes: Vec<u8>| -> Vec<u8> {
         let text = String::from_utf8(bytes).expect("a calibration file is text");
         let kept: Vec<&str> = text
@@ -39,12 +39,12 @@ fn outcome(
         })
         .collect();
     let timed = lab.timings.iter().map(|(what, _)| what.clone()).collect();
-    (
+    Outcome {
         files,
-        lab.terminal_notes.clone(),
-        lab.terminal_info.clone(),
+        terminal_notes: lab.terminal_notes.clone(),
+        terminal_info: lab.terminal_info.clone(),
         timed,
-    )
+    }
 }
 
 #[test]
@@ -76,7 +76,7 @@ fn a_manifest_lab_on_two_threads_gives_the_one_thread_lab() {
         if i == 300 {
             still += "sensor reset\n";
         }
-        still += &format!("{},{},{}\n", -390 + i % 5, 150 + i % 3, (i % 7) as i32 - 3);
+        still += &format!("{},{},{}\n", -390 + i % 5, 150 + i % 3, (i % 7) - 3);
     }
     std::fs::write(dir.join("still.csv"), still).unwrap();
     // Steps on both threads: files outside the directory (listed in the order they are
@@ -140,13 +140,13 @@ fn a_manifest_lab_on_two_threads_gives_the_one_thread_lab() {
     assert!(one.figures.len() >= 5);
     // Two threads: the same lab.
     let (a, b) = (outcome(&one), outcome(&two));
-    assert_eq!(a.1, b.1, "terminal notes");
-    assert_eq!(a.2, b.2, "terminal info");
-    assert_eq!(a.3, b.3, "steps in order");
+    assert_eq!(a.terminal_notes, b.terminal_notes, "terminal notes");
+    assert_eq!(a.terminal_info, b.terminal_info, "terminal info");
+    assert_eq!(a.timed, b.timed, "steps in order");
     let names = |o: &[(String, Vec<u8>)]| o.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&a.0), names(&b.0));
-    for ((name, x), (_, y)) in a.0.iter().zip(&b.0) {
+    assert_eq!(names(&a.files), names(&b.files));
+    for ((name, x), (_, y)) in a.files.iter().zip(&b.files) {
         assert!(x == y, "{name} differs between one and two threads");
     }
-    assert!(a.0.iter().any(|(n, _)| n.ends_with(".cal.json")));
+    assert!(a.files.iter().any(|(n, _)| n.ends_with(".cal.json")));
 }
