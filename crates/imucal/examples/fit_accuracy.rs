@@ -3,8 +3,8 @@
 //!
 //! `cargo run --release -p imucal --example fit_accuracy -- [TRIALS_300 [TRIALS_2000]]`
 
-use imucal::fit::accuracy::{study, Scenario, METHODS};
-use imucal::fit::ellipsoid::{FitOptions, Method, Model};
+use imucal::fit::accuracy::{study, study_with_outliers, Cell, Scenario, GAUSSIAN_BEYOND, METHODS};
+use imucal::fit::ellipsoid::{FitOptions, Method, Model, Robust};
 
 fn main() {
     let args: Vec<usize> = std::env::args()
@@ -20,10 +20,15 @@ fn main() {
     println!(
         "offset/bound and matrix/bound: RMS error over the Cramer-Rao bound; SE/err: reported \
          over actual RMS error (offset, matrix diagonal); in1: share within one reported SE; \
-         maxz: largest error in reported SEs; R: trials refused (exit 3)"
+         maxz: largest error in reported SEs; >2, >3: share of errors beyond 2 and 3 reported \
+         SEs (Gaussian: {:.2} %, {:.2} %); >4: how many beyond 4; p3, p4: the chance of at \
+         least that many beyond 3 and 4 if the errors were Gaussian with the reported SEs \
+         (Poisson; a small p is a heavy tail, not chance); R: trials refused (exit 3)",
+        100.0 * GAUSSIAN_BEYOND[0],
+        100.0 * GAUSSIAN_BEYOND[1]
     );
     println!(
-        "{:<10} {:>5} {:>5} {:<8} {:>6} {:>8} {:>8} {:>6} {:>6} {:>5} {:>6} {:>8}",
+        "{:<10} {:>5} {:>5} {:<8} {:>6} {:>8} {:>8} {:>6} {:>6} {:>5} {:>6} {:>8} {:>6} {:>6} {:>3} {:>5} {:>5}",
         "scenario",
         "n",
         "noise",
@@ -35,7 +40,12 @@ fn main() {
         "SEm",
         "in1",
         "maxz",
-        "gainbias"
+        "gainbias",
+        ">2%",
+        ">3%",
+        ">4",
+        "p3",
+        "p4"
     );
     let scenarios = [
         Scenario::Full,
@@ -64,23 +74,78 @@ fn main() {
                         Method::Course(_) => "course20",
                         m => m.name(),
                     };
-                    println!(
-                        "{:<10} {:>5} {:>4.1}% {:<8} {:>6} {:>8.2} {:>8.2} {:>6.2} {:>6.2} {:>5.2} {:>6.1} {:>+8.4}",
-                        sc.name(),
-                        n,
-                        sigma * 100.0,
-                        name,
-                        format!("{}/{}", c.refused, c.trials),
-                        c.offset_over_bound,
-                        c.matrix_over_bound,
-                        c.offset_reported_over_actual,
-                        c.matrix_reported_over_actual,
-                        c.inside_one_se,
-                        c.max_z,
-                        c.gain_bias
-                    );
+                    row(sc, n, sigma, name, &c);
                 }
             }
         }
     }
+    println!(
+        "robust losses (ml, --robust huber|cauchy) with {:.0} % gross outliers (0.2-1 field \
+         units, random directions); the bound is the clean samples'",
+        100.0 * OUTLIERS
+    );
+    for (sc, n) in [
+        (Scenario::Full, 300),
+        (Scenario::Full, 2000),
+        (Scenario::Cap(120.0), 2000),
+        (Scenario::Cap(90.0), 2000),
+    ] {
+        if only.as_ref().is_some_and(|o| *o != sc.name()) {
+            continue;
+        }
+        for sigma in [0.005, 0.02] {
+            for (ri, robust) in [Robust::Huber, Robust::Cauchy].into_iter().enumerate() {
+                let opts = FitOptions {
+                    model: Model::Full,
+                    method: Method::Ml,
+                    robust: Some(robust),
+                    ..FitOptions::default()
+                };
+                let seed = 7_000_000 + 1000 * n as u64 + (sigma * 1e4) as u64 + ri as u64;
+                let c = study_with_outliers(sc, (sigma, OUTLIERS), n, trials(n), &opts, seed);
+                row(sc, n, sigma, robust.name(), &c);
+            }
+        }
+    }
+}
+
+/// The share of gross outliers in the robust losses' table.
+const OUTLIERS: f64 = 0.05;
+
+/// One row of the table.
+fn row(sc: Scenario, n: usize, sigma: f64, name: &str, c: &Cell) {
+    let share = |k: usize| 100.0 * c.beyond[k] as f64 / c.values.max(1) as f64;
+    let chance = |k: usize| poisson_tail(c.beyond[k], GAUSSIAN_BEYOND[k] * c.values as f64);
+    println!(
+        "{:<10} {:>5} {:>4.1}% {:<8} {:>6} {:>8.2} {:>8.2} {:>6.2} {:>6.2} {:>5.2} {:>6.1} {:>+8.4} {:>6.2} {:>6.2} {:>3} {:>5.2} {:>5.2}",
+        sc.name(),
+        n,
+        sigma * 100.0,
+        name,
+        format!("{}/{}", c.refused, c.trials),
+        c.offset_over_bound,
+        c.matrix_over_bound,
+        c.offset_reported_over_actual,
+        c.matrix_reported_over_actual,
+        c.inside_one_se,
+        c.max_z,
+        c.gain_bias,
+        share(0),
+        share(1),
+        c.beyond[2],
+        chance(1),
+        chance(2)
+    );
+}
+
+/// `P(K ≥ k)` for `K` Poisson with mean `mean`: the chance of at least `k` values beyond a
+/// threshold that each of many independent values passes with a small probability.
+fn poisson_tail(k: usize, mean: f64) -> f64 {
+    let mut term = (-mean).exp();
+    let mut below = 0.0;
+    for i in 0..k {
+        below += term;
+        term *= mean / (i + 1) as f64;
+    }
+    (1.0 - below).max(0.0)
 }

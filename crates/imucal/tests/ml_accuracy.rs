@@ -6,8 +6,8 @@
 //! deviations) to the goal: an RMS over `k` squared Gaussian errors has a relative standard
 //! deviation of `1/√(2k)`, a share `p` over `k` values one of `√(p(1 − p)/k)`.
 
-use imucal::fit::accuracy::{study, Cell, Scenario};
-use imucal::fit::ellipsoid::{FitOptions, Method, Model};
+use imucal::fit::accuracy::{study, study_with_outliers, Cell, Scenario, GAUSSIAN_BEYOND};
+use imucal::fit::ellipsoid::{FitOptions, Method, Model, Robust};
 
 fn ml() -> FitOptions {
     FitOptions {
@@ -103,4 +103,40 @@ fn hemisphere_at_ten_percent_noise_reports_honest_errors() {
     }
     assert!((0.55..=0.80).contains(&c.inside_one_se), "{c:?}");
     assert!(c.max_z < 4.5, "{c:?}");
+}
+
+/// The robust losses' standard errors are the M-estimator's sandwich covariance: on a full
+/// sphere of 300 samples at 0.5 % noise with 5 % gross outliers (0.2–1 field units, 40–200
+/// times the noise), Huber's and Cauchy's reported errors are within 20 % of the actual RMS
+/// errors and 60–76 % of the truths lie inside one of them (each widened by two Monte Carlo
+/// standard deviations for 180 values of each kind), and the errors beyond 3 standard errors
+/// are no more than chance allows (a Gaussian gives 0.27 % of 360 values, about 1; more than
+/// 3 has a chance of 1.7 % for honest errors). The IRLS information the fits reported before
+/// gave 2.6 (Huber) and 2.0 (Cauchy) times the actual offset errors here, 99 % and 92 % inside
+/// one standard error (`fit_accuracy` at 100 trials); the sandwich gives 1.01 and 1.05.
+#[test]
+fn robust_losses_report_honest_errors_through_gross_outliers() {
+    let trials = 60;
+    for (robust, seed) in [(Robust::Huber, 8), (Robust::Cauchy, 9)] {
+        let opts = FitOptions {
+            robust: Some(robust),
+            ..ml()
+        };
+        let c = study_with_outliers(Scenario::Full, (0.005, 0.05), 300, trials, &opts, seed);
+        let what = robust.name();
+        assert_eq!(c.refused, 0, "{what}: {c:?}");
+        let k = 3.0 * trials as f64;
+        let rms_noise = 2.0 / (2.0 * k).sqrt();
+        for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
+            assert!((r - 1.0).abs() < 0.2 + rms_noise, "{what}: {c:?}");
+        }
+        let share = 2.0 * (0.68f64 * 0.32 / (2.0 * k)).sqrt();
+        assert!(
+            (0.60 - share..=0.76 + share).contains(&c.inside_one_se),
+            "{what}: {c:?}"
+        );
+        println!("{what}: {c:?}");
+        let expected = GAUSSIAN_BEYOND[1] * c.values as f64;
+        assert!(c.beyond[1] as f64 <= 1.0 + 3.0 * expected, "{what}: {c:?}");
+    }
 }

@@ -117,6 +117,22 @@ pub fn simulate(
     (raw, dirs)
 }
 
+/// Gross outliers: each of `raw` with probability `share` is moved by a vector of random
+/// direction and a length uniform in 0.2–1 field units (a spike, a magnet passing by, a
+/// knock: 10–50 times the noise of 2 %). Draws nothing for `share` 0.
+pub fn contaminate(raw: &mut [Vec3], share: f64, rng: &mut SimRng) {
+    if share <= 0.0 {
+        return;
+    }
+    for x in raw {
+        if rng.uniform() < share {
+            let g = rng.gaussian3();
+            let length = 0.2 + 0.8 * rng.uniform();
+            *x = mat3::add(*x, mat3::scale(g, length / mat3::norm(g)));
+        }
+    }
+}
+
 /// The outcome of a study.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
@@ -138,15 +154,39 @@ pub struct Cell {
     /// The largest error of an offset component or diagonal entry in its reported standard
     /// errors.
     pub max_z: f64,
+    /// Offset components and diagonal entries judged (6 per fitted trial).
+    pub values: usize,
+    /// Of those, how many lie more than 2, 3 and 4 reported standard errors from the truth
+    /// (calibrated Gaussian errors: [`GAUSSIAN_BEYOND`] of them): tails heavier than
+    /// Gaussian show here before they show in [`Cell::max_z`], whose expected value grows
+    /// with the number of values.
+    pub beyond: [usize; 3],
     /// Mean relative error of the matrix's diagonal (the gain bias; `M̂ᵢᵢ/Mᵢᵢ − 1`).
     pub gain_bias: f64,
 }
+
+/// The share of a standard Gaussian beyond 2, 3 and 4 standard deviations on either side,
+/// `erfc(k/√2)`: what [`Cell::beyond`] over [`Cell::values`] is for honest standard errors.
+pub const GAUSSIAN_BEYOND: [f64; 3] = [4.550_026_4e-2, 2.699_796_1e-3, 6.334_248_4e-5];
 
 /// Runs `trials` fits with `opts` (the field known, 1; the model should be `full`, whose
 /// truth is [`TRUE_MATRIX`]) on tumbles of `scenario`.
 pub fn study(
     scenario: Scenario,
     sigma: f64,
+    n: usize,
+    trials: usize,
+    opts: &FitOptions,
+    seed: u64,
+) -> Cell {
+    study_with_outliers(scenario, (sigma, 0.0), n, trials, opts, seed)
+}
+
+/// [`study`] on tumbles with a share `outliers` of gross outliers ([`contaminate`]) beside
+/// the Gaussian noise `sigma`. The bound is the clean samples' (all `n`, noise `sigma`).
+pub fn study_with_outliers(
+    scenario: Scenario,
+    (sigma, outliers): (f64, f64),
     n: usize,
     trials: usize,
     opts: &FitOptions,
@@ -161,8 +201,10 @@ pub fn study(
     let (mut eo, mut em, mut bo, mut bm) = (0.0, 0.0, 0.0, 0.0);
     let (mut so2, mut ao2, mut sm2, mut am2) = (0.0, 0.0, 0.0, 0.0);
     let (mut inside, mut count, mut max_z, mut bias) = (0usize, 0usize, 0.0f64, 0.0);
+    let mut beyond = [0usize; 3];
     for _ in 0..trials {
-        let (raw, dirs) = simulate(scenario, sigma, n, &mut rng);
+        let (mut raw, dirs) = simulate(scenario, sigma, n, &mut rng);
+        contaminate(&mut raw, outliers, &mut rng);
         let Ok(f) = fit(&raw, &opts) else {
             refused += 1;
             continue;
@@ -191,6 +233,9 @@ pub fn study(
                 inside += usize::from(z <= 1.0);
                 count += 1;
                 max_z = max_z.max(z);
+                for (b, k) in beyond.iter_mut().zip([2.0, 3.0, 4.0]) {
+                    *b += usize::from(z > k);
+                }
             }
         }
     }
@@ -204,6 +249,8 @@ pub fn study(
         matrix_reported_over_actual: ratio(sm2, am2),
         inside_one_se: inside as f64 / count.max(1) as f64,
         max_z,
+        values: count,
+        beyond,
         gain_bias: bias / (3 * fitted.max(1)) as f64,
     }
 }

@@ -639,9 +639,10 @@ fn fit_one(
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
     let coverage = Coverage::of(summary.occupied);
-    // The information's covariance; at high noise, where it understates the fit's errors,
-    // the sandwich's (see [`robust_covariance`]) for a least-squares fit from a minimum of
-    // the likelihood (ml).
+    // The information's covariance; the sandwich's (see [`sandwich_covariance`]) for a fit
+    // from a minimum of its cost (ml) at high noise, where the information understates the
+    // errors of least squares, and always with a robust loss, whose IRLS information
+    // `σ² (JᵀWJ)⁻¹` is not the M-estimator's covariance.
     let Some(info_cov) = normal
         .jtj
         .clone()
@@ -651,11 +652,20 @@ fn fit_one(
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
     let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
-    let cov = match (&solved.minimum, loss) {
-        (Some(minimum), Loss::Squares) if sigma2_u.sqrt() * g_fit > SANDWICH_NOISE => {
-            robust_covariance(&used, &frame, opts.model, minimum, volume, &info_cov)
-                .unwrap_or(info_cov)
-        }
+    let sandwich = match loss {
+        Loss::Squares => sigma2_u.sqrt() * g_fit > SANDWICH_NOISE,
+        Loss::Huber(_) | Loss::Cauchy(_) => true,
+    };
+    let cov = match &solved.minimum {
+        Some(minimum) if sandwich => sandwich_covariance(
+            &used,
+            &frame,
+            opts.model,
+            minimum,
+            (loss, volume),
+            &info_cov,
+        )
+        .unwrap_or(info_cov),
         _ => info_cov,
     };
     // By how much the covariance exceeds the information's on average over the parameters
@@ -819,8 +829,8 @@ fn likelihood_rise(
     least
 }
 
-/// Noise (per axis, over the radius) above which the standard errors come from the sandwich
-/// covariance ([`robust_covariance`]). Below it the information describes the fit (its
+/// Noise (per axis, over the radius) above which the standard errors of a least-squares fit
+/// come from the sandwich covariance ([`sandwich_covariance`]). Below it the information describes the fit (its
 /// standard errors are within a few % of the Monte Carlo errors from a full sphere down to a
 /// hemisphere), and the sandwich would add only its own sampling noise; on a 60-degree cap at
 /// 2 % noise, where the information already overstates the errors (1.22x), it would
@@ -831,17 +841,22 @@ const SANDWICH_NOISE: f64 = 0.04;
 const SANDWICH_SAMPLES: usize = 2000;
 
 /// The step (frame units, where the parameters are of order one) of the central differences
-/// that give the Hessian in [`robust_covariance`].
+/// that give the Hessian in [`sandwich_covariance`].
 const HESSIAN_STEP: f64 = 1e-4;
 
-/// The covariance of the least-squares fit whose minimum is `θ` (frame units) by the sandwich
-/// (Huber–White) estimator: `H⁻¹ (Σ dᵢ² gᵢgᵢᵀ) H⁻¹ · n/(n − p)`, with `gᵢ = ∂dᵢ/∂θ` the rows
-/// of the normal equations and `H` the Hessian of `½ Σ dᵢ²` (the central differences of its
-/// exact gradient `Σ dᵢgᵢ`; with the known field's constraint, plus the penalty's rows). It is
-/// estimated on an evenly spaced subset of [`SANDWICH_SAMPLES`], scaled to all `N` samples,
-/// and returned as the information's covariance `info` (all samples) plus the sandwich's
-/// excess over the subset's own information covariance `σ² (Σ gᵢgᵢᵀ)⁻¹`; `None` where the
-/// Hessian is not positive definite or the sum is not a covariance (then `info` stands).
+/// The covariance of the fit whose minimum of `Σ ρ(dᵢ)` is `θ` (frame units; `ρ` the loss,
+/// `d²/2` for least squares) by the sandwich (Huber–White) estimator of an M-estimator:
+/// `H⁻¹ (Σ ψᵢ² gᵢgᵢᵀ) H⁻¹ · n/(n − p)`, with `gᵢ = ∂dᵢ/∂θ` the rows of the normal equations,
+/// `ψᵢ = ρ'(dᵢ) = wᵢdᵢ` the score (`wᵢ` the IRLS weight: `dᵢ` itself for least squares,
+/// bounded for Huber's loss, falling to zero for Cauchy's) and `H` the Hessian of `Σ ρ(dᵢ)`
+/// (the central differences of its exact gradient `Σ ψᵢgᵢ`, which carry the IRLS Hessian
+/// `Σ ρ''(dᵢ) gᵢgᵢᵀ` and the curvature term `Σ ψᵢ ∇²dᵢ`; with the known field's constraint,
+/// plus the penalty's rows). It is estimated on an evenly spaced subset of
+/// [`SANDWICH_SAMPLES`], scaled to all `N` samples, and returned as the information's
+/// covariance `info` (all samples, `σ² (JᵀWJ)⁻¹`) plus the sandwich's excess over the
+/// subset's own `σ² (Σ wᵢgᵢgᵢᵀ)⁻¹`, `σ² = Σ wᵢdᵢ²/(Σ wᵢ − p)` as [`noise_variance`]; `None`
+/// where the Hessian is not positive definite or the sum is not a covariance (then `info`
+/// stands).
 ///
 /// Why: the information `Σ gᵢgᵢᵀ/σ²` (the Gauss–Newton part of `H`) describes the fit only
 /// while the noise is small. Each foot point moves with its sample's tangential noise, so the
@@ -849,13 +864,16 @@ const HESSIAN_STEP: f64 = 1e-4;
 /// information; `H` carries the correction (`Σ dᵢ ∇²dᵢ`, which correlates with that spread),
 /// and `Σ dᵢ² gᵢgᵢᵀ` the scores' true variance, σ⁴ terms and heavier tails included. On a
 /// hemisphere at 10 % noise the information gives 0.72 of the actual errors, the sandwich
-/// 0.92; at low noise the two agree within the sandwich's own sampling noise (a few %).
-fn robust_covariance(
+/// 0.92; at low noise the two agree within the sandwich's own sampling noise (a few %). With a
+/// robust loss the IRLS information is not a covariance of the estimate at any noise: it
+/// counts a down-weighted sample as a fraction of one and leaves out how the weights bend
+/// the cost; the sandwich is the M-estimator's asymptotic covariance (Huber 1967).
+fn sandwich_covariance(
     samples: &[Vec3],
     frame: &Frame,
     model: Model,
     theta: &[f64],
-    volume: Option<Volume>,
+    (loss, volume): (Loss, Option<Volume>),
     info: &nalgebra::DMatrix<f64>,
 ) -> Option<nalgebra::DMatrix<f64>> {
     let step = (samples.len() / SANDWICH_SAMPLES).max(1);
@@ -868,13 +886,13 @@ fn robust_covariance(
     if n <= 2 * p {
         return None;
     }
-    let at = scores(model, &xs, theta)?;
+    let at = scores(model, &xs, theta, loss)?;
     let mut hess = nalgebra::DMatrix::<f64>::zeros(p, p);
     for k in 0..p {
         let gradient = |sign: f64| {
             let mut t = theta.to_vec();
             t[k] += sign * HESSIAN_STEP;
-            scores(model, &xs, &t).map(|s| s.gradient)
+            scores(model, &xs, &t, loss).map(|s| s.gradient)
         };
         let column = (gradient(1.0)? - gradient(-1.0)?) / (2.0 * HESSIAN_STEP);
         hess.set_column(k, &column);
@@ -896,7 +914,7 @@ fn robust_covariance(
     let hess = with_constraint((&hess + hess.transpose()) * 0.5);
     let jtj = with_constraint(at.jtj);
     let meat = at.meat * (to_all * n as f64 / (n - p) as f64);
-    let sigma2 = at.cost / (n - p) as f64;
+    let sigma2 = at.cost / (at.weights - p as f64).max(1.0);
     let h_inv = hess.cholesky()?.inverse();
     let sandwich = &h_inv * meat * &h_inv;
     let cov = info + sandwich - jtj.cholesky()?.inverse() * sigma2;
@@ -905,40 +923,46 @@ fn robust_covariance(
     (eig.iter().all(|v| v.is_finite() && *v >= -1e-9 * largest) && largest > 0.0).then_some(cov)
 }
 
-/// The sums [`robust_covariance`] takes over samples (frame units).
+/// The sums [`sandwich_covariance`] takes over samples (frame units), with the IRLS weights
+/// `wᵢ` of the loss (1 for least squares) and the scores `ψᵢ = wᵢdᵢ`.
 struct Scores {
-    /// `Σ gᵢgᵢᵀ`.
+    /// `Σ wᵢgᵢgᵢᵀ`.
     jtj: nalgebra::DMatrix<f64>,
-    /// `Σ dᵢ² gᵢgᵢᵀ`.
+    /// `Σ ψᵢ² gᵢgᵢᵀ`.
     meat: nalgebra::DMatrix<f64>,
-    /// `Σ dᵢgᵢ`, the gradient of `½ Σ dᵢ²`.
+    /// `Σ ψᵢgᵢ`, the gradient of `Σ ρ(dᵢ)`.
     gradient: nalgebra::DVector<f64>,
-    /// `Σ dᵢ²`.
+    /// `Σ wᵢdᵢ²`.
     cost: f64,
+    /// `Σ wᵢ`.
+    weights: f64,
 }
 
-/// The [`Scores`] of the normalised samples `xs` at `θ` (the foot points by
+/// The [`Scores`] of the normalised samples `xs` at `θ` under `loss` (the foot points by
 /// [`orthogonal::foot`], the rows by [`orthogonal::gradient`]); `None` unless the matrix is
 /// positive definite.
-fn scores(model: Model, xs: &[Vec3], theta: &[f64]) -> Option<Scores> {
-    fn sums<const P: usize>(shape: &orthogonal::Shape, xs: &[Vec3]) -> Scores {
+fn scores(model: Model, xs: &[Vec3], theta: &[f64], loss: Loss) -> Option<Scores> {
+    fn sums<const P: usize>(shape: &orthogonal::Shape, xs: &[Vec3], loss: Loss) -> Scores {
         let mut s = Scores {
             jtj: nalgebra::DMatrix::zeros(P, P),
             meat: nalgebra::DMatrix::zeros(P, P),
             gradient: nalgebra::DVector::zeros(P),
             cost: 0.0,
+            weights: 0.0,
         };
         for x in xs {
             let f = orthogonal::foot(shape, *x);
             let g = orthogonal::gradient::<P>(f.u, f.q, f.n, f.m);
-            let d2 = f.d * f.d;
-            s.cost += d2;
+            let w = loss.weight(f.d);
+            let psi = w * f.d;
+            s.cost += w * f.d * f.d;
+            s.weights += w;
             for i in 0..P {
-                s.gradient[i] += f.d * g[i];
+                s.gradient[i] += psi * g[i];
                 for j in 0..P {
                     let gg = g[i] * g[j];
-                    s.jtj[(i, j)] += gg;
-                    s.meat[(i, j)] += d2 * gg;
+                    s.jtj[(i, j)] += w * gg;
+                    s.meat[(i, j)] += psi * psi * gg;
                 }
             }
         }
@@ -947,9 +971,9 @@ fn scores(model: Model, xs: &[Vec3], theta: &[f64]) -> Option<Scores> {
     let (a, b) = radial::unpack(model, theta);
     let shape = orthogonal::Shape::new(&a, b)?;
     Some(match model {
-        Model::Sphere => sums::<4>(&shape, xs),
-        Model::Diag => sums::<6>(&shape, xs),
-        Model::Full => sums::<9>(&shape, xs),
+        Model::Sphere => sums::<4>(&shape, xs, loss),
+        Model::Diag => sums::<6>(&shape, xs, loss),
+        Model::Full => sums::<9>(&shape, xs, loss),
     })
 }
 
