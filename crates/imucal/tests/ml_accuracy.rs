@@ -85,19 +85,22 @@ fn bias_correction_removes_the_gain_bias() {
 
 /// A hemisphere of 2000 samples at 10 % noise, where the information understates the errors
 /// (each foot point moves with its sample's tangential noise): the sandwich covariance keeps
-/// the reported standard errors honest. 200 trials, of which about a quarter are refused
-/// (their honest standard error exceeds the 4 % limit), leave about 150 accepted, 450 values
-/// of each kind: the RMS ratio's Monte Carlo standard deviation is about 0.035, the share's
-/// 0.016. Measured at this seed: reported/actual 0.94 (offset) and 0.89 (matrix diagonal),
-/// 68 % inside one standard error, the largest error 4.01 standard errors (the table's seed,
-/// `fit_accuracy 200 200`: 0.94, 0.92, 68 %, 3.6; with the parametric bootstrap the sandwich
-/// replaced 0.78, 0.75, 62 %, 4.1; with the information alone 0.65, 0.64, 58 %, 4.8 at 100
-/// trials). With errors 1.1 times the reported ones, one of 840 Gaussian values lies beyond
-/// 4 standard errors in about one run in five, so the largest is held to 4.5.
+/// the reported standard errors honest. 200 trials, 600 values of each kind: the RMS
+/// ratio's Monte Carlo standard deviation is about 0.03, the share's 0.013. Measured at this
+/// seed: reported/actual 0.99 (offset) and 0.95 (matrix diagonal), 69 % inside one standard
+/// error, the largest error 4.01 standard errors, none refused (the table's seed,
+/// `fit_accuracy 200 200`: 0.96, 0.94, 68 %, 3.6, none refused; judged by the fit's own
+/// standard errors, which grow as its centre errs away from the hemisphere, a quarter of the
+/// trials were refused and the rest carried a gain bias of +1.3 %; with the parametric
+/// bootstrap the sandwich replaced 0.78, 0.75, 62 %, 4.1; with the information alone 0.65,
+/// 0.64, 58 %, 4.8 at 100 trials). With errors 1.05 times the reported ones, one of 1200
+/// Gaussian values lies beyond 4 standard errors in about one run in six, so the largest is
+/// held to 4.5.
 #[test]
 fn hemisphere_at_ten_percent_noise_reports_honest_errors() {
     let c = study(Scenario::Cap(90.0), 0.1, 2000, 200, &ml(), 7);
-    assert!(c.refused < c.trials / 2, "{c:?}");
+    println!("{c:?}");
+    assert!(c.refused < c.trials / 10, "{c:?}");
     for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
         assert!((0.8..=1.2).contains(&r), "{c:?}");
     }
@@ -139,4 +142,20 @@ fn robust_losses_report_honest_errors_through_gross_outliers() {
         let expected = GAUSSIAN_BEYOND[1] * c.values as f64;
         assert!(c.beyond[1] as f64 <= 1.0 + 3.0 * expected, "{what}: {c:?}");
     }
+}
+
+/// A 60-degree cap of 2000 samples at 2 % noise, where the offset along z has a standard error
+/// of about 3.8 % of the field, just below the 4 % limit. The fit's own standard error grows
+/// as its centre errs away from the cap (from 3.0 % at +2.4 to 5.0 % at −3.4 of the bound's
+/// standard errors, at the table's seed); judged by it, 21 of 200 trials were refused, the
+/// ones that erred that way, and the others' errors came out at 0.8 of their standard errors
+/// (reported over actual 1.22/1.21, errors 0.79 of the bound). Judged at the algebraic sphere
+/// fit, which does not move with that error, every trial of the cell is fitted and the
+/// standard errors match the errors (`fit_accuracy 200 200`: 1.00/1.01, 68 % inside one, the
+/// errors 0.98 of the bound). 60 trials: 180 values of each kind, tolerances as [`check`].
+#[test]
+fn a_coverage_near_the_limit_is_judged_without_selecting_the_errors() {
+    let c = study(Scenario::Cap(60.0), 0.02, 2000, 60, &ml(), 10);
+    println!("{c:?}");
+    check(&c, 1.1, "cap60 2000 2 %");
 }

@@ -37,7 +37,9 @@
 //! reported solution, `σ² = Σ dᵢ² / (N − p)` (`dᵢ` the orthogonal distances), for every method;
 //! for `ml` at noise above 4 % of the radius they come from the sandwich (Huber–White)
 //! covariance `H⁻¹ (Σ dᵢ² gᵢgᵢᵀ) H⁻¹`, `H` the Hessian of the cost (the information
-//! understates the errors there).
+//! understates the errors there), and with a robust loss always from the M-estimator's
+//! sandwich `H⁻¹ (Σ ψᵢ² gᵢgᵢᵀ) H⁻¹`, `ψᵢ = ρ'(dᵢ)`. Whether the data determines the model is
+//! judged by the standard errors at the algebraic sphere fit (`relative_std`).
 //!
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
@@ -288,7 +290,10 @@ pub struct EllipsoidFit {
     pub field_std: f64,
     /// The largest standard error of a parameter relative to the field (offsets over the
     /// ellipsoid's radius, matrix entries over the matrix's scale): the figure the data's
-    /// coverage is judged by ([`MAX_RELATIVE_STD`]).
+    /// coverage is judged by ([`MAX_RELATIVE_STD`]), taken at the algebraic sphere fit's
+    /// centre and radius (a reference the data determines well), so it does not follow the
+    /// fit's own error along its least determined direction; infinite where the likelihood
+    /// is flatter than its quadratic model (ml).
     pub relative_std: f64,
     /// RMS orthogonal distance of the used samples to the fitted ellipsoid, input units (the
     /// noise per axis the fit sees).
@@ -680,12 +685,28 @@ fn fit_one(
     let Some(unc) = uncertainty(cov, &frame, opts.model, &theta, opts.field) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
-    // Judged also at the sphere of the same volume about the fitted centre: where the data
-    // barely determines the matrix, the fitted ellipsoid bends towards shapes the data
-    // informs better, and its own standard errors come out too small; the sphere's do not.
-    let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
-    let g = mat3::det(&a_fit).cbrt();
-    let theta_iso = radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit);
+    // Judged by the model's standard errors at a reference that does not move with the fit's
+    // own error: the algebraic sphere fit (its centre and radius), which the data determines
+    // far better than the model where the model is weakly determined. The fit's own standard
+    // errors vary along its least determined direction (on a cap about z a fit whose centre
+    // lands too far from the cap sees less of its ellipsoid covered, and reports larger
+    // errors): judged by them, a coverage near the limit refuses the fits that erred one way
+    // and keeps the others, whose errors are then smaller than their standard errors (60°
+    // cap, 2000 samples, 2 % noise: 21 of 200 refused, reported over actual errors 1.22).
+    // A sphere also avoids the shapes the data informs better, which a barely determined
+    // matrix bends towards (and its own standard errors would come out too small there).
+    // Without a sphere fit, the sphere of the same volume about the fitted centre stands in.
+    let theta_iso = match solved.sphere.as_ref() {
+        Some(sphere) => {
+            let (a_s, b_s) = frame.unit_to_u(sphere);
+            radial::pack(opts.model, &a_s, b_s)
+        }
+        None => {
+            let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
+            let g = mat3::det(&a_fit).cbrt();
+            radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit)
+        }
+    };
     // On many samples, the information of an evenly spaced subset scaled to their number: a
     // judgement, which a fraction of a percent of statistical error in it does not change.
     let iso_subset = subset(&used);
@@ -719,7 +740,14 @@ fn fit_one(
             )
         })
         .map_or(f64::INFINITY, |u| u.relative);
-    let mut judged = unc.relative.max(relative_iso);
+    // The fit's own standard errors still refuse it beyond twice the limit: there the
+    // sphere is no fair reference (a strongly non-spherical ellipsoid seen from one side),
+    // or the fit is too far off for its errors to be linear.
+    let mut judged = if unc.relative > 2.0 * MAX_RELATIVE_STD {
+        unc.relative
+    } else {
+        relative_iso
+    };
     // Where the standard errors are not small, the linearisation they rest on is tested
     // about the likelihood's minimum (ml): 3 standard errors along each of the three least
     // determined directions of the parameters, the cost must rise by at least half the 9σ²
@@ -832,9 +860,7 @@ fn likelihood_rise(
 /// Noise (per axis, over the radius) above which the standard errors of a least-squares fit
 /// come from the sandwich covariance ([`sandwich_covariance`]). Below it the information describes the fit (its
 /// standard errors are within a few % of the Monte Carlo errors from a full sphere down to a
-/// hemisphere), and the sandwich would add only its own sampling noise; on a 60-degree cap at
-/// 2 % noise, where the information already overstates the errors (1.22x), it would
-/// overstate them more (1.27x).
+/// hemisphere), and the sandwich would add only its own sampling noise.
 const SANDWICH_NOISE: f64 = 0.04;
 
 /// Samples (an evenly spaced subset) the sandwich covariance is estimated on.
@@ -1326,6 +1352,8 @@ struct Solved {
     volume: Option<Volume>,
     /// The summary at the solution, when the method's last pass gave it (ml).
     summary: Option<orthogonal::Summary>,
+    /// The algebraic sphere fit, the reference the fit's determinacy is judged at.
+    sphere: Option<Unit>,
 }
 
 /// Coverage checks, then the method's unit-sphere solution.
@@ -1427,6 +1455,7 @@ fn solve(
         ambiguous,
         volume,
         summary,
+        sphere: linear(&scatter, QuadricShape::Sphere).ok(),
     })
 }
 
