@@ -23,12 +23,14 @@ fn main() {
          maxz: largest error in reported SEs; >2, >3: share of errors beyond 2 and 3 reported \
          SEs (Gaussian: {:.2} %, {:.2} %); >4: how many beyond 4; p3, p4: the chance of at \
          least that many beyond 3 and 4 if the errors were Gaussian with the reported SEs \
-         (Poisson; a small p is a heavy tail, not chance); R: trials refused (exit 3)",
+         (Poisson; a small p is a heavy tail, not chance); p3s: the same at the cell's own \
+         RMS error in SEs (a small p3 with a large p3s is a uniform over- or understatement of \
+         the SEs, not a tail); R: trials refused (exit 3)",
         100.0 * GAUSSIAN_BEYOND[0],
         100.0 * GAUSSIAN_BEYOND[1]
     );
     println!(
-        "{:<10} {:>5} {:>5} {:<8} {:>6} {:>8} {:>8} {:>6} {:>6} {:>5} {:>6} {:>8} {:>6} {:>6} {:>3} {:>5} {:>5}",
+        "{:<10} {:>5} {:>5} {:<8} {:>6} {:>8} {:>8} {:>6} {:>6} {:>5} {:>6} {:>8} {:>6} {:>6} {:>3} {:>5} {:>5} {:>5}",
         "scenario",
         "n",
         "noise",
@@ -45,7 +47,8 @@ fn main() {
         ">3%",
         ">4",
         "p3",
-        "p4"
+        "p4",
+        "p3s"
     );
     let scenarios = [
         Scenario::Full,
@@ -116,8 +119,12 @@ const OUTLIERS: f64 = 0.05;
 fn row(sc: Scenario, n: usize, sigma: f64, name: &str, c: &Cell) {
     let share = |k: usize| 100.0 * c.beyond[k] as f64 / c.values.max(1) as f64;
     let chance = |k: usize| poisson_tail(c.beyond[k], GAUSSIAN_BEYOND[k] * c.values as f64);
+    let own_scale = poisson_tail(
+        c.beyond[1],
+        erfc(3.0 / (c.z_rms * std::f64::consts::SQRT_2)) * c.values as f64,
+    );
     println!(
-        "{:<10} {:>5} {:>4.1}% {:<8} {:>6} {:>8.2} {:>8.2} {:>6.2} {:>6.2} {:>5.2} {:>6.1} {:>+8.4} {:>6.2} {:>6.2} {:>3} {:>5.2} {:>5.2}",
+        "{:<10} {:>5} {:>4.1}% {:<8} {:>6} {:>8.2} {:>8.2} {:>6.2} {:>6.2} {:>5.2} {:>6.1} {:>+8.4} {:>6.2} {:>6.2} {:>3} {:>5.2} {:>5.2} {:>5.2}",
         sc.name(),
         n,
         sigma * 100.0,
@@ -134,7 +141,8 @@ fn row(sc: Scenario, n: usize, sigma: f64, name: &str, c: &Cell) {
         share(1),
         c.beyond[2],
         chance(1),
-        chance(2)
+        chance(2),
+        own_scale
     );
 }
 
@@ -148,4 +156,18 @@ fn poisson_tail(k: usize, mean: f64) -> f64 {
         term *= mean / (i + 1) as f64;
     }
     (1.0 - below).max(0.0)
+}
+
+/// The complementary error function, `erfc(x) = 1 − erf(x)` for `x ≥ 0` (Abramowitz and
+/// Stegun 7.1.26, absolute error below 1.5e-7; 1 for a NaN argument, as for no values).
+fn erfc(x: f64) -> f64 {
+    if x.is_nan() {
+        return 1.0;
+    }
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    poly * (-x * x).exp()
 }

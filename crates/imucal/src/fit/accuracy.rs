@@ -161,6 +161,9 @@ pub struct Cell {
     /// Gaussian show here before they show in [`Cell::max_z`], whose expected value grows
     /// with the number of values.
     pub beyond: [usize; 3],
+    /// The RMS of those errors in reported standard errors (1 for honest ones): a uniform
+    /// over- or understatement, which moves the tail shares as much as a heavy tail does.
+    pub z_rms: f64,
     /// Mean relative error of the matrix's diagonal (the gain bias; `M̂ᵢᵢ/Mᵢᵢ − 1`).
     pub gain_bias: f64,
 }
@@ -202,6 +205,7 @@ pub fn study_with_outliers(
     let (mut so2, mut ao2, mut sm2, mut am2) = (0.0, 0.0, 0.0, 0.0);
     let (mut inside, mut count, mut max_z, mut bias) = (0usize, 0usize, 0.0f64, 0.0);
     let mut beyond = [0usize; 3];
+    let mut z2 = 0.0;
     for _ in 0..trials {
         let (mut raw, dirs) = simulate(scenario, sigma, n, &mut rng);
         contaminate(&mut raw, outliers, &mut rng);
@@ -232,6 +236,7 @@ pub fn study_with_outliers(
                 let z = (e / s).abs();
                 inside += usize::from(z <= 1.0);
                 count += 1;
+                z2 += z * z;
                 max_z = max_z.max(z);
                 for (b, k) in beyond.iter_mut().zip([2.0, 3.0, 4.0]) {
                     *b += usize::from(z > k);
@@ -251,6 +256,7 @@ pub fn study_with_outliers(
         max_z,
         values: count,
         beyond,
+        z_rms: (z2 / count.max(1) as f64).sqrt(),
         gain_bias: bias / (3 * fitted.max(1)) as f64,
     }
 }
