@@ -21,11 +21,18 @@ fn ml() -> FitOptions {
 /// bound, standard errors within 20 % of the actual RMS errors, 60–76 % of the truths inside
 /// one standard error, none beyond 4.
 fn check(c: &Cell, goal: f64, what: &str) {
+    let rms_noise = check_errors(c, what);
+    assert!(c.offset_over_bound < goal + rms_noise, "{what}: {c:?}");
+    assert!(c.matrix_over_bound < goal + rms_noise, "{what}: {c:?}");
+    assert!(c.max_z < 4.0, "{what}: {c:?}");
+}
+
+/// Checks the standard errors of a cell none of whose trials was refused: within 20 % of the
+/// actual RMS errors, 60–76 % of the truths inside one; returns the RMS ratio's tolerance.
+fn check_errors(c: &Cell, what: &str) -> f64 {
     assert_eq!(c.refused, 0, "{what}: {c:?}");
     let k = 3.0 * c.trials as f64;
     let rms_noise = 2.0 / (2.0 * k).sqrt();
-    assert!(c.offset_over_bound < goal + rms_noise, "{what}: {c:?}");
-    assert!(c.matrix_over_bound < goal + rms_noise, "{what}: {c:?}");
     for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
         assert!((r - 1.0).abs() < 0.2 + rms_noise, "{what}: {c:?}");
     }
@@ -34,7 +41,7 @@ fn check(c: &Cell, goal: f64, what: &str) {
         (0.60 - share..=0.76 + share).contains(&c.inside_one_se),
         "{what}: {c:?}"
     );
-    assert!(c.max_z < 4.0, "{what}: {c:?}");
+    rms_noise
 }
 
 #[test]
@@ -116,7 +123,8 @@ fn hemisphere_at_ten_percent_noise_reports_honest_errors() {
 /// are no more than chance allows (a Gaussian gives 0.27 % of 360 values, about 1; more than
 /// 3 has a chance of 1.7 % for honest errors). The IRLS information the fits reported before
 /// gave 2.6 (Huber) and 2.0 (Cauchy) times the actual offset errors here, 99 % and 92 % inside
-/// one standard error (`fit_accuracy` at 100 trials); the sandwich gives 1.01 and 1.05.
+/// one standard error (100 trials of another seed; the sandwich 1.01 and 1.05 there); at this
+/// seed the sandwich gives 0.98/0.98 and 0.98/1.11, 66 % and 71 %.
 #[test]
 fn robust_losses_report_honest_errors_through_gross_outliers() {
     let trials = 60;
@@ -127,18 +135,8 @@ fn robust_losses_report_honest_errors_through_gross_outliers() {
         };
         let c = study_with_outliers(Scenario::Full, (0.005, 0.05), 300, trials, &opts, seed);
         let what = robust.name();
-        assert_eq!(c.refused, 0, "{what}: {c:?}");
-        let k = 3.0 * trials as f64;
-        let rms_noise = 2.0 / (2.0 * k).sqrt();
-        for r in [c.offset_reported_over_actual, c.matrix_reported_over_actual] {
-            assert!((r - 1.0).abs() < 0.2 + rms_noise, "{what}: {c:?}");
-        }
-        let share = 2.0 * (0.68f64 * 0.32 / (2.0 * k)).sqrt();
-        assert!(
-            (0.60 - share..=0.76 + share).contains(&c.inside_one_se),
-            "{what}: {c:?}"
-        );
         println!("{what}: {c:?}");
+        check_errors(&c, what);
         let expected = GAUSSIAN_BEYOND[1] * c.values as f64;
         assert!(c.beyond[1] as f64 <= 1.0 + 3.0 * expected, "{what}: {c:?}");
     }
