@@ -281,6 +281,14 @@ fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
                 continue;
             }
             Event::Background(line, _) => {
+                // `exec`: the shell becomes the command, so the kill on drop reaches it (a
+                // shell that forks would leave it running after the page).
+                let mut sh = Command::new("sh");
+                sh.arg("-c")
+                    .arg(format!("exec {command}"))
+                    .current_dir(&cwd)
+                    .env("PATH", &path)
+                    .env_remove("IMUCAL_DOC_EXAMPLES");
                 sh.stdin(std::process::Stdio::null())
                     .stdout(std::process::Stdio::null())
                     .stderr(std::process::Stdio::null());
