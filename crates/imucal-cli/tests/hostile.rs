@@ -71,7 +71,9 @@ fn log_text(rows: usize) -> String {
     s
 }
 
-/// A scratch directory `name` holding the default `cal.json` and a 50-row `log.csv`.
+/// A scratch directory `name` holding the default `cal.json` and a 50-row `log.csv` (for the
+/// tests of Unix devices and descriptors).
+#[cfg(unix)]
 fn cal_and_log(name: &str) -> (Dir, PathBuf, PathBuf) {
     let d = Dir::new(name);
     let cal = d.file("cal.json", &cal_json(|_| {}));
