@@ -65,7 +65,7 @@ impl EllipseTruth {
 /// Runs the built-in lab; `progress(step)` is called, on the calling thread, as the steps
 /// start.
 ///
-/// The steps run on two threads (one on a machine of one core; see [`beside`]): the gyro
+/// The steps run on two threads (one on a machine of one core; see `lab::beside`): the gyro
 /// steps (whose hour-long log is the longest simulation) on the calling one; the ellipse,
 /// six-position and tumble steps on another, which then renders its figure files until the
 /// gyro steps end. A manifest run ([`super::data::run`]) is scheduled the same way.
