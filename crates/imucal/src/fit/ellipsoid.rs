@@ -1795,15 +1795,7 @@ fn ml(
             orthogonal::evaluate(model, samples, frame.origin, frame.scale, &theta, loss).curvature
         });
         if let Some(chol) = sol.normal.jtj.clone().cholesky() {
-            let step = chol.solve(&nalgebra::DVector::from_vec(hg)) * sigma2;
-            if step.iter().all(|v| v.is_finite()) {
-                for (t, s) in theta.iter_mut().zip(step.iter()) {
-                    *t += s;
-                }
-                if let Some(v) = volume {
-                    theta = v.project(&theta);
-                }
-            }
+            bias_step(&mut theta, &chol, hg, sigma2, volume.as_ref());
         }
     }
     let (a, b) = radial::unpack(model, &theta);
@@ -1911,15 +1903,7 @@ fn one_step(
         theta = minimum.clone();
         if opts.bias_correction {
             let sigma2 = (normal.cost - 2.0 * gain1) / dof;
-            let step = chol.solve(&nalgebra::DVector::from_vec(e1.curvature)) * sigma2;
-            if step.iter().all(|v| v.is_finite()) {
-                for (t, s) in theta.iter_mut().zip(step.iter()) {
-                    *t += s;
-                }
-                if let Some(v) = volume {
-                    theta = v.project(&theta);
-                }
-            }
+            bias_step(&mut theta, &chol, e1.curvature, sigma2, volume.as_ref());
         }
     }
     let (a, b) = radial::unpack(model, &theta);
@@ -1932,6 +1916,28 @@ fn one_step(
         ambiguous: false,
         summary: Some(summary),
     })
+}
+
+/// The second-order noise-bias correction: `θ` moved by `σ̂²·(JᵀJ)⁻¹·h` (`chol` the
+/// factor of `JᵀJ`, `h` the summed curvature terms), then put back onto the known field's
+/// constraint; left as it is when the step is not finite.
+fn bias_step(
+    theta: &mut Vec<f64>,
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    curvature: Vec<f64>,
+    sigma2: f64,
+    volume: Option<&Volume>,
+) {
+    let step = chol.solve(&nalgebra::DVector::from_vec(curvature)) * sigma2;
+    if !step.iter().all(|v| v.is_finite()) {
+        return;
+    }
+    for (t, s) in theta.iter_mut().zip(step.iter()) {
+        *t += s;
+    }
+    if let Some(v) = volume {
+        *theta = v.project(theta);
+    }
 }
 
 #[cfg(test)]
