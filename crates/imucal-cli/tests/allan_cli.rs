@@ -142,7 +142,7 @@ fn comment_lines_are_a_note_and_junk_lines_a_warning() {
     let f = dir.file("log.csv", &text);
     let f = f.to_str().unwrap();
     let note = format!("note: {f}: 3 comment lines skipped\n");
-    let warning = format!("warning: {f}: skipped 1 line that are not data (first: line 204: ");
+    let warning = format!("warning: {f}: skipped 1 line that is not data (first: line 204: ");
     for args in [
         &["allan", f, "--rate", "100"][..],
         &["gyro", "bias", f, "--rate", "100"],

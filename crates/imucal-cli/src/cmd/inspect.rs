@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use imucal::io::inspect::{inspect_path, Inspection};
+use imucal::io::{counted, lines_not_data};
 
 use crate::args::InputArgs;
 use crate::output::Ctx;
@@ -102,8 +103,8 @@ fn text(r: &Inspection) -> String {
     s += &format!("rows      {} data rows in {} lines\n", r.rows, r.lines);
     if r.leading_zero_rows > 0 {
         s += &format!(
-            "zeros     {} leading all-zero row(s) {}\n",
-            r.leading_zero_rows,
+            "zeros     {} {}\n",
+            counted(r.leading_zero_rows, "leading all-zero row"),
             if r.zeros_dropped {
                 "dropped (--keep-zeros keeps them)"
             } else {
@@ -112,9 +113,9 @@ fn text(r: &Inspection) -> String {
         );
     }
     if r.comment_lines > 0 {
-        s += &format!("comments  {} line(s)\n", r.comment_lines);
+        s += &format!("comments  {}\n", counted(r.comment_lines, "line"));
     }
-    s += &format!("skipped   {} line(s)\n", r.skipped);
+    s += &format!("skipped   {}\n", counted(r.skipped, "line"));
     for k in &r.skipped_lines {
         s += &format!("  line {}: {}  | {}\n", k.line, k.reason, k.text);
     }
@@ -190,14 +191,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     let r = inspect_path(&args.file, &opts)?;
     if r.skipped > 0 && ctx.json {
         ctx.warn(&format!(
-            "{}: skipped {} line(s) that are not data (see skipped_lines)",
-            r.source, r.skipped
+            "{}: skipped {} (see skipped_lines)",
+            r.source,
+            lines_not_data(r.skipped)
         ));
     }
     if r.zeros_dropped {
         ctx.warn(&format!(
-            "{}: dropped {} leading all-zero row(s); --keep-zeros keeps them",
-            r.source, r.leading_zero_rows
+            "{}: dropped {}; --keep-zeros keeps them",
+            r.source,
+            counted(r.leading_zero_rows, "leading all-zero row")
         ));
     }
     ctx.emit(&r, || text(&r))

@@ -58,6 +58,6 @@ pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use small::{read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine,
-    Table, Vec3Log, SKIPPED_KEPT,
+    counted, lines_not_data, ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar,
+    SkippedColumn, SkippedLine, Table, Vec3Log, SKIPPED_KEPT,
 };

@@ -207,7 +207,7 @@ impl Decimal {
 /// `±m · 10^e10` by Clinger's exact path: when `m ≤ 2^53` and `|e10| ≤ 22` both are exact in
 /// `f64`, so one IEEE multiplication or division rounds correctly; `None` otherwise.
 #[inline(always)]
-pub(super) fn clinger(neg: bool, m: u64, e10: i64) -> Option<f64> {
+fn clinger(neg: bool, m: u64, e10: i64) -> Option<f64> {
     if m > 1 << 53 {
         return None;
     }

@@ -7,15 +7,18 @@
 //! before, and every line taken here gives the same bits as [`super::number::parse_number`]
 //! on its text).
 //!
-//! Each step classifies 64 bytes at once (line ends, digits, points, signs, exponent
-//! letters: one bit a byte each) and reads the first two lines in them. A line is taken when
+//! Each step classifies 64 bytes at once (line ends, digits, points and minus signs, one bit
+//! a byte each; carriage returns, plus signs and exponent letters too when the two lines have
+//! a byte of none of those four) and reads the first two lines in them. A line is taken when
 //! its text, up to `\n` or `\r\n`, is an optional sign, digits with at most one point, and an
 //! optional exponent (`e` or `E`, an optional sign, one to four digits), with at most 19
 //! significant digits. Its digits are converted in one vector pass: the 32 bytes that end at
 //! the mantissa's end are loaded, the digits before the point moved up one byte to close the
 //! gap, everything before the mantissa cleared, and the digit string summed in pairs, fours
 //! and eights (`pmaddubsw`, `pmaddwd`); at most 19 significant digits means the string's value
-//! is in its last 24 bytes. The value is then rounded as [`super::number`] rounds it.
+//! is in its last 24 bytes. The value is then rounded from the 128-bit product with the power
+//! of ten ([`super::decimal::to_f64`], correct for every mantissa, so no branch on its size),
+//! as [`super::number`] rounds it.
 
 use std::arch::x86_64::{
     __m256i, _mm256_alignr_epi8, _mm256_and_si256, _mm256_blendv_epi8, _mm256_castsi256_si128,
@@ -26,7 +29,7 @@ use std::arch::x86_64::{
     _mm_extract_epi32,
 };
 
-use super::number::{clinger, parse_number};
+use super::number::parse_number;
 
 /// Bytes a line may start at, at the least, for the 32-byte loads that end inside it.
 const BEFORE: usize = 32;
@@ -124,21 +127,39 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
             )
         };
         let minus = eq64(a, b, b'-');
-        let c = Classes {
-            nl: eq64(a, b, b'\n'),
-            cr: eq64(a, b, b'\r'),
-            digit: digits64(a, b),
-            point: eq64(a, b, b'.'),
-            minus,
-            sign: minus | eq64(a, b, b'+'),
-            exp: eq64(a, b, b'e') | eq64(a, b, b'E'),
-        };
+        let nl = eq64(a, b, b'\n');
+        let digit = digits64(a, b);
+        let point = eq64(a, b, b'.');
         // The first two lines of the 64 bytes: one branch a pair rather than one a line.
-        let end1 = c.nl.trailing_zeros();
-        let end2 = (c.nl & c.nl.wrapping_sub(1)).trailing_zeros();
+        let end1 = nl.trailing_zeros();
+        let end2 = (nl & nl.wrapping_sub(1)).trailing_zeros();
         if end2 == 64 {
             break;
         }
+        // Carriage returns, plus signs and exponent letters are looked for only when the
+        // two lines hold a byte that is none of the four classes above.
+        let other = !(nl | digit | point | minus) & ((1u64 << end2) - 1);
+        let c = if other == 0 {
+            Classes {
+                nl,
+                cr: 0,
+                digit,
+                point,
+                minus,
+                sign: minus,
+                exp: 0,
+            }
+        } else {
+            Classes {
+                nl,
+                cr: eq64(a, b, b'\r'),
+                digit,
+                point,
+                minus,
+                sign: minus | eq64(a, b, b'+'),
+                exp: eq64(a, b, b'e') | eq64(a, b, b'E'),
+            }
+        };
         let Some((v, crlf)) = line(t, pos, end1, c) else {
             break;
         };
@@ -224,8 +245,6 @@ unsafe fn line(t: &[u8], start: usize, len: u32, c: Classes) -> Option<(f64, boo
         } else {
             0.0
         }
-    } else if let Some(v) = clinger(neg, m, e10) {
-        v
     } else if let Some(v) = super::decimal::to_f64(neg, m, e10) {
         v
     } else {

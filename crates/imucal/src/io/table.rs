@@ -174,6 +174,20 @@ pub struct ReadReport {
     pub scalars: Vec<Scalar>,
 }
 
+/// `n` and the English noun, singular for one and with an `s` otherwise (`1 line`, `3 lines`).
+pub fn counted(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
+/// `n` lines "that are not data", the verb agreeing with the count.
+pub fn lines_not_data(n: usize) -> String {
+    format!(
+        "{} that {} not data",
+        counted(n, "line"),
+        if n == 1 { "is" } else { "are" }
+    )
+}
+
 impl ReadReport {
     /// A one-line account of skipped and dropped lines for stderr, `None` when nothing was
     /// skipped or dropped. `source` names the file.
@@ -182,18 +196,16 @@ impl ReadReport {
         if self.skipped > 0 {
             let first = &self.skipped_lines[0];
             parts.push(format!(
-                "skipped {} line{} that are not data (first: line {}: {})",
-                self.skipped,
-                if self.skipped == 1 { "" } else { "s" },
+                "skipped {} (first: line {}: {})",
+                lines_not_data(self.skipped),
                 first.line,
                 first.reason
             ));
         }
         if self.leading_zero_rows > 0 && self.zeros_dropped {
             parts.push(format!(
-                "dropped {} leading all-zero row{} (sensor not ready; --keep-zeros keeps them)",
-                self.leading_zero_rows,
-                if self.leading_zero_rows == 1 { "" } else { "s" }
+                "dropped {} (sensor not ready; --keep-zeros keeps them)",
+                counted(self.leading_zero_rows, "leading all-zero row")
             ));
         }
         (!parts.is_empty()).then(|| format!("{source}: {}", parts.join("; ")))
@@ -203,12 +215,7 @@ impl ReadReport {
     /// was lost); `None` when the file has none. `source` names the file.
     pub fn note(&self, source: &str) -> Option<String> {
         let n = self.comment_lines;
-        (n > 0).then(|| {
-            format!(
-                "{source}: {n} comment line{} skipped",
-                if n == 1 { "" } else { "s" }
-            )
-        })
+        (n > 0).then(|| format!("{source}: {} skipped", counted(n, "comment line")))
     }
 
     /// The value of a MATLAB scalar, by name (case-sensitive, as in MATLAB).
