@@ -210,7 +210,66 @@ fn a_known_field_fits_a_cap_the_samples_alone_leave_undetermined() {
     assert!(err.contains("the known field 1 g constrained it"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&known.stdout).unwrap();
     assert_eq!(v["field_constrained"], true);
-    assert!(v["relative_std"].as_f64().unwrap() < 0.04);
+    assert!(v["determinacy_relative_std"].as_f64().unwrap() < 0.04);
+    assert_eq!(v["determinacy_limit"], 0.04);
+    // The fit's own largest relative error carries the target's tolerance (the z offset's
+    // 1.6 × 0.56 %), which the determinacy figure leaves out.
+    let own = v["fit_relative_std"].as_f64().unwrap();
+    assert!(
+        own > v["determinacy_relative_std"].as_f64().unwrap() && own > 0.008,
+        "{v}"
+    );
+    // The profile's accelerometer tolerance (ICM-20948: 0.5 %) and gravity's (0.25 %) are in
+    // the standard errors; the flags replace them, and 0 and 0 give the target taken as exact.
+    assert!(err.contains("0.56 % (1 sigma)"), "{err}");
+    assert_eq!(v["target_tolerance"]["gain"], 0.005);
+    assert_eq!(v["target_tolerance"]["field"], 0.0025);
+    let tolerances = |gain: &str, field: &str| {
+        let out = crate::common::imucal(
+            &[
+                &["--json"],
+                &base[..],
+                &["--profile", "icm20948"],
+                &["--gain-tolerance", gain, "--field-tolerance", field],
+            ]
+            .concat(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let z_std = |v: &serde_json::Value| v["offset_std"][2].as_f64().unwrap();
+    let (exact, wide) = (tolerances("0", "0"), tolerances("2", "0"));
+    assert_eq!(wide["target_tolerance"]["relative"], 0.02);
+    assert_eq!(exact["offset"], wide["offset"]);
+    assert!(z_std(&exact) < z_std(&v) && z_std(&v) < z_std(&wide));
+    assert!(z_std(&wide) > 10.0 * z_std(&exact), "{exact} {wide}");
+    // Standard errors that only the tolerance makes larger than the refusal limit are said to
+    // come from it.
+    let prior = "at which the samples alone are refused";
+    assert!(!err.contains(prior), "{err}");
+    let loose = crate::common::imucal(
+        &[
+            &base[..],
+            &["--profile", "icm20948", "--gain-tolerance", "5"],
+        ]
+        .concat(),
+    );
+    let loose_err = String::from_utf8_lossy(&loose.stderr);
+    assert!(loose.status.success(), "{loose_err}");
+    assert!(loose_err.contains(prior), "{loose_err}");
+    let bad = crate::common::imucal(
+        &[
+            &base[..],
+            &["--profile", "icm20948", "--gain-tolerance", "150"],
+        ]
+        .concat(),
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--gain-tolerance 150"));
     let raw_units = crate::common::imucal(
         &[&base[..], &["--field", "1", "--field-constraint", "always"]].concat(),
     );

@@ -48,6 +48,11 @@ pub struct Profile {
     pub mag_noise_ut: f64,
     /// Width of a raw sample in bits (for saturation: counts lie in ±2^(bits−1)).
     pub bits: u32,
+    /// The accelerometer's initial sensitivity tolerance, relative (the datasheet's `±` figure
+    /// at 25 °C, `0.03` for ±3 %; `None` where the datasheet gives none).
+    pub accel_gain_tolerance: Option<f64>,
+    /// The magnetometer's initial sensitivity tolerance, relative, as `accel_gain_tolerance`.
+    pub mag_gain_tolerance: Option<f64>,
 }
 
 /// The profiles imucal knows, by name.
@@ -65,6 +70,10 @@ pub const PROFILES: &[Profile] = &[
         mag_range_ut: 4900.0,
         mag_noise_ut: 0.6,
         bits: 16,
+        // DS-000189 rev 1.3, table 2: accelerometer initial tolerance ±0.5 % (component
+        // level); table 3 gives the AK09916's 0.15 µT/LSB without a tolerance.
+        accel_gain_tolerance: Some(0.005),
+        mag_gain_tolerance: None,
     },
     Profile {
         name: "mpu9250",
@@ -79,6 +88,11 @@ pub const PROFILES: &[Profile] = &[
         mag_range_ut: 4800.0,
         mag_noise_ut: 0.6,
         bits: 16,
+        // PS-MPU-9250A-01 rev 1.0, table 2: accelerometer initial tolerance ±3 % (component
+        // level); the AK8963's 0.15 µT/LSB comes without a tolerance (its fuse ROM holds
+        // per-part sensitivity adjustments).
+        accel_gain_tolerance: Some(0.03),
+        mag_gain_tolerance: None,
     },
     Profile {
         name: "mpu6050",
@@ -93,6 +107,9 @@ pub const PROFILES: &[Profile] = &[
         mag_range_ut: 0.0,
         mag_noise_ut: 0.0,
         bits: 16,
+        // PS-MPU-6000A-00 rev 3.4, section 6.2: accelerometer initial calibration tolerance ±3 %.
+        accel_gain_tolerance: Some(0.03),
+        mag_gain_tolerance: None,
     },
     Profile {
         name: "bno055",
@@ -107,6 +124,9 @@ pub const PROFILES: &[Profile] = &[
         mag_range_ut: 1300.0,
         mag_noise_ut: 0.3,
         bits: 16,
+        // No sensitivity tolerance taken from the BNO055 data sheet (none at hand).
+        accel_gain_tolerance: None,
+        mag_gain_tolerance: None,
     },
 ];
 
@@ -133,6 +153,16 @@ impl Profile {
             SensorKind::Accel => Some(1.0 / self.accel_lsb_per_g),
             SensorKind::Gyro => Some(1.0 / self.gyro_lsb_per_dps),
             SensorKind::Mag => self.mag_ut_per_lsb,
+        }
+    }
+
+    /// The initial sensitivity tolerance of one sensor, relative (the datasheet's `±` figure);
+    /// `None` where the datasheet gives none or the part has no such sensor.
+    pub fn gain_tolerance(&self, kind: SensorKind) -> Option<f64> {
+        match kind {
+            SensorKind::Accel => self.accel_gain_tolerance,
+            SensorKind::Mag => self.mag_gain_tolerance,
+            SensorKind::Gyro => None,
         }
     }
 

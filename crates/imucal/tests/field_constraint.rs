@@ -4,11 +4,15 @@
 //!
 //! The truth is the simulator's matrix scaled to `det M = 1` (a sensor whose nominal
 //! sensitivity is right on average: the raw samples are in the output's unit), so the field
-//! `F = 1` is the raw ellipsoid's equal-volume radius, which is what the constraint assumes.
+//! `F = 1` is the raw ellipsoid's equal-volume radius, which is what the constraint assumes;
+//! where a study draws the sensor's mean gain off nominal, the raw samples are scaled by it and
+//! the constraint's target is off by as much, which the target's tolerance must cover.
 
 use imucal::core::mat3::{self, Mat3, Vec3};
 use imucal::fit::accuracy::{simulate, Scenario, TRUE_MATRIX, TRUE_OFFSET};
-use imucal::fit::ellipsoid::{fit, Field, FieldConstraint, FitOptions, Method, Model};
+use imucal::fit::ellipsoid::{
+    fit, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, TargetTolerance,
+};
 use imucal::sim::rng::SimRng;
 
 /// The truth in the raw units of samples scaled by `det(TRUE_MATRIX)^(1/3)`.
@@ -24,6 +28,8 @@ fn truth() -> (Mat3, Vec3, f64) {
 #[derive(Debug, Default)]
 struct Outcome {
     trials: usize,
+    /// Independent values per fitted trial (6; 1 where a per-trial gain draw drives all six).
+    independent_per_trial: usize,
     refused: usize,
     constrained: usize,
     /// Share of offset components and diagonal entries within one standard error.
@@ -47,16 +53,40 @@ fn study(
     opts: &FitOptions,
     seed: u64,
 ) -> Outcome {
-    let (m, b, c) = truth();
+    study_with_gains(scenario, sigma, n, trials, opts, seed, 0.0)
+}
+
+/// [`study`] with the sensor's geometric-mean gain drawn per trial as `e^δ` times nominal,
+/// `δ ~ N(0, gain_sd²)` (from its own generator, so the noise is [`study`]'s): the raw samples
+/// are scaled by it, the true matrix divided and the true offset multiplied.
+fn study_with_gains(
+    scenario: Scenario,
+    sigma: f64,
+    n: usize,
+    trials: usize,
+    opts: &FitOptions,
+    seed: u64,
+    gain_sd: f64,
+) -> Outcome {
+    let (m0, b0, c) = truth();
     let mut rng = SimRng::new(seed);
+    let mut gains = SimRng::new(seed ^ 0x9e37_79b9);
     let mut o = Outcome {
         trials,
+        independent_per_trial: if gain_sd > 0.0 { 1 } else { 6 },
         ..Outcome::default()
     };
     let (mut inside, mut count, mut s2, mut a2, mut fitted) = (0usize, 0usize, 0.0, 0.0, 0usize);
     for _ in 0..trials {
         let (raw, _) = simulate(scenario, sigma, n, &mut rng);
-        let raw: Vec<Vec3> = raw.iter().map(|x| mat3::scale(*x, c)).collect();
+        let k = if gain_sd > 0.0 {
+            (gain_sd * gains.gaussian()).exp()
+        } else {
+            1.0
+        };
+        let m = m0.map(|r| r.map(|v| v / k));
+        let b = mat3::scale(b0, k);
+        let raw: Vec<Vec3> = raw.iter().map(|x| mat3::scale(*x, c * k)).collect();
         let Ok(f) = fit(&raw, opts) else {
             o.refused += 1;
             continue;
@@ -96,22 +126,37 @@ fn ml(field: Field, constraint: FieldConstraint) -> FitOptions {
     }
 }
 
+/// [`ml`] with the target's tolerance: `gain` relative, the field exact.
+fn ml_tolerant(field: Field, constraint: FieldConstraint, gain: f64) -> FitOptions {
+    FitOptions {
+        target_tolerance: TargetTolerance { gain, field: 0.0 },
+        ..ml(field, constraint)
+    }
+}
+
 /// The goals of issue #14 on a cell (60–76 % inside one standard error, none beyond 4,
 /// reported errors within 20 % of the actual ones), each widened by two Monte Carlo standard
-/// deviations for `6·trials` values.
-fn check(o: &Outcome, what: &str) {
-    let k = 6.0 * (o.trials - o.refused) as f64;
+/// deviations for the cell's independent values: the goals it misses, in words.
+fn missed(o: &Outcome) -> Vec<&'static str> {
+    let k = (o.independent_per_trial * (o.trials - o.refused)) as f64;
     let share = 2.0 * (0.68f64 * 0.32 / k).sqrt();
-    assert!(
-        (0.60 - share..=0.76 + share).contains(&o.inside_one_se),
-        "{what}: {o:?}"
-    );
-    assert!(o.max_z < 4.0, "{what}: {o:?}");
     let rms_noise = 2.0 / (2.0 * k).sqrt();
-    assert!(
-        (o.reported_over_actual - 1.0).abs() < 0.2 + rms_noise,
-        "{what}: {o:?}"
-    );
+    let mut missed = Vec::new();
+    if !(0.60 - share..=0.76 + share).contains(&o.inside_one_se) {
+        missed.push("60-76 % inside one standard error");
+    }
+    if o.max_z >= 4.0 {
+        missed.push("none beyond 4 standard errors");
+    }
+    if (o.reported_over_actual - 1.0).abs() >= 0.2 + rms_noise {
+        missed.push("reported errors within 20 % of the actual ones");
+    }
+    missed
+}
+
+fn check(o: &Outcome, what: &str) {
+    let missed = missed(o);
+    assert!(missed.is_empty(), "{what}: missed {missed:?}: {o:?}");
 }
 
 /// A flat vehicle (yaw 360°, tilt ±30°) and a 60-degree cap at 2 % noise, 300 samples: every
@@ -229,4 +274,98 @@ fn constrained_fits_at_ten_percent_noise_report_honest_errors() {
         assert!(o.refused <= 6, "{scenario:?}: {o:?}");
         check(&o, &format!("{scenario:?} at 10 %"));
     }
+}
+
+/// A sensor whose mean gain is off nominal by `e^δ`, `δ ~ N(0, (1 %)²)` per trial, on a flat
+/// vehicle and a 60-degree cap (2 % noise, 300 samples, the constraint when needed): with the
+/// gain tolerance of 1 % the standard errors cover the truth (the goals hold, judged on the 60
+/// trials as independent values, since one draw moves all six); with the target taken as exact
+/// (tolerance 0, the old standard errors) they are too small and miss them.
+#[test]
+fn a_mean_gain_off_nominal_is_covered_by_the_gain_tolerance() {
+    let sd = 0.01;
+    for (scenario, seed) in [(Scenario::FlatVehicle, 31), (Scenario::Cap(60.0), 32)] {
+        let what = scenario.name();
+        let run = |tolerance: f64| {
+            study_with_gains(
+                scenario,
+                0.02,
+                300,
+                60,
+                &ml_tolerant(Field::Value(1.0), FieldConstraint::WhenNeeded, tolerance),
+                seed,
+                sd,
+            )
+        };
+        let with = run(sd);
+        println!("{what}, gain off by 1 %, tolerance 1 %: {with:?}");
+        assert_eq!(
+            (with.refused, with.constrained),
+            (0, 60),
+            "{what}: {with:?}"
+        );
+        check(&with, &what);
+        let exact = run(0.0);
+        println!("{what}, gain off by 1 %, tolerance 0: {exact:?}");
+        // Short of the goals beyond their Monte Carlo widening, and of the 20 % literally.
+        assert!(exact.reported_over_actual < 0.8, "{what}: {exact:?}");
+        let missed = missed(&exact);
+        assert!(
+            missed.contains(&"60-76 % inside one standard error")
+                && missed.contains(&"none beyond 4 standard errors"),
+            "{what}: {exact:?}"
+        );
+    }
+}
+
+/// The target's share of a constrained fit's variance against refits with the field moved
+/// (flat vehicle, 2 % noise, the bias correction on): each offset's and each diagonal entry's
+/// standard error with a tolerance `σ_t` is `√(se₀² + (σ_t·∂x/∂ln F)²)`, `se₀` that of the
+/// target taken as exact and the derivative from fits at `F = e^{±0.01}` (the matrix compared
+/// as `M/F·1`, since the field also scales `M`).
+#[test]
+fn the_targets_share_of_the_variance_matches_refits_with_the_field_moved() {
+    let (_, _, c) = truth();
+    let mut rng = SimRng::new(14);
+    let (raw, _) = simulate(Scenario::FlatVehicle, 0.02, 300, &mut rng);
+    let raw: Vec<Vec3> = raw.iter().map(|x| mat3::scale(*x, c)).collect();
+    let at = |field: f64, tolerance: f64| -> EllipsoidFit {
+        let opts = ml_tolerant(Field::Value(field), FieldConstraint::Always, tolerance);
+        fit(&raw, &opts).expect("constrained fit")
+    };
+    let sigma_t = 0.02;
+    let exact = at(1.0, 0.0);
+    let tolerant = at(1.0, sigma_t);
+    assert_eq!(tolerant.offset, exact.offset);
+    assert!((tolerant.target_tolerance - sigma_t).abs() < 1e-15);
+    let h = 0.01f64;
+    let (up, down) = (at(h.exp(), 0.0), at((-h).exp(), 0.0));
+    let mut largest_share: f64 = 0.0;
+    for k in 0..3 {
+        let d_offset = (up.offset[k] - down.offset[k]) / (2.0 * h);
+        let d_gain = (up.matrix[k][k] / up.field - down.matrix[k][k] / down.field) / (2.0 * h);
+        for (what, se0, se, d) in [
+            (
+                "offset",
+                exact.offset_std[k],
+                tolerant.offset_std[k],
+                d_offset,
+            ),
+            (
+                "gain",
+                exact.matrix_std[k][k],
+                tolerant.matrix_std[k][k],
+                d_gain,
+            ),
+        ] {
+            let expected = se0.hypot(sigma_t * d);
+            largest_share = largest_share.max(sigma_t * d.abs() / se0);
+            assert!(
+                (se - expected).abs() < 0.02 * expected,
+                "{what} {k}: {se} vs {expected} (exact {se0}, derivative {d})"
+            );
+        }
+    }
+    // The target's share dominates somewhere, so the comparison means something.
+    assert!(largest_share > 3.0, "{largest_share}");
 }

@@ -8,7 +8,7 @@ use imucal::core::{Calibration, SensorKind};
 use imucal::fit::coverage::Coverage;
 use imucal::fit::ellipsoid::{
     self, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, Robust, Saturation,
-    OUTLIER_SIGMAS,
+    TargetTolerance, OUTLIER_SIGMAS,
 };
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::profile::Profile;
@@ -29,7 +29,7 @@ use crate::output::Ctx;
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
-    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png\n  imucal fit hand.csv --sensor accel --profile mpu9250 --columns 1,2,3 --gyro-columns 4,5,6\n  imucal fit drone.csv --sensor mag --profile icm20948 --field 47.64 --field-constraint always\n  imucal fit spiky.csv --sensor accel --profile mpu9250 --robust cauchy"
+    after_help = "Examples:\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --columns 1,2,3 -o accel.json\n  imucal fit mag.csv --sensor mag --profile icm20948 --field 47.64 --json\n  imucal fit tumble.csv --sensor accel --profile mpu9250 --plot tumble.png\n  imucal fit hand.csv --sensor accel --profile mpu9250 --columns 1,2,3 --gyro-columns 4,5,6\n  imucal fit drone.csv --sensor mag --profile icm20948 --field 47.64 --field-constraint always\n  imucal fit car.csv --sensor mag --profile icm20948 --field 47.64 --gain-tolerance 2\n  imucal fit spiky.csv --sensor accel --profile mpu9250 --robust cauchy"
 )]
 pub struct Args {
     /// The tumble log (CSV or other delimited text; `-` for standard input).
@@ -103,9 +103,25 @@ pub struct Args {
     /// mean gain) 2 % off moves the offset along that axis by about 3 % of the field.
     /// needed: only when the samples alone do not determine the model (a note says so);
     /// always; never. Needs --method ml, a number for --field (or an accelerometer's
-    /// default of 1 g) and --profile or --scale.
+    /// default of 1 g) and --profile or --scale. The standard errors of a constrained fit
+    /// include how well that radius is known: --gain-tolerance and --field-tolerance.
     #[arg(long, value_enum, value_name = "WHEN", default_value_t = ConstraintArg::Needed)]
     pub field_constraint: ConstraintArg,
+
+    /// For a fit the known field constrained: the 1-sigma uncertainty, in percent, of the
+    /// sensor's mean sensitivity against its nominal one (--profile, --scale). Default: the
+    /// profile's datasheet initial sensitivity tolerance, its +/- figure taken as 1 sigma
+    /// (ICM-20948 accelerometer 0.5, MPU-9250 and MPU-6050 accelerometers 3), else 3 (the
+    /// magnetometers' and the BNO055's data sheets give none; --scale).
+    #[arg(long, value_name = "PCT")]
+    pub gain_tolerance: Option<f64>,
+
+    /// For a fit the known field constrained: the 1-sigma uncertainty, in percent, of the
+    /// --field magnitude. Default: 0.25 for an accelerometer (local gravity runs from 9.78 to
+    /// 9.83 m/s^2 against 1 g = 9.80665 m/s^2), 1 for a magnetometer (a geomagnetic model's
+    /// total intensity is good to about 0.3 % outdoors; indoors steel moves it more).
+    #[arg(long, value_name = "PCT")]
+    pub field_tolerance: Option<f64>,
 
     /// Refit after dropping samples whose residual is more than SIGMA standard deviations
     /// from the mean residual (e.g. 3).
@@ -218,15 +234,35 @@ struct Report {
     offset_std: [f64; 3],
     matrix_std: [[f64; 3]; 3],
     field_std: f64,
-    relative_std: f64,
+    /// The figure determinacy is judged by: the largest relative standard error at the
+    /// algebraic sphere fit (refused above `determinacy_limit`).
+    determinacy_relative_std: f64,
+    determinacy_limit: f64,
+    /// The largest relative standard error of this fit's own reported parameters.
+    fit_relative_std: f64,
     distance_rms: f64,
     local_noise: Option<f64>,
     typical_noise: f64,
     outliers: usize,
     rejected_motion: usize,
     field_constrained: bool,
+    /// The constraint target's tolerance the standard errors include (constrained fits only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target_tolerance: Option<ToleranceReport>,
     coverage: Coverage,
     output: Option<String>,
+}
+
+/// The constraint target's relative tolerances (1-sigma fractions) a constrained fit's
+/// standard errors include.
+#[derive(Serialize)]
+struct ToleranceReport {
+    /// The sensor's mean sensitivity against its nominal one.
+    gain: f64,
+    /// The field's magnitude.
+    field: f64,
+    /// `sqrt(gain^2 + field^2)`.
+    relative: f64,
 }
 
 /// Keeps the samples whose `keep` flag is set (in order); returns how many were dropped.
@@ -328,8 +364,24 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         ConstraintArg::Needed if converted => FieldConstraint::WhenNeeded,
         ConstraintArg::Needed => FieldConstraint::Never,
     };
+    let profile = args.input.profile.as_deref().and_then(Profile::find);
+    let expected = TargetTolerance::expected(kind, profile);
+    let percent = |name: &str, v: Option<f64>, default: f64| -> Result<f64> {
+        match v {
+            None => Ok(default),
+            Some(p) if p.is_finite() && (0.0..=100.0).contains(&p) => Ok(p / 100.0),
+            Some(p) => bail!(imucal::Error::Input(format!(
+                "--{name}-tolerance {p}: expected a percentage from 0 to 100"
+            ))),
+        }
+    };
+    let target_tolerance = TargetTolerance {
+        gain: percent("gain", args.gain_tolerance, expected.gain)?,
+        field: percent("field", args.field_tolerance, expected.field)?,
+    };
     let opts = FitOptions {
         field_constraint,
+        target_tolerance,
         model,
         method,
         field,
@@ -365,15 +417,51 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         ));
     }
     if fit.field_constrained {
+        let (f, u, model) = (fit.field, Profile::unit(kind), fit.model.name());
+        let why = if field_constraint == FieldConstraint::Always {
+            format!("the known field {f} {u} constrained the {model} model's scale (always)")
+        } else {
+            format!(
+                "the samples alone do not determine the {model} model's scale: the known field \
+                 {f} {u} constrained it"
+            )
+        };
+        let gain_from = match (args.gain_tolerance, profile) {
+            (Some(_), _) => "--gain-tolerance".to_string(),
+            (None, Some(p)) if p.gain_tolerance(kind).is_some() => format!(
+                "the {} profile's datasheet sensitivity tolerance taken as 1 sigma; set it with \
+                 --gain-tolerance",
+                p.name
+            ),
+            (None, _) => "no datasheet figure: assumed; set it with --gain-tolerance".to_string(),
+        };
+        let field_from = match (args.field_tolerance, kind) {
+            (Some(_), _) => "--field-tolerance",
+            (None, SensorKind::Accel) => "local gravity against 1 g; set it with --field-tolerance",
+            (None, _) => "assumed; set it with --field-tolerance",
+        };
         ctx.note(&format!(
-            "the samples alone do not determine the {} model's scale: the known field {f} {u} \
-             constrained it (the raw ellipsoid's equal-volume radius is taken as {f} {u}: the \
-             sensor's mean gain as its nominal one; a field or mean gain 2 % off moves the \
-             offset along the least seen axis by about 3 % of the field)",
-            fit.model.name(),
-            f = fit.field,
-            u = Profile::unit(kind)
+            "{why} (the raw ellipsoid's equal-volume radius is taken as {f} {u}: the sensor's mean \
+             gain as its nominal one; a field or mean gain 2 % off moves the offset along the \
+             least seen axis by about 3 % of the field); the standard errors include that \
+             radius's uncertainty, {t:.2} % (1 sigma): mean gain {g:.2} % ({gain_from}), field \
+             {fl:.2} % ({field_from})",
+            t = 100.0 * fit.target_tolerance,
+            g = 100.0 * target_tolerance.gain,
+            fl = 100.0 * target_tolerance.field,
         ));
+        if fit.fit_relative_std > ellipsoid::MAX_RELATIVE_STD {
+            ctx.warn(&format!(
+                "the largest relative standard error, {:.1} %, is above the {:.0} % at which \
+                 the samples alone are refused: it comes from the {:.2} % tolerance of the \
+                 sensor's nominal sensitivity and the field, not from the samples, which leave \
+                 that scale free; a better-known sensitivity (--gain-tolerance) or more \
+                 orientations narrow it",
+                100.0 * fit.fit_relative_std,
+                100.0 * ellipsoid::MAX_RELATIVE_STD,
+                100.0 * fit.target_tolerance,
+            ));
+        }
     }
     if let Some(advice) = fit.coverage.advice() {
         ctx.warn(&advice);
@@ -426,13 +514,20 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         offset_std: fit.offset_std,
         matrix_std: fit.matrix_std,
         field_std: fit.field_std,
-        relative_std: fit.relative_std,
+        determinacy_relative_std: fit.relative_std,
+        determinacy_limit: ellipsoid::MAX_RELATIVE_STD,
+        fit_relative_std: fit.fit_relative_std,
         distance_rms: fit.distance_rms,
         local_noise: fit.local_noise,
         typical_noise: fit.typical_noise,
         outliers: fit.outliers,
         rejected_motion,
         field_constrained: fit.field_constrained,
+        target_tolerance: fit.field_constrained.then_some(ToleranceReport {
+            gain: target_tolerance.gain,
+            field: target_tolerance.field,
+            relative: fit.target_tolerance,
+        }),
         coverage: fit.coverage.clone(),
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
@@ -654,10 +749,14 @@ fn text(r: &Report) -> String {
     };
     s += &format!(
         "matrix standard errors: largest {:.2e}; field {field}; largest relative standard \
-         error {:.2} % (limit {:.0} %)\n",
+         error of this fit {:.2} %\n",
         r.matrix_std.iter().flatten().fold(0.0f64, |a, b| a.max(*b)),
-        100.0 * r.relative_std,
-        100.0 * ellipsoid::MAX_RELATIVE_STD
+        100.0 * r.fit_relative_std,
+    );
+    s += &format!(
+        "determinacy (sphere fit): largest relative standard error {:.2} % (limit {:.0} %)\n",
+        100.0 * r.determinacy_relative_std,
+        100.0 * r.determinacy_limit
     );
     s += &format!(
         "distance rms (orthogonal) {:.6} {} per axis; {} outlier(s)\n",
@@ -670,11 +769,13 @@ fn text(r: &Report) -> String {
         100.0 * r.coverage.gap_share
     );
     if r.field_constrained {
+        let known = r.target_tolerance.as_ref().map_or(0.0, |t| t.relative);
         s += &format!(
             "scale constrained by the known field ({} {}: equal-volume radius of the raw \
-             ellipsoid)\n",
+             ellipsoid, known to {:.2} % (1 sigma), which the standard errors include)\n",
             imucal::report::sig(r.field, 6),
-            r.output_unit
+            r.output_unit,
+            100.0 * known
         );
     }
     s

@@ -17,16 +17,83 @@
 //! order one): the constraint then holds to about `10⁻⁴` of what the data alone would move
 //! it by, and the standard errors `σ²(JᵀJ + w²∇c∇cᵀ)⁻¹` are those of the constrained fit
 //! (the information along the constraint's normal made infinite).
+//!
+//! **The target's own uncertainty.** The target `t = 3 ln(s/F)` is only as right as the
+//! sensor's nominal sensitivity and the field: the raw ellipsoid's true equal-volume radius is
+//! `g·F_true`, `g` the sensor's geometric-mean gain over its nominal one, so the right target is
+//! `3 ln(s/(g·F_true))`, off by `−3(δln g + δln F)`. With the relative standard deviations
+//! `σ_gain` and `σ_field` ([`TargetTolerance`]), `var t = 9σ_t²`, `σ_t² = σ_gain² + σ_field²`.
+//! At the penalised minimum the gradient `G(θ, t) = Jᵀr + w²c∇c` is zero; moving `t` (which
+//! moves `c` by `−dt` at a fixed `θ`) and keeping `G = 0` gives, to first order (`c ≈ 0`, so the
+//! term `w²c∇²c` drops), `(JᵀJ + w²∇c∇cᵀ)dθ = w²∇c·dt`: the solution's sensitivity is
+//! `v = dθ/dt = w²(JᵀJ + w²∇c∇cᵀ)⁻¹∇c` (with `∇cᵀv ≈ 1`: the cheapest move of `c` by one), and
+//! the covariance gains `9σ_t²·v vᵀ` ([`Volume::target_covariance`]).
 
 use nalgebra::{DMatrix, DVector};
 
 use super::ellipsoid::Model;
 use super::lm::Normal;
 use super::radial;
-use crate::core::mat3;
+use crate::core::{mat3, SensorKind};
+use crate::profile::Profile;
 
 /// The penalty weight per sample, `w²/N`.
 const WEIGHT_PER_SAMPLE: f64 = 1e4;
+
+/// The relative uncertainty of the known field's constraint target (1-sigma, fractions: `0.01`
+/// is 1 %): how far the raw ellipsoid's true equal-volume radius may be from the field `F` in
+/// input units. The standard errors of a constrained fit include it; `0` takes the target as
+/// exact (the standard errors are then the data's alone, and too small by the target's error).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetTolerance {
+    /// The relative standard deviation of the sensor's geometric-mean sensitivity against its
+    /// nominal one (`--profile`, `--scale`): a datasheet's initial sensitivity tolerance.
+    pub gain: f64,
+    /// The relative standard deviation of the field's magnitude (`--field`): gravity's local
+    /// variation for `1 g`, a geomagnetic model's and the site's error for a magnetic field.
+    pub field: f64,
+}
+
+impl TargetTolerance {
+    /// `σ_t = √(σ_gain² + σ_field²)`, relative.
+    pub fn relative(&self) -> f64 {
+        self.gain.hypot(self.field)
+    }
+
+    /// The tolerance to expect for `kind` read through `profile` (or `--scale`, `None`): the
+    /// profile's datasheet sensitivity tolerance, its `±` figure taken as one standard
+    /// deviation (a datasheet's typical spread, so the standard errors err on the large side),
+    /// else [`DEFAULT_GAIN_TOLERANCE`]; the field's, [`GRAVITY_TOLERANCE`] for an
+    /// accelerometer and [`MAGNETIC_FIELD_TOLERANCE`] for a magnetometer.
+    pub fn expected(kind: SensorKind, profile: Option<&Profile>) -> TargetTolerance {
+        TargetTolerance {
+            gain: profile
+                .and_then(|p| p.gain_tolerance(kind))
+                .unwrap_or(DEFAULT_GAIN_TOLERANCE),
+            field: match kind {
+                SensorKind::Accel => GRAVITY_TOLERANCE,
+                SensorKind::Mag => MAGNETIC_FIELD_TOLERANCE,
+                SensorKind::Gyro => 0.0,
+            },
+        }
+    }
+}
+
+/// Gravity's relative variation over the Earth's surface as the 1-sigma tolerance of a field of
+/// `1 g` (standard gravity, 9.80665 m/s²): local gravity runs from about 9.78 m/s² (equator)
+/// to 9.83 m/s² (poles), ±0.25 % about the middle; half that range is taken as one standard
+/// deviation (every place on the surface within it).
+pub const GRAVITY_TOLERANCE: f64 = 0.0025;
+
+/// The 1-sigma relative tolerance of a magnetic field the user gives (`--field 47.64`) without
+/// one: 1 %. A geomagnetic model's total intensity is good to about 0.3 % outdoors; a room's
+/// steel and wiring commonly move it by a few percent, which only the user can measure.
+pub const MAGNETIC_FIELD_TOLERANCE: f64 = 0.01;
+
+/// The 1-sigma relative tolerance of a sensor's mean sensitivity where its profile gives none
+/// (or the samples were scaled by `--scale`): 3 %, the initial sensitivity tolerance of the
+/// common MEMS accelerometers (MPU-9250, MPU-6050).
+pub const DEFAULT_GAIN_TOLERANCE: f64 = 0.03;
 
 /// `ln det a_u = target` on the parameters of `model`.
 #[derive(Debug, Clone, Copy)]
@@ -82,6 +149,30 @@ impl Volume {
         ne.jtr += &g * (w * c);
         ne.cost += w * c * c;
         ne
+    }
+
+    /// `v = dθ/dt = w²·H⁻¹∇c` at `θ`: how the penalised minimum moves per unit of the target
+    /// `t` (module docs), `H = JᵀJ + w²∇c∇cᵀ` the penalised normal matrix `jtj` formed at
+    /// this same `θ` (frame units; `∇c` from any other point, however near, leaves a part
+    /// across the penalty row that `H⁻¹` multiplies by up to `w²`); `None` where the matrix is
+    /// not positive definite or `H` singular.
+    pub(crate) fn sensitivity(&self, jtj: &DMatrix<f64>, theta: &[f64]) -> Option<DVector<f64>> {
+        let (_, g) = self.value(theta)?;
+        let v = jtj.clone().cholesky()?.solve(&DVector::from_vec(g)) * self.weight;
+        v.iter().all(|x| x.is_finite()).then_some(v)
+    }
+
+    /// The covariance the target's relative tolerance `sigma_t` adds to the fit's (frame
+    /// units): `(3σ_t)²·v vᵀ` with `v` the [`Volume::sensitivity`] (`t = 3 ln(s/F)`, so a
+    /// relative error `δ` of the radius `F` moves `t` by `−3δ`).
+    pub(crate) fn target_covariance(
+        &self,
+        jtj: &DMatrix<f64>,
+        theta: &[f64],
+        sigma_t: f64,
+    ) -> Option<DMatrix<f64>> {
+        let v = self.sensitivity(jtj, theta)?;
+        Some(&v * v.transpose() * (9.0 * sigma_t * sigma_t))
     }
 
     /// `θ` with its matrix scaled onto the constraint (`a_u ← a_u·e^{−c/3}`; the offset kept).

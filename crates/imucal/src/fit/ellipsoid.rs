@@ -39,7 +39,9 @@
 //! covariance `H⁻¹ (Σ dᵢ² gᵢgᵢᵀ) H⁻¹`, `H` the Hessian of the cost (the information
 //! understates the errors there), and with a robust loss always from the M-estimator's
 //! sandwich `H⁻¹ (Σ ψᵢ² gᵢgᵢᵀ) H⁻¹`, `ψᵢ = ρ'(dᵢ)`. Whether the data determines the model is
-//! judged by the standard errors at the algebraic sphere fit (`relative_std`).
+//! judged by the standard errors at the algebraic sphere fit (`relative_std`). With the known
+//! field's constraint the covariance also carries the uncertainty of the constraint's target
+//! ([`FitOptions::target_tolerance`]): `9σ_t²·v vᵀ`, `v` the solution's sensitivity to it.
 //!
 //! **`--field auto`** keeps the ellipsoid's own size: `F = det(M₁)^(−1/3)` for the unit-sphere
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
@@ -47,6 +49,9 @@
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
 
 use super::constraint::Volume;
+pub use super::constraint::{
+    TargetTolerance, DEFAULT_GAIN_TOLERANCE, GRAVITY_TOLERANCE, MAGNETIC_FIELD_TOLERANCE,
+};
 use super::coverage::{self, Coverage, Survey};
 use super::orthogonal::{self, Loss};
 use std::borrow::Cow;
@@ -174,8 +179,8 @@ pub enum Field {
 /// unit by the sensor's nominal sensitivity, and the fit keeps the ellipsoid's equal-volume
 /// radius at `F` input units (`det M = 1`: the geometric-mean gain is the nominal one). This
 /// determines the scale a partial coverage leaves free (a cap, a flat vehicle); it biases the
-/// gains by the error of that assumption (a field 2 % off moves them by about 2 %).
-/// `Method::Ml` only.
+/// gains by the error of that assumption (a field 2 % off moves them by about 2 %); the
+/// standard errors include it as [`FitOptions::target_tolerance`] says. `Method::Ml` only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FieldConstraint {
     /// Never: the field only sets the scale of `M` (the samples alone determine the fit).
@@ -232,6 +237,12 @@ pub struct FitOptions {
     pub bias_correction: bool,
     /// Whether the known field also constrains the ellipsoid's size.
     pub field_constraint: FieldConstraint,
+    /// How well the constraint's target is known (relative, 1-sigma): the sensor's mean
+    /// sensitivity against its nominal one and the field's magnitude. A constrained fit's
+    /// standard errors include it (the covariance gains `9σ_t²·v vᵀ`, `v` the solution's
+    /// sensitivity to the target); it changes nothing where the constraint is not used. The
+    /// default, zero, takes the target as exact.
+    pub target_tolerance: TargetTolerance,
 }
 
 impl Default for FitOptions {
@@ -247,6 +258,7 @@ impl Default for FitOptions {
             robust: None,
             bias_correction: true,
             field_constraint: FieldConstraint::Never,
+            target_tolerance: TargetTolerance::default(),
         }
     }
 }
@@ -293,8 +305,14 @@ pub struct EllipsoidFit {
     /// coverage is judged by ([`MAX_RELATIVE_STD`]), taken at the algebraic sphere fit's
     /// centre and radius (a reference the data determines well), so it does not follow the
     /// fit's own error along its least determined direction; infinite where the likelihood
-    /// is flatter than its quadratic model (ml).
+    /// is flatter than its quadratic model (ml). The target's tolerance of a constrained fit
+    /// is not in it (the data's determinacy is judged, not the prior's).
     pub relative_std: f64,
+    /// The largest relative standard error of this fit's own parameters, as `relative_std`
+    /// measures it (offsets over the ellipsoid's radius, matrix entries over the matrix's
+    /// scale) but at the fitted solution and from the reported standard errors (the target's
+    /// tolerance included).
+    pub fit_relative_std: f64,
     /// RMS orthogonal distance of the used samples to the fitted ellipsoid, input units (the
     /// noise per axis the fit sees).
     pub distance_rms: f64,
@@ -316,6 +334,9 @@ pub struct EllipsoidFit {
     /// Whether the known field constrained the ellipsoid's size ([`FieldConstraint`]): the
     /// equal-volume radius is then `F` input units and `det M = 1`.
     pub field_constrained: bool,
+    /// The target's relative tolerance `σ_t` the standard errors include
+    /// ([`TargetTolerance::relative`]; 0 when the constraint was not used).
+    pub target_tolerance: f64,
 }
 
 /// The largest relative standard error ([`EllipsoidFit::relative_std`]) of a fit that is
@@ -414,10 +435,15 @@ impl EllipsoidFit {
             file.quality
                 .extra
                 .insert("field_constrained".into(), serde_json::json!(true));
+            file.quality.extra.insert(
+                "target_tolerance".into(),
+                serde_json::json!(self.target_tolerance),
+            );
         }
         for (key, v) in [
             ("field_std", self.field_std),
-            ("relative_std", self.relative_std),
+            ("determinacy_relative_std", self.relative_std),
+            ("fit_relative_std", self.fit_relative_std),
             ("distance_rms", self.distance_rms),
         ] {
             file.quality.extra.insert(key.into(), serde_json::json!(v));
@@ -682,8 +708,29 @@ fn fit_one(
     } else {
         sigma2_u
     };
+    // The constraint target's own uncertainty goes into the reported standard errors, not into
+    // the determinacy judgement below (the data's, as without a tolerance). The sensitivity is
+    // taken where the normal equations' penalty row was formed (the minimum, before the bias
+    // correction's step): with `w²` of 10⁴·N, a gradient `∇c` from another point, however
+    // near, leaves a component across the row that `H⁻¹` amplifies.
+    let sigma_t = volume.map_or(0.0, |_| opts.target_tolerance.relative());
+    let at_minimum = solved.minimum.as_deref().unwrap_or(&theta);
+    let reported_cov = match volume {
+        Some(v) if sigma_t > 0.0 => match v.target_covariance(&normal.jtj, at_minimum, sigma_t) {
+            Some(extra) => Some(&cov + extra),
+            None => return Ok(Err(undetermined(opts, None, &coverage))),
+        },
+        _ => None,
+    };
     let Some(unc) = uncertainty(cov, &frame, opts.model, &theta, opts.field) else {
         return Ok(Err(undetermined(opts, None, &coverage)));
+    };
+    let reported = match reported_cov {
+        Some(c) => match uncertainty(c, &frame, opts.model, &theta, opts.field) {
+            Some(u) => u,
+            None => return Ok(Err(undetermined(opts, None, &coverage))),
+        },
+        None => unc.clone(),
     };
     // Judged by the model's standard errors at a reference that does not move with the fit's
     // own error: the algebraic sphere fit (its centre and radius), which the data determines
@@ -808,10 +855,11 @@ fn fit_one(
         residual_rms: (sq_residual / n as f64).sqrt(),
         norm_before: used_survey.norm,
         norm_after,
-        offset_std: unc.offset_std,
-        matrix_std: unc.matrix_std,
-        field_std: unc.field_std,
+        offset_std: reported.offset_std,
+        matrix_std: reported.matrix_std,
+        field_std: reported.field_std,
         relative_std: judged,
+        fit_relative_std: reported.relative,
         distance_rms,
         local_noise: coverage::local_noise(&used),
         typical_noise: robust_sigma,
@@ -819,6 +867,7 @@ fn fit_one(
         coverage,
         iterations: solved.iterations,
         field_constrained: volume.is_some(),
+        target_tolerance: sigma_t,
     }))
 }
 
@@ -1292,6 +1341,14 @@ fn check_options(opts: &FitOptions) -> Result<()> {
             return Err(Error::Input(
                 "the known field's constraint applies to --method ml only".into(),
             ));
+        }
+    }
+    let tol = opts.target_tolerance;
+    for (name, v) in [("gain", tol.gain), ("field", tol.field)] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(Error::Input(format!(
+                "the {name} tolerance {v} must be a fraction from 0 to 1 (0.01 is 1 %)"
+            )));
         }
     }
     if let Some(s) = opts.reject_sigma {
@@ -2048,6 +2105,45 @@ mod tests {
             assert!((x - y).abs() < 1e-2 * se, "{model:?}: mean r {x} vs {y}");
             assert_eq!(fused.occupied, at.occupied);
         }
+    }
+
+    /// The constrained minimum's sensitivity to its target, `v = w²·H⁻¹∇c`
+    /// ([`Volume::sensitivity`]), against central differences of refits with the target
+    /// `t = 3 ln(s/F)` moved by `±h` (the field `F·e^{∓h/3}`): a 60° cap at 1 % noise, where
+    /// the constraint decides the offset along z.
+    #[test]
+    fn the_constrained_minimum_moves_with_its_target_as_the_sensitivity_says() {
+        use crate::fit::accuracy::{simulate, Scenario};
+        let mut rng = crate::sim::rng::SimRng::new(5);
+        let (xs, _) = simulate(Scenario::Cap(60.0), 0.01, 500, &mut rng);
+        let survey = coverage::survey(&xs);
+        let solve_at = |field: f64| {
+            let opts = FitOptions {
+                field: Field::Value(field),
+                field_constraint: FieldConstraint::Always,
+                bias_correction: false,
+                ..FitOptions::default()
+            };
+            solve(&xs, &opts, &survey, true).expect("constrained fit")
+        };
+        let theta = |s: &Solved| {
+            let (a, b) = s.frame.unit_to_u(&s.unit);
+            nalgebra::DVector::from_vec(radial::pack(Model::Full, &a, b))
+        };
+        let base = solve_at(1.0);
+        let v = base
+            .volume
+            .expect("constrained")
+            .sensitivity(
+                &base.orthogonal.as_ref().expect("ml").jtj,
+                theta(&base).as_slice(),
+            )
+            .expect("sensitivity");
+        let h: f64 = 0.01;
+        let fd =
+            (theta(&solve_at((-h / 3.0).exp())) - theta(&solve_at((h / 3.0).exp()))) / (2.0 * h);
+        eprintln!("v  {:?}\nfd {:?}", v.as_slice(), fd.as_slice());
+        assert!((&v - &fd).norm() < 0.02 * fd.norm(), "{v} vs {fd}");
     }
 
     /// The radial fit's iterations on the subset first end at the full data's minimum (to
