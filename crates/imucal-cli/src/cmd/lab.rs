@@ -253,7 +253,7 @@ impl Plan {
         match self {
             Plan::Swap { out, fresh } => {
                 std::fs::create_dir_all(fresh).map_err(|e| imucal::Error::io(fresh, e))?;
-                if let Err(e) = write_all(files, fresh) {
+                if let Err(e) = write_all(files, fresh, true) {
                     let _ = std::fs::remove_dir_all(fresh);
                     return Err(e);
                 }
@@ -284,17 +284,29 @@ impl Plan {
                         }
                     }
                 }
-                write_all(files, out)
+                write_all(files, out, false)
             }
         }
     }
 }
 
-fn write_all(files: &[LabFile], out: &Path) -> Result<()> {
-    lab::output::write_files(files, out)?;
+/// Writes the run's files and the marker listing them into `out`: into a fresh directory of
+/// this run's own (`fresh`) as new files ([`lab::output::write_new_files`]), else each
+/// atomically beside the user's files.
+fn write_all(files: &[LabFile], out: &Path, fresh: bool) -> Result<()> {
     let written: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
-    let marker = format!("{MARKER_HEAD}\n{}\n", written.join("\n"));
-    imucal::io::write_atomic(&out.join(MARKER), marker.as_bytes())?;
+    let marker = LabFile {
+        name: MARKER.into(),
+        bytes: format!("{MARKER_HEAD}\n{}\n", written.join("\n")).into_bytes(),
+        took: Duration::ZERO,
+    };
+    if fresh {
+        lab::output::write_new_files(files, out)?;
+        lab::output::write_new_files(&[marker], out)?;
+    } else {
+        lab::output::write_files(files, out)?;
+        imucal::io::write_atomic(&out.join(MARKER), &marker.bytes)?;
+    }
     Ok(())
 }
 

@@ -6,8 +6,8 @@ use std::io::Write;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::gyro::integrate::{check_time_stamps, cumtrapz};
-use crate::gyro::trend::linear_fit;
+use crate::gyro::integrate::check_time_stamps;
+use crate::gyro::trend::linear_fit3;
 
 /// The bias-corrected rate, its integral, and summary figures.
 ///
@@ -58,23 +58,27 @@ pub fn drift(source: &str, samples: &[[f64; 3]], time_s: &[f64], bias: [f64; 3])
     check_time_stamps(source, time_s)?;
     let t0 = time_s[0];
     let t: Vec<f64> = time_s.iter().map(|x| x - t0).collect();
-    let rate: Vec<[f64; 3]> = samples
-        .iter()
-        .map(|v| [v[0] - bias[0], v[1] - bias[1], v[2] - bias[2]])
-        .collect();
-    let mut per_axis = [Vec::new(), Vec::new(), Vec::new()];
-    let mut max_abs_angle = [0.0; 3];
-    let mut drift_rate_per_h = [0.0; 3];
-    for k in 0..3 {
-        let y: Vec<f64> = rate.iter().map(|v| v[k]).collect();
-        let a = cumtrapz(&t, &y);
-        max_abs_angle[k] = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        drift_rate_per_h[k] = linear_fit(&t, &a).map_or(0.0, |f| f.slope * 3600.0);
-        per_axis[k] = a;
+    // One pass: the corrected rate, its running trapezoid integral (as `cumtrapz`, term for
+    // term) and the largest |angle|, with no per-axis copies.
+    let mut rate: Vec<[f64; 3]> = Vec::with_capacity(n);
+    let mut angle: Vec<[f64; 3]> = Vec::with_capacity(n);
+    let mut acc = [0.0; 3];
+    let mut max_abs_angle = [0.0f64; 3];
+    for (i, v) in samples.iter().enumerate() {
+        let r = [v[0] - bias[0], v[1] - bias[1], v[2] - bias[2]];
+        if let Some(p) = rate.last() {
+            let h = t[i] - t[i - 1];
+            for k in 0..3 {
+                acc[k] += 0.5 * h * (r[k] + p[k]);
+            }
+        }
+        for k in 0..3 {
+            max_abs_angle[k] = max_abs_angle[k].max(acc[k].abs());
+        }
+        rate.push(r);
+        angle.push(acc);
     }
-    let angle: Vec<[f64; 3]> = (0..n)
-        .map(|i| [per_axis[0][i], per_axis[1][i], per_axis[2][i]])
-        .collect();
+    let drift_rate_per_h = linear_fit3(&t, &angle).map(|f| f.map_or(0.0, |f| f.slope * 3600.0));
     Ok(Drift {
         duration_s: t[n - 1],
         final_angle: angle[n - 1],
@@ -133,6 +137,48 @@ mod tests {
         assert!((d.drift_rate_per_h[1] + 72.0).abs() < 1e-6);
         assert_eq!(d.max_abs_angle[2], 0.0);
         assert!((d.max_abs_angle[1] - 2.0).abs() < 1e-9);
+    }
+
+    /// The one-pass integral is, bit for bit, `cumtrapz` of each axis's corrected rate, and
+    /// the drift rate `linear_fit`'s slope through it (uneven time stamps, noisy rates).
+    #[test]
+    fn one_pass_gives_the_bits_of_cumtrapz_and_linear_fit_per_axis() {
+        use crate::gyro::integrate::cumtrapz;
+        use crate::gyro::trend::linear_fit;
+        let t: Vec<f64> = (0..5000)
+            .map(|i| 7.0 + 0.02 * i as f64 + 1e-4 * ((i * 37) % 11) as f64)
+            .collect();
+        let s: Vec<[f64; 3]> = (0..5000)
+            .map(|i| {
+                let x = i as f64;
+                [
+                    (x * 0.1).sin(),
+                    0.5 + (x * 0.37).cos(),
+                    ((i * 7919) % 101) as f64 * 0.01,
+                ]
+            })
+            .collect();
+        let bias = [0.01, 0.49, 0.5];
+        let d = drift("sim", &s, &t, bias).unwrap();
+        let rel: Vec<f64> = t.iter().map(|x| x - t[0]).collect();
+        for k in 0..3 {
+            let y: Vec<f64> = s.iter().map(|v| v[k] - bias[k]).collect();
+            let a = cumtrapz(&rel, &y);
+            assert!(
+                d.angle.iter().map(|v| v[k]).eq(a.iter().copied()),
+                "axis {k}"
+            );
+            assert!(
+                d.rate.iter().map(|v| v[k]).eq(y.iter().copied()),
+                "axis {k}"
+            );
+            let slope = linear_fit(&rel, &a).unwrap().slope * 3600.0;
+            assert_eq!(d.drift_rate_per_h[k], slope);
+            assert_eq!(
+                d.max_abs_angle[k],
+                a.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+            );
+        }
     }
 
     #[test]

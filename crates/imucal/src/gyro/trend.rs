@@ -39,6 +39,36 @@ pub fn linear_fit(t: &[f64], y: &[f64]) -> Option<LineFit> {
     })
 }
 
+/// [`linear_fit`] of each component of `y` against `t`: the same sums in the same order, so
+/// each line is the one `linear_fit` gives for that component as its own series.
+pub fn linear_fit3(t: &[f64], y: &[[f64; 3]]) -> [Option<LineFit>; 3] {
+    let n = t.len().min(y.len());
+    if n < 2 {
+        return [None; 3];
+    }
+    let nf = n as f64;
+    let tm = t[..n].iter().sum::<f64>() / nf;
+    let ym: [f64; 3] = std::array::from_fn(|k| y[..n].iter().map(|v| v[k]).sum::<f64>() / nf);
+    let (mut stt, mut sty) = (0.0, [0.0; 3]);
+    for i in 0..n {
+        let dt = t[i] - tm;
+        stt += dt * dt;
+        for k in 0..3 {
+            sty[k] += dt * (y[i][k] - ym[k]);
+        }
+    }
+    if stt <= 0.0 {
+        return [None; 3];
+    }
+    std::array::from_fn(|k| {
+        let slope = sty[k] / stt;
+        Some(LineFit {
+            intercept: ym[k] - slope * tm,
+            slope,
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -58,6 +88,24 @@ mod tests {
         let f = linear_fit(&[0.0, 1.0, 2.0], &[0.0, 1.0, 3.0]).unwrap();
         assert!((f.slope - 1.5).abs() < 1e-15);
         assert!((f.intercept + 1.0 / 6.0).abs() < 1e-15);
+    }
+
+    /// Each component's line is bit for bit the one-series fit of that component.
+    #[test]
+    fn three_components_give_the_bits_of_three_fits() {
+        let t: Vec<f64> = (0..1000)
+            .map(|i| 0.02 * i as f64 + 1e-7 * (i % 7) as f64)
+            .collect();
+        let y: Vec<[f64; 3]> = t
+            .iter()
+            .map(|t| [t.sin(), 0.3 - 2.0 * t, (3.0 * t).cos() * t])
+            .collect();
+        let three = linear_fit3(&t, &y);
+        for (k, fit) in three.iter().enumerate() {
+            let one: Vec<f64> = y.iter().map(|v| v[k]).collect();
+            assert_eq!(*fit, linear_fit(&t, &one), "component {k}");
+        }
+        assert_eq!(linear_fit3(&[1.0, 1.0], &[[0.0; 3], [1.0; 3]]), [None; 3]);
     }
 
     #[test]

@@ -98,10 +98,20 @@ impl Reader<'_> {
                         } else {
                             0
                         };
+                        let mut what = Vec::new();
+                        if r.skipped > 0 {
+                            what.push(format!("skipped {}", crate::io::lines_not_data(r.skipped)));
+                        }
+                        if zeros > 0 {
+                            what.push(format!(
+                                "dropped {}",
+                                crate::io::counted(zeros, "leading all-zero row")
+                            ));
+                        }
                         lab.warn(&format!(
-                            "{}: skipped {} line(s) that are not data and dropped {zeros} leading all-zero row(s) (which lines is on the terminal only: the file is outside the data directory)",
+                            "{}: {} (which lines is on the terminal only: the file is outside the data directory)",
                             path.display(),
-                            r.skipped
+                            what.join(" and ")
                         ));
                     } else {
                         lab.warn(&w);

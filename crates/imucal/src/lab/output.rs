@@ -151,6 +151,27 @@ pub fn write_files(files: &[LabFile], dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Writes each file into `dir`, a directory made for this run alone, which then takes the
+/// output directory's place whole (so readers see the earlier run or the complete new one):
+/// each file is created new (an existing file is an error, never replaced), several at a
+/// time, and not synced to disk one by one (each sync waits for the disk: they were most of
+/// the writing time).
+///
+/// Errors: the first file (in the list's order) that could not be written.
+pub fn write_new_files(files: &[LabFile], dir: &Path) -> Result<()> {
+    let written = par_map(files, WRITERS, |f| {
+        let path = dir.join(&f.name);
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+            .and_then(|mut out| std::io::Write::write_all(&mut out, &f.bytes))
+            .map_err(|e| Error::io(&path, e))
+    });
+    written.into_iter().collect::<Result<Vec<()>>>()?;
+    Ok(())
+}
+
 /// `f` of every item, on up to `threads` threads taking the next item as they finish one;
 /// the results in the items' order.
 fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
@@ -264,6 +285,39 @@ mod tests {
         let again = crate::lab::builtin::run(&mut |_| {}).expect("runs");
         let again = files(&again, 2).expect("renders");
         assert!(stamped_out(&one) == stamped_out(&again), "two runs differ");
+    }
+
+    /// Files land with their bytes, several at a time; a file already there is an error and
+    /// keeps its bytes (never replaced).
+    #[test]
+    fn new_files_are_written_and_never_replace_one() {
+        let dir = std::env::temp_dir().join(format!("imucal-new-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files: Vec<LabFile> = (0..20)
+            .map(|k| LabFile {
+                name: format!("f{k}.txt"),
+                bytes: vec![b'a' + k as u8; 1000 * k],
+                took: Duration::ZERO,
+            })
+            .collect();
+        write_new_files(&files, &dir).expect("writes");
+        for f in &files {
+            assert_eq!(
+                std::fs::read(dir.join(&f.name)).unwrap(),
+                f.bytes,
+                "{}",
+                f.name
+            );
+        }
+        let again = [LabFile {
+            name: "f3.txt".into(),
+            bytes: b"new".to_vec(),
+            took: Duration::ZERO,
+        }];
+        let e = write_new_files(&again, &dir).unwrap_err();
+        assert!(e.to_string().contains("f3.txt"), "{e}");
+        assert_eq!(std::fs::read(dir.join("f3.txt")).unwrap(), files[3].bytes);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

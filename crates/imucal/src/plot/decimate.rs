@@ -13,19 +13,28 @@
 /// breaks. A segment whose x is not non-decreasing (a closed curve) is returned unchanged:
 /// only time-like series are decimated.
 pub fn min_max_per_column(points: &[[f64; 2]], columns: usize) -> Vec<[f64; 2]> {
+    min_max_per_column_of(points.len(), columns, |i| points[i])
+}
+
+/// [`min_max_per_column`] of the polyline whose `i`-th of `len` points is `point(i)`: the
+/// same points, without first building the whole line (an hour at 50 Hz is 180 000 points,
+/// 2.9 MB per series).
+pub fn min_max_per_column_of(
+    len: usize,
+    columns: usize,
+    point: impl Fn(usize) -> [f64; 2],
+) -> Vec<[f64; 2]> {
     let columns = columns.max(1);
-    if points.len() <= 4 * columns {
-        return points.to_vec();
+    if len <= 4 * columns {
+        return (0..len).map(point).collect();
     }
+    let finite = |p: [f64; 2]| p[0].is_finite() && p[1].is_finite();
     let mut out = Vec::with_capacity(4 * columns + 8);
     let mut start = 0;
-    while start < points.len() {
-        let end = points[start..]
-            .iter()
-            .position(|p| !(p[0].is_finite() && p[1].is_finite()))
-            .map_or(points.len(), |k| start + k);
-        decimate_segment(&points[start..end], columns, &mut out);
-        if end < points.len() {
+    while start < len {
+        let end = (start..len).find(|&i| !finite(point(i))).unwrap_or(len);
+        decimate_segment(start..end, columns, &point, &mut out);
+        if end < len {
             out.push([f64::NAN, f64::NAN]);
         }
         start = end + 1;
@@ -33,40 +42,52 @@ pub fn min_max_per_column(points: &[[f64; 2]], columns: usize) -> Vec<[f64; 2]> 
     out
 }
 
-fn decimate_segment(seg: &[[f64; 2]], columns: usize, out: &mut Vec<[f64; 2]>) {
-    let monotone = seg.windows(2).all(|w| w[1][0] >= w[0][0]);
+fn decimate_segment(
+    seg: std::ops::Range<usize>,
+    columns: usize,
+    point: &impl Fn(usize) -> [f64; 2],
+    out: &mut Vec<[f64; 2]>,
+) {
+    let monotone = (seg.start + 1..seg.end).all(|i| point(i)[0] >= point(i - 1)[0]);
     if seg.len() <= 4 * columns || !monotone {
-        out.extend_from_slice(seg);
+        out.extend(seg.map(point));
         return;
     }
-    let x0 = seg[0][0];
-    let span = seg[seg.len() - 1][0] - x0;
+    let x0 = point(seg.start)[0];
+    let span = point(seg.end - 1)[0] - x0;
     if span <= 0.0 {
         // All at one x: the column is the whole segment.
-        push_column(seg, 0, seg.len(), out);
+        push_column(seg, point, out);
         return;
     }
     let column_of = |x: f64| (((x - x0) / span * columns as f64) as usize).min(columns - 1);
-    let mut begin = 0;
-    while begin < seg.len() {
-        let col = column_of(seg[begin][0]);
+    let mut begin = seg.start;
+    while begin < seg.end {
+        let col = column_of(point(begin)[0]);
         let mut end = begin + 1;
-        while end < seg.len() && column_of(seg[end][0]) == col {
+        while end < seg.end && column_of(point(end)[0]) == col {
             end += 1;
         }
-        push_column(seg, begin, end, out);
+        push_column(begin..end, point, out);
         begin = end;
     }
 }
 
-fn push_column(seg: &[[f64; 2]], begin: usize, end: usize, out: &mut Vec<[f64; 2]>) {
+fn push_column(
+    column: std::ops::Range<usize>,
+    point: &impl Fn(usize) -> [f64; 2],
+    out: &mut Vec<[f64; 2]>,
+) {
+    let (begin, end) = (column.start, column.end);
     let (mut lo, mut hi) = (begin, begin);
-    for i in begin..end {
-        if seg[i][1] < seg[lo][1] {
-            lo = i;
+    let (mut lo_y, mut hi_y) = (point(begin)[1], point(begin)[1]);
+    for i in column {
+        let y = point(i)[1];
+        if y < lo_y {
+            (lo, lo_y) = (i, y);
         }
-        if seg[i][1] > seg[hi][1] {
-            hi = i;
+        if y > hi_y {
+            (hi, hi_y) = (i, y);
         }
     }
     let mut keep = [begin, lo, hi, end - 1];
@@ -74,7 +95,7 @@ fn push_column(seg: &[[f64; 2]], begin: usize, end: usize, out: &mut Vec<[f64; 2
     let mut last = usize::MAX;
     for k in keep {
         if k != last {
-            out.push(seg[k]);
+            out.push(point(k));
             last = k;
         }
     }
@@ -171,6 +192,29 @@ mod tests {
         let d = min_max_per_column(&broken, 10);
         assert_eq!(d.iter().filter(|p| p[0].is_nan()).count(), 1);
         assert!(d.len() < 100);
+    }
+
+    /// Decimating from a point function gives the points of decimating the built line.
+    #[test]
+    fn point_function_gives_the_points_of_the_slice() {
+        let pts: Vec<[f64; 2]> = (0..50_000)
+            .map(|i| {
+                let y = if i == 20_000 {
+                    f64::NAN
+                } else {
+                    ((i * 7919) % 1009) as f64
+                };
+                [i as f64 * 0.02, y]
+            })
+            .collect();
+        for cols in [10, 612, 20_000] {
+            let of = min_max_per_column_of(pts.len(), cols, |i| pts[i]);
+            let slice = min_max_per_column(&pts, cols);
+            assert_eq!(of.len(), slice.len());
+            for (a, b) in of.iter().zip(&slice) {
+                assert!(a == b || (a[1].is_nan() && b[1].is_nan()), "{a:?} {b:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! Gyroscope figures: the long drift run and the integrated turns.
 
-use super::check;
 use super::ellipse::short;
 use super::figure::{palette, Dash, Figure, LegendPos, Panel, Series, Style, XyPanel};
+use super::{check, decimate, render};
 use crate::Result;
 
 /// Above this span (s) the time axis is in minutes.
@@ -28,15 +28,9 @@ fn time_axis(time_s: &[f64]) -> (f64, &'static str) {
     }
 }
 
-fn per_axis(time: &[f64], k: f64, values: &[[f64; 3]], axis: usize) -> Vec<[f64; 2]> {
-    time.iter()
-        .zip(values)
-        .map(|(t, v)| [t * k, v[axis]])
-        .collect()
-}
-
-/// Bias-corrected rate per axis (three panels) and the integrated angle versus time (the long drift run: an hour
-/// at 50 Hz is decimated per pixel column and keeps its envelope).
+/// Bias-corrected rate per axis (three panels) and the integrated angle versus time (the long
+/// drift run: an hour at 50 Hz is decimated per pixel column of the figure's 1400 px width
+/// as it is built, and keeps its envelope; a figure made wider afterwards draws those points).
 ///
 /// Errors: empty or non-finite inputs, lengths that differ ([`crate::Error::Input`]).
 pub fn gyro_drift(p: &DriftPlot) -> Result<Figure> {
@@ -48,6 +42,7 @@ pub fn gyro_drift(p: &DriftPlot) -> Result<Figure> {
     check::finite(NAME, "rate", p.rate_dps)?;
     check::finite(NAME, "angle", p.angle_deg)?;
     let (k, t_label) = time_axis(p.time_s);
+    let (width, columns) = (1400, 2);
     let names = ["x", "y", "z"];
     let mut rates: Vec<XyPanel> = names
         .iter()
@@ -61,28 +56,32 @@ pub fn gyro_drift(p: &DriftPlot) -> Result<Figure> {
         .collect();
     let mut angle = XyPanel::new("Integrated angle (drift)", t_label, "angle (deg)");
     angle.legend = LegendPos::UpperLeft;
-    for (a, name) in names.iter().enumerate() {
-        let thin = |points| Series {
-            label: name.to_string(),
+    // Each line decimated here as drawing would (to its panel's columns): the figure holds
+    // at most four points per pixel column, not the whole hour.
+    let line = |values: &[[f64; 3]], a: usize, panel: usize| {
+        let cols = render::xy_plot_width(width, columns, panel % columns);
+        let points = decimate::min_max_per_column_of(values.len(), cols, |i| {
+            [p.time_s[i] * k, values[i][a]]
+        });
+        Series {
+            label: names[a].to_string(),
             color: palette::AXES[a],
             style: Style::Line {
                 width: 1,
                 dash: Dash::Solid,
             },
             points,
-        };
-        rates[a]
-            .series
-            .push(thin(per_axis(p.time_s, k, p.rate_dps, a)));
-        angle
-            .series
-            .push(thin(per_axis(p.time_s, k, p.angle_deg, a)));
+        }
+    };
+    for (a, panel) in rates.iter_mut().enumerate() {
+        panel.series.push(line(p.rate_dps, a, a));
+        angle.series.push(line(p.angle_deg, a, 3));
     }
     Ok(Figure {
         title: "Gyroscope drift".to_string(),
-        width: 1400,
+        width,
         height: 900,
-        columns: 2,
+        columns,
         panels: rates.into_iter().chain([angle]).map(Panel::Xy).collect(),
     })
 }
@@ -167,4 +166,56 @@ pub fn gyro_turn(turns: &[Turn], target_deg: f64) -> Result<Figure> {
         columns: 1,
         panels: vec![Panel::Xy(panel)],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The figure built with its lines decimated ahead draws, pixel for pixel and byte for
+    /// byte, the figure that holds every sample (a random-walk angle over 40 minutes at 10 Hz,
+    /// 24 000 points per line: far more than four per column of either panel column).
+    #[test]
+    fn lines_decimated_ahead_draw_the_full_figure() {
+        let n = 24_000;
+        let time: Vec<f64> = (0..n).map(|i| 3.0 + i as f64 * 0.1).collect();
+        let rate: Vec<[f64; 3]> = (0..n)
+            .map(|i| std::array::from_fn(|a| (((i * 7919 + a * 31) % 1013) as f64 - 506.0) * 1e-3))
+            .collect();
+        let mut acc = [0.0; 3];
+        let angle: Vec<[f64; 3]> = rate
+            .iter()
+            .map(|r| {
+                acc = std::array::from_fn(|a| acc[a] + 0.1 * r[a]);
+                acc
+            })
+            .collect();
+        let fig = gyro_drift(&DriftPlot {
+            time_s: &time,
+            rate_dps: &rate,
+            angle_deg: &angle,
+        })
+        .unwrap();
+        let mut full = fig.clone();
+        let (k, _) = time_axis(&time);
+        for (panel, values) in full.panels.iter_mut().zip([&rate, &rate, &rate, &angle]) {
+            let Panel::Xy(xy) = panel else {
+                panic!("x-y panels")
+            };
+            for s in xy.series.iter_mut() {
+                assert!(s.points.len() <= 4 * 612, "{} points", s.points.len());
+                let a = ["x", "y", "z"].iter().position(|l| *l == s.label).unwrap();
+                s.points = time
+                    .iter()
+                    .zip(values.iter())
+                    .map(|(t, v)| [t * k, v[a]])
+                    .collect();
+            }
+        }
+        assert!(
+            fig.to_png().unwrap() == full.to_png().unwrap(),
+            "PNG differs"
+        );
+        assert_eq!(fig.to_svg().unwrap(), full.to_svg().unwrap());
+    }
 }

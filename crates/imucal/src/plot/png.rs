@@ -10,7 +10,9 @@
 //! made the built-in lab's tumble figure 12 % larger. Measured on that 1500 x 1800 figure
 //! (8.1 MB of scanlines): `miniz_oxide` level 3 with "Sub" (the previous encoder) 427 KB in
 //! 115 ms; zlib-rs level 4 with "None" 395 KB in 85 ms; level 2 500 KB in 50 ms (the built-in
-//! report, which embeds four such figures, would pass its 3 MB bound).
+//! report, which embeds four such figures, would pass its 3 MB bound). Also tried on it (17 Dec,
+//! loaded machine, one core): "Up" 442 KB, level 3 447 KB, both no faster than level 4; level 1
+//! 700 KB in a third of the time, which takes the report over 3 MB.
 
 /// zlib-rs's compression level (1 fastest .. 9 smallest); see the module docs.
 const LEVEL: i32 = 4;
@@ -21,20 +23,34 @@ const LEVEL: i32 = 4;
 pub(crate) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
     let stride = width as usize * 3;
     debug_assert_eq!(rgb.len(), stride * height as usize);
-    let mut raw = vec![0u8; (stride + 1) * height as usize];
-    for (out, row) in raw
-        .chunks_exact_mut(stride + 1)
-        .zip(rgb.chunks_exact(stride))
-    {
-        // Filter type 0 is the byte already there.
-        out[1..].copy_from_slice(row);
+    // The scanlines go to deflate a row at a time, each after its filter byte (type 0: the
+    // bytes as they are), so no filtered copy of the image is made (8 MB for the tumble).
+    let total = (stride + 1) * height as usize;
+    let mut idat = vec![0u8; zlib_rs::compress_bound(total)];
+    let mut z = zlib_rs::Deflate::new(LEVEL, true, 15);
+    let mut feed = |input: &[u8], flush: zlib_rs::DeflateFlush| -> Result<(), String> {
+        let mut done = 0;
+        loop {
+            let (read, written) = (z.total_in(), z.total_out());
+            let status = z
+                .compress(&input[done..], &mut idat[written as usize..], flush)
+                .map_err(|e| format!("deflate failed ({e:?})"))?;
+            done += (z.total_in() - read) as usize;
+            let ended = status == zlib_rs::Status::StreamEnd;
+            if done == input.len() && (ended || flush != zlib_rs::DeflateFlush::Finish) {
+                return Ok(());
+            }
+            if z.total_in() == read && z.total_out() == written {
+                return Err("deflate made no progress".into());
+            }
+        }
+    };
+    for row in rgb.chunks_exact(stride) {
+        feed(&[0], zlib_rs::DeflateFlush::NoFlush)?;
+        feed(row, zlib_rs::DeflateFlush::NoFlush)?;
     }
-    let mut idat = vec![0u8; zlib_rs::compress_bound(raw.len())];
-    let (packed, rc) = zlib_rs::compress_slice(&mut idat, &raw, zlib_rs::DeflateConfig::new(LEVEL));
-    if rc != zlib_rs::ReturnCode::Ok {
-        return Err(format!("deflate failed ({rc:?})"));
-    }
-    let packed = packed.len();
+    feed(&[], zlib_rs::DeflateFlush::Finish)?;
+    let packed = z.total_out() as usize;
     idat.truncate(packed);
 
     let mut out = Vec::with_capacity(idat.len() + 64);
@@ -58,30 +74,10 @@ fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
     out.extend_from_slice(&crc.to_be_bytes());
 }
 
-/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as PNG requires, a byte at a time
-/// from a table of the 256 byte remainders.
+/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as PNG requires: zlib-rs's, folded
+/// with carry-less multiplication where the processor has it.
 fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut t = [0u32; 256];
-        let mut i = 0;
-        while i < 256 {
-            let mut crc = i as u32;
-            let mut k = 0;
-            while k < 8 {
-                let mask = (crc & 1).wrapping_neg();
-                crc = (crc >> 1) ^ (0xedb8_8320 & mask);
-                k += 1;
-            }
-            t[i] = crc;
-            i += 1;
-        }
-        t
-    };
-    let mut crc = 0xffff_ffffu32;
-    for &b in bytes {
-        crc = (crc >> 8) ^ TABLE[((crc ^ u32::from(b)) & 0xff) as usize];
-    }
-    !crc
+    zlib_rs::crc32::crc32(0, bytes)
 }
 
 #[cfg(test)]
@@ -97,15 +93,32 @@ mod tests {
     /// An independent decoder (the `png` crate) reads back exactly the pixels we wrote.
     #[test]
     fn png_crate_decodes_our_pixels() {
-        let (w, h) = (37u32, 11u32);
-        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
-        let bytes = encode_rgb(w, h, &rgb).expect("encodes");
+        for (w, h) in [(37u32, 11u32), (1500, 700)] {
+            // The large one is a plot's: mostly white, with noisy rows.
+            let rgb: Vec<u8> = (0..w * h * 3)
+                .map(|i| {
+                    if w < 100 || (i / (3 * w)) % 9 == 0 {
+                        (i * 7 % 251) as u8
+                    } else {
+                        255
+                    }
+                })
+                .collect();
+            decodes_to(w, h, &rgb);
+        }
+    }
+
+    fn decodes_to(w: u32, h: u32, rgb: &[u8]) {
+        let bytes = encode_rgb(w, h, rgb).expect("encodes");
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = decoder.read_info().expect("valid header");
         let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of our own size")];
         let info = reader.next_frame(&mut buf).expect("valid data");
         assert_eq!((info.width, info.height), (w, h));
         assert_eq!(info.color_type, png::ColorType::Rgb);
-        assert_eq!(&buf[..info.buffer_size()], &rgb[..]);
+        assert!(
+            buf[..info.buffer_size()] == rgb[..],
+            "{w}x{h} pixels differ"
+        );
     }
 }

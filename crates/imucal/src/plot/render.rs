@@ -80,14 +80,22 @@ pub(crate) fn to_svg(fig: &Figure) -> Result<String, Failure> {
 /// Renders `fig` to a PNG file's bytes.
 pub(crate) fn to_png(fig: &Figure) -> Result<Vec<u8>, Failure> {
     ensure_font()?;
-    let mut rgb = vec![255u8; fig.width as usize * fig.height as usize * 3];
-    {
-        let root =
-            BitMapBackend::with_buffer(&mut rgb, (fig.width, fig.height)).into_drawing_area();
-        draw_figure(fig, &root)?;
-        root.present().map_err(fail)?;
+    // The thread's pixel buffer, kept from one rendering to the next: memory touched for the
+    // first time costs a page fault per 4 KB (about 7 ms for the tumble's 8.1 MB on a VM),
+    // refilling it with white does not.
+    thread_local! {
+        static CANVAS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
     }
-    png::encode_rgb(fig.width, fig.height, &rgb)
+    CANVAS.with_borrow_mut(|rgb| {
+        rgb.clear();
+        rgb.resize(fig.width as usize * fig.height as usize * 3, 255);
+        {
+            let root = BitMapBackend::with_buffer(rgb, (fig.width, fig.height)).into_drawing_area();
+            draw_figure(fig, &root)?;
+            root.present().map_err(fail)?;
+        }
+        png::encode_rgb(fig.width, fig.height, rgb)
+    })
 }
 
 fn color(c: Rgb) -> RGBColor {
@@ -174,6 +182,24 @@ fn near_integer(v: f64) -> Option<i64> {
     ((v - r).abs() < 1e-6).then_some(r as i64)
 }
 
+/// The plot area's width in pixels of an x–y panel `panel_width` pixels wide: the columns
+/// its lines are decimated to ([`decimate::min_max_per_column`]).
+fn plot_width(panel_width: u32) -> usize {
+    panel_width
+        .saturating_sub(Y_LABEL_AREA + 2 * MARGIN)
+        .max(10) as usize
+}
+
+/// The plot area's width in pixels of the x–y panel in grid column `column` of a figure
+/// `width` pixels wide with `columns` columns: what drawing it decimates its lines to, so a
+/// figure may carry lines decimated ahead (see [`super::gyro_drift`]).
+pub(crate) fn xy_plot_width(width: u32, columns: usize, column: usize) -> usize {
+    // As plotters' `split_evenly` cuts the figure into columns.
+    let n = columns.max(1) as u32;
+    let c = column as u32;
+    plot_width(width / n + u32::from(c < width % n))
+}
+
 /// A series with its points mapped to the panel's (possibly logarithmic) axes.
 struct Mapped<'s> {
     series: &'s Series,
@@ -221,7 +247,7 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
         yr = (ty(lo), ty(hi));
     }
     let (w, h) = area.dim_in_pixel();
-    let plot_w = w.saturating_sub(Y_LABEL_AREA + 2 * MARGIN).max(10) as usize;
+    let plot_w = plot_width(w);
     let plot_h = h
         .saturating_sub(X_LABEL_AREA + CAPTION + 2 * MARGIN)
         .max(10) as usize;

@@ -201,6 +201,12 @@ pub fn generate(c: &Config) -> Result<GyroData> {
     };
     let mut saturated = 0usize;
     let mut still = sensor.clone();
+    // The innovations' standard deviations, computed once (the same values as per sample).
+    let gm_q: Vec<f64> = phis
+        .iter()
+        .map(|phi| (var * (1.0 - phi * phi)).sqrt())
+        .collect();
+    let walk_step = c.rrw * dt.sqrt();
     for k in 0..n {
         let t = k as f64 * dt;
         let flicker = gm.iter().fold([0.0; 3], |acc, x| mat3::add(acc, *x));
@@ -216,13 +222,12 @@ pub fn generate(c: &Config) -> Result<GyroData> {
         data.raw.push(r);
         data.time_s.push(t);
         data.bias_true.push(still.offset);
-        for (x, &phi) in gm.iter_mut().zip(&phis) {
+        for ((x, &phi), &q) in gm.iter_mut().zip(&phis).zip(&gm_q) {
             let w = rng.gaussian3();
-            let q = (var * (1.0 - phi * phi)).sqrt();
             *x = std::array::from_fn(|i| phi * x[i] + q * w[i]);
         }
         let w = rng.gaussian3();
-        walk = std::array::from_fn(|i| walk[i] + c.rrw * dt.sqrt() * w[i]);
+        walk = std::array::from_fn(|i| walk[i] + walk_step * w[i]);
     }
     let mean_bias: Vec3 =
         std::array::from_fn(|i| data.bias_true.iter().map(|b| b[i]).sum::<f64>() / n as f64);
