@@ -189,6 +189,7 @@ if [ -n "$linux_imucal" ]; then
     wait "$dev" || true
     cat com.json
     check '"samples": 300' com.json
+    check '"stopped_by": "samples"' com.json
     # Every row is the device's next sample: the counter runs without a gap.
     awk -F, 'NR == 2 { n = $2 } NR > 2 { if ($2 != n + 1) { print "gap at " NR; exit 1 } n = $2 }' com.csv
 

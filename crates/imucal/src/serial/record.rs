@@ -376,11 +376,11 @@ impl<'a> Recorder<'a> {
         })
     }
 
-    /// Why to stop now, if a limit or a stop request says so.
+    /// Why to stop now, if a limit or a stop request says so. A limit that is reached wins
+    /// over a stop request that came with it: the recording is then complete as asked (a
+    /// console that closes as the last sample arrives raises the flag too).
     fn limit_reached(&self, stop: &AtomicBool) -> Option<StopReason> {
-        if stop.load(Ordering::SeqCst) {
-            Some(StopReason::Signal)
-        } else if self.opts.samples.is_some_and(|n| self.samples >= n) {
+        if self.opts.samples.is_some_and(|n| self.samples >= n) {
             Some(StopReason::Samples)
         } else if self
             .opts
@@ -388,6 +388,8 @@ impl<'a> Recorder<'a> {
             .is_some_and(|d| self.start.elapsed() >= d)
         {
             Some(StopReason::Duration)
+        } else if stop.load(Ordering::SeqCst) {
+            Some(StopReason::Signal)
         } else {
             None
         }
@@ -623,5 +625,33 @@ mod tests {
             let e = parse_duration(bad).unwrap_err().to_string();
             assert!(e.contains("examples"), "{bad}: {e}");
         }
+    }
+
+    /// A stop request that comes as the sample limit is reached does not hide that the
+    /// recording is complete; before the limit it stops the recording.
+    #[test]
+    fn a_reached_limit_wins_over_a_stop_request() {
+        let dir = std::env::temp_dir().join(format!("imucal-limit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let opts = RecordOptions {
+            source: Source::Stream(dir.join("in.txt")),
+            output: dir.join("log.csv"),
+            mode: OutputMode::Overwrite,
+            columns: None,
+            duration: None,
+            samples: Some(3),
+            reconnect: false,
+        };
+        let mut r = Recorder::new(&opts, false).unwrap();
+        let stop = AtomicBool::new(false);
+        assert_eq!(r.limit_reached(&stop), None);
+        stop.store(true, Ordering::SeqCst);
+        assert_eq!(r.limit_reached(&stop), Some(StopReason::Signal));
+        r.samples = 3;
+        assert_eq!(r.limit_reached(&stop), Some(StopReason::Samples));
+        stop.store(false, Ordering::SeqCst);
+        assert_eq!(r.limit_reached(&stop), Some(StopReason::Samples));
+        drop(r);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
