@@ -79,6 +79,11 @@ fn main() {
         quiet: cli.quiet,
         stdout_closed: output::stdout_was_closed(),
     };
+    // A malformed SOURCE_DATE_EPOCH is refused before any work rather than replaced by the
+    // clock in the files written.
+    if let Err(err) = imucal::calfile::source_date_epoch() {
+        std::process::exit(output::report_error(&err.into()));
+    }
     let result = match cli.command {
         Command::Inspect(a) => cmd::inspect::run(a, &ctx),
         Command::Ellipse(a) => cmd::ellipse::run(a, &ctx),

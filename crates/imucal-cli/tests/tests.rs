@@ -14,6 +14,7 @@ mod lab;
 mod multipos_cli;
 mod platform;
 mod plots;
+mod provenance;
 mod record;
 mod sim_cli;
 

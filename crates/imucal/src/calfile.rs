@@ -24,6 +24,8 @@
 //! (`input_unit` names the raw unit), the result is in `output_unit`, and `field` is the
 //! magnitude a calibrated sample should have (1 for g, the local field in µT, or 1 when
 //! normalised). Files of another `schema` or a newer `version` are refused with a clear error.
+//! `created` is the time of writing, or the time [`SOURCE_DATE_EPOCH`] gives when it is set
+//! (reproducible outputs).
 //!
 //! # Example
 //!
@@ -359,12 +361,47 @@ impl CalibrationFile {
 }
 
 /// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ`.
+///
+/// With [`SOURCE_DATE_EPOCH`] set to a valid value, that time instead (so that two runs on the
+/// same input write the same bytes).
 pub fn utc_now_rfc3339() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
+    let secs = source_date_epoch().ok().flatten().unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs())
+    });
     rfc3339_from_unix(secs)
 }
+
+/// The environment variable that fixes the time written into files (the calibration file's
+/// `created`), as the reproducible-builds convention defines it: whole seconds since
+/// 1970-01-01T00:00:00Z.
+pub const SOURCE_DATE_EPOCH: &str = "SOURCE_DATE_EPOCH";
+
+/// The time [`SOURCE_DATE_EPOCH`] gives, in seconds since the Unix epoch: `None` when it is
+/// unset or empty, an error naming the value when it is not a whole number of seconds (the
+/// CLI checks it before any work, so that a typo is not silently replaced by the clock).
+pub fn source_date_epoch() -> Result<Option<u64>> {
+    match std::env::var_os(SOURCE_DATE_EPOCH) {
+        None => Ok(None),
+        Some(v) if v.is_empty() => Ok(None),
+        Some(v) => v
+            .to_str()
+            .and_then(|s| s.parse::<u64>().ok())
+            .filter(|&s| s <= MAX_EPOCH)
+            .map(Some)
+            .ok_or_else(|| {
+                Error::Input(format!(
+                    "{SOURCE_DATE_EPOCH}={}: expected whole seconds since 1970-01-01 UTC \
+                     (for example 1781222400), or unset it",
+                    v.to_string_lossy()
+                ))
+            }),
+    }
+}
+
+/// The last second of year 9999, the largest time the four-digit year of RFC 3339 holds.
+const MAX_EPOCH: u64 = 253_402_300_799;
 
 /// Formats seconds since the Unix epoch as `YYYY-MM-DDTHH:MM:SSZ` (proleptic Gregorian, UTC).
 pub fn rfc3339_from_unix(secs: u64) -> String {
