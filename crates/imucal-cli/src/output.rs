@@ -156,13 +156,15 @@ pub fn report_error(err: &anyhow::Error) -> i32 {
 
 /// Whether standard output was closed when the program started (`imucal ... >&-`).
 ///
-/// On Unix the Rust runtime reopens a closed descriptor 0, 1 or 2 on `/dev/null`, read-write,
-/// before `main`, so writes would vanish without an error; a shell's `>/dev/null` opens it
-/// write-only, which tells the two apart. Elsewhere: `false`.
+/// On Unix the Rust runtime reopens a closed descriptor 0, 1 or 2 on `/dev/null` before `main`,
+/// so writes would vanish without an error, and that `/dev/null` cannot be told from one a
+/// caller opened on purpose (a shell's `>/dev/null`, Python's `subprocess.DEVNULL`). So a
+/// program constructor, run by the loader before the runtime starts, looks at descriptor 1
+/// itself (Linux and the BSDs: `.init_array`; macOS: `__mod_init_func`). Elsewhere: `false`.
 pub fn stdout_was_closed() -> bool {
     #[cfg(unix)]
     {
-        unix::stdout_is_runtime_dev_null()
+        unix::stdout_closed_at_start()
     }
     #[cfg(not(unix))]
     {
@@ -172,25 +174,33 @@ pub fn stdout_was_closed() -> bool {
 
 #[cfg(unix)]
 mod unix {
-    use std::os::unix::fs::MetadataExt;
+    use std::sync::atomic::{AtomicBool, Ordering};
 
-    /// Descriptor 1 is `/dev/null` opened read-write: what the runtime puts on a closed one.
-    pub fn stdout_is_runtime_dev_null() -> bool {
-        // SAFETY: F_GETFL on descriptor 1 only reads its flags.
-        let flags = unsafe { libc::fcntl(1, libc::F_GETFL) };
-        if flags < 0 {
-            return true;
+    /// Whether descriptor 1 was not open when the loader started the program.
+    static CLOSED_AT_START: AtomicBool = AtomicBool::new(false);
+
+    extern "C" fn note_closed_stdout() {
+        // SAFETY: F_GETFD on descriptor 1 only reads its flags; it fails (EBADF) when the
+        // descriptor is not open.
+        if unsafe { libc::fcntl(1, libc::F_GETFD) } == -1 {
+            CLOSED_AT_START.store(true, Ordering::Relaxed);
         }
-        if flags & libc::O_ACCMODE != libc::O_RDWR {
-            return false;
-        }
-        // SAFETY: a zeroed stat is a valid out-parameter for fstat.
-        let mut st: libc::stat = unsafe { std::mem::zeroed() };
-        // SAFETY: fstat writes into `st`, which lives across the call.
-        if unsafe { libc::fstat(1, &mut st) } != 0 {
-            return true;
-        }
-        let is_char = st.st_mode & libc::S_IFMT == libc::S_IFCHR;
-        std::fs::metadata("/dev/null").is_ok_and(|null| is_char && null.rdev() == st.st_rdev as u64)
+    }
+
+    /// The loader calls the functions listed in this section before `main`, and so before the
+    /// Rust runtime's start-up, which is called from `main`.
+    #[cfg(not(target_vendor = "apple"))]
+    #[used]
+    #[link_section = ".init_array"]
+    static AT_START: extern "C" fn() = note_closed_stdout;
+
+    /// As above, macOS's section of program constructors.
+    #[cfg(target_vendor = "apple")]
+    #[used]
+    #[link_section = "__DATA,__mod_init_func"]
+    static AT_START: extern "C" fn() = note_closed_stdout;
+
+    pub fn stdout_closed_at_start() -> bool {
+        CLOSED_AT_START.load(Ordering::Relaxed)
     }
 }

@@ -562,6 +562,19 @@ fn a_closed_or_broken_stdout_is_exit_1() {
     let script = script.replace(">&-", ">/dev/null");
     let out = Command::new("sh").args(["-c", &script]).output().unwrap();
     expect(&out, 0, &[]);
+    // So is a `/dev/null` opened read-write, as Python's `subprocess.DEVNULL` gives it (the
+    // same file the runtime puts on a closed descriptor).
+    let null = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open("/dev/null")
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["apply", "--cal", p(&cal), p(&log)])
+        .stdout(Stdio::from(null))
+        .output()
+        .unwrap();
+    expect(&out, 0, &[]);
     // A reader that goes away: exit 1, without a message.
     let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
         .args(["sim", "tumble", "-n", "200000"])
