@@ -13,19 +13,18 @@
 //! its text, up to `\n` or `\r\n`, is an optional sign, digits with at most one point, and an
 //! optional exponent (`e` or `E`, an optional sign, one to four digits), with at most 19
 //! significant digits. Its digits are converted in one vector pass: the 32 bytes that end at
-//! the mantissa's end are loaded, the digits before the point moved up one byte to close the
-//! gap, everything before the mantissa cleared, and the digit string summed in pairs, fours
-//! and eights (`pmaddubsw`, `pmaddwd`); at most 19 significant digits means the string's value
-//! is in its last 24 bytes. The value is then rounded from the 128-bit product with the power
+//! the mantissa's end are loaded, and again one byte earlier for the digits before the point
+//! (which closes the point's gap), everything before the mantissa cleared, and the digit
+//! string summed in pairs, fours and eights (`pmaddubsw`, `pmaddwd`); at most 19 significant
+//! digits means the string's value is in its last 24 bytes. The value is then rounded from the 128-bit product with the power
 //! of ten ([`super::decimal::to_f64`], correct for every mantissa, so no branch on its size),
 //! as [`super::number`] rounds it.
 
 use std::arch::x86_64::{
-    __m256i, _mm256_alignr_epi8, _mm256_and_si256, _mm256_blendv_epi8, _mm256_castsi256_si128,
-    _mm256_cmpeq_epi8, _mm256_cmpgt_epi8, _mm256_extracti128_si256, _mm256_loadu_si256,
-    _mm256_madd_epi16, _mm256_maddubs_epi16, _mm256_min_epu8, _mm256_movemask_epi8,
-    _mm256_packus_epi32, _mm256_permute2x128_si256, _mm256_set1_epi16, _mm256_set1_epi32,
-    _mm256_set1_epi8, _mm256_setr_epi8, _mm256_setzero_si256, _mm256_sub_epi8, _mm_cvtsi128_si64,
+    __m256i, _mm256_and_si256, _mm256_blendv_epi8, _mm256_castsi256_si128, _mm256_cmpeq_epi8,
+    _mm256_extracti128_si256, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_maddubs_epi16,
+    _mm256_min_epu8, _mm256_movemask_epi8, _mm256_packus_epi32, _mm256_set1_epi16,
+    _mm256_set1_epi32, _mm256_set1_epi8, _mm256_setzero_si256, _mm256_sub_epi8, _mm_cvtsi128_si64,
     _mm_extract_epi32,
 };
 
@@ -296,26 +295,56 @@ fn exp_value(t: &[u8], from: usize, end: usize) -> i64 {
         .fold(0, |e, &d| e * 10 + i64::from(d - b'0'))
 }
 
+/// 32 zero bytes, then 32 bytes of ones: the 32 bytes from `32 - k` on are the mask of the
+/// window indices `k` and up.
+static RAMP: [u8; 64] = {
+    let mut r = [0u8; 64];
+    let mut i = 32;
+    while i < 64 {
+        r[i] = 0xff;
+        i += 1;
+    }
+    r
+};
+
+/// The mask of the window indices `k..32`.
+///
+/// # Safety
+/// `k <= 32`.
+#[inline(always)]
+unsafe fn window_mask(k: usize) -> __m256i {
+    // SAFETY: `32 - k` is in 0..=32, so the 32 bytes lie in RAMP.
+    unsafe { _mm256_loadu_si256(RAMP.as_ptr().add(32 - k).cast()) }
+}
+
 /// The mantissa digits ending before `t[end]` as an integer, the point (at window index
 /// `point_at`, -1 for none) left out and the bytes before window index `keep_from` cleared;
 /// `None` when a significant digit is more than 19 places from the end (the integer would
 /// not be exact).
 #[inline(always)]
 unsafe fn mantissa(t: &[u8], end: usize, point_at: i32, keep_from: i32) -> Option<u64> {
-    // SAFETY: `end >= BEFORE = 32` (the line starts at or after `BEFORE`, and `end` is after
-    // its start), so the load is inside `t`.
-    let v = unsafe { _mm256_loadu_si256(t.as_ptr().add(end - 32).cast()) };
-    let d = _mm256_sub_epi8(v, _mm256_set1_epi8(b'0' as i8));
-    // `d` moved up one byte across the lanes: byte j of `up` is byte j - 1 of `d`.
-    let up = _mm256_alignr_epi8(d, _mm256_permute2x128_si256(d, d, 0x08), 15);
-    let index = _mm256_setr_epi8(
-        0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24,
-        25, 26, 27, 28, 29, 30, 31,
-    );
-    let after_point = _mm256_cmpgt_epi8(index, _mm256_set1_epi8(point_at as i8));
-    let d = _mm256_blendv_epi8(up, d, after_point);
-    let keep = _mm256_cmpgt_epi8(index, _mm256_set1_epi8((keep_from - 1) as i8));
-    let d = _mm256_and_si256(d, keep);
+    // `up` is the window one byte earlier: the digits before the point, moved up one byte to
+    // close its gap. Its byte 0 (the byte before the window) is never kept: with a point,
+    // at most 31 digits fit the 32 bytes, so `keep_from >= 1`.
+    // SAFETY: the line starts at or after `BEFORE = 32` and its mantissa has a digit, so
+    // `end >= 33`: both loads are inside `t`.
+    let (v, up) = unsafe {
+        (
+            _mm256_loadu_si256(t.as_ptr().add(end - 32).cast()),
+            _mm256_loadu_si256(t.as_ptr().add(end - 33).cast()),
+        )
+    };
+    // The bytes after the point (`point_at` is in -1..32) and the bytes to keep
+    // (`keep_from` in 0..32), from a table: no broadcast and compare.
+    // SAFETY: both indices are in 0..=32.
+    let (after_point, keep) = unsafe {
+        (
+            window_mask((point_at + 1) as usize),
+            window_mask(keep_from as usize),
+        )
+    };
+    let d = _mm256_blendv_epi8(up, v, after_point);
+    let d = _mm256_and_si256(_mm256_sub_epi8(d, _mm256_set1_epi8(b'0' as i8)), keep);
     let zeros = _mm256_movemask_epi8(_mm256_cmpeq_epi8(d, _mm256_setzero_si256())) as u32;
     if zeros & 0x1fff != 0x1fff {
         return None;
