@@ -328,4 +328,18 @@ fn bad_input_is_a_clear_error() {
     y[41] = f64::NAN;
     let e = analyse(vec![y], &Options::new(1.0), &no_progress).unwrap_err();
     assert!(e.to_string().contains("sample 42"), "{e}");
+    // The check runs on the workers' parts of a long log: a value in any part is found, and
+    // the first one is named, whatever the number of workers.
+    for threads in [1, 2, 3] {
+        for bad in [[5, 299_999], [150_001, 299_999], [299_999, 299_999]] {
+            let mut y = vec![0.5; 300_000];
+            y[bad[1]] = f64::INFINITY;
+            y[bad[0]] = f64::NEG_INFINITY;
+            let mut opts = Options::new(1.0);
+            opts.threads = threads;
+            let e = analyse(vec![y], &opts, &no_progress).unwrap_err();
+            let want = format!("sample {}: -inf", bad[0] + 1);
+            assert!(e.to_string().contains(&want), "{threads} threads, {bad:?}: {e}");
+        }
+    }
 }

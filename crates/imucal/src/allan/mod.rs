@@ -131,7 +131,7 @@ pub struct AllanResult {
 }
 
 /// Checks inputs and returns the number of phase samples each axis will have.
-fn check(columns: &[Vec<f64>], opts: &Options) -> Result<usize> {
+fn check(columns: &[Vec<f64>], opts: &Options, threads: usize) -> Result<usize> {
     if !(opts.tau0.is_finite() && opts.tau0 > 0.0) {
         return Err(Error::Input(format!(
             "the sample interval must be a positive number of seconds (got {}); give the sample \
@@ -157,12 +157,7 @@ fn check(columns: &[Vec<f64>], opts: &Options) -> Result<usize> {
                 first.len()
             )));
         }
-        // A branch-free pass (it vectorises); the position only on failure.
-        let all_finite = c.iter().fold(true, |ok, v| ok & v.is_finite());
-        if let Some(i) = (!all_finite)
-            .then(|| c.iter().position(|v| !v.is_finite()))
-            .flatten()
-        {
+        if let Some(i) = first_non_finite(c, threads) {
             return Err(Error::Input(format!(
                 "axis {}, sample {}: {} is not a finite number",
                 a + 1,
@@ -175,6 +170,32 @@ fn check(columns: &[Vec<f64>], opts: &Options) -> Result<usize> {
         InputKind::Rate => first.len() + 1,
         InputKind::Phase => first.len(),
     })
+}
+
+/// The index of the first value of `c` that is not finite, from a branch-free pass (it
+/// vectorises) over `threads` contiguous parts at once; the position is looked for only when
+/// a part fails.
+fn first_non_finite(c: &[f64], threads: usize) -> Option<usize> {
+    let all_finite = |part: &[f64]| part.iter().fold(true, |ok, v| ok & v.is_finite());
+    let per = c.len().div_ceil(threads.max(1)).max(1 << 16);
+    let ok = if c.len() <= per {
+        all_finite(c)
+    } else {
+        std::thread::scope(|s| {
+            let parts: Vec<_> = c
+                .chunks(per)
+                .skip(1)
+                .map(|part| s.spawn(move || all_finite(part)))
+                .collect();
+            let first = all_finite(&c[..per]);
+            parts
+                .into_iter()
+                .fold(first, |ok, p| ok & p.join().unwrap_or(false))
+        })
+    };
+    (!ok)
+        .then(|| c.iter().position(|v| !v.is_finite()))
+        .flatten()
 }
 
 /// The averaging factors [`analyse`] will use for this many samples (rate samples give one
@@ -199,13 +220,13 @@ pub fn analyse(
     opts: &Options,
     on_step: &(dyn Fn() + Sync),
 ) -> Result<AllanResult> {
-    let n_phase = check(&columns, opts)?;
-    let ms = taus::factors(&opts.grid, opts.kind, n_phase, opts.tau0)?;
     let threads = if opts.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         opts.threads
     };
+    let n_phase = check(&columns, opts, threads)?;
+    let ms = taus::factors(&opts.grid, opts.kind, n_phase, opts.tau0)?;
     if opts.input == InputKind::Rate {
         // Each axis integrated on all workers (the result does not depend on their number).
         for c in columns.iter_mut() {
@@ -223,7 +244,7 @@ pub fn analyse(
             .collect()
     });
     let next = AtomicUsize::new(0);
-    type Cell = (DevPoint, Option<i32>, Option<f64>);
+    type Cell = (DevPoint, Option<i32>, Option<f64>, Option<(f64, f64)>);
     let out: Mutex<Vec<Option<Cell>>> = Mutex::new(vec![None; jobs.len()]);
     let d_max = opts.kind.difference_order();
     std::thread::scope(|s| {
@@ -243,8 +264,9 @@ pub fn analyse(
                 let alpha = noise::acf_noise_id(x, m, d_max)
                     .or_else(|| noise::b1_noise_id(x, m, opts.tau0));
                 let nu = alpha.and_then(|al| edf::edf(opts.kind, al, n_phase, m, p.n));
+                let ci = nu.map(|v| edf::confidence_interval(p.dev, v, opts.confidence));
                 if let Ok(mut o) = out.lock() {
-                    o[j] = Some((p, alpha, nu));
+                    o[j] = Some((p, alpha, nu, ci));
                 }
                 on_step();
             });
@@ -264,7 +286,7 @@ pub fn analyse(
             noise: None,
         };
         for t in 0..ms.len() {
-            let Some((p, alpha, nu)) = cells[a * ms.len() + t] else {
+            let Some((p, alpha, nu, ci)) = cells[a * ms.len() + t] else {
                 return Err(Error::Degenerate(format!(
                     "{} is not defined at tau = {} s for this log",
                     opts.kind.name(),
@@ -272,7 +294,6 @@ pub fn analyse(
                 )));
             };
             n[t] = p.n;
-            let ci = nu.map(|v| edf::confidence_interval(p.dev, v, opts.confidence));
             r.dev.push(p.dev);
             r.alpha.push(alpha);
             r.edf.push(nu);
