@@ -141,7 +141,9 @@ const fn pow5_table() -> [(u64, u64, i32); ENTRIES] {
 /// its bits from 128 up by at most one, up or down: unless their remainder bits `r` are at a
 /// rounding boundary (`r` zero or all ones, or within one of one half: five values in
 /// `2^10`), the rounding is the same for all three neighbours. The rest take the full
-/// product ([`to_f64_full`]).
+/// product ([`to_f64_full`]), which gives the same result for any input. The test is
+/// `(r + 1) mod half ≤ 2`, one addition and one comparison: it holds for those five values
+/// and for `r = 1`, a sixth that the full product then decides.
 #[inline(always)]
 pub(super) fn to_f64(neg: bool, m: u64, q: i64) -> Option<f64> {
     let &(p_hi, _, e5) = POW5.get(usize::try_from(q - Q_MIN).ok()?)?;
@@ -158,7 +160,7 @@ pub(super) fn to_f64(neg: bool, m: u64, q: i64) -> Option<f64> {
     let mask = (1u64 << s) - 1;
     let rem = x_top & mask;
     let half = 1u64 << (s - 1);
-    if (rem == 0) | (rem.abs_diff(half) <= 1) | (rem == mask) {
+    if (rem + 1) & (half - 1) <= 2 {
         return to_f64_full(neg, m, q);
     }
     let sig = (x_top >> s) + u64::from(rem > half);
