@@ -339,7 +339,10 @@ fn bad_input_is_a_clear_error() {
             opts.threads = threads;
             let e = analyse(vec![y], &opts, &no_progress).unwrap_err();
             let want = format!("sample {}: -inf", bad[0] + 1);
-            assert!(e.to_string().contains(&want), "{threads} threads, {bad:?}: {e}");
+            assert!(
+                e.to_string().contains(&want),
+                "{threads} threads, {bad:?}: {e}"
+            );
         }
     }
 }
