@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::gyro::integrate::check_time_stamps;
-use crate::gyro::trend::linear_fit3;
+use crate::gyro::trend::linear_fits;
 
 /// The bias-corrected rate, its integral, and summary figures.
 ///
@@ -78,7 +78,7 @@ pub fn drift(source: &str, samples: &[[f64; 3]], time_s: &[f64], bias: [f64; 3])
         rate.push(r);
         angle.push(acc);
     }
-    let drift_rate_per_h = linear_fit3(&t, &angle).map(|f| f.map_or(0.0, |f| f.slope * 3600.0));
+    let drift_rate_per_h = linear_fits(&t, &angle).map(|f| f.map_or(0.0, |f| f.slope * 3600.0));
     Ok(Drift {
         duration_s: t[n - 1],
         final_angle: angle[n - 1],

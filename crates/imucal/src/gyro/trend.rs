@@ -16,49 +16,31 @@ pub struct LineFit {
 ///
 /// `slope = Σ (t − t̄)(y − ȳ) / Σ (t − t̄)²`, `intercept = ȳ − slope · t̄`.
 pub fn linear_fit(t: &[f64], y: &[f64]) -> Option<LineFit> {
-    let n = t.len().min(y.len());
-    if n < 2 {
-        return None;
-    }
-    let nf = n as f64;
-    let tm = t[..n].iter().sum::<f64>() / nf;
-    let ym = y[..n].iter().sum::<f64>() / nf;
-    let (mut stt, mut sty) = (0.0, 0.0);
-    for i in 0..n {
-        let dt = t[i] - tm;
-        stt += dt * dt;
-        sty += dt * (y[i] - ym);
-    }
-    if stt <= 0.0 {
-        return None;
-    }
-    let slope = sty / stt;
-    Some(LineFit {
-        intercept: ym - slope * tm,
-        slope,
-    })
+    let [fit] = linear_fits(t, y.as_chunks::<1>().0);
+    fit
 }
 
-/// [`linear_fit`] of each component of `y` against `t`: the same sums in the same order, so
-/// each line is the one `linear_fit` gives for that component as its own series.
-pub fn linear_fit3(t: &[f64], y: &[[f64; 3]]) -> [Option<LineFit>; 3] {
+/// [`linear_fit`] of each component of `y` against `t`, in one pass over the samples: the
+/// same sums in the same order, so each line is, bit for bit, the one `linear_fit` gives for
+/// that component as its own series.
+pub fn linear_fits<const N: usize>(t: &[f64], y: &[[f64; N]]) -> [Option<LineFit>; N] {
     let n = t.len().min(y.len());
     if n < 2 {
-        return [None; 3];
+        return [None; N];
     }
     let nf = n as f64;
     let tm = t[..n].iter().sum::<f64>() / nf;
-    let ym: [f64; 3] = std::array::from_fn(|k| y[..n].iter().map(|v| v[k]).sum::<f64>() / nf);
-    let (mut stt, mut sty) = (0.0, [0.0; 3]);
+    let ym: [f64; N] = std::array::from_fn(|k| y[..n].iter().map(|v| v[k]).sum::<f64>() / nf);
+    let (mut stt, mut sty) = (0.0, [0.0; N]);
     for i in 0..n {
         let dt = t[i] - tm;
         stt += dt * dt;
-        for k in 0..3 {
+        for k in 0..N {
             sty[k] += dt * (y[i][k] - ym[k]);
         }
     }
     if stt <= 0.0 {
-        return [None; 3];
+        return [None; N];
     }
     std::array::from_fn(|k| {
         let slope = sty[k] / stt;
@@ -100,12 +82,12 @@ mod tests {
             .iter()
             .map(|t| [t.sin(), 0.3 - 2.0 * t, (3.0 * t).cos() * t])
             .collect();
-        let three = linear_fit3(&t, &y);
+        let three = linear_fits(&t, &y);
         for (k, fit) in three.iter().enumerate() {
             let one: Vec<f64> = y.iter().map(|v| v[k]).collect();
             assert_eq!(*fit, linear_fit(&t, &one), "component {k}");
         }
-        assert_eq!(linear_fit3(&[1.0, 1.0], &[[0.0; 3], [1.0; 3]]), [None; 3]);
+        assert_eq!(linear_fits(&[1.0, 1.0], &[[0.0; 3], [1.0; 3]]), [None; 3]);
     }
 
     #[test]
