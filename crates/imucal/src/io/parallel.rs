@@ -581,48 +581,77 @@ impl<'a> Sink<'a, '_> {
 }
 
 /// The merge, shared by the threads: blocks are merged strictly in file order (`next` is the
-/// sequence number of the block whose turn it is); the first error stops the read.
+/// sequence number of the block whose turn it is); the first error stops the read. A block
+/// parsed before its turn is parked here, and merged by whichever thread hands in the block
+/// before it, so no thread waits for the other's block.
 struct Turns<'a, 's> {
     merge: Merge,
     sink: Sink<'a, 's>,
     next: usize,
     error: Option<Error>,
+    /// Blocks handed in before their turn, with their sequence numbers (at most a few).
+    parked: Vec<(usize, Result<Parsed>)>,
+    /// Merged blocks' buffers, for reuse.
+    spare: Vec<Parsed>,
 }
 
 type Shared<'a, 's> = (Mutex<Turns<'a, 's>>, Condvar);
 
-/// Waits for block `seq`'s turn, then merges it (or records the error in its place).
-/// Returns whether the read goes on.
-fn commit(turns: &Shared, seq: usize, block: Result<&Parsed>) -> bool {
+/// Hands in block `seq` (or the error in its place): merges it if its turn has come, then
+/// every parked block whose turn follows; else parks it. Returns whether the read goes on.
+fn hand_in(turns: &Shared, seq: usize, block: Result<Parsed>) -> bool {
     let (lock, cv) = turns;
     let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
-    while t.next != seq && t.error.is_none() {
-        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
-    }
     if t.error.is_some() {
         return false;
     }
-    t.next += 1;
-    let (p, from) = match block.and_then(|p| t.merge.account(p).map(|from| (p, from))) {
-        Ok(placed) => placed,
-        Err(e) => {
-            t.error = Some(e);
-            cv.notify_all();
-            return false;
+    t.parked.push((seq, block));
+    while let Some(i) = t.parked.iter().position(|(s, _)| *s == t.next) {
+        let (_, block) = t.parked.swap_remove(i);
+        t.next += 1;
+        let (p, from) = match block.and_then(|p| t.merge.account(&p).map(|from| (p, from))) {
+            Ok(placed) => placed,
+            Err(e) => {
+                t.error = Some(e);
+                t.parked.clear();
+                cv.notify_all();
+                return false;
+            }
+        };
+        let first = t.merge.report.data_rows - (p.rows - from);
+        if let Some((room, time)) = t.sink.place(&p, from, first) {
+            // The copy is made outside the lock, while the other thread merges or parses.
+            drop(t);
+            room.fill(p.values_from(from));
+            if let Some(dst) = time {
+                dst.copy_from_slice(&p.time[from..]);
+            }
+            t = lock.lock().unwrap_or_else(|e| e.into_inner());
         }
-    };
-    let first = t.merge.report.data_rows - (p.rows - from);
-    let slots = t.sink.place(p, from, first);
-    drop(t);
-    cv.notify_all();
-    if let Some((room, time)) = slots {
-        room.fill(p.values_from(from));
-        if let Some(dst) = time {
-            dst.copy_from_slice(&p.time[from..]);
-        }
+        t.spare.push(p);
+        cv.notify_all();
     }
-    true
+    t.error.is_none()
 }
+
+/// A parsed-block buffer for the next block, from the spares when there is one. With
+/// `wait`, first waits while [`MAX_PARKED`] blocks are parked (their earlier block is being
+/// parsed by the other thread), so that memory stays bounded; `None` when the read has
+/// stopped.
+fn next_buffer(turns: &Shared, wait: bool) -> Option<Parsed> {
+    let (lock, cv) = turns;
+    let mut t = lock.lock().unwrap_or_else(|e| e.into_inner());
+    while wait && t.parked.len() >= MAX_PARKED && t.error.is_none() {
+        t = cv.wait(t).unwrap_or_else(|e| e.into_inner());
+    }
+    if t.error.is_some() {
+        return None;
+    }
+    Some(t.spare.pop().unwrap_or_default())
+}
+
+/// Blocks that may wait parked for the block before them.
+const MAX_PARKED: usize = 6;
 
 /// The error when the helper thread is gone (it panicked; the scope re-raises the panic).
 fn helper_gone(name: &str) -> Error {
@@ -753,6 +782,8 @@ fn run_blocks<'a, 's, R: Read>(
             sink,
             next: 0,
             error: None,
+            parked: Vec::new(),
+            spare: Vec::new(),
         }),
         Condvar::new(),
     );
@@ -819,7 +850,7 @@ fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
         Ok(true) => {}
         Ok(false) => return,
         Err(e) => {
-            commit(turns, 0, Err(io(e)));
+            hand_in(turns, 0, Err(io(e)));
             return;
         }
     }
@@ -828,20 +859,22 @@ fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
         last => {
             let mut parsed = Parsed::default();
             parse_block(first.text(), cx, &mut parsed);
-            if commit(turns, 0, Ok(&parsed)) {
+            if hand_in(turns, 0, Ok(parsed)) {
                 if let Err(e) = last {
-                    commit(turns, 1, Err(io(e)));
+                    hand_in(turns, 1, Err(io(e)));
                 }
             }
         }
     }
 }
 
-/// The parallel read: blocks in file order are numbered; this thread reads every block and
-/// hands them out in turn to two parsing threads (the even ones to one, the odd ones to the
-/// other), a few ahead. Each parser merges its block as soon as the one before it is merged,
-/// and copies its rows into the columns after that, at the same time as the other parses.
-/// With the reading on a thread of its own, neither parser waits for the other's reading.
+/// The parallel read on two threads, this one and a helper: blocks in file order are
+/// numbered; this thread reads every block and queues it for the helper, a few ahead, and
+/// when the helper's queue is full parses the block itself. A parsed block is merged when its
+/// turn comes, by whichever thread hands in the block before it (copying its rows into the
+/// columns, at the same time as the other thread parses). So both threads stay busy on the
+/// two cores with no third one: a reading thread of its own would take a core from a parser
+/// whenever it ran, and a parser waiting for the other's turn would sit idle.
 fn two_threads<R: Read>(
     cx: &Ctx,
     turns: &Shared,
@@ -849,59 +882,72 @@ fn two_threads<R: Read>(
     first: Block,
     second: Block,
 ) {
-    /// Blocks queued for each parser beyond the one it is parsing.
+    /// Blocks queued for the helper beyond the one it is parsing.
     const AHEAD: usize = 2;
     let name = source_name(turns);
     let io = |e| Error::io(&name, e);
     std::thread::scope(|s| {
-        let (free_tx, free_rx) = mpsc::channel::<(Block, Parsed)>();
-        let parsers: Vec<_> = (0..2)
-            .map(|_| {
-                let (job_tx, job_rx) = mpsc::sync_channel::<(usize, Block, Parsed)>(AHEAD);
-                let free_tx = free_tx.clone();
-                s.spawn(move || {
-                    let _stop = StopOnPanic(turns);
-                    for (seq, block, mut parsed) in job_rx {
-                        parse_block(block.text(), cx, &mut parsed);
-                        let go = commit(turns, seq, Ok(&parsed));
-                        // The reader may be done and gone; the buffers are then simply dropped.
-                        let _ = free_tx.send((block, parsed));
-                        if !go {
-                            break;
+        let (free_tx, free_rx) = mpsc::channel::<Block>();
+        let (job_tx, job_rx) = mpsc::sync_channel::<(usize, Block)>(AHEAD);
+        s.spawn(move || {
+            let _stop = StopOnPanic(turns);
+            for (seq, block) in job_rx {
+                let Some(mut parsed) = next_buffer(turns, false) else {
+                    break;
+                };
+                parse_block(block.text(), cx, &mut parsed);
+                let go = hand_in(turns, seq, Ok(parsed));
+                // The reader may be done and gone; the buffer is then simply dropped.
+                let _ = free_tx.send(block);
+                if !go {
+                    break;
+                }
+            }
+        });
+        let mut own = None;
+        let mut next = Some((0, first, Some(second)));
+        let mut seq = 1;
+        loop {
+            let (at, block) = match next.take() {
+                Some((at, block, rest)) => {
+                    if let Some(second) = rest {
+                        next = Some((1, second, None));
+                    }
+                    (at, block)
+                }
+                None => {
+                    seq += 1;
+                    let mut block = own
+                        .take()
+                        .or_else(|| free_rx.try_recv().ok())
+                        .unwrap_or_else(Block::new);
+                    match reader.next_block(&mut block) {
+                        Ok(true) => (seq, block),
+                        Ok(false) => return,
+                        Err(e) => {
+                            hand_in(turns, seq, Err(io(e)));
+                            return;
                         }
                     }
-                });
-                job_tx
-            })
-            .collect();
-        drop(free_tx);
-        let hand_out = |seq: usize, block: Block, parsed: Parsed| {
-            parsers[seq % 2].send((seq, block, parsed)).is_ok()
-        };
-        for (seq, block) in [first, second].into_iter().enumerate() {
-            if !hand_out(seq, block, Parsed::default()) {
-                commit(turns, seq, Err(helper_gone(&name)));
-                return;
-            }
-        }
-        let mut seq = 2;
-        loop {
-            let (mut block, parsed) = free_rx
-                .try_recv()
-                .unwrap_or_else(|_| (Block::new(), Parsed::default()));
-            match reader.next_block(&mut block) {
-                Ok(true) => {}
-                Ok(false) => return,
-                Err(e) => {
-                    commit(turns, seq, Err(io(e)));
+                }
+            };
+            match job_tx.try_send((at, block)) {
+                Ok(()) => {}
+                Err(mpsc::TrySendError::Full((at, block))) => {
+                    let Some(mut parsed) = next_buffer(turns, true) else {
+                        return;
+                    };
+                    parse_block(block.text(), cx, &mut parsed);
+                    if !hand_in(turns, at, Ok(parsed)) {
+                        return;
+                    }
+                    own = Some(block);
+                }
+                Err(mpsc::TrySendError::Disconnected(_)) => {
+                    hand_in(turns, at, Err(helper_gone(&name)));
                     return;
                 }
             }
-            if !hand_out(seq, block, parsed) {
-                commit(turns, seq, Err(helper_gone(&name)));
-                return;
-            }
-            seq += 1;
         }
     });
 }

@@ -156,11 +156,15 @@ impl<'a> Room<'a> {
     /// Fills the rows with `values`, row after row (as many rows as there are here).
     pub(super) fn fill(self, values: &[f64]) {
         match self {
-            Room::Columns(cols) => {
+            Room::Columns(mut cols) => {
                 let w = cols.len();
+                if let [c] = &mut cols[..] {
+                    c.copy_from_slice(&values[..c.len()]);
+                    return;
+                }
                 for (k, c) in cols.into_iter().enumerate() {
-                    for (dst, src) in c.iter_mut().zip(values.iter().skip(k).step_by(w)) {
-                        *dst = *src;
+                    for (dst, row) in c.iter_mut().zip(values.chunks_exact(w)) {
+                        *dst = row[k];
                     }
                 }
             }
