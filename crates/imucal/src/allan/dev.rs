@@ -328,16 +328,8 @@ fn fill_blocks(group: Vec<(&mut [f64], &Comp)>, mean: f64, tau0: f64) {
     let same = group.iter().all(|g| g.0.len() == len);
     match <[(&mut [f64], &Comp); FILL_LANES]>::try_from(group) {
         Ok(four) if same => {
-            let mut st = four.each_ref().map(|g| *g.1);
-            let [d0, d1, d2, d3] = four.map(|g| g.0);
-            let rows = d0.iter_mut().zip(d1.iter_mut()).zip(d2.iter_mut()).zip(d3);
-            for (((p0, p1), p2), p3) in rows {
-                for (p, st) in [p0, p1, p2, p3].into_iter().zip(st.iter_mut()) {
-                    let r = *p - mean;
-                    *p = st.total() * tau0;
-                    *st = st.add(r);
-                }
-            }
+            let st = four.each_ref().map(|g| *g.1);
+            fill_four(four.map(|g| g.0), st, mean, tau0);
         }
         Ok(four) => four
             .into_iter()
@@ -345,6 +337,110 @@ fn fill_blocks(group: Vec<(&mut [f64], &Comp)>, mean: f64, tau0: f64) {
         Err(few) => few
             .into_iter()
             .for_each(|(d, st)| fill_one(d, *st, mean, tau0)),
+    }
+}
+
+/// Four blocks of equal length filled interleaved (element `i` of each block in turn), each
+/// as [`fill_one`] fills it. On x86-64 CPUs with AVX2 the four blocks are the four lanes of
+/// one vector (same arithmetic, same result).
+fn fill_four(d: [&mut [f64]; FILL_LANES], st: [Comp; FILL_LANES], mean: f64, tau0: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        return unsafe { fill_four_avx2(d, st, mean, tau0) };
+    }
+    fill_four_portable(d, st, mean, tau0);
+}
+
+/// [`fill_four`] in plain Rust.
+fn fill_four_portable(
+    d: [&mut [f64]; FILL_LANES],
+    mut st: [Comp; FILL_LANES],
+    mean: f64,
+    tau0: f64,
+) {
+    let [d0, d1, d2, d3] = d;
+    let rows = d0.iter_mut().zip(d1.iter_mut()).zip(d2.iter_mut()).zip(d3);
+    for (((p0, p1), p2), p3) in rows {
+        for (p, st) in [p0, p1, p2, p3].into_iter().zip(st.iter_mut()) {
+            let r = *p - mean;
+            *p = st.total() * tau0;
+            *st = st.add(r);
+        }
+    }
+}
+
+/// [`fill_four`] with AVX2: block `b` in lane `b`, four elements of each block loaded at a
+/// time and transposed, so that each step is one vector of [`Comp::add`]'s operations in the
+/// same order (no fused multiply-add), then transposed back and stored.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fill_four_avx2(
+    d: [&mut [f64]; FILL_LANES],
+    st: [Comp; FILL_LANES],
+    mean: f64,
+    tau0: f64,
+) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_permute2f128_pd,
+        _mm256_set1_pd, _mm256_setr_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd,
+        _mm256_unpacklo_pd,
+    };
+    /// Rows of a 4 x 4 matrix become its columns (the transpose is its own inverse).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let a = _mm256_unpacklo_pd(r[0], r[1]);
+        let b = _mm256_unpackhi_pd(r[0], r[1]);
+        let c = _mm256_unpacklo_pd(r[2], r[3]);
+        let e = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd(a, c, 0x20),
+            _mm256_permute2f128_pd(b, e, 0x20),
+            _mm256_permute2f128_pd(a, c, 0x31),
+            _mm256_permute2f128_pd(b, e, 0x31),
+        ]
+    }
+    let len = d[0].len();
+    let full = len - len % 4;
+    let mv = _mm256_set1_pd(mean);
+    let tv = _mm256_set1_pd(tau0);
+    let mut s = _mm256_setr_pd(st[0].s, st[1].s, st[2].s, st[3].s);
+    let mut c = _mm256_setr_pd(st[0].c, st[1].c, st[2].c, st[3].c);
+    let mut d = d;
+    let p = d.each_mut().map(|b| b.as_mut_ptr());
+    let mut i = 0;
+    while i < full {
+        // SAFETY: every block holds `len >= i + 4` elements.
+        let rows = p.map(|b| unsafe { _mm256_loadu_pd(b.add(i)) });
+        let mut cols = transpose(rows);
+        for v in cols.iter_mut() {
+            let r = _mm256_sub_pd(*v, mv);
+            *v = _mm256_mul_pd(_mm256_add_pd(s, c), tv);
+            let t = _mm256_add_pd(s, r);
+            let z = _mm256_sub_pd(t, s);
+            let e = _mm256_add_pd(_mm256_sub_pd(s, _mm256_sub_pd(t, z)), _mm256_sub_pd(r, z));
+            c = _mm256_add_pd(c, e);
+            s = t;
+        }
+        for (b, row) in p.iter().zip(transpose(cols)) {
+            // SAFETY: as for the loads.
+            unsafe { _mm256_storeu_pd(b.add(i), row) };
+        }
+        i += 4;
+    }
+    let mut ls = [0.0f64; 4];
+    let mut lc = [0.0f64; 4];
+    // SAFETY: each array has room for the 4 lanes.
+    unsafe {
+        _mm256_storeu_pd(ls.as_mut_ptr(), s);
+        _mm256_storeu_pd(lc.as_mut_ptr(), c);
+    }
+    for (b, (s, c)) in d.iter_mut().zip(ls.into_iter().zip(lc)) {
+        fill_one(&mut b[full..], Comp { s, c }, mean, tau0);
     }
 }
 
@@ -956,6 +1052,33 @@ mod tests {
         let want = naive - (y[999] - 200.0);
         assert!((q.total() - want).abs() <= 1e-12 * want.abs());
         assert_eq!(block_sum(&y[..999], 200.0), q);
+    }
+
+    #[test]
+    fn vector_phase_fill_gives_the_bits_of_the_portable_one() {
+        for len in [0, 1, 3, 4, 5, 1000, 1003] {
+            let y = biased_rate(4 * len, len as u64 + 11);
+            let st =
+                [(0.5, 1e-17), (-3.0, 0.0), (1e6, -2e-11), (0.0, 0.0)].map(|(s, c)| Comp { s, c });
+            let mut a = y.clone();
+            let mut b = y.clone();
+            fn split(v: &mut [f64], len: usize) -> [&mut [f64]; FILL_LANES] {
+                let mut it = v.chunks_mut(len.max(1));
+                [(); FILL_LANES].map(|_| it.next().unwrap_or_default())
+            }
+            fill_four_portable(split(&mut a, len), st, 250.0, 0.01);
+            fill_four(split(&mut b, len), st, 250.0, 0.01);
+            assert_eq!(
+                a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "len={len}"
+            );
+            // The fill did something: each block starts at its carried state.
+            if len > 0 {
+                assert_eq!(a[0], 0.5 * 0.01 + 1e-17 * 0.01);
+                assert_ne!(a, y);
+            }
+        }
     }
 
     /// The overlapping ADEV sum written out term by term, for `x` of length `n`.
