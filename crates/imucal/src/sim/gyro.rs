@@ -160,6 +160,9 @@ pub(crate) fn gyro_sensor(
     }
 }
 
+/// Samples whose normal variates [`generate`] draws at once (about 2 MiB of them).
+const NORMALS_CHUNK: usize = 8192;
+
 /// Simulates a still log (see the module docs).
 pub fn generate(c: &Config) -> Result<GyroData> {
     let n = samples_for(c.duration_s, c.rate_hz, "sim gyro")?;
@@ -207,7 +210,24 @@ pub fn generate(c: &Config) -> Result<GyroData> {
         .map(|phi| (var * (1.0 - phi * phi)).sqrt())
         .collect();
     let walk_step = c.rrw * dt.sqrt();
+    // The normal variates are drawn a chunk of samples at a time (on two threads, the same
+    // values as one at a time), in the order the loop below uses them: per sample the
+    // sensor's noise (when it has any), each Gauss–Markov process's innovation, the walk's.
+    let noisy = still.noise_sigma > 0.0;
+    let per_sample = 3 * (usize::from(noisy) + gm.len() + 1);
+    let mut normals = Vec::new();
+    let mut at = 0;
     for k in 0..n {
+        if at == normals.len() {
+            normals.resize((n - k).min(NORMALS_CHUNK) * per_sample, 0.0);
+            rng.gaussians(&mut normals);
+            at = 0;
+        }
+        let mut draw3 = || {
+            let w = [normals[at], normals[at + 1], normals[at + 2]];
+            at += 3;
+            w
+        };
         let t = k as f64 * dt;
         let flicker = gm.iter().fold([0.0; 3], |acc, x| mat3::add(acc, *x));
         let mut drift = mat3::add(flicker, walk);
@@ -217,16 +237,17 @@ pub fn generate(c: &Config) -> Result<GyroData> {
             drift = mat3::add(drift, [coeff * (temp - TEMP_START_C); 3]);
         }
         still.offset = mat3::add(bias, drift);
-        let (r, sat) = still.raw([0.0; 3], &mut rng);
+        let noise = if noisy { draw3() } else { [0.0; 3] };
+        let (r, sat) = still.raw_with_noise([0.0; 3], noise);
         saturated += usize::from(sat);
         data.raw.push(r);
         data.time_s.push(t);
         data.bias_true.push(still.offset);
         for ((x, &phi), &q) in gm.iter_mut().zip(&phis).zip(&gm_q) {
-            let w = rng.gaussian3();
+            let w = draw3();
             *x = std::array::from_fn(|i| phi * x[i] + q * w[i]);
         }
-        let w = rng.gaussian3();
+        let w = draw3();
         walk = std::array::from_fn(|i| walk[i] + walk_step * w[i]);
     }
     let mean_bias: Vec3 =

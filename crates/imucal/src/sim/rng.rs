@@ -7,6 +7,9 @@
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
+/// Box–Muller pairs from which [`SimRng::gaussians`] uses a second thread.
+const PARALLEL_PAIRS: usize = 1 << 14;
+
 /// A seeded random stream: uniform and Gaussian variates.
 #[derive(Debug, Clone)]
 pub struct SimRng {
@@ -49,6 +52,57 @@ impl SimRng {
         r * c
     }
 
+    /// Fills `out` with the next `out.len()` standard normal variates: the values of as many
+    /// [`gaussian`](Self::gaussian) calls, to the bit, and the stream left where those calls
+    /// would leave it. Long runs are computed on two threads: ChaCha20 can start anywhere in
+    /// its stream, and the `j`-th Box–Muller pair from here takes the stream's 32-bit words
+    /// `4j..4j + 4` (two 64-bit draws).
+    pub fn gaussians(&mut self, out: &mut [f64]) {
+        let out = match out {
+            [] => return,
+            [first, rest @ ..] if self.spare.is_some() => {
+                *first = self.spare.take().unwrap_or_default();
+                rest
+            }
+            all => all,
+        };
+        let pairs = out.len().div_ceil(2);
+        let start = self.inner.get_word_pos();
+        // The first `split` pairs here, the rest on a second thread from their own position.
+        let split = if pairs >= PARALLEL_PAIRS {
+            pairs / 2
+        } else {
+            pairs
+        };
+        let (mine, theirs) = out.split_at_mut((2 * split).min(out.len()));
+        let mut other = self.clone();
+        other.inner.set_word_pos(start + 4 * split as u128);
+        let spare = std::thread::scope(|s| {
+            let job = (!theirs.is_empty()).then(|| s.spawn(move || other.pairs_into(theirs)));
+            let spare = self.pairs_into(mine);
+            job.map_or(spare, |j| {
+                j.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
+            })
+        });
+        self.inner.set_word_pos(start + 4 * pairs as u128);
+        self.spare = spare;
+    }
+
+    /// Box–Muller pairs into `out`, in order; the unused second value of the last pair when
+    /// `out`'s length is odd.
+    fn pairs_into(&mut self, out: &mut [f64]) -> Option<f64> {
+        let mut spare = None;
+        for p in out.chunks_mut(2) {
+            let (a, b) = (self.gaussian(), self.spare.take());
+            p[0] = a;
+            match p.get_mut(1) {
+                Some(v) => *v = b.unwrap_or_default(),
+                None => spare = b,
+            }
+        }
+        spare
+    }
+
     /// Three independent standard normal variates.
     pub fn gaussian3(&mut self) -> [f64; 3] {
         [self.gaussian(), self.gaussian(), self.gaussian()]
@@ -75,6 +129,51 @@ mod tests {
         let xc: Vec<f64> = (0..100).map(|_| c.gaussian()).collect();
         assert_eq!(xa, xb);
         assert_ne!(xa, xc);
+    }
+
+    #[test]
+    fn a_run_of_gaussians_is_the_same_as_one_call_at_a_time() {
+        // Odd and even lengths, short and long (two threads), after a spare and after an odd
+        // number of uniform draws.
+        for (len, uniforms, spare) in [
+            (0, 0, true),
+            (1, 0, false),
+            (1, 0, true),
+            (7, 3, true),
+            (8, 1, false),
+            (100_001, 0, true),
+            (100_000, 5, false),
+        ] {
+            let mut one = SimRng::new(len as u64 + 3);
+            for _ in 0..uniforms {
+                one.uniform();
+            }
+            if spare {
+                one.gaussian();
+            }
+            let mut run = one.clone();
+            let want: Vec<u64> = (0..len).map(|_| one.gaussian().to_bits()).collect();
+            let mut got = vec![0.0; len];
+            run.gaussians(&mut got);
+            assert_eq!(
+                got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                want,
+                "len {len}"
+            );
+            // The stream goes on the same way: the spare, then fresh pairs, then uniforms.
+            for _ in 0..3 {
+                assert_eq!(
+                    run.gaussian().to_bits(),
+                    one.gaussian().to_bits(),
+                    "len {len}"
+                );
+            }
+            assert_eq!(
+                run.uniform().to_bits(),
+                one.uniform().to_bits(),
+                "len {len}"
+            );
+        }
     }
 
     #[test]

@@ -61,6 +61,12 @@ impl SimSensor {
         } else {
             [0.0; 3]
         };
+        self.raw_with_noise(t, n)
+    }
+
+    /// [`raw`](Self::raw) with the three standard normal variates of its noise given: the ones
+    /// it would draw, or zeros when `noise_sigma` is zero (it then draws none).
+    pub fn raw_with_noise(&self, t: Vec3, n: [f64; 3]) -> ([f64; 3], bool) {
         let analogue = mat3::add(
             mat3::add(mat3::mul_vec(&self.distortion, t), self.offset),
             mat3::scale(n, self.noise_sigma),
