@@ -212,17 +212,15 @@ fn to_f64_full(neg: bool, m: u64, q: i64) -> Option<f64> {
 /// The `f64` `±sig · 2^e2` for a rounded 53- or 54-bit `sig` (`2^53` after rounding up
 /// carries into the exponent); `None` outside the normal range.
 #[inline(always)]
-fn finish(neg: bool, mut sig: u64, e2: i64) -> Option<f64> {
-    // v = sig · 2^e2; the biased exponent adds 52 + 1023.
-    let mut biased = e2 + 1075;
-    if sig == 1 << 53 {
-        sig = 1 << 52;
-        biased += 1;
-    }
-    if !(1..=2046).contains(&biased) {
+fn finish(neg: bool, sig: u64, e2: i64) -> Option<f64> {
+    // v = sig · 2^e2; the biased exponent adds 52 + 1023. `sig` is in 2^52..=2^53: adding
+    // `(biased - 1) · 2^52` puts `sig`'s top bit into the exponent, so a rounding up to
+    // 2^53 carries into it by itself.
+    let biased = e2 + 1075;
+    if !(1..=2046).contains(&(biased + (sig >> 53) as i64)) {
         return None;
     }
-    let bits = (sig & ((1 << 52) - 1)) | (biased as u64) << 52 | u64::from(neg) << 63;
+    let bits = sig.wrapping_add(((biased - 1) as u64) << 52) | u64::from(neg) << 63;
     Some(f64::from_bits(bits))
 }
 

@@ -116,6 +116,12 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
     if pos < BEFORE {
         return run;
     }
+    // Every line taken holds a byte and its `\n`: room for all of them, written through a
+    // pointer (one length update at the end, not one a value).
+    out.reserve((n - pos) / 2);
+    let filled = out.len();
+    // SAFETY: `filled <= capacity`.
+    let mut dst = unsafe { out.as_mut_ptr().add(filled) };
     while pos + 64 <= n {
         // SAFETY: `pos + 64 <= n`: both 32-byte loads are inside `t`; they need no alignment.
         let (a, b) = unsafe {
@@ -151,7 +157,7 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
                 sign: minus,
                 exp: 0,
             };
-            two_lines(t, pos, end1, end2, c, scale, out)
+            two_lines(t, pos, end1, end2, c, scale, &mut dst)
         } else {
             let c = Classes {
                 nl,
@@ -162,9 +168,8 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
                 sign: minus | eq64(a, b, b'+'),
                 exp: eq64(a, b, b'e') | eq64(a, b, b'E'),
             };
-            two_lines(t, pos, end1, end2, c, scale, out)
+            two_lines(t, pos, end1, end2, c, scale, &mut dst)
         };
-        run.lines += step.lines;
         run.crlf += step.crlf;
         pos = step.pos;
         if step.lines < 2 {
@@ -172,11 +177,17 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
         }
     }
     run.pos = pos;
+    // SAFETY: `dst` moved one value past `out.as_mut_ptr() + filled` for each line taken,
+    // each written, within the room reserved.
+    unsafe {
+        run.lines = usize::try_from(dst.offset_from(out.as_ptr().add(filled))).unwrap_or(0);
+        out.set_len(filled + run.lines);
+    }
     run
 }
 
 /// The two lines at `t[pos..]` whose `\n` are at `end1` and `end2` (`c` their classes),
-/// their values pushed to `out` times `scale`: how many were taken (0, 1 or 2), of those how
+/// their values written at `dst` (which moves past them) times `scale`: how many were taken (0, 1 or 2), of those how
 /// many ended in `\r\n`, and where the line after the last one taken starts.
 #[inline(always)]
 unsafe fn two_lines(
@@ -186,7 +197,7 @@ unsafe fn two_lines(
     end2: u32,
     c: Classes,
     scale: f64,
-    out: &mut Vec<f64>,
+    dst: &mut *mut f64,
 ) -> Run {
     // Unrolled: a loop over the two lines is 30 % slower.
     let mut r = Run {
@@ -196,7 +207,11 @@ unsafe fn two_lines(
     let Some((v, crlf)) = (unsafe { line(t, pos, end1, c) }) else {
         return r;
     };
-    out.push(v * scale);
+    // SAFETY: room for every line taken was reserved by `run`.
+    unsafe {
+        dst.write(v * scale);
+        *dst = dst.add(1);
+    }
     let s = end1 + 1;
     r = Run {
         pos: pos + s as usize,
@@ -206,7 +221,11 @@ unsafe fn two_lines(
     let Some((v, crlf)) = (unsafe { line(t, r.pos, end2 - s, c.shr(s)) }) else {
         return r;
     };
-    out.push(v * scale);
+    // SAFETY: as for the first line.
+    unsafe {
+        dst.write(v * scale);
+        *dst = dst.add(1);
+    }
     Run {
         pos: pos + end2 as usize + 1,
         lines: 2,

@@ -2,16 +2,17 @@
 //!
 //! After [`super::stream::RowReader`] has detected the layout and served its sample, the rest
 //! of the input is cut into blocks of whole lines ([`super::blocks`]). The calling thread reads
-//! them and two parsing threads take every other block each; each
-//! block becomes a [`Parsed`]: the selected values (× scale, row after row) and time values
-//! of its data rows, its line and ending counts, its skipped-line count with the first [`SKIPPED_KEPT`]
-//! of them (block-relative line numbers) and the first line that stops the read (a line over
-//! [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in file order, which
-//! applies everything that depends on what came before: absolute line numbers, the leading
-//! all-zero rows, the global list of skipped lines, the first error, rate-derived times.
-//! Each thread merges its own block when its turn comes; when the input's size is known the
-//! [`Store`] (columns, or 3-vectors) is sized up front for the rows it is expected to hold,
-//! so each thread then copies its rows into its own part of it without holding the lock.
+//! them, queues them for a helper thread a few ahead, and parses the ones that find the queue
+//! full; each block becomes a [`Parsed`]: the selected values (× scale, row after row) and
+//! time values of its data rows, its line and ending counts, its skipped-line count with the
+//! first [`SKIPPED_KEPT`] of them (block-relative line numbers) and the first line that stops
+//! the read (a line over [`MAX_LINE`], or a skipped line under `strict`). Blocks are merged in
+//! file order, which applies everything that depends on what came before: absolute line
+//! numbers, the leading all-zero rows, the global list of skipped lines, the first error,
+//! rate-derived times. A block parsed before its turn is parked, and merged by the thread
+//! that hands in the block before it; when the input's size is known the [`Store`] (columns,
+//! or 3-vectors) is sized up front for the rows it is expected to hold, so the merging thread
+//! then copies the rows into their part of it without holding the lock.
 //!
 //! A line is classified exactly as the sequential reader does it (the same
 //! [`super::stream::classify`]); the common rows are first tried by fused parsers that find
