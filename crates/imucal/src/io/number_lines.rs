@@ -117,7 +117,10 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
         return run;
     }
     // Every line taken holds a byte and its `\n`: room for all of them, written through a
-    // pointer (one length update at the end, not one a value).
+    // pointer (one length update at the end, not one a value). The room is four times the
+    // text's size (1 MiB for a 256 KiB block, the buffer reused block after block); only the
+    // part written is touched (room reserved a stretch of text at a time instead cost 2 % more
+    // instructions a line).
     out.reserve((n - pos) / 2);
     let filled = out.len();
     // SAFETY: `filled <= capacity`.
@@ -187,8 +190,9 @@ pub(super) unsafe fn run(t: &[u8], mut pos: usize, scale: f64, out: &mut Vec<f64
 }
 
 /// The two lines at `t[pos..]` whose `\n` are at `end1` and `end2` (`c` their classes),
-/// their values written at `dst` (which moves past them) times `scale`: how many were taken (0, 1 or 2), of those how
-/// many ended in `\r\n`, and where the line after the last one taken starts.
+/// their values times `scale` written at `dst` (which moves past them): how many were taken
+/// (0, 1 or 2), of those how many ended in `\r\n`, and where the line after the last one
+/// taken starts.
 #[inline(always)]
 unsafe fn two_lines(
     t: &[u8],

@@ -905,25 +905,19 @@ fn two_threads<R: Read>(
                 }
             }
         });
+        // A block buffer free for the next read: the last one this thread parsed.
         let mut own = None;
-        let mut next = Some((0, first, Some(second)));
-        let mut seq = 1;
-        loop {
-            let (at, block) = match next.take() {
-                Some((at, block, rest)) => {
-                    if let Some(second) = rest {
-                        next = Some((1, second, None));
-                    }
-                    (at, block)
-                }
+        let mut firsts = [first, second].into_iter();
+        for seq in 0.. {
+            let block = match firsts.next() {
+                Some(block) => block,
                 None => {
-                    seq += 1;
                     let mut block = own
                         .take()
                         .or_else(|| free_rx.try_recv().ok())
                         .unwrap_or_else(Block::new);
                     match reader.next_block(&mut block) {
-                        Ok(true) => (seq, block),
+                        Ok(true) => block,
                         Ok(false) => return,
                         Err(e) => {
                             hand_in(turns, seq, Err(io(e)));
@@ -932,20 +926,20 @@ fn two_threads<R: Read>(
                     }
                 }
             };
-            match job_tx.try_send((at, block)) {
+            match job_tx.try_send((seq, block)) {
                 Ok(()) => {}
-                Err(mpsc::TrySendError::Full((at, block))) => {
+                Err(mpsc::TrySendError::Full((_, block))) => {
                     let Some(mut parsed) = next_buffer(turns, true) else {
                         return;
                     };
                     parse_block(block.text(), cx, &mut parsed);
-                    if !hand_in(turns, at, Ok(parsed)) {
+                    if !hand_in(turns, seq, Ok(parsed)) {
                         return;
                     }
                     own = Some(block);
                 }
                 Err(mpsc::TrySendError::Disconnected(_)) => {
-                    hand_in(turns, at, Err(helper_gone(&name)));
+                    hand_in(turns, seq, Err(helper_gone(&name)));
                     return;
                 }
             }

@@ -159,7 +159,8 @@ impl<'a> Room<'a> {
             Room::Columns(mut cols) => {
                 let w = cols.len();
                 if let [c] = &mut cols[..] {
-                    c.copy_from_slice(&values[..c.len()]);
+                    let n = c.len().min(values.len());
+                    c[..n].copy_from_slice(&values[..n]);
                     return;
                 }
                 for (k, c) in cols.into_iter().enumerate() {
