@@ -11,6 +11,7 @@ use imucal::fit::ellipsoid::{
     TargetTolerance, OUTLIER_SIGMAS,
 };
 use imucal::fit::naive::{minmax, OffsetRule};
+use imucal::io::counted;
 use imucal::profile::Profile;
 use imucal::stats::MeanStd;
 use serde::Serialize;
@@ -759,8 +760,10 @@ fn text(r: &Report) -> String {
         100.0 * r.determinacy_limit
     );
     s += &format!(
-        "distance rms (orthogonal) {:.6} {} per axis; {} outlier(s)\n",
-        r.distance_rms, r.input_unit, r.outliers
+        "distance rms (orthogonal) {:.6} {} per axis; {}\n",
+        r.distance_rms,
+        r.input_unit,
+        counted(r.outliers, "outlier")
     );
     s += &format!(
         "coverage: {} of {} equal-area sphere regions without a sample ({:.0} % gaps)\n",
