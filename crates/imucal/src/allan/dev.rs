@@ -363,11 +363,18 @@ fn fill_four_portable(
     let rows = d0.iter_mut().zip(d1.iter_mut()).zip(d2.iter_mut()).zip(d3);
     for (((p0, p1), p2), p3) in rows {
         for (p, st) in [p0, p1, p2, p3].into_iter().zip(st.iter_mut()) {
-            let r = *p - mean;
-            *p = st.total() * tau0;
-            *st = st.add(r);
+            fill_step(p, st, mean, tau0);
         }
     }
+}
+
+/// One phase sample: `p` (a rate sample) becomes the carried state times `tau0`, and the
+/// state takes in `p − mean`.
+#[inline(always)]
+fn fill_step(p: &mut f64, st: &mut Comp, mean: f64, tau0: f64) {
+    let r = *p - mean;
+    *p = st.total() * tau0;
+    *st = st.add(r);
 }
 
 /// [`fill_four`] with AVX2: block `b` in lane `b`, four elements of each block loaded at a
@@ -446,9 +453,7 @@ unsafe fn fill_four_avx2(
 
 fn fill_one(data: &mut [f64], mut st: Comp, mean: f64, tau0: f64) {
     for v in data.iter_mut() {
-        let r = *v - mean;
-        *v = st.total() * tau0;
-        st = st.add(r);
+        fill_step(v, &mut st, mean, tau0);
     }
 }
 
@@ -1056,6 +1061,10 @@ mod tests {
 
     #[test]
     fn vector_phase_fill_gives_the_bits_of_the_portable_one() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("note: no AVX2 here; the vector phase fill is not used");
+        }
         for len in [0, 1, 3, 4, 5, 1000, 1003] {
             let y = biased_rate(4 * len, len as u64 + 11);
             let st =
@@ -1075,7 +1084,8 @@ mod tests {
             );
             // The fill did something: each block starts at its carried state.
             if len > 0 {
-                assert_eq!(a[0], 0.5 * 0.01 + 1e-17 * 0.01);
+                assert_eq!(a[0], st[0].total() * 0.01);
+                assert_eq!(a[len], st[1].total() * 0.01);
                 assert_ne!(a, y);
             }
         }

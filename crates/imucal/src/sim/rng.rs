@@ -75,10 +75,12 @@ impl SimRng {
             pairs
         };
         let (mine, theirs) = out.split_at_mut((2 * split).min(out.len()));
-        let mut other = self.clone();
-        other.inner.set_word_pos(start + 4 * split as u128);
         let spare = std::thread::scope(|s| {
-            let job = (!theirs.is_empty()).then(|| s.spawn(move || other.pairs_into(theirs)));
+            let job = (!theirs.is_empty()).then(|| {
+                let mut other = self.clone();
+                other.inner.set_word_pos(start + 4 * split as u128);
+                s.spawn(move || other.pairs_into(theirs))
+            });
             let spare = self.pairs_into(mine);
             job.map_or(spare, |j| {
                 j.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
