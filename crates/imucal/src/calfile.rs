@@ -82,6 +82,83 @@ pub const LIMITS: Limits = Limits {
     condition: 1e6,
 };
 
+/// A JSON document walked only to refuse an object that names a key twice: `serde_json`
+/// keeps the last value silently, so a file edited by hand with two `"offset"` entries would
+/// load as whichever came last.
+struct UniqueKeys;
+
+impl<'de> Deserialize<'de> for UniqueKeys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(UniqueKeysVisitor)
+    }
+}
+
+struct UniqueKeysVisitor;
+
+impl<'de> serde::de::Visitor<'de> for UniqueKeysVisitor {
+    type Value = UniqueKeys;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_str<E>(self, _: &str) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_unit<E>(self) -> std::result::Result<UniqueKeys, E> {
+        Ok(UniqueKeys)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<UniqueKeys, A::Error> {
+        while seq.next_element::<UniqueKeys>()?.is_some() {}
+        Ok(UniqueKeys)
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<UniqueKeys, A::Error> {
+        let mut seen = std::collections::BTreeSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            map.next_value::<UniqueKeys>()?;
+            if !seen.insert(key.clone()) {
+                return Err(serde::de::Error::custom(format!(
+                    "the key {key:?} appears twice in one object; which value is meant is not \
+                     clear: keep one and remove the other"
+                )));
+            }
+        }
+        Ok(UniqueKeys)
+    }
+}
+
+/// Checks a field magnitude the user gave (`--field`, a manifest's `field`; `name` says which
+/// in the message): finite, positive and within [`LIMITS`]`.field`, the range a calibration
+/// file holds, so that no command computes a calibration it could not write.
+pub fn check_field(name: &str, f: f64) -> Result<f64> {
+    let (lo, hi) = LIMITS.field;
+    if f.is_finite() && (lo..=hi).contains(&f) {
+        return Ok(f);
+    }
+    Err(Error::Input(format!(
+        "{name} {f} must be a positive magnitude from {lo:e} to {hi:e} in the output unit (1 \
+         for g, the local field in µT, e.g. 48)"
+    )))
+}
+
 /// Fit quality figures stored with a calibration; every field is optional.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Quality {
@@ -224,6 +301,7 @@ impl CalibrationFile {
         };
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| err(format!("not valid JSON: {e}")))?;
+        serde_json::from_str::<UniqueKeys>(text).map_err(|e| err(e.to_string()))?;
         match value.get("schema").and_then(|s| s.as_str()) {
             Some(SCHEMA) => {}
             Some(other) => {
@@ -248,16 +326,25 @@ impl CalibrationFile {
         // Earlier versions wrote `uT`: read every spelling of a unit as the one written now.
         file.input_unit = crate::export::units::canonical(&file.input_unit);
         file.output_unit = crate::export::units::canonical(&file.output_unit);
-        if file.sensor_kind().is_none() {
-            return Err(err(format!(
-                "sensor {:?} is not one of accel, gyro, mag",
-                file.sensor
-            )));
-        }
-        file.validate().map_err(err)?;
-        file.calibration()
-            .map_err(|e| err(format!("unusable calibration: {e}")))?;
+        file.check().map_err(err)?;
         Ok(file)
+    }
+
+    /// Every rule a file must meet to be read back: a known sensor, the numbers of
+    /// [`CalibrationFile::validate`], and a calibration that [`Calibration::new`] accepts.
+    /// [`CalibrationFile::from_json`] applies it on load and [`CalibrationFile::checked_json`]
+    /// before anything is written, so imucal never writes a file it would refuse to load.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        if self.sensor_kind().is_none() {
+            return Err(format!(
+                "sensor {:?} is not one of accel, gyro, mag",
+                self.sensor
+            ));
+        }
+        self.validate()?;
+        self.calibration()
+            .map_err(|e| format!("unusable calibration: {e}"))?;
+        Ok(())
     }
 
     /// Checks that the numbers describe a calibration a sensor can have (see [`LIMITS`]),
@@ -312,7 +399,7 @@ impl CalibrationFile {
         let det = m.determinant();
         if det.is_nan() || det <= 0.0 {
             return Err(format!(
-                "matrix has determinant {det:e}: {}; a calibration matrix maps the sensor's axes                  onto themselves and has a positive determinant",
+                "matrix has determinant {det:e}: {}; a calibration matrix maps the sensor's axes onto themselves and has a positive determinant",
                 if det == 0.0 {
                     "it is singular"
                 } else {
@@ -324,7 +411,7 @@ impl CalibrationFile {
         let cond = sv.max() / sv.min();
         if cond.is_nan() || cond > l.condition {
             return Err(format!(
-                "matrix is nearly singular (condition number {cond:.3e}, at most {:e}): it would                  amplify noise along one axis by that factor",
+                "matrix is nearly singular (condition number {cond:.3e}, at most {:e}): it would amplify noise along one axis by that factor",
                 l.condition
             ));
         }
@@ -333,7 +420,7 @@ impl CalibrationFile {
             let eig = nalgebra::SymmetricEigen::new(m).eigenvalues;
             if eig.iter().any(|&e| e <= 0.0) {
                 return Err(format!(
-                    "matrix is symmetric but not positive definite (eigenvalues {:.6e}, {:.6e},                      {:.6e}): it turns some directions around, which no ellipsoid fit gives",
+                    "matrix is symmetric but not positive definite (eigenvalues {:.6e}, {:.6e}, {:.6e}): it turns some directions around, which no ellipsoid fit gives",
                     eig[0], eig[1], eig[2]
                 ));
             }
@@ -354,9 +441,23 @@ impl CalibrationFile {
         s
     }
 
-    /// Writes the file atomically.
+    /// The file's JSON (as [`CalibrationFile::to_json`]) once [`CalibrationFile::check`] has
+    /// passed; otherwise [`Error::Degenerate`] saying why imucal would refuse to load it, so a
+    /// command writes nothing rather than a calibration that cannot be used.
+    pub fn checked_json(&self) -> Result<String> {
+        self.check().map_err(|why| {
+            Error::Degenerate(format!(
+                "the {} calibration cannot be written: {why}; it would be refused when loaded, \
+                 so nothing was written (check the scale, the columns and the data)",
+                self.sensor
+            ))
+        })?;
+        Ok(self.to_json())
+    }
+
+    /// Writes the file atomically, after [`CalibrationFile::checked_json`]'s check.
     pub fn write(&self, path: &Path) -> Result<()> {
-        crate::io::write_atomic(path, self.to_json().as_bytes())
+        crate::io::write_atomic(path, self.checked_json()?.as_bytes())
     }
 }
 
@@ -482,6 +583,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("singular"), "{e}");
+    }
+
+    /// What would be refused on load is never written: a zero field (what `multipos` once
+    /// wrote for its gyroscope), a mirrored matrix; the target is left as it was.
+    #[test]
+    fn a_file_that_would_be_refused_is_not_written() {
+        let dir = std::env::temp_dir().join(format!("imucal-calfile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cal.json");
+        std::fs::write(&path, "old").unwrap();
+        let cal = Calibration::new(
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            [0.0; 3],
+            1.0,
+        )
+        .unwrap();
+        let good =
+            CalibrationFile::new(SensorKind::Gyro, "bias", "naive", &cal, "LSB", "deg/s", 1.0);
+        let mut zero_field = good.clone();
+        zero_field.field = 0.0;
+        let mut mirrored = good.clone();
+        mirrored.matrix[2][2] = -1.0;
+        for (bad, words) in [(zero_field, "field is 0"), (mirrored, "determinant")] {
+            let e = bad.write(&path).unwrap_err();
+            assert_eq!(e.exit_code(), 3, "{e}");
+            assert!(e.to_string().contains(words), "{e}");
+            assert!(e.to_string().contains("nothing was written"), "{e}");
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+        }
+        good.write(&path).unwrap();
+        CalibrationFile::read(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// A magnetometer file as imucal 0.1 wrote it (`"output_unit": "uT"`) still loads, and

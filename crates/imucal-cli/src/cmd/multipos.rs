@@ -330,12 +330,6 @@ fn file_for(
 }
 
 fn write_files(dir: &Path, acc: CalibrationFile, gyro: CalibrationFile) -> Result<Vec<String>> {
-    if dir.exists() && !dir.is_dir() {
-        bail!(imucal::Error::Input(format!(
-            "-o {}: exists and is not a directory",
-            dir.display()
-        )));
-    }
     std::fs::create_dir_all(dir).map_err(|e| imucal::Error::io(dir, e))?;
     let mut out = Vec::new();
     for (name, f) in [("accel.json", acc), ("gyro.json", gyro)] {
@@ -424,6 +418,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         inputs.push(g);
     }
     a.plot.check(&inputs, &[])?;
+    if let Some(dir) = &a.output {
+        imucal::io::check_output_dir("-o", dir)?;
+    }
     if !(a.gravity.is_finite() && a.gravity > 0.0) {
         bail!(imucal::Error::Input(format!(
             "--gravity {} must be a positive number of m/s^2",
@@ -470,7 +467,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
             let fg = file_for(
                 SensorKind::Gyro,
                 &gyro,
-                0.0,
+                1.0,
                 gyro.residual_rms,
                 r.motions.len(),
                 &input,

@@ -465,7 +465,7 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
     }
     if count > 0 && dev / (count as f64) < 9.0 * still_var.max(0.25) {
         return Err(Error::Degenerate(format!(
-            "the gyroscope log shows no rotation between the still poses (its rate spread while              moving, {:.3} LSB rms, is within 3 times its still noise), though the              accelerometer turns by {:.0} deg on average: check the gyroscope file, its columns              and that both logs share one time base",
+            "the gyroscope log shows no rotation between the still poses (its rate spread while moving, {:.3} LSB rms, is within 3 times its still noise), though the accelerometer turns by {:.0} deg on average: check the gyroscope file, its columns and that both logs share one time base",
             (dev / count as f64).sqrt(),
             reports.iter().map(|r| r.turn_deg).sum::<f64>() / reports.len().max(1) as f64
         )));
