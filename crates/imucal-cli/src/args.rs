@@ -2,17 +2,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 use imucal::core::SensorKind;
 use imucal::io::{ColumnSel, ReadOptions};
-
-/// Sample rates `--rate` accepts, Hz: one sample in 30 years to a GHz, so that every interval,
-/// tau and frequency derived from it stays a finite number.
-pub const RATE_HZ: (f64, f64) = (1e-9, 1e9);
-
-/// `--time-scale` values accepted, seconds per unit (nanoseconds to years, with margin).
-pub const TIME_SCALE: (f64, f64) = (1e-12, 1e9);
 
 /// How to read an input log: which columns, what units, what time base.
 #[derive(Debug, Clone, Args)]
@@ -68,22 +61,9 @@ impl InputArgs {
     pub fn read_options(&self, kind: Option<SensorKind>) -> Result<ReadOptions> {
         let parse = |s: &str| ColumnSel::parse_list(s).map_err(imucal::Error::Input);
         if let Some(r) = self.rate {
-            if !(r.is_finite() && (RATE_HZ.0..=RATE_HZ.1).contains(&r)) {
-                bail!(imucal::Error::Input(format!(
-                    "--rate {r}: a sample rate must be between {:e} and {:e} Hz",
-                    RATE_HZ.0, RATE_HZ.1
-                )));
-            }
+            imucal::io::check_rate("--rate", r)?;
         }
-        if !(self.time_scale.is_finite()
-            && (TIME_SCALE.0..=TIME_SCALE.1).contains(&self.time_scale))
-        {
-            bail!(imucal::Error::Input(format!(
-                "--time-scale {}: seconds per unit of the time column must be between {:e} and {:e} \
-                 (0.001 for milliseconds)",
-                self.time_scale, TIME_SCALE.0, TIME_SCALE.1
-            )));
-        }
+        imucal::io::check_time_scale("--time-scale", self.time_scale)?;
         Ok(ReadOptions {
             columns: self.columns.as_deref().map(parse).transpose()?,
             arrays: self

@@ -176,10 +176,26 @@ impl Profile {
     }
 }
 
+/// Checks a unit multiplier given by the user (`--scale`, `--gyro-scale`, a manifest's
+/// `scale`; `name` says which in the message): positive and within the range a calibration
+/// file holds ([`crate::calfile::LIMITS`]`.input_scale`), so that every command, the lab and
+/// the calibration files it writes accept the same values.
+pub fn check_scale(name: &str, s: f64) -> Result<f64> {
+    let (lo, hi) = crate::calfile::LIMITS.input_scale;
+    if s.is_finite() && (lo..=hi).contains(&s) {
+        return Ok(s);
+    }
+    Err(Error::Input(format!(
+        "{name} {s} must be a positive unit per raw count from {lo:e} to {hi:e} (the range a \
+         calibration file holds), e.g. 0.15 for µT from AK8963 counts; an axis that reads \
+         backwards is corrected by the calibration's matrix, not by the scale"
+    )))
+}
+
 /// The multiplier from raw values to physical units for `kind`: an explicit `scale`, else the
 /// named profile's unit per LSB, else 1 (values already in physical units).
 ///
-/// Errors when both are given, when the scale is zero or not finite, when the profile is
+/// Errors when both are given, when the scale fails [`check_scale`], when the profile is
 /// unknown, or when it has no such sensor (or `kind` is unknown but a profile was named).
 pub fn resolve_scale(
     scale: Option<f64>,
@@ -187,11 +203,7 @@ pub fn resolve_scale(
     kind: Option<SensorKind>,
 ) -> Result<f64> {
     if let Some(s) = scale {
-        if !s.is_finite() || s == 0.0 {
-            return Err(Error::Input(format!(
-                "scale {s} must be a finite, non-zero number"
-            )));
-        }
+        check_scale("scale", s)?;
         if profile.is_some() {
             return Err(Error::Input("give a scale or a profile, not both".into()));
         }

@@ -95,7 +95,10 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             format: args.format,
             import,
             input_scale: args.input_scale,
-            field: args.field,
+            field: args
+                .field
+                .map(|f| imucal::calfile::check_field("--field", f))
+                .transpose()?,
         },
         Some(&reference),
     )?;

@@ -326,9 +326,12 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let converted = args.input.scale.is_some() || args.input.profile.is_some();
     let field = match args.field.as_deref() {
         Some("auto") => Field::Auto,
-        Some(s) => Field::Value(s.trim().parse::<f64>().map_err(|_| {
-            imucal::Error::Input(format!("--field {s:?}: expected a number or `auto`"))
-        })?),
+        Some(s) => Field::Value(imucal::calfile::check_field(
+            "--field",
+            s.trim().parse::<f64>().map_err(|_| {
+                imucal::Error::Input(format!("--field {s:?}: expected a number or `auto`"))
+            })?,
+        )?),
         None if matches!(kind, SensorKind::Accel) && converted => Field::Value(1.0),
         None => Field::Auto,
     };
@@ -579,11 +582,7 @@ fn read_with_gyro(
                 .into()
         )),
     };
-    if !(gyro_scale.is_finite() && gyro_scale != 0.0) {
-        bail!(input(format!(
-            "--gyro-scale {gyro_scale}: must be a finite, non-zero number"
-        )));
-    }
+    imucal::profile::check_scale("--gyro-scale", gyro_scale)?;
     let accel_scale = read.scale;
     columns.extend(gyro);
     read.columns = Some(columns);

@@ -180,11 +180,7 @@ fn sensor(common: &Common) -> anyhow::Result<Option<SensorKind>> {
 }
 
 fn check_field(field: f64) -> anyhow::Result<()> {
-    if !(field.is_finite() && field > 0.0) {
-        bail!(imucal::Error::Input(format!(
-            "--field {field} must be a positive number"
-        )));
-    }
+    imucal::calfile::check_field("--field", field)?;
     Ok(())
 }
 

@@ -53,11 +53,12 @@ mod table;
 mod trickle;
 
 pub use atomic::{remove_temp_files, remove_temp_files_on_signals, write_atomic, AtomicFile};
-pub use outpath::{check_outputs, same_file};
+pub use outpath::{check_output_dir, check_outputs, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use small::{read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    counted, lines_not_data, ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar,
-    SkippedColumn, SkippedLine, Table, Vec3Log, SKIPPED_KEPT,
+    check_rate, check_time_scale, counted, lines_not_data, ArrayInfo, ColumnSel, ReadError,
+    ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine, Table, Vec3Log, RATE_HZ,
+    SKIPPED_KEPT, TIME_SCALE,
 };

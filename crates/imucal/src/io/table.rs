@@ -35,6 +35,40 @@ impl ColumnSel {
     }
 }
 
+/// Sample rates accepted wherever a rate is given (`--rate`, a lab manifest's `rate`, the
+/// simulators), Hz: one sample in 30 years to a GHz, so that every interval, tau and
+/// frequency derived from it stays a finite number.
+pub const RATE_HZ: (f64, f64) = (1e-9, 1e9);
+
+/// Time-column scales accepted (`--time-scale`, a manifest's `time_scale`), seconds per unit:
+/// nanoseconds to years, with margin.
+pub const TIME_SCALE: (f64, f64) = (1e-12, 1e9);
+
+/// Checks a sample rate against [`RATE_HZ`]; `name` is how the user gave it (`--rate`,
+/// `rate`), for the message.
+pub fn check_rate(name: &str, hz: f64) -> Result<f64> {
+    if hz.is_finite() && (RATE_HZ.0..=RATE_HZ.1).contains(&hz) {
+        return Ok(hz);
+    }
+    Err(Error::Input(format!(
+        "{name} {hz}: a sample rate must be between {:e} and {:e} Hz",
+        RATE_HZ.0, RATE_HZ.1
+    )))
+}
+
+/// Checks a time-column scale against [`TIME_SCALE`]; `name` as for [`check_rate`].
+pub fn check_time_scale(name: &str, seconds_per_unit: f64) -> Result<f64> {
+    let s = seconds_per_unit;
+    if s.is_finite() && (TIME_SCALE.0..=TIME_SCALE.1).contains(&s) {
+        return Ok(s);
+    }
+    Err(Error::Input(format!(
+        "{name} {s}: seconds per unit of the time column must be between {:e} and {:e} \
+         (0.001 for milliseconds)",
+        TIME_SCALE.0, TIME_SCALE.1
+    )))
+}
+
 /// What to read from a log and how to convert it.
 #[derive(Debug, Clone)]
 pub struct ReadOptions {

@@ -198,6 +198,12 @@ impl InputOptions {
     /// Reader options for a sensor of `kind` (which picks the profile's unit).
     pub fn read_options(&self, kind: Option<SensorKind>) -> Result<ReadOptions> {
         let sel = |s: &str| ColumnSel::parse_list(s).map_err(Error::Input);
+        if let Some(r) = self.rate {
+            crate::io::check_rate("rate", r)?;
+        }
+        if let Some(t) = self.time_scale {
+            crate::io::check_time_scale("time_scale", t)?;
+        }
         Ok(ReadOptions {
             columns: self.columns.as_deref().map(sel).transpose()?,
             arrays: self
@@ -417,13 +423,14 @@ impl<'de> Deserialize<'de> for Field {
         impl serde::de::Visitor<'_> for V {
             type Value = Field;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a positive number (1 for g, the local field in µT) or \"auto\"")
+                f.write_str(
+                    "a positive number up to 1e12 (1 for g, the local field in µT) or \"auto\"",
+                )
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Field, E> {
-                if v.is_finite() && v > 0.0 {
-                    Ok(Field::Value(v))
-                } else {
-                    Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
+                match crate::calfile::check_field("field", v) {
+                    Ok(v) => Ok(Field::Value(v)),
+                    Err(_) => Err(E::invalid_value(serde::de::Unexpected::Float(v), &self)),
                 }
             }
             fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Field, E> {

@@ -114,11 +114,7 @@ impl GyroData {
 
 /// Checks a duration and rate, naming the options.
 pub(crate) fn samples_for(duration_s: f64, rate_hz: f64, what: &str) -> Result<usize> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(Error::Input(format!(
-            "{what}: --rate must be a positive number of Hz, got {rate_hz}"
-        )));
-    }
+    crate::io::check_rate(&format!("{what}: --rate"), rate_hz)?;
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(Error::Input(format!(
             "{what}: --duration must be a positive number of seconds, got {duration_s}"

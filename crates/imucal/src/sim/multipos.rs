@@ -251,7 +251,7 @@ fn truth_file(
 /// Generates a session (see the module docs).
 ///
 /// Errors ([`Error::Input`]): fewer than 2 or more than [`MAX_POSES`] poses, non-positive or
-/// non-finite durations or rate, motions whose longest is shorter than the shortest, a
+/// non-finite durations, a rate outside [`crate::io::RATE_HZ`], motions whose longest is shorter than the shortest, a
 /// session longer than [`MAX_SAMPLES`] samples, a profile without a gyro or accel scale.
 pub fn generate(c: &Config) -> Result<MultiposData> {
     if !(2..=MAX_POSES).contains(&c.poses) {
@@ -260,13 +260,14 @@ pub fn generate(c: &Config) -> Result<MultiposData> {
             c.poses
         )));
     }
+    crate::io::check_rate("sim multipos: --rate", c.rate_hz)?;
     let pos = |x: f64| x.is_finite() && x > 0.0;
     let motions_ok = c.move_max_s.is_finite() && c.move_max_s >= c.move_min_s;
-    let durations_ok = pos(c.init_still_s) && pos(c.still_s) && pos(c.move_min_s) && pos(c.rate_hz);
+    let durations_ok = pos(c.init_still_s) && pos(c.still_s) && pos(c.move_min_s);
     if !(durations_ok && motions_ok && c.noise.is_finite() && c.noise >= 0.0) {
         return Err(Error::Input(
-            "durations and the rate must be positive numbers (the longest motion at least the \
-             shortest), the noise multiplier zero or more"
+            "durations must be positive numbers (the longest motion at least the shortest), \
+             the noise multiplier zero or more"
                 .into(),
         ));
     }

@@ -152,12 +152,7 @@ fn validate(c: &Config) -> Result<()> {
         return Err(Error::Input("sim tumble: -n must be at least 1".into()));
     }
     crate::sim::check_rows("sim tumble", c.samples as f64, "lower -n")?;
-    if !(c.rate_hz.is_finite() && c.rate_hz > 0.0) {
-        return Err(Error::Input(format!(
-            "sim tumble: --rate must be a positive number of Hz, got {}",
-            c.rate_hz
-        )));
-    }
+    crate::io::check_rate("sim tumble: --rate", c.rate_hz)?;
     if !(0.0..1.0).contains(&c.outliers) {
         return Err(Error::Input(format!(
             "sim tumble: --outliers is a fraction in [0, 1), got {}",
