@@ -11,7 +11,7 @@ use imucal::core::SensorKind;
 use imucal::Error;
 use serde::Serialize;
 
-use crate::args::{InputArgs, RATE_HZ};
+use crate::args::InputArgs;
 use crate::cmd::plotarg::PlotArg;
 use crate::output::Ctx;
 
@@ -160,7 +160,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let file = table.source.clone();
     let tau0 = match (args.input.rate, &table.time_s) {
         (Some(r), _) => 1.0 / r,
-        (None, Some(t)) => interval_from_timestamps(t, &file)?,
+        (None, Some(t)) => al::interval_from_timestamps(&file, t)?,
         (None, None) => bail!(Error::Input(format!(
             "{file}: the sample rate is missing: give --rate HZ (or --time-column)"
         ))),
@@ -313,40 +313,6 @@ fn kind_title(kind: Kind) -> String {
         "totdev" => "Total deviation".into(),
         other => other.to_string(),
     }
-}
-
-/// Sample interval from a time column: the mean step, after checking the stamps increase.
-fn interval_from_timestamps(t: &[f64], file: &str) -> Result<f64> {
-    for (i, w) in t.windows(2).enumerate() {
-        if w[1] <= w[0] {
-            let what = if w[1] == w[0] {
-                "duplicated"
-            } else {
-                "going backwards"
-            };
-            bail!(Error::Input(format!(
-                "{file}: time stamps {what} at data row {} ({} s after {} s); Allan deviations \
-                 need evenly spaced samples: fix the log or give --rate",
-                i + 2,
-                w[1],
-                w[0]
-            )));
-        }
-    }
-    if t.len() < 2 {
-        bail!(Error::Degenerate(format!(
-            "{file}: fewer than two time stamps"
-        )));
-    }
-    let tau0 = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let (lo, hi) = (1.0 / RATE_HZ.1, 1.0 / RATE_HZ.0);
-    if !(tau0.is_finite() && (lo..=hi).contains(&tau0)) {
-        bail!(Error::Input(format!(
-            "{file}: the time stamps give a sample interval of {tau0:e} s, outside {lo:e} to \
-             {hi:e} s: check the time column and --time-scale, or give --rate"
-        )));
-    }
-    Ok(tau0)
 }
 
 fn human_duration(s: f64) -> String {

@@ -36,6 +36,7 @@ pub mod edf;
 pub mod kalibr;
 pub mod noise;
 pub mod taus;
+pub mod timebase;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -45,6 +46,7 @@ use serde::Serialize;
 pub use dev::{DevPoint, Kind};
 pub use noise::{NoiseParams, RateUnit};
 pub use taus::TauGrid;
+pub use timebase::interval_from_timestamps;
 
 use crate::{Error, Result};
 
