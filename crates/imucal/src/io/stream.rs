@@ -226,27 +226,17 @@ impl<R: Read> RowReader<R> {
                     .iter()
                     .position(|f| f == i)
                     .ok_or_else(|| column_error(name, &report, *i).into()),
-                ColumnSel::Name(n) => report
-                    .file_columns
-                    .iter()
-                    .position(|c| c == n)
-                    .or_else(|| {
-                        report
-                            .file_columns
-                            .iter()
-                            .position(|c| c.eq_ignore_ascii_case(n))
-                    })
-                    .ok_or_else(|| {
-                        ReadError::new(
-                            name,
-                            None,
-                            format!(
-                                "no column named {n:?}; columns are {}",
-                                report.file_columns.join(", ")
-                            ),
-                        )
-                        .into()
-                    }),
+                ColumnSel::Name(n) => column_by_name(name, &report, n)?.ok_or_else(|| {
+                    ReadError::new(
+                        name,
+                        None,
+                        format!(
+                            "no column named {n:?}; columns are {}",
+                            report.file_columns.join(", ")
+                        ),
+                    )
+                    .into()
+                }),
             }
         };
         let time_idx = opts.time_column.as_ref().map(resolve).transpose()?;
@@ -540,6 +530,41 @@ pub(super) fn empty_error(name: &str, report: &ReadReport) -> ReadError {
         );
     }
     ReadError::new(name, None, "no data rows")
+}
+
+/// The 0-based position of the column called `n` among the file's columns: the exact name,
+/// else the one name equal to it ignoring ASCII case. A name that two columns carry (by
+/// either rule) is refused as ambiguous, naming both fields, so that `--columns ax` never
+/// silently takes the first of two `ax` columns.
+fn column_by_name(source: &str, report: &ReadReport, n: &str) -> Result<Option<usize>> {
+    let columns = &report.file_columns;
+    let field = |i: usize| report.column_fields.get(i).copied().unwrap_or(i + 1);
+    let exact: Vec<usize> = (0..columns.len()).filter(|&i| columns[i] == *n).collect();
+    let found = if exact.is_empty() {
+        (0..columns.len())
+            .filter(|&i| columns[i].eq_ignore_ascii_case(n))
+            .collect()
+    } else {
+        exact
+    };
+    match found[..] {
+        [] => Ok(None),
+        [one] => Ok(Some(one)),
+        [a, b, ..] => Err(ReadError::new(
+            source,
+            None,
+            format!(
+                "the column name {n:?} is ambiguous: the header gives it to {} columns (fields \
+                 {} and {}); select the one you mean by its number (e.g. {} in --columns), or \
+                 rename the header",
+                found.len(),
+                field(a),
+                field(b),
+                field(a)
+            ),
+        )
+        .into()),
+    }
 }
 
 /// The error for a selected column index that is not a numeric column of the file.
