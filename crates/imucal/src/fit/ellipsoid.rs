@@ -321,7 +321,8 @@ pub struct EllipsoidFit {
     /// input units; `None` for fewer than 16 samples.
     pub local_noise: Option<f64>,
     /// The noise per axis of a typical sample: `1.4826 ×` the median absolute orthogonal
-    /// distance (robust to outliers), input units.
+    /// distance (robust to outliers), input units; never below rounding ([`RESOLUTION_FLOOR`]
+    /// of the samples' spread).
     pub typical_noise: f64,
     /// Used samples whose orthogonal distance is more than [`OUTLIER_SIGMAS`] robust noise
     /// standard deviations (`1.4826 ×` the median absolute distance).
@@ -348,6 +349,10 @@ pub const MAX_RELATIVE_STD: f64 = 0.04;
 /// A sample farther from the ellipsoid than this many robust noise standard deviations counts
 /// as an outlier in [`EllipsoidFit::outliers`].
 pub const OUTLIER_SIGMAS: f64 = 5.0;
+
+/// The smallest noise the fit's figures report, relative to the samples' spread: below it a
+/// distance is floating-point rounding (a 30-bit sensor would resolve 1e-9 of its range).
+pub const RESOLUTION_FLOOR: f64 = 1e-9;
 
 /// A unit-sphere solution in input units: `|a (x − b)| = 1`.
 #[derive(Debug, Clone, Copy)]
@@ -834,7 +839,11 @@ fn fit_one(
     );
     let sq_residual = field * field * summary.radial.1;
     let distance_rms = (summary.d.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
-    let robust_sigma = robust_sigma(&summary.d);
+    // Distances below a billionth of the samples' spread are rounding, not sensor noise (no
+    // sensor resolves 30 bits): the noise figures never go below it, so noise-free samples
+    // have no "outliers" and no residual "far above the noise".
+    let rounding = RESOLUTION_FLOOR * frame.scale;
+    let robust_sigma = robust_sigma(&summary.d).max(rounding);
     let outliers = summary
         .d
         .iter()
@@ -861,7 +870,7 @@ fn fit_one(
         relative_std: judged,
         fit_relative_std: reported.relative,
         distance_rms,
-        local_noise: coverage::local_noise(&used),
+        local_noise: coverage::local_noise(&used).map(|n| n.max(rounding)),
         typical_noise: robust_sigma,
         outliers,
         coverage,
