@@ -80,6 +80,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     f.commit()
 }
 
+/// The longest target name a temporary name repeats, in bytes: with the dot, the process id
+/// and the counter (`.NAME.PID.N.tmp`) it stays within the 255 bytes a file name may have on
+/// every common file system, so an output whose own name is legal can always be written.
+const TEMP_STEM_MAX: usize = 200;
+
+/// The part of the target's name a temporary name starts with: the whole name, or its first
+/// [`TEMP_STEM_MAX`] bytes (cut at a character boundary where the name is Unicode).
+fn temp_stem(name: &std::ffi::OsStr) -> std::ffi::OsString {
+    if name.len() <= TEMP_STEM_MAX {
+        return name.to_os_string();
+    }
+    let lossy = name.to_string_lossy();
+    let mut end = TEMP_STEM_MAX;
+    while !lossy.is_char_boundary(end) {
+        end -= 1;
+    }
+    std::ffi::OsString::from(&lossy[..end])
+}
+
 /// A registered temporary file, removed when dropped unless [`TempGuard::keep`] was called.
 struct TempGuard {
     path: PathBuf,
@@ -88,11 +107,11 @@ struct TempGuard {
 impl TempGuard {
     /// Creates a new, unique temporary file beside `target` (in `dir`), registered for cleanup.
     fn create(dir: &Path, target: &Path) -> Result<(TempGuard, File)> {
-        let name = target.file_name().unwrap_or_default();
+        let name = temp_stem(target.file_name().unwrap_or_default());
         let mut list = temps();
         loop {
             let mut temp_name = std::ffi::OsString::from(".");
-            temp_name.push(name);
+            temp_name.push(&name);
             temp_name.push(format!(
                 ".{}.{}.tmp",
                 std::process::id(),
@@ -174,6 +193,11 @@ fn classify(path: &Path) -> Result<Existing> {
     if path.file_name().is_none() {
         return refuse("not a file name".into());
     }
+    if ends_with_separator(path) {
+        return refuse(
+            "the name ends with a path separator, so it names a directory; give a file name".into(),
+        );
+    }
     match std::fs::metadata(path) {
         Ok(m) if m.is_dir() => refuse("it is a directory; give a file name".into()),
         Ok(m) if m.is_file() => {
@@ -186,7 +210,12 @@ fn classify(path: &Path) -> Result<Existing> {
             Ok(Existing::Regular { real, meta: m })
         }
         Ok(_) => Ok(Existing::Special),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
             if std::fs::symlink_metadata(path).is_ok() {
                 let to = std::fs::read_link(path).unwrap_or_default();
                 return refuse(format!(
@@ -198,6 +227,10 @@ fn classify(path: &Path) -> Result<Existing> {
             match std::fs::metadata(&dir) {
                 Ok(d) if d.is_dir() => Ok(Existing::Missing { dir }),
                 Ok(_) => refuse(format!("{} is not a directory", dir.display())),
+                Err(e) if e.kind() == std::io::ErrorKind::NotADirectory => refuse(format!(
+                    "a part of {} is a file, not a directory",
+                    dir.display()
+                )),
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => refuse(format!(
                     "the directory {} does not exist; create it first",
                     dir.display()
@@ -207,6 +240,24 @@ fn classify(path: &Path) -> Result<Existing> {
         }
         Err(e) => Err(Error::io(path, e)),
     }
+}
+
+/// Whether the path as given ends with a separator (`out/`, on Windows also `out\\`): the
+/// user meant a directory, which `Path` would otherwise read as the file `out`.
+fn ends_with_separator(path: &Path) -> bool {
+    let bytes = path.as_os_str().as_encoded_bytes();
+    bytes
+        .last()
+        .is_some_and(|&b| std::path::is_separator(char::from(b)))
+}
+
+/// Checks, before any work, that an [`AtomicFile`] could be created at `path`: the same
+/// refusals ([`Error::Input`]: a directory, a name ending with a separator, a dangling link, a
+/// missing or non-directory parent) as [`AtomicFile::create`], without creating anything.
+/// Commands call it (through [`super::check_outputs`]) so that an output that cannot be right
+/// is exit 2 at once, not a failure after the work.
+pub fn check_target(path: &Path) -> Result<()> {
+    classify(path).map(|_| ())
 }
 
 impl AtomicFile {

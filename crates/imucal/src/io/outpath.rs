@@ -39,8 +39,9 @@ fn normalised(p: &Path) -> Option<PathBuf> {
         .or_else(|| std::path::absolute(p).ok())
 }
 
-/// Fails ([`Error::Input`]) when two of `outputs` (each the option that names it and its
-/// path) are the same file, or when an output is one of `inputs`. Standard input / output
+/// Fails ([`Error::Input`]) when an output cannot be written at all (see
+/// [`super::atomic::check_target`]), when two of `outputs` (each the option that names it and
+/// its path) are the same file, or when an output is one of `inputs`. Standard input / output
 /// (`-`) is never a file here.
 pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> {
     let real = |p: &Path| p.as_os_str() != "-";
@@ -48,6 +49,7 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> 
         if !real(path) {
             continue;
         }
+        super::atomic::check_target(path)?;
         if let Some(input) = inputs.iter().find(|q| real(q) && same_file(path, q)) {
             return Err(Error::Input(format!(
                 "{flag} {} is the input {}; refusing to overwrite it, choose another name",
@@ -63,6 +65,39 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> 
                 "{flag} and {other} both name {}: one output would replace the other; give each its own file",
                 path.display()
             )));
+        }
+    }
+    Ok(())
+}
+
+/// Fails ([`Error::Input`], before any work) when the output directory `dir` (named by the
+/// option `flag`) cannot be made: it, or the nearest part of its path that exists, is not a
+/// directory. A directory that exists, or whose missing parts can be created, passes.
+pub fn check_output_dir(flag: &str, dir: &Path) -> Result<()> {
+    let mut at = Some(dir);
+    while let Some(p) = at {
+        let p = if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        };
+        match std::fs::metadata(p) {
+            Ok(m) if m.is_dir() => return Ok(()),
+            Ok(_) if p == dir => {
+                return Err(Error::Input(format!(
+                    "{flag} {}: it is a file, and this output is a directory of files; give a \
+                     directory name",
+                    dir.display()
+                )))
+            }
+            Ok(_) => {
+                return Err(Error::Input(format!(
+                    "{flag} {}: {} is a file, so the directory cannot be made there",
+                    dir.display(),
+                    p.display()
+                )))
+            }
+            Err(_) => at = p.parent(),
         }
     }
     Ok(())

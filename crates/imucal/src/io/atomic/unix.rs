@@ -43,6 +43,7 @@ fn install_now() -> std::io::Result<()> {
     std::thread::Builder::new()
         .name("imucal-temp-cleanup".into())
         .spawn(move || watch(read_end))?;
+    ignore_file_size_signal()?;
     for sig in SIGNALS {
         // SAFETY: sigaction is plain old data; a zeroed one is a valid out-parameter.
         let mut old: libc::sigaction = unsafe { std::mem::zeroed() };
@@ -64,6 +65,24 @@ fn install_now() -> std::io::Result<()> {
         if unsafe { libc::sigaction(sig, &sa, std::ptr::null_mut()) } != 0 {
             return Err(std::io::Error::last_os_error());
         }
+    }
+    Ok(())
+}
+
+/// A write beyond the file-size limit (`ulimit -f`) raises SIGXFSZ, whose default action ends
+/// the process at once, leaving the temporary file. Ignored, the write fails with EFBIG
+/// instead, and the failed write removes its temporary file as any write error does (exit 1,
+/// naming the output). Left alone when the program's caller already changed it.
+fn ignore_file_size_signal() -> std::io::Result<()> {
+    // SAFETY: sigaction is plain old data; a zeroed one is a valid out-parameter.
+    let mut old: libc::sigaction = unsafe { std::mem::zeroed() };
+    // SAFETY: querying the current action only (null new action).
+    if unsafe { libc::sigaction(libc::SIGXFSZ, std::ptr::null(), &mut old) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    if old.sa_sigaction == libc::SIG_DFL {
+        // SAFETY: SIG_IGN for a signal whose default action is to end the process.
+        unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
     }
     Ok(())
 }
