@@ -1,4 +1,4 @@
-//! The correctly rounded `f64` nearest `m · 10^q`, for a 64-bit `m` and `|q| ≤ 128`, in a few
+//! The correctly rounded `f64` nearest `m · 10^q`, for a 64-bit `m` and `-128 ≤ q ≤ 80`, in a few
 //! integer multiplications (the Eisel-Lemire method).
 //!
 //! `10^q = 5^q · 2^q`, and `5^q` is held as a 128-bit integer `P` with its top bit set and a
@@ -15,7 +15,9 @@
 //! exact halfway cases that an inexact `P` cannot tell) is left to the standard library's
 //! parser, as is every `q` outside the table. When `P` is exact the rounding is decided
 //! exactly, ties to even. The table's range keeps every result a normal number (between about
-//! `10^-128` and `10^148`), so neither subnormals nor overflow arise here.
+//! `10^-128` and `1.9·10^99`), so neither subnormals nor overflow arise here, and every result
+//! is within the reader's range ([`super::number::MAX_MAGNITUDE`], 1e100): larger tokens go to
+//! the standard parser, whose result the reader checks.
 //!
 //! Reference: D. Lemire, "Number parsing at a gigabyte per second", Software: Practice and
 //! Experience 51(8), 2021; N. Mushtak and D. Lemire, "Fast number parsing without fallback",
@@ -24,8 +26,8 @@
 
 /// The smallest decimal exponent the table holds.
 pub(super) const Q_MIN: i64 = -128;
-/// The largest decimal exponent the table holds.
-pub(super) const Q_MAX: i64 = 128;
+/// The largest decimal exponent the table holds: `m · 10^80 < 1.9e99` for every 64-bit `m`.
+pub(super) const Q_MAX: i64 = 80;
 const ENTRIES: usize = (Q_MAX - Q_MIN + 1) as usize;
 /// Limbs of the exact integers the table is computed from (`2^511 / 5^128 > 2^128`).
 const LIMBS: usize = 8;
@@ -133,8 +135,8 @@ const fn pow5_table() -> [(u64, u64, i32); ENTRIES] {
 }
 
 /// The `f64` nearest `m · 10^q` (ties to even), negated when `neg`; `None` when `m` is zero,
-/// `q` is outside the table, or the rounding cannot be decided here (the caller then asks
-/// the standard library's parser).
+/// `q` is outside the table, or the rounding cannot be decided here
+/// (the caller then asks the standard library's parser).
 ///
 /// Most inputs are decided by the high product `w · P_hi` alone. The low product `w · P_lo`
 /// and the error of `P` (under `w` either way) move the 192-bit `X` by less than `2^128`, so

@@ -6,7 +6,7 @@
 //! as an integer `m` and a decimal exponent `e` (value `m · 10^e`), then rounds it correctly:
 //! with Clinger's fast path when `m ≤ 2^53` and `|e| ≤ 22` (both exact in `f64`, so one IEEE
 //! multiplication or division is correctly rounded), else with the Eisel-Lemire method of
-//! `decimal` for up to 19 digits and `|e| ≤ 128`. Everything else (more digits, larger
+//! `decimal` for up to 19 digits and `-128 ≤ e ≤ 80`. Everything else (more digits, larger
 //! exponents, the rare rounding too close to decide there) falls back to `str::parse::<f64>`,
 //! which is also correctly rounded; all paths agree bit for bit.
 
@@ -17,7 +17,7 @@ pub enum NumError {
     NotNumber,
     /// A `NaN` or `inf` token.
     NonFinite,
-    /// A number too large for `f64` (e.g. `1e999`).
+    /// A number beyond ±[`MAX_MAGNITUDE`] (e.g. `1e999`, `1.7e308`).
     OutOfRange,
 }
 
@@ -27,10 +27,21 @@ impl NumError {
         match self {
             NumError::NotNumber => "not a number",
             NumError::NonFinite => "NaN or infinite value",
-            NumError::OutOfRange => "number out of range for 64-bit floating point",
+            NumError::OutOfRange => {
+                "number out of range (beyond ±1e100, which no sensor or clock reads; its square \
+                 would overflow the sums that statistics and fits take)"
+            }
         }
     }
 }
+
+/// The largest magnitude a field may have: 1e100. No sensor, counter or clock prints more
+/// (nanoseconds since 1970 are 1.7e18), and with it every square, product and sum that
+/// imucal takes of up to 10^9 values stays finite (1e200 · 1e9), so no statistic, norm or fit
+/// turns a value the reader accepted into `inf` or `NaN`. Clinger's exact path cannot exceed
+/// it (`2^53 · 10^22 < 1e38`), nor can Eisel-Lemire's ([`super::decimal::to_f64`] takes
+/// exponents up to 80 only); the standard parser's results are checked.
+pub const MAX_MAGNITUDE: f64 = 1e100;
 
 const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
@@ -369,13 +380,19 @@ pub(super) fn line_sse2(t: &[u8], i: usize) -> Option<(f64, usize)> {
 ///
 /// Accepts an optional sign, digits with an optional decimal point and an optional exponent
 /// (`+01010`, `-0.5`, `.25`, `2.984e-02`). Rejects `NaN`/`inf` ([`NumError::NonFinite`]) and
-/// numbers beyond ±1.8·10^308 ([`NumError::OutOfRange`]).
+/// numbers beyond ±[`MAX_MAGNITUDE`] ([`NumError::OutOfRange`]).
 #[inline]
 pub fn parse_number(b: &[u8]) -> Result<f64, NumError> {
     match scan(b) {
         Some((d, end)) if end == b.len() => d.value().map_or_else(|| plain(b), Ok),
         _ => slow(b),
     }
+}
+
+/// Whether a parsed value is one the reader accepts: within ±[`MAX_MAGNITUDE`] (so finite).
+#[inline(always)]
+fn in_range(v: f64) -> bool {
+    v.abs() <= MAX_MAGNITUDE
 }
 
 /// A plain decimal through the standard library's correctly rounded parser, without the
@@ -385,7 +402,7 @@ fn plain(b: &[u8]) -> Result<f64, NumError> {
     // `.`, `e` or `E`, so the bytes are valid UTF-8.
     let s = unsafe { std::str::from_utf8_unchecked(b) };
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if in_range(v) => Ok(v),
         Ok(_) => Err(NumError::OutOfRange),
         Err(_) => Err(NumError::NotNumber),
     }
@@ -402,7 +419,7 @@ fn slow(b: &[u8]) -> Result<f64, NumError> {
         };
     }
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if in_range(v) => Ok(v),
         Ok(_) => Err(NumError::OutOfRange),
         Err(_) => Err(NumError::NotNumber),
     }
@@ -475,8 +492,14 @@ mod tests {
             "1e-400",
         ];
         for c in cases {
-            let got = parse_number(c.as_bytes()).unwrap();
-            assert_eq!(got.to_bits(), std_parse(c).to_bits(), "{c}");
+            let want = std_parse(c);
+            match parse_number(c.as_bytes()) {
+                Ok(got) => assert_eq!(got.to_bits(), want.to_bits(), "{c}"),
+                Err(e) => {
+                    assert!(want.abs() > MAX_MAGNITUDE, "{c}: {e:?}");
+                    assert_eq!(e, NumError::OutOfRange, "{c}");
+                }
+            }
         }
     }
 
@@ -530,14 +553,14 @@ mod tests {
     }
 
     /// `parse_number(s)` is `str::parse`'s value bit for bit, or `OutOfRange` where that is
-    /// infinite. Returns whether the Eisel-Lemire path decided it (neither Clinger's path
+    /// beyond [`MAX_MAGNITUDE`]. Returns whether the Eisel-Lemire path decided it (neither Clinger's path
     /// nor the standard parser).
     fn check(s: &str) -> bool {
         let want = std_parse(s);
         match parse_number(s.as_bytes()) {
             Ok(v) => assert_eq!(v.to_bits(), want.to_bits(), "{s}"),
             Err(e) => {
-                assert!(want.is_infinite(), "{s}: {e:?}");
+                assert!(want.abs() > MAX_MAGNITUDE, "{s}: {e:?}");
                 assert_eq!(e, NumError::OutOfRange, "{s}");
             }
         }
@@ -684,6 +707,17 @@ mod tests {
         assert_eq!(parse_number(b"Infinity"), Err(NumError::NonFinite));
         assert_eq!(parse_number(b"1e999"), Err(NumError::OutOfRange));
         assert_eq!(parse_number(b"-1e400"), Err(NumError::OutOfRange));
+        // Beyond 1e100: tokens Eisel-Lemire leaves to the standard parser (an exponent above
+        // 80, more than 19 digits), whose result is checked; 1e100 itself is accepted.
+        assert_eq!(parse_number(b"1.7e308"), Err(NumError::OutOfRange));
+        assert_eq!(parse_number(b"-2.5e101"), Err(NumError::OutOfRange));
+        assert_eq!(
+            parse_number(b"12345678901234567890123e100"),
+            Err(NumError::OutOfRange)
+        );
+        assert_eq!(parse_number(b"1e100"), Ok(1e100));
+        assert_eq!(parse_number(b"-1e100"), Ok(-1e100));
+        assert_eq!(parse_number(b"1.7e18"), Ok(1.7e18));
         for bad in [
             "", "-", "+", ".", "e5", "1e", "1.2.3", "12a", "0x10", "1,5", "--1", "X:",
         ] {
