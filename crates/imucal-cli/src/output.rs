@@ -95,13 +95,13 @@ impl Ctx {
     /// A note on stderr, unless `--quiet`: information (see the module docs).
     pub fn note(&self, msg: &str) {
         if !self.quiet {
-            eprintln!("note: {msg}");
+            eprintln!("note: {}", imucal::error::tidy_message(msg));
         }
     }
 
     /// A warning on stderr (always shown): data dropped or a result to doubt.
     pub fn warn(&self, msg: &str) {
-        eprintln!("warning: {msg}");
+        eprintln!("warning: {}", imucal::error::tidy_message(msg));
     }
 
     /// What the reader passed over in a log (`source`, as its [`imucal::io::ReadReport`]
@@ -132,20 +132,21 @@ pub fn stdout_result(r: std::io::Result<()>) -> anyhow::Result<()> {
     }
 }
 
-/// Prints an error and its causes to stderr and returns the exit code for it. A cause whose
+/// Prints an error and its causes to stderr (each through [`imucal::error::tidy_message`]:
+/// no 300-digit numbers, no megabyte lines) and returns the exit code for it. A cause whose
 /// text is already part of what was printed is not repeated.
 pub fn report_error(err: &anyhow::Error) -> i32 {
     if err.downcast_ref::<StdoutGone>().is_some() {
         return 1;
     }
     let mut shown = err.to_string();
-    eprintln!("error: {shown}");
+    eprintln!("error: {}", imucal::error::tidy_message(&shown));
     for cause in err.chain().skip(1) {
         let text = cause.to_string();
         if shown.contains(&text) {
             continue;
         }
-        eprintln!("  caused by: {text}");
+        eprintln!("  caused by: {}", imucal::error::tidy_message(&text));
         shown.push('\n');
         shown.push_str(&text);
     }

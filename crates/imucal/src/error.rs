@@ -102,3 +102,100 @@ impl Error {
         }
     }
 }
+
+/// A digit run longer than this in a message is a number the user typed out in full (a
+/// 300-digit `--field`): [`tidy_message`] shows it in scientific notation.
+const LONG_NUMBER_DIGITS: usize = 24;
+
+/// A message line longer than this many characters (a TOML parser quoting a 1 MB line) is
+/// shortened by [`tidy_message`] to its start and end.
+const LONG_LINE_CHARS: usize = 1000;
+
+/// A message as it should reach a terminal: every digit run longer than
+/// [`LONG_NUMBER_DIGITS`] (with its decimal point and fraction) in scientific notation
+/// (`1e300`, not 301 digits), and every line longer than [`LONG_LINE_CHARS`] cut to its first
+/// 400 and last 100 characters around a note of how many were left out. Short messages come
+/// back unchanged. The CLI passes every error, warning and note through it.
+pub fn tidy_message(msg: &str) -> String {
+    let numbers = compact_long_numbers(msg);
+    let mut out = String::with_capacity(numbers.len().min(8 * LONG_LINE_CHARS));
+    for (i, line) in numbers.split('\n').enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        let chars = line.chars().count();
+        if chars <= LONG_LINE_CHARS {
+            out.push_str(line);
+            continue;
+        }
+        let head: String = line.chars().take(400).collect();
+        let tail: String = line.chars().skip(chars - 100).collect();
+        out.push_str(&format!(
+            "{head} [... {} characters left out ...] {tail}",
+            chars - 500
+        ));
+    }
+    out
+}
+
+/// [`tidy_message`]'s first step: long digit runs in scientific notation.
+fn compact_long_numbers(msg: &str) -> std::borrow::Cow<'_, str> {
+    let b = msg.as_bytes();
+    let mut out = String::new();
+    let (mut done, mut i) = (0, 0);
+    while i < b.len() {
+        if !b[i].is_ascii_digit() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        let mut digits = 0;
+        let mut point = false;
+        while i < b.len() && (b[i].is_ascii_digit() || (b[i] == b'.' && !point)) {
+            point |= b[i] == b'.';
+            digits += usize::from(b[i].is_ascii_digit());
+            i += 1;
+        }
+        if digits <= LONG_NUMBER_DIGITS {
+            continue;
+        }
+        // A trailing point ends the sentence, not the number.
+        let end = if b[i - 1] == b'.' { i - 1 } else { i };
+        if let Ok(v) = msg[start..end].parse::<f64>() {
+            out.push_str(&msg[done..start]);
+            out.push_str(&format!("{v:e}"));
+            done = end;
+        }
+    }
+    if done == 0 {
+        return std::borrow::Cow::Borrowed(msg);
+    }
+    out.push_str(&msg[done..]);
+    std::borrow::Cow::Owned(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_become_scientific_and_short_ones_stay() {
+        let big = format!("--field {} must be positive", 1e300);
+        assert_eq!(tidy_message(&big), "--field 1e300 must be positive");
+        let tiny = format!("scale {} is too small.", 1.5e-200);
+        assert_eq!(tidy_message(&tiny), "scale 1.5e-200 is too small.");
+        let plain = "line 12: 16384 counts, 0.00012207031 g, row 1234567890";
+        assert_eq!(tidy_message(plain), plain);
+    }
+
+    #[test]
+    fn long_lines_keep_their_start_and_end() {
+        let line = format!("TOML parse error at line 1: {}END", "x".repeat(1_200_000));
+        let msg = format!("{line}\nsecond line");
+        let t = tidy_message(&msg);
+        assert!(t.len() < 700, "{}", t.len());
+        assert!(t.starts_with("TOML parse error at line 1: xxx"), "{t}");
+        assert!(t.contains("characters left out"), "{t}");
+        assert!(t.ends_with("xxEND\nsecond line"), "{t}");
+    }
+}
