@@ -71,9 +71,7 @@ fn log_text(rows: usize) -> String {
     s
 }
 
-/// A scratch directory `name` holding the default `cal.json` and a 50-row `log.csv` (for the
-/// tests of Unix devices and descriptors).
-#[cfg(unix)]
+/// A scratch directory `name` holding the default `cal.json` and a 50-row `log.csv`.
 fn cal_and_log(name: &str) -> (Dir, PathBuf, PathBuf) {
     let d = Dir::new(name);
     let cal = d.file("cal.json", &cal_json(|_| {}));
@@ -651,4 +649,252 @@ fn a_missing_input_file_is_exit_2() {
         let out = imucal(&args);
         expect(&out, 2, &["/nonexistent/", "cannot read it"]);
     }
+}
+
+// Issue 33: wrong answers and codes
+
+/// 1600 samples on a sphere of radius 48 around (10, -5, 3), printed to 17 digits: no noise.
+fn noise_free_sphere() -> String {
+    let mut s = String::from("x,y,z\n");
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    for i in 0..1600 {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / 1600.0;
+        let r = (1.0 - z * z).sqrt();
+        let t = golden * i as f64;
+        s += &format!(
+            "{:.17},{:.17},{:.17}\n",
+            48.0 * r * t.cos() + 10.0,
+            48.0 * r * t.sin() - 5.0,
+            48.0 * z + 3.0
+        );
+    }
+    s
+}
+
+#[test]
+fn a_noise_free_sphere_has_no_outliers_and_no_residual_warning() {
+    let d = Dir::new("noise-free");
+    let f = d.file("sphere.csv", &noise_free_sphere());
+    let out = imucal(&["fit", p(&f), "--sensor", "mag"]);
+    let err = expect(&out, 0, &[]);
+    assert!(!err.contains("warning"), "{err}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("0 outliers"), "{text}");
+    let out = imucal(&["fit", p(&f), "--sensor", "mag", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let offset = &v["offset"];
+    for (k, want) in [10.0, -5.0, 3.0].iter().enumerate() {
+        let got = offset[k].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-9, "offset {k}: {got}");
+    }
+}
+
+#[test]
+fn a_column_name_two_columns_carry_is_ambiguous() {
+    let d = Dir::new("dup-names");
+    let mut text = String::from("ax,ay,ax\n");
+    for i in 0..50 {
+        text += &format!("{i},{},{}\n", i + 1, i + 2);
+    }
+    let f = d.file("dup.csv", &text);
+    let out = imucal(&["inspect", p(&f), "--columns", "ax"]);
+    expect(&out, 2, &["\"ax\" is ambiguous", "fields 1 and 3"]);
+    let out = imucal(&["inspect", p(&f), "--columns", "AX"]);
+    expect(&out, 2, &["ambiguous"]);
+    let out = imucal(&["inspect", p(&f), "--columns", "ay"]);
+    expect(&out, 0, &[]);
+}
+
+#[test]
+fn rates_are_checked_alike_in_the_cli_the_lab_and_the_simulators() {
+    let d = Dir::new("one-rate-rule");
+    let out = imucal(&["sim", "tumble", "--rate", "2e9", "-o", p(&d.path("t.csv"))]);
+    expect(&out, 2, &["--rate 2000000000", "between 1e-9 and 1e9 Hz"]);
+    let out = imucal(&["sim", "gyro", "--rate", "2e9", "-o", p(&d.path("g.csv"))]);
+    expect(&out, 2, &["between 1e-9 and 1e9 Hz"]);
+    let data = d.path("lab");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(data.join("still.csv"), log_text(200)).unwrap();
+    std::fs::write(
+        data.join("lab.toml"),
+        "[gyro_bias]\nfile = \"still.csv\"\nrate = 1e-10\n",
+    )
+    .unwrap();
+    let out = imucal(&["lab", "--data", p(&data), "-o", p(&d.path("out"))]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_ne!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("between 1e-9 and 1e9 Hz"), "{err}");
+}
+
+#[test]
+fn a_calibration_imucal_would_refuse_is_never_written() {
+    let (d, _cal, log) = cal_and_log("negative-scale");
+    let out_path = d.path("neg.json");
+    for args in [
+        vec![
+            "fit",
+            p(&log),
+            "--sensor",
+            "accel",
+            "--scale=-1",
+            "-o",
+            p(&out_path),
+        ],
+        vec!["naive", "minmax", p(&log), "--scale=-1", "-o", p(&out_path)],
+    ] {
+        let out = imucal(&args);
+        expect(&out, 2, &["scale -1 must be a positive unit"]);
+        assert!(!out_path.exists(), "{args:?} wrote a file");
+    }
+}
+
+#[test]
+fn absurd_numbers_are_refused_and_shown_short() {
+    let (d, _cal, log) = cal_and_log("long-number");
+    let out = imucal(&["naive", "minmax", p(&log), "--field", "1e300"]);
+    let err = expect(&out, 2, &["--field 1e300", "positive magnitude"]);
+    assert!(!err.contains("singular"), "{err}");
+    assert!(!err.contains("0000000000000000000000000"), "{err}");
+    let digits = format!("1{}", "0".repeat(300));
+    let out = imucal(&["allan", p(&log), "--rate", &digits]);
+    let err = expect(&out, 2, &["--rate 1e300"]);
+    assert!(err.len() < 300, "{err}");
+    drop(d);
+}
+
+#[test]
+fn a_gap_in_the_time_stamps_is_found_not_averaged() {
+    let d = Dir::new("time-gap");
+    let mut text = String::from("t,gx\n");
+    let mut state = 7u64;
+    for i in 0..4000 {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let noise = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let t = i as f64 * 0.01 + if i >= 1000 { 1000.0 } else { 0.0 };
+        text += &format!("{t:.3},{noise:.6}\n");
+    }
+    let f = d.file("gap.csv", &text);
+    let out = imucal(&["allan", p(&f), "--time-column", "t", "--columns", "gx"]);
+    expect(
+        &out,
+        3,
+        &["not evenly spaced", "data row 1001", "split the log"],
+    );
+    // The same samples with --rate: the user says the stamps are wrong, so the rate stands.
+    let out = imucal(&["allan", p(&f), "--columns", "gx", "--rate", "100"]);
+    expect(&out, 0, &[]);
+}
+
+#[test]
+fn an_output_that_cannot_be_right_is_exit_2_before_the_work() {
+    let d = Dir::new("out-paths");
+    let file = d.file("file.csv", "x\n");
+    let (_, _cal, log) = cal_and_log("out-paths-log");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                "fit".into(),
+                p(&log).into(),
+                "--sensor".into(),
+                "accel".into(),
+                "-o".into(),
+                format!("{}/x.json", p(&file)),
+            ],
+            "is not a directory",
+        ),
+        (
+            vec![
+                "sim".into(),
+                "tumble".into(),
+                "-o".into(),
+                format!("{}/", p(&d.path("newdir"))),
+            ],
+            "ends with a path separator",
+        ),
+        (
+            vec![
+                "sim".into(),
+                "six-position".into(),
+                "-o".into(),
+                p(&file).into(),
+            ],
+            "it is a file",
+        ),
+    ];
+    for (args, words) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (out, took) = timed(&args);
+        expect(&out, 2, &[words]);
+        assert!(took < Duration::from_secs(20), "{args:?} took {took:?}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x\n");
+    assert!(!d.path("newdir").exists());
+}
+
+#[test]
+fn an_output_name_of_250_bytes_can_be_written() {
+    let d = Dir::new("long-name");
+    let name = format!("{}.csv", "n".repeat(246));
+    assert_eq!(name.len(), 250);
+    let target = d.path(&name);
+    let out = imucal(&["sim", "tumble", "-n", "20", "-o", p(&target)]);
+    expect(&out, 0, &[]);
+    assert!(target.is_file());
+    assert_eq!(names(&d.0), [name]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_leaves_no_temporary_file() {
+    let d = Dir::new("xfsz");
+    let target = d.path("big.csv");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 8 && exec {} sim tumble -n 100000 -o {}",
+            env!("CARGO_BIN_EXE_imucal"),
+            p(&target)
+        ))
+        .output()
+        .unwrap();
+    expect(&out, 1, &["big.csv", "too large"]);
+    assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
+}
+
+#[test]
+fn a_toml_error_on_a_megabyte_line_is_shown_short() {
+    let d = Dir::new("toml-long");
+    let data = d.path("lab");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(
+        data.join("lab.toml"),
+        format!("[ellipse]\nfile = \"a.csv\" {}\n", "x".repeat(1_200_000)),
+    )
+    .unwrap();
+    let out = imucal(&["lab", "--data", p(&data), "-o", p(&d.path("out"))]);
+    let err = expect(&out, 2, &["lab.toml", "characters left out"]);
+    assert!(err.len() < 4000, "{} bytes", err.len());
+}
+
+#[test]
+fn a_calibration_file_naming_a_key_twice_is_refused() {
+    let (d, _cal, log) = cal_and_log("dup-key");
+    let text = cal_json(|_| {}).replacen(
+        "\"offset\": [",
+        "\"offset\": [1.0, 2.0, 3.0],\n  \"offset\": [",
+        1,
+    );
+    let cal = d.file("dup.json", &text);
+    let out = imucal(&[
+        "apply",
+        "--cal",
+        p(&cal),
+        p(&log),
+        "-o",
+        p(&d.path("o.csv")),
+    ]);
+    expect(&out, 2, &["dup.json", "\"offset\" appears twice"]);
+    assert!(!d.path("o.csv").exists());
 }
