@@ -499,6 +499,7 @@ struct WrittenDir<'a> {
 }
 
 fn run_six_position(a: SixPositionArgs, ctx: &Ctx) -> Result<()> {
+    imucal::io::check_output_dir("-o", &a.output)?;
     let mut c = imucal::sim::six_position::Config::new(a.seed);
     c.samples = a.samples;
     c.rate_hz = a.rate;
