@@ -31,9 +31,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::ellipsoid::Model;
 use super::lm::Normal;
-use super::radial;
+use super::model::{self, Model};
 use crate::core::{mat3, SensorKind};
 use crate::profile::Profile;
 
@@ -119,7 +118,7 @@ impl Volume {
     /// `c(θ)` and `∇c`; `None` where the matrix is not positive definite.
     fn value(&self, theta: &[f64]) -> Option<(f64, Vec<f64>)> {
         let p = self.model.params();
-        let (a, _) = radial::unpack(self.model, theta);
+        let (a, _) = model::unpack(self.model, theta);
         let det = mat3::det(&a);
         if det.is_nan() || det <= 0.0 {
             return None;
@@ -129,7 +128,7 @@ impl Volume {
         for (k, gk) in g.iter_mut().enumerate().take(p - 3) {
             let mut e = vec![0.0; p];
             e[k] = 1.0;
-            let ek = radial::unpack(self.model, &e).0;
+            let ek = model::unpack(self.model, &e).0;
             *gk = (0..3)
                 .map(|i| (0..3).map(|j| inv[i][j] * ek[j][i]).sum::<f64>())
                 .sum();
@@ -215,7 +214,7 @@ mod tests {
         assert!(v.value(&on).expect("pd").0.abs() < 1e-12);
         assert_eq!(&on[6..], &theta[6..]);
         // det a_u = (s/F)³: the equal-volume radius in input units, s/det(a_u)^(1/3), is F.
-        let (a, _) = radial::unpack(model, &on);
+        let (a, _) = model::unpack(model, &on);
         assert!((0.9 / mat3::det(&a).cbrt() - 1.3).abs() < 1e-12);
     }
 }

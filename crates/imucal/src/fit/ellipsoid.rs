@@ -57,6 +57,8 @@ use super::orthogonal::{self, Loss};
 use std::borrow::Cow;
 
 use super::lm::{self, Normal};
+use super::model;
+pub use super::model::Model;
 use super::parallel::par_sum;
 use super::quadric::{self, QuadricShape, Scatter};
 use super::radial;
@@ -65,45 +67,6 @@ use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
 use crate::error::{Error, Result};
 use crate::stats::{mean_std, MeanStd};
-
-/// Which calibration matrix to fit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Model {
-    /// Offset and one gain: `M = g·I`.
-    Sphere,
-    /// Offset and one gain per axis: `M = diag(g₁, g₂, g₃)`.
-    Diag,
-    /// Offset and a symmetric 3×3 matrix (gains, cross-coupling, soft iron).
-    Full,
-}
-
-impl Model {
-    /// Number of free parameters (offset included).
-    pub fn params(self) -> usize {
-        match self {
-            Model::Sphere => 4,
-            Model::Diag => 6,
-            Model::Full => 9,
-        }
-    }
-
-    /// `sphere`, `diag` or `full`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Sphere => "sphere",
-            Model::Diag => "diag",
-            Model::Full => "full",
-        }
-    }
-
-    fn shape(self) -> QuadricShape {
-        match self {
-            Model::Sphere => QuadricShape::Sphere,
-            Model::Diag => QuadricShape::Diagonal,
-            Model::Full => QuadricShape::General,
-        }
-    }
-}
 
 /// How to fit it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -643,7 +606,7 @@ fn fit_one(
     let matrix = unit.a.map(|r| r.map(|v| v * field));
     let frame = solved.frame;
     let (a_u, b_u) = frame.unit_to_u(&unit);
-    let theta = radial::pack(opts.model, &a_u, b_u);
+    let theta = model::pack(opts.model, &a_u, b_u);
     let not_converged = || {
         Error::Degenerate(
             "the fit did not converge to an ellipsoid: the samples do not cover enough \
@@ -682,7 +645,7 @@ fn fit_one(
     else {
         return Ok(Err(undetermined(opts, None, &coverage)));
     };
-    let g_fit = mat3::det(&radial::unpack(opts.model, &theta).0).cbrt();
+    let g_fit = mat3::det(&model::unpack(opts.model, &theta).0).cbrt();
     let sandwich = match loss {
         Loss::Squares => sigma2_u.sqrt() * g_fit > SANDWICH_NOISE,
         Loss::Huber(_) | Loss::Cauchy(_) => true,
@@ -746,12 +709,12 @@ fn fit_one(
     let theta_iso = match solved.sphere.as_ref() {
         Some(sphere) => {
             let (a_s, b_s) = frame.unit_to_u(sphere);
-            radial::pack(opts.model, &a_s, b_s)
+            model::pack(opts.model, &a_s, b_s)
         }
         None => {
-            let (a_fit, b_fit) = radial::unpack(opts.model, &theta);
+            let (a_fit, b_fit) = model::unpack(opts.model, &theta);
             let g = mat3::det(&a_fit).cbrt();
-            radial::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit)
+            model::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit)
         }
     };
     // On many samples, the information of an evenly spaced subset scaled to their number: a
@@ -1043,7 +1006,7 @@ fn scores(model: Model, xs: &[Vec3], theta: &[f64], loss: Loss) -> Option<Scores
         }
         s
     }
-    let (a, b) = radial::unpack(model, theta);
+    let (a, b) = model::unpack(model, theta);
     let shape = orthogonal::Shape::new(&a, b)?;
     Some(match model {
         Model::Sphere => sums::<4>(&shape, xs, loss),
@@ -1105,7 +1068,7 @@ fn uncertainty(
     if !cov.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let (a, _) = radial::unpack(model, theta);
+    let (a, _) = model::unpack(model, theta);
     let det = mat3::det(&a);
     let ainv = mat3::inverse(&a)?;
     let dcube = det.cbrt().recip();
@@ -1114,7 +1077,7 @@ fn uncertainty(
     let pattern = |k: usize| {
         let mut e = vec![0.0; p];
         e[k] = 1.0;
-        radial::unpack(model, &e).0
+        model::unpack(model, &e).0
     };
     let trace = |e: &Mat3| {
         (0..3)
@@ -1298,7 +1261,7 @@ pub fn crlb(
             for (k, gk) in g.iter_mut().enumerate().take(p - 3) {
                 let mut e = vec![0.0; p];
                 e[k] = 1.0;
-                *gk = field * radial::unpack(model, &e).0[i][j];
+                *gk = field * model::unpack(model, &e).0[i][j];
             }
             let mut v = 0.0;
             for x in 0..p {
@@ -1668,13 +1631,13 @@ fn radial_lm(samples: &[Vec3], frame: &Frame, start: &Unit, model: Model) -> (Un
     // As `ml` does: the iterations far from the minimum on an evenly spaced subset.
     let (theta, before) = match subset(samples) {
         Some(s) => {
-            let pre = minimise(&s, radial::pack(model, &a0, b0));
+            let pre = minimise(&s, model::pack(model, &a0, b0));
             (pre.theta, pre.iterations)
         }
-        None => (radial::pack(model, &a0, b0), 0),
+        None => (model::pack(model, &a0, b0), 0),
     };
     let sol = minimise(samples, theta);
-    let (a, b) = radial::unpack(model, &sol.theta);
+    let (a, b) = model::unpack(model, &sol.theta);
     (frame.unit_to_x(&a, b), before + sol.iterations)
 }
 
@@ -1787,7 +1750,7 @@ fn ml(
         (sol, curvature)
     };
     let run = |theta: Vec<f64>, loss: Loss| full(presolve(theta, loss), loss);
-    let first = presolve(radial::pack(model, &a0, b0), Loss::Squares);
+    let first = presolve(model::pack(model, &a0, b0), Loss::Squares);
     if sub.is_some() && opts.robust.is_none() {
         if let Some(done) = one_step(samples, frame, model, volume, &first, tol, opts) {
             return Ok(done);
@@ -1805,7 +1768,7 @@ fn ml(
     if loosely_determined(&sol.normal, sigma2, p) {
         if let Some(alt) = alternative.filter(|alt| alt.a != start.a || alt.b != start.b) {
             let (a1, b1) = frame.unit_to_u(&alt);
-            let (other, other_curvature) = run(radial::pack(model, &a1, b1), Loss::Squares);
+            let (other, other_curvature) = run(model::pack(model, &a1, b1), Loss::Squares);
             iterations += other.iterations;
             let delta: Vec<f64> = other
                 .theta
@@ -1855,7 +1818,7 @@ fn ml(
             bias_step(&mut theta, &chol, hg, sigma2, volume.as_ref());
         }
     }
-    let (a, b) = radial::unpack(model, &theta);
+    let (a, b) = model::unpack(model, &theta);
     Ok(MlSolution {
         unit: frame.unit_to_x(&a, b),
         iterations,
@@ -1963,7 +1926,7 @@ fn one_step(
             bias_step(&mut theta, &chol, e1.curvature, sigma2, volume.as_ref());
         }
     }
-    let (a, b) = radial::unpack(model, &theta);
+    let (a, b) = model::unpack(model, &theta);
     Some(MlSolution {
         unit: frame.unit_to_x(&a, b),
         iterations,
@@ -2082,7 +2045,7 @@ mod tests {
                 .map(|(t, s)| t + s)
                 .collect();
             let (a_u, b_u) = frame.unit_to_u(&s.unit);
-            let theta = radial::pack(model, &a_u, b_u);
+            let theta = model::pack(model, &a_u, b_u);
             let off = standard_errors(&reference.normal, sigma2, &theta, &corrected);
             assert!(off < 1e-2, "{model:?}: corrected {off} standard errors off");
             // The bias step is several standard errors here: the test sees it.
@@ -2128,7 +2091,7 @@ mod tests {
         };
         let theta = |s: &Solved| {
             let (a, b) = s.frame.unit_to_u(&s.unit);
-            nalgebra::DVector::from_vec(radial::pack(Model::Full, &a, b))
+            nalgebra::DVector::from_vec(model::pack(Model::Full, &a, b))
         };
         let base = solve_at(1.0);
         let v = base
@@ -2159,7 +2122,7 @@ mod tests {
         let s = solve(&xs, &opts, &survey, false).unwrap();
         let frame = s.frame;
         let (a_u, b_u) = frame.unit_to_u(&s.unit);
-        let theta = radial::pack(Model::Full, &a_u, b_u);
+        let theta = model::pack(Model::Full, &a_u, b_u);
         let dof = xs.len() - 9;
         let reference = lm::minimise(
             theta.clone(),

@@ -28,6 +28,7 @@ pub mod coverage;
 pub mod ellipse;
 pub mod ellipsoid;
 pub mod lm;
+mod model;
 pub mod naive;
 mod orthogonal;
 mod parallel;

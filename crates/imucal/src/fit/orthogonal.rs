@@ -30,15 +30,14 @@
 //! Cramér–Rao bound ([`super::ellipsoid::crlb`]).
 //!
 //! Coordinates are those of the solvers (see [`super::radial`]): `u = (x − o)/s`, `θ` from
-//! [`super::radial::pack`].
+//! [`super::model::pack`].
 
 use nalgebra::{Matrix3, SymmetricEigen};
 
 use super::coverage::Occupancy;
-use super::ellipsoid::Model;
 use super::lm::{Normal, Sums};
+use super::model::{unpack, Model};
 use super::parallel::par_sum;
-use super::radial::unpack;
 use crate::core::mat3::{self, Mat3, Vec3};
 
 /// The loss applied to each orthogonal distance `d` (frame units).
@@ -991,7 +990,7 @@ pub(crate) fn information(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fit::radial::pack;
+    use crate::fit::model::pack;
 
     /// The distance of `x` and its gradient with respect to `θ` (`P` = 4, 6 or 9 parameters).
     fn row<const P: usize>(shape: &Shape, x: Vec3) -> (f64, [f64; P]) {

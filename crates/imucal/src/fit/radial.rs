@@ -11,36 +11,14 @@
 //! With `y = a d` and `w = y/|y|`, the gradient is `∂r/∂a_kk = w_k d_k`, `∂r/∂a_kl = w_k d_l +
 //! w_l d_k` (an off-diagonal entry appears twice in the symmetric `a`) and `∂r/∂b = −a w`.
 //! The parameter vector `θ` of each model holds its free entries of `a`, then `b`
-//! ([`pack`] / [`unpack`]). [`normal`] accumulates `JᵀJ`, `Jᵀr`, `Σ r²` and `Σ r` over all samples
+//! ([`super::model`]). [`normal`] accumulates `JᵀJ`, `Jᵀr`, `Σ r²` and `Σ r` over all samples
 //! without storing the Jacobian, on every core, with an AVX2 + FMA kernel for the full model
 //! where the CPU has one.
 
-use super::ellipsoid::Model;
 use super::lm::{Normal, Sums};
+use super::model::{unpack, Model};
 use super::parallel::par_sum;
 use crate::core::mat3::{self, Mat3, Vec3};
-
-/// Parameters `θ` of `model`: the free entries of `a`, then `b`.
-pub(crate) fn pack(model: Model, a: &Mat3, b: Vec3) -> Vec<f64> {
-    let mut t = match model {
-        Model::Sphere => vec![(a[0][0] + a[1][1] + a[2][2]) / 3.0],
-        Model::Diag => vec![a[0][0], a[1][1], a[2][2]],
-        Model::Full => vec![a[0][0], a[1][1], a[2][2], a[1][2], a[0][2], a[0][1]],
-    };
-    t.extend_from_slice(&b);
-    t
-}
-
-/// `a` and `b` from the parameters `θ` of `model`.
-pub(crate) fn unpack(model: Model, t: &[f64]) -> (Mat3, Vec3) {
-    let a = match model {
-        Model::Sphere => [[t[0], 0.0, 0.0], [0.0, t[0], 0.0], [0.0, 0.0, t[0]]],
-        Model::Diag => [[t[0], 0.0, 0.0], [0.0, t[1], 0.0], [0.0, 0.0, t[2]]],
-        Model::Full => [[t[0], t[5], t[4]], [t[5], t[1], t[3]], [t[4], t[3], t[2]]],
-    };
-    let k = t.len() - 3;
-    (a, [t[k], t[k + 1], t[k + 2]])
-}
 
 /// The solution being evaluated, ready for the per-sample arithmetic.
 #[derive(Debug, Clone, Copy)]
@@ -394,6 +372,7 @@ pub(crate) fn normal(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fit::model::pack;
 
     /// Arbitrary samples around an ellipsoid (an LCG, no rand), with a few exactly at the centre.
     fn samples(n: usize) -> Vec<Vec3> {
