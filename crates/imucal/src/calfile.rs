@@ -246,8 +246,8 @@ impl CalibrationFile {
         let mut file: CalibrationFile =
             serde_json::from_value(value).map_err(|e| err(format!("invalid field: {e}")))?;
         // Earlier versions wrote `uT`: read every spelling of a unit as the one written now.
-        file.input_unit = crate::export::units::canonical(&file.input_unit);
-        file.output_unit = crate::export::units::canonical(&file.output_unit);
+        file.input_unit = crate::units::canonical(&file.input_unit);
+        file.output_unit = crate::units::canonical(&file.output_unit);
         if file.sensor_kind().is_none() {
             return Err(err(format!(
                 "sensor {:?} is not one of accel, gyro, mag",

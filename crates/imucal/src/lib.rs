@@ -92,6 +92,7 @@ pub mod allan;
 pub mod apply;
 pub mod calfile;
 pub mod compare;
+pub mod discrepancy;
 pub mod error;
 pub mod export;
 pub mod fit;
@@ -105,6 +106,7 @@ pub mod report;
 pub mod serial;
 pub mod sim;
 pub mod stats;
+pub mod units;
 
 pub use error::{Error, Result};
 

@@ -15,9 +15,10 @@
 
 use std::fmt::Write as _;
 
-use super::import::{Foreign, ImportOptions, Input};
+use super::foreign::{Foreign, ImportOptions, Input};
+use super::format::Format;
 use super::params::Params;
-use super::{describe, num, off_diagonal, physical_input, symmetric_part, Format};
+use super::target::{describe, num, off_diagonal, physical_input, symmetric_part};
 use crate::calfile::CalibrationFile;
 use crate::core::mat3::{self, Mat3};
 use crate::core::SensorKind;
@@ -88,7 +89,7 @@ pub fn write(
                 "ArduPilot's compass matrix is symmetric (DIA, ODI)",
             );
             warnings.extend(dropped);
-            warnings.extend(super::field_strength_warning(
+            warnings.extend(super::target::field_strength_warning(
                 "ArduPilot",
                 cal_field(cal, "mGauss"),
                 "mGauss",
@@ -157,7 +158,7 @@ pub fn write(
 
 /// `cal.field` in `unit`, or `NaN` when the output unit is not convertible.
 pub(crate) fn cal_field(cal: &CalibrationFile, unit: &str) -> f64 {
-    super::units::factor(&cal.output_unit, unit).map_or(f64::NAN, |k| k * cal.field)
+    crate::units::factor(&cal.output_unit, unit).map_or(f64::NAN, |k| k * cal.field)
 }
 
 /// The warning for a diagonal-only target.
@@ -181,7 +182,7 @@ pub fn read(text: &str, opts: &ImportOptions) -> Result<Foreign> {
         .into_iter()
         .filter(|&k| names(k, opts.instance).is_ok_and(|n| p.xyz(&n[0], "", 0.0).is_some()))
         .collect();
-    let kind = super::import::pick_sensor(opts.sensor, &present, "ArduPilot parameter file")?;
+    let kind = super::foreign::pick_sensor(opts.sensor, &present, "ArduPilot parameter file")?;
     let [ofs, dia, odi, scale] = names(kind, opts.instance)?;
     let offsets = p.xyz(&ofs, "", 0.0).ok_or_else(|| {
         Error::Input(format!(

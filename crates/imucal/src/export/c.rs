@@ -15,8 +15,9 @@
 
 use std::fmt::Write as _;
 
-use super::import::{Foreign, ImportOptions, Input};
-use super::{describe, one_line, Format};
+use super::foreign::{Foreign, ImportOptions, Input};
+use super::format::Format;
+use super::target::{describe, one_line};
 use crate::calfile::CalibrationFile;
 use crate::core::SensorKind;
 use crate::error::{Error, Result};
@@ -284,7 +285,7 @@ pub fn read(text: &str, opts: &ImportOptions) -> Result<Foreign> {
             all.iter().any(|i| i.name == n)
         })
         .collect();
-    let kind = super::import::pick_sensor(opts.sensor, &present, "C header")?;
+    let kind = super::foreign::pick_sensor(opts.sensor, &present, "C header")?;
     let up = stem(kind);
     let get = |suffix: &str, len: usize| -> Result<Vec<f64>> {
         let name = format!("IMUCAL_{up}_{suffix}");

@@ -15,8 +15,9 @@
 use std::fmt::Write as _;
 
 use super::c::{float_literal, initialisers};
-use super::import::{Foreign, ImportOptions, Input};
-use super::{describe, one_line, raw_input, Format};
+use super::foreign::{Foreign, ImportOptions, Input};
+use super::format::Format;
+use super::target::{describe, one_line, raw_input};
 use crate::calfile::CalibrationFile;
 use crate::core::mat3::Mat3;
 use crate::core::SensorKind;
@@ -128,7 +129,7 @@ pub fn read(text: &str, opts: &ImportOptions) -> Result<Foreign> {
             present.push(k);
         }
     }
-    let kind = super::import::pick_sensor(opts.sensor, &present, "Fusion source")?;
+    let kind = super::foreign::pick_sensor(opts.sensor, &present, "Fusion source")?;
     let get = |name: &str, len: usize, default: Option<Vec<f64>>| -> Result<Vec<f64>> {
         match all.iter().find(|i| i.name == name) {
             Some(init) if init.values.len() == len => Ok(init.values.clone()),

@@ -10,8 +10,9 @@
 
 use std::fmt::Write as _;
 
-use super::import::{Foreign, ImportOptions, Input};
-use super::{describe, num, raw_input, Format};
+use super::foreign::{Foreign, ImportOptions, Input};
+use super::format::Format;
+use super::target::{describe, num, raw_input};
 use crate::calfile::CalibrationFile;
 use crate::core::SensorKind;
 use crate::error::{Error, Result};

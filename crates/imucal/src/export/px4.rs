@@ -15,9 +15,10 @@
 use std::fmt::Write as _;
 
 use super::ardupilot::{cal_field, dropped_off_diagonals, matrix_text};
-use super::import::{Foreign, ImportOptions, Input};
+use super::foreign::{Foreign, ImportOptions, Input};
+use super::format::Format;
 use super::params::Params;
-use super::{describe, num, off_diagonal, physical_input, symmetric_part, Format};
+use super::target::{describe, num, off_diagonal, physical_input, symmetric_part};
 use crate::calfile::CalibrationFile;
 use crate::core::mat3;
 use crate::core::SensorKind;
@@ -64,7 +65,7 @@ pub fn write(
                 "PX4's magnetometer matrix is symmetric (SCALE, ODIAG)",
             );
             warnings.extend(dropped);
-            warnings.extend(super::field_strength_warning(
+            warnings.extend(super::target::field_strength_warning(
                 "PX4",
                 cal_field(cal, "gauss"),
                 "gauss",
@@ -135,7 +136,7 @@ pub fn read(text: &str, opts: &ImportOptions) -> Result<Foreign> {
         .into_iter()
         .filter(|&k| prefix(k, opts.instance).is_ok_and(|n| p.xyz(&n, "OFF", 0.0).is_some()))
         .collect();
-    let kind = super::import::pick_sensor(opts.sensor, &present, "PX4 parameter file")?;
+    let kind = super::foreign::pick_sensor(opts.sensor, &present, "PX4 parameter file")?;
     let pre = prefix(kind, opts.instance)?;
     let off = p.xyz(&pre, "OFF", 0.0).ok_or_else(|| {
         Error::Input(format!(

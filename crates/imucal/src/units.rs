@@ -1,4 +1,4 @@
-//! Physical units the export targets use, and conversions between them.
+//! Physical units of calibration files and export targets, and conversions between them.
 //!
 //! Each unit belongs to a [`Dim`] (acceleration, angular rate, magnetic flux density) and has a
 //! factor to that dimension's base unit: m/s² (standard gravity `g = 9.80665 m/s²`), rad/s,
