@@ -97,8 +97,10 @@ pub(super) fn with_room<T: Copy + Default>(v: &[T], extra: usize) -> Vec<T> {
 /// pages, a hint the kernel may ignore: the first write to each 2 MiB then costs one page
 /// fault instead of 512 (in a VM a fault costs a few microseconds, so a 24 MB store filled by
 /// the reader saves about ten milliseconds of CPU).
+///
+/// Not under Miri, which cannot call `madvise` (the hint changes no byte of `v`).
 fn prefer_huge_pages<T>(v: &mut [T]) {
-    #[cfg(target_os = "linux")]
+    #[cfg(all(target_os = "linux", not(miri)))]
     {
         const PAGE: usize = 4096;
         let bytes = std::mem::size_of_val(v);
@@ -112,7 +114,7 @@ fn prefer_huge_pages<T>(v: &mut [T]) {
         // pages are backed, never their contents, and its failure leaves them as they were.
         unsafe { libc::madvise(first as *mut libc::c_void, len, libc::MADV_HUGEPAGE) };
     }
-    #[cfg(not(target_os = "linux"))]
+    #[cfg(not(all(target_os = "linux", not(miri))))]
     let _ = v;
 }
 
