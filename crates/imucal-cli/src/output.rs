@@ -73,7 +73,8 @@ impl Ctx {
         Ok(std::io::stdout().lock())
     }
 
-    /// Prints `value` as JSON with `--json`, else the text `human` renders.
+    /// Prints `value` as JSON with `--json`, else the text `human` renders: on stdout, or on
+    /// stderr when an output spelled `-` already went to stdout (which then holds only it).
     pub fn emit<T: Serialize>(
         &self,
         value: &T,
@@ -87,6 +88,10 @@ impl Ctx {
         if !text.ends_with('\n') {
             text.push('\n');
         }
+        if imucal::io::stdout_holds_output() {
+            eprint!("{text}");
+            return Ok(());
+        }
         let mut out = self.stdout()?;
         let r = out.write_all(text.as_bytes()).and_then(|()| out.flush());
         stdout_result(r)
@@ -95,13 +100,13 @@ impl Ctx {
     /// A note on stderr, unless `--quiet`: information (see the module docs).
     pub fn note(&self, msg: &str) {
         if !self.quiet {
-            eprintln!("note: {msg}");
+            eprintln!("note: {}", one_line(msg));
         }
     }
 
     /// A warning on stderr (always shown): data dropped or a result to doubt.
     pub fn warn(&self, msg: &str) {
-        eprintln!("warning: {msg}");
+        eprintln!("warning: {}", one_line(msg));
     }
 
     /// What the reader passed over in a log (`source`, as its [`imucal::io::ReadReport`]
@@ -122,6 +127,23 @@ impl Ctx {
     }
 }
 
+/// `msg` as one line of stderr: each control character but a tab (a newline or carriage return
+/// in a file name, a terminal escape) shown as its escape (`\n`, `\u{1b}`), so no name can
+/// end the message and forge a line of its own (`error: ...`) or drive the terminal.
+fn one_line(msg: &str) -> std::borrow::Cow<'_, str> {
+    if !msg.chars().any(|c| c.is_control() && c != '\t') {
+        return msg.into();
+    }
+    msg.chars()
+        .map(|c| match c {
+            '\t' => c.to_string(),
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect::<String>()
+        .into()
+}
+
 /// The error for a failed write to standard output: [`StdoutGone`] for a broken pipe, else
 /// an OS error naming standard output.
 pub fn stdout_result(r: std::io::Result<()>) -> anyhow::Result<()> {
@@ -139,13 +161,13 @@ pub fn report_error(err: &anyhow::Error) -> i32 {
         return 1;
     }
     let mut shown = err.to_string();
-    eprintln!("error: {shown}");
+    eprintln!("error: {}", one_line(&shown));
     for cause in err.chain().skip(1) {
         let text = cause.to_string();
         if shown.contains(&text) {
             continue;
         }
-        eprintln!("  caused by: {text}");
+        eprintln!("  caused by: {}", one_line(&text));
         shown.push('\n');
         shown.push_str(&text);
     }

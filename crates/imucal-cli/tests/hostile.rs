@@ -652,3 +652,246 @@ fn a_missing_input_file_is_exit_2() {
         expect(&out, 2, &["/nonexistent/", "cannot read it"]);
     }
 }
+
+// Issue 33: data loss and writes outside the intended place
+
+/// Runs `imucal` in `dir` and returns its output and wall time.
+fn timed_in(args: &[&str], dir: &Path) -> (Output, Duration) {
+    let t = Instant::now();
+    let out = crate::common::imucal_in(args, dir);
+    (out, t.elapsed())
+}
+
+#[test]
+fn record_never_writes_over_its_from_file_by_any_spelling() {
+    let d = Dir::new("i33-record-from");
+    let text = "a,b,c\n1,2,3\n4,5,6\n";
+    d.file("x.csv", text);
+    for (from, mode) in [
+        ("x.csv", "--force"),
+        ("./x.csv", "--force"),
+        ("x.csv", "--append"),
+        ("./x.csv", "--append"),
+    ] {
+        let (out, took) = timed_in(
+            &[
+                "record",
+                "--from",
+                from,
+                "-o",
+                "x.csv",
+                mode,
+                "--columns",
+                "a,b,c",
+            ],
+            &d.0,
+        );
+        expect(&out, 2, &["-o x.csv is the input", "refusing to overwrite"]);
+        assert!(took < Duration::from_secs(10), "{took:?}");
+        assert_eq!(std::fs::read_to_string(d.path("x.csv")).unwrap(), text);
+    }
+    assert_eq!(names(&d.0), ["x.csv"]);
+    let out = crate::common::imucal_in(&["record", "--from", "x.csv", "-o", "-"], &d.0);
+    expect(&out, 2, &["-o - is standard output", "regular file"]);
+    assert_eq!(names(&d.0), ["x.csv"]);
+}
+
+#[test]
+fn an_output_spelled_dash_is_stdout_and_never_the_input_file_named_dash() {
+    let d = Dir::new("i33-dash");
+    let log = log_text(300);
+    d.file("-", &log);
+    let out = crate::common::imucal_in(&["fit", "./-", "--sensor", "accel", "-o", "-"], &d.0);
+    expect(&out, 0, &[]);
+    let cal = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        cal.trim_start().starts_with('{') && cal.contains("imucal-calibration"),
+        "stdout holds only the calibration: {cal}"
+    );
+    assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    let cal = d.file("cal.json", &cal);
+    let out = crate::common::imucal_in(&["report", "--cal", p(&cal), "./-", "-o", "-"], &d.0);
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("<!DOCTYPE html>"));
+    assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    let out = crate::common::imucal_in(
+        &[
+            "allan", "./-", "--rate", "50", "--sensor", "gyro", "--kalibr", "-",
+        ],
+        &d.0,
+    );
+    assert_ne!(out.status.code(), Some(0));
+    assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    // The output `./-` is the file named `-`, so it is the input.
+    let out = crate::common::imucal_in(&["fit", "./-", "--sensor", "accel", "-o", "./-"], &d.0);
+    expect(&out, 2, &["is the input", "refusing to overwrite"]);
+    assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    assert_eq!(names(&d.0), ["-", "cal.json"]);
+}
+
+#[test]
+fn two_outputs_on_stdout_are_refused_and_dash_file_and_stdout_stay_apart() {
+    let d = Dir::new("i33-sim-dash");
+    let out = crate::common::imucal_in(
+        &["sim", "tumble", "-n", "5", "-o", "-", "--truth", "-"],
+        &d.0,
+    );
+    expect(&out, 2, &["-o - and --truth - both go to standard output"]);
+    assert!(out.stdout.is_empty());
+    assert!(names(&d.0).is_empty());
+    let out = crate::common::imucal_in(
+        &["sim", "tumble", "-n", "5", "-o", "./-", "--truth", "-"],
+        &d.0,
+    );
+    expect(&out, 0, &[]);
+    let truth = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(truth.contains("imucal-sim-truth"), "{truth}");
+    let csv = std::fs::read_to_string(d.path("-")).unwrap();
+    assert!(
+        csv.starts_with("ax,") && !csv.contains("imucal-sim-truth"),
+        "{csv}"
+    );
+    assert_eq!(csv.lines().count(), 6);
+    assert_eq!(names(&d.0), ["-"]);
+    for args in [
+        vec!["sim", "six-position", "-o", "-"],
+        vec!["lab", "-o", "-"],
+    ] {
+        let out = crate::common::imucal_in(&args, &d.0);
+        expect(&out, 2, &["-o - is standard output", "directory"]);
+    }
+    assert_eq!(names(&d.0), ["-"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn lab_init_escapes_crafted_file_names_in_the_manifest() {
+    let d = Dir::new("i33-init-names");
+    let data = d.path("data");
+    std::fs::create_dir_all(&data).unwrap();
+    let log = log_text(300);
+    let evil = "tumble\n[ellipse]\nfile = \"\\u002fetc\\u002fpasswd\"\n#.csv";
+    std::fs::write(data.join(evil), &log).unwrap();
+    std::fs::write(data.join("other\r\u{1b}[2Jnote.csv"), "not a log\n").unwrap();
+    let out = imucal(&["lab", "--init", p(&data)]);
+    expect(&out, 0, &[]);
+    let text = std::fs::read_to_string(data.join("lab.toml")).unwrap();
+    let table: toml::Table = text.parse().expect("the manifest is TOML");
+    assert!(!table.contains_key("ellipse"), "{text}");
+    assert!(!text.contains("\n[ellipse]"), "{text}");
+    assert!(!text.contains('\u{1b}') && !text.contains('\r'), "{text:?}");
+    let file = table["tumble"]["accel"]["file"].as_str().unwrap();
+    assert_eq!(file, evil);
+    // A crafted name in a message is shown escaped, never as a line of its own.
+    let out = imucal(&["inspect", p(&data.join("missing\nerror: forged"))]);
+    let err = expect(&out, 2, &["missing\\nerror: forged"]);
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("error:")).count(),
+        1,
+        "{err}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn lab_init_never_writes_through_a_planted_manifest_link() {
+    let d = Dir::new("i33-init-link");
+    let data = d.path("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(data.join("tumble.csv"), log_text(300)).unwrap();
+    let outside = d.file("precious.txt", "mine\n");
+    std::os::unix::fs::symlink(&outside, data.join("lab.toml")).unwrap();
+    for force in [false, true] {
+        let mut args = vec!["lab", "--init", p(&data)];
+        if force {
+            args.push("--force");
+        }
+        let (out, took) = timed(&args);
+        expect(&out, 2, &["lab.toml", "symbolic link", "refusing"]);
+        assert!(took < Duration::from_secs(30), "{took:?}");
+        assert_eq!(std::fs::read_to_string(&outside).unwrap(), "mine\n");
+        assert!(std::fs::symlink_metadata(data.join("lab.toml"))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+    }
+    assert_eq!(names(&data), ["lab.toml", "tumble.csv"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_second_record_writer_is_refused_while_the_first_records() {
+    let d = Dir::new("i33-record-lock");
+    let input = d.file("in.csv", "1,2,3\n4,5,6\n");
+    let log = d.path("log.csv");
+    // The first writer reads a pipe that stays open until its input is closed.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args([
+            "record",
+            "--from",
+            "-",
+            "-o",
+            p(&log),
+            "--append",
+            "--columns",
+            "a,b,c",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::read_to_string(&log).map_or(true, |t| t.is_empty()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the first writer never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    for mode in ["--append", "--force"] {
+        let (out, took) = timed(&[
+            "record",
+            "--from",
+            p(&input),
+            "-o",
+            p(&log),
+            mode,
+            "--columns",
+            "a,b,c",
+        ]);
+        expect(&out, 2, &["log.csv", "being written by another process"]);
+        assert!(took < Duration::from_secs(10), "{took:?}");
+    }
+    {
+        use std::io::Write;
+        let mut stdin = first.stdin.take().unwrap();
+        stdin.write_all(b"7,8,9\n10,11,12\n").unwrap();
+    }
+    let done = first.wait_with_output().unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "host_time_s,a,b,c");
+    assert!(
+        lines[1..].iter().all(|l| l.split(',').count() == 4),
+        "{text}"
+    );
+    // Once the first is done, the file is free again.
+    let out = imucal(&[
+        "record",
+        "--from",
+        p(&input),
+        "-o",
+        p(&log),
+        "--append",
+        "--columns",
+        "a,b,c",
+    ]);
+    expect(&out, 0, &[]);
+    assert_eq!(names(&d.0), ["in.csv", "log.csv"]);
+}

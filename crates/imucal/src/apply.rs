@@ -48,11 +48,12 @@ pub struct ApplySummary {
     pub norm_after: MeanStd,
 }
 
-/// A unit as it can appear in a CSV column name: `deg/s` → `deg_per_s`, spaces dropped.
+/// A unit as it can appear in a CSV column name: `deg/s` → `deg_per_s`, spaces, control
+/// characters, commas and quotes dropped.
 pub fn unit_token(unit: &str) -> String {
     unit.replace('/', "_per_")
         .chars()
-        .filter(|c| !c.is_whitespace() && *c != ',' && *c != '"')
+        .filter(|c| !c.is_whitespace() && !c.is_control() && *c != ',' && *c != '"')
         .collect()
 }
 
@@ -116,13 +117,7 @@ pub fn check_finite(cal: &Calibration<f64>, samples: &[[f64; 3]]) -> Result<()> 
 /// Fails ([`Error::Input`]) when `out` is one of `protected` (the same file by another path
 /// too): what [`apply_to_csv`] checks first, for a caller that wants it before reading.
 pub fn refuse_to_overwrite(out: &Path, protected: &[&Path]) -> Result<()> {
-    match protected.iter().find(|p| same_file(out, p)) {
-        Some(p) => Err(Error::Input(format!(
-            "refusing to overwrite {} with the calibrated output; choose another -o",
-            p.display()
-        ))),
-        None => Ok(()),
-    }
+    crate::io::check_outputs(&[("-o", out)], protected)
 }
 
 /// Applies the calibration file `cal` to the raw samples of `log` (read without scaling, by

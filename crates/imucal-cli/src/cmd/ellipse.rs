@@ -142,7 +142,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
         ));
     }
     if let Some(out) = &args.output {
-        write_corrected(out, &args.file, &fit, &points, &table.names)?;
+        write_corrected(out, &fit, &points, &table.names)?;
         ctx.wrote("corrected points", out);
     }
     args.plot.save(ctx, || {
@@ -159,17 +159,10 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
 
 fn write_corrected(
     out: &Path,
-    input: &Path,
     fit: &EllipseFit,
     points: &[[f64; 2]],
     names: &[String],
 ) -> anyhow::Result<()> {
-    if imucal::apply::same_file(out, input) {
-        bail!(imucal::Error::Input(format!(
-            "refusing to overwrite the input {} with the corrected points; choose another -o",
-            input.display()
-        )));
-    }
     let mut f = AtomicFile::create(out)?;
     let io = |e| imucal::Error::io(out, e);
     writeln!(

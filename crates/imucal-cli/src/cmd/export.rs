@@ -73,15 +73,8 @@ struct Summary<'a> {
 /// Runs `imucal export`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let sensor = super::sensor_named(args.sensor.as_deref())?;
-    if let Some(out) = args
-        .output
-        .as_ref()
-        .filter(|o| imucal::apply::same_file(o, &args.cal))
-    {
-        bail!(imucal::Error::Input(format!(
-            "refusing to overwrite the input {} with the export; choose another -o",
-            out.display()
-        )));
+    if let Some(out) = &args.output {
+        imucal::io::check_outputs(&[("-o", out)], &[&args.cal])?;
     }
     let exported = if args.format == Format::Kalibr {
         let text =

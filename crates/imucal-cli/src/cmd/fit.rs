@@ -695,12 +695,6 @@ fn write_calfile(
     scale: f64,
     output_unit: &str,
 ) -> Result<()> {
-    if path == input {
-        bail!(imucal::Error::Input(format!(
-            "-o {} would overwrite the input log",
-            path.display()
-        )));
-    }
     let mut file = fit.calibration_file(kind, scale, output_unit)?;
     file.provenance.input = Some(input.display().to_string());
     file.provenance.command = command_line();

@@ -351,13 +351,6 @@ fn resolve_bias(src: &BiasSource, input: &InputArgs, ctx: &Ctx) -> Result<[f64; 
     Ok(est.bias)
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
-
 #[derive(Serialize)]
 struct DriftOut<'a> {
     file: &'a str,
@@ -374,17 +367,6 @@ struct DriftOut<'a> {
 }
 
 fn drift(a: DriftCmd, ctx: &Ctx) -> Result<()> {
-    if let Some(out) = &a.output {
-        let inputs = std::iter::once(&a.file).chain(a.bias.bias_from.as_ref());
-        for p in inputs {
-            if same_file(out, p) {
-                bail!(imucal::Error::Input(format!(
-                    "-o {} is an input file; refusing to overwrite it",
-                    out.display()
-                )));
-            }
-        }
-    }
     let inputs: Vec<&Path> = std::iter::once(a.file.as_path())
         .chain(a.bias.bias_from.as_deref())
         .collect();

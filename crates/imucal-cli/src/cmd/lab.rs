@@ -159,15 +159,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
 
 /// `--init DIR`: writes DIR/lab.toml guessed from the logs.
 fn init(dir: &Path, force: bool, ctx: &Ctx) -> Result<()> {
-    let path = dir.join(lab::manifest::MANIFEST_NAME);
-    if path.exists() && !force {
-        bail!(imucal::Error::Input(format!(
-            "{}: exists; pass --force to replace it with a fresh guess",
-            path.display()
-        )));
-    }
-    let text = lab::init::guess(dir)?;
-    imucal::io::write_atomic(&path, text.as_bytes())?;
+    let (path, text) = lab::init::write(dir, force)?;
     ctx.note(&format!(
         "wrote {}: check every guess in it, then run `imucal lab --data {}`",
         path.display(),
@@ -207,6 +199,7 @@ fn sibling(out: &Path, tag: &str) -> PathBuf {
 }
 
 fn plan_out(out: &Path, force: bool) -> Result<Plan> {
+    imucal::io::check_output_dir("-o", out)?;
     let fresh = || Plan::Swap {
         out: out.to_path_buf(),
         fresh: sibling(out, "new"),

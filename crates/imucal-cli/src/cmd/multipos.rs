@@ -329,6 +329,9 @@ fn file_for(
     Ok(f)
 }
 
+/// The files `-o DIR` holds: the accelerometer's and the gyroscope's calibration.
+const FILES: [&str; 2] = ["accel.json", "gyro.json"];
+
 fn write_files(dir: &Path, acc: CalibrationFile, gyro: CalibrationFile) -> Result<Vec<String>> {
     if dir.exists() && !dir.is_dir() {
         bail!(imucal::Error::Input(format!(
@@ -338,7 +341,7 @@ fn write_files(dir: &Path, acc: CalibrationFile, gyro: CalibrationFile) -> Resul
     }
     std::fs::create_dir_all(dir).map_err(|e| imucal::Error::io(dir, e))?;
     let mut out = Vec::new();
-    for (name, f) in [("accel.json", acc), ("gyro.json", gyro)] {
+    for (name, f) in FILES.into_iter().zip([acc, gyro]) {
         let p = dir.join(name);
         f.write(&p)?;
         out.push(p.display().to_string());
@@ -423,7 +426,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
     if let Some(g) = &a.gyro {
         inputs.push(g);
     }
-    a.plot.check(&inputs, &[])?;
+    let written: Vec<PathBuf> = match &a.output {
+        Some(dir) => {
+            imucal::io::check_output_dir("-o", dir)?;
+            FILES.iter().map(|n| dir.join(n)).collect()
+        }
+        None => Vec::new(),
+    };
+    let outputs: Vec<(&str, Option<&Path>)> =
+        written.iter().map(|p| ("-o", Some(p.as_path()))).collect();
+    a.plot.check(&inputs, &outputs)?;
     if !(a.gravity.is_finite() && a.gravity > 0.0) {
         bail!(imucal::Error::Input(format!(
             "--gravity {} must be a positive number of m/s^2",

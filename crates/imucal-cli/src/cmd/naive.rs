@@ -1,7 +1,7 @@
 //! `imucal naive`: per-axis scale and null shift, from six static positions or a tumble's
 //! min/max.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use imucal::calfile::CalibrationFile;
@@ -465,7 +465,6 @@ fn finish(
                 "-o writes a calibration file, which records the sensor: add --sensor accel|gyro|mag".into()
             ));
         };
-        refuse_inputs(out, input)?;
         let cal = fit.calibration(common.field, input_scale)?;
         let mut file = CalibrationFile::new(
             kind,
@@ -501,19 +500,6 @@ fn finish(
         output: written,
     };
     ctx.emit(&report, || text(&report))
-}
-
-fn refuse_inputs(out: &Path, inputs: &str) -> anyhow::Result<()> {
-    for spec in inputs.split(", ") {
-        let (path, _) = split_spec(spec);
-        if imucal::apply::same_file(out, &path) {
-            bail!(imucal::Error::Input(format!(
-                "refusing to overwrite the input {} with the calibration; choose another -o",
-                path.display()
-            )));
-        }
-    }
-    Ok(())
 }
 
 fn text(r: &Report) -> String {

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use imucal::plot::{Figure, Format, Panel};
 
 use crate::output::Ctx;
@@ -29,16 +29,8 @@ impl PlotArg {
             all.push(("--plot", p));
         }
         imucal::io::check_outputs(&all, inputs)?;
-        let Some(p) = &self.plot else {
-            return Ok(());
-        };
-        Format::from_path(p)?;
-        if let Some(i) = inputs.iter().find(|i| imucal::apply::same_file(p, i)) {
-            bail!(imucal::Error::Input(format!(
-                "--plot {} is the input {}; refusing to overwrite it",
-                p.display(),
-                i.display()
-            )));
+        if let Some(p) = &self.plot {
+            Format::from_path(p)?;
         }
         Ok(())
     }

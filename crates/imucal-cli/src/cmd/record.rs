@@ -78,8 +78,9 @@ pub struct Args {
 }
 
 /// Refuses arguments that would record nothing or into the wrong place: a zero --samples or
-/// --duration, an output that is the port itself, or an output that is not a regular file
-/// (the log is synced to disk as it grows, which a device or FIFO cannot do).
+/// --duration, an output that is the port itself or the --from file (by any spelling, with
+/// --force or --append too), or an output that is not a regular file (the log is synced to
+/// disk as it grows, which a device, FIFO or standard output cannot do).
 fn check(args: &Args, duration: Option<std::time::Duration>) -> anyhow::Result<()> {
     let refuse = |m: String| Err(imucal::Error::Input(m).into());
     if args.samples == Some(0) {
@@ -101,6 +102,13 @@ fn check(args: &Args, duration: Option<std::time::Duration>) -> anyhow::Result<(
             args.output.display()
         ));
     }
+    if imucal::io::is_stdio(&args.output) {
+        return refuse(
+            "-o - is standard output; record writes a regular file (synced as it grows): give a file name (./- for one named -)".into(),
+        );
+    }
+    let from: Vec<&std::path::Path> = args.from.as_deref().into_iter().collect();
+    imucal::io::check_outputs(&[("-o", &args.output)], &from)?;
     if let Ok(m) = std::fs::metadata(&args.output) {
         if !m.is_file() {
             let kind = if m.is_dir() {
@@ -124,12 +132,12 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     let columns = match &args.columns {
         Some(c) => {
             let names: Vec<String> = c.split(',').map(|s| s.trim().to_string()).collect();
-            if names
-                .iter()
-                .any(|n| n.is_empty() || n.contains(char::is_whitespace))
-            {
+            if names.iter().any(|n| {
+                n.is_empty()
+                    || n.contains(|c: char| c.is_whitespace() || c.is_control() || c == '"')
+            }) {
                 bail!(imucal::Error::Input(format!(
-                    "--columns {c:?}: names must be non-empty and without spaces, e.g. ax,ay,az"
+                    "--columns {c:?}: names must be non-empty and without spaces, control characters or quotes, e.g. ax,ay,az"
                 )));
             }
             Some(names)

@@ -46,7 +46,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             "report reads raw values: the calibration file's input_scale converts them, so --scale and --profile are not accepted".into()
         ));
     }
-    if args.output.exists() && !args.force {
+    if !imucal::io::is_stdio(&args.output) && args.output.exists() && !args.force {
         bail!(imucal::Error::Input(format!(
             "-o {} exists; choose another name or pass --force to replace it",
             args.output.display()

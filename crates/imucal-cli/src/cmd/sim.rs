@@ -504,6 +504,7 @@ fn run_six_position(a: SixPositionArgs, ctx: &Ctx) -> Result<()> {
     c.rate_hz = a.rate;
     c.tilt_deg = a.tilt;
     c.profile = profile(&a.profile)?;
+    imucal::io::check_output_dir("-o", &a.output)?;
     let d = imucal::sim::six_position::generate(&c)?;
     std::fs::create_dir_all(&a.output)
         .map_err(|e| imucal::Error::io(&a.output, e))
@@ -562,7 +563,7 @@ pub fn profile(name: &str) -> Result<Profile> {
 /// Refuses to overwrite an existing regular file unless `--force` (a device or FIFO such as
 /// `/dev/null` is written into, not overwritten).
 fn check_new(path: &Path, force: bool) -> Result<()> {
-    if !force && std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+    if !force && !imucal::io::is_stdio(path) && std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
         bail!(imucal::Error::Input(format!(
             "{} exists; pass --force to overwrite it",
             path.display()

@@ -10,6 +10,8 @@
 //!   symbolic link stays a link: the file it points to is replaced;
 //! * a device or FIFO (`/dev/null`, `/dev/stdout`, a named pipe): the output is written
 //!   straight into it, never replaced by a regular file;
+//! * exactly `-` ([`crate::io::is_stdio`]): the output is written to standard output, never
+//!   to a file named `-` (`./-` is that file); [`stdout_holds_output`] then says so;
 //! * a directory, a dangling symbolic link, or a path whose directory does not exist:
 //!   refused with [`Error::Input`] naming the path the user gave.
 //!
@@ -20,7 +22,7 @@
 use std::fs::{File, Metadata, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 use crate::error::{Error, Result};
@@ -32,6 +34,40 @@ mod unix;
 static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// Makes temporary names unique within the process.
 static COUNTER: AtomicU64 = AtomicU64::new(0);
+/// An output (`-`) was written to standard output.
+static STDOUT_USED: AtomicBool = AtomicBool::new(false);
+
+/// Whether an output spelled `-` was written to standard output by this process: a program
+/// that prints its result on stdout too then prints it elsewhere (stdout holds only that
+/// output).
+pub fn stdout_holds_output() -> bool {
+    STDOUT_USED.load(Ordering::SeqCst)
+}
+
+/// Standard output as a file of its own (a duplicate of its descriptor), after flushing what
+/// the program printed there before.
+fn stdout_file() -> std::io::Result<File> {
+    std::io::stdout().flush()?;
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        Ok(File::from(std::io::stdout().as_fd().try_clone_to_owned()?))
+    }
+    #[cfg(windows)]
+    {
+        use std::os::windows::io::AsHandle;
+        Ok(File::from(
+            std::io::stdout().as_handle().try_clone_to_owned()?,
+        ))
+    }
+    #[cfg(not(any(unix, windows)))]
+    {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::Unsupported,
+            "standard output cannot be opened as a file here; give a file name",
+        ))
+    }
+}
 
 fn temps() -> MutexGuard<'static, Vec<PathBuf>> {
     TEMPS
@@ -212,6 +248,16 @@ fn classify(path: &Path) -> Result<Existing> {
 impl AtomicFile {
     /// Starts writing `path` (see the module docs for what each kind of path gets).
     pub fn create(path: &Path) -> Result<AtomicFile> {
+        if crate::io::is_stdio(path) {
+            let file = stdout_file().map_err(|e| Error::io("standard output", e))?;
+            STDOUT_USED.store(true, Ordering::SeqCst);
+            return Ok(AtomicFile {
+                given: path.to_path_buf(),
+                target: path.to_path_buf(),
+                mode: Mode::Direct,
+                out: Some(BufWriter::with_capacity(1 << 16, file)),
+            });
+        }
         let (target, mode, file) = match classify(path)? {
             Existing::Special => {
                 let file = OpenOptions::new()

@@ -52,8 +52,10 @@ mod table;
 #[cfg(test)]
 mod trickle;
 
-pub use atomic::{remove_temp_files, remove_temp_files_on_signals, write_atomic, AtomicFile};
-pub use outpath::{check_outputs, same_file};
+pub use atomic::{
+    remove_temp_files, remove_temp_files_on_signals, stdout_holds_output, write_atomic, AtomicFile,
+};
+pub use outpath::{check_output_dir, check_outputs, is_stdio, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use small::{read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};

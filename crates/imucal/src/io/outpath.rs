@@ -1,5 +1,9 @@
 //! Output paths, checked before any work is done: no output names an input, and no two
 //! outputs of one command name the same file (one would silently replace the other).
+//!
+//! The one spelling rule of every command: a path that is exactly `-` is standard input (as
+//! an input) or standard output (as an output), never a file; any other spelling names a file,
+//! so `./-` is the file named `-` ([`is_stdio`]).
 
 use std::path::{Path, PathBuf};
 
@@ -39,13 +43,25 @@ fn normalised(p: &Path) -> Option<PathBuf> {
         .or_else(|| std::path::absolute(p).ok())
 }
 
+/// Whether `path` is spelled exactly `-`: standard input as an input, standard output as an
+/// output. `./-` and every other spelling name a file.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
 /// Fails ([`Error::Input`]) when two of `outputs` (each the option that names it and its
-/// path) are the same file, or when an output is one of `inputs`. Standard input / output
-/// (`-`) is never a file here.
+/// path) are the same file, when two of them are standard output (`-`), or when an output is
+/// one of `inputs` (by any spelling: `x.csv`, `./x.csv`, a link to it). Standard input /
+/// output (`-`) is never a file here: `-o -` does not touch an input file named `./-`.
 pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> {
-    let real = |p: &Path| p.as_os_str() != "-";
+    let real = |p: &Path| !is_stdio(p);
     for (i, (flag, path)) in outputs.iter().enumerate() {
         if !real(path) {
+            if let Some((other, _)) = outputs[i + 1..].iter().find(|(_, q)| is_stdio(q)) {
+                return Err(Error::Input(format!(
+                    "{flag} - and {other} - both go to standard output, where one would be mixed into the other; give one of them a file name"
+                )));
+            }
             continue;
         }
         if let Some(input) = inputs.iter().find(|q| real(q) && same_file(path, q)) {
@@ -64,6 +80,17 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> 
                 path.display()
             )));
         }
+    }
+    Ok(())
+}
+
+/// Fails ([`Error::Input`]) when the output directory `dir` (given by option `flag`) is
+/// spelled `-`: standard output cannot hold a directory (`./-` is the directory named `-`).
+pub fn check_output_dir(flag: &str, dir: &Path) -> Result<()> {
+    if is_stdio(dir) {
+        return Err(Error::Input(format!(
+            "{flag} - is standard output, which cannot hold a directory of files; give a directory name (./- for one named -)"
+        )));
     }
     Ok(())
 }
@@ -88,7 +115,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("is the input"), "{e}");
-        check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[]).unwrap();
+        let e = check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("both go to standard output"), "{e}");
+        // `-` is standard output, `./-` the file named `-`.
+        let dash = dir.join("-");
+        std::fs::write(&dash, b"in").unwrap();
+        check_outputs(&[("-o", Path::new("-"))], &[&dash]).unwrap();
+        let e = check_outputs(&[("-o", &dir.join(".").join("-"))], &[&dash])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("is the input"), "{e}");
+        check_outputs(&[("-o", Path::new("-")), ("--truth", &dash)], &[]).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

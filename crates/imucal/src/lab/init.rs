@@ -18,7 +18,7 @@
 //! the other candidates are listed, so the student checks rather than types.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::io::inspect::{inspect_path, Inspection};
 use crate::io::ReadOptions;
@@ -163,6 +163,21 @@ fn profile_of(ins: &Inspection) -> Option<&'static str> {
     }
 }
 
+/// `s` as it may stand in a TOML comment: each control character (a newline would end the
+/// comment and start a line of TOML) written as its `\u` escape, so a crafted file name can
+/// never add a table or a key to the manifest.
+fn shown(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_control() {
+            let _ = write!(out, "\\u{:04X}", u32::from(c));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// A TOML string literal.
 fn quote(s: &str) -> String {
     let mut out = String::from("\"");
@@ -231,8 +246,8 @@ pub fn guess(dir: &Path) -> Result<String> {
          # Every choice below is a GUESS with its reason: check each, then run\n\
          #   imucal lab --data {} --out results\n\
          # (the keys are described in docs/lab.md).",
-        dir.display(),
-        dir.display()
+        shown(&dir.display().to_string()),
+        shown(&dir.display().to_string())
     );
 
     // [defaults]
@@ -265,8 +280,8 @@ pub fn guess(dir: &Path) -> Result<String> {
         let _ = writeln!(
             t,
             "\n# {}: {}\n[ellipse]\nfile = {}\nx = {}\ny = {}\nmethod = \"lab\"   # or \"general\" for a rotated ellipse",
-            e.name,
-            e.why,
+            shown(&e.name),
+            shown(&e.why),
             quote(&e.name),
             quote(&e.arrays[0]),
             quote(&e.arrays[1])
@@ -304,7 +319,7 @@ pub fn guess(dir: &Path) -> Result<String> {
         if rest.is_empty() {
             String::new()
         } else {
-            format!("# other candidates: {}\n", rest.join(", "))
+            format!("# other candidates: {}\n", shown(&rest.join(", ")))
         }
     };
     let longest = still.iter().max_by_key(|c| c.rows).copied();
@@ -312,8 +327,8 @@ pub fn guess(dir: &Path) -> Result<String> {
         let _ = write!(
             t,
             "\n# {}: {}\n{}[gyro_bias]\nfile = {}\n",
-            b.name,
-            b.why,
+            shown(&b.name),
+            shown(&b.why),
             others(&b.name, &still),
             quote(&b.name)
         );
@@ -323,7 +338,7 @@ pub fn guess(dir: &Path) -> Result<String> {
             let _ = write!(
                 t,
                 "\n# {}: the longest still gyroscope log ({} rows)\n[gyro_drift]\nfile = {}\n\n[allan]\nfile = {}\n",
-                l.name,
+                shown(&l.name),
                 l.rows,
                 quote(&l.name),
                 quote(&l.name)
@@ -362,7 +377,7 @@ pub fn guess(dir: &Path) -> Result<String> {
                     "{} = {}   # {}",
                     ["x", "y", "z"][k],
                     quote(&c.name),
-                    c.why
+                    shown(&c.why)
                 );
             }
         }
@@ -382,7 +397,7 @@ pub fn guess(dir: &Path) -> Result<String> {
         let _ = writeln!(
             t,
             "# moving gyroscope logs with no axis in their name (not used): {}",
-            unnamed.join(", ")
+            shown(&unnamed.join(", "))
         );
     }
 
@@ -408,8 +423,8 @@ pub fn guess(dir: &Path) -> Result<String> {
             let _ = write!(
                 t,
                 "\n# {}: {}\n{}[tumble.{sensor}]\nfile = {}\n{field}\n",
-                c.name,
-                c.why,
+                shown(&c.name),
+                shown(&c.why),
                 others(&c.name, &list),
                 quote(&c.name)
             );
@@ -430,10 +445,40 @@ pub fn guess(dir: &Path) -> Result<String> {
         let _ = writeln!(
             t,
             "\n# not used (not a lab log, or not recognised): {}",
-            unused.join(", ")
+            shown(&unused.join(", "))
         );
     }
     Ok(t)
+}
+
+/// Writes `DIR/lab.toml` ([`guess`]) atomically and returns its path and text. An existing
+/// manifest is replaced only with `force`, and only when it is a regular file of its own:
+/// a symbolic link (which could lead out of DIR) or anything else is never written through.
+///
+/// Errors ([`Error::Input`]): `lab.toml` exists and `force` is not given, or it is a link or
+/// not a regular file; else as [`guess`] and [`crate::io::write_atomic`].
+pub fn write(dir: &Path, force: bool) -> Result<(PathBuf, String)> {
+    let path = dir.join(super::manifest::MANIFEST_NAME);
+    let refuse = |why: String| Err(Error::Input(format!("{}: {why}", path.display())));
+    match std::fs::symlink_metadata(&path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            let to = std::fs::read_link(&path).unwrap_or_default();
+            return refuse(format!(
+                "is a symbolic link (to {}); refusing to write the manifest through it: remove the link, then run --init again",
+                to.display()
+            ));
+        }
+        Ok(m) if !m.is_file() => {
+            return refuse("exists and is not a regular file; move it away first".into());
+        }
+        Ok(_) if !force => {
+            return refuse("exists; pass --force to replace it with a fresh guess".into());
+        }
+        _ => {}
+    }
+    let text = guess(dir)?;
+    crate::io::write_atomic(&path, text.as_bytes())?;
+    Ok((path, text))
 }
 
 #[cfg(test)]

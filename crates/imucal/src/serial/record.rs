@@ -190,6 +190,25 @@ pub fn parse_duration(text: &str) -> Result<Duration> {
     Ok(Duration::from_secs_f64(secs))
 }
 
+/// Takes the advisory exclusive lock on the log `file` (at `path`) for as long as it is open,
+/// so two recordings never write into one file (their rows would tear each other): a file
+/// another process holds is refused ([`Error::Input`]). A file system without locks (some
+/// network shares) is written without one.
+fn lock_alone(file: File, path: &Path) -> Result<File> {
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Input(format!(
+            "{} is being written by another process (another `imucal record`?); \
+             refusing to write into it at the same time: stop that recording or give another -o",
+            path.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
+            Ok(file)
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(path, e)),
+    }
+}
+
 struct Log {
     out: BufWriter<File>,
     path: PathBuf,
@@ -218,15 +237,28 @@ impl Log {
                     } else {
                         io(e)
                     }
-                })?,
-            OutputMode::Overwrite => File::create(path).map_err(io)?,
+                })
+                .and_then(|f| lock_alone(f, path))?,
+            OutputMode::Overwrite => {
+                // Truncated only once this process holds the lock: never under another writer.
+                let f = OpenOptions::new()
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .open(path)
+                    .map_err(io)?;
+                let f = lock_alone(f, path)?;
+                f.set_len(0).map_err(io)?;
+                f
+            }
             OutputMode::Append => {
-                let mut f = OpenOptions::new()
+                let f = OpenOptions::new()
                     .read(true)
                     .append(true)
                     .create(true)
                     .open(path)
                     .map_err(io)?;
+                let mut f = lock_alone(f, path)?;
                 let mut first = String::new();
                 BufReader::new(&f).read_line(&mut first).map_err(io)?;
                 if !first.is_empty() {
