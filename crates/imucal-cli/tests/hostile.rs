@@ -895,3 +895,161 @@ fn a_second_record_writer_is_refused_while_the_first_records() {
     expect(&out, 0, &[]);
     assert_eq!(names(&d.0), ["in.csv", "log.csv"]);
 }
+
+/// A lab data directory in `d`: `lab.toml` with one `[gyro_bias]` step on a still log.
+fn gyro_bias_data(d: &Dir) -> PathBuf {
+    let data = d.path("data");
+    std::fs::create_dir_all(&data).unwrap();
+    let mut log = String::new();
+    for i in 0..600 {
+        let w = [1, -1, 2, -2][i % 4];
+        log += &format!("{},{},{}\n", 131 + w, -262 - w, w);
+    }
+    std::fs::write(data.join("still.csv"), log).unwrap();
+    std::fs::write(
+        data.join("lab.toml"),
+        "[defaults]\nprofile = \"mpu9250\"\nrate = 50\n[gyro_bias]\nfile = \"still.csv\"\n",
+    )
+    .unwrap();
+    data
+}
+
+/// Every file under `dir` with its bytes (what a run must leave as it was).
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.is_dir() {
+            out.extend(tree(&path));
+        } else {
+            out.push((path.clone(), std::fs::read(&path).unwrap()));
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_forged_lab_marker_never_deletes_the_users_files() {
+    let d = Dir::new("i33-lab-marker");
+    let markers = [
+        "written by imucal lab; files:\nprecious\nnotes.png\n".to_string(),
+        "written by imucal lab; size, fnv1a-64 and name of each file:\n\
+         4 0000000000000000 precious\n14 0000000000000000 ../notes.png\n\
+         14 0000000000000000 notes.png\n"
+            .to_string(),
+    ];
+    for (k, marker) in markers.iter().enumerate() {
+        let out = d.path(&format!("out{k}"));
+        std::fs::create_dir_all(out.join("precious/deep")).unwrap();
+        std::fs::write(out.join("precious/deep/thesis.tex"), "mine").unwrap();
+        std::fs::write(out.join("notes.png"), "my own picture").unwrap();
+        let kept = tree(&out);
+        std::fs::write(out.join(".imucal-lab"), marker).unwrap();
+        let (o, took) = timed(&["lab", "--quiet", "-o", p(&out)]);
+        expect(
+            &o,
+            2,
+            &["not from an imucal lab run", "precious", "--force"],
+        );
+        assert!(took < Duration::from_secs(60), "{took:?}");
+        let (o, _) = timed(&["lab", "--quiet", "-o", p(&out), "--force"]);
+        expect(&o, 0, &[]);
+        for (path, bytes) in &kept {
+            assert_eq!(&std::fs::read(path).unwrap(), bytes, "{}", path.display());
+        }
+        assert!(out.join("report.html").is_file());
+        assert!(!names(&out).iter().any(|n| n.starts_with(".imucal-lab.")));
+    }
+}
+
+#[test]
+fn lab_into_its_data_directory_never_replaces_the_users_report() {
+    let d = Dir::new("i33-lab-data");
+    let data = gyro_bias_data(&d);
+    std::fs::write(data.join("report.html"), "my report").unwrap();
+    std::fs::write(data.join("summary.json"), "{\"mine\": true}").unwrap();
+    let before = tree(&data);
+    let (o, took) = timed(&["lab", "--data", p(&data), "-o", p(&data), "--force"]);
+    expect(&o, 2, &["report.html", "refusing to replace it"]);
+    assert!(took < Duration::from_secs(30), "{took:?}");
+    assert_eq!(tree(&data), before);
+    // Without the user's report, the run writes beside the logs and keeps them all.
+    std::fs::remove_file(data.join("report.html")).unwrap();
+    std::fs::remove_file(data.join("summary.json")).unwrap();
+    let logs = tree(&data);
+    let (o, _) = timed(&["lab", "--data", p(&data), "-o", p(&data), "--force"]);
+    expect(&o, 0, &[]);
+    for (path, bytes) in &logs {
+        assert_eq!(&std::fs::read(path).unwrap(), bytes, "{}", path.display());
+    }
+    assert!(data.join("report.html").is_file());
+    // A rerun replaces its own files and still keeps the logs.
+    let (o, _) = timed(&["lab", "--data", p(&data), "-o", p(&data), "--force"]);
+    expect(&o, 0, &[]);
+    for (path, bytes) in &logs {
+        assert_eq!(&std::fs::read(path).unwrap(), bytes, "{}", path.display());
+    }
+}
+
+#[test]
+fn a_file_made_while_the_lab_runs_is_kept() {
+    let d = Dir::new("i33-lab-during");
+    let out = d.path("out");
+    let (o, _) = timed(&["lab", "--quiet", "-o", p(&out)]);
+    expect(&o, 0, &[]);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["lab", "--quiet", "--force", "-o", p(&out)])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(50));
+    std::fs::write(out.join("during.txt"), "made while the lab ran").unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success());
+    assert_eq!(
+        std::fs::read_to_string(out.join("during.txt")).unwrap(),
+        "made while the lab ran"
+    );
+    assert!(out.join("report.html").is_file());
+}
+
+#[test]
+fn lab_into_the_working_directory_runs_twice_and_leaves_nothing_hidden() {
+    let d = Dir::new("i33-lab-dot");
+    for _ in 0..2 {
+        let (o, took) = timed_in(&["lab", "--quiet", "-o", "."], &d.0);
+        expect(&o, 0, &[]);
+        assert!(took < Duration::from_secs(60), "{took:?}");
+    }
+    let hidden: Vec<String> = names(&d.0)
+        .into_iter()
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert_eq!(hidden, [".imucal-lab"]);
+    assert!(d.path("report.html").is_file());
+    assert!(names(d.0.parent().unwrap())
+        .iter()
+        .all(|n| !n.contains(".imucal-lab") && !n.ends_with(".tmp")));
+}
+
+#[cfg(unix)]
+#[test]
+fn lab_into_a_link_to_a_directory_keeps_the_link() {
+    let d = Dir::new("i33-lab-link");
+    let real = d.path("real");
+    std::fs::create_dir_all(&real).unwrap();
+    let link = d.path("link");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    for _ in 0..2 {
+        let (o, _) = timed(&["lab", "--quiet", "-o", p(&link)]);
+        expect(&o, 0, &[]);
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert!(real.join("report.html").is_file());
+    }
+    assert_eq!(names(&d.0), ["link", "real"]);
+}

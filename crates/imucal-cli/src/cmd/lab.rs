@@ -5,17 +5,11 @@ use std::path::{Path, PathBuf};
 
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use imucal::lab::output::LabFile;
 use imucal::lab::{self, Lab};
 
 use crate::output::Ctx;
-
-/// The file that marks a directory as an imucal-lab output, listing the files the run wrote
-/// (so a rerun may replace exactly those).
-const MARKER: &str = ".imucal-lab";
-/// The marker's first line.
-const MARKER_HEAD: &str = "written by imucal lab; files:";
 
 /// Run the whole lab end to end and write the report, every plot, the calibrations and a summary.
 ///
@@ -30,9 +24,9 @@ const MARKER_HEAD: &str = "written by imucal lab; files:";
 ///
 /// Writes into the output directory (-o): report.html (self-contained), <step>.png and
 /// <step>.svg for every figure, *.cal.json calibration files, summary.json (every figure
-/// under a dotted name, units in docs/lab.md). The run is written to a fresh directory that
-/// then replaces the output directory, so no file of an earlier run is left beside the new
-/// report.
+/// under a dotted name, units in docs/lab.md). No file of an earlier run is left beside the
+/// new report; only files the lab can prove it wrote (listed with their size and hash in
+/// DIR/.imucal-lab) are ever replaced or removed, never a directory or a file of yours.
 ///
 /// Exit status: 0 when every requested step ran and every check passed; 2 when a step is
 /// described wrongly in lab.toml or a file cannot be read; 3 when the data could not support
@@ -63,8 +57,8 @@ pub struct Args {
     pub out: PathBuf,
 
     /// Write into the output directory even when it holds files that are not from imucal lab
-    /// (they are kept; an earlier run's files are removed). With --init: replace an existing
-    /// lab.toml.
+    /// (they are kept, and never replaced; an earlier run's files are removed). With --init:
+    /// replace an existing lab.toml.
     #[arg(long)]
     pub force: bool,
 
@@ -78,7 +72,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     if let Some(dir) = &args.init {
         return init(dir, args.force, ctx);
     }
-    let plan = plan_out(&args.out, args.force)?;
+    let plan = lab::outdir::plan(&args.out, args.force)?;
     let bar = if ctx.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -169,138 +163,6 @@ fn init(dir: &Path, force: bool, ctx: &Ctx) -> Result<()> {
         &serde_json::json!({ "manifest": path.display().to_string(), "text": text }),
         || text.clone(),
     )
-}
-
-/// How the run reaches the output directory (-o).
-enum Plan {
-    /// Write into a fresh sibling directory, then put it in place of `out` (whose files, all
-    /// from an earlier run, are then removed).
-    Swap { out: PathBuf, fresh: PathBuf },
-    /// `--force` over a directory holding other files: remove the earlier run's files
-    /// (listed in its marker) and write beside the user's files.
-    InPlace { out: PathBuf, earlier: Vec<String> },
-}
-
-/// The files an earlier run's marker lists.
-fn marker_files(out: &Path) -> Option<Vec<String>> {
-    let text = std::fs::read_to_string(out.join(MARKER)).ok()?;
-    let mut lines = text.lines();
-    (lines.next()? == MARKER_HEAD).then(|| lines.map(str::to_string).collect())
-}
-
-fn sibling(out: &Path, tag: &str) -> PathBuf {
-    let name = out
-        .file_name()
-        .map_or_else(|| "imucal-lab".into(), |n| n.to_string_lossy().into_owned());
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty());
-    parent
-        .unwrap_or(Path::new("."))
-        .join(format!(".{name}.{tag}-{}", std::process::id()))
-}
-
-fn plan_out(out: &Path, force: bool) -> Result<Plan> {
-    imucal::io::check_output_dir("-o", out)?;
-    let fresh = || Plan::Swap {
-        out: out.to_path_buf(),
-        fresh: sibling(out, "new"),
-    };
-    if !out.exists() {
-        return Ok(fresh());
-    }
-    if !out.is_dir() {
-        bail!(imucal::Error::Input(format!(
-            "-o {}: exists and is not a directory",
-            out.display()
-        )));
-    }
-    let entries: Vec<String> = std::fs::read_dir(out)
-        .with_context(|| format!("reading {}", out.display()))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    let earlier = marker_files(out).unwrap_or_default();
-    let foreign: Vec<&String> = entries
-        .iter()
-        .filter(|e| e.as_str() != MARKER && !earlier.contains(e))
-        .collect();
-    if foreign.is_empty() {
-        return Ok(fresh());
-    }
-    if !force {
-        let shown: Vec<&str> = foreign.iter().take(5).map(|s| s.as_str()).collect();
-        bail!(imucal::Error::Input(format!(
-            "-o {}: holds files that are not from an imucal lab run ({}{}); choose an empty or new directory, or pass --force to write beside them",
-            out.display(),
-            shown.join(", "),
-            if foreign.len() > 5 { ", ..." } else { "" }
-        )));
-    }
-    Ok(Plan::InPlace {
-        out: out.to_path_buf(),
-        earlier,
-    })
-}
-
-impl Plan {
-    fn write(&self, files: &[LabFile]) -> Result<()> {
-        match self {
-            Plan::Swap { out, fresh } => {
-                std::fs::create_dir_all(fresh).map_err(|e| imucal::Error::io(fresh, e))?;
-                if let Err(e) = write_all(files, fresh, true) {
-                    let _ = std::fs::remove_dir_all(fresh);
-                    return Err(e);
-                }
-                let old = sibling(out, "old");
-                let had = out.exists();
-                if had {
-                    std::fs::rename(out, &old).map_err(|e| imucal::Error::io(out, e))?;
-                }
-                if let Err(e) = std::fs::rename(fresh, out) {
-                    if had {
-                        let _ = std::fs::rename(&old, out);
-                    }
-                    let _ = std::fs::remove_dir_all(fresh);
-                    return Err(imucal::Error::io(out, e).into());
-                }
-                if had {
-                    std::fs::remove_dir_all(&old).map_err(|e| imucal::Error::io(&old, e))?;
-                }
-                Ok(())
-            }
-            Plan::InPlace { out, earlier } => {
-                for f in earlier {
-                    // Only plain names this tool wrote (never a path into elsewhere).
-                    if Path::new(f).components().count() == 1 {
-                        let p = out.join(f);
-                        if p.is_file() {
-                            std::fs::remove_file(&p).map_err(|e| imucal::Error::io(&p, e))?;
-                        }
-                    }
-                }
-                write_all(files, out, false)
-            }
-        }
-    }
-}
-
-/// Writes the run's files and the marker listing them into `out`: into a fresh directory of
-/// this run's own (`fresh`) as new files ([`lab::output::write_new_files`]), else each
-/// atomically beside the user's files.
-fn write_all(files: &[LabFile], out: &Path, fresh: bool) -> Result<()> {
-    let written: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
-    let marker = LabFile {
-        name: MARKER.into(),
-        bytes: format!("{MARKER_HEAD}\n{}\n", written.join("\n")).into_bytes(),
-        took: Duration::ZERO,
-    };
-    if fresh {
-        lab::output::write_new_files(files, out)?;
-        lab::output::write_new_files(&[marker], out)?;
-    } else {
-        lab::output::write_files(files, out)?;
-        imucal::io::write_atomic(&out.join(MARKER), &marker.bytes)?;
-    }
-    Ok(())
 }
 
 /// Wall times of one run, for `--timings`.

@@ -35,6 +35,7 @@ pub mod calreport;
 pub mod data;
 pub mod init;
 pub mod manifest;
+pub mod outdir;
 pub mod output;
 pub mod steps;
 
