@@ -81,6 +81,9 @@ fn main() {
     };
     // A malformed SOURCE_DATE_EPOCH is refused before any work rather than replaced by the
     // clock in the files written.
+    if ctx.stdout_closed {
+        imucal::io::note_stdout_closed();
+    }
     if let Err(err) = imucal::calfile::source_date_epoch() {
         std::process::exit(output::report_error(&err.into()));
     }

@@ -1053,3 +1053,17 @@ fn lab_into_a_link_to_a_directory_keeps_the_link() {
     }
     assert_eq!(names(&d.0), ["link", "real"]);
 }
+
+#[cfg(unix)]
+#[test]
+fn an_output_on_a_closed_stdout_fails_instead_of_vanishing() {
+    let d = Dir::new("i33-dash-closed");
+    let script = format!(
+        "cd '{}' && exec '{}' sim tumble -n 5 -o - >&-",
+        p(&d.0),
+        env!("CARGO_BIN_EXE_imucal")
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    expect(&out, 1, &["standard output", "closed"]);
+    assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
+}

@@ -36,6 +36,15 @@ static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// An output (`-`) was written to standard output.
 static STDOUT_USED: AtomicBool = AtomicBool::new(false);
+/// Standard output was closed when the program started ([`note_stdout_closed`]).
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// Tells the outputs that standard output was closed when the program started (`>&-`: the
+/// runtime then holds `/dev/null` there): an output `-` then fails ([`Error::Io`], naming
+/// standard output) instead of vanishing.
+pub fn note_stdout_closed() {
+    STDOUT_CLOSED.store(true, Ordering::SeqCst);
+}
 
 /// Whether an output spelled `-` was written to standard output by this process: a program
 /// that prints its result on stdout too then prints it elsewhere (stdout holds only that
@@ -47,6 +56,11 @@ pub fn stdout_holds_output() -> bool {
 /// Standard output as a file of its own (a duplicate of its descriptor), after flushing what
 /// the program printed there before.
 fn stdout_file() -> std::io::Result<File> {
+    if STDOUT_CLOSED.load(Ordering::SeqCst) {
+        return Err(std::io::Error::other(
+            "it is closed, so the output cannot be written; redirect it to a file",
+        ));
+    }
     std::io::stdout().flush()?;
     #[cfg(unix)]
     {

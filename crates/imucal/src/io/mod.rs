@@ -53,7 +53,8 @@ mod table;
 mod trickle;
 
 pub use atomic::{
-    remove_temp_files, remove_temp_files_on_signals, stdout_holds_output, write_atomic, AtomicFile,
+    note_stdout_closed, remove_temp_files, remove_temp_files_on_signals, stdout_holds_output,
+    write_atomic, AtomicFile,
 };
 pub use outpath::{check_output_dir, check_outputs, is_stdio, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
