@@ -714,14 +714,45 @@ fn an_output_spelled_dash_is_stdout_and_never_the_input_file_named_dash() {
     expect(&out, 0, &[]);
     assert!(String::from_utf8_lossy(&out.stdout).starts_with("<!DOCTYPE html>"));
     assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    // A still gyro log named `-`: `allan --kalibr -` prints the noise model, keeps the log.
+    let gyro = Dir::new("i33-dash-gyro");
     let out = crate::common::imucal_in(
         &[
-            "allan", "./-", "--rate", "50", "--sensor", "gyro", "--kalibr", "-",
+            "sim",
+            "gyro",
+            "--duration",
+            "120",
+            "--rate",
+            "50",
+            "-o",
+            "./-",
         ],
-        &d.0,
+        &gyro.0,
     );
-    assert_ne!(out.status.code(), Some(0));
-    assert_eq!(std::fs::read_to_string(d.path("-")).unwrap(), log);
+    expect(&out, 0, &[]);
+    let still = std::fs::read(gyro.path("-")).unwrap();
+    let out = crate::common::imucal_in(
+        &[
+            "allan",
+            "./-",
+            "--rate",
+            "50",
+            "--sensor",
+            "gyro",
+            "--unit",
+            "deg/s",
+            "--columns",
+            "gx,gy,gz",
+            "--kalibr",
+            "-",
+        ],
+        &gyro.0,
+    );
+    expect(&out, 0, &[]);
+    let yaml = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(yaml.starts_with("# Kalibr IMU noise model"), "{yaml}");
+    assert_eq!(std::fs::read(gyro.path("-")).unwrap(), still);
+    assert_eq!(names(&gyro.0), ["-"]);
     // The output `./-` is the file named `-`, so it is the input.
     let out = crate::common::imucal_in(&["fit", "./-", "--sensor", "accel", "-o", "./-"], &d.0);
     expect(&out, 2, &["is the input", "refusing to overwrite"]);
