@@ -1,5 +1,9 @@
 //! Output paths, checked before any work is done: no output names an input, and no two
 //! outputs of one command name the same file (one would silently replace the other).
+//!
+//! The one spelling rule of every command: a path that is exactly `-` is standard input (as
+//! an input) or standard output (as an output), never a file; any other spelling names a file,
+//! so `./-` is the file named `-` ([`is_stdio`]).
 
 use std::path::{Path, PathBuf};
 
@@ -39,14 +43,25 @@ fn normalised(p: &Path) -> Option<PathBuf> {
         .or_else(|| std::path::absolute(p).ok())
 }
 
-/// Fails ([`Error::Input`]) when an output cannot be written at all (see
-/// [`super::atomic::check_target`]), when two of `outputs` (each the option that names it and
-/// its path) are the same file, or when an output is one of `inputs`. Standard input / output
-/// (`-`) is never a file here.
+/// Whether `path` is spelled exactly `-`: standard input as an input, standard output as an
+/// output. `./-` and every other spelling name a file.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Fails ([`Error::Input`]) when two of `outputs` (each the option that names it and its
+/// path) are the same file, when two of them are standard output (`-`), or when an output is
+/// one of `inputs` (by any spelling: `x.csv`, `./x.csv`, a link to it). Standard input /
+/// output (`-`) is never a file here: `-o -` does not touch an input file named `./-`.
 pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> {
-    let real = |p: &Path| p.as_os_str() != "-";
+    let real = |p: &Path| !is_stdio(p);
     for (i, (flag, path)) in outputs.iter().enumerate() {
         if !real(path) {
+            if let Some((other, _)) = outputs[i + 1..].iter().find(|(_, q)| is_stdio(q)) {
+                return Err(Error::Input(format!(
+                    "{flag} - and {other} - both go to standard output, where one would be mixed into the other; give one of them a file name"
+                )));
+            }
             continue;
         }
         super::atomic::check_target(path)?;
@@ -71,9 +86,15 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> 
 }
 
 /// Fails ([`Error::Input`], before any work) when the output directory `dir` (named by the
-/// option `flag`) cannot be made: it, or the nearest part of its path that exists, is not a
-/// directory. A directory that exists, or whose missing parts can be created, passes.
+/// option `flag`) cannot be made: it is spelled `-` (standard output cannot hold a directory;
+/// `./-` is the directory named `-`), or it, or the nearest part of its path that exists, is
+/// not a directory. A directory that exists, or whose missing parts can be created, passes.
 pub fn check_output_dir(flag: &str, dir: &Path) -> Result<()> {
+    if is_stdio(dir) {
+        return Err(Error::Input(format!(
+            "{flag} - is standard output, which cannot hold a directory of files; give a directory name (./- for one named -)"
+        )));
+    }
     let mut at = Some(dir);
     while let Some(p) = at {
         let p = if p.as_os_str().is_empty() {
@@ -123,7 +144,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("is the input"), "{e}");
-        check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[]).unwrap();
+        let e = check_outputs(&[("-o", Path::new("-")), ("--truth", Path::new("-"))], &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("both go to standard output"), "{e}");
+        // `-` is standard output, `./-` the file named `-`.
+        let dash = dir.join("-");
+        std::fs::write(&dash, b"in").unwrap();
+        check_outputs(&[("-o", Path::new("-"))], &[&dash]).unwrap();
+        let e = check_outputs(&[("-o", &dir.join(".").join("-"))], &[&dash])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("is the input"), "{e}");
+        check_outputs(&[("-o", Path::new("-")), ("--truth", &dash)], &[]).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

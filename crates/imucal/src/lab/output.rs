@@ -130,27 +130,6 @@ pub(crate) fn render(stem: &str, figure: &Figure, png: bool) -> Result<LabFile> 
     })
 }
 
-/// Renders `lab` ([`files`], on every core) and writes each file atomically into `dir`
-/// ([`write_files`]). Returns the names written, in [`files`]' order.
-///
-/// Errors: rendering as [`files`]; writing as [`write_files`].
-pub fn write(lab: &Lab, dir: &Path) -> Result<Vec<String>> {
-    let files = files(lab, cores())?;
-    write_files(&files, dir)?;
-    Ok(files.into_iter().map(|f| f.name).collect())
-}
-
-/// Writes each file atomically into `dir`, several at a time.
-///
-/// Errors: the first file (in the list's order) that could not be written.
-pub fn write_files(files: &[LabFile], dir: &Path) -> Result<()> {
-    let written = par_map(files, WRITERS, |f| {
-        crate::io::write_atomic(&dir.join(&f.name), &f.bytes)
-    });
-    written.into_iter().collect::<Result<Vec<()>>>()?;
-    Ok(())
-}
-
 /// Writes each file into `dir`, a directory made for this run alone, which then takes the
 /// output directory's place whole (so readers see the earlier run or the complete new one):
 /// each file is created new (an existing file is an error, never replaced), several at a
