@@ -84,6 +84,9 @@ fn main() {
     if let Err(err) = imucal::calfile::source_date_epoch() {
         std::process::exit(output::report_error(&err.into()));
     }
+    if let Err(err) = imucal::io::max_values_from_env() {
+        std::process::exit(output::report_error(&err.into()));
+    }
     let result = match cli.command {
         Command::Inspect(a) => cmd::inspect::run(a, &ctx),
         Command::Ellipse(a) => cmd::ellipse::run(a, &ctx),

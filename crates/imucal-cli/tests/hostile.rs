@@ -652,3 +652,159 @@ fn a_missing_input_file_is_exit_2() {
         expect(&out, 2, &["/nonexistent/", "cannot read it"]);
     }
 }
+
+// Issue 33: hangs and unbounded resources
+
+/// Waits for `child` at most `limit` (killing it past that, and failing); returns its output
+/// and how long it ran.
+fn bounded(mut child: std::process::Child, limit: Duration) -> (Output, Duration) {
+    let t = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("still running after {limit:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (child.wait_with_output().unwrap(), t.elapsed())
+}
+
+/// `imucal args`, its standard streams piped, started.
+fn started(args: &[&str]) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// A FIFO nobody writes to: `record --from` it stops at `--duration` and on SIGTERM
+/// (instead of blocking in the opening of the FIFO until SIGKILL).
+#[cfg(unix)]
+#[test]
+fn record_from_a_fifo_without_a_writer_stops_on_time() {
+    let d = Dir::new("fifo-record");
+    let fifo = d.path("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let log = d.path("a.csv");
+    let child = started(&[
+        "record",
+        "--from",
+        p(&fifo),
+        "-o",
+        p(&log),
+        "--duration",
+        "1",
+    ]);
+    let (out, took) = bounded(child, Duration::from_secs(20));
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("0 samples"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by --duration"));
+    assert!(took < Duration::from_secs(8), "{took:?}");
+    let log = d.path("b.csv");
+    let child = started(&["record", "--from", p(&fifo), "-o", p(&log)]);
+    std::thread::sleep(Duration::from_millis(500));
+    let st = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (out, _) = bounded(child, Duration::from_secs(10));
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"));
+    assert_eq!(names(&d.0), ["a.csv", "b.csv", "pipe"]);
+}
+
+/// A pipe that stays open and silent: `record --from -` stops at `--duration`, on time.
+#[test]
+fn record_from_a_silent_pipe_stops_at_its_duration() {
+    let d = Dir::new("silent-pipe");
+    let log = d.path("a.csv");
+    let mut child = started(&["record", "--from", "-", "-o", p(&log), "--duration", "1"]);
+    // Held open (and silent) until the child is done.
+    let stdin = child.stdin.take();
+    let (out, took) = bounded(child, Duration::from_secs(20));
+    drop(stdin);
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by --duration"));
+    assert!(took < Duration::from_secs(8), "{took:?}");
+    assert_eq!(names(&d.0), ["a.csv"]);
+}
+
+/// A FIFO named in a lab manifest is refused, naming it, instead of blocking the lab.
+#[cfg(unix)]
+#[test]
+fn a_fifo_named_in_a_lab_manifest_is_refused() {
+    let d = Dir::new("fifo-lab");
+    let data = d.path("data");
+    std::fs::create_dir(&data).unwrap();
+    assert!(Command::new("mkfifo")
+        .arg(data.join("gyro.csv"))
+        .status()
+        .unwrap()
+        .success());
+    std::fs::write(data.join("lab.toml"), "[allan]\nfile = \"gyro.csv\"\n").unwrap();
+    let out = d.path("out");
+    let child = started(&["lab", "--data", p(&data), "--out", p(&out)]);
+    let (o, _) = bounded(child, Duration::from_secs(60));
+    expect(&o, 2, &["gyro.csv", "FIFO", "regular file"]);
+    assert_eq!(names(&data), ["gyro.csv", "lab.toml"]);
+}
+
+/// One line of 400,000 fields: `inspect` takes linear time (it took 44 s), and so does
+/// `lab --init` on a directory holding it.
+#[test]
+fn a_line_of_400000_fields_is_inspected_in_linear_time() {
+    let d = Dir::new("wide-line");
+    let line = vec!["1"; 400_000].join(",");
+    let f = d.file("wide.csv", &format!("{line}\n"));
+    let (out, took) = timed(&["inspect", p(&f)]);
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("400000"));
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    let (out, took) = timed(&["lab", "--init", p(&d.0)]);
+    expect(&out, 0, &["lab.toml"]);
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    assert_eq!(names(&d.0), ["lab.toml", "wide.csv"]);
+}
+
+/// An endless standard input is refused at the cap on values held (lowered here with
+/// `IMUCAL_MAX_VALUES`), with exit 2, instead of growing without bound; a bad cap is refused.
+#[test]
+fn an_endless_standard_input_is_refused_at_the_cap() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", "-", "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "300000")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        use std::io::Write;
+        let chunk = "1,2,3\n".repeat(10_000);
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(60) {
+            if stdin.write_all(chunk.as_bytes()).is_err() {
+                return;
+            }
+        }
+    });
+    let (out, _) = bounded(child, Duration::from_secs(30));
+    feeder.join().unwrap();
+    expect(&out, 2, &["<stdin>", "300000 values", "IMUCAL_MAX_VALUES"]);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", "-", "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "lots")
+        .output()
+        .unwrap();
+    expect(&out, 2, &["IMUCAL_MAX_VALUES", "positive whole number"]);
+}

@@ -102,12 +102,7 @@ fn check(args: &Args, duration: Option<std::time::Duration>) -> anyhow::Result<(
         ));
     }
     if let Ok(m) = std::fs::metadata(&args.output) {
-        if !m.is_file() {
-            let kind = if m.is_dir() {
-                "a directory"
-            } else {
-                "a device, FIFO or socket"
-            };
+        if let Some(kind) = imucal::io::not_a_file(&m) {
             return refuse(format!(
                 "-o {} is {kind}; record writes a regular file (synced as it grows): give a file name",
                 args.output.display()

@@ -307,6 +307,10 @@ fn named_sensor(name: &str) -> Option<&'static str> {
 /// block instead of per value ([`Running::push_block`]), and loops the compiler vectorises.
 const BLOCK: usize = 512;
 
+/// Most values in a block: a wide log (more than 2048 columns) takes fewer rows a block, so
+/// the buffers stay at a few megabytes whatever the width.
+const BLOCK_VALUES: usize = 1 << 20;
+
 struct Acc {
     run: Running,
     seen: bool,
@@ -488,11 +492,12 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     };
     let mut norms: Vec<Running> = vec![Running::new(); candidates.len()];
     let width = names.len();
-    let chunk = BLOCK * width;
+    let block_rows = (BLOCK_VALUES / width.max(1)).clamp(1, BLOCK);
+    let chunk = block_rows * width;
     // A block's rows (row after row) when a run ends inside it, its times, their norms.
     let mut pending: Vec<f64> = Vec::with_capacity(chunk);
-    let mut time_block: Vec<f64> = Vec::with_capacity(BLOCK);
-    let mut norm_rows: Vec<f64> = Vec::with_capacity(BLOCK * candidates.len());
+    let mut time_block: Vec<f64> = Vec::with_capacity(block_rows);
+    let mut norm_rows: Vec<f64> = Vec::with_capacity(block_rows * candidates.len());
     let mut scratch = Vec::new();
     let mut flush = |rows: &[f64], time_block: &mut Vec<f64>| {
         Acc::push_rows(&mut acc, rows, &mut scratch);
@@ -507,7 +512,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         Running::push_rows(&mut norms, &norm_rows, &mut scratch);
         time_block.clear();
     };
-    // Runs of rows in file order, taken in blocks of `BLOCK` rows whatever the runs'
+    // Runs of rows in file order, taken in blocks of `block_rows` rows whatever the runs'
     // lengths (in place when a block lies within a run), so the statistics are those of a
     // row-by-row pass.
     let report = stream_runs(rr, PARALLEL_BLOCK, |mut values, times| {
@@ -551,10 +556,11 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     };
     let is_time = |i: usize| time_guess.as_ref().is_some_and(|t| t.column == fields[i]);
     let data_idx: Vec<usize> = (0..names.len()).filter(|&i| !is_time(i)).collect();
+    let is_data = |c: usize| !is_time(c);
     let mut groups = Vec::new();
     let after_time = is_time(0);
     for (cols, n) in candidates.iter().zip(&norms) {
-        if cols.iter().any(|c| !data_idx.contains(c)) {
+        if !cols.iter().all(|&c| is_data(c)) {
             continue;
         }
         if by_name.is_empty() && (cols[0] % 3 == 1) != after_time {
@@ -655,16 +661,19 @@ fn name_triples(names: &[String]) -> Vec<[usize; 3]> {
         let last = l.chars().last()?;
         matches!(last, 'x' | 'y' | 'z').then(|| (l[..l.len() - 1].to_string(), last))
     };
+    // The first column of each (prefix, axis), found in one pass.
+    let mut first = std::collections::HashMap::new();
+    for (i, n) in names.iter().enumerate() {
+        if let Some(key) = split(n) {
+            first.entry(key).or_insert(i);
+        }
+    }
     let mut out = Vec::new();
     for (i, n) in names.iter().enumerate() {
         let Some((prefix, 'x')) = split(n) else {
             continue;
         };
-        let find = |axis: char| {
-            names
-                .iter()
-                .position(|m| split(m).is_some_and(|(p, a)| p == prefix && a == axis))
-        };
+        let find = |axis: char| first.get(&(prefix.clone(), axis)).copied();
         if let (Some(y), Some(z)) = (find('y'), find('z')) {
             out.push([i, y, z]);
         }

@@ -55,9 +55,10 @@ mod trickle;
 pub use atomic::{remove_temp_files, remove_temp_files_on_signals, write_atomic, AtomicFile};
 pub use outpath::{check_outputs, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
-pub use small::{read_small_file, SMALL_FILE_MAX};
+pub use small::{not_a_file, read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    counted, lines_not_data, ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar,
-    SkippedColumn, SkippedLine, Table, Vec3Log, SKIPPED_KEPT,
+    counted, lines_not_data, max_values_from_env, set_max_values, ArrayInfo, ColumnSel, ReadError,
+    ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine, Table, Vec3Log, MAX_VALUES,
+    SKIPPED_KEPT,
 };

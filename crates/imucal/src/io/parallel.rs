@@ -30,7 +30,7 @@ use super::number::{digit_value, number_line, scan};
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
-use super::table::{ReadReport, SkippedLine, SKIPPED_KEPT};
+use super::table::{too_many_values, ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
 
 /// Bytes per block: large enough that handing blocks between threads costs nothing, small
@@ -415,6 +415,9 @@ struct Merge {
     keep_zeros: bool,
     line: usize,
     endings: Endings,
+    /// The most rows the read may hold, and the values of each (`None` when nothing is
+    /// held: a stream).
+    held: Option<(usize, usize)>,
 }
 
 impl Merge {
@@ -459,6 +462,11 @@ impl Merge {
             if !self.keep_zeros && zeros > 0 {
                 self.report.zeros_dropped = true;
                 from = zeros;
+            }
+        }
+        if let Some((max, per_row)) = self.held {
+            if self.report.data_rows + (rows - from) > max {
+                return Err(too_many_values(&self.name, self.line, max, per_row));
             }
         }
         self.report.data_rows += rows - from;
@@ -691,6 +699,7 @@ pub(super) fn read_rest<R: Read>(
     time: &mut Vec<f64>,
     block: usize,
     size: Option<u64>,
+    held: (usize, usize),
 ) -> Result<ReadReport> {
     let timed = h.time_idx.is_some();
     let rate_hz = h.opts.rate_hz;
@@ -698,7 +707,7 @@ pub(super) fn read_rest<R: Read>(
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
         let served = h.read.saturating_sub(h.pending.len() as u64);
-        expected_rows(rest, served, h.line, h.shape.width)
+        expected_rows(rest, served, h.line, h.shape.width).min(held.0.saturating_sub(start))
     });
     if let Some(extra) = room {
         store.make_room(extra);
@@ -720,7 +729,7 @@ pub(super) fn read_rest<R: Read>(
                 over_time: Vec::new(),
             },
         };
-        let (done, sink) = run_blocks(h, block, sink);
+        let (done, sink) = run_blocks(h, block, sink, Some(held));
         match sink {
             Sink::Room {
                 over,
@@ -757,6 +766,7 @@ fn run_blocks<'a, 's, R: Read>(
     h: Handoff<R>,
     block: usize,
     sink: Sink<'a, 's>,
+    held: Option<(usize, usize)>,
 ) -> (Result<(Merge, bool)>, Sink<'a, 's>) {
     let cx = Ctx {
         shape: &h.shape,
@@ -775,6 +785,7 @@ fn run_blocks<'a, 's, R: Read>(
         keep_zeros: h.opts.keep_zeros,
         line: h.line,
         endings: h.endings,
+        held,
     };
     let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
     let turns: Shared = (
@@ -825,7 +836,7 @@ pub(super) fn stream_rest<R: Read>(
         rate_hz: h.opts.rate_hz,
         times: Vec::new(),
     };
-    let (merge, bom) = run_blocks(h, block, sink).0?;
+    let (merge, bom) = run_blocks(h, block, sink, None).0?;
     finish(merge, bom)
 }
 

@@ -7,7 +7,9 @@ use std::path::Path;
 use super::parallel::{read_rest, stream_rest, BLOCK};
 use super::store::Store;
 use super::stream::{Row, RowReader};
-use super::table::{check_three, ReadOptions, ReadReport, Table, Vec3Log};
+use super::table::{
+    check_three, max_rows_held, too_many_values, ReadOptions, ReadReport, Table, Vec3Log,
+};
 use crate::error::{Error, Result};
 
 /// Opens a path for reading (`-` is standard input); returns the name to use in messages.
@@ -118,25 +120,32 @@ fn read_into<R: Read>(
 ) -> Result<(Option<Vec<f64>>, ReadReport)> {
     let mut time: Vec<f64> = Vec::new();
     let timed = opts.time_column.is_some() || opts.rate_hz.is_some();
-    let mut push = |store: &mut Store, row: Row| {
+    let per_row = store.width() + usize::from(timed);
+    let max_rows = max_rows_held(per_row);
+    let name = rr.source_name().to_string();
+    let mut push = |store: &mut Store, row: Row| -> Result<()> {
+        if store.rows() >= max_rows {
+            return Err(too_many_values(&name, row.line, max_rows, per_row));
+        }
         store.push(row.values);
         if let Some(t) = row.time_s {
             time.push(t);
         }
+        Ok(())
     };
     while block.is_none() || rr.sample_pending() {
         match rr.next_row()? {
-            Some(row) => push(store, row),
+            Some(row) => push(store, row)?,
             None => break,
         }
     }
     let report = match block {
         None => rr.finish()?,
         Some(block_size) => match rr.into_handoff() {
-            Ok(h) => read_rest(h, store, &mut time, block_size, size)?,
+            Ok(h) => read_rest(h, store, &mut time, block_size, size, (max_rows, per_row))?,
             Err(mut rest) => {
                 while let Some(row) = rest.next_row()? {
-                    push(store, row);
+                    push(store, row)?;
                 }
                 rest.finish()?
             }

@@ -13,6 +13,19 @@ use crate::error::{Error, Result};
 /// Largest small file read, in bytes (4 MiB).
 pub const SMALL_FILE_MAX: u64 = 4 << 20;
 
+/// What `meta` is when it is not a regular file (`a directory`, `a device, FIFO or socket`),
+/// for messages refusing a path that must name a file: reading a FIFO would wait for a writer,
+/// a device may never end.
+pub fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
+    if meta.is_file() {
+        None
+    } else if meta.is_dir() {
+        Some("a directory")
+    } else {
+        Some("a device, FIFO or socket")
+    }
+}
+
 /// Reads the UTF-8 text of `path`, a regular file of at most [`SMALL_FILE_MAX`] bytes; `what`
 /// names the kind of file in messages (`calibration file`).
 ///
@@ -21,12 +34,7 @@ pub const SMALL_FILE_MAX: u64 = 4 << 20;
 pub fn read_small_file(path: &Path, what: &str) -> Result<String> {
     let meta = std::fs::metadata(path).map_err(|e| Error::unreadable(path, e))?;
     let refuse = |why: String| Error::Input(format!("{}: {why}", path.display()));
-    if !meta.is_file() {
-        let kind = if meta.is_dir() {
-            "a directory"
-        } else {
-            "a device, FIFO or socket"
-        };
+    if let Some(kind) = not_a_file(&meta) {
         return Err(refuse(format!(
             "is {kind}, not a {what}; give the path of the {what}"
         )));

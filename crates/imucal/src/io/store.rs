@@ -13,6 +13,14 @@ pub(super) enum Store<'a> {
 }
 
 impl Store<'_> {
+    /// Values per row.
+    pub(super) fn width(&self) -> usize {
+        match self {
+            Store::Columns(c) => c.len(),
+            Store::Rows(_) => 3,
+        }
+    }
+
     /// Rows stored so far.
     pub(super) fn rows(&self) -> usize {
         match self {

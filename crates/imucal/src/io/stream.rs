@@ -257,11 +257,13 @@ impl<R: Read> RowReader<R> {
         if picked.is_empty() {
             return Err(ReadError::new(name, None, "no data columns left to read").into());
         }
-        if let Some((k, &c)) = picked
+        // The first selector of each column, to find one named twice in one pass.
+        let mut first_of = std::collections::HashMap::with_capacity(picked.len());
+        let twice = picked
             .iter()
             .enumerate()
-            .find(|(k, c)| picked[..*k].contains(c))
-        {
+            .find_map(|(k, &c)| first_of.insert(c, k).map(|j| (j, k, c)));
+        if let Some((j, k, c)) = twice {
             let list = opts.columns.as_ref().map_or(0, Vec::len);
             return Err(ReadError::new(
                 name,
@@ -271,7 +273,7 @@ impl<R: Read> RowReader<R> {
                      {list}): each axis needs a column of its own; check --columns",
                     c + 1,
                     report.file_columns[c],
-                    picked.iter().position(|p| *p == c).map_or(0, |p| p + 1),
+                    j + 1,
                     k + 1
                 ),
             )
@@ -450,6 +452,11 @@ impl<R: Read> RowReader<R> {
 
     fn empty_error(&self) -> ReadError {
         empty_error(&self.name, &self.report)
+    }
+
+    /// The input's name, as used in messages.
+    pub(super) fn source_name(&self) -> &str {
+        &self.name
     }
 
     /// Whether lines of the layout sample are still to be served.

@@ -1,10 +1,69 @@
 //! What the reader is asked for ([`ReadOptions`]) and what it returns ([`Table`],
 //! [`ReadReport`], [`ReadError`]).
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use crate::error::{Error, Result};
 
 /// How many skipped lines a [`ReadReport`] keeps verbatim (the count is always exact).
 pub const SKIPPED_KEPT: usize = 10;
+
+/// How many values a read holds in memory by default: 2^28 (2 GiB of `f64`), the selected
+/// columns of every kept row and their times. That is 24 hours of three axes at 1 kHz; an
+/// endless pipe or a wrong file is refused when it goes past, instead of filling memory.
+/// Streaming reads ([`super::for_each_row`], `inspect`) hold nothing and have no cap.
+pub const MAX_VALUES: usize = 1 << 28;
+
+/// The cap in force ([`set_max_values`]).
+static MAX_VALUES_HELD: AtomicUsize = AtomicUsize::new(MAX_VALUES);
+
+/// Sets how many values a read may hold in memory from now on, for the whole process (the
+/// `IMUCAL_MAX_VALUES` environment variable of the `imucal` binary); [`MAX_VALUES`] unless
+/// set.
+pub fn set_max_values(n: usize) {
+    MAX_VALUES_HELD.store(n, Ordering::Relaxed);
+}
+
+/// Sets the cap on values held ([`set_max_values`]) from the environment variable
+/// `IMUCAL_MAX_VALUES` when it is set.
+///
+/// Errors: [`Error::Input`] when it is not a positive whole number.
+pub fn max_values_from_env() -> Result<()> {
+    let Some(text) = std::env::var_os("IMUCAL_MAX_VALUES") else {
+        return Ok(());
+    };
+    match text.to_str().and_then(|t| t.trim().parse::<usize>().ok()) {
+        Some(n) if n > 0 => {
+            set_max_values(n);
+            Ok(())
+        }
+        _ => Err(Error::Input(format!(
+            "IMUCAL_MAX_VALUES={text:?} is not a positive whole number of values (the default \
+             is {MAX_VALUES})"
+        ))),
+    }
+}
+
+/// How many rows of `per_row` values a read may hold ([`set_max_values`]).
+pub(super) fn max_rows_held(per_row: usize) -> usize {
+    MAX_VALUES_HELD.load(Ordering::Relaxed) / per_row.max(1)
+}
+
+/// The error for a read that went past the cap on values held ([`max_rows_held`]) at `line`.
+pub(super) fn too_many_values(name: &str, line: usize, rows: usize, per_row: usize) -> Error {
+    let cap = MAX_VALUES_HELD.load(Ordering::Relaxed);
+    ReadError::new(
+        name,
+        Some(line),
+        format!(
+            "more than {rows} rows of {per_row} values: a command holds at most {cap} values \
+             in memory ({} MiB); read a shorter log, select fewer columns with --columns, or \
+             raise the cap with IMUCAL_MAX_VALUES",
+            cap / (1 << 17)
+        ),
+    )
+    .into()
+}
 
 /// A column chosen by 1-based index or by header name.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -86,6 +86,18 @@ impl Reader<'_> {
             }
         }
         let opts = input.or(&self.m.defaults).read_options(kind)?;
+        // A FIFO would block the lab until some writer came; a device may never end.
+        if let Some(what) = std::fs::metadata(&path)
+            .ok()
+            .filter(|m| !m.is_dir())
+            .as_ref()
+            .and_then(crate::io::not_a_file)
+        {
+            return Err(Error::Input(format!(
+                "{}: is {what}, not a log file; the lab reads the logs its manifest names as regular files",
+                path.display()
+            )));
+        }
         match load(&path, &opts) {
             Ok(t) => {
                 let (source, r) = parts(&t);

@@ -23,6 +23,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use serde::Serialize;
@@ -575,37 +576,163 @@ fn drain(port: &mut SerialPort, buf: &mut [u8], r: &mut Recorder<'_>) -> Result<
     Ok(())
 }
 
-/// Records a file, or standard input for `-`, to its end. A read interrupted by Ctrl-C
-/// returns early on Unix; the flag is checked between reads.
+/// Records a file, or standard input for `-`, to its end ([`StreamInput`]: every wait,
+/// opening the input included, ends on time for `--duration` and a stop request).
 fn record_stream(
     path: &Path,
     opts: &RecordOptions,
     stop: &AtomicBool,
     status: &mut dyn FnMut(&Status),
 ) -> Result<RecordSummary> {
-    let mut input: Box<dyn Read> = if path.as_os_str() == "-" {
-        Box::new(std::io::stdin().lock())
-    } else {
-        Box::new(File::open(path).map_err(|e| Error::io(path, e))?)
-    };
+    let start = Instant::now();
+    let over =
+        || stop.load(Ordering::SeqCst) || opts.duration.is_some_and(|d| start.elapsed() >= d);
+    let input = StreamInput::open(path, &over)?;
     let mut r = Recorder::new(opts, false)?;
-    let mut buf = vec![0u8; 1 << 16];
+    r.start = start;
+    let Some(mut input) = input else {
+        let reason = r.limit_reached(stop).unwrap_or(StopReason::Signal);
+        return r.finish(reason);
+    };
     let reason = loop {
         if let Some(reason) = r.limit_reached(stop) {
+            if reason == StopReason::Signal {
+                while let Chunk::Data(b) = input.next(Duration::ZERO) {
+                    r.take(&b)?;
+                }
+            }
             break reason;
         }
-        match input.read(&mut buf) {
-            Ok(0) => {
+        match input.next(POLL) {
+            Chunk::Data(b) => r.take(&b)?,
+            Chunk::Timeout => {}
+            Chunk::End => {
                 r.cut()?;
                 break StopReason::EndOfInput;
             }
-            Ok(n) => r.take(&buf[..n])?,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(Error::io(path, e)),
+            Chunk::Failed(e) => return Err(Error::io(path, e)),
         }
         r.tick(PortState::Connected, status)?;
     };
     r.finish(reason)
+}
+
+/// What the reading side of a `--from` recording hands over.
+enum Chunk {
+    /// Bytes read.
+    Data(Vec<u8>),
+    /// Nothing arrived within the wait.
+    Timeout,
+    /// The input ended.
+    End,
+    /// Opening or reading failed.
+    Failed(std::io::Error),
+}
+
+/// A `--from` file or pipe, read on a thread of its own so that every wait on it (the
+/// opening of a FIFO that has no writer yet, a read from a silent pipe) is bounded: the
+/// recording loop waits at most [`POLL`] for each chunk, and so sees `--duration` and a stop
+/// request on time, on every OS. A reading thread still blocked when the recording ends stays
+/// so until its input delivers or the process exits. When no thread can be started (a process
+/// limit), the input is read on the calling thread, each read then waiting for the input.
+enum StreamInput {
+    /// Chunks from the reading thread.
+    Thread(Receiver<std::io::Result<Vec<u8>>>),
+    /// Read here.
+    Here(Box<dyn Read>),
+}
+
+/// Bytes a read asks for.
+const CHUNK: usize = 1 << 16;
+
+fn open_stream(path: &Path) -> std::io::Result<Box<dyn Read>> {
+    Ok(if path.as_os_str() == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(File::open(path)?)
+    })
+}
+
+impl StreamInput {
+    /// Starts reading `path` (`-` for standard input): waits until it is open, until
+    /// `stop_at` says to give up (`None`: the input was never opened), or for an error.
+    fn open(path: &Path, stop_at: &dyn Fn() -> bool) -> Result<Option<StreamInput>> {
+        let (tx, rx) = mpsc::sync_channel::<std::io::Result<Vec<u8>>>(4);
+        let owned = path.to_path_buf();
+        let reader = move || {
+            let mut input = match open_stream(&owned) {
+                Ok(input) => input,
+                Err(e) => return drop(tx.send(Err(e))),
+            };
+            if tx.send(Ok(Vec::new())).is_err() {
+                return;
+            }
+            let mut buf = vec![0u8; CHUNK];
+            loop {
+                let chunk = match input.read(&mut buf) {
+                    Ok(n) => Ok(buf[..n].to_vec()),
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Err(e) => Err(e),
+                };
+                let last = !matches!(&chunk, Ok(c) if !c.is_empty());
+                if tx.send(chunk).is_err() || last {
+                    return;
+                }
+            }
+        };
+        if std::thread::Builder::new()
+            .name("record-input".into())
+            .spawn(reader)
+            .is_err()
+        {
+            let input = open_stream(path).map_err(|e| Error::io(path, e))?;
+            return Ok(Some(StreamInput::Here(input)));
+        }
+        loop {
+            match rx.recv_timeout(POLL) {
+                Ok(Ok(_)) => return Ok(Some(StreamInput::Thread(rx))),
+                Ok(Err(e)) => return Err(Error::io(path, e)),
+                Err(RecvTimeoutError::Timeout) if stop_at() => return Ok(None),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(Error::io(
+                        path,
+                        std::io::Error::other("input thread stopped"),
+                    ))
+                }
+            }
+        }
+    }
+
+    /// The next chunk, waiting at most `wait`; read on the calling thread, as long as the
+    /// read takes (nothing is read for a zero `wait`).
+    fn next(&mut self, wait: Duration) -> Chunk {
+        let got = match self {
+            StreamInput::Thread(rx) => match rx.recv_timeout(wait) {
+                Ok(got) => got,
+                Err(RecvTimeoutError::Timeout) => return Chunk::Timeout,
+                Err(RecvTimeoutError::Disconnected) => return Chunk::End,
+            },
+            StreamInput::Here(_) if wait.is_zero() => return Chunk::Timeout,
+            StreamInput::Here(input) => {
+                let mut buf = vec![0u8; CHUNK];
+                match input.read(&mut buf) {
+                    Ok(n) => {
+                        buf.truncate(n);
+                        Ok(buf)
+                    }
+                    // A signal: back to the loop, which looks at the stop flag.
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Chunk::Timeout,
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        match got {
+            Ok(b) if b.is_empty() => Chunk::End,
+            Ok(b) => Chunk::Data(b),
+            Err(e) => Chunk::Failed(e),
+        }
+    }
 }
 
 #[cfg(test)]
