@@ -808,3 +808,53 @@ fn an_endless_standard_input_is_refused_at_the_cap() {
         .unwrap();
     expect(&out, 2, &["IMUCAL_MAX_VALUES", "positive whole number"]);
 }
+
+/// `imucal args` in `sh` under an address-space limit of `limit_kb`, with `env` set.
+#[cfg(unix)]
+fn limited(limit_kb: u64, env: &[(&str, &str)], args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .envs(env.iter().copied())
+        .output()
+        .unwrap()
+}
+
+/// No second thread can start: the parallel reader, `allan` and the lab fall back to one
+/// thread with the same output, instead of panicking (exit 101). RLIMIT_NPROC does not bind
+/// root, so the refusal tested is the other way a spawn fails: a thread stack (here 16 GiB,
+/// through `RUST_MIN_STACK`) that does not fit in the address space (`ulimit -v`, 8 GB).
+#[cfg(unix)]
+#[test]
+fn no_second_thread_falls_back_to_one() {
+    let d = Dir::new("no-thread");
+    let log = d.path("gyro.csv");
+    let o = imucal(&[
+        "sim",
+        "gyro",
+        "--duration",
+        "600",
+        "--rate",
+        "100",
+        "-o",
+        p(&log),
+    ]);
+    expect(&o, 0, &[]);
+    assert!(std::fs::metadata(&log).unwrap().len() > 1 << 20);
+    let no_thread = [("RUST_MIN_STACK", "17179869184")];
+    let args = ["allan", p(&log), "--rate", "100"];
+    let alone = limited(8_000_000, &no_thread, &args);
+    expect(&alone, 0, &[]);
+    assert_eq!(alone.stdout, imucal(&args).stdout);
+    let (a, b) = (d.path("a"), d.path("b"));
+    let alone = limited(8_000_000, &no_thread, &["--json", "lab", "-o", p(&a)]);
+    expect(&alone, 0, &[]);
+    expect(&imucal(&["--json", "lab", "-o", p(&b)]), 0, &[]);
+    assert_eq!(
+        std::fs::read(a.join("summary.json")).unwrap(),
+        std::fs::read(b.join("summary.json")).unwrap()
+    );
+    assert_eq!(names(&d.0), ["a", "b", "gyro.csv"]);
+}

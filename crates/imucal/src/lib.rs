@@ -105,6 +105,7 @@ pub mod report;
 pub mod serial;
 pub mod sim;
 pub mod stats;
+mod threads;
 
 pub use error::{Error, Result};
 

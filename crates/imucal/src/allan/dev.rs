@@ -18,6 +18,7 @@
 //!   where `x*` extends `x` by reflection about both end points,
 //!   `x*[−j] = 2x[0] − x[j]` and `x*[N−1+j] = 2x[N−1] − x[N−1−j]`.
 
+use crate::threads::{spawn_or_run, Task};
 use serde::{Deserialize, Serialize};
 
 /// Which deviation to compute.
@@ -175,7 +176,7 @@ pub fn rate_to_phase_threads(y: &mut Vec<f64>, tau0: f64, threads: usize) {
     } else {
         std::thread::scope(|s| {
             for (data, st) in y.chunks_mut(per * PHASE_BLOCK).zip(starts.chunks(per)) {
-                s.spawn(move || fill(data, st));
+                spawn_or_run(s, move || fill(data, st));
             }
         });
     }
@@ -240,7 +241,7 @@ fn block_sums(v: &[f64], shift: f64, threads: usize) -> Vec<Comp> {
         let per = blocks.div_ceil(threads);
         std::thread::scope(|s| {
             for (vv, oo) in v.chunks(per * PHASE_BLOCK).zip(out.chunks_mut(per)) {
-                s.spawn(move || run(vv, oo));
+                spawn_or_run(s, move || run(vv, oo));
             }
         });
     }
@@ -697,11 +698,8 @@ fn chunk_partials(x: &[f64], ms: &[usize], chunks: usize, threads: usize) -> Vec
         work()
     } else {
         std::thread::scope(|s| {
-            let handles: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                .collect()
+            let handles: Vec<_> = (0..threads).map(|_| spawn_or_run(s, work)).collect();
+            handles.into_iter().flat_map(Task::join).collect()
         })
     };
     let mut rows = vec![Vec::new(); chunks];

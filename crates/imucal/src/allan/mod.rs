@@ -46,6 +46,7 @@ pub use dev::{DevPoint, Kind};
 pub use noise::{NoiseParams, RateUnit};
 pub use taus::TauGrid;
 
+use crate::threads::spawn_or_run;
 use crate::{Error, Result};
 
 /// What the samples are.
@@ -185,12 +186,10 @@ fn first_non_finite(c: &[f64], threads: usize) -> Option<usize> {
             let parts: Vec<_> = c
                 .chunks(per)
                 .skip(1)
-                .map(|part| s.spawn(move || all_finite(part)))
+                .map(|part| spawn_or_run(s, move || all_finite(part)))
                 .collect();
             let first = all_finite(&c[..per]);
-            parts
-                .into_iter()
-                .fold(first, |ok, p| ok & p.join().unwrap_or(false))
+            parts.into_iter().fold(first, |ok, p| ok & p.join())
         })
     };
     (!ok)
@@ -249,7 +248,7 @@ pub fn analyse(
     let d_max = opts.kind.difference_order();
     std::thread::scope(|s| {
         for _ in 0..threads.min(jobs.len()).max(1) {
-            s.spawn(|| loop {
+            spawn_or_run(s, || loop {
                 let j = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(a, t)) = jobs.get(j) else { break };
                 let x = &columns[a];

@@ -1,5 +1,7 @@
 //! Splitting a pass over the samples across the machine's cores.
 
+use crate::threads::{spawn_or_run, Task};
+
 /// Samples per thread below which a pass stays on one thread (starting a thread costs about
 /// as much as a pass over this many samples).
 const PARALLEL_MIN: usize = 100_000;
@@ -38,13 +40,10 @@ pub(crate) fn par_ranges<T: Send>(
         let f = &f;
         let handles: Vec<_> = (chunk..n)
             .step_by(chunk)
-            .map(|start| s.spawn(move || f(start..(start + chunk).min(n))))
+            .map(|start| spawn_or_run(s, move || f(start..(start + chunk).min(n))))
             .collect();
         let mine = f(0..chunk.min(n));
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .fold(mine, add)
+        handles.into_iter().map(Task::join).fold(mine, add)
     })
 }
 

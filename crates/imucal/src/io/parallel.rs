@@ -886,7 +886,8 @@ fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
 /// turn comes, by whichever thread hands in the block before it (copying its rows into the
 /// columns, at the same time as the other thread parses). So both threads stay busy on the
 /// two cores with no third one: a reading thread of its own would take a core from a parser
-/// whenever it ran, and a parser waiting for the other's turn would sit idle.
+/// whenever it ran, and a parser waiting for the other's turn would sit idle. When no helper
+/// thread can be started (a process limit), this thread parses every block itself.
 fn two_threads<R: Read>(
     cx: &Ctx,
     turns: &Shared,
@@ -901,7 +902,8 @@ fn two_threads<R: Read>(
     std::thread::scope(|s| {
         let (free_tx, free_rx) = mpsc::channel::<Block>();
         let (job_tx, job_rx) = mpsc::sync_channel::<(usize, Block)>(AHEAD);
-        s.spawn(move || {
+        // Without a helper (no thread could be started), this thread parses every block.
+        let helper = std::thread::Builder::new().spawn_scoped(s, move || {
             let _stop = StopOnPanic(turns);
             for (seq, block) in job_rx {
                 let Some(mut parsed) = next_buffer(turns, false) else {
@@ -916,6 +918,7 @@ fn two_threads<R: Read>(
                 }
             }
         });
+        let alone = helper.is_err();
         // A block buffer free for the next read: the last one this thread parsed.
         let mut own = None;
         let mut firsts = [first, second].into_iter();
@@ -937,7 +940,12 @@ fn two_threads<R: Read>(
                     }
                 }
             };
-            match job_tx.try_send((seq, block)) {
+            let queued = if alone {
+                Err(mpsc::TrySendError::Full((seq, block)))
+            } else {
+                job_tx.try_send((seq, block))
+            };
+            match queued {
                 Ok(()) => {}
                 Err(mpsc::TrySendError::Full((_, block))) => {
                     let Some(mut parsed) = next_buffer(turns, true) else {

@@ -326,7 +326,7 @@ impl Table {
         } else {
             let (a, b) = out.split_at_mut(half);
             std::thread::scope(|s| {
-                s.spawn(|| fill(b, half));
+                crate::threads::spawn_or_run(s, || fill(b, half));
                 fill(a, 0);
             });
         }

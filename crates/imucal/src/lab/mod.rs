@@ -45,6 +45,7 @@ use serde::Serialize;
 use crate::calfile::CalibrationFile;
 use crate::plot::Figure;
 use crate::report::{Inline, Report};
+use crate::threads::spawn_or_run;
 
 /// One check of a recovered figure: against the simulator's truth within a tolerance, or
 /// against an upper limit (a difference that must not be positive).
@@ -219,7 +220,7 @@ pub(crate) fn beside<T, const N: usize>(
     }
     let done = std::sync::atomic::AtomicBool::new(false);
     std::thread::scope(|s| {
-        let other = s.spawn(|| {
+        let other = spawn_or_run(s, || {
             let mut parts = theirs();
             for part in parts.iter_mut().rev() {
                 part.render_ahead(&done);
@@ -228,10 +229,7 @@ pub(crate) fn beside<T, const N: usize>(
         });
         let result = mine();
         done.store(true, std::sync::atomic::Ordering::Relaxed);
-        match other.join() {
-            Ok(parts) => (parts, result),
-            Err(panic) => std::panic::resume_unwind(panic),
-        }
+        (other.join(), result)
     })
 }
 

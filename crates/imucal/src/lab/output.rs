@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use crate::lab::Lab;
 use crate::plot::Figure;
+use crate::threads::spawn_or_run;
 use crate::{Error, Result};
 
 /// Files written at the same time: writing is mostly waiting for the disk to sync each file,
@@ -191,13 +192,10 @@ fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + 
         }
     };
     let mut all: Vec<(usize, R)> = std::thread::scope(|s| {
-        let others: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
+        let others: Vec<_> = (1..threads).map(|_| spawn_or_run(s, work)).collect();
         let mut all = work();
         for h in others {
-            match h.join() {
-                Ok(done) => all.extend(done),
-                Err(panic) => std::panic::resume_unwind(panic),
-            }
+            all.extend(h.join());
         }
         all
     });

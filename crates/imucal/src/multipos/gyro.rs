@@ -41,6 +41,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::error::{Error, Result};
 use crate::fit::lm::{self, Normal};
+use crate::threads::spawn_or_run;
 
 /// The misalignment and scale parameters (the bias adds three when it is fitted).
 pub const PARAMS: usize = 9;
@@ -305,13 +306,13 @@ fn normal<const N: usize>(motions: &[Motion], base: &Vec3, p: &[f64]) -> Normal 
     let per: Vec<V3<N>> = std::thread::scope(|s| {
         let half = motions.len() / 2;
         let (a, b) = motions.split_at(half);
-        let other = s.spawn(|| {
+        let other = spawn_or_run(s, || {
             b.iter()
                 .map(|m| residual::<N>(m, base, p))
                 .collect::<Vec<_>>()
         });
         let mut out: Vec<V3<N>> = a.iter().map(|m| residual::<N>(m, base, p)).collect();
-        out.extend(other.join().expect("gyro residual thread"));
+        out.extend(other.join());
         out
     });
     let mut jtj = DMatrix::zeros(N, N);

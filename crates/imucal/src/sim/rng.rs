@@ -4,6 +4,7 @@
 //! the same numbers, and the same bytes in the files written from them, on every run. The
 //! operating system's randomness is never used.
 
+use crate::threads::{spawn_or_run, Task};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
@@ -79,12 +80,10 @@ impl SimRng {
             let job = (!theirs.is_empty()).then(|| {
                 let mut other = self.clone();
                 other.inner.set_word_pos(start + 4 * split as u128);
-                s.spawn(move || other.pairs_into(theirs))
+                spawn_or_run(s, move || other.pairs_into(theirs))
             });
             let spare = self.pairs_into(mine);
-            job.map_or(spare, |j| {
-                j.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
-            })
+            job.map_or(spare, Task::join)
         });
         self.inner.set_word_pos(start + 4 * pairs as u128);
         self.spare = spare;
