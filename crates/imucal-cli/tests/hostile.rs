@@ -858,3 +858,29 @@ fn no_second_thread_falls_back_to_one() {
     );
     assert_eq!(names(&d.0), ["a", "b", "gyro.csv"]);
 }
+
+/// Out of memory under an address-space limit (`ulimit -v`, 80 MB): the read of a 24 MB log
+/// (92 MiB of values) ends with exit 1 and a message naming the rows, their size and the
+/// input's, instead of an abort (SIGABRT). (The room for a file's rows is taken at once,
+/// before any block is parsed, so this refusal is certain; a read from standard input grows
+/// its store block by block, fallibly too, but there a small allocation elsewhere may be the
+/// one that fails first.)
+#[cfg(unix)]
+#[test]
+fn out_of_memory_while_reading_is_exit_1() {
+    let d = Dir::new("no-memory");
+    let log = d.file("big.csv", &"1,2,3\n".repeat(4_000_000));
+    let o = limited(80_000, &[], &["allan", p(&log), "--rate", "100"]);
+    expect(
+        &o,
+        1,
+        &[
+            "big.csv",
+            "out of memory",
+            "4000000 rows",
+            "MiB",
+            "24000000 bytes",
+        ],
+    );
+    assert_eq!(names(&d.0), ["big.csv"]);
+}

@@ -530,10 +530,36 @@ pub(super) type Consumer<'s> = dyn FnMut(&[f64], Option<&[f64]>) + Send + 's;
 /// Room for one block's rows, and for their times.
 type Slots<'a> = (Room<'a>, Option<&'a mut [f64]>);
 
+/// The memory to hold more rows could not be had.
+struct NoMemory;
+
+/// The error when the memory to hold `rows` rows of `per_row` values (and their times) could
+/// not be had; `size` is the input's size in bytes when known.
+fn out_of_memory(name: &str, rows: usize, per_row: usize, size: Option<u64>) -> Error {
+    let mib = (rows as f64 * per_row as f64 * 8.0 / f64::from(1 << 20)).ceil();
+    let input = size.map_or(String::new(), |s| format!(", for an input of {s} bytes"));
+    Error::io(
+        name,
+        std::io::Error::new(
+            std::io::ErrorKind::OutOfMemory,
+            format!(
+                "out of memory: no room for the values of {rows} rows of {per_row} ({mib} \
+                 MiB{input})"
+            ),
+        ),
+    )
+}
+
 impl<'a> Sink<'a, '_> {
     /// Stores rows `from..` of `p` (`first` is the index among kept rows of row `from`):
     /// appends them, hands them to the consumer, or hands back the room to copy them into.
-    fn place(&mut self, p: &Parsed, from: usize, first: usize) -> Option<Slots<'a>> {
+    /// An error when the memory to append them cannot be had.
+    fn place(
+        &mut self,
+        p: &Parsed,
+        from: usize,
+        first: usize,
+    ) -> Result<Option<Slots<'a>>, NoMemory> {
         let n = p.rows - from;
         match self {
             Sink::Each {
@@ -554,14 +580,16 @@ impl<'a> Sink<'a, '_> {
                     };
                     f(p.values_from(from), t);
                 }
-                None
+                Ok(None)
             }
             Sink::Grow { store, time } => {
+                store.try_reserve(n).ok_or(NoMemory)?;
                 store.extend(p.values_from(from));
                 if let Some(t) = time {
+                    t.try_reserve(n).map_err(|_| NoMemory)?;
                     t.extend_from_slice(&p.time[from..]);
                 }
-                None
+                Ok(None)
             }
             Sink::Room {
                 room,
@@ -571,19 +599,22 @@ impl<'a> Sink<'a, '_> {
                 over_time,
             } => {
                 if room.rows() < n || *over_rows > 0 {
-                    over.extend_from_slice(p.values_from(from));
+                    let values = p.values_from(from);
+                    over.try_reserve(values.len()).map_err(|_| NoMemory)?;
+                    over.extend_from_slice(values);
                     *over_rows += n;
                     if time.is_some() {
+                        over_time.try_reserve(n).map_err(|_| NoMemory)?;
                         over_time.extend_from_slice(&p.time[from..]);
                     }
-                    return None;
+                    return Ok(None);
                 }
                 let t = time.as_mut().map(|t| {
                     let (mine, rest) = std::mem::take(t).split_at_mut(n);
                     *t = rest;
                     mine
                 });
-                Some((room.take(n), t))
+                Ok(Some((room.take(n), t)))
             }
         }
     }
@@ -628,7 +659,22 @@ fn hand_in(turns: &Shared, seq: usize, block: Result<Parsed>) -> bool {
             }
         };
         let first = t.merge.report.data_rows - (p.rows - from);
-        if let Some((room, time)) = t.sink.place(&p, from, first) {
+        let placed = match t.sink.place(&p, from, first) {
+            Ok(placed) => placed,
+            Err(NoMemory) => {
+                let per_row = t.merge.held.map_or(p.width(), |(_, w)| w);
+                t.error = Some(out_of_memory(
+                    &t.merge.name,
+                    t.merge.report.data_rows,
+                    per_row,
+                    None,
+                ));
+                t.parked.clear();
+                cv.notify_all();
+                return false;
+            }
+        };
+        if let Some((room, time)) = placed {
             // The copy is made outside the lock, while the other thread merges or parses.
             drop(t);
             room.fill(p.values_from(from));
@@ -710,9 +756,10 @@ pub(super) fn read_rest<R: Read>(
         expected_rows(rest, served, h.line, h.shape.width).min(held.0.saturating_sub(start))
     });
     if let Some(extra) = room {
-        store.make_room(extra);
+        let no_memory = || out_of_memory(&h.name, start + extra, held.1, size);
+        store.make_room(extra).ok_or_else(no_memory)?;
         if timed {
-            *time = with_room(time, extra);
+            *time = with_room(time, extra).ok_or_else(no_memory)?;
         }
     }
     let (done, over, over_rows, over_time) = {

@@ -59,11 +59,30 @@ impl Store<'_> {
 
     /// Grows the store by `extra` rows of zeros that the system gives as untouched zero pages
     /// (only the rows then written become resident), the rows so far copied in front.
-    pub(super) fn make_room(&mut self, extra: usize) {
+    /// `None` (the store as it was) when the memory cannot be had.
+    pub(super) fn make_room(&mut self, extra: usize) -> Option<()> {
         match self {
-            Store::Columns(cols) => cols.iter_mut().for_each(|c| *c = with_room(c, extra)),
-            Store::Rows(rows) => **rows = with_room(rows, extra),
+            Store::Columns(cols) => {
+                for c in cols.iter_mut() {
+                    *c = with_room(c, extra)?;
+                }
+            }
+            Store::Rows(rows) => **rows = with_room(rows, extra)?,
         }
+        Some(())
+    }
+
+    /// Reserves room for `rows` more rows; `None` when the memory cannot be had.
+    pub(super) fn try_reserve(&mut self, rows: usize) -> Option<()> {
+        match self {
+            Store::Columns(cols) => {
+                for c in cols.iter_mut() {
+                    c.try_reserve(rows).ok()?;
+                }
+            }
+            Store::Rows(r) => r.try_reserve(rows).ok()?,
+        }
+        Some(())
     }
 
     /// The rows from `start` on, to be filled in place.
@@ -93,13 +112,34 @@ impl Store<'_> {
 
 /// `v` with room for `extra` more zeros, which the system gives as untouched zero pages (so
 /// only what is then written becomes resident), huge ones for a large store
-/// ([`prefer_huge_pages`]); the values of `v` are copied in front.
-pub(super) fn with_room<T: Copy + Default>(v: &[T], extra: usize) -> Vec<T> {
-    let mut out = vec![T::default(); v.len() + extra];
+/// ([`prefer_huge_pages`]); the values of `v` are copied in front. `None` when the memory
+/// cannot be had (an address-space limit), instead of the process aborting.
+pub(super) fn with_room<T: Zeros>(v: &[T], extra: usize) -> Option<Vec<T>> {
+    let len = v.len().checked_add(extra)?;
+    let layout = std::alloc::Layout::array::<T>(len).ok()?;
+    let mut out = if layout.size() == 0 {
+        Vec::new()
+    } else {
+        // SAFETY: the layout's size is not zero.
+        let ptr = unsafe { std::alloc::alloc_zeroed(layout) }.cast::<T>();
+        if ptr.is_null() {
+            return None;
+        }
+        // SAFETY: `ptr` comes from the global allocator with the layout of `len` values of
+        // `T`, all of whose bytes are zero, which is a value of `T` ([`Zeros`]).
+        unsafe { Vec::from_raw_parts(ptr, len, len) }
+    };
     prefer_huge_pages(&mut out);
     out[..v.len()].copy_from_slice(v);
-    out
+    Some(out)
 }
+
+/// Values whose bytes all zero are a value (0.0): what [`with_room`] hands out untouched.
+pub(super) trait Zeros: Copy {}
+
+impl Zeros for f64 {}
+
+impl Zeros for Vec3 {}
 
 /// Asks Linux to back the memory of `v` (when it is at least 4 MiB) with transparent huge
 /// pages, a hint the kernel may ignore: the first write to each 2 MiB then costs one page
@@ -195,7 +235,7 @@ mod tests {
         for a in [&mut Store::Columns(&mut cols), &mut Store::Rows(&mut rows)] {
             a.push(&values[..3]);
             a.extend(&values[3..9]);
-            a.make_room(5);
+            a.make_room(5).unwrap();
             assert_eq!(a.rows(), 8);
             {
                 let mut room = a.room(3);
@@ -217,7 +257,7 @@ mod tests {
     #[test]
     fn a_large_room_is_zeros_after_the_rows() {
         let rows = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]];
-        let room = with_room(&rows, 1 << 20);
+        let room = with_room(&rows, 1 << 20).unwrap();
         assert_eq!(room.len(), 2 + (1 << 20));
         assert_eq!(room[..2], rows);
         assert!(room[2..].iter().all(|r| *r == [0.0; 3]));
