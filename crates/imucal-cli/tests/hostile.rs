@@ -884,3 +884,24 @@ fn out_of_memory_while_reading_is_exit_1() {
     );
     assert_eq!(names(&d.0), ["big.csv"]);
 }
+
+/// A MATLAB script, held whole to be parsed, is refused past the bytes of the values a read
+/// may hold (lowered here to 1000 values, 8000 bytes), with exit 2 and the line.
+#[test]
+fn a_matlab_script_past_the_cap_is_refused() {
+    let d = Dir::new("matlab-cap");
+    let body: String = (0..5000).map(|i| format!("{i}\n")).collect();
+    let f = d.file("x.m", &format!("x = [\n{body}];\n"));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", p(&f), "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "1000")
+        .output()
+        .unwrap();
+    expect(
+        &o,
+        2,
+        &["x.m:", "MATLAB script over 8000 bytes", "IMUCAL_MAX_VALUES"],
+    );
+    expect(&imucal(&["allan", p(&f), "--rate", "100"]), 0, &[]);
+    assert_eq!(names(&d.0), ["x.m"]);
+}

@@ -15,7 +15,9 @@ use super::line::{is_banner, is_comment, parse_fields, FieldKind, Sep};
 use super::lines::{Endings, LineError, LineReader, MAX_LINE};
 use super::matlab::{is_array_start, parse_matlab, MatFile};
 use super::shape::{LineKind, Scratch, Shape};
-use super::table::{ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT};
+use super::table::{
+    max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT,
+};
 use crate::error::{Error, Result};
 
 /// Lines and bytes the layout is detected from (more is read if the sample has no data).
@@ -176,9 +178,22 @@ impl<R: Read> RowReader<R> {
             text.extend_from_slice(l);
             text.push(b'\n');
         }
-        while let Some((_, l)) = lines.next_line().map_err(|e| line_error(name, e))? {
+        // The script is held whole: at most the bytes of the values a read may hold.
+        let max_bytes = max_rows_held(1).saturating_mul(8);
+        while let Some((at, l)) = lines.next_line().map_err(|e| line_error(name, e))? {
             text.extend_from_slice(l);
             text.push(b'\n');
+            if text.len() > max_bytes {
+                return Err(ReadError::new(
+                    name,
+                    Some(at),
+                    format!(
+                        "a MATLAB script over {max_bytes} bytes: more than a command holds in \
+                         memory; raise the cap with IMUCAL_MAX_VALUES (values of 8 bytes)"
+                    ),
+                )
+                .into());
+            }
         }
         let m = parse_matlab(name, &text)?;
         let (names, columns) = select_arrays(name, &m, opts)?;
