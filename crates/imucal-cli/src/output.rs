@@ -168,7 +168,10 @@ pub fn report_error(err: &anyhow::Error) -> i32 {
         if shown.contains(&text) {
             continue;
         }
-        eprintln!("  caused by: {}", one_line(&imucal::error::tidy_message(&text)));
+        eprintln!(
+            "  caused by: {}",
+            one_line(&imucal::error::tidy_message(&text))
+        );
         shown.push('\n');
         shown.push_str(&text);
     }

@@ -843,6 +843,62 @@ fn an_output_name_of_250_bytes_can_be_written() {
     expect(&out, 0, &[]);
     assert!(target.is_file());
     assert_eq!(names(&d.0), [name]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_leaves_no_temporary_file() {
+    let d = Dir::new("xfsz");
+    let target = d.path("big.csv");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 8 && exec {} sim tumble -n 100000 -o {}",
+            env!("CARGO_BIN_EXE_imucal"),
+            p(&target)
+        ))
+        .output()
+        .unwrap();
+    expect(&out, 1, &["big.csv", "too large"]);
+    assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
+}
+
+#[test]
+fn a_toml_error_on_a_megabyte_line_is_shown_short() {
+    let d = Dir::new("toml-long");
+    let data = d.path("lab");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(
+        data.join("lab.toml"),
+        format!("[ellipse]\nfile = \"a.csv\" {}\n", "x".repeat(1_200_000)),
+    )
+    .unwrap();
+    let out = imucal(&["lab", "--data", p(&data), "-o", p(&d.path("out"))]);
+    let err = expect(&out, 2, &["lab.toml", "characters left out"]);
+    assert!(err.len() < 4000, "{} bytes", err.len());
+}
+
+#[test]
+fn a_calibration_file_naming_a_key_twice_is_refused() {
+    let (d, _cal, log) = cal_and_log("dup-key");
+    let text = cal_json(|_| {}).replacen(
+        "\"offset\": [",
+        "\"offset\": [1.0, 2.0, 3.0],\n  \"offset\": [",
+        1,
+    );
+    let cal = d.file("dup.json", &text);
+    let out = imucal(&[
+        "apply",
+        "--cal",
+        p(&cal),
+        p(&log),
+        "-o",
+        p(&d.path("o.csv")),
+    ]);
+    expect(&out, 2, &["dup.json", "\"offset\" appears twice"]);
+    assert!(!d.path("o.csv").exists());
+}
+
 // Issue 33: data loss and writes outside the intended place
 
 /// Runs `imucal` in `dir` and returns its output and wall time.
@@ -986,56 +1042,6 @@ fn two_outputs_on_stdout_are_refused_and_dash_file_and_stdout_stay_apart() {
 
 #[cfg(unix)]
 #[test]
-fn a_file_size_limit_leaves_no_temporary_file() {
-    let d = Dir::new("xfsz");
-    let target = d.path("big.csv");
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!(
-            "ulimit -f 8 && exec {} sim tumble -n 100000 -o {}",
-            env!("CARGO_BIN_EXE_imucal"),
-            p(&target)
-        ))
-        .output()
-        .unwrap();
-    expect(&out, 1, &["big.csv", "too large"]);
-    assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
-}
-
-#[test]
-fn a_toml_error_on_a_megabyte_line_is_shown_short() {
-    let d = Dir::new("toml-long");
-    let data = d.path("lab");
-    std::fs::create_dir_all(&data).unwrap();
-    std::fs::write(
-        data.join("lab.toml"),
-        format!("[ellipse]\nfile = \"a.csv\" {}\n", "x".repeat(1_200_000)),
-    )
-    .unwrap();
-    let out = imucal(&["lab", "--data", p(&data), "-o", p(&d.path("out"))]);
-    let err = expect(&out, 2, &["lab.toml", "characters left out"]);
-    assert!(err.len() < 4000, "{} bytes", err.len());
-}
-
-#[test]
-fn a_calibration_file_naming_a_key_twice_is_refused() {
-    let (d, _cal, log) = cal_and_log("dup-key");
-    let text = cal_json(|_| {}).replacen(
-        "\"offset\": [",
-        "\"offset\": [1.0, 2.0, 3.0],\n  \"offset\": [",
-        1,
-    );
-    let cal = d.file("dup.json", &text);
-    let out = imucal(&[
-        "apply",
-        "--cal",
-        p(&cal),
-        p(&log),
-        "-o",
-        p(&d.path("o.csv")),
-    ]);
-    expect(&out, 2, &["dup.json", "\"offset\" appears twice"]);
-    assert!(!d.path("o.csv").exists());
 fn lab_init_escapes_crafted_file_names_in_the_manifest() {
     let d = Dir::new("i33-init-names");
     let data = d.path("data");
@@ -1337,4 +1343,257 @@ fn an_output_on_a_closed_stdout_fails_instead_of_vanishing() {
     let out = Command::new("sh").args(["-c", &script]).output().unwrap();
     expect(&out, 1, &["standard output", "closed"]);
     assert!(names(&d.0).is_empty(), "{:?}", names(&d.0));
+}
+
+// Issue 33: hangs and unbounded resources
+
+/// Waits for `child` at most `limit` (killing it past that, and failing); returns its output
+/// and how long it ran.
+fn bounded(mut child: std::process::Child, limit: Duration) -> (Output, Duration) {
+    let t = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("still running after {limit:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (child.wait_with_output().unwrap(), t.elapsed())
+}
+
+/// `imucal args`, its standard streams piped, started.
+fn started(args: &[&str]) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// A FIFO nobody writes to: `record --from` it stops at `--duration` and on SIGTERM
+/// (instead of blocking in the opening of the FIFO until SIGKILL).
+#[cfg(unix)]
+#[test]
+fn record_from_a_fifo_without_a_writer_stops_on_time() {
+    let d = Dir::new("fifo-record");
+    let fifo = d.path("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let log = d.path("a.csv");
+    let child = started(&[
+        "record",
+        "--from",
+        p(&fifo),
+        "-o",
+        p(&log),
+        "--duration",
+        "1",
+    ]);
+    let (out, took) = bounded(child, Duration::from_secs(20));
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("0 samples"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by --duration"));
+    assert!(took < Duration::from_secs(8), "{took:?}");
+    let log = d.path("b.csv");
+    let child = started(&["record", "--from", p(&fifo), "-o", p(&log)]);
+    std::thread::sleep(Duration::from_millis(500));
+    let st = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (out, _) = bounded(child, Duration::from_secs(10));
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"));
+    assert_eq!(names(&d.0), ["a.csv", "b.csv", "pipe"]);
+}
+
+/// A pipe that stays open and silent: `record --from -` stops at `--duration`, on time.
+#[test]
+fn record_from_a_silent_pipe_stops_at_its_duration() {
+    let d = Dir::new("silent-pipe");
+    let log = d.path("a.csv");
+    let mut child = started(&["record", "--from", "-", "-o", p(&log), "--duration", "1"]);
+    // Held open (and silent) until the child is done.
+    let stdin = child.stdin.take();
+    let (out, took) = bounded(child, Duration::from_secs(20));
+    drop(stdin);
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by --duration"));
+    assert!(took < Duration::from_secs(8), "{took:?}");
+    assert_eq!(names(&d.0), ["a.csv"]);
+}
+
+/// A FIFO named in a lab manifest is refused, naming it, instead of blocking the lab.
+#[cfg(unix)]
+#[test]
+fn a_fifo_named_in_a_lab_manifest_is_refused() {
+    let d = Dir::new("fifo-lab");
+    let data = d.path("data");
+    std::fs::create_dir(&data).unwrap();
+    assert!(Command::new("mkfifo")
+        .arg(data.join("gyro.csv"))
+        .status()
+        .unwrap()
+        .success());
+    std::fs::write(data.join("lab.toml"), "[allan]\nfile = \"gyro.csv\"\n").unwrap();
+    let out = d.path("out");
+    let child = started(&["lab", "--data", p(&data), "--out", p(&out)]);
+    let (o, _) = bounded(child, Duration::from_secs(60));
+    expect(&o, 2, &["gyro.csv", "FIFO", "regular file"]);
+    assert_eq!(names(&data), ["gyro.csv", "lab.toml"]);
+}
+
+/// One line of 400,000 fields: `inspect` takes linear time (it took 44 s), and so does
+/// `lab --init` on a directory holding it.
+#[test]
+fn a_line_of_400000_fields_is_inspected_in_linear_time() {
+    let d = Dir::new("wide-line");
+    let line = vec!["1"; 400_000].join(",");
+    let f = d.file("wide.csv", &format!("{line}\n"));
+    let (out, took) = timed(&["inspect", p(&f)]);
+    expect(&out, 0, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("400000"));
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    let (out, took) = timed(&["lab", "--init", p(&d.0)]);
+    expect(&out, 0, &["lab.toml"]);
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    assert_eq!(names(&d.0), ["lab.toml", "wide.csv"]);
+}
+
+/// An endless standard input is refused at the cap on values held (lowered here with
+/// `IMUCAL_MAX_VALUES`), with exit 2, instead of growing without bound; a bad cap is refused.
+#[test]
+fn an_endless_standard_input_is_refused_at_the_cap() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", "-", "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "300000")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        use std::io::Write;
+        let chunk = "1,2,3\n".repeat(10_000);
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(60) {
+            if stdin.write_all(chunk.as_bytes()).is_err() {
+                return;
+            }
+        }
+    });
+    let (out, _) = bounded(child, Duration::from_secs(30));
+    feeder.join().unwrap();
+    expect(&out, 2, &["<stdin>", "300000 values", "IMUCAL_MAX_VALUES"]);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", "-", "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "lots")
+        .output()
+        .unwrap();
+    expect(&out, 2, &["IMUCAL_MAX_VALUES", "positive whole number"]);
+}
+
+/// `imucal args` in `sh` under an address-space limit of `limit_kb`, with `env` set.
+#[cfg(unix)]
+fn limited(limit_kb: u64, env: &[(&str, &str)], args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_imucal"))
+        .args(args)
+        .envs(env.iter().copied())
+        .output()
+        .unwrap()
+}
+
+/// No second thread can start: the parallel reader, `allan` and the lab fall back to one
+/// thread with the same output, instead of panicking (exit 101). RLIMIT_NPROC does not bind
+/// root, so the refusal tested is the other way a spawn fails: a thread stack (here 16 GiB,
+/// through `RUST_MIN_STACK`) that does not fit in the address space (`ulimit -v`, 8 GB).
+#[cfg(unix)]
+#[test]
+fn no_second_thread_falls_back_to_one() {
+    let d = Dir::new("no-thread");
+    let log = d.path("gyro.csv");
+    let o = imucal(&[
+        "sim",
+        "gyro",
+        "--duration",
+        "600",
+        "--rate",
+        "100",
+        "-o",
+        p(&log),
+    ]);
+    expect(&o, 0, &[]);
+    assert!(std::fs::metadata(&log).unwrap().len() > 1 << 20);
+    let no_thread = [("RUST_MIN_STACK", "17179869184")];
+    let args = ["allan", p(&log), "--rate", "100"];
+    let alone = limited(8_000_000, &no_thread, &args);
+    expect(&alone, 0, &[]);
+    assert_eq!(alone.stdout, imucal(&args).stdout);
+    let (a, b) = (d.path("a"), d.path("b"));
+    let alone = limited(8_000_000, &no_thread, &["--json", "lab", "-o", p(&a)]);
+    expect(&alone, 0, &[]);
+    expect(&imucal(&["--json", "lab", "-o", p(&b)]), 0, &[]);
+    assert_eq!(
+        std::fs::read(a.join("summary.json")).unwrap(),
+        std::fs::read(b.join("summary.json")).unwrap()
+    );
+    assert_eq!(names(&d.0), ["a", "b", "gyro.csv"]);
+}
+
+/// Out of memory under an address-space limit (`ulimit -v`, 80 MB): the read of a 24 MB log
+/// (92 MiB of values) ends with exit 1 and a message naming the rows, their size and the
+/// input's, instead of an abort (SIGABRT). (The room for a file's rows is taken at once,
+/// before any block is parsed, so this refusal is certain; a read from standard input grows
+/// its store block by block, fallibly too, but there a small allocation elsewhere may be the
+/// one that fails first.)
+#[cfg(unix)]
+#[test]
+fn out_of_memory_while_reading_is_exit_1() {
+    let d = Dir::new("no-memory");
+    let log = d.file("big.csv", &"1,2,3\n".repeat(4_000_000));
+    let o = limited(80_000, &[], &["allan", p(&log), "--rate", "100"]);
+    expect(
+        &o,
+        1,
+        &[
+            "big.csv",
+            "out of memory",
+            "4000000 rows",
+            "MiB",
+            "24000000 bytes",
+        ],
+    );
+    assert_eq!(names(&d.0), ["big.csv"]);
+}
+
+/// A MATLAB script, held whole to be parsed, is refused past the bytes of the values a read
+/// may hold (lowered here to 1000 values, 8000 bytes), with exit 2 and the line.
+#[test]
+fn a_matlab_script_past_the_cap_is_refused() {
+    let d = Dir::new("matlab-cap");
+    let body: String = (0..5000).map(|i| format!("{i}\n")).collect();
+    let f = d.file("x.m", &format!("x = [\n{body}];\n"));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+        .args(["allan", p(&f), "--rate", "100"])
+        .env("IMUCAL_MAX_VALUES", "1000")
+        .output()
+        .unwrap();
+    expect(
+        &o,
+        2,
+        &["x.m:", "MATLAB script over 8000 bytes", "IMUCAL_MAX_VALUES"],
+    );
+    expect(&imucal(&["allan", p(&f), "--rate", "100"]), 0, &[]);
+    assert_eq!(names(&d.0), ["x.m"]);
 }

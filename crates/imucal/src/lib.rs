@@ -106,6 +106,7 @@ pub mod report;
 pub mod serial;
 pub mod sim;
 pub mod stats;
+mod threads;
 pub mod units;
 
 pub use error::{Error, Result};

@@ -58,10 +58,10 @@ pub use atomic::{
 };
 pub use outpath::{check_output_dir, check_outputs, is_stdio, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
-pub use small::{read_small_file, SMALL_FILE_MAX};
+pub use small::{not_a_file, read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
-    check_rate, check_time_scale, counted, lines_not_data, ArrayInfo, ColumnSel, ReadError,
-    ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine, Table, Vec3Log, RATE_HZ,
-    SKIPPED_KEPT, TIME_SCALE,
+    check_rate, check_time_scale, counted, lines_not_data, max_values_from_env, set_max_values,
+    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, Scalar, SkippedColumn, SkippedLine,
+    Table, Vec3Log, MAX_VALUES, RATE_HZ, SKIPPED_KEPT, TIME_SCALE,
 };

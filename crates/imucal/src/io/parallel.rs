@@ -30,7 +30,7 @@ use super::number::{digit_value, number_line, scan};
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
-use super::table::{ReadReport, SkippedLine, SKIPPED_KEPT};
+use super::table::{too_many_values, ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
 
 /// Bytes per block: large enough that handing blocks between threads costs nothing, small
@@ -415,6 +415,9 @@ struct Merge {
     keep_zeros: bool,
     line: usize,
     endings: Endings,
+    /// The most rows the read may hold, and the values of each (`None` when nothing is
+    /// held: a stream).
+    held: Option<(usize, usize)>,
 }
 
 impl Merge {
@@ -459,6 +462,11 @@ impl Merge {
             if !self.keep_zeros && zeros > 0 {
                 self.report.zeros_dropped = true;
                 from = zeros;
+            }
+        }
+        if let Some((max, per_row)) = self.held {
+            if self.report.data_rows + (rows - from) > max {
+                return Err(too_many_values(&self.name, self.line, max, per_row));
             }
         }
         self.report.data_rows += rows - from;
@@ -522,10 +530,36 @@ pub(super) type Consumer<'s> = dyn FnMut(&[f64], Option<&[f64]>) + Send + 's;
 /// Room for one block's rows, and for their times.
 type Slots<'a> = (Room<'a>, Option<&'a mut [f64]>);
 
+/// The memory to hold more rows could not be had.
+struct NoMemory;
+
+/// The error when the memory to hold `rows` rows of `per_row` values (and their times) could
+/// not be had; `size` is the input's size in bytes when known.
+fn out_of_memory(name: &str, rows: usize, per_row: usize, size: Option<u64>) -> Error {
+    let mib = (rows as f64 * per_row as f64 * 8.0 / f64::from(1 << 20)).ceil();
+    let input = size.map_or(String::new(), |s| format!(", for an input of {s} bytes"));
+    Error::io(
+        name,
+        std::io::Error::new(
+            std::io::ErrorKind::OutOfMemory,
+            format!(
+                "out of memory: no room for the values of {rows} rows of {per_row} ({mib} \
+                 MiB{input})"
+            ),
+        ),
+    )
+}
+
 impl<'a> Sink<'a, '_> {
     /// Stores rows `from..` of `p` (`first` is the index among kept rows of row `from`):
     /// appends them, hands them to the consumer, or hands back the room to copy them into.
-    fn place(&mut self, p: &Parsed, from: usize, first: usize) -> Option<Slots<'a>> {
+    /// An error when the memory to append them cannot be had.
+    fn place(
+        &mut self,
+        p: &Parsed,
+        from: usize,
+        first: usize,
+    ) -> Result<Option<Slots<'a>>, NoMemory> {
         let n = p.rows - from;
         match self {
             Sink::Each {
@@ -546,14 +580,16 @@ impl<'a> Sink<'a, '_> {
                     };
                     f(p.values_from(from), t);
                 }
-                None
+                Ok(None)
             }
             Sink::Grow { store, time } => {
+                store.try_reserve(n).ok_or(NoMemory)?;
                 store.extend(p.values_from(from));
                 if let Some(t) = time {
+                    t.try_reserve(n).map_err(|_| NoMemory)?;
                     t.extend_from_slice(&p.time[from..]);
                 }
-                None
+                Ok(None)
             }
             Sink::Room {
                 room,
@@ -563,19 +599,22 @@ impl<'a> Sink<'a, '_> {
                 over_time,
             } => {
                 if room.rows() < n || *over_rows > 0 {
-                    over.extend_from_slice(p.values_from(from));
+                    let values = p.values_from(from);
+                    over.try_reserve(values.len()).map_err(|_| NoMemory)?;
+                    over.extend_from_slice(values);
                     *over_rows += n;
                     if time.is_some() {
+                        over_time.try_reserve(n).map_err(|_| NoMemory)?;
                         over_time.extend_from_slice(&p.time[from..]);
                     }
-                    return None;
+                    return Ok(None);
                 }
                 let t = time.as_mut().map(|t| {
                     let (mine, rest) = std::mem::take(t).split_at_mut(n);
                     *t = rest;
                     mine
                 });
-                Some((room.take(n), t))
+                Ok(Some((room.take(n), t)))
             }
         }
     }
@@ -620,7 +659,22 @@ fn hand_in(turns: &Shared, seq: usize, block: Result<Parsed>) -> bool {
             }
         };
         let first = t.merge.report.data_rows - (p.rows - from);
-        if let Some((room, time)) = t.sink.place(&p, from, first) {
+        let placed = match t.sink.place(&p, from, first) {
+            Ok(placed) => placed,
+            Err(NoMemory) => {
+                let per_row = t.merge.held.map_or(p.width(), |(_, w)| w);
+                t.error = Some(out_of_memory(
+                    &t.merge.name,
+                    t.merge.report.data_rows,
+                    per_row,
+                    None,
+                ));
+                t.parked.clear();
+                cv.notify_all();
+                return false;
+            }
+        };
+        if let Some((room, time)) = placed {
             // The copy is made outside the lock, while the other thread merges or parses.
             drop(t);
             room.fill(p.values_from(from));
@@ -691,6 +745,7 @@ pub(super) fn read_rest<R: Read>(
     time: &mut Vec<f64>,
     block: usize,
     size: Option<u64>,
+    held: (usize, usize),
 ) -> Result<ReadReport> {
     let timed = h.time_idx.is_some();
     let rate_hz = h.opts.rate_hz;
@@ -698,12 +753,13 @@ pub(super) fn read_rest<R: Read>(
     let room = size.map(|s| {
         let rest = s.saturating_sub(h.read) + h.pending.len() as u64;
         let served = h.read.saturating_sub(h.pending.len() as u64);
-        expected_rows(rest, served, h.line, h.shape.width)
+        expected_rows(rest, served, h.line, h.shape.width).min(held.0.saturating_sub(start))
     });
     if let Some(extra) = room {
-        store.make_room(extra);
+        let no_memory = || out_of_memory(&h.name, start + extra, held.1, size);
+        store.make_room(extra).ok_or_else(no_memory)?;
         if timed {
-            *time = with_room(time, extra);
+            *time = with_room(time, extra).ok_or_else(no_memory)?;
         }
     }
     let (done, over, over_rows, over_time) = {
@@ -720,7 +776,7 @@ pub(super) fn read_rest<R: Read>(
                 over_time: Vec::new(),
             },
         };
-        let (done, sink) = run_blocks(h, block, sink);
+        let (done, sink) = run_blocks(h, block, sink, Some(held));
         match sink {
             Sink::Room {
                 over,
@@ -757,6 +813,7 @@ fn run_blocks<'a, 's, R: Read>(
     h: Handoff<R>,
     block: usize,
     sink: Sink<'a, 's>,
+    held: Option<(usize, usize)>,
 ) -> (Result<(Merge, bool)>, Sink<'a, 's>) {
     let cx = Ctx {
         shape: &h.shape,
@@ -775,6 +832,7 @@ fn run_blocks<'a, 's, R: Read>(
         keep_zeros: h.opts.keep_zeros,
         line: h.line,
         endings: h.endings,
+        held,
     };
     let mut reader = BlockReader::new(h.pending, h.inner, h.eof, block);
     let turns: Shared = (
@@ -825,7 +883,7 @@ pub(super) fn stream_rest<R: Read>(
         rate_hz: h.opts.rate_hz,
         times: Vec::new(),
     };
-    let (merge, bom) = run_blocks(h, block, sink).0?;
+    let (merge, bom) = run_blocks(h, block, sink, None).0?;
     finish(merge, bom)
 }
 
@@ -875,7 +933,8 @@ fn read_blocks<R: Read>(cx: &Ctx, turns: &Shared, reader: &mut BlockReader<R>) {
 /// turn comes, by whichever thread hands in the block before it (copying its rows into the
 /// columns, at the same time as the other thread parses). So both threads stay busy on the
 /// two cores with no third one: a reading thread of its own would take a core from a parser
-/// whenever it ran, and a parser waiting for the other's turn would sit idle.
+/// whenever it ran, and a parser waiting for the other's turn would sit idle. When no helper
+/// thread can be started (a process limit), this thread parses every block itself.
 fn two_threads<R: Read>(
     cx: &Ctx,
     turns: &Shared,
@@ -890,7 +949,8 @@ fn two_threads<R: Read>(
     std::thread::scope(|s| {
         let (free_tx, free_rx) = mpsc::channel::<Block>();
         let (job_tx, job_rx) = mpsc::sync_channel::<(usize, Block)>(AHEAD);
-        s.spawn(move || {
+        // Without a helper (no thread could be started), this thread parses every block.
+        let helper = std::thread::Builder::new().spawn_scoped(s, move || {
             let _stop = StopOnPanic(turns);
             for (seq, block) in job_rx {
                 let Some(mut parsed) = next_buffer(turns, false) else {
@@ -905,6 +965,7 @@ fn two_threads<R: Read>(
                 }
             }
         });
+        let alone = helper.is_err();
         // A block buffer free for the next read: the last one this thread parsed.
         let mut own = None;
         let mut firsts = [first, second].into_iter();
@@ -926,7 +987,12 @@ fn two_threads<R: Read>(
                     }
                 }
             };
-            match job_tx.try_send((seq, block)) {
+            let queued = if alone {
+                Err(mpsc::TrySendError::Full((seq, block)))
+            } else {
+                job_tx.try_send((seq, block))
+            };
+            match queued {
                 Ok(()) => {}
                 Err(mpsc::TrySendError::Full((_, block))) => {
                     let Some(mut parsed) = next_buffer(turns, true) else {

@@ -15,7 +15,9 @@ use super::line::{is_banner, is_comment, parse_fields, FieldKind, Sep};
 use super::lines::{Endings, LineError, LineReader, MAX_LINE};
 use super::matlab::{is_array_start, parse_matlab, MatFile};
 use super::shape::{LineKind, Scratch, Shape};
-use super::table::{ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT};
+use super::table::{
+    max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT,
+};
 use crate::error::{Error, Result};
 
 /// Lines and bytes the layout is detected from (more is read if the sample has no data).
@@ -176,9 +178,22 @@ impl<R: Read> RowReader<R> {
             text.extend_from_slice(l);
             text.push(b'\n');
         }
-        while let Some((_, l)) = lines.next_line().map_err(|e| line_error(name, e))? {
+        // The script is held whole: at most the bytes of the values a read may hold.
+        let max_bytes = max_rows_held(1).saturating_mul(8);
+        while let Some((at, l)) = lines.next_line().map_err(|e| line_error(name, e))? {
             text.extend_from_slice(l);
             text.push(b'\n');
+            if text.len() > max_bytes {
+                return Err(ReadError::new(
+                    name,
+                    Some(at),
+                    format!(
+                        "a MATLAB script over {max_bytes} bytes: more than a command holds in \
+                         memory; raise the cap with IMUCAL_MAX_VALUES (values of 8 bytes)"
+                    ),
+                )
+                .into());
+            }
         }
         let m = parse_matlab(name, &text)?;
         let (names, columns) = select_arrays(name, &m, opts)?;
@@ -247,11 +262,13 @@ impl<R: Read> RowReader<R> {
         if picked.is_empty() {
             return Err(ReadError::new(name, None, "no data columns left to read").into());
         }
-        if let Some((k, &c)) = picked
+        // The first selector of each column, to find one named twice in one pass.
+        let mut first_of = std::collections::HashMap::with_capacity(picked.len());
+        let twice = picked
             .iter()
             .enumerate()
-            .find(|(k, c)| picked[..*k].contains(c))
-        {
+            .find_map(|(k, &c)| first_of.insert(c, k).map(|j| (j, k, c)));
+        if let Some((j, k, c)) = twice {
             let list = opts.columns.as_ref().map_or(0, Vec::len);
             return Err(ReadError::new(
                 name,
@@ -261,7 +278,7 @@ impl<R: Read> RowReader<R> {
                      {list}): each axis needs a column of its own; check --columns",
                     c + 1,
                     report.file_columns[c],
-                    picked.iter().position(|p| *p == c).map_or(0, |p| p + 1),
+                    j + 1,
                     k + 1
                 ),
             )
@@ -440,6 +457,11 @@ impl<R: Read> RowReader<R> {
 
     fn empty_error(&self) -> ReadError {
         empty_error(&self.name, &self.report)
+    }
+
+    /// The input's name, as used in messages.
+    pub(super) fn source_name(&self) -> &str {
+        &self.name
     }
 
     /// Whether lines of the layout sample are still to be served.
