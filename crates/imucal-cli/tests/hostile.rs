@@ -1597,3 +1597,15 @@ fn a_matlab_script_past_the_cap_is_refused() {
     expect(&imucal(&["allan", p(&f), "--rate", "100"]), 0, &[]);
     assert_eq!(names(&d.0), ["x.m"]);
 }
+
+#[test]
+fn lab_init_on_a_file_or_a_missing_folder_is_exit_2() {
+    let d = Dir::new("init-file");
+    let file = d.file("log.csv", "1,2,3\n");
+    let out = imucal(&["lab", "--init", p(&file)]);
+    expect(&out, 2, &["log.csv", "not a directory"]);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "1,2,3\n");
+    let out = imucal(&["lab", "--init", p(&d.path("nowhere"))]);
+    expect(&out, 2, &["no such directory"]);
+    assert!(!d.path("nowhere").exists());
+}

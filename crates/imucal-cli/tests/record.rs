@@ -276,9 +276,12 @@ fn sigterm_leaves_a_valid_log_of_everything_received() {
     terminate(&rec.child);
     let status = wait(&mut rec.child, Duration::from_secs(10));
     let (_, summary, err) = finish(rec, Duration::from_secs(1));
-    assert!(
-        status.success(),
-        "record did not stop cleanly on SIGTERM: {err}"
+    // It ends as SIGTERM would have ended it (a shell's 143), after the log and the summary.
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(
+        status.signal(),
+        Some(libc::SIGTERM),
+        "record did not end as SIGTERM once done: {status:?} {err}"
     );
     assert_eq!(summary["stopped_by"], "signal");
     let n = u(&summary, "samples") as usize;

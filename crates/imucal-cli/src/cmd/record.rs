@@ -205,6 +205,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
             }
         )
     })?;
+    if summary.stopped_by == StopReason::Signal {
+        // The log is complete and synced and the summary printed: end as the signal would
+        // have (exit status 130 for Ctrl-C, 143 for SIGTERM, as the README says).
+        imucal::serial::signal::end_by_received_signal();
+    }
     if summary.stopped_by == StopReason::Disconnected {
         bail!(imucal::Error::io(
             opts.source.path(),

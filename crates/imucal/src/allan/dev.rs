@@ -118,8 +118,10 @@ pub fn rate_to_phase(y: &mut Vec<f64>, tau0: f64) {
     rate_to_phase_threads(y, tau0, threads);
 }
 
-/// Samples per block of the blocked prefix sum in [`rate_to_phase_threads`] (128 KiB).
-pub const PHASE_BLOCK: usize = 1 << 14;
+/// Samples per block of the blocked prefix sum in [`rate_to_phase_threads`] (128 KiB). Under
+/// Miri (`scripts/miri.sh`) 64, so that its tests run the same blocked code on arrays small
+/// enough to interpret.
+pub const PHASE_BLOCK: usize = if cfg!(miri) { 1 << 6 } else { 1 << 14 };
 
 /// [`rate_to_phase`] on `threads` workers (0 or 1: the calling thread only).
 ///

@@ -1239,7 +1239,10 @@ mod tests {
         let mut g = Lcg(2026);
         let seps = [",", ";", "\t", " ", ", "];
         let (mut parallel_reads, mut threes, mut extras, mut skipping) = (0, 0, 0, 0);
-        for case in 0..160 {
+        // Under Miri (scripts/miri.sh) two cases and two block sizes: enough to run the
+        // threaded merge, the parked blocks and the strict error through its checks.
+        let cases = if cfg!(miri) { 2 } else { 160 };
+        for case in 0..cases {
             let width = 1 + g.below(4) as usize;
             let sep = seps[g.below(seps.len() as u64) as usize];
             let zeros = match g.below(5) {
@@ -1289,7 +1292,12 @@ mod tests {
             } else if !want.starts_with("error") {
                 assert!(want3.contains("expected 3 columns"), "case {case}: {want3}");
             }
-            for block in [1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20] {
+            let blocks: &[usize] = if cfg!(miri) {
+                &[40, 1000]
+            } else {
+                &[1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20]
+            };
+            for &block in blocks {
                 let k = [1, 7, 100, 1 << 16][g.below(4) as usize];
                 let src = Trickle::new(&text, k);
                 // The size sizes the columns: exact (a file), none (a pipe), too small (a
@@ -1309,7 +1317,7 @@ mod tests {
             // A read error part way: the same lines are used (a strict error before the
             // failure wins), then the same error.
             opts.strict = g.chance(70);
-            for _ in 0..4 {
+            for _ in 0..if cfg!(miri) { 1 } else { 4 } {
                 let fail_at = g.below(text.len() as u64 + 1) as usize;
                 let failing = |k| Trickle::failing(&text, k, fail_at);
                 let want = outcome(read_with("m.csv", failing(1 << 16), &opts, None, None));
@@ -1322,6 +1330,9 @@ mod tests {
                 ));
                 assert_eq!(got, want, "case {case} failing at {fail_at}");
             }
+        }
+        if cfg!(miri) {
+            return;
         }
         assert_eq!(parallel_reads, 1600);
         assert!(extras >= 25, "{extras} logs with a non-data column");

@@ -259,8 +259,10 @@ mod tests {
     #[test]
     fn a_large_room_is_zeros_after_the_rows() {
         let rows = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]];
-        let room = with_room(&rows, 1 << 20).unwrap();
-        assert_eq!(room.len(), 2 + (1 << 20));
+        // A mebibyte of rows; under Miri a kibibyte (the same code, fewer zeros to check).
+        let more = if cfg!(miri) { 1 << 10 } else { 1 << 20 };
+        let room = with_room(&rows, more).unwrap();
+        assert_eq!(room.len(), 2 + more);
         assert_eq!(room[..2], rows);
         assert!(room[2..].iter().all(|r| *r == [0.0; 3]));
     }

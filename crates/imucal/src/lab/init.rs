@@ -197,9 +197,27 @@ fn quote(s: &str) -> String {
 
 /// The text of a commented `lab.toml` for the logs in `dir`.
 ///
-/// Errors: `dir` cannot be listed ([`Error::Io`]); no file in it looks like a lab log
+/// Errors: `dir` is not a directory or does not exist ([`Error::Input`]: the user named the
+/// wrong thing); it cannot be listed ([`Error::Io`]); no file in it looks like a lab log
 /// ([`Error::Input`]).
 pub fn guess(dir: &Path) -> Result<String> {
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(Error::Input(format!(
+                "--init {}: not a directory; give the folder that holds the lab's logs (--init \
+                 writes lab.toml inside it)",
+                dir.display()
+            )))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(Error::Input(format!(
+                "--init {}: no such directory; give the folder that holds the lab's logs",
+                dir.display()
+            )))
+        }
+        Err(_) => {}
+    }
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .filter_map(|e| e.ok())

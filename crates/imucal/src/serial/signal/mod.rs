@@ -6,7 +6,7 @@
 //! console window (or log-off, shutdown), which gives the loop time to finish its file
 //! before the system ends the process.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 #[cfg(unix)]
 mod unix;
@@ -19,10 +19,21 @@ use unix as backend;
 use windows as backend;
 
 static STOP: AtomicBool = AtomicBool::new(false);
+/// The signal that raised [`STOP`] (Unix: its number; Windows: the console event plus one).
+static RECEIVED: AtomicI32 = AtomicI32::new(0);
 
 /// Installs the handlers (once is enough; again is harmless) and returns the flag they
 /// raise.
 pub fn stop_on_signals() -> std::io::Result<&'static AtomicBool> {
     backend::install()?;
     Ok(&STOP)
+}
+
+/// Ends the process as the stop signal it received would have ended it, once the loop the
+/// signal stopped has finished its file; returns when no signal was received. On Unix the
+/// signal's default action is restored and the signal raised again, so the exit status says
+/// which it was (a shell shows 130 for Ctrl-C, 143 for SIGTERM), as for every other command.
+/// On Windows it returns: a console program stopped by Ctrl-C there exits with its code.
+pub fn end_by_received_signal() {
+    backend::end_by(RECEIVED.load(Ordering::SeqCst));
 }

@@ -2,10 +2,24 @@
 
 use std::sync::atomic::Ordering;
 
-use super::STOP;
+use super::{RECEIVED, STOP};
 
-extern "C" fn on_signal(_sig: libc::c_int) {
+extern "C" fn on_signal(sig: libc::c_int) {
+    RECEIVED.store(sig, Ordering::SeqCst);
     STOP.store(true, Ordering::SeqCst);
+}
+
+/// Restores the default action of `sig` and raises it (nothing for 0: no signal came).
+pub(super) fn end_by(sig: libc::c_int) {
+    if sig == 0 {
+        return;
+    }
+    // SAFETY: SIG_DFL for a signal whose default action ends the process, then raise(3) of
+    // it to the calling thread; nothing else is changed.
+    unsafe {
+        libc::signal(sig, libc::SIG_DFL);
+        libc::raise(sig);
+    }
 }
 
 /// Installs handlers for SIGINT and SIGTERM that set the flag (and do nothing else, which is

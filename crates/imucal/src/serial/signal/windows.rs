@@ -11,19 +11,23 @@ use std::time::Duration;
 use windows_sys::core::BOOL;
 use windows_sys::Win32::System::Console::{SetConsoleCtrlHandler, CTRL_BREAK_EVENT, CTRL_C_EVENT};
 
-use super::STOP;
+use super::{RECEIVED, STOP};
 
 /// How long a closing console waits for the loop: it polls every 100 ms and syncs in
 /// milliseconds.
 const GRACE: Duration = Duration::from_millis(1500);
 
 unsafe extern "system" fn on_control(event: u32) -> BOOL {
+    RECEIVED.store(event as i32 + 1, Ordering::SeqCst);
     STOP.store(true, Ordering::SeqCst);
     if event != CTRL_C_EVENT && event != CTRL_BREAK_EVENT {
         std::thread::sleep(GRACE);
     }
     1
 }
+
+/// The process goes on to exit with its own code: Windows has no signal to raise again.
+pub(super) fn end_by(_event: i32) {}
 
 /// Adds the handler (it runs on its own thread, so it may sleep).
 pub(super) fn install() -> std::io::Result<()> {
