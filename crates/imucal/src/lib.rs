@@ -82,7 +82,8 @@
 //! * [`allan`]: Allan-family deviations, confidence intervals, noise parameters;
 //! * [`sim`]: simulators with known truth;
 //! * [`serial`]: recording from a device's serial port, and a simulated device;
-//! * [`plot`], [`report`], [`lab`]: figures, HTML reports and the whole lab workflow.
+//! * [`plot`], [`report`], [`lab`]: figures, HTML reports and the whole lab workflow;
+//! * [`warning`]: the verdicts on data (outliers, gaps, motion, ...) results carry.
 //!
 //! Calibrations are applied by [`imucal_core`], re-exported here as [`core`].
 
@@ -107,6 +108,7 @@ pub mod serial;
 pub mod sim;
 pub mod stats;
 pub mod units;
+pub mod warning;
 
 pub use error::{Error, Result};
 

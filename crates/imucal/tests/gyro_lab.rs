@@ -160,7 +160,10 @@ fn a_turn_log_is_not_still() {
     let b = gyro::estimate_bias(&t.source, &s, t.time_s.as_deref()).unwrap();
     let v = gyro::check_still(&b, None);
     assert!(!v.still);
-    assert!(v.warnings.iter().any(|w| w.starts_with("axis x")));
+    assert!(v
+        .warnings
+        .iter()
+        .any(|w| w.to_string().starts_with("axis x")));
 }
 
 #[test]

@@ -127,19 +127,8 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<()> {
     };
     let fit = fit_ellipse(&points, radius, method)
         .with_context(|| format!("fitting an ellipse to {}", table.source))?;
-    if fit.norm_after.std > 0.2 * fit.norm_after.mean {
-        ctx.warn(&format!(
-            "the corrected radius varies by {:.0}% (std/mean): the points do not lie on one ellipse; check the columns and the log",
-            100.0 * fit.norm_after.std / fit.norm_after.mean
-        ));
-    }
-    if fit.coverage_deg < imucal::fit::ellipse::FULL_COVERAGE_DEG {
-        ctx.warn(&format!(
-            "the points cover {:.0} degrees of a turn: the ellipse is extrapolated over a \
-             {:.0}-degree gap; turn the sensor through a full circle for a reliable fit",
-            fit.coverage_deg,
-            360.0 - fit.coverage_deg
-        ));
+    for w in fit.warnings() {
+        ctx.warn(&w.to_string());
     }
     if let Some(out) = &args.output {
         write_corrected(out, &args.file, &fit, &points, &table.names)?;

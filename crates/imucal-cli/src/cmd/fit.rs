@@ -8,12 +8,13 @@ use imucal::core::{Calibration, SensorKind};
 use imucal::fit::coverage::Coverage;
 use imucal::fit::ellipsoid::{
     self, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, Robust, Saturation,
-    TargetTolerance, OUTLIER_SIGMAS,
+    TargetTolerance,
 };
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::io::counted;
 use imucal::profile::Profile;
 use imucal::stats::MeanStd;
+use imucal::warning::{MotionGate, Warning};
 use serde::Serialize;
 
 use crate::args::{command_line, InputArgs, OutputArg};
@@ -274,7 +275,8 @@ fn keep_only<T>(samples: &mut Vec<T>, keep: &[bool]) -> usize {
     before - samples.len()
 }
 
-/// Runs `imucal fit`.
+/// Runs `imucal fit`: read, gate the moving samples, fit, say what the fit rests on, warn,
+/// write and print.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     let kind = match args.sensor {
         SensorArg::Accel => SensorKind::Accel,
@@ -300,30 +302,129 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         }
         Some(list) => read_with_gyro(&args, list, read, kind, ctx)?,
     };
-    let mut rejected_motion = 0;
-    if let Some(rates) = rates {
-        let keep = imucal::fit::still::gyro_still(&rates, args.gyro_max)?;
-        let before = samples.len();
-        rejected_motion = keep_only(&mut samples, &keep);
-        ctx.warn(&format!(
-            "--gyro-max {} deg/s: dropped {rejected_motion} of {before} samples taken while the \
-             sensor turned; fitting the {} still ones",
-            args.gyro_max,
-            samples.len()
+    let rejected_motion = gate_motion(&args, &mut samples, rates.as_deref(), ctx)?;
+    let converted = args.input.scale.is_some() || args.input.profile.is_some();
+    let opts = fit_options(&args, kind, converted, scale)?;
+    let auto = matches!(args.model, ModelArg::Auto);
+    let fit = if auto {
+        ellipsoid::fit_auto(&samples, &opts)
+    } else {
+        ellipsoid::fit(&samples, &opts)
+    }
+    .with_context(|| {
+        let name = if auto { "auto" } else { opts.model.name() };
+        format!("{}: cannot fit the {name} model", source)
+    })?;
+    if auto {
+        ctx.note(&format!(
+            "--model auto chose the {} model (least BIC among the determined models)",
+            fit.model.name()
         ));
+    }
+    if fit.field_constrained {
+        ctx.note(&constraint_note(&args, kind, &opts, &fit));
+    }
+    for w in fit.warnings(args.reject.is_some() || opts.robust.is_some()) {
+        ctx.warn(&w.to_string());
+    }
+    let input_unit = if converted {
+        Profile::unit(kind).to_string()
+    } else {
+        "LSB".to_string()
+    };
+    let output_unit = match opts.field {
+        Field::Auto => input_unit.clone(),
+        Field::Value(_) if converted => Profile::unit(kind).to_string(),
+        Field::Value(_) => "field units".to_string(),
+    };
+    args.plot.save(ctx, || {
+        tumble_figure(&samples, &fit, &input_unit, &output_unit)
+    })?;
+    if let Some(path) = &args.out.output {
+        write_calfile(path, &args.file, kind, &fit, scale, &output_unit)?;
+        ctx.wrote("calibration", path);
+    }
+    let report = Report {
+        file: source.clone(),
+        sensor: kind.name(),
+        model: fit.model.name(),
+        method: opts.method.name(),
+        iterations: fit.iterations,
+        input_unit,
+        output_unit,
+        input_scale: scale,
+        matrix: fit.matrix,
+        offset: fit.offset,
+        field: fit.field,
+        field_given: matches!(opts.field, Field::Value(_)),
+        samples: fit.samples,
+        rejected: fit.rejected,
+        rejected_saturated: fit.rejected_saturated,
+        rejected_prefilter: fit.rejected_prefilter,
+        rejected_residual: fit.rejected_residual,
+        residual_rms: fit.residual_rms,
+        norm_before: fit.norm_before,
+        norm_after: fit.norm_after,
+        offset_std: fit.offset_std,
+        matrix_std: fit.matrix_std,
+        field_std: fit.field_std,
+        determinacy_relative_std: fit.relative_std,
+        determinacy_limit: ellipsoid::MAX_RELATIVE_STD,
+        fit_relative_std: fit.fit_relative_std,
+        distance_rms: fit.distance_rms,
+        local_noise: fit.local_noise,
+        typical_noise: fit.typical_noise,
+        outliers: fit.outliers,
+        rejected_motion,
+        field_constrained: fit.field_constrained,
+        target_tolerance: fit.field_constrained.then_some(ToleranceReport {
+            gain: opts.target_tolerance.gain,
+            field: opts.target_tolerance.field,
+            relative: fit.target_tolerance,
+        }),
+        coverage: fit.coverage.clone(),
+        output: args.out.output.as_ref().map(|p| p.display().to_string()),
+    };
+    ctx.emit(&report, || text(&report))
+}
+
+/// Drops the samples taken while the sensor moved, by the gyro gate (`rates`, from
+/// `--gyro-columns`) and then `--still`, each with its warning; returns how many were dropped.
+fn gate_motion(
+    args: &Args,
+    samples: &mut Vec<[f64; 3]>,
+    rates: Option<&[[f64; 3]]>,
+    ctx: &Ctx,
+) -> Result<usize> {
+    let mut dropped = 0;
+    let mut drop_moving = |samples: &mut Vec<[f64; 3]>, keep: &[bool], gate: MotionGate| {
+        let of = samples.len();
+        let n = keep_only(samples, keep);
+        dropped += n;
+        ctx.warn(
+            &Warning::MotionDropped {
+                gate,
+                dropped: n,
+                of,
+            }
+            .to_string(),
+        );
+    };
+    if let Some(rates) = rates {
+        let keep = imucal::fit::still::gyro_still(rates, args.gyro_max)?;
+        let max_dps = args.gyro_max;
+        drop_moving(samples, &keep, MotionGate::Gyro { max_dps });
     }
     if let Some(window) = args.still {
-        let keep = imucal::fit::still::still_samples(&samples, window)?;
-        let before = samples.len();
-        let dropped = keep_only(&mut samples, &keep);
-        rejected_motion += dropped;
-        ctx.warn(&format!(
-            "--still {window}: dropped {dropped} of {before} samples taken while the sensor \
-             moved; fitting the {} still ones",
-            samples.len()
-        ));
+        let keep = imucal::fit::still::still_samples(samples, window)?;
+        drop_moving(samples, &keep, MotionGate::Still { window });
     }
-    let converted = args.input.scale.is_some() || args.input.profile.is_some();
+    Ok(dropped)
+}
+
+/// The fit's options from the command line; `converted`: the samples are in the sensor's
+/// unit (`--profile` or `--scale`), `scale` their unit per raw count.
+fn fit_options(args: &Args, kind: SensorKind, converted: bool, scale: f64) -> Result<FitOptions> {
     let field = match args.field.as_deref() {
         Some("auto") => Field::Auto,
         Some(s) => Field::Value(imucal::calfile::check_field(
@@ -404,138 +505,46 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             "--robust applies to --method ml only".into()
         ));
     }
-    let auto = matches!(args.model, ModelArg::Auto);
-    let fit = if auto {
-        ellipsoid::fit_auto(&samples, &opts)
+    Ok(opts)
+}
+
+/// The note on a fit the known field constrained: why, what it assumes, and where the
+/// tolerance its standard errors include came from.
+fn constraint_note(args: &Args, kind: SensorKind, opts: &FitOptions, fit: &EllipsoidFit) -> String {
+    let (f, u, model) = (fit.field, Profile::unit(kind), fit.model.name());
+    let why = if opts.field_constraint == FieldConstraint::Always {
+        format!("the known field {f} {u} constrained the {model} model's scale (always)")
     } else {
-        ellipsoid::fit(&samples, &opts)
-    }
-    .with_context(|| {
-        let name = if auto { "auto" } else { model.name() };
-        format!("{}: cannot fit the {name} model", source)
-    })?;
-    if auto {
-        ctx.note(&format!(
-            "--model auto chose the {} model (least BIC among the determined models)",
-            fit.model.name()
-        ));
-    }
-    if fit.field_constrained {
-        let (f, u, model) = (fit.field, Profile::unit(kind), fit.model.name());
-        let why = if field_constraint == FieldConstraint::Always {
-            format!("the known field {f} {u} constrained the {model} model's scale (always)")
-        } else {
-            format!(
-                "the samples alone do not determine the {model} model's scale: the known field \
-                 {f} {u} constrained it"
-            )
-        };
-        let gain_from = match (args.gain_tolerance, profile) {
-            (Some(_), _) => "--gain-tolerance".to_string(),
-            (None, Some(p)) if p.gain_tolerance(kind).is_some() => format!(
-                "the {} profile's datasheet sensitivity tolerance taken as 1 sigma; set it with \
-                 --gain-tolerance",
-                p.name
-            ),
-            (None, _) => "no datasheet figure: assumed; set it with --gain-tolerance".to_string(),
-        };
-        let field_from = match (args.field_tolerance, kind) {
-            (Some(_), _) => "--field-tolerance",
-            (None, SensorKind::Accel) => "local gravity against 1 g; set it with --field-tolerance",
-            (None, _) => "assumed; set it with --field-tolerance",
-        };
-        ctx.note(&format!(
-            "{why} (the raw ellipsoid's equal-volume radius is taken as {f} {u}: the sensor's mean \
-             gain as its nominal one; a field or mean gain 2 % off moves the offset along the \
-             least seen axis by about 3 % of the field); the standard errors include that \
-             radius's uncertainty, {t:.2} % (1 sigma): mean gain {g:.2} % ({gain_from}), field \
-             {fl:.2} % ({field_from})",
-            t = 100.0 * fit.target_tolerance,
-            g = 100.0 * target_tolerance.gain,
-            fl = 100.0 * target_tolerance.field,
-        ));
-        if fit.fit_relative_std > ellipsoid::MAX_RELATIVE_STD {
-            ctx.warn(&format!(
-                "the largest relative standard error, {:.1} %, is above the {:.0} % at which \
-                 the samples alone are refused: it comes from the {:.2} % tolerance of the \
-                 sensor's nominal sensitivity and the field, not from the samples, which leave \
-                 that scale free; a better-known sensitivity (--gain-tolerance) or more \
-                 orientations narrow it",
-                100.0 * fit.fit_relative_std,
-                100.0 * ellipsoid::MAX_RELATIVE_STD,
-                100.0 * fit.target_tolerance,
-            ));
-        }
-    }
-    if let Some(advice) = fit.coverage.advice() {
-        ctx.warn(&advice);
-    }
-    quality_warnings(ctx, &fit, args.reject.is_some() || opts.robust.is_some());
-    if fit.rejected_saturated > 0 {
-        ctx.warn(&format!(
-            "dropped {} saturated sample(s) (--drop-saturated); the rest were fitted",
-            fit.rejected_saturated
-        ));
-    }
-    let input_unit = if converted {
-        Profile::unit(kind).to_string()
-    } else {
-        "LSB".to_string()
+        format!(
+            "the samples alone do not determine the {model} model's scale: the known field \
+             {f} {u} constrained it"
+        )
     };
-    let output_unit = match field {
-        Field::Auto => input_unit.clone(),
-        Field::Value(_) if converted => Profile::unit(kind).to_string(),
-        Field::Value(_) => "field units".to_string(),
+    let profile = args.input.profile.as_deref().and_then(Profile::find);
+    let gain_from = match (args.gain_tolerance, profile) {
+        (Some(_), _) => "--gain-tolerance".to_string(),
+        (None, Some(p)) if p.gain_tolerance(kind).is_some() => format!(
+            "the {} profile's datasheet sensitivity tolerance taken as 1 sigma; set it with \
+             --gain-tolerance",
+            p.name
+        ),
+        (None, _) => "no datasheet figure: assumed; set it with --gain-tolerance".to_string(),
     };
-    args.plot.save(ctx, || {
-        tumble_figure(&samples, &fit, &input_unit, &output_unit)
-    })?;
-    if let Some(path) = &args.out.output {
-        write_calfile(path, &args.file, kind, &fit, scale, &output_unit)?;
-        ctx.wrote("calibration", path);
-    }
-    let report = Report {
-        file: source.clone(),
-        sensor: kind.name(),
-        model: fit.model.name(),
-        method: method.name(),
-        iterations: fit.iterations,
-        input_unit,
-        output_unit,
-        input_scale: scale,
-        matrix: fit.matrix,
-        offset: fit.offset,
-        field: fit.field,
-        field_given: matches!(field, Field::Value(_)),
-        samples: fit.samples,
-        rejected: fit.rejected,
-        rejected_saturated: fit.rejected_saturated,
-        rejected_prefilter: fit.rejected_prefilter,
-        rejected_residual: fit.rejected_residual,
-        residual_rms: fit.residual_rms,
-        norm_before: fit.norm_before,
-        norm_after: fit.norm_after,
-        offset_std: fit.offset_std,
-        matrix_std: fit.matrix_std,
-        field_std: fit.field_std,
-        determinacy_relative_std: fit.relative_std,
-        determinacy_limit: ellipsoid::MAX_RELATIVE_STD,
-        fit_relative_std: fit.fit_relative_std,
-        distance_rms: fit.distance_rms,
-        local_noise: fit.local_noise,
-        typical_noise: fit.typical_noise,
-        outliers: fit.outliers,
-        rejected_motion,
-        field_constrained: fit.field_constrained,
-        target_tolerance: fit.field_constrained.then_some(ToleranceReport {
-            gain: target_tolerance.gain,
-            field: target_tolerance.field,
-            relative: fit.target_tolerance,
-        }),
-        coverage: fit.coverage.clone(),
-        output: args.out.output.as_ref().map(|p| p.display().to_string()),
+    let field_from = match (args.field_tolerance, kind) {
+        (Some(_), _) => "--field-tolerance",
+        (None, SensorKind::Accel) => "local gravity against 1 g; set it with --field-tolerance",
+        (None, _) => "assumed; set it with --field-tolerance",
     };
-    ctx.emit(&report, || text(&report))
+    format!(
+        "{why} (the raw ellipsoid's equal-volume radius is taken as {f} {u}: the sensor's mean \
+         gain as its nominal one; a field or mean gain 2 % off moves the offset along the \
+         least seen axis by about 3 % of the field); the standard errors include that \
+         radius's uncertainty, {t:.2} % (1 sigma): mean gain {g:.2} % ({gain_from}), field \
+         {fl:.2} % ({field_from})",
+        t = 100.0 * fit.target_tolerance,
+        g = 100.0 * opts.target_tolerance.gain,
+        fl = 100.0 * opts.target_tolerance.field,
+    )
 }
 
 /// A log's samples as read, with the gyro's rates of the same rows when asked for.
@@ -608,36 +617,6 @@ fn read_with_gyro(
         samples: pick(0, accel_scale),
         rates: Some(pick(3, gyro_scale)),
     })
-}
-
-/// Warnings on the fit's residuals: samples that look like outliers, and a residual far above
-/// the noise the samples' own scatter shows (motion, spikes, a wrong model).
-fn quality_warnings(ctx: &Ctx, fit: &EllipsoidFit, robust_already: bool) {
-    if fit.outliers > 0 && !robust_already {
-        ctx.warn(&format!(
-            "{} of {} samples look like outliers (farther from the ellipsoid than {} robust \
-             noise standard deviations); refit with --reject 3 or --robust cauchy",
-            fit.outliers, fit.samples, OUTLIER_SIGMAS
-        ));
-    }
-    // The noise the data itself shows: the typical sample's distance (median-based), and the
-    // local scatter of successive samples when the log is a continuous recording.
-    let typical = fit.typical_noise;
-    let local = fit.local_noise.filter(|n| *n > 0.0 && *n < typical);
-    let (noise, what) = match local {
-        Some(n) => (n, "the samples' own local scatter"),
-        None => (typical, "the typical sample's distance from the ellipsoid"),
-    };
-    if noise > 0.0 && fit.distance_rms > 3.0 * noise && !robust_already {
-        ctx.warn(&format!(
-            "the residual ({:.3e} per axis, input units) is {:.0} times the noise that {what} \
-             shows ({noise:.3e}): the sensor moved while recording, or some samples are \
-             outliers; for a hand tumble fit only still samples with --still 20, else refit \
-             with --reject 3 or --robust cauchy",
-            fit.distance_rms,
-            fit.distance_rms / noise
-        ));
-    }
 }
 
 /// The tumble figure: raw samples (input units), the least-squares and, for comparison, the

@@ -7,6 +7,7 @@ use imucal::core::SensorKind;
 use imucal::gyro::{self, still, Axis, BiasEstimate, Stillness, Turn, TurnPair};
 use imucal::io::{read_path_vec3s, AtomicFile, Vec3Log};
 use imucal::profile::Profile;
+use imucal::warning::Settings;
 use serde::Serialize;
 
 use crate::args::InputArgs;
@@ -197,15 +198,8 @@ fn time_base<'a>(table: &'a Vec3Log, input: &InputArgs, ctx: &Ctx) -> Result<&'a
     };
     gyro::check_time_stamps(&table.source, t)?;
     if let (Some(hz), Some(_)) = (input.rate, &input.time_column) {
-        if t.len() > 1 {
-            let measured = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
-            if (measured / hz - 1.0).abs() > 0.05 {
-                ctx.warn(&format!(
-                    "{}: the time stamps give {measured:.3} Hz but --rate is {hz} Hz; using the \
-                     time stamps",
-                    table.source
-                ));
-            }
+        if let Some(w) = gyro::rate_mismatch(t, hz) {
+            ctx.warn(&format!("{}: {w}", table.source));
         }
     }
     Ok(t)
@@ -479,12 +473,8 @@ fn analyse_turn(
     } else {
         TurnSeries::default()
     };
-    if (turn.scale_factor - 1.0).abs() > 0.1 {
-        ctx.warn(&format!(
-            "{}: scale factor {:.4} is more than 10% from 1: check --scale/--profile \
-             (BNO055 raw is 16 LSB per deg/s, InvenSense parts 131) and --angle",
-            table.source, turn.scale_factor
-        ));
+    if let Some(w) = gyro::scale_factor_warning(turn.scale_factor, Settings::Options) {
+        ctx.warn(&format!("{}: {w}", table.source));
     }
     Ok((table.source, turn, series))
 }

@@ -19,6 +19,7 @@ use super::parallel::{par_ranges, par_sum};
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::error::{Error, Result};
 use crate::stats::MeanStd;
+use crate::warning::{MissingSide, Warning};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -265,28 +266,26 @@ impl Coverage {
         }
     }
 
-    /// Advice on the gaps in words, naming the axis to rotate about; `None` under 10 % gaps.
+    /// Advice on the gaps in words, naming the axis to rotate about; `None` under 10 % gaps
+    /// (the text of [`Coverage::warning`]).
     pub fn advice(&self) -> Option<String> {
+        self.warning().map(|w| w.to_string())
+    }
+
+    /// The warning on the gaps ([`Warning::CoverageGaps`]), naming the side no sample faced
+    /// and the rotation that brings it in; `None` under 10 % gaps.
+    pub fn warning(&self) -> Option<Warning> {
         if self.gap_share < 0.1 {
             return None;
         }
-        let head = format!(
-            "{} of {} equal-area regions of the sphere have no sample ({:.0} % gaps)",
-            self.empty,
-            self.regions,
-            100.0 * self.gap_share
-        );
-        Some(match self.missing_towards {
-            Some(v) => format!(
-                "{head}: no sample had the field along the sensor's {}; {} until that side has \
-                 faced the field",
-                direction_words(v),
-                rotation_words(v)
-            ),
-            None => format!(
-                "{head}, around the directions recorded; turn the sensor through the \
-                 orientations it missed"
-            ),
+        Some(Warning::CoverageGaps {
+            empty: self.empty,
+            regions: self.regions,
+            gap_share: self.gap_share,
+            missing: self.missing_towards.map(|v| MissingSide {
+                direction: direction_words(v),
+                rotation: rotation_words(v),
+            }),
         })
     }
 }

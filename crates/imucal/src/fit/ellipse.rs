@@ -32,6 +32,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::stats::{mean_std, MeanStd};
+use crate::warning::Warning;
 
 /// Which ellipse fit to run; see the module documentation for the mathematics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,6 +182,26 @@ fn too_little_coverage(coverage: f64, seen_from: &str) -> Error {
 }
 
 impl EllipseFit {
+    /// The verdicts on this fit: [`EllipseFit::radius_warning`], then a gap in the turn
+    /// (points covering less than [`FULL_COVERAGE_DEG`]: the ellipse is extrapolated there).
+    pub fn warnings(&self) -> Vec<Warning> {
+        let mut out: Vec<Warning> = self.radius_warning().into_iter().collect();
+        if self.coverage_deg < FULL_COVERAGE_DEG {
+            out.push(Warning::ArcGap {
+                coverage_deg: self.coverage_deg,
+            });
+        }
+        out
+    }
+
+    /// The corrected radius varies by more than 20 % (std/mean): the points do not lie on one
+    /// ellipse.
+    pub fn radius_warning(&self) -> Option<Warning> {
+        (self.norm_after.std > 0.2 * self.norm_after.mean).then(|| Warning::RadiusVaries {
+            percent: 100.0 * self.norm_after.std / self.norm_after.mean,
+        })
+    }
+
     /// The corrected point `M·p + t` (norm ≈ `R` for a point on the ellipse).
     pub fn correct(&self, p: [f64; 2]) -> [f64; 2] {
         let m = &self.matrix;
@@ -695,6 +716,35 @@ mod tests {
 
     fn close(x: f64, y: f64, tol: f64, what: &str) {
         assert!((x - y).abs() <= tol, "{what}: {x} vs {y}");
+    }
+
+    /// Points on one ellipse over a full turn give no warning; over 3/4 of a turn, the
+    /// gap; scattered points, the radius that varies.
+    #[test]
+    fn warnings_judge_the_turn_and_the_spread() {
+        let full = ellipse_points([1.0, 2.0], 1.3, 0.8, 0.0, 5.0, 120);
+        let fit = fit_ellipse(&full, 1.0, EllipseMethod::General).unwrap();
+        assert!(fit.warnings().is_empty(), "{:?}", fit.warnings());
+        let arc: Vec<[f64; 2]> = full[..80].to_vec();
+        let fit = fit_ellipse(&arc, 1.0, EllipseMethod::General).unwrap();
+        assert!(
+            matches!(fit.warnings()[..], [Warning::ArcGap { coverage_deg }] if coverage_deg < 270.0),
+            "{:?}",
+            fit.warnings()
+        );
+        let mut rng = crate::sim::rng::SimRng::new(5);
+        let blob: Vec<[f64; 2]> = (0..200)
+            .map(|_| {
+                let g = rng.gaussian3();
+                [g[0], g[1]]
+            })
+            .collect();
+        let fit = fit_ellipse(&blob, 1.0, EllipseMethod::General).unwrap();
+        let w = fit
+            .radius_warning()
+            .expect("scattered points vary in radius");
+        assert!(matches!(w, Warning::RadiusVaries { percent } if percent > 20.0));
+        assert_eq!(fit.warnings()[0], w);
     }
 
     #[test]

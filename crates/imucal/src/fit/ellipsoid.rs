@@ -67,6 +67,7 @@ use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
 use crate::error::{Error, Result};
 use crate::stats::{mean_std, MeanStd};
+use crate::warning::Warning;
 
 /// How to fit it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -362,6 +363,57 @@ impl Frame {
 }
 
 impl EllipsoidFit {
+    /// The verdicts on this fit, in the order the command line prints them: a constrained
+    /// fit's standard error that the target's tolerance dominates, gaps in the coverage,
+    /// outliers and a residual far above the noise the samples show (both only when the fit
+    /// was not already robust or rejecting: `robust_already`), and saturated samples dropped.
+    pub fn warnings(&self, robust_already: bool) -> Vec<Warning> {
+        let mut out = Vec::new();
+        if self.field_constrained && self.fit_relative_std > MAX_RELATIVE_STD {
+            out.push(Warning::ToleranceDominates {
+                relative_std: self.fit_relative_std,
+                limit: MAX_RELATIVE_STD,
+                tolerance: self.target_tolerance,
+            });
+        }
+        out.extend(self.coverage.warning());
+        if !robust_already {
+            out.extend(self.quality_warnings());
+        }
+        if self.rejected_saturated > 0 {
+            out.push(Warning::SaturatedDropped {
+                count: self.rejected_saturated,
+            });
+        }
+        out
+    }
+
+    /// Warnings on the residuals: samples that look like outliers, and a residual far above
+    /// the noise the samples' own scatter shows (motion, spikes, a wrong model).
+    fn quality_warnings(&self) -> Vec<Warning> {
+        let mut out = Vec::new();
+        if self.outliers > 0 {
+            out.push(Warning::Outliers {
+                outliers: self.outliers,
+                samples: self.samples,
+                sigmas: OUTLIER_SIGMAS,
+            });
+        }
+        // The noise the data itself shows: the typical sample's distance (median-based), and
+        // the local scatter of successive samples when the log is a continuous recording.
+        let typical = self.typical_noise;
+        let local = self.local_noise.filter(|n| *n > 0.0 && *n < typical);
+        let noise = local.unwrap_or(typical);
+        if noise > 0.0 && self.distance_rms > 3.0 * noise {
+            out.push(Warning::ResidualAboveNoise {
+                residual: self.distance_rms,
+                noise,
+                local: local.is_some(),
+            });
+        }
+        out
+    }
+
     /// The fit as a calibration file for `kind`: `input_scale` is the unit per raw LSB the
     /// fitted samples were scaled by, `output_unit` the unit of `field`. The quality figures
     /// (samples, rejected, residual RMS, norms, offset and matrix standard errors) go with it.
@@ -2142,5 +2194,66 @@ mod tests {
         let sigma2 = reference.normal.cost / dof as f64;
         let off = standard_errors(&reference.normal, sigma2, &theta, &reference.theta);
         assert!(off < 1e-3, "{off} standard errors off");
+    }
+
+    /// Samples pushed off the ellipsoid are outliers, and the residual is far above the noise
+    /// the rest show; a fit already robust is not told to refit robustly.
+    #[test]
+    fn injected_outliers_are_warned_of_unless_the_fit_is_robust() {
+        let mut xs = tumble(2000, TILTED, 1.0);
+        for x in xs.iter_mut().step_by(50) {
+            *x = mat3::scale(*x, 1.4);
+        }
+        let fit = fit(&xs, &FitOptions::default()).unwrap();
+        let warnings = fit.warnings(false);
+        assert!(
+            warnings.iter().any(|w| matches!(
+                w,
+                Warning::Outliers { outliers, samples: 2000, .. } if *outliers >= 40
+            )),
+            "{warnings:?}"
+        );
+        assert!(
+            warnings
+                .iter()
+                .any(|w| matches!(w, Warning::ResidualAboveNoise { .. })),
+            "{warnings:?}"
+        );
+        let said = warnings[0].to_string();
+        assert!(
+            said.contains("refit with --reject 3 or --robust cauchy"),
+            "{said}"
+        );
+        assert!(fit.warnings(true).is_empty(), "{:?}", fit.warnings(true));
+    }
+
+    /// A clean tumble over the whole sphere, noisy or noise-free, gives no warning.
+    #[test]
+    fn a_clean_tumble_gives_no_warning() {
+        for sigma in [1.0, 0.0] {
+            let fit = fit(&tumble(2000, TILTED, sigma), &FitOptions::default()).unwrap();
+            assert!(
+                fit.warnings(false).is_empty(),
+                "sigma {sigma}: {:?}",
+                fit.warnings(false)
+            );
+        }
+    }
+
+    /// Half a sphere is a gap in the coverage, said as the coverage's advice says it.
+    #[test]
+    fn half_a_sphere_is_a_coverage_warning() {
+        let xs: Vec<Vec3> = tumble(4000, TILTED, 1.0)
+            .into_iter()
+            .filter(|x| x[2] > 12.0)
+            .collect();
+        let fit = fit(&xs, &FitOptions::default()).unwrap();
+        let warnings = fit.warnings(false);
+        let gaps: Vec<&Warning> = warnings
+            .iter()
+            .filter(|w| w.kind() == "coverage_gaps")
+            .collect();
+        assert_eq!(gaps.len(), 1, "{warnings:?}");
+        assert_eq!(Some(gaps[0].to_string()), fit.coverage.advice());
     }
 }

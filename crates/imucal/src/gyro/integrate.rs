@@ -6,6 +6,7 @@
 //! polynomial), and its error for a smooth signal is `−(Δt²/12) (y'(t_n) − y'(t_0))`.
 
 use crate::error::{Error, Result};
+use crate::warning::Warning;
 
 /// Running trapezoid integral of `y` over the time stamps `t` (seconds); same length as `y`,
 /// starting at 0. The result's unit is `y`'s unit times seconds (deg for deg/s).
@@ -36,6 +37,19 @@ pub fn cumtrapz_uniform(dt: f64, y: &[f64]) -> Vec<f64> {
         out.push(acc);
     }
     out
+}
+
+/// The rate time stamps `t` (seconds) give against the rate `given_hz` a user also gave: a
+/// warning when they differ by more than 5 % (the time stamps are what is used).
+pub fn rate_mismatch(t: &[f64], given_hz: f64) -> Option<Warning> {
+    if t.len() < 2 {
+        return None;
+    }
+    let measured_hz = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    ((measured_hz / given_hz - 1.0).abs() > 0.05).then_some(Warning::RateMismatch {
+        measured_hz,
+        given_hz,
+    })
 }
 
 /// Checks that time stamps (seconds) are finite and strictly increasing.
@@ -78,6 +92,20 @@ pub fn check_time_stamps(source: &str, t: &[f64]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_stamps_far_from_the_given_rate_are_warned_of() {
+        let t: Vec<f64> = (0..101).map(|i| f64::from(i) / 50.0).collect();
+        assert_eq!(rate_mismatch(&t, 51.0), None);
+        assert_eq!(rate_mismatch(&t[..1], 10.0), None);
+        match rate_mismatch(&t, 10.0) {
+            Some(Warning::RateMismatch {
+                measured_hz,
+                given_hz,
+            }) => assert!((measured_hz - 50.0).abs() < 1e-9 && given_hz == 10.0),
+            other => panic!("{other:?}"),
+        }
+    }
 
     #[test]
     fn exact_on_degree_one_with_uneven_steps() {

@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::gyro::integrate::{check_time_stamps, cumtrapz};
+use crate::warning::{Settings, Warning};
 
 /// A gyro axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -94,6 +95,15 @@ pub struct Turn {
     pub max_abs_angle: [f64; 3],
     /// `t_N − t_1`, seconds.
     pub duration_s: f64,
+}
+
+/// A scale factor more than 10 % from 1 is a wrong unit (scale, profile) or angle, not a
+/// gyro's error: the warning for it, naming where those are set.
+pub fn scale_factor_warning(scale_factor: f64, settings: Settings) -> Option<Warning> {
+    ((scale_factor - 1.0).abs() > 0.1).then_some(Warning::ScaleFactorOff {
+        scale_factor,
+        settings,
+    })
 }
 
 /// Analyses a turn log: `samples` (x, y, z rates) at `time_s` (seconds), `bias` subtracted,
@@ -235,6 +245,17 @@ mod tests {
         };
         let s = t.iter().map(|&x| [0.5, gain * w(x) + 0.25, -0.1]).collect();
         (t, s)
+    }
+
+    #[test]
+    fn a_scale_factor_beyond_ten_percent_is_warned_of() {
+        assert_eq!(scale_factor_warning(1.09, Settings::Options), None);
+        assert_eq!(scale_factor_warning(0.95, Settings::Manifest), None);
+        let w = scale_factor_warning(0.64, Settings::Options).expect("36 % off");
+        assert_eq!(w.kind(), "scale_factor_off");
+        assert!(w
+            .to_string()
+            .starts_with("scale factor 0.6400 is more than 10% from 1"));
     }
 
     #[test]

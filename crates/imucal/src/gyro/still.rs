@@ -17,6 +17,7 @@
 use serde::Serialize;
 
 use crate::gyro::bias::BiasEstimate;
+use crate::warning::Warning;
 
 /// `std / diff_noise` above this means the rate wandered: the sensor moved.
 pub const WANDER_LIMIT: f64 = 1.5;
@@ -45,8 +46,8 @@ pub struct Stillness {
     pub trend_ratio: [f64; 3],
     /// Per-axis `std / σ_datasheet`, when an expected noise was given.
     pub noise_ratio: Option<[f64; 3]>,
-    /// One sentence per test that fired, naming the axis and the figures.
-    pub warnings: Vec<String>,
+    /// One warning per test that fired, naming the axis and the figures.
+    pub warnings: Vec<Warning>,
 }
 
 fn ratio(a: f64, b: f64) -> f64 {
@@ -80,28 +81,30 @@ pub fn check_still(est: &BiasEstimate, expected_std: Option<f64>) -> Stillness {
     for k in 0..3 {
         if wander_ratio[k] > WANDER_LIMIT {
             moving = true;
-            warnings.push(format!(
-                "axis {}: not still: the rate wanders {:.1}x more than its sample-to-sample noise \
-                 (std {:.4} vs {:.4}): the sensor was probably moving",
-                AXES[k], wander_ratio[k], est.std[k], est.diff_noise[k]
-            ));
+            warnings.push(Warning::Wanders {
+                axis: AXES[k],
+                ratio: wander_ratio[k],
+                std: est.std[k],
+                diff_noise: est.diff_noise[k],
+            });
         }
         if trend_ratio[k] > TREND_LIMIT {
             moving = true;
-            warnings.push(format!(
-                "axis {}: not still: the rate changes by {:.4} over the log, {:.1}x its noise: it is \
-                 trending (warm-up, slow rotation?)",
-                AXES[k], est.trend_change[k], trend_ratio[k]
-            ));
+            warnings.push(Warning::Trending {
+                axis: AXES[k],
+                change: est.trend_change[k],
+                ratio: trend_ratio[k],
+            });
         }
         if let (Some(r), Some(s)) = (noise_ratio, expected_std) {
             if r[k] > NOISE_LIMIT {
                 noisy = true;
-                warnings.push(format!(
-                    "axis {}: std {:.4} is {:.1}x the datasheet noise {:.4}: check the \
-                     scale / profile, vibration, or that the sensor was still",
-                    AXES[k], est.std[k], r[k], s
-                ));
+                warnings.push(Warning::NoisierThanDatasheet {
+                    axis: AXES[k],
+                    std: est.std[k],
+                    ratio: r[k],
+                    datasheet: s,
+                });
             }
         }
     }
@@ -155,8 +158,18 @@ mod tests {
         let b = estimate_bias("sim", &s, None).unwrap();
         let v = check_still(&b, None);
         assert!(!v.still);
-        assert!(v.warnings.iter().any(|w| w.starts_with("axis y")));
-        assert!(!v.warnings.iter().any(|w| w.starts_with("axis x")));
+        assert!(v
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::Wanders { axis: 'y', .. })));
+        assert!(v
+            .warnings
+            .iter()
+            .any(|w| w.to_string().starts_with("axis y")));
+        assert!(!v
+            .warnings
+            .iter()
+            .any(|w| w.to_string().starts_with("axis x")));
     }
 
     #[test]
@@ -168,8 +181,18 @@ mod tests {
         let b = estimate_bias("sim", &s, None).unwrap();
         let v = check_still(&b, Some(0.001));
         assert!(!v.still && v.noisy);
-        assert!(v.warnings.iter().any(|w| w.contains("trending")));
-        assert!(v.warnings.iter().any(|w| w.contains("datasheet")));
+        assert!(v
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::Trending { axis: 'z', .. })));
+        assert!(v
+            .warnings
+            .iter()
+            .any(|w| w.to_string().contains("trending")));
+        assert!(v
+            .warnings
+            .iter()
+            .any(|w| w.kind() == "noisier_than_datasheet" && w.to_string().contains("datasheet")));
         // Noise alone does not make a log "not still".
         let quiet = estimate_bias("sim", &noise(3000, 0.05, 4), None).unwrap();
         let v = check_still(&quiet, Some(0.001));

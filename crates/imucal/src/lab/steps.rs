@@ -13,6 +13,7 @@ use crate::plot;
 use crate::profile::Profile;
 use crate::report::Inline;
 use crate::stats::{mean_std, MeanStd};
+use crate::warning::Settings;
 use crate::{allan, Error, Result};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -139,10 +140,8 @@ pub fn ellipse(
         ),
     ];
     let rel = 100.0 * fit.norm_after.std / fit.norm_after.mean;
-    if fit.norm_after.std > 0.2 * fit.norm_after.mean {
-        lab.warn(&format!(
-            "the corrected radius varies by {rel:.0}% (std/mean): the points do not lie on one ellipse; check the columns and the log"
-        ));
+    if let Some(w) = fit.radius_warning() {
+        lab.warn(&w.to_string());
     }
     let corrected = fit.correct_all(points);
     let fig = plot::ellipse_2d(&plot::EllipsePlot {
@@ -505,10 +504,8 @@ pub fn gyro_turns(
             results[0].peak_angle,
         ));
         cell.push(Inline::text(" deg"));
-        if (sf - 1.0).abs() > 0.1 {
-            lab.warn(&format!(
-                "axis {ax}: scale factor {sf:.4} is more than 10% from 1: check the manifest's `scale`/`profile` (BNO055 raw is 16 LSB per deg/s, InvenSense parts 131) and `angle`"
-            ));
+        if let Some(w) = gyro::scale_factor_warning(sf, Settings::Manifest) {
+            lab.warn(&format!("axis {ax}: {w}"));
         }
         rows.push((format!("scale factor {ax}"), cell));
         out.push((tl.axis, sf));

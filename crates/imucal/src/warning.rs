@@ -1,0 +1,419 @@
+//! The library's verdicts on data: every warning a result can carry, as a typed value.
+//!
+//! A fit, a gyro estimate or a reader judges the data it was given next to the result it
+//! computes (a fit's [`crate::fit::ellipsoid::EllipsoidFit::warnings`], an ellipse's
+//! [`crate::fit::ellipse::EllipseFit::warnings`], a still log's
+//! [`crate::gyro::Stillness::warnings`], ...) and returns the verdicts as [`Warning`]s: the
+//! command line prints each one's text after `warning:`, the lab stores it in its summary
+//! and report, and any other caller gets the same words for the same event. Each text says
+//! what was seen (with its figures) and what to do about it; [`Warning::kind`] is a stable
+//! id for programs that sort or count warnings.
+//!
+//! This module sits on the bottom floor with [`crate::stats`] and [`crate::units`]: it
+//! imports nothing of the modules that construct its values.
+
+use std::fmt;
+
+use serde::{Serialize, Serializer};
+
+/// Where the user sets what a warning's advice names: command-line options or the lab's
+/// manifest keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Settings {
+    /// `imucal` options (`--scale`, `--profile`, `--angle`).
+    Options,
+    /// The lab manifest's keys (`scale`, `profile`, `angle`).
+    Manifest,
+}
+
+/// Which gate dropped a hand tumble's moving samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MotionGate {
+    /// The gyro gate: samples taken while the angular rate exceeded `max_dps` deg/s.
+    Gyro {
+        /// The largest angular rate kept, deg/s.
+        max_dps: f64,
+    },
+    /// The stillness gate: samples whose centred window of `window` samples scattered more
+    /// than the sensor's noise.
+    Still {
+        /// The window, samples.
+        window: usize,
+    },
+}
+
+/// The side of the sphere no sample of a tumble faced, in words.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MissingSide {
+    /// The direction in the sensor's axes (`+z axis`, `direction (0.71, 0.00, -0.71)`).
+    pub direction: String,
+    /// The rotation that brings it in (`rotate the sensor about its x or y axis`).
+    pub rotation: String,
+}
+
+/// One verdict on the data behind a result: data was dropped, or the result should be
+/// doubted. Its [`Display`](fmt::Display) text is the message (what was seen, with the
+/// figures, and what to do); serialised, a warning is that text.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Warning {
+    /// Ellipsoid fit: samples farther from the ellipsoid than `sigmas` robust noise standard
+    /// deviations, fitted without a robust loss or rejection.
+    Outliers {
+        /// Samples that look like outliers.
+        outliers: usize,
+        /// Samples fitted.
+        samples: usize,
+        /// The outlier threshold, robust noise standard deviations.
+        sigmas: f64,
+    },
+    /// Ellipsoid fit: the orthogonal residual is more than 3 times the noise the samples
+    /// themselves show (motion, spikes, a wrong model).
+    ResidualAboveNoise {
+        /// The residual, RMS per axis, input units.
+        residual: f64,
+        /// The noise it is compared with, input units.
+        noise: f64,
+        /// True when `noise` is the local scatter of successive samples, false when it is the
+        /// typical sample's distance from the ellipsoid.
+        local: bool,
+    },
+    /// Ellipsoid fit constrained by the known field: the largest relative standard error is
+    /// above the limit at which the samples alone are refused, because of the tolerance of
+    /// the nominal sensitivity and the field (fractions).
+    ToleranceDominates {
+        /// The largest relative standard error of the fit.
+        relative_std: f64,
+        /// The limit at which the samples alone are refused.
+        limit: f64,
+        /// The constraint target's relative tolerance.
+        tolerance: f64,
+    },
+    /// Ellipsoid fit: saturated samples were dropped (`--drop-saturated`).
+    SaturatedDropped {
+        /// Samples dropped.
+        count: usize,
+    },
+    /// A hand tumble's samples taken while the sensor moved were dropped before the fit.
+    MotionDropped {
+        /// The gate that dropped them.
+        gate: MotionGate,
+        /// Samples dropped.
+        dropped: usize,
+        /// Samples before the gate.
+        of: usize,
+    },
+    /// A tumble's coverage of the sphere has gaps (10 % of its equal-area regions or more).
+    CoverageGaps {
+        /// Regions without a sample.
+        empty: usize,
+        /// Regions in all.
+        regions: usize,
+        /// `empty / regions`.
+        gap_share: f64,
+        /// The side no sample faced, when the gaps lie on one side.
+        missing: Option<MissingSide>,
+    },
+    /// Ellipse fit: the corrected radius varies by more than 20 % (std/mean).
+    RadiusVaries {
+        /// `100 · std / mean` of the corrected radius.
+        percent: f64,
+    },
+    /// Ellipse fit: the points cover less than a full turn, so part of the ellipse is
+    /// extrapolated.
+    ArcGap {
+        /// The angle the points cover, degrees.
+        coverage_deg: f64,
+    },
+    /// Gyro turn: the scale factor is more than 10 % from 1 (a wrong unit or angle).
+    ScaleFactorOff {
+        /// The scale factor measured.
+        scale_factor: f64,
+        /// Where the unit and the angle are set.
+        settings: Settings,
+    },
+    /// Still gyro log: the rate wanders far more than its sample-to-sample noise.
+    Wanders {
+        /// `x`, `y` or `z`.
+        axis: char,
+        /// `std / diff_noise`.
+        ratio: f64,
+        /// The rate's standard deviation.
+        std: f64,
+        /// The sample-to-sample noise.
+        diff_noise: f64,
+    },
+    /// Still gyro log: the rate trends over the log (warm-up, slow rotation).
+    Trending {
+        /// `x`, `y` or `z`.
+        axis: char,
+        /// The rate's change over the log.
+        change: f64,
+        /// `|change| / std`.
+        ratio: f64,
+    },
+    /// Still gyro log: the noise is far above the datasheet's.
+    NoisierThanDatasheet {
+        /// `x`, `y` or `z`.
+        axis: char,
+        /// The rate's standard deviation.
+        std: f64,
+        /// `std / datasheet`.
+        ratio: f64,
+        /// The datasheet's per-sample noise.
+        datasheet: f64,
+    },
+    /// A log's time stamps give a rate more than 5 % from the one given; the time stamps are
+    /// used.
+    RateMismatch {
+        /// The rate the time stamps give, Hz.
+        measured_hz: f64,
+        /// The rate given, Hz.
+        given_hz: f64,
+    },
+}
+
+impl Warning {
+    /// A stable snake_case id of the warning's event, for programs (`outliers`,
+    /// `residual_above_noise`, ...).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Warning::Outliers { .. } => "outliers",
+            Warning::ResidualAboveNoise { .. } => "residual_above_noise",
+            Warning::ToleranceDominates { .. } => "tolerance_dominates",
+            Warning::SaturatedDropped { .. } => "saturated_dropped",
+            Warning::MotionDropped { .. } => "motion_dropped",
+            Warning::CoverageGaps { .. } => "coverage_gaps",
+            Warning::RadiusVaries { .. } => "radius_varies",
+            Warning::ArcGap { .. } => "arc_gap",
+            Warning::ScaleFactorOff { .. } => "scale_factor_off",
+            Warning::Wanders { .. } => "wanders",
+            Warning::Trending { .. } => "trending",
+            Warning::NoisierThanDatasheet { .. } => "noisier_than_datasheet",
+            Warning::RateMismatch { .. } => "rate_mismatch",
+        }
+    }
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Warning::Outliers {
+                outliers,
+                samples,
+                sigmas,
+            } => write!(
+                f,
+                "{outliers} of {samples} samples look like outliers (farther from the ellipsoid \
+                 than {sigmas} robust noise standard deviations); refit with --reject 3 or \
+                 --robust cauchy"
+            ),
+            Warning::ResidualAboveNoise {
+                residual,
+                noise,
+                local,
+            } => {
+                let what = if *local {
+                    "the samples' own local scatter"
+                } else {
+                    "the typical sample's distance from the ellipsoid"
+                };
+                write!(
+                    f,
+                    "the residual ({residual:.3e} per axis, input units) is {:.0} times the noise \
+                     that {what} shows ({noise:.3e}): the sensor moved while recording, or some \
+                     samples are outliers; for a hand tumble fit only still samples with --still \
+                     20, else refit with --reject 3 or --robust cauchy",
+                    residual / noise
+                )
+            }
+            Warning::ToleranceDominates {
+                relative_std,
+                limit,
+                tolerance,
+            } => write!(
+                f,
+                "the largest relative standard error, {:.1} %, is above the {:.0} % at which \
+                 the samples alone are refused: it comes from the {:.2} % tolerance of the \
+                 sensor's nominal sensitivity and the field, not from the samples, which leave \
+                 that scale free; a better-known sensitivity (--gain-tolerance) or more \
+                 orientations narrow it",
+                100.0 * relative_std,
+                100.0 * limit,
+                100.0 * tolerance,
+            ),
+            Warning::SaturatedDropped { count } => write!(
+                f,
+                "dropped {count} saturated sample(s) (--drop-saturated); the rest were fitted"
+            ),
+            Warning::MotionDropped { gate, dropped, of } => {
+                let kept = of - dropped;
+                match gate {
+                    MotionGate::Gyro { max_dps } => write!(
+                        f,
+                        "--gyro-max {max_dps} deg/s: dropped {dropped} of {of} samples taken \
+                         while the sensor turned; fitting the {kept} still ones"
+                    ),
+                    MotionGate::Still { window } => write!(
+                        f,
+                        "--still {window}: dropped {dropped} of {of} samples taken while the \
+                         sensor moved; fitting the {kept} still ones"
+                    ),
+                }
+            }
+            Warning::CoverageGaps {
+                empty,
+                regions,
+                gap_share,
+                missing,
+            } => {
+                write!(
+                    f,
+                    "{empty} of {regions} equal-area regions of the sphere have no sample ({:.0} \
+                     % gaps)",
+                    100.0 * gap_share
+                )?;
+                match missing {
+                    Some(side) => write!(
+                        f,
+                        ": no sample had the field along the sensor's {}; {} until that side has \
+                         faced the field",
+                        side.direction, side.rotation
+                    ),
+                    None => f.write_str(
+                        ", around the directions recorded; turn the sensor through the \
+                         orientations it missed",
+                    ),
+                }
+            }
+            Warning::RadiusVaries { percent } => write!(
+                f,
+                "the corrected radius varies by {percent:.0}% (std/mean): the points do not lie \
+                 on one ellipse; check the columns and the log"
+            ),
+            Warning::ArcGap { coverage_deg } => write!(
+                f,
+                "the points cover {coverage_deg:.0} degrees of a turn: the ellipse is \
+                 extrapolated over a {:.0}-degree gap; turn the sensor through a full circle for \
+                 a reliable fit",
+                360.0 - coverage_deg
+            ),
+            Warning::ScaleFactorOff {
+                scale_factor,
+                settings,
+            } => {
+                let (unit, angle) = match settings {
+                    Settings::Options => ("--scale/--profile", "--angle"),
+                    Settings::Manifest => ("the manifest's `scale`/`profile`", "`angle`"),
+                };
+                write!(
+                    f,
+                    "scale factor {scale_factor:.4} is more than 10% from 1: check {unit} \
+                     (BNO055 raw is 16 LSB per deg/s, InvenSense parts 131) and {angle}"
+                )
+            }
+            Warning::Wanders {
+                axis,
+                ratio,
+                std,
+                diff_noise,
+            } => write!(
+                f,
+                "axis {axis}: not still: the rate wanders {ratio:.1}x more than its \
+                 sample-to-sample noise (std {std:.4} vs {diff_noise:.4}): the sensor was \
+                 probably moving"
+            ),
+            Warning::Trending {
+                axis,
+                change,
+                ratio,
+            } => write!(
+                f,
+                "axis {axis}: not still: the rate changes by {change:.4} over the log, \
+                 {ratio:.1}x its noise: it is trending (warm-up, slow rotation?)"
+            ),
+            Warning::NoisierThanDatasheet {
+                axis,
+                std,
+                ratio,
+                datasheet,
+            } => write!(
+                f,
+                "axis {axis}: std {std:.4} is {ratio:.1}x the datasheet noise {datasheet:.4}: \
+                 check the scale / profile, vibration, or that the sensor was still"
+            ),
+            Warning::RateMismatch {
+                measured_hz,
+                given_hz,
+            } => write!(
+                f,
+                "the time stamps give {measured_hz:.3} Hz but --rate is {given_hz} Hz; using \
+                 the time stamps"
+            ),
+        }
+    }
+}
+
+/// A warning serialises as its text (the `warnings` fields of `--json` output are lists of
+/// messages).
+impl Serialize for Warning {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kinds_are_distinct_snake_case_ids() {
+        let all = [
+            Warning::Outliers {
+                outliers: 1,
+                samples: 2,
+                sigmas: 5.0,
+            },
+            Warning::RadiusVaries { percent: 30.0 },
+            Warning::ArcGap {
+                coverage_deg: 180.0,
+            },
+            Warning::SaturatedDropped { count: 3 },
+            Warning::RateMismatch {
+                measured_hz: 1.0,
+                given_hz: 2.0,
+            },
+        ];
+        let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();
+        assert_eq!(kinds.len(), all.len());
+        assert!(kinds
+            .iter()
+            .all(|k| k.chars().all(|c| c.is_ascii_lowercase() || c == '_')));
+    }
+
+    #[test]
+    fn a_warning_serialises_as_its_text() {
+        let w = Warning::ArcGap {
+            coverage_deg: 200.0,
+        };
+        assert_eq!(
+            serde_json::to_string(&w).unwrap(),
+            format!("\"{w}\""),
+            "the JSON of a warning is its message"
+        );
+        assert!(w.to_string().contains("160-degree gap"), "{w}");
+    }
+
+    #[test]
+    fn the_scale_factor_advice_names_where_the_user_sets_it() {
+        let at = |settings| {
+            Warning::ScaleFactorOff {
+                scale_factor: 1.5,
+                settings,
+            }
+            .to_string()
+        };
+        assert!(at(Settings::Options).contains("check --scale/--profile"));
+        assert!(at(Settings::Options).ends_with("and --angle"));
+        assert!(at(Settings::Manifest).contains("the manifest's `scale`/`profile`"));
+    }
+}
