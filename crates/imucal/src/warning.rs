@@ -42,6 +42,15 @@ pub enum MotionGate {
     },
 }
 
+/// What to change so that a simulation's counts stay within the profile's range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SaturationRemedy {
+    /// Choose a profile with a wider range (`sim multipos`).
+    WiderProfile,
+    /// Lower the turns' peak rate below the profile's range (`sim turns`).
+    LowerPeakRate,
+}
+
 /// The side of the sphere no sample of a tumble faced, in words.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MissingSide {
@@ -92,6 +101,16 @@ pub enum Warning {
     SaturatedDropped {
         /// Samples dropped.
         count: usize,
+    },
+    /// A simulated tumble's samples were clamped at the profile's full scale.
+    Clamped {
+        /// Samples with a saturated axis.
+        count: usize,
+    },
+    /// Some of a simulation's counts saturated.
+    SomeSaturated {
+        /// What to change.
+        remedy: SaturationRemedy,
     },
     /// A hand tumble's samples taken while the sensor moved were dropped before the fit.
     MotionDropped {
@@ -181,6 +200,8 @@ impl Warning {
             Warning::ResidualAboveNoise { .. } => "residual_above_noise",
             Warning::ToleranceDominates { .. } => "tolerance_dominates",
             Warning::SaturatedDropped { .. } => "saturated_dropped",
+            Warning::Clamped { .. } => "clamped",
+            Warning::SomeSaturated { .. } => "some_saturated",
             Warning::MotionDropped { .. } => "motion_dropped",
             Warning::CoverageGaps { .. } => "coverage_gaps",
             Warning::RadiusVaries { .. } => "radius_varies",
@@ -245,6 +266,18 @@ impl fmt::Display for Warning {
                 f,
                 "dropped {count} saturated sample(s) (--drop-saturated); the rest were fitted"
             ),
+            Warning::Clamped { count } => write!(
+                f,
+                "{count} samples saturated (clamped at the profile's full scale)"
+            ),
+            Warning::SomeSaturated { remedy } => f.write_str(match remedy {
+                SaturationRemedy::WiderProfile => {
+                    "some samples saturated: choose a profile with a wider range"
+                }
+                SaturationRemedy::LowerPeakRate => {
+                    "some samples saturated: lower --peak-rate below the profile's range"
+                }
+            }),
             Warning::MotionDropped { gate, dropped, of } => {
                 let kept = of - dropped;
                 match gate {
@@ -373,11 +406,57 @@ mod tests {
                 samples: 2,
                 sigmas: 5.0,
             },
+            Warning::ResidualAboveNoise {
+                residual: 3.0,
+                noise: 0.5,
+                local: true,
+            },
+            Warning::ToleranceDominates {
+                relative_std: 0.1,
+                limit: 0.04,
+                tolerance: 0.1,
+            },
+            Warning::SaturatedDropped { count: 3 },
+            Warning::Clamped { count: 3 },
+            Warning::SomeSaturated {
+                remedy: SaturationRemedy::WiderProfile,
+            },
+            Warning::MotionDropped {
+                gate: MotionGate::Still { window: 20 },
+                dropped: 1,
+                of: 2,
+            },
+            Warning::CoverageGaps {
+                empty: 50,
+                regions: 100,
+                gap_share: 0.5,
+                missing: None,
+            },
             Warning::RadiusVaries { percent: 30.0 },
             Warning::ArcGap {
                 coverage_deg: 180.0,
             },
-            Warning::SaturatedDropped { count: 3 },
+            Warning::ScaleFactorOff {
+                scale_factor: 2.0,
+                settings: Settings::Options,
+            },
+            Warning::Wanders {
+                axis: 'x',
+                ratio: 9.0,
+                std: 1.0,
+                diff_noise: 0.1,
+            },
+            Warning::Trending {
+                axis: 'y',
+                change: 1.0,
+                ratio: 9.0,
+            },
+            Warning::NoisierThanDatasheet {
+                axis: 'z',
+                std: 1.0,
+                ratio: 9.0,
+                datasheet: 0.1,
+            },
             Warning::RateMismatch {
                 measured_hz: 1.0,
                 given_hz: 2.0,

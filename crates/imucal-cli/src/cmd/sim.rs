@@ -415,8 +415,8 @@ fn run_multipos(a: MultiposArgs, ctx: &Ctx) -> Result<()> {
     c.noise = a.noise;
     c.profile = profile(&a.profile)?;
     let d = imucal::sim::multipos::generate(&c)?;
-    if d.saturated {
-        ctx.warn("some samples saturated: choose a profile with a wider range");
+    for w in d.warnings() {
+        ctx.warn(&w.to_string());
     }
     finish(&a.out, &d.to_csv(), d.time_s.len(), &d.truth, ctx)
 }
@@ -477,13 +477,8 @@ fn run_turns(a: TurnsArgs, ctx: &Ctx) -> Result<()> {
     c.noise_density = a.noise_density;
     c.profile = profile(&a.profile)?;
     let d = imucal::sim::turns::generate(&c)?;
-    if d.truth
-        .parameters
-        .get("saturated_samples")
-        .and_then(|v| v.as_u64())
-        > Some(0)
-    {
-        ctx.warn("some samples saturated: lower --peak-rate below the profile's range");
+    for w in d.warnings() {
+        ctx.warn(&w.to_string());
     }
     finish(&a.out, &d.to_csv(), d.raw.len(), &d.truth, ctx)
 }
@@ -674,11 +669,8 @@ fn run_tumble(a: TumbleArgs, ctx: &Ctx) -> Result<()> {
     cfg.cap_deg = a.cap;
     cfg.outliers = a.outliers;
     let data = tumble::generate(&cfg)?;
-    if data.saturated > 0 {
-        ctx.warn(&format!(
-            "{} samples saturated (clamped at the profile's full scale)",
-            data.saturated
-        ));
+    for w in data.warnings() {
+        ctx.warn(&w.to_string());
     }
     finish(
         &a.out,

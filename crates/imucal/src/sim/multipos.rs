@@ -31,6 +31,7 @@ use crate::sim::rng::SimRng;
 use crate::sim::sensor::{Quantise, SimSensor};
 use crate::sim::truth::Truth;
 use crate::sim::{csv, rotation};
+use crate::warning::{SaturationRemedy, Warning};
 
 /// Most poses a session may have.
 pub const MAX_POSES: usize = 1000;
@@ -123,6 +124,16 @@ pub struct MultiposData {
 }
 
 impl MultiposData {
+    /// The verdict on the simulated session: counts that saturated.
+    pub fn warnings(&self) -> Vec<Warning> {
+        self.saturated
+            .then_some(Warning::SomeSaturated {
+                remedy: SaturationRemedy::WiderProfile,
+            })
+            .into_iter()
+            .collect()
+    }
+
     /// The session as one CSV: `t_s,ax,ay,az,gx,gy,gz` (counts).
     pub fn to_csv(&self) -> String {
         let mut w = csv::Writer::new(&["t_s", "ax", "ay", "az", "gx", "gy", "gz"]);

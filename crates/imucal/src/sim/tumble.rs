@@ -24,6 +24,7 @@ use crate::sim::rng::SimRng;
 use crate::sim::sensor::{self, SimSensor};
 use crate::sim::truth::Truth;
 use crate::sim::{course, csv};
+use crate::warning::Warning;
 
 /// Which generator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +127,16 @@ pub struct TumbleData {
 }
 
 impl TumbleData {
+    /// The verdict on the simulated log: samples clamped at the profile's full scale.
+    pub fn warnings(&self) -> Vec<Warning> {
+        (self.saturated > 0)
+            .then_some(Warning::Clamped {
+                count: self.saturated,
+            })
+            .into_iter()
+            .collect()
+    }
+
     /// The CSV text: header `ax,ay,az,mx,my,mz` (preceded by `t_s` for hand motion), integer
     /// counts, times with 6 decimals.
     pub fn to_csv(&self) -> String {

@@ -18,6 +18,7 @@ use crate::sim::csv;
 use crate::sim::rng::SimRng;
 use crate::sim::sensor::{diag, Quantise, SimSensor};
 use crate::sim::truth::Truth;
+use crate::warning::{SaturationRemedy, Warning};
 
 /// What to simulate.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,9 +80,21 @@ pub struct TurnsData {
     pub segments: Vec<(usize, usize, f64)>,
     /// The truth (calibration under `gyro`, scale factors and timing under `parameters`).
     pub truth: Truth,
+    /// Samples with a saturated axis (the truth's `saturated_samples`).
+    pub saturated: usize,
 }
 
 impl TurnsData {
+    /// The verdict on the simulated log: counts that saturated.
+    pub fn warnings(&self) -> Vec<Warning> {
+        (self.saturated > 0)
+            .then_some(Warning::SomeSaturated {
+                remedy: SaturationRemedy::LowerPeakRate,
+            })
+            .into_iter()
+            .collect()
+    }
+
     /// CSV text: `t_s,gx,gy,gz`, raw counts.
     pub fn to_csv(&self) -> String {
         let mut w = csv::Writer::new(&["t_s", "gx", "gy", "gz"]);
@@ -215,5 +228,29 @@ pub fn generate(c: &Config) -> Result<TurnsData> {
         rate_true: rates,
         segments,
         truth,
+        saturated,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Turns faster than the profile's ±250 deg/s saturate, and say what to change; the
+    /// default turns do not.
+    #[test]
+    fn turns_beyond_the_range_warn_of_saturation() {
+        assert!(generate(&Config::new(1)).unwrap().warnings().is_empty());
+        let mut c = Config::new(1);
+        c.peak_rate_dps = 400.0;
+        let d = generate(&c).unwrap();
+        assert!(d.saturated > 0);
+        assert_eq!(
+            d.warnings(),
+            [Warning::SomeSaturated {
+                remedy: SaturationRemedy::LowerPeakRate
+            }]
+        );
+        assert!(d.warnings()[0].to_string().contains("lower --peak-rate"));
+    }
 }
