@@ -18,8 +18,6 @@
 
 use std::path::PathBuf;
 
-use crate::io::ReadError;
-
 /// Shorthand for `std::result::Result<T, imucal::Error>`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -172,6 +170,30 @@ fn compact_long_numbers(msg: &str) -> std::borrow::Cow<'_, str> {
     }
     out.push_str(&msg[done..]);
     std::borrow::Cow::Owned(out)
+}
+
+/// Why a log could not be read (in `error`, below `io`, which returns it, so that [`Error`]
+/// can wrap it without `error` using `io`; `io::ReadError` is this type).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct ReadError {
+    /// The input's name.
+    pub source_name: String,
+    /// 1-based line, when the problem is on one line.
+    pub line: Option<usize>,
+    /// What was expected and what was found.
+    pub message: String,
+}
+
+impl ReadError {
+    /// A read error in `source` (at `line`, if known).
+    pub fn new(source: &str, line: Option<usize>, message: impl Into<String>) -> ReadError {
+        ReadError {
+            source_name: source.to_string(),
+            line,
+            message: message.into(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ mod field_constraint;
 mod fit2d_lab;
 mod gyro_lab;
 mod gyro_sim;
+mod imports_point_down;
 mod lab_files;
 mod lab_threads;
 mod ml_accuracy;

@@ -21,35 +21,22 @@ use std::fs::{File, Metadata, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Mutex, MutexGuard};
 
 use crate::error::{Error, Result};
 
+mod registry;
 #[cfg(unix)]
 mod unix;
 
-/// Temporary files alive in this process, for the signal handler's cleanup.
-static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+use registry::{remove_registered, temps};
+
 /// Makes temporary names unique within the process.
 static COUNTER: AtomicU64 = AtomicU64::new(0);
-
-fn temps() -> MutexGuard<'static, Vec<PathBuf>> {
-    TEMPS
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
 
 /// Removes every temporary file of an atomic write still in progress in this process (what
 /// the signal handler does before the process ends). Returns how many were removed.
 pub fn remove_temp_files() -> usize {
     remove_registered(&mut temps())
-}
-
-/// Removes and forgets every file in `list` (the locked registry); returns how many went.
-fn remove_registered(list: &mut Vec<PathBuf>) -> usize {
-    list.drain(..)
-        .filter(|p| std::fs::remove_file(p).is_ok())
-        .count()
 }
 
 /// Makes SIGINT (Ctrl-C), SIGTERM and SIGHUP remove the temporary files of unfinished atomic

@@ -1,6 +1,7 @@
 //! What the reader is asked for ([`ReadOptions`]) and what it returns ([`Table`],
 //! [`ReadReport`], [`ReadError`]).
 
+pub use crate::error::ReadError;
 use crate::error::{Error, Result};
 
 /// How many skipped lines a [`ReadReport`] keeps verbatim (the count is always exact).
@@ -335,27 +336,4 @@ pub struct Vec3Log {
     pub time_s: Option<Vec<f64>>,
     /// What was understood and skipped.
     pub report: ReadReport,
-}
-
-/// Why a log could not be read.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{source_name}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-pub struct ReadError {
-    /// The input's name.
-    pub source_name: String,
-    /// 1-based line, when the problem is on one line.
-    pub line: Option<usize>,
-    /// What was expected and what was found.
-    pub message: String,
-}
-
-impl ReadError {
-    /// A read error in `source` (at `line`, if known).
-    pub fn new(source: &str, line: Option<usize>, message: impl Into<String>) -> ReadError {
-        ReadError {
-            source_name: source.to_string(),
-            line,
-            message: message.into(),
-        }
-    }
 }

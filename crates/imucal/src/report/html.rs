@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{Block, Inline};
+use super::block::{Block, Inline};
 
 fn inline(out: &mut String, parts: &[Inline]) {
     for p in parts {

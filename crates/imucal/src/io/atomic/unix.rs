@@ -102,8 +102,8 @@ fn watch(read_end: libc::c_int) {
         return;
     };
     // The registry stays locked until the process ends, so no new temporary file appears.
-    let mut list = super::temps();
-    super::remove_registered(&mut list);
+    let mut list = super::registry::temps();
+    super::registry::remove_registered(&mut list);
     // SAFETY: restoring the default action and raising the signal again ends the process the
     // way the signal would have; both calls are made with valid signal numbers.
     unsafe {

@@ -19,6 +19,7 @@ use std::time::Duration;
 
 use crate::error::{Error, Result};
 
+mod common;
 #[cfg(unix)]
 mod unix;
 #[cfg(any(windows, test))]
@@ -33,24 +34,14 @@ pub(crate) use unix::set_raw;
 #[cfg(windows)]
 use windows as backend;
 
+use common::is_com_name;
+pub use common::ReadEvent;
+
 /// An open serial port in raw mode.
 #[derive(Debug)]
 pub struct SerialPort {
     inner: backend::Port,
     path: PathBuf,
-}
-
-/// What one [`SerialPort::read_timeout`] saw.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ReadEvent {
-    /// This many bytes were read into the buffer.
-    Data(usize),
-    /// Nothing arrived within the timeout (or a signal interrupted the wait).
-    Timeout,
-    /// The device went away: a hang-up, `EIO` (a USB adapter unplugged, a pty master
-    /// closed), end of file, or on Windows the driver's "device removed" / "access denied"
-    /// after an unplug.
-    Closed,
 }
 
 impl SerialPort {
@@ -107,13 +98,6 @@ fn with_hint(path: &Path, e: Error) -> Error {
         }
         e => e,
     }
-}
-
-/// Whether `name` is a Windows COM port name: `COM` (any case) and a number.
-fn is_com_name(name: &str) -> bool {
-    name.get(..3).is_some_and(|p| p.eq_ignore_ascii_case("com"))
-        && name.len() > 3
-        && name[3..].bytes().all(|b| b.is_ascii_digit())
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use std::os::unix::fs::OpenOptionsExt;
 use std::path::Path;
 use std::time::Duration;
 
-use super::ReadEvent;
+use super::common::ReadEvent;
 use crate::error::{Error, Result};
 
 /// An open tty in raw mode.

@@ -72,7 +72,7 @@ pub(super) fn open_hint(code: i32) -> Option<&'static str> {
 /// The device name to open for a port name: `COM10` and above only open as `\\.\COM10`, so
 /// every bare `COMn` gets that prefix; anything else (`\\.\COM3`, a named device) is kept.
 pub(super) fn device_name(port: &str) -> String {
-    if super::is_com_name(port) {
+    if super::common::is_com_name(port) {
         format!(r"\\.\{port}")
     } else {
         port.to_string()

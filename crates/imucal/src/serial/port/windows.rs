@@ -15,8 +15,8 @@ use windows_sys::Win32::Devices::Communication::{
 };
 use windows_sys::Win32::Foundation::HANDLE;
 
+use super::common::ReadEvent;
 use super::win32::{device_name, means_gone, open_hint, read_timeouts, DCB_FLAGS};
-use super::ReadEvent;
 use crate::error::{Error, Result};
 
 /// An open COM port.

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::PortInfo;
+use super::info::PortInfo;
 
 pub(super) fn list() -> Vec<PortInfo> {
     let mut ports = from_sysfs(Path::new("/sys/class/tty"), Path::new("/dev"));

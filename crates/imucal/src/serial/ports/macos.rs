@@ -16,8 +16,8 @@
 
 use std::ffi::{c_char, c_int, c_void, CStr};
 
+use super::info::PortInfo;
 use super::macos_names::{c_text, usb_id, without_tty_twins};
-use super::PortInfo;
 
 type CFTypeRef = *const c_void;
 type CFStringRef = *const c_void;

@@ -1,7 +1,7 @@
 //! The macOS backend's rules that need no Mac to state or test: which of a port's two device
 //! nodes is listed, and the text and numbers IOKit properties give.
 
-use super::hex_id;
+use super::info::hex_id;
 
 /// macOS makes two device nodes for every serial port: `/dev/tty.X` (opening it waits for
 /// the carrier signal) and `/dev/cu.X` (the one to record from). Keeps every name but the

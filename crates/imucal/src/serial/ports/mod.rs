@@ -17,10 +17,7 @@
 //! What can be stated without the OS (reading instance ids, UTF-16 text, the `cu`/`tty` twin
 //! rule) lives in plain functions that are tested on every platform.
 
-use std::path::PathBuf;
-
-use serde::Serialize;
-
+mod info;
 #[cfg(not(any(target_os = "macos", windows)))]
 mod linux;
 #[cfg(target_os = "macos")]
@@ -39,74 +36,13 @@ use macos as backend;
 #[cfg(windows)]
 use windows as backend;
 
-/// One serial port.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct PortInfo {
-    /// The name to pass to `--port`: `/dev/ttyACM0`, `/dev/cu.usbmodem1101`, `COM3`.
-    pub path: PathBuf,
-    /// The driver, when known: the kernel driver on Linux (`cdc_acm`, `ftdi_sio`, `cp210x`),
-    /// the driver service on Windows (`usbser`, `FTSER2K`, `silabser`).
-    pub driver: Option<String>,
-    /// Manufacturer and product as the device reports them, when known.
-    pub description: Option<String>,
-    /// USB vendor id, four lower-case hex digits as `lsusb` prints them (`2341`), for a USB
-    /// device.
-    pub vendor_id: Option<String>,
-    /// USB product id, four lower-case hex digits (`8057`), for a USB device.
-    pub product_id: Option<String>,
-    /// The USB serial number string, when the device has one.
-    pub serial_number: Option<String>,
-    /// A stable alias under `/dev/serial/by-id`, when there is one (Linux).
-    pub by_id: Option<PathBuf>,
-}
-
-impl PortInfo {
-    /// A port of which nothing but the name is known.
-    fn bare(path: PathBuf) -> PortInfo {
-        PortInfo {
-            path,
-            driver: None,
-            description: None,
-            vendor_id: None,
-            product_id: None,
-            serial_number: None,
-            by_id: None,
-        }
-    }
-
-    /// Sets the description from the manufacturer and product strings (either may be
-    /// missing or blank): `Arduino LLC` and `Nano 33 IoT` give `Arduino LLC Nano 33 IoT`.
-    fn describe(&mut self, manufacturer: Option<&str>, product: Option<&str>) {
-        let words: Vec<&str> = [manufacturer, product]
-            .into_iter()
-            .flatten()
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .collect();
-        self.description = (!words.is_empty()).then(|| words.join(" "));
-    }
-
-    /// `vendor:product` (`2341:8057`) for a USB device.
-    pub fn usb_id(&self) -> Option<String> {
-        Some(format!(
-            "{}:{}",
-            self.vendor_id.as_deref()?,
-            self.product_id.as_deref()?
-        ))
-    }
-}
+pub use info::PortInfo;
 
 /// The serial ports found, sorted by name (`COM10` after `COM9`).
 pub fn list_ports() -> Vec<PortInfo> {
     let mut ports = backend::list();
     ports.sort_by_cached_key(|p| natural_key(&p.path.to_string_lossy()));
     ports
-}
-
-/// A USB id as four lower-case hex digits, as `lsusb` and sysfs print them.
-#[cfg(any(target_os = "macos", windows, test))]
-fn hex_id(id: u16) -> String {
-    format!("{id:04x}")
 }
 
 /// Sorts names with their digit runs as numbers: `ttyUSB2` before `ttyUSB10`.
@@ -130,6 +66,7 @@ fn natural_key(name: &str) -> Vec<(String, u64)> {
 
 #[cfg(test)]
 mod tests {
+    use super::info::hex_id;
     use super::*;
 
     #[test]

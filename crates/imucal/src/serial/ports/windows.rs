@@ -29,10 +29,10 @@ use windows_sys::Win32::System::Registry::{
     KEY_READ, REG_SZ,
 };
 
+use super::info::PortInfo;
 use super::windows_ids::{
     from_wide, is_serial_port_name, manufacturer, registry_text, usb_ids, wide, without_port,
 };
-use super::PortInfo;
 
 /// UTF-16 units for a name, a registry string or a device property: device instance ids
 /// are at most 200 (`MAX_DEVICE_ID_LEN`), port and friendly names far shorter. A longer

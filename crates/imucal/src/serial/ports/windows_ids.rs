@@ -14,7 +14,7 @@
 //!   after the product id and numbers the ports in the instance part;
 //! * `ACPI\PNP0501\1`: a UART on the mainboard, no USB ids.
 
-use super::hex_id;
+use super::info::hex_id;
 
 /// What instance ids tell of a USB serial device.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -8,6 +8,7 @@
 
 use std::sync::atomic::AtomicBool;
 
+mod flag;
 #[cfg(unix)]
 mod unix;
 #[cfg(windows)]
@@ -18,7 +19,7 @@ use unix as backend;
 #[cfg(windows)]
 use windows as backend;
 
-static STOP: AtomicBool = AtomicBool::new(false);
+use flag::STOP;
 
 /// Installs the handlers (once is enough; again is harmless) and returns the flag they
 /// raise.

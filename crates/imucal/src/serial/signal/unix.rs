@@ -2,7 +2,7 @@
 
 use std::sync::atomic::Ordering;
 
-use super::STOP;
+use super::flag::STOP;
 
 extern "C" fn on_signal(_sig: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);

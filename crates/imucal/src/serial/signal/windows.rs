@@ -11,7 +11,7 @@ use std::time::Duration;
 use windows_sys::core::BOOL;
 use windows_sys::Win32::System::Console::{SetConsoleCtrlHandler, CTRL_BREAK_EVENT, CTRL_C_EVENT};
 
-use super::STOP;
+use super::flag::STOP;
 
 /// How long a closing console waits for the loop: it polls every 100 ms and syncs in
 /// milliseconds.
