@@ -572,11 +572,7 @@ impl<'a> Scan<'a> {
 }
 
 /// The leaves of a `use` tree: each full path, and the name it brings in (none for `*`).
-fn use_tree(
-    tokens: &[Token],
-    prefix: &[String],
-    leaves: &mut Vec<(Vec<String>, Option<String>)>,
-) {
+fn use_tree(tokens: &[Token], prefix: &[String], leaves: &mut Vec<(Vec<String>, Option<String>)>) {
     let mut i = 0;
     let mut path = prefix.to_vec();
     while i < tokens.len() {
