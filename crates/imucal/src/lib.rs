@@ -105,6 +105,7 @@ pub mod profile;
 pub mod report;
 pub mod serial;
 pub mod sim;
+pub mod sphere;
 pub mod stats;
 pub mod units;
 

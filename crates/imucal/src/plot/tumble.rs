@@ -7,7 +7,7 @@ use super::figure::{
     XyPanel,
 };
 use super::shapes::{circle, ellipsoid_silhouette, ellipsoid_wireframe, Ellipsoid};
-use crate::fit::coverage::{self, REGIONS};
+use crate::sphere::{self, REGIONS};
 use crate::Result;
 
 const NAME: &str = "3-D tumble";
@@ -256,7 +256,7 @@ const COVERAGE_DOTS: usize = 4000;
 /// The coverage map of the calibrated samples `corrected`: the sphere of directions in
 /// Lambert's cylindrical equal-area projection (longitude `atan2(y, x)` across, the
 /// direction's z up), cut into the [`REGIONS`] equal-area regions the fit counts
-/// ([`coverage::region`]; each a rectangle of the same area here), the sample directions as
+/// ([`sphere::region`]; each a rectangle of the same area here), the sample directions as
 /// dots and every region without a sample crossed out in [`palette::GAP`]. The title states
 /// the count, `E of 100 equal-area regions empty`, and the crosses' series is labelled with
 /// it. Series in order: the region grid, the empty regions' crosses (5 points per region: 2
@@ -264,7 +264,7 @@ const COVERAGE_DOTS: usize = 4000;
 pub fn coverage_panel(corrected: &[[f64; 3]]) -> XyPanel {
     let mut occupied = [false; REGIONS];
     for v in corrected {
-        occupied[coverage::region(*v)] = true;
+        occupied[sphere::region(*v)] = true;
     }
     let empty = occupied.iter().filter(|o| !**o).count();
     let mut panel = XyPanel::new(
@@ -280,7 +280,7 @@ pub fn coverage_panel(corrected: &[[f64; 3]]) -> XyPanel {
     let mut grid = Vec::new();
     let mut crosses = Vec::new();
     for (k, occ) in occupied.iter().enumerate() {
-        let ((z0, z1), (a, b)) = coverage::region_bounds(k);
+        let ((z0, z1), (a, b)) = sphere::region_bounds(k);
         grid.extend([[a, z1], [b, z1], [b, z0], [a, z0], [a, z1], nan]);
         if !occ {
             crosses.extend([[a, z0], [b, z1], nan, [a, z1], [b, z0]]);
