@@ -426,12 +426,18 @@ fn calibration_files_with_absurd_values_are_refused_by_field() {
 
 #[test]
 fn apply_never_prints_non_finite_values() {
-    let d = Dir::new("nan");
+    let d = Dir::new("finite-apply");
     let cal = d.file("cal.json", &cal_json(|v| v["input_scale"] = 1e6.into()));
-    let log = d.file("log.csv", "1,2,3\n1e303,0,0\n");
+    // 1e303 is beyond the reader's range: skipped, with the reason. The largest value it
+    // accepts (1e100), at the largest input scale (1e6), gives a finite sample and norm.
+    let log = d.file("log.csv", "1,2,3\n1e303,0,0\n1e100,1e100,-1e100\n");
     let out = imucal(&["apply", "--cal", p(&cal), p(&log)]);
-    expect(&out, 2, &["sample 2", "non-finite"]);
-    assert!(out.stdout.is_empty());
+    let err = expect(&out, 0, &["line 2", "out of range"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.lines().count(), 3, "{text}");
+    for word in ["inf", "NaN", "nan"] {
+        assert!(!text.contains(word) && !err.contains(word), "{text}{err}");
+    }
 }
 
 #[test]

@@ -106,6 +106,7 @@ pub mod profile;
 pub mod report;
 pub mod serial;
 pub mod sim;
+pub mod sphere;
 pub mod stats;
 mod threads;
 pub mod units;

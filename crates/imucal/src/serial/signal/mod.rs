@@ -6,8 +6,9 @@
 //! console window (or log-off, shutdown), which gives the loop time to finish its file
 //! before the system ends the process.
 
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
+mod flag;
 #[cfg(unix)]
 mod unix;
 #[cfg(windows)]
@@ -18,9 +19,7 @@ use unix as backend;
 #[cfg(windows)]
 use windows as backend;
 
-static STOP: AtomicBool = AtomicBool::new(false);
-/// The signal that raised [`STOP`] (Unix: its number; Windows: the console event plus one).
-static RECEIVED: AtomicI32 = AtomicI32::new(0);
+use flag::{RECEIVED, STOP};
 
 /// Installs the handlers (once is enough; again is harmless) and returns the flag they
 /// raise.

@@ -2,7 +2,7 @@
 
 use std::sync::atomic::Ordering;
 
-use super::{RECEIVED, STOP};
+use super::flag::{RECEIVED, STOP};
 
 extern "C" fn on_signal(sig: libc::c_int) {
     RECEIVED.store(sig, Ordering::SeqCst);
