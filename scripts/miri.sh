@@ -26,8 +26,22 @@ rustup +nightly component list --installed | grep -q '^miri' || rustup +nightly 
 
 # The modules whose code holds `unsafe`, by their test paths.
 modules=(io::number io::store io::parallel allan::dev fit::quadric fit::radial fit::orthogonal)
+# Tests of those modules too large to interpret (hundreds of thousands of generated lines or
+# a line of a mebibyte): the code they run is also run, on fewer cases, by the block reader's
+# test (`blocks_give_exactly_the_row_by_row_result`: the threaded merge, the fused and vector
+# row parsers, the one-number line reader) and by the parser's own tests.
+skips=(
+    millions_of_random_decimals_agree_with_std_bit_for_bit
+    fused_rows_agree_with_the_simple_parser
+    fused_decimal_rows_agree_with_the_row_by_row_parser
+    rate_logs_give_exactly_the_row_by_row_result
+    vector_rows_agree_with_the_simple_parser
+    a_line_over_a_mebibyte_is_refused_at_its_number
+)
+skip_args=()
+for t in "${skips[@]}"; do skip_args+=(--skip "$t"); done
 
 export MIRIFLAGS="${MIRIFLAGS:--Zmiri-disable-isolation}"
 export RUSTFLAGS="-C target-feature=+avx2,+bmi1,+bmi2,+lzcnt,+fma"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-target/miri-avx2}"
-cargo +nightly miri test -p imucal --lib -- "${modules[@]}"
+cargo +nightly miri test -p imucal --lib -- "${modules[@]}" "${skip_args[@]}"

@@ -110,8 +110,8 @@ const LONG_NUMBER_DIGITS: usize = 24;
 const LONG_LINE_CHARS: usize = 1000;
 
 /// A message as it should reach a terminal: every digit run longer than
-/// [`LONG_NUMBER_DIGITS`] (with its decimal point and fraction) in scientific notation
-/// (`1e300`, not 301 digits), and every line longer than [`LONG_LINE_CHARS`] cut to its first
+/// 24 (with its decimal point and fraction) in scientific notation
+/// (`1e300`, not 301 digits), and every line longer than 1000 characters cut to its first
 /// 400 and last 100 characters around a note of how many were left out. Short messages come
 /// back unchanged. The CLI passes every error, warning and note through it.
 pub fn tidy_message(msg: &str) -> String {

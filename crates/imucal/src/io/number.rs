@@ -39,7 +39,7 @@ impl NumError {
 /// (nanoseconds since 1970 are 1.7e18), and with it every square, product and sum that
 /// imucal takes of up to 10^9 values stays finite (1e200 · 1e9), so no statistic, norm or fit
 /// turns a value the reader accepted into `inf` or `NaN`. Clinger's exact path cannot exceed
-/// it (`2^53 · 10^22 < 1e38`), nor can Eisel-Lemire's ([`super::decimal::to_f64`] takes
+/// it (`2^53 · 10^22 < 1e38`), nor can Eisel-Lemire's (the `decimal` table takes
 /// exponents up to 80 only); the standard parser's results are checked.
 pub const MAX_MAGNITUDE: f64 = 1e100;
 

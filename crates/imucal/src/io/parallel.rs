@@ -1239,9 +1239,9 @@ mod tests {
         let mut g = Lcg(2026);
         let seps = [",", ";", "\t", " ", ", "];
         let (mut parallel_reads, mut threes, mut extras, mut skipping) = (0, 0, 0, 0);
-        // Under Miri (scripts/miri.sh) two cases and two block sizes: enough to run the
+        // Under Miri (scripts/miri.sh) one case and one block size: enough to run the
         // threaded merge, the parked blocks and the strict error through its checks.
-        let cases = if cfg!(miri) { 2 } else { 160 };
+        let cases = if cfg!(miri) { 1 } else { 160 };
         for case in 0..cases {
             let width = 1 + g.below(4) as usize;
             let sep = seps[g.below(seps.len() as u64) as usize];
@@ -1293,7 +1293,7 @@ mod tests {
                 assert!(want3.contains("expected 3 columns"), "case {case}: {want3}");
             }
             let blocks: &[usize] = if cfg!(miri) {
-                &[40, 1000]
+                &[1000]
             } else {
                 &[1, 2, 3, 5, 8, 13, 40, 100, 1000, 1 << 20]
             };

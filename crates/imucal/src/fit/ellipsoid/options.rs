@@ -89,7 +89,7 @@ pub enum FieldConstraint {
     #[default]
     Never,
     /// When the samples alone do not determine the model (the fit would be refused), fit
-    /// again with the constraint ([`EllipsoidFit::field_constrained`] says it was used).
+    /// again with the constraint ([`EllipsoidFit::field_constrained`](super::EllipsoidFit::field_constrained) says it was used).
     WhenNeeded,
     /// Always.
     Always,
@@ -104,7 +104,7 @@ pub enum Saturation {
     /// At a component of at least this magnitude, in input units.
     Limit(f64),
     /// At `32767·|scale|`, when the samples are the raw counts of a 16-bit sensor times
-    /// `scale` ([`coverage::raw_16bit_counts`]); never otherwise. The raw-count test runs
+    /// `scale` ([`coverage::raw_16bit_counts`](crate::fit::coverage::raw_16bit_counts)); never otherwise. The raw-count test runs
     /// only when some component reaches the limit.
     Raw16 {
         /// Input units per count.

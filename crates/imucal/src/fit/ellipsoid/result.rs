@@ -81,11 +81,11 @@ pub struct EllipsoidFit {
     /// Iterations (course: until converged, at most as asked; radial, ml: Levenberg–Marquardt
     /// iterations; linear: 0).
     pub iterations: usize,
-    /// Whether the known field constrained the ellipsoid's size ([`FieldConstraint`]): the
+    /// Whether the known field constrained the ellipsoid's size ([`FieldConstraint`](super::FieldConstraint)): the
     /// equal-volume radius is then `F` input units and `det M = 1`.
     pub field_constrained: bool,
     /// The target's relative tolerance `σ_t` the standard errors include
-    /// ([`TargetTolerance::relative`]; 0 when the constraint was not used).
+    /// ([`TargetTolerance::relative`](super::TargetTolerance::relative); 0 when the constraint was not used).
     pub target_tolerance: f64,
 }
 

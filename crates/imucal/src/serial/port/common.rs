@@ -1,7 +1,7 @@
 //! What the port's front (`port/mod.rs`, [`SerialPort`](super::SerialPort)) and its backends
 //! (`unix.rs`, `windows.rs`, `win32.rs`) share: what a read saw, and the COM name rule.
 
-/// What one [`SerialPort::read_timeout`] saw.
+/// What one [`SerialPort::read_timeout`](super::SerialPort::read_timeout) saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ReadEvent {
     /// This many bytes were read into the buffer.
