@@ -548,6 +548,7 @@ mod tests {
     use crate::core::mat3::Mat3;
     use crate::fit::lm::{self, Normal};
     use crate::fit::radial;
+    use crate::warning::Warning;
 
     /// A tilted ellipsoid's `a⁻¹` (input units, radius about 1000).
     const TILTED: Mat3 = [
