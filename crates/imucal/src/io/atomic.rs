@@ -10,7 +10,7 @@
 //!   symbolic link stays a link: the file it points to is replaced;
 //! * a device or FIFO (`/dev/null`, `/dev/stdout`, a named pipe): the output is written
 //!   straight into it, never replaced by a regular file;
-//! * exactly `-` ([`crate::io::is_stdio`]): the output is written to standard output, never
+//! * exactly `-` ([`is_stdio`]): the output is written to standard output, never
 //!   to a file named `-` (`./-` is that file); [`stdout_holds_output`] then says so;
 //! * a directory, a dangling symbolic link, or a path whose directory does not exist:
 //!   refused with [`Error::Input`] naming the path the user gave.
@@ -81,6 +81,12 @@ fn stdout_file() -> std::io::Result<File> {
             "standard output cannot be opened as a file here; give a file name",
         ))
     }
+}
+
+/// Whether `path` is spelled exactly `-`: standard input as an input, standard output as an
+/// output. `./-` and every other spelling name a file.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
 
 /// Removes every temporary file of an atomic write still in progress in this process (what
@@ -300,7 +306,7 @@ pub fn check_target(path: &Path) -> Result<()> {
 impl AtomicFile {
     /// Starts writing `path` (see the module docs for what each kind of path gets).
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        if crate::io::is_stdio(path) {
+        if is_stdio(path) {
             let file = stdout_file().map_err(|e| Error::io("standard output", e))?;
             STDOUT_USED.store(true, Ordering::SeqCst);
             return Ok(AtomicFile {

@@ -53,10 +53,10 @@ mod table;
 mod trickle;
 
 pub use atomic::{
-    note_stdout_closed, remove_temp_files, remove_temp_files_on_signals, stdout_holds_output,
-    write_atomic, AtomicFile,
+    is_stdio, note_stdout_closed, remove_temp_files, remove_temp_files_on_signals,
+    stdout_holds_output, write_atomic, AtomicFile,
 };
-pub use outpath::{check_output_dir, check_outputs, is_stdio, same_file};
+pub use outpath::{check_output_dir, check_outputs, same_file};
 pub use reader::{open_path, read_bytes, read_from, read_path, read_path_vec3s};
 pub use small::{not_a_file, read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
