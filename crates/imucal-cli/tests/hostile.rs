@@ -1415,7 +1415,9 @@ fn record_from_a_fifo_without_a_writer_stops_on_time() {
         .unwrap();
     assert!(st.success());
     let (out, _) = bounded(child, Duration::from_secs(10));
-    expect(&out, 0, &[]);
+    // The summary is printed, then the process ends as SIGTERM would have ended it.
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(out.status.signal(), Some(libc::SIGTERM), "{out:?}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"));
     assert_eq!(names(&d.0), ["a.csv", "b.csv", "pipe"]);
 }

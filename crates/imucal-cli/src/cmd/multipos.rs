@@ -420,10 +420,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
     if let Some(g) = &a.gyro {
         inputs.push(g);
     }
+    // The files inside -o DIR are checked against the inputs when DIR exists; a DIR that
+    // does not exist yet is made, and holds no input.
     let written: Vec<PathBuf> = match &a.output {
         Some(dir) => {
             imucal::io::check_output_dir("-o", dir)?;
-            FILES.iter().map(|n| dir.join(n)).collect()
+            if dir.is_dir() {
+                FILES.iter().map(|n| dir.join(n)).collect()
+            } else {
+                Vec::new()
+            }
         }
         None => Vec::new(),
     };
