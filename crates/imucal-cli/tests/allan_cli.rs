@@ -1,21 +1,8 @@
 //! `imucal allan` end to end: JSON fields, Kalibr file, exit codes and messages.
 
 use std::path::PathBuf;
-use std::process::Command;
 
-use crate::common::Dir;
-
-fn imucal(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::common::{imucal_text as imucal, Dir};
 
 /// Three gyro axes (deg/s): a deterministic pseudo-random white noise, 20 000 samples, in
 /// the calling test's own scratch directory (tests run in parallel).

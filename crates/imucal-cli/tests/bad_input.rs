@@ -3,9 +3,9 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 
-use crate::common::Dir;
+use crate::common::{command, Dir};
 
 /// `bytes` in the file `name` of a scratch directory of its own (removed with the `Dir`).
 fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
@@ -16,7 +16,7 @@ fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
 }
 
 fn inspect(path: &PathBuf, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
+    command()
         .arg("inspect")
         .arg(path)
         .args(extra)
@@ -189,7 +189,7 @@ fn bad_options_and_files() {
         None,
         &["all 2 data rows are zero"],
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let out = command()
         .args(["inspect", "/nonexistent/imucal.csv"])
         .output()
         .unwrap();
@@ -203,7 +203,7 @@ fn bad_options_and_files() {
 
 #[test]
 fn stdin_and_json_fields() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = command()
         .args(["inspect", "-", "--json"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())

@@ -34,7 +34,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::common::Dir;
+use crate::common::{Dir, BIN};
 
 /// The shared data as the docs spell it.
 const SHARED: &str = "../shared/data";
@@ -244,7 +244,7 @@ fn run_page(page: &Path, shared: &Path) -> (Vec<String>, String) {
     let (events, _) = events(&text);
     let scratch = Dir::new("doc-examples");
     let dir = scratch.0.clone();
-    let bin = PathBuf::from(env!("CARGO_BIN_EXE_imucal"));
+    let bin = PathBuf::from(BIN);
     let path = format!(
         "{}:{}",
         bin.parent().unwrap().display(),

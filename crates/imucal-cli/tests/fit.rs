@@ -1,11 +1,7 @@
 //! `imucal fit` end to end: the course reference through the CLI, the JSON fields, the
 //! calibration file, and the exit code of degenerate data.
 
-use std::process::Command;
-
-fn imucal() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-}
+use crate::common::command as imucal;
 
 /// `imucal fit LOG` of the simulator's accelerometer columns.
 /// Fails the test with the command's stderr unless it succeeded.
@@ -45,9 +41,8 @@ fn course_reference_through_the_cli() {
     let Some(path) = imucal_testdata::shared_file("lab/course_tumble_sim_1000.csv") else {
         return;
     };
-    let dir = std::env::temp_dir().join(format!("imucal-fit-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cal = dir.join("accel.json");
+    let dir = crate::common::Dir::new("fit-cli");
+    let cal = dir.path("accel.json");
     let scale = format!("{}", 1.0 / 16383.5);
     let out = imucal()
         .args(["--json", "fit"])
@@ -101,14 +96,12 @@ fn course_reference_through_the_cli() {
     let v_cal = c.apply(raw);
     let n = imucal::core::mat3::norm(v_cal);
     assert!((0.8..1.2).contains(&n), "{n}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn planar_data_exits_3_with_advice() {
-    let dir = std::env::temp_dir().join(format!("imucal-fit-planar-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let log = dir.join("planar.csv");
+    let dir = crate::common::Dir::new("fit-planar");
+    let log = dir.path("planar.csv");
     let rows: String = (0..300)
         .map(|i| {
             let t = i as f64 * 0.05;
@@ -134,7 +127,6 @@ fn planar_data_exits_3_with_advice() {
         "{err}"
     );
     assert!(out.stdout.is_empty());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A magnetometer calibration written by an earlier imucal (`"output_unit": "uT"`) still

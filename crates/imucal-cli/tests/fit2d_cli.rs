@@ -1,19 +1,9 @@
 //! The `ellipse`, `naive` and `apply` commands, run as a user runs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
 use imucal_testdata::shared_file;
 use serde_json::Value;
 
-use crate::common::six_position;
-
-fn imucal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .output()
-        .expect("run imucal")
-}
+use crate::common::{imucal, p as s, six_position, Dir};
 
 fn json(args: &[&str]) -> Value {
     let mut all = vec!["--json"];
@@ -33,16 +23,6 @@ fn num(v: &Value) -> f64 {
 
 fn close(x: f64, y: f64, tol: f64, what: &str) {
     assert!((x - y).abs() <= tol, "{what}: got {x}, expected {y}");
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imucal-fit2d-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// Issue #3's reference numbers, through the reader's MATLAB support and the CLI.
@@ -106,8 +86,8 @@ fn ellipse_lab_on_the_course_file() {
 
 #[test]
 fn ellipse_writes_corrected_points_and_refuses_bad_input() {
-    let dir = tempdir("ellipse");
-    let input = dir.join("pts.csv");
+    let dir = Dir::new("fit2d-ellipse");
+    let input = dir.path("pts.csv");
     // An exact ellipse, centre (3, −1), a = 2, b = 0.5 (R = 1).
     let mut text = String::from("u,v\n");
     for i in 0..24 {
@@ -115,7 +95,7 @@ fn ellipse_writes_corrected_points_and_refuses_bad_input() {
         text += &format!("{},{}\n", 3.0 + 2.0 * t.cos(), -1.0 + 0.5 * t.sin());
     }
     std::fs::write(&input, &text).unwrap();
-    let out = dir.join("corrected.csv");
+    let out = dir.path("corrected.csv");
     let v = json(&[
         "ellipse",
         s(&input),
@@ -147,12 +127,11 @@ fn ellipse_writes_corrected_points_and_refuses_bad_input() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite"));
     assert_eq!(std::fs::read_to_string(&input).unwrap(), text);
     // Points on a line: exit 3 with the reason.
-    let line = dir.join("line.csv");
+    let line = dir.path("line.csv");
     std::fs::write(&line, "1,2\n2,4\n3,6\n4,8\n5,10\n6,12\n7,14\n").unwrap();
     let o = imucal(&["ellipse", s(&line)]);
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("line"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// JakeRevino's six positions as arrays of one .m file (`FILE.m:ARRAY`); expected numbers
@@ -175,8 +154,8 @@ fn six_position_from_matlab_arrays() {
         a("zAccelUp"),
         a("zAccelDwn"),
     );
-    let dir = tempdir("six");
-    let cal = dir.join("accel.json");
+    let dir = Dir::new("fit2d-six");
+    let cal = dir.path("accel.json");
     let v = json(
         &[
             &six_position([&xp, &xm, &yp, &ym, &zp, &zm])[..],
@@ -206,7 +185,6 @@ fn six_position_from_matlab_arrays() {
     let o = imucal(&six_position([&xp, &xm, &yp, &ym, &zp, &xp]));
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not flipped"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Kuipman's files hold both positions of one axis each.
@@ -246,7 +224,7 @@ fn six_position_from_files_holding_both_positions() {
 /// ±1 g, written with units in the header.
 #[test]
 fn minmax_then_apply_round_trip() {
-    let dir = tempdir("minmax");
+    let dir = Dir::new("fit2d-minmax");
     let gain = [16000.0, 16500.0, 16250.0]; // LSB per g
     let off = [120.0, -340.0, 55.0]; // LSB
     let dirs: Vec<[f64; 3]> = vec![
@@ -269,9 +247,9 @@ fn minmax_then_apply_round_trip() {
             off[2] + gain[2] * d[2]
         );
     }
-    let log = dir.join("tumble.csv");
+    let log = dir.path("tumble.csv");
     std::fs::write(&log, &text).unwrap();
-    let cal = dir.join("cal.json");
+    let cal = dir.path("cal.json");
     let cols = ["--columns", "ax,ay,az"];
     let mut args = vec![
         "naive",
@@ -292,7 +270,7 @@ fn minmax_then_apply_round_trip() {
     }
     close(num(&v["norm_after"]["std"]), 0.0, 1e-12, "norm std");
 
-    let out = dir.join("calibrated.csv");
+    let out = dir.path("calibrated.csv");
     let mut args = vec![
         "apply",
         "--cal",
@@ -346,7 +324,7 @@ fn minmax_then_apply_round_trip() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     // A calibration file of a newer schema version is refused.
-    let newer = dir.join("newer.json");
+    let newer = dir.path("newer.json");
     let body = std::fs::read_to_string(&cal)
         .unwrap()
         .replace("\"version\": 1", "\"version\": 7");
@@ -355,10 +333,9 @@ fn minmax_then_apply_round_trip() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("version 7"));
     // A constant axis cannot give a min/max calibration: exit 3.
-    let flat = dir.join("flat.csv");
+    let flat = dir.path("flat.csv");
     std::fs::write(&flat, "1,5,3\n2,5,4\n3,5,1\n").unwrap();
     let o = imucal(&["naive", "minmax", s(&flat)]);
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("axis y"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -2,14 +2,10 @@
 //! help (short `-h` and long `--help`) with examples of itself, and lists no option the
 //! command refuses.
 
-use std::process::Command;
+use crate::common::command;
 
 fn help(path: &[String], flag: &str) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(path)
-        .arg(flag)
-        .output()
-        .unwrap();
+    let out = command().args(path).arg(flag).output().unwrap();
     assert!(
         out.status.success(),
         "imucal {} {flag} failed",

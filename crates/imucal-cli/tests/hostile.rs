@@ -203,7 +203,7 @@ fn size_caps_hold_under_a_memory_limit() {
     for case in cases {
         let script = format!("ulimit -v 524288 && exec \"$0\" {case} -o \"$1\"");
         let out = Command::new("sh")
-            .args(["-c", &script, env!("CARGO_BIN_EXE_imucal"), p(&o)])
+            .args(["-c", &script, crate::common::BIN, p(&o)])
             .output()
             .unwrap();
         expect(&out, 2, &["more than the simulator makes"]);
@@ -303,7 +303,7 @@ fn apply_in_progress(d: &Dir) -> std::process::Child {
     let cal = d.file("cal.json", &cal_json(|_| {}));
     let log = d.path("big.csv");
     std::fs::write(&log, "1,2,3\n4,5,6\n".repeat(1_500_000)).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let child = crate::common::command()
         .args([
             "apply",
             "--cal",
@@ -351,7 +351,7 @@ fn temporary_files_are_removed_when_the_disk_is_full() {
     let out_path = d.path("out.csv");
     let script = format!(
         "trap '' XFSZ; ulimit -f 64; exec '{}' sim tumble -n 200000 -o '{}'",
-        env!("CARGO_BIN_EXE_imucal"),
+        crate::common::BIN,
         p(&out_path)
     );
     let out = Command::new("sh").args(["-c", &script]).output().unwrap();
@@ -556,7 +556,7 @@ fn a_closed_or_broken_stdout_is_exit_1() {
     let (_dir, cal, log) = cal_and_log("stdout");
     let script = format!(
         "exec '{}' apply --cal '{}' '{}' >&-",
-        env!("CARGO_BIN_EXE_imucal"),
+        crate::common::BIN,
         p(&cal),
         p(&log)
     );
@@ -573,14 +573,14 @@ fn a_closed_or_broken_stdout_is_exit_1() {
         .write(true)
         .open("/dev/null")
         .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let out = crate::common::command()
         .args(["apply", "--cal", p(&cal), p(&log)])
         .stdout(Stdio::from(null))
         .output()
         .unwrap();
     expect(&out, 0, &[]);
     // A reader that goes away: exit 1, without a message.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = crate::common::command()
         .args(["sim", "tumble", "-n", "200000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -860,7 +860,7 @@ fn a_file_size_limit_leaves_no_temporary_file() {
         .arg("-c")
         .arg(format!(
             "ulimit -f 8 && exec {} sim tumble -n 100000 -o {}",
-            env!("CARGO_BIN_EXE_imucal"),
+            crate::common::BIN,
             p(&target)
         ))
         .output()
@@ -1108,7 +1108,7 @@ fn a_second_record_writer_is_refused_while_the_first_records() {
     let input = d.file("in.csv", "1,2,3\n4,5,6\n");
     let log = d.path("log.csv");
     // The first writer reads a pipe that stays open until its input is closed.
-    let mut first = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut first = crate::common::command()
         .args([
             "record",
             "--from",
@@ -1281,7 +1281,7 @@ fn a_file_made_while_the_lab_runs_is_kept() {
     let out = d.path("out");
     let (o, _) = timed(&["lab", "--quiet", "-o", p(&out)]);
     expect(&o, 0, &[]);
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = crate::common::command()
         .args(["lab", "--quiet", "--force", "-o", p(&out)])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
@@ -1344,7 +1344,7 @@ fn an_output_on_a_closed_stdout_fails_instead_of_vanishing() {
     let script = format!(
         "cd '{}' && exec '{}' sim tumble -n 5 -o - >&-",
         p(&d.0),
-        env!("CARGO_BIN_EXE_imucal")
+        crate::common::BIN
     );
     let out = Command::new("sh").args(["-c", &script]).output().unwrap();
     expect(&out, 1, &["standard output", "closed"]);
@@ -1370,7 +1370,7 @@ fn bounded(mut child: std::process::Child, limit: Duration) -> (Output, Duration
 
 /// `imucal args`, its standard streams piped, started.
 fn started(args: &[&str]) -> std::process::Child {
-    std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+    crate::common::command()
         .args(args)
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
@@ -1477,7 +1477,7 @@ fn a_line_of_400000_fields_is_inspected_in_linear_time() {
 /// `IMUCAL_MAX_VALUES`), with exit 2, instead of growing without bound; a bad cap is refused.
 #[test]
 fn an_endless_standard_input_is_refused_at_the_cap() {
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = crate::common::command()
         .args(["allan", "-", "--rate", "100"])
         .env("IMUCAL_MAX_VALUES", "300000")
         .stdin(std::process::Stdio::piped())
@@ -1499,7 +1499,7 @@ fn an_endless_standard_input_is_refused_at_the_cap() {
     let (out, _) = bounded(child, Duration::from_secs(30));
     feeder.join().unwrap();
     expect(&out, 2, &["<stdin>", "300000 values", "IMUCAL_MAX_VALUES"]);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let out = crate::common::command()
         .args(["allan", "-", "--rate", "100"])
         .env("IMUCAL_MAX_VALUES", "lots")
         .output()
@@ -1513,7 +1513,7 @@ fn limited(limit_kb: u64, env: &[(&str, &str)], args: &[&str]) -> Output {
     Command::new("sh")
         .arg("-c")
         .arg(format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_imucal"))
+        .arg(crate::common::BIN)
         .args(args)
         .envs(env.iter().copied())
         .output()
@@ -1590,7 +1590,7 @@ fn a_matlab_script_past_the_cap_is_refused() {
     let d = Dir::new("matlab-cap");
     let body: String = (0..5000).map(|i| format!("{i}\n")).collect();
     let f = d.file("x.m", &format!("x = [\n{body}];\n"));
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let o = crate::common::command()
         .args(["allan", p(&f), "--rate", "100"])
         .env("IMUCAL_MAX_VALUES", "1000")
         .output()

@@ -1,17 +1,10 @@
 //! `imucal sim multipos` and `imucal multipos` as a user runs them: a simulated session
 //! calibrated back to its truth, the Xsens logs against imu_tk's results, and the refusals.
 
-use crate::common::imucal_in as imucal;
-use std::path::{Path, PathBuf};
+use crate::common::{imucal_in as imucal, Dir};
+use std::path::Path;
 
 use serde_json::Value;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imucal-mp-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn sim(dir: &Path, poses: &str) {
     let o = imucal(
@@ -54,15 +47,15 @@ fn one_log() -> Vec<&'static str> {
 /// calibration files hold T, K, b and the matrix T K.
 #[test]
 fn simulated_session_recovers_its_truth() {
-    let d = tmp("truth");
-    sim(&d, "30");
+    let d = Dir::new("mp-cli-truth");
+    sim(&d.0, "30");
     let mut args = one_log();
     args.extend(["10", "-o", "cal", "--plot", "mp.svg", "--json"]);
-    let o = imucal(&args, &d);
+    let o = imucal(&args, &d.0);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: Value = serde_json::from_slice(&o.stdout).unwrap();
     let truth: Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("t.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(d.path("t.json")).unwrap()).unwrap();
     let p = &truth["parameters"];
     let num = |v: &Value| v.as_f64().unwrap();
     for i in 0..3 {
@@ -87,7 +80,7 @@ fn simulated_session_recovers_its_truth() {
         );
     }
     let cal: Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("cal/gyro.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(d.path("cal/gyro.json")).unwrap()).unwrap();
     assert_eq!(cal["output_unit"], "deg/s");
     let (t, k, m) = (
         &cal["quality"]["misalignment_T"],
@@ -100,7 +93,7 @@ fn simulated_session_recovers_its_truth() {
             assert!((tk - num(&m[i][j])).abs() < 1e-15, "matrix is T K");
         }
     }
-    assert!(std::fs::read_to_string(d.join("mp.svg"))
+    assert!(std::fs::read_to_string(d.path("mp.svg"))
         .unwrap()
         .contains("<svg"));
 }
@@ -115,7 +108,7 @@ fn xsens_logs_match_imu_tk() {
     ) else {
         return;
     };
-    let d = tmp("xsens");
+    let d = Dir::new("mp-cli-xsens");
     let o = imucal(
         &[
             "--json",
@@ -132,7 +125,7 @@ fn xsens_logs_match_imu_tk() {
             "--gravity",
             "9.81744",
         ],
-        &d,
+        &d.0,
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -160,38 +153,38 @@ fn refused(o: &std::process::Output, words: &[&str]) {
 /// Six poses: the accelerometer fit refuses, saying how many orientations it needs.
 #[test]
 fn too_few_poses_are_refused() {
-    let d = tmp("few");
-    sim(&d, "6");
+    let d = Dir::new("mp-cli-few");
+    sim(&d.0, "6");
     let mut args = one_log();
     args.push("10");
-    refused(&imucal(&args, &d), &["6 still poses", "at least 9"]);
+    refused(&imucal(&args, &d.0), &["6 still poses", "at least 9"]);
 }
 
 /// No still interval as long as asked for: refused with what to record.
 #[test]
 fn no_still_interval_is_refused() {
-    let d = tmp("nostill");
-    sim(&d, "12");
+    let d = Dir::new("mp-cli-nostill");
+    sim(&d.0, "12");
     let mut args = one_log();
     args.extend(["10", "--min-still", "60"]);
-    refused(&imucal(&args, &d), &["no still interval of 60 s"]);
+    refused(&imucal(&args, &d.0), &["no still interval of 60 s"]);
 }
 
 /// A gyroscope log that never turns while the accelerometer does: refused.
 #[test]
 fn no_rotation_between_poses_is_refused() {
-    let d = tmp("nomotion");
-    sim(&d, "12");
-    let csv = std::fs::read_to_string(d.join("s.csv")).unwrap();
+    let d = Dir::new("mp-cli-nomotion");
+    sim(&d.0, "12");
+    let csv = std::fs::read_to_string(d.path("s.csv")).unwrap();
     let mut flat = String::from("t_s,gx,gy,gz\n");
     for (i, line) in csv.lines().skip(1).enumerate() {
         let t = line.split(',').next().unwrap();
         flat += &format!("{t},{},{},{}\n", 10 + (i % 3) as i32, -5, 3);
     }
-    std::fs::write(d.join("flat.csv"), flat).unwrap();
+    std::fs::write(d.path("flat.csv"), flat).unwrap();
     let o = imucal(
         &[&["multipos", "s.csv", "flat.csv"][..], &COLUMNS, &["10"]].concat(),
-        &d,
+        &d.0,
     );
     refused(&o, &["shows no rotation between the still poses"]);
 }

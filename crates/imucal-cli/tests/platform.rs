@@ -2,9 +2,9 @@
 //! pipe, `ports --json`, and what `sim device` says where it is not available.
 
 use std::io::Write;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
-use crate::common::{imucal, p, Dir};
+use crate::common::{command, imucal, p, Dir};
 use serde_json::Value;
 
 /// A PuTTY capture: its banner, a boot message, CRLF rows, a row of the wrong width, a blank
@@ -70,7 +70,7 @@ fn record_from_a_crlf_capture_keeps_every_complete_row() {
 fn record_from_a_pipe_reads_standard_input_to_its_end() {
     let dir = Dir::new("from-pipe");
     let out = dir.path("piped.csv");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = command()
         .args(["--json", "record", "--from", "-", "-o", p(&out)])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())

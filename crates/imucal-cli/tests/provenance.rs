@@ -1,18 +1,6 @@
 //! The calibration file's `created` stamp and `SOURCE_DATE_EPOCH`.
 
-use std::process::{Command, Output};
-
-use crate::common::Dir;
-
-/// `imucal ARGS` in `dir` with `SOURCE_DATE_EPOCH` set to `epoch`.
-fn imucal_at(epoch: &str, dir: &std::path::Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .current_dir(dir)
-        .env("SOURCE_DATE_EPOCH", epoch)
-        .output()
-        .unwrap()
-}
+use crate::common::{imucal_at, Dir};
 
 const FIT: [&str; 9] = [
     "fit",

@@ -16,14 +16,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_imucal");
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imucal-rec-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{Dir, BIN};
 
 struct Device {
     child: Child,
@@ -172,8 +165,8 @@ fn u(v: &Value, k: &str) -> u64 {
 
 #[test]
 fn thirty_seconds_at_1khz_lose_no_sample() {
-    let dir = temp_dir("1khz");
-    let log = dir.join("log.csv");
+    let dir = Dir::new("rec-1khz");
+    let log = dir.path("log.csv");
     let dev = device(&[
         "--rate",
         "1000",
@@ -211,13 +204,12 @@ fn thirty_seconds_at_1khz_lose_no_sample() {
         let g = ((r[1] * r[1] + r[2] * r[2] + r[3] * r[3]) as f64).sqrt();
         assert!((g - 16384.0).abs() < 100.0, "not 1 g: {r:?}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn garbage_cr_only_and_pause_are_counted_not_written() {
-    let dir = temp_dir("garbage");
-    let log = dir.join("log.csv");
+    let dir = Dir::new("rec-garbage");
+    let log = dir.path("log.csv");
     let dev = device(&[
         "--rate",
         "1000",
@@ -263,13 +255,12 @@ fn garbage_cr_only_and_pause_are_counted_not_written() {
     assert_eq!(table.names[0], "c1");
     assert_eq!(table.columns[0][1999], 1999.0);
     assert_eq!(table.time_s.as_deref().unwrap()[0], times[0]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn sigterm_leaves_a_valid_log_of_everything_received() {
-    let dir = temp_dir("sigterm");
-    let log = dir.join("log.csv");
+    let dir = Dir::new("rec-sigterm");
+    let log = dir.path("log.csv");
     let dev = device(&["--rate", "1000", "--counter", "--partial-first"]);
     let mut rec = record_from(dev.path.to_str().unwrap(), &log, &[]);
     std::thread::sleep(Duration::from_millis(1500));
@@ -291,14 +282,13 @@ fn sigterm_leaves_a_valid_log_of_everything_received() {
     terminate(&dev.child);
     let sent = device_summary(dev, Duration::from_secs(10));
     assert!(u(&sent, "samples_sent") as usize >= n);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn reconnect_goes_on_in_the_same_file_after_an_unplug() {
-    let dir = temp_dir("reconnect");
-    let log = dir.join("log.csv");
-    let link = dir.join("imu");
+    let dir = Dir::new("rec-reconnect");
+    let log = dir.path("log.csv");
+    let link = dir.path("imu");
     let dev = device(&[
         "--rate",
         "500",
@@ -328,14 +318,13 @@ fn reconnect_goes_on_in_the_same_file_after_an_unplug() {
     assert_counter_from_zero(&rows, 1500);
     let gap = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     assert!(gap > 0.8, "no unplug gap in the host times ({gap} s)");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn an_unplug_without_reconnect_keeps_the_log_and_exits_1() {
-    let dir = temp_dir("unplug");
-    let log = dir.join("log.csv");
-    let link = dir.join("imu");
+    let dir = Dir::new("rec-unplug");
+    let log = dir.path("log.csv");
+    let link = dir.path("imu");
     let mut dev = device(&[
         "--rate",
         "200",
@@ -357,13 +346,12 @@ fn an_unplug_without_reconnect_keeps_the_log_and_exits_1() {
     assert_counter_from_zero(&rows, n);
     terminate(&dev.child);
     wait(&mut dev.child, Duration::from_secs(10));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn an_existing_log_is_not_overwritten_and_append_checks_columns() {
-    let dir = temp_dir("exists");
-    let log = dir.join("log.csv");
+    let dir = Dir::new("rec-exists");
+    let log = dir.path("log.csv");
     std::fs::write(&log, "host_time_s,ax,ay,az\n1.0,1,2,3\n").unwrap();
     let mut dev = device(&["--rate", "200"]);
     let port = dev.path.to_str().unwrap().to_string();
@@ -394,5 +382,4 @@ fn an_existing_log_is_not_overwritten_and_append_checks_columns() {
     assert_eq!(rows.len(), 6);
     terminate(&dev.child);
     wait(&mut dev.child, Duration::from_secs(10));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,19 +1,11 @@
 //! `imucal sim` and `imucal compare` as a user runs them: same seed, same bytes across
 //! processes; no silent overwrite; compare reads truth and calibration files on either side.
 
-use crate::common::imucal_in as imucal;
-use std::path::PathBuf;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imucal-sim-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{imucal_in as imucal, Dir};
 
 #[test]
 fn same_seed_same_bytes_across_runs() {
-    let d = tmp("det");
+    let d = Dir::new("sim-cli-det");
     for (csv, truth) in [("a.csv", "a.json"), ("b.csv", "b.json")] {
         let o = imucal(
             &[
@@ -32,11 +24,11 @@ fn same_seed_same_bytes_across_runs() {
                 "--truth",
                 truth,
             ],
-            &d,
+            &d.0,
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let read = |f: &str| std::fs::read(d.join(f)).unwrap();
+    let read = |f: &str| std::fs::read(d.path(f)).unwrap();
     assert_eq!(read("a.csv"), read("b.csv"));
     assert_eq!(read("a.json"), read("b.json"));
     for (sub, extra) in [
@@ -46,24 +38,23 @@ fn same_seed_same_bytes_across_runs() {
         for f in ["g1.csv", "g2.csv"] {
             let mut args = vec!["sim", sub, "--seed", "9", "-o", f, "--force"];
             args.extend_from_slice(extra);
-            assert!(imucal(&args, &d).status.success());
+            assert!(imucal(&args, &d.0).status.success());
         }
         assert_eq!(read("g1.csv"), read("g2.csv"));
     }
     // An existing file is not overwritten without --force (exit code 2, file unchanged).
     let o = imucal(
         &["sim", "tumble", "-n", "10", "--seed", "6", "-o", "a.csv"],
-        &d,
+        &d.0,
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
     assert_eq!(read("a.csv"), read("b.csv"));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn compare_truth_with_itself_and_a_perturbed_calibration() {
-    let d = tmp("cmp");
+    let d = Dir::new("sim-cli-cmp");
     assert!(imucal(
         &[
             "sim",
@@ -75,7 +66,7 @@ fn compare_truth_with_itself_and_a_perturbed_calibration() {
             "--truth",
             "truth.json"
         ],
-        &d
+        &d.0
     )
     .status
     .success());
@@ -88,7 +79,7 @@ fn compare_truth_with_itself_and_a_perturbed_calibration() {
             "--sensor",
             "mag",
         ],
-        &d,
+        &d.0,
     );
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -98,11 +89,11 @@ fn compare_truth_with_itself_and_a_perturbed_calibration() {
     // A plain calibration file on the other side: the truth's accel entry with its offset
     // moved by 0.01 g along x gives offset_error 0.01.
     let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("truth.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(d.path("truth.json")).unwrap()).unwrap();
     let mut cal = truth["accel"].clone();
     let x = cal["offset"][0].as_f64().unwrap();
     cal["offset"][0] = serde_json::json!(x + 0.01);
-    std::fs::write(d.join("cal.json"), serde_json::to_string(&cal).unwrap()).unwrap();
+    std::fs::write(d.path("cal.json"), serde_json::to_string(&cal).unwrap()).unwrap();
     let o = imucal(
         &[
             "--json",
@@ -112,7 +103,7 @@ fn compare_truth_with_itself_and_a_perturbed_calibration() {
             "--sensor",
             "accel",
         ],
-        &d,
+        &d.0,
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -121,12 +112,14 @@ fn compare_truth_with_itself_and_a_perturbed_calibration() {
         "{v}"
     );
     // Without --sensor a two-sensor truth file is ambiguous: a clear error, exit code 2.
-    let o = imucal(&["compare", "truth.json", "cal.json"], &d);
+    let o = imucal(&["compare", "truth.json", "cal.json"], &d.0);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--sensor"));
     // Six-position writes its twelve files and truth.
-    let o = imucal(&["sim", "six-position", "-o", "six", "--samples", "20"], &d);
+    let o = imucal(
+        &["sim", "six-position", "-o", "six", "--samples", "20"],
+        &d.0,
+    );
     assert!(o.status.success());
-    assert_eq!(std::fs::read_dir(d.join("six")).unwrap().count(), 13);
-    std::fs::remove_dir_all(&d).unwrap();
+    assert_eq!(std::fs::read_dir(d.path("six")).unwrap().count(), 13);
 }

@@ -1,4 +1,5 @@
-//! Helpers shared by the CLI tests: a scratch directory and running the `imucal` binary.
+//! Helpers shared by the CLI tests: a scratch directory and running the `imucal` binary (every
+//! test file runs it through these, so a change to how it is run is made once).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -40,12 +41,28 @@ impl Drop for Dir {
     }
 }
 
+/// The path of the `imucal` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_imucal");
+
+/// A command for the `imucal` binary, for tests that set stdin, the environment or spawn it.
+pub fn command() -> Command {
+    Command::new(BIN)
+}
+
 /// Runs the `imucal` binary with `args` and returns its output.
 pub fn imucal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
-        .args(args)
-        .output()
-        .unwrap()
+    command().args(args).output().unwrap()
+}
+
+/// Runs the `imucal` binary with `args` and returns its exit code (-1 when killed by a
+/// signal), stdout and stderr as text.
+pub fn imucal_text(args: &[&str]) -> (i32, String, String) {
+    let out = imucal(args);
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// A path as `&str`, for argument lists.
@@ -55,9 +72,15 @@ pub fn p(path: &Path) -> &str {
 
 /// Runs the `imucal` binary with `args` in the working directory `dir`.
 pub fn imucal_in(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
+    command().args(args).current_dir(dir).output().unwrap()
+}
+
+/// Runs the `imucal` binary with `args` in `dir` with `SOURCE_DATE_EPOCH` set to `epoch`.
+pub fn imucal_at(epoch: &str, dir: &Path, args: &[&str]) -> Output {
+    command()
         .args(args)
         .current_dir(dir)
+        .env("SOURCE_DATE_EPOCH", epoch)
         .output()
         .unwrap()
 }
