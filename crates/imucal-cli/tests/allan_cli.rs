@@ -2,21 +2,16 @@
 
 use std::path::PathBuf;
 
-use crate::common::{imucal_text as imucal, Dir};
+use crate::common::{imucal_text as imucal, Dir, Lcg};
 
 /// Three gyro axes (deg/s): a deterministic pseudo-random white noise, 20 000 samples, in
 /// the calling test's own scratch directory (tests run in parallel).
 fn gyro_file(dir: &Dir) -> PathBuf {
     let path = dir.path("gyro.csv");
     let mut s = String::from("gx,gy,gz\n");
-    let mut state = 12345u64;
-    let mut next = || {
-        // xorshift64*, mapped to a uniform in (-0.5, 0.5): white noise of variance 1/12.
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut r = Lcg(12345);
+    // A uniform in [-0.5, 0.5): white noise of variance 1/12.
+    let mut next = || r.uniform() - 0.5;
     for _ in 0..20_000 {
         s += &format!("{},{},{}\n", 0.1 * next(), 0.2 * next(), 0.1 * next());
     }

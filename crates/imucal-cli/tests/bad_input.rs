@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Output, Stdio};
 
-use crate::common::{command, Dir};
+use crate::common::{command, Dir, Lcg};
 
 /// `bytes` in the file `name` of a scratch directory of its own (removed with the `Dir`).
 fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
@@ -43,15 +43,8 @@ fn refused(name: &str, bytes: &[u8], extra: &[&str], line: Option<usize>, reason
 }
 
 fn lcg_bytes(n: usize, seed: u64) -> Vec<u8> {
-    let mut x = seed;
-    (0..n)
-        .map(|_| {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 56) as u8
-        })
-        .collect()
+    let mut r = Lcg(seed);
+    (0..n).map(|_| (r.next_u64() >> 56) as u8).collect()
 }
 
 #[test]

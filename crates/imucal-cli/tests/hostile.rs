@@ -444,12 +444,9 @@ fn apply_never_prints_non_finite_values() {
 fn ellipse_on_a_short_arc_is_refused() {
     let d = Dir::new("arc");
     let mut s = String::from("x,y\n");
-    let mut x = 7u64;
+    let mut r = crate::common::Lcg(7);
     for i in 0..400 {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let noise = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.04;
+        let noise = (r.uniform() - 0.5) * 0.04;
         let a = (-23.0 + 46.0 * i as f64 / 399.0f64).to_radians();
         s += &format!(
             "{},{}\n",
@@ -772,12 +769,9 @@ fn absurd_numbers_are_refused_and_shown_short() {
 fn a_gap_in_the_time_stamps_is_found_not_averaged() {
     let d = Dir::new("time-gap");
     let mut text = String::from("t,gx\n");
-    let mut state = 7u64;
+    let mut r = crate::common::Lcg(7);
     for i in 0..4000 {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let noise = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let noise = r.uniform() - 0.5;
         let t = i as f64 * 0.01 + if i >= 1000 { 1000.0 } else { 0.0 };
         text += &format!("{t:.3},{noise:.6}\n");
     }

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use imucal_testdata::shared_file;
 
-use crate::common::{imucal, p as s, six_position, Dir};
+use crate::common::{imucal, p as s, six_position, Dir, Lcg};
 
 /// Writes a file in `d` and returns its path as a string, for argument lists.
 fn file(d: &Dir, name: &str, text: &str) -> String {
@@ -120,23 +120,6 @@ fn check_svg(path: &Path, e: &Expect) {
         path.display(),
         e.min_markers
     );
-}
-
-/// A deterministic uniform number in [0, 1) (64-bit LCG, high bits).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Approximately normal, mean 0, std 1 (sum of 12 uniforms).
-    fn gauss(&mut self) -> f64 {
-        (0..12).map(|_| self.next()).sum::<f64>() - 6.0
-    }
 }
 
 const ELLIPSE: Expect = expect(1400, 640, "2-D ellipse fit");

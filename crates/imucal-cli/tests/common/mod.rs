@@ -85,6 +85,31 @@ pub fn imucal_at(epoch: &str, dir: &Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// The tests' one deterministic random generator: a 64-bit LCG (Knuth's MMIX constants),
+/// seeded by its field, so every run draws the same data.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// The next 64-bit state.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0
+    }
+
+    /// A uniform number in [0, 1) (the high 53 bits).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Approximately normal, mean 0, std 1 (sum of 12 uniforms).
+    pub fn gauss(&mut self) -> f64 {
+        (0..12).map(|_| self.uniform()).sum::<f64>() - 6.0
+    }
+}
+
 /// `naive six-position` on six logs, each after its flag, in the order +x, −x, +y, −y, +z,
 /// −z: `naive six-position --x-plus F1 --x-minus F2 ... --z-minus F6`.
 pub fn six_position(files: [&str; 6]) -> Vec<&str> {
