@@ -108,6 +108,8 @@ pub mod serial;
 pub mod sim;
 pub mod sphere;
 pub mod stats;
+#[cfg(test)]
+mod testing;
 mod threads;
 pub mod units;
 pub mod warning;

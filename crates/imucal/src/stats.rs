@@ -318,11 +318,9 @@ mod tests {
     fn rows_at_once_are_push_block_bit_for_bit() {
         // One to nine columns of awkward values (offsets, -0.0, mixed magnitudes), in blocks
         // of uneven lengths (0, 1, 7, 512 rows): every column must give push_block's bits.
-        let mut x: u64 = 7;
+        let mut g = crate::testing::Lcg(7);
         let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            let x = g.next_u64();
             match (x >> 60) % 4 {
                 0 => -0.0,
                 1 => 1e9 + (x >> 40) as f64 * 0.125,

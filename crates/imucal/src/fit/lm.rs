@@ -193,13 +193,10 @@ mod tests {
     #[test]
     fn stops_on_the_step_in_standard_errors() {
         let n = 2000;
-        let mut seed = 12345u64;
+        let mut g = crate::testing::Lcg(12345);
         let data: Vec<(f64, f64)> = (0..n)
             .map(|i| {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let u = g.uniform() - 0.5;
                 let t = i as f64 / 200.0;
                 (t, 3.0 * (-0.7 * t).exp() + 0.05 * u)
             })

@@ -634,15 +634,13 @@ mod tests {
     fn simple_path_on_random_rows() {
         // Random integer and decimal rows (LCG): the fast path accepts each and agrees with
         // parse_line bit for bit.
-        let mut x: u64 = 7;
+        let mut g = crate::testing::Lcg(7);
         let mut fast = Vec::new();
         let mut slow = Vec::new();
         for _ in 0..5000 {
             let mut line = String::new();
             for c in 0..6 {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                let x = g.next_u64();
                 let v = ((x >> 33) % 65536) as i64 - 32768;
                 if c > 0 {
                     line.push(',');

@@ -428,6 +428,7 @@ fn slow(b: &[u8]) -> Result<f64, NumError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Lcg;
 
     fn std_parse(s: &str) -> f64 {
         s.parse().unwrap()
@@ -507,11 +508,9 @@ mod tests {
     fn random_decimals_agree_with_std() {
         // A deterministic LCG walks through many digit strings; each must round-trip exactly
         // like `str::parse`.
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut g = Lcg(0x2545_f491_4f6c_dd1d);
         for _ in 0..20_000 {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            let x = g.next_u64();
             let int = (x >> 33) % 1_000_000;
             let frac = (x >> 13) % 100_000;
             let exp = ((x >> 5) % 40) as i32 - 20;
@@ -526,16 +525,17 @@ mod tests {
         }
     }
 
-    /// A small deterministic generator (64-bit LCG, high bits).
-    struct Lcg(u64);
+    /// What these tests draw from the shared generator: 64 bits, its high half first.
+    trait Draws {
+        fn next(&mut self) -> u64;
+        fn below(&mut self, n: u64) -> u64;
+        fn digits(&mut self, k: u32) -> u64;
+        fn any_digits(&mut self) -> u64;
+    }
 
-    impl Lcg {
+    impl Draws for Lcg {
         fn next(&mut self) -> u64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            self.0.rotate_left(32)
+            self.next_u64().rotate_left(32)
         }
         fn below(&mut self, n: u64) -> u64 {
             self.next() % n

@@ -1038,17 +1038,18 @@ mod tests {
     use super::*;
     use crate::io::trickle::Trickle;
     use crate::io::{ColumnSel, ReadOptions, Table, Vec3Log};
+    use crate::testing::Lcg;
 
-    /// A small deterministic generator (64-bit LCG, high bits).
-    struct Lcg(u64);
+    /// What these tests draw from the shared generator: its high 31 bits.
+    trait Draws {
+        fn next(&mut self) -> u64;
+        fn below(&mut self, n: u64) -> u64;
+        fn chance(&mut self, percent: u64) -> bool;
+    }
 
-    impl Lcg {
+    impl Draws for Lcg {
         fn next(&mut self) -> u64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            self.0 >> 33
+            self.next_u64() >> 33
         }
         fn below(&mut self, n: u64) -> u64 {
             self.next() % n

@@ -144,14 +144,11 @@ mod tests {
     /// The running variance equals the two-pass variance of each window.
     #[test]
     fn running_variance_matches_two_pass() {
-        let mut seed = 7u64;
+        let mut g = crate::testing::Lcg(7);
         let samples: Vec<[f64; 3]> = (0..400)
             .map(|i| {
                 std::array::from_fn(|a| {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    32768.0 + (seed >> 40) as f64 / 1e5 + (i * (a + 1)) as f64 * 0.01
+                    32768.0 + (g.next_u64() >> 40) as f64 / 1e5 + (i * (a + 1)) as f64 * 0.01
                 })
             })
             .collect();
