@@ -269,13 +269,8 @@ fn tumble_figure_has_projections_3d_view_norms_and_histogram() {
 
 /// Calibrated directions of a tumble: `n` uniform unit vectors, only those with z >= `zmin`.
 fn directions(n: usize, zmin: f64) -> Vec<[f64; 3]> {
-    let mut seed = 77u64;
-    let mut next = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut g = crate::support::Lcg(77);
+    let mut next = move || g.uniform();
     (0..n)
         .map(|_| {
             let z = zmin + (1.0 - zmin) * next();

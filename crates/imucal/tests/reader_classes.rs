@@ -408,13 +408,8 @@ fn utf16_logs_are_decoded() {
 fn inspect_ranks_a_still_gyroscope_first_and_hints_nanoseconds() {
     // A still MPU-9250 gyro at 100 Hz: bias (-380, 165, 5) counts plus white noise of about
     // 7 counts (uniform, from an LCG), time stamps in nanoseconds.
-    let mut x: u64 = 1;
-    let mut noise = || {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((x >> 33) % 25) as i64 - 12
-    };
+    let mut g = crate::support::Lcg(1);
+    let mut noise = || ((g.next_u64() >> 33) % 25) as i64 - 12;
     let mut text = String::from("t_ns,gx,gy,gz\n");
     for i in 0..ROWS {
         let t = 1_700_000_000_000_000_000u64 + i as u64 * 10_000_000;
