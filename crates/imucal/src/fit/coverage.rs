@@ -55,11 +55,7 @@ pub fn check_spread(mean: Vec3, cov: &Mat3) -> Result<()> {
     }
     let axis_name = |col: usize| {
         let v = eig.eigenvectors.column(order[col]);
-        let (k, _) = (0..3)
-            .map(|k| (k, v[k].abs()))
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .unwrap_or((0, 0.0));
-        k
+        largest_axis([v[0], v[1], v[2]])
     };
     if l[1].sqrt() < 0.05 * l[0].sqrt() {
         let k = axis_name(0);
@@ -127,10 +123,7 @@ pub fn check_hemispheres(samples: &[Vec3], mean: Vec3, centre: Vec3) -> Result<(
     if far as f64 >= 0.02 * count as f64 {
         return Ok(());
     }
-    let (k, _) = (0..3)
-        .map(|k| (k, m[k].abs()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, 0.0));
+    let k = largest_axis(m);
     let sign = if m[k] > 0.0 { "+" } else { "-" };
     let other = if m[k] > 0.0 { "-" } else { "+" };
     let rot: Vec<&str> = (0..3).filter(|i| *i != k).map(|i| AXES[i]).collect();
@@ -213,16 +206,26 @@ impl Coverage {
     }
 }
 
+/// The index of `v`'s component largest in magnitude: the sensor axis `v` is nearest to.
+fn largest_axis(v: Vec3) -> usize {
+    (0..3)
+        .map(|k| (k, v[k].abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(0, |(k, _)| k)
+}
+
+/// `v` as a unit vector, and the sensor axis nearest to it when within 15° of it.
+fn unit_and_axis(v: Vec3) -> (Vec3, Option<usize>) {
+    let u = mat3::scale(v, 1.0 / mat3::norm(v).max(1e-300));
+    let k = largest_axis(u);
+    (u, (u[k].abs() >= 15f64.to_radians().cos()).then_some(k))
+}
+
 /// A direction in the sensor's axes in words: `+z axis` when within 15° of an axis, else the
 /// unit vector, `direction (0.71, 0.00, -0.71)`.
 pub fn direction_words(v: Vec3) -> String {
-    let n = mat3::norm(v);
-    let u = mat3::scale(v, 1.0 / n.max(1e-300));
-    let (k, c) = (0..3)
-        .map(|k| (k, u[k].abs()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, 0.0));
-    if c >= 15f64.to_radians().cos() {
+    let (u, axis) = unit_and_axis(v);
+    if let Some(k) = axis {
         format!("{}{} axis", if u[k] > 0.0 { "+" } else { "-" }, AXES[k])
     } else {
         format!("direction ({:.2}, {:.2}, {:.2})", u[0], u[1], u[2])
@@ -232,13 +235,8 @@ pub fn direction_words(v: Vec3) -> String {
 /// How to bring the sensor's `v` side to face the field, in words: rotate about an axis at
 /// right angles to `v` (named when `v` is within 15° of a sensor axis).
 pub fn rotation_words(v: Vec3) -> String {
-    let n = mat3::norm(v);
-    let u = mat3::scale(v, 1.0 / n.max(1e-300));
-    let (k, c) = (0..3)
-        .map(|k| (k, u[k].abs()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, 0.0));
-    if c >= 15f64.to_radians().cos() {
+    let (u, axis) = unit_and_axis(v);
+    if let Some(k) = axis {
         let rot: Vec<&str> = (0..3).filter(|i| *i != k).map(|i| AXES[i]).collect();
         format!("rotate the sensor about its {} or {} axis", rot[0], rot[1])
     } else {
