@@ -3,9 +3,9 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 
-use crate::common::Dir;
+use crate::common::{command, Dir, Lcg};
 
 /// `bytes` in the file `name` of a scratch directory of its own (removed with the `Dir`).
 fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
@@ -16,7 +16,7 @@ fn scratch(name: &str, bytes: &[u8]) -> (Dir, PathBuf) {
 }
 
 fn inspect(path: &PathBuf, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imucal"))
+    command()
         .arg("inspect")
         .arg(path)
         .args(extra)
@@ -43,15 +43,8 @@ fn refused(name: &str, bytes: &[u8], extra: &[&str], line: Option<usize>, reason
 }
 
 fn lcg_bytes(n: usize, seed: u64) -> Vec<u8> {
-    let mut x = seed;
-    (0..n)
-        .map(|_| {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 56) as u8
-        })
-        .collect()
+    let mut r = Lcg(seed);
+    (0..n).map(|_| (r.next_u64() >> 56) as u8).collect()
 }
 
 #[test]
@@ -189,7 +182,7 @@ fn bad_options_and_files() {
         None,
         &["all 2 data rows are zero"],
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let out = command()
         .args(["inspect", "/nonexistent/imucal.csv"])
         .output()
         .unwrap();
@@ -203,7 +196,7 @@ fn bad_options_and_files() {
 
 #[test]
 fn stdin_and_json_fields() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_imucal"))
+    let mut child = command()
         .args(["inspect", "-", "--json"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
