@@ -44,7 +44,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::calfile::CalibrationFile;
-use crate::plot::Figure;
+use crate::plot::{keeping_canvas, Figure};
 use crate::report::{Inline, Report};
 use crate::threads::spawn_or_run;
 
@@ -510,18 +510,20 @@ impl Lab {
     /// Renders this lab's figure files (PNG, then SVG, figure by figure) ahead of
     /// [`output::files`], until `stop` is set: a thread whose steps are done renders while
     /// another's still run. A figure that fails to render is left to [`output::files`], which
-    /// reports the error.
+    /// reports the error. The figures reuse one PNG pixel buffer, freed at the end.
     pub(crate) fn render_ahead(&mut self, stop: &std::sync::atomic::AtomicBool) {
-        for (stem, figure) in &self.figures {
-            for png in [true, false] {
-                if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                    return;
-                }
-                if let Ok(file) = output::render(stem, figure, png) {
-                    self.rendered.push(file);
+        keeping_canvas(|| {
+            for (stem, figure) in &self.figures {
+                for png in [true, false] {
+                    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                        return;
+                    }
+                    if let Ok(file) = output::render(stem, figure, png) {
+                        self.rendered.push(file);
+                    }
                 }
             }
-        }
+        })
     }
 
     /// The figure file `name` if [`Lab::render_ahead`] rendered it.

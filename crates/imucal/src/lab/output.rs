@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::lab::Lab;
-use crate::plot::Figure;
+use crate::plot::{keeping_canvas, Figure};
 use crate::threads::spawn_or_run;
 use crate::{Error, Result};
 
@@ -153,22 +153,25 @@ pub fn write_new_files(files: &[LabFile], dir: &Path) -> Result<()> {
 }
 
 /// `f` of every item, on up to `threads` threads taking the next item as they finish one;
-/// the results in the items' order.
+/// the results in the items' order. Each thread keeps its PNG pixel buffer from one item to
+/// the next and frees it at the end ([`keeping_canvas`]).
 fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let threads = threads.clamp(1, items.len().max(1));
     if threads == 1 {
-        return items.iter().map(f).collect();
+        return keeping_canvas(|| items.iter().map(f).collect());
     }
     let next = AtomicUsize::new(0);
     let work = || {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            let Some(item) = items.get(i) else {
-                return done;
-            };
-            done.push((i, f(item)));
-        }
+        keeping_canvas(|| {
+            let mut done = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else {
+                    return done;
+                };
+                done.push((i, f(item)));
+            }
+        })
     };
     let mut all: Vec<(usize, R)> = std::thread::scope(|s| {
         let others: Vec<_> = (1..threads).map(|_| spawn_or_run(s, work)).collect();

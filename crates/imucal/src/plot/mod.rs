@@ -59,6 +59,8 @@ pub use naive::{naive, NaivePlot};
 pub use shapes::{Ellipse2, Ellipsoid};
 pub use tumble::{coverage_panel, histogram, tumble, TumblePlot};
 
+pub(crate) use render::keeping_canvas;
+
 use crate::{Error, Result};
 
 /// Smallest accepted figure side in pixels.

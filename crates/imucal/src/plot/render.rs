@@ -4,6 +4,7 @@
 //! so rendering needs no fontconfig and no system fonts. SVG text is written as `<text>`
 //! elements in the generic `sans-serif` family, which every SVG viewer and browser has.
 
+use std::cell::{Cell, RefCell};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
@@ -77,16 +78,38 @@ pub(crate) fn to_svg(fig: &Figure) -> Result<String, Failure> {
     Ok(out)
 }
 
+thread_local! {
+    /// The thread's pixel buffer, kept from one rendering to the next while the thread is
+    /// inside [`keeping_canvas`]: memory touched for the first time costs a page fault per
+    /// 4 KB (about 7 ms for the tumble's 8.1 MB on a VM), refilling it with white does not.
+    /// Outside, it is freed after each rendering, so a long-lived thread holds no pixels.
+    static CANVAS: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    /// Whether the thread is inside [`keeping_canvas`].
+    static KEEP: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f` with the thread's PNG pixel buffer kept from one rendering to the next (for a
+/// batch of figures, as the lab renders them), then frees it when the outermost call ends
+/// (also when `f` panics).
+pub(crate) fn keeping_canvas<R>(f: impl FnOnce() -> R) -> R {
+    /// Restores the outer state; the outermost frees the buffer.
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            KEEP.set(self.0);
+            if !self.0 {
+                CANVAS.take();
+            }
+        }
+    }
+    let _restore = Restore(KEEP.replace(true));
+    f()
+}
+
 /// Renders `fig` to a PNG file's bytes.
 pub(crate) fn to_png(fig: &Figure) -> Result<Vec<u8>, Failure> {
     ensure_font()?;
-    // The thread's pixel buffer, kept from one rendering to the next: memory touched for the
-    // first time costs a page fault per 4 KB (about 7 ms for the tumble's 8.1 MB on a VM),
-    // refilling it with white does not.
-    thread_local! {
-        static CANVAS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
-    }
-    CANVAS.with_borrow_mut(|rgb| {
+    let png = CANVAS.with_borrow_mut(|rgb| {
         rgb.clear();
         rgb.resize(fig.width as usize * fig.height as usize * 3, 255);
         {
@@ -95,7 +118,11 @@ pub(crate) fn to_png(fig: &Figure) -> Result<Vec<u8>, Failure> {
             root.present().map_err(fail)?;
         }
         png::encode_rgb(fig.width, fig.height, rgb)
-    })
+    });
+    if !KEEP.get() {
+        CANVAS.take();
+    }
+    png
 }
 
 fn color(c: Rgb) -> RGBColor {
@@ -550,6 +577,37 @@ fn draw_3d<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The capacity of this thread's pixel buffer, in bytes.
+    fn canvas_bytes() -> usize {
+        CANVAS.with_borrow(Vec::capacity)
+    }
+
+    /// A large figure's pixels are freed after rendering it; inside [`keeping_canvas`] they
+    /// are kept for the next figure (the same bytes come out) and freed when it ends.
+    #[test]
+    fn the_pixel_buffer_is_freed_unless_a_batch_keeps_it() {
+        let fig = Figure {
+            title: "large".into(),
+            width: 1600,
+            height: 1200,
+            columns: 1,
+            panels: vec![Panel::Xy(XyPanel::new("a panel", "x", "y"))],
+        };
+        let pixels = 1600 * 1200 * 3;
+        let alone = to_png(&fig).expect("renders");
+        assert_eq!(canvas_bytes(), 0, "a rendering alone keeps its pixels");
+        keeping_canvas(|| {
+            assert!(to_png(&fig).expect("renders") == alone);
+            assert!(canvas_bytes() >= pixels, "the batch lost its buffer");
+            keeping_canvas(|| to_png(&fig).expect("renders"));
+            assert!(
+                canvas_bytes() >= pixels,
+                "an inner batch freed the outer one's buffer"
+            );
+        });
+        assert_eq!(canvas_bytes(), 0, "the batch's end kept the pixels");
+    }
 
     #[test]
     fn linear_labels_are_short_and_never_negative_zero() {
