@@ -8,7 +8,7 @@ use imucal_testdata::shared_file;
 
 /// Everything a run leaves besides its wall times.
 struct Outcome {
-    /// The files, names and bytes (a calibration file's `created` time of day left out).
+    /// The files, names and bytes.
     files: Vec<(String, Vec<u8>)>,
     terminal_notes: Vec<String>,
     terminal_info: Vec<String>,
@@ -16,27 +16,17 @@ struct Outcome {
     timed: Vec<String>,
 }
 
-fn outcome(lab: &Lab) -> Outcome {
-    let undated = |bytes: Vec<u8>| -> Vec<u8> {
-        let text = String::from_utf8(bytes).expect("a calibration file is text");
-        let kept: Vec<&str> = text
-            .lines()
-            .filter(|l| !l.trim_start().starts_with("\"created\": "))
-            .collect();
-        assert_eq!(kept.len() + 1, text.lines().count(), "one `created` line");
-        kept.join("\n").into_bytes()
-    };
-    let files = output::files(lab, 1)
+/// The outcome of `lab`, its calibration files all created at one fixed time, as
+/// `SOURCE_DATE_EPOCH` fixes it for a run (set for the whole process, it cannot be set in a
+/// test among others).
+fn outcome(mut lab: Lab) -> Outcome {
+    for (_, cal) in &mut lab.calfiles {
+        cal.provenance.created = imucal::calfile::rfc3339_from_unix(1_781_222_400);
+    }
+    let files = output::files(&lab, 1)
         .expect("the lab renders")
         .into_iter()
-        .map(|f| {
-            let bytes = if f.name.ends_with(".cal.json") {
-                undated(f.bytes)
-            } else {
-                f.bytes
-            };
-            (f.name, bytes)
-        })
+        .map(|f| (f.name, f.bytes))
         .collect();
     let timed = lab.timings.iter().map(|(what, _)| what.clone()).collect();
     Outcome {
@@ -139,7 +129,7 @@ fn a_manifest_lab_on_two_threads_gives_the_one_thread_lab() {
     assert!(!one.terminal_notes.is_empty());
     assert!(one.figures.len() >= 5);
     // Two threads: the same lab.
-    let (a, b) = (outcome(&one), outcome(&two));
+    let (a, b) = (outcome(one), outcome(two));
     assert_eq!(a.terminal_notes, b.terminal_notes, "terminal notes");
     assert_eq!(a.terminal_info, b.terminal_info, "terminal info");
     assert_eq!(a.timed, b.timed, "steps in order");

@@ -197,25 +197,13 @@ fn named(e: Error, file: &str) -> Error {
 mod tests {
     use super::*;
 
-    /// The files of a built-in lab, without the calibration files' `created` stamp (the
-    /// clock's second).
-    fn stamped_out(files: &[LabFile]) -> Vec<(String, Vec<u8>)> {
-        files
-            .iter()
-            .map(|f| {
-                let bytes = if f.name.ends_with(".cal.json") {
-                    let text = String::from_utf8(f.bytes.clone()).expect("JSON is UTF-8");
-                    let kept: Vec<&str> = text
-                        .lines()
-                        .filter(|l| !l.contains("\"created\""))
-                        .collect();
-                    kept.join("\n").into_bytes()
-                } else {
-                    f.bytes.clone()
-                };
-                (f.name.clone(), bytes)
-            })
-            .collect()
+    /// `lab` with every calibration file created at one fixed time, as `SOURCE_DATE_EPOCH`
+    /// fixes it for a run (set for the whole process, it cannot be set in a test among others).
+    fn dated_alike(mut lab: Lab) -> Lab {
+        for (_, cal) in &mut lab.calfiles {
+            cal.provenance.created = crate::calfile::rfc3339_from_unix(1_781_222_400);
+        }
+        lab
     }
 
     /// Rendering on several threads gives the bytes of a one-thread run, file for file; the
@@ -262,9 +250,17 @@ mod tests {
             html.contains(drawing),
             "the report lacks ellipse.svg's drawing"
         );
+        let first = files(&dated_alike(lab), 1).expect("renders");
         let again = crate::lab::builtin::run(&mut |_| {}).expect("runs");
-        let again = files(&again, 2).expect("renders");
-        assert!(stamped_out(&one) == stamped_out(&again), "two runs differ");
+        let again = files(&dated_alike(again), 2).expect("renders");
+        assert_eq!(first.len(), again.len());
+        for (a, b) in first.iter().zip(&again) {
+            assert!(
+                a.name == b.name && a.bytes == b.bytes,
+                "two runs differ in {}",
+                a.name
+            );
+        }
     }
 
     /// Files land with their bytes, several at a time; a file already there is an error and
