@@ -297,10 +297,16 @@ pub fn check_target(path: &Path) -> Result<()> {
     classify(path).map(|_| ())
 }
 
+/// Whether `path` is spelled exactly `-`: standard input as an input, standard output as an
+/// output. `./-` and every other spelling name a file.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
 impl AtomicFile {
     /// Starts writing `path` (see the module docs for what each kind of path gets).
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        if crate::io::is_stdio(path) {
+        if is_stdio(path) {
             let file = stdout_file().map_err(|e| Error::io("standard output", e))?;
             STDOUT_USED.store(true, Ordering::SeqCst);
             return Ok(AtomicFile {

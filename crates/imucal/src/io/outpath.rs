@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
+pub use super::atomic::is_stdio;
 use crate::error::{Error, Result};
 
 /// Whether two paths name the same file: for existing files the same device and inode on
@@ -41,12 +42,6 @@ fn normalised(p: &Path) -> Option<PathBuf> {
         .ok()
         .map(|d| d.join(name))
         .or_else(|| std::path::absolute(p).ok())
-}
-
-/// Whether `path` is spelled exactly `-`: standard input as an input, standard output as an
-/// output. `./-` and every other spelling name a file.
-pub fn is_stdio(path: &Path) -> bool {
-    path.as_os_str() == "-"
 }
 
 /// Fails ([`Error::Input`]) when two of `outputs` (each the option that names it and its
