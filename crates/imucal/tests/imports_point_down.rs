@@ -15,10 +15,7 @@ use std::path::Path;
 /// Circles that run through rooms other developers are rebuilding; each is to be untied there,
 /// and then removed from this list (a listed circle that no longer exists fails the test too, so
 /// the list can only shrink).
-const ALLOWED: &[(&[&str], &str)] = &[(
-    &["lab/mod.rs", "lab/output.rs"],
-    "`lab/output.rs` takes `Lab` from `lab/mod.rs`, which calls it; `lab/` is being split",
-)];
+const ALLOWED: &[(&[&str], &str)] = &[];
 
 #[test]
 fn no_file_of_the_library_imports_itself() {

@@ -33,6 +33,7 @@
 pub mod builtin;
 pub mod calreport;
 pub mod data;
+mod file;
 pub mod init;
 pub mod manifest;
 pub mod outdir;
@@ -201,7 +202,7 @@ pub struct Lab {
     /// Warnings of the current step.
     pending: Vec<String>,
     /// Figure files rendered ahead of [`output::files`] (which then takes them as they are).
-    rendered: Vec<output::LabFile>,
+    rendered: Vec<file::LabFile>,
 }
 
 /// Runs two groups of a lab's steps: `mine` on the calling thread and `theirs` on a second
@@ -518,8 +519,8 @@ impl Lab {
                     if stop.load(std::sync::atomic::Ordering::Relaxed) {
                         return;
                     }
-                    if let Ok(file) = output::render(stem, figure, png) {
-                        self.rendered.push(file);
+                    if let Ok(done) = file::render(stem, figure, png) {
+                        self.rendered.push(done);
                     }
                 }
             }
@@ -527,7 +528,7 @@ impl Lab {
     }
 
     /// The figure file `name` if [`Lab::render_ahead`] rendered it.
-    pub(crate) fn rendered(&self, name: &str) -> Option<&output::LabFile> {
+    pub(crate) fn rendered(&self, name: &str) -> Option<&file::LabFile> {
         self.rendered.iter().find(|f| f.name == name)
     }
 

@@ -9,25 +9,16 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
+use crate::lab::file::render;
+pub use crate::lab::file::LabFile;
 use crate::lab::Lab;
-use crate::plot::{keeping_canvas, Figure};
+use crate::plot::keeping_canvas;
 use crate::threads::spawn_or_run;
 use crate::{Error, Result};
 
 /// Files written at the same time: writing is mostly waiting for the disk to sync each file,
 /// so more writers than cores keep it busy.
 const WRITERS: usize = 8;
-
-/// One output file: its name in the output directory and its bytes.
-#[derive(Debug, Clone)]
-pub struct LabFile {
-    /// The file name (`tumble_accel.png`, `report.html`...).
-    pub name: String,
-    /// The bytes.
-    pub bytes: Vec<u8>,
-    /// How long rendering it took (wall time on its thread; zero for the small text files).
-    pub took: Duration,
-}
 
 /// The number of threads the machine runs at once (1 when it cannot tell).
 pub fn cores() -> usize {
@@ -112,23 +103,6 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
         took: Duration::ZERO,
     });
     Ok(out)
-}
-
-/// `STEM.png` (when `png`) or `STEM.svg` of `figure`, with the time rendering it took.
-///
-/// Errors: the figure's own (size out of range, rendering failure).
-pub(crate) fn render(stem: &str, figure: &Figure, png: bool) -> Result<LabFile> {
-    let start = Instant::now();
-    let bytes = if png {
-        figure.to_png()
-    } else {
-        figure.to_svg().map(String::into_bytes)
-    }?;
-    Ok(LabFile {
-        name: format!("{stem}.{}", if png { "png" } else { "svg" }),
-        bytes,
-        took: start.elapsed(),
-    })
 }
 
 /// Writes each file into `dir`, a directory made for this run alone, which then takes the
