@@ -34,6 +34,7 @@ mod blocks;
 mod decimal;
 pub mod decode;
 pub mod detect;
+mod fused_row;
 pub mod inspect;
 pub mod line;
 pub mod lines;
