@@ -33,6 +33,7 @@
 pub mod builtin;
 pub mod calreport;
 pub mod data;
+mod file;
 pub mod init;
 pub mod manifest;
 pub mod outdir;
@@ -44,7 +45,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::calfile::CalibrationFile;
-use crate::plot::Figure;
+use crate::plot::{keeping_canvas, Figure};
 use crate::report::{Inline, Report};
 use crate::threads::spawn_or_run;
 
@@ -201,7 +202,7 @@ pub struct Lab {
     /// Warnings of the current step.
     pending: Vec<String>,
     /// Figure files rendered ahead of [`output::files`] (which then takes them as they are).
-    rendered: Vec<output::LabFile>,
+    rendered: Vec<file::LabFile>,
 }
 
 /// Runs two groups of a lab's steps: `mine` on the calling thread and `theirs` on a second
@@ -510,22 +511,24 @@ impl Lab {
     /// Renders this lab's figure files (PNG, then SVG, figure by figure) ahead of
     /// [`output::files`], until `stop` is set: a thread whose steps are done renders while
     /// another's still run. A figure that fails to render is left to [`output::files`], which
-    /// reports the error.
+    /// reports the error. The figures reuse one PNG pixel buffer, freed at the end.
     pub(crate) fn render_ahead(&mut self, stop: &std::sync::atomic::AtomicBool) {
-        for (stem, figure) in &self.figures {
-            for png in [true, false] {
-                if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                    return;
-                }
-                if let Ok(file) = output::render(stem, figure, png) {
-                    self.rendered.push(file);
+        keeping_canvas(|| {
+            for (stem, figure) in &self.figures {
+                for png in [true, false] {
+                    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                        return;
+                    }
+                    if let Ok(done) = file::render(stem, figure, png) {
+                        self.rendered.push(done);
+                    }
                 }
             }
-        }
+        })
     }
 
     /// The figure file `name` if [`Lab::render_ahead`] rendered it.
-    pub(crate) fn rendered(&self, name: &str) -> Option<&output::LabFile> {
+    pub(crate) fn rendered(&self, name: &str) -> Option<&file::LabFile> {
         self.rendered.iter().find(|f| f.name == name)
     }
 

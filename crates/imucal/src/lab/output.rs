@@ -9,25 +9,16 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
+use crate::lab::file::render;
+pub use crate::lab::file::LabFile;
 use crate::lab::Lab;
-use crate::plot::Figure;
+use crate::plot::keeping_canvas;
 use crate::threads::spawn_or_run;
 use crate::{Error, Result};
 
 /// Files written at the same time: writing is mostly waiting for the disk to sync each file,
 /// so more writers than cores keep it busy.
 const WRITERS: usize = 8;
-
-/// One output file: its name in the output directory and its bytes.
-#[derive(Debug, Clone)]
-pub struct LabFile {
-    /// The file name (`tumble_accel.png`, `report.html`...).
-    pub name: String,
-    /// The bytes.
-    pub bytes: Vec<u8>,
-    /// How long rendering it took (wall time on its thread; zero for the small text files).
-    pub took: Duration,
-}
 
 /// The number of threads the machine runs at once (1 when it cannot tell).
 pub fn cores() -> usize {
@@ -114,23 +105,6 @@ pub fn files(lab: &Lab, threads: usize) -> Result<Vec<LabFile>> {
     Ok(out)
 }
 
-/// `STEM.png` (when `png`) or `STEM.svg` of `figure`, with the time rendering it took.
-///
-/// Errors: the figure's own (size out of range, rendering failure).
-pub(crate) fn render(stem: &str, figure: &Figure, png: bool) -> Result<LabFile> {
-    let start = Instant::now();
-    let bytes = if png {
-        figure.to_png()
-    } else {
-        figure.to_svg().map(String::into_bytes)
-    }?;
-    Ok(LabFile {
-        name: format!("{stem}.{}", if png { "png" } else { "svg" }),
-        bytes,
-        took: start.elapsed(),
-    })
-}
-
 /// Writes each file into `dir`, a directory made for this run alone, which then takes the
 /// output directory's place whole (so readers see the earlier run or the complete new one):
 /// each file is created new (an existing file is an error, never replaced), several at a
@@ -153,22 +127,25 @@ pub fn write_new_files(files: &[LabFile], dir: &Path) -> Result<()> {
 }
 
 /// `f` of every item, on up to `threads` threads taking the next item as they finish one;
-/// the results in the items' order.
+/// the results in the items' order. Each thread keeps its PNG pixel buffer from one item to
+/// the next and frees it at the end ([`keeping_canvas`]).
 fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let threads = threads.clamp(1, items.len().max(1));
     if threads == 1 {
-        return items.iter().map(f).collect();
+        return keeping_canvas(|| items.iter().map(f).collect());
     }
     let next = AtomicUsize::new(0);
     let work = || {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            let Some(item) = items.get(i) else {
-                return done;
-            };
-            done.push((i, f(item)));
-        }
+        keeping_canvas(|| {
+            let mut done = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else {
+                    return done;
+                };
+                done.push((i, f(item)));
+            }
+        })
     };
     let mut all: Vec<(usize, R)> = std::thread::scope(|s| {
         let others: Vec<_> = (1..threads).map(|_| spawn_or_run(s, work)).collect();
@@ -194,25 +171,13 @@ fn named(e: Error, file: &str) -> Error {
 mod tests {
     use super::*;
 
-    /// The files of a built-in lab, without the calibration files' `created` stamp (the
-    /// clock's second).
-    fn stamped_out(files: &[LabFile]) -> Vec<(String, Vec<u8>)> {
-        files
-            .iter()
-            .map(|f| {
-                let bytes = if f.name.ends_with(".cal.json") {
-                    let text = String::from_utf8(f.bytes.clone()).expect("JSON is UTF-8");
-                    let kept: Vec<&str> = text
-                        .lines()
-                        .filter(|l| !l.contains("\"created\""))
-                        .collect();
-                    kept.join("\n").into_bytes()
-                } else {
-                    f.bytes.clone()
-                };
-                (f.name.clone(), bytes)
-            })
-            .collect()
+    /// `lab` with every calibration file created at one fixed time, as `SOURCE_DATE_EPOCH`
+    /// fixes it for a run (set for the whole process, it cannot be set in a test among others).
+    fn dated_alike(mut lab: Lab) -> Lab {
+        for (_, cal) in &mut lab.calfiles {
+            cal.provenance.created = crate::calfile::rfc3339_from_unix(1_781_222_400);
+        }
+        lab
     }
 
     /// Rendering on several threads gives the bytes of a one-thread run, file for file; the
@@ -259,9 +224,17 @@ mod tests {
             html.contains(drawing),
             "the report lacks ellipse.svg's drawing"
         );
+        let first = files(&dated_alike(lab), 1).expect("renders");
         let again = crate::lab::builtin::run(&mut |_| {}).expect("runs");
-        let again = files(&again, 2).expect("renders");
-        assert!(stamped_out(&one) == stamped_out(&again), "two runs differ");
+        let again = files(&dated_alike(again), 2).expect("renders");
+        assert_eq!(first.len(), again.len());
+        for (a, b) in first.iter().zip(&again) {
+            assert!(
+                a.name == b.name && a.bytes == b.bytes,
+                "two runs differ in {}",
+                a.name
+            );
+        }
     }
 
     /// Files land with their bytes, several at a time; a file already there is an error and
