@@ -45,6 +45,11 @@ pub struct InputArgs {
     /// Fail on any line that is not data, instead of skipping it.
     #[arg(long)]
     pub strict: bool,
+
+    /// Read only the lines of this record kind, from a log that prints one line per sensor or
+    /// message (`Gyro: x= ...`, `Mag: x= ...`; `$VNYMR,...`): the label starting its lines.
+    #[arg(long, value_name = "LABEL")]
+    pub record: Option<String>,
 }
 
 impl InputArgs {
@@ -80,6 +85,8 @@ impl InputArgs {
             rate_hz: self.rate,
             keep_zeros: self.keep_zeros,
             strict: self.strict,
+            record: self.record.clone(),
+            sensor: kind,
         })
     }
 }

@@ -284,8 +284,9 @@ fn a_terminal_banner_is_never_the_header() {
 }
 
 #[test]
-fn comment_lines_are_never_the_header() {
-    // `#` lines before the header and the data, `%` lines among the rows.
+fn comment_lines_are_not_the_header_unless_they_name_every_field() {
+    // `#` lines before the header and the data, `%` lines among the rows. (A comment that
+    // names every field is the header: `commented_headers_name_the_columns_with_units`.)
     let mut text = String::from("# logged by imu.ino\n# rate 50 Hz\nmx\tmy\tmz\n# start\n");
     for i in 0..ROWS {
         let v = values(i);
@@ -313,8 +314,9 @@ fn comment_lines_are_never_the_header() {
     for (k, c) in [1, 2, 3].into_iter().enumerate() {
         assert_eq!(col_mean(&t, k), mean(0..ROWS, c));
     }
-    // A comment with no header: names by field, the comment skipped.
-    let bare: String = std::iter::once("# x y z\n".to_string())
+    // A comment with no header (prose, not one name per field): names by field, the
+    // comment skipped.
+    let bare: String = std::iter::once("# logged by imu.ino at 50 Hz\n".to_string())
         .chain((0..ROWS).map(|i| format!("{},{},{}\n", values(i)[0], values(i)[1], values(i)[2])))
         .collect();
     let f = Scratch::new("bare.csv", bare.as_bytes());

@@ -62,10 +62,49 @@ fn text(r: &Inspection) -> String {
             _ => "",
         }
     );
+    if r.checksums {
+        s += "checksums NMEA *hh checked (a sentence that fails is a skipped line)\n";
+    }
+    for k in &r.records {
+        s += &format!(
+            "record    {}{}: {} ({}: {})\n",
+            k.label,
+            if r.record.as_ref() == Some(&k.label) {
+                " (read)"
+            } else {
+                ""
+            },
+            counted(k.lines, "line"),
+            counted(k.columns.len(), "column"),
+            k.columns.join(", ")
+        );
+    }
+    if r.record.is_none() && !r.records.is_empty() {
+        for n in &r.notes {
+            let e = r.records.iter().find(|k| k.columns.len() >= 3);
+            s += &format!(
+                "\n{n}, e.g. --record {}\n",
+                e.unwrap_or(&r.records[0]).label
+            );
+        }
+        return s;
+    }
     if let Some(h) = r.header_line {
         s += &format!("header    line {h}\n");
     }
     s += &format!("columns   {}: {}\n", r.columns, r.column_names.join(", "));
+    if r.column_units.iter().any(|u| !u.is_empty()) {
+        s += &format!(
+            "units     {}\n",
+            r.column_names
+                .iter()
+                .zip(&r.column_units)
+                .filter(|(_, u)| !u.is_empty())
+                .map(|(n, u)| format!("{n} [{u}]"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     // Where a skipped column shifts them, both numberings: position among the numeric
     // columns and the file's field (which --columns takes).
     let shifted = r.column_fields.iter().enumerate().any(|(i, &f)| f != i + 1);

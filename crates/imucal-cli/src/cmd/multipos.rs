@@ -153,6 +153,8 @@ fn options(a: &Args, columns: Option<&str>) -> Result<ReadOptions> {
         rate_hz: a.rate,
         keep_zeros: true,
         strict: a.strict,
+        record: None,
+        sensor: None,
     })
 }
 

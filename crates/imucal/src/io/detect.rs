@@ -13,7 +13,8 @@
 //! whose fields look like names; labelled fields (`X: 1`) name columns instead.
 
 use super::line::{
-    has_control, is_banner, is_comment, looks_like_name, parse_fields, text_fields, FieldKind, Sep,
+    field_texts, has_control, is_banner, is_comment, looks_like_name, parse_fields, text_fields,
+    FieldKind, Sep,
 };
 use super::shape::{LineKind, Scratch, Shape};
 use super::table::{ReadError, SkippedColumn};
@@ -23,8 +24,12 @@ use super::table::{ReadError, SkippedColumn};
 pub struct Layout {
     /// The rows' separator, fields and numeric columns.
     pub shape: Shape,
-    /// Names of the numeric columns (`c1`, `c2`, ... by field when the file names none).
+    /// Names of the numeric columns (`c1`, `c2`, ... by field when the file names none),
+    /// without their units.
     pub names: Vec<String>,
+    /// The unit the header gives each numeric column (`ns` for `timestamp [ns]`, `ms` for
+    /// `timestamp(ms)`), empty when none.
+    pub units: Vec<String>,
     /// The non-data columns.
     pub skipped_columns: Vec<SkippedColumn>,
     /// Whether the columns are named by field labels (`X: -23`).
@@ -119,7 +124,7 @@ fn groups(sample: &[(usize, Vec<u8>)], sep: Sep) -> (Vec<Group>, usize) {
                 FieldKind::Num => g.numeric[f] += 1,
                 FieldKind::Empty => g.empty[f] += 1,
                 FieldKind::Text(_) if g.sample[f].is_none() => {
-                    let t = texts.get_or_insert_with(|| text_fields(line, sep));
+                    let t = texts.get_or_insert_with(|| field_texts(line, sep));
                     g.sample[f] = t.get(f).cloned();
                 }
                 FieldKind::Text(_) => {}
@@ -157,6 +162,7 @@ fn candidates(sample: &[(usize, Vec<u8>)], sep: Sep, groups: &[Group]) -> Vec<Ca
                 fields: g.fields,
                 value_of,
                 needed: Vec::new(),
+                filter: None,
             }
         };
         let (fit, first_fit) = fit(sample, &shape);
@@ -245,26 +251,41 @@ pub fn detect(name: &str, sample: &[(usize, Vec<u8>)]) -> Result<Option<Layout>,
         .all(|&f| labels.get(f).is_some_and(|l| !l.is_empty()));
     let mut header_line = None;
     let mut header: Vec<String> = Vec::new();
+    let mut units = vec![String::new(); data_fields.len()];
     let names = if labelled {
         data_fields.iter().map(|&f| labels[f].clone()).collect()
     } else {
         let last = data_fields.last().copied().unwrap_or(0);
-        let found = sample[..first]
+        let mut before = sample[..first]
             .iter()
             .rev()
-            .find(|(_, l)| !(l.trim_ascii().is_empty() || is_comment(l) || is_banner(l)))
-            .and_then(|(n, l)| {
-                let f = text_fields(l, shape.sep);
-                let fits = f.len() > last
-                    && f.len() <= shape.fields
-                    && data_fields.iter().all(|&d| looks_like_name(&f[d]));
-                fits.then_some((*n, f))
-            });
+            .filter(|(_, l)| !(l.trim_ascii().is_empty() || is_banner(l)));
+        // The last comment line before the data names the columns when it holds one clear
+        // name per field (`#timestamp [ns],w_RS_S_x [rad s^-1],...`, `# time tx ty tz`).
+        let nearest = before.next();
+        let commented = nearest
+            .filter(|(_, l)| is_comment(l))
+            .and_then(|(n, l)| comment_header(l, shape).map(|f| (*n, f)));
+        let found = commented.or_else(|| {
+            nearest
+                .into_iter()
+                .chain(before)
+                .find(|(_, l)| !is_comment(l))
+                .and_then(|(n, l)| {
+                    let f = text_fields(l, shape.sep);
+                    let fits = f.len() > last
+                        && f.len() <= shape.fields
+                        && data_fields.iter().all(|&d| looks_like_name(&f[d]));
+                    fits.then_some((*n, f))
+                })
+        });
         match found {
             Some((n, f)) => {
                 header_line = Some(n);
-                let names = data_fields.iter().map(|&d| f[d].clone()).collect();
-                header = f;
+                let (names, u): (Vec<String>, Vec<String>) =
+                    data_fields.iter().map(|&d| split_unit(&f[d])).unzip();
+                units = u;
+                header = f.iter().map(|h| split_unit(h).0).collect();
                 names
             }
             None => data_fields.iter().map(|d| format!("c{}", d + 1)).collect(),
@@ -290,10 +311,46 @@ pub fn detect(name: &str, sample: &[(usize, Vec<u8>)]) -> Result<Option<Layout>,
     Ok(Some(Layout {
         shape: best.shape,
         names,
+        units,
         skipped_columns,
         labelled,
         header_line,
     }))
+}
+
+/// The fields of a comment line (`#` or `%` cut off) when they are the header of rows of
+/// `shape`: as many as the rows' fields, split at the rows' separator or else at whitespace,
+/// and each one clear name (no spaces but before a unit: `w_RS_S_x [rad s^-1]`).
+fn comment_header(line: &[u8], shape: &Shape) -> Option<Vec<String>> {
+    let t = line.trim_ascii();
+    let body = t.get(1..)?.trim_ascii_start();
+    let clear = |f: &str| {
+        let (name, _) = split_unit(f);
+        looks_like_name(&name) && !name.contains(char::is_whitespace)
+    };
+    [shape.sep, Sep::Whitespace].into_iter().find_map(|sep| {
+        let f = text_fields(body, sep);
+        (f.len() == shape.fields && f.iter().all(|n| clear(n))).then_some(f)
+    })
+}
+
+/// A header name and its unit: `timestamp [ns]` is `timestamp` in `ns`, `gyro_x (deg/s)` and
+/// `timestamp(ms)` are `gyro_x` in `deg/s` and `timestamp` in `ms`. A bracket that names an
+/// axis or an index (`Accel(x)`, `a[2]`) is part of the name; no bracket, no unit.
+pub fn split_unit(field: &str) -> (String, String) {
+    let f = field.trim();
+    let split = |open: char, close: char| -> Option<(String, String)> {
+        let inner = f.strip_suffix(close)?;
+        let at = inner.rfind(open)?;
+        let (name, unit) = (inner[..at].trim(), inner[at + open.len_utf8()..].trim());
+        let axis = matches!(unit.to_ascii_lowercase().as_str(), "x" | "y" | "z" | "w");
+        let index = unit.chars().all(|c| c.is_ascii_digit());
+        (!name.is_empty() && !unit.is_empty() && !axis && !index)
+            .then(|| (name.to_string(), unit.to_string()))
+    };
+    split('[', ']')
+        .or_else(|| split('(', ')'))
+        .unwrap_or_else(|| (f.to_string(), String::new()))
 }
 
 #[cfg(test)]

@@ -16,9 +16,9 @@ use super::decode::Decoded;
 use super::matlab::{is_array_start, parse_matlab};
 use super::parallel::BLOCK as PARALLEL_BLOCK;
 use super::reader::{open_path, stream_runs};
-use super::stream::RowReader;
+use super::stream::{Mode, RowReader};
 use super::table::{
-    ArrayInfo, ReadError, ReadOptions, Scalar, SkippedColumn, SkippedLine, SKIPPED_KEPT,
+    ArrayInfo, ReadError, ReadOptions, RecordKind, Scalar, SkippedColumn, SkippedLine, SKIPPED_KEPT,
 };
 use crate::error::Result;
 use crate::profile::PROFILES;
@@ -118,6 +118,17 @@ pub struct Inspection {
     pub columns: usize,
     /// Names of the columns described.
     pub column_names: Vec<String>,
+    /// The unit the header gives each column described, empty when none (`ns` for
+    /// `timestamp [ns]`).
+    pub column_units: Vec<String>,
+    /// The record kinds of a log that holds several (`Gyro`, `Mag`; `$VNYMR`, `$VNINS`),
+    /// each with its lines in the whole file and its columns; empty otherwise. Without
+    /// `--record` nothing else is described: one kind is inspected at a time.
+    pub records: Vec<RecordKind>,
+    /// The record kind described (`--record`).
+    pub record: Option<String>,
+    /// Whether the lines are NMEA sentences whose checksums were checked.
+    pub checksums: bool,
     /// Lines skipped, total (comment lines apart).
     pub skipped: usize,
     /// The first skipped lines, with line number and reason.
@@ -472,9 +483,10 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     if matlab_unselected {
         return inspect_matlab(name, buf, opts, encoding);
     }
-    let rr = RowReader::new(name, buf, opts)?;
+    let rr = RowReader::open(name, buf, opts, Mode::List)?;
     let names = rr.names().to_vec();
     let fields = rr.fields();
+    let units = rr.units();
     let mut acc: Vec<Acc> = names.iter().map(|_| Acc::new()).collect();
     let mut time = Acc::new();
     // Candidate x,y,z triples: by name (`Accel_x`, `Accel_y`, `Accel_z` wherever they sit),
@@ -624,6 +636,44 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             t.column, t.name, t.hint
         ));
     }
+    if report.record.is_none() && !report.records.is_empty() {
+        // Several kinds and none chosen: list them, describe none.
+        return Ok(Inspection {
+            source: name.to_string(),
+            format: report.format.clone(),
+            separator: report.separator.clone(),
+            line_endings: report.line_endings.clone(),
+            bom: report.bom,
+            encoding: encoding.into(),
+            fields: 0,
+            column_fields: Vec::new(),
+            skipped_columns: Vec::new(),
+            lines: report.lines,
+            header_line: None,
+            rows: 0,
+            columns: 0,
+            column_names: Vec::new(),
+            column_units: Vec::new(),
+            records: report.records.clone(),
+            record: None,
+            checksums: report.checksums,
+            skipped: 0,
+            skipped_lines: Vec::new(),
+            comment_lines: report.comment_lines,
+            leading_zero_rows: 0,
+            zeros_dropped: false,
+            stats: Vec::new(),
+            time: None,
+            groups: Vec::new(),
+            arrays: Vec::new(),
+            scalars: Vec::new(),
+            notes: vec![format!(
+                "{} kinds of record, each line starting with its label: inspect (or read) one \
+                 kind at a time with --record LABEL",
+                report.records.len()
+            )],
+        });
+    }
     Ok(Inspection {
         source: name.to_string(),
         format: report.format.clone(),
@@ -639,6 +689,10 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         rows,
         columns: names.len(),
         column_names: names,
+        column_units: units,
+        records: report.records.clone(),
+        record: report.record.clone(),
+        checksums: report.checksums,
         skipped: report.skipped,
         skipped_lines: report.skipped_lines.clone(),
         comment_lines: report.comment_lines,
@@ -936,6 +990,10 @@ fn inspect_matlab<R: Read>(
         rows,
         columns: stats.len(),
         column_names: stats.iter().map(|s| s.name.clone()).collect(),
+        column_units: vec![String::new(); stats.len()],
+        records: Vec::new(),
+        record: None,
+        checksums: false,
         skipped: m.skipped.len(),
         skipped_lines: m.skipped.iter().take(SKIPPED_KEPT).cloned().collect(),
         comment_lines: 0,

@@ -192,35 +192,106 @@ fn scan_fields<'a>(
     sep: Sep,
     mut f: impl FnMut(Option<&'a [u8]>, &'a [u8], Value) -> bool,
 ) -> Option<&'a [u8]> {
-    // In whitespace mode a label may stand apart from its value: `X: -23 Y: -56`.
+    // In whitespace mode a label may stand apart from its value: `X: -23 Y: -56`, `time :
+    // 30709`; a `|` standing alone only separates (`x= 0.00 | y= -0.01 |`). A label followed by
+    // another label labels no value: it is a field of its own (`Gyro: x= 0.00`), as text.
     let mut pending_label: Option<&[u8]> = None;
+    // The pending label's whole token (`Gyro:`), for when it labels nothing.
+    let mut pending_token: &[u8] = b"";
+    let mut word: Option<&[u8]> = None;
+    let mut go = true;
     for_fields(s, sep, |raw| {
         let t = unquote(trim(raw));
-        if sep == Sep::Whitespace && pending_label.is_none() {
+        if sep == Sep::Whitespace {
+            if t == b"|" {
+                return true;
+            }
+            if let Some(w) = word.take() {
+                if t == b":" || t == b"=" {
+                    pending_label = Some(w);
+                    pending_token = w;
+                    return true;
+                }
+                go = emit_text(w, &mut f);
+                if !go {
+                    return false;
+                }
+            }
             if let [head @ .., b':' | b'='] = t {
                 if head.first().is_some_and(u8::is_ascii_alphabetic) {
-                    pending_label = Some(head);
+                    let before = std::mem::replace(&mut pending_token, t);
+                    if pending_label.replace(head).is_some() {
+                        go = emit_text(before, &mut f);
+                        return go;
+                    }
                     return true;
                 }
             }
+            if pending_label.is_none() && is_label_word(t) {
+                word = Some(t);
+                return true;
+            }
+        } else {
+            // `x= 0.00 |`: a `|` ending a field only separates.
+            let t = trim_bar(t);
+            return scan_one(pending_label.take(), t, &mut f);
         }
-        if t.is_empty() {
-            return f(pending_label.take(), t, Value::Empty);
-        }
-        let (label, value) = match pending_label.take() {
-            Some(l) => (Some(l), t),
-            None => match split_label(t) {
-                Some((l, v)) => (Some(l), unquote(v)),
-                None => (None, t),
-            },
-        };
-        let v = match parse_number(value) {
-            Ok(v) => Value::Num(v),
-            Err(e) => Value::Bad(e),
-        };
-        f(label, value, v)
+        scan_one(pending_label.take(), t, &mut f)
     });
+    if let Some(w) = word {
+        if go {
+            emit_text(w, &mut f);
+        }
+    }
     pending_label
+}
+
+/// A word that may be a label standing apart from its `:` (`time : 30709`): letters, digits
+/// and `_`, beginning with a letter, and not a number word (`NaN`, `inf`).
+fn is_label_word(t: &[u8]) -> bool {
+    t.first().is_some_and(u8::is_ascii_alphabetic)
+        && t.iter().all(|&b| b.is_ascii_alphanumeric() || b == b'_')
+        && parse_number(t) == Err(NumError::NotNumber)
+}
+
+/// A field's text without a trailing `|` (and the spaces before it).
+fn trim_bar(t: &[u8]) -> &[u8] {
+    match t {
+        [rest @ .., b'|'] => trim(rest),
+        _ => t,
+    }
+}
+
+/// Hands `f` a field of text that is not a value (a label without one).
+fn emit_text<'a>(
+    t: &'a [u8],
+    f: &mut impl FnMut(Option<&'a [u8]>, &'a [u8], Value) -> bool,
+) -> bool {
+    f(None, t, Value::Bad(NumError::NotNumber))
+}
+
+/// Hands `f` one field: `label` (from a separate token) or the field's own, and its value.
+#[inline]
+fn scan_one<'a>(
+    pending: Option<&'a [u8]>,
+    t: &'a [u8],
+    f: &mut impl FnMut(Option<&'a [u8]>, &'a [u8], Value) -> bool,
+) -> bool {
+    if t.is_empty() {
+        return f(pending, t, Value::Empty);
+    }
+    let (label, value) = match pending {
+        Some(l) => (Some(l), t),
+        None => match split_label(t) {
+            Some((l, v)) => (Some(l), unquote(v)),
+            None => (None, t),
+        },
+    };
+    let v = match parse_number(value) {
+        Ok(v) => Value::Num(v),
+        Err(e) => Value::Bad(e),
+    };
+    f(label, value, v)
 }
 
 fn token(t: &[u8]) -> String {
@@ -479,6 +550,27 @@ pub fn parse_simple(line: &[u8], sep: u8, width: usize, out: &mut Vec<f64>) -> b
 /// and DEL).
 pub fn has_control(line: &[u8]) -> bool {
     line.iter().any(|&b| (b < 0x20 && b != b'\t') || b == 0x7f)
+}
+
+/// The text of each field of a line as [`parse_fields`] counts them (a label standing apart
+/// from its value is not a field of its own), without its label.
+pub fn field_texts(line: &[u8], sep: Sep) -> Vec<String> {
+    let mut out = Vec::new();
+    let s = trim_line(line);
+    if s.is_empty() {
+        return out;
+    }
+    let dangling = scan_fields(s, sep, |label, text, _| {
+        out.push(match label {
+            Some(l) if text.is_empty() => format!("{}:", String::from_utf8_lossy(l)),
+            _ => String::from_utf8_lossy(text).into_owned(),
+        });
+        true
+    });
+    if let Some(l) = dangling {
+        out.push(String::from_utf8_lossy(l).into_owned());
+    }
+    out
 }
 
 /// The fields of a text line (a header), trimmed and unquoted; trailing empty fields dropped.

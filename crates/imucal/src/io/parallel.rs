@@ -76,6 +76,8 @@ struct Parsed {
     skipped: usize,
     kept: Vec<SkippedLine>,
     comments: usize,
+    /// Lines of each record kind (see [`super::shape::Filter`]).
+    records: Vec<usize>,
     stop: Option<(usize, Stop)>,
 }
 
@@ -159,7 +161,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
         } else {
             let reason = match shape.classify(text, &mut raw, &mut scratch) {
                 LineKind::Data => None,
-                LineKind::Blank => continue,
+                LineKind::Blank | LineKind::Record(_) => continue,
                 LineKind::Comment if !cx.strict => {
                     out.comments += 1;
                     continue;
@@ -191,6 +193,8 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
         }
     }
     out.lines = line;
+    out.records.clear();
+    out.records.append(&mut scratch.records);
 }
 
 /// The in-order bookkeeping of parsed blocks: line numbers, endings, skipped lines, errors,
@@ -220,6 +224,9 @@ impl Merge {
             }));
         self.report.skipped += p.skipped;
         self.report.comment_lines += p.comments;
+        for (k, n) in self.report.records.iter_mut().zip(&p.records) {
+            k.lines += n;
+        }
         match &p.stop {
             Some((l, Stop::TooLong)) => {
                 return Err(line_error(

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::parallel::{read_rest, stream_rest, BLOCK};
 use super::store::Store;
-use super::stream::{Row, RowReader};
+use super::stream::{Mode, Row, RowReader};
 use super::table::{
     check_three, max_rows_held, too_many_values, ReadOptions, ReadReport, Table, Vec3Log,
 };
@@ -96,7 +96,7 @@ pub(super) fn read_vec3s_with<R: Read>(
     block: Option<usize>,
     size: Option<u64>,
 ) -> Result<Vec3Log> {
-    let rr = RowReader::new(name, reader, opts)?;
+    let rr = RowReader::open(name, reader, opts, Mode::Three)?;
     let names = rr.names().to_vec();
     check_three(name, &names)?;
     let mut samples = Vec::new();

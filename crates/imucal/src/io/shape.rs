@@ -13,6 +13,7 @@ use super::line::{
     field_fault, is_banner, is_comment, parse_fields, parse_line, parse_simple, Fault, FieldKind,
     Sep,
 };
+use super::record::{nmea_checksum, record_label};
 
 /// The rows of a delimited log, as detected.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +30,20 @@ pub struct Shape {
     /// For each value, whether a row must hold a number there to be kept (a selected or time
     /// column). Empty: every value is needed.
     pub needed: Vec<bool>,
+    /// What is checked before a line is parsed (NMEA checksums, the record kind read);
+    /// `None` for most logs.
+    pub filter: Option<Box<Filter>>,
+}
+
+/// The checks a line passes before it is parsed as a row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filter {
+    /// Lines are NMEA sentences: a `*hh` checksum at the end is checked and cut off.
+    pub nmea: bool,
+    /// The record kinds of the log (their labels as written), when one is read.
+    pub kinds: Vec<Vec<u8>>,
+    /// The kind read, an index into `kinds`.
+    pub record: Option<usize>,
 }
 
 /// What one line of a delimited log is.
@@ -46,6 +61,18 @@ pub enum LineKind {
     Banner,
     /// Not a row of numbers.
     Bad(Fault),
+    /// A line of another record kind than the one read (an index into [`Filter::kinds`]):
+    /// passed over and counted, not skipped.
+    Record(usize),
+    /// A line whose label is no record kind of the log (not the one read).
+    Label(String),
+    /// An NMEA sentence whose checksum fails: the `*hh` found and the one computed.
+    Checksum {
+        /// The checksum written on the line.
+        found: u8,
+        /// The XOR of the bytes between `$` and `*`.
+        computed: u8,
+    },
 }
 
 /// Buffers [`Shape::classify`] reuses from line to line.
@@ -53,6 +80,8 @@ pub enum LineKind {
 pub struct Scratch {
     values: Vec<f64>,
     kinds: Vec<FieldKind>,
+    /// Lines of each record kind seen ([`Filter::kinds`]), the kind read included.
+    pub records: Vec<usize>,
 }
 
 impl Shape {
@@ -64,6 +93,7 @@ impl Shape {
             fields: width,
             value_of: Vec::new(),
             needed: Vec::new(),
+            filter: None,
         }
     }
 
@@ -104,6 +134,45 @@ impl Shape {
     /// Classifies `line`, filling `raw` with its values when it is a row.
     #[inline]
     pub fn classify(&self, line: &[u8], raw: &mut Vec<f64>, s: &mut Scratch) -> LineKind {
+        match &self.filter {
+            None => self.classify_line(line, raw, s),
+            Some(f) => self.classify_filtered(f, line, raw, s),
+        }
+    }
+
+    /// [`Shape::classify`] after the filter's checks: the checksum, then the record kind.
+    fn classify_filtered(
+        &self,
+        f: &Filter,
+        mut line: &[u8],
+        raw: &mut Vec<f64>,
+        s: &mut Scratch,
+    ) -> LineKind {
+        if f.nmea {
+            match nmea_checksum(line) {
+                Some(Ok(star)) => line = &line[..star],
+                Some(Err((found, computed))) => return LineKind::Checksum { found, computed },
+                None => {}
+            }
+        }
+        if let (Some(read), Some(label)) = (f.record, record_label(line)) {
+            let Some(k) = f.kinds.iter().position(|l| l == label) else {
+                return LineKind::Label(String::from_utf8_lossy(label).into_owned());
+            };
+            if s.records.len() < f.kinds.len() {
+                s.records.resize(f.kinds.len(), 0);
+            }
+            s.records[k] += 1;
+            if k != read {
+                return LineKind::Record(k);
+            }
+        }
+        self.classify_line(line, raw, s)
+    }
+
+    /// [`Shape::classify`] without the filter.
+    #[inline]
+    fn classify_line(&self, line: &[u8], raw: &mut Vec<f64>, s: &mut Scratch) -> LineKind {
         if !self.is_plain() {
             return self.classify_fields(line, raw, s);
         }
@@ -176,7 +245,14 @@ impl Shape {
     /// Why a line of kind `k` is skipped; `None` for rows and blank lines.
     pub fn reason(&self, k: &LineKind) -> Option<String> {
         match k {
-            LineKind::Data | LineKind::Blank => None,
+            LineKind::Data | LineKind::Blank | LineKind::Record(_) => None,
+            LineKind::Label(l) => Some(format!(
+                "a line labelled {l:?}, no record kind of this log (--record reads one kind)"
+            )),
+            LineKind::Checksum { found, computed } => Some(format!(
+                "NMEA checksum *{found:02X} does not match the sentence (its bytes give \
+                 *{computed:02X}): a corrupted line"
+            )),
             LineKind::Width(n) => Some(if self.is_plain() {
                 format!(
                     "{n} value{} where the file's rows have {}",

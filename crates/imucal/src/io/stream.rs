@@ -10,13 +10,16 @@ use std::collections::VecDeque;
 use std::io::Read;
 
 use super::decode::Decoded;
-use super::detect::{detect, Layout};
+use super::detect::{detect, split_unit, Layout};
 use super::line::{is_banner, is_comment, parse_fields, FieldKind, Sep};
 use super::lines::{Endings, LineError, LineReader, MAX_LINE};
 use super::matlab::{is_array_start, parse_matlab, MatFile};
-use super::shape::{LineKind, Scratch, Shape};
+use super::pick::pick;
+use super::record::{is_nmea, kinds, label_matches, nmea_checksum, record_label, Kind};
+use super::shape::{Filter, LineKind, Scratch, Shape};
 use super::table::{
-    max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, SkippedLine, SKIPPED_KEPT,
+    counted, max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, RecordKind, SkippedLine,
+    SKIPPED_KEPT,
 };
 use crate::error::{Error, Result};
 
@@ -46,6 +49,188 @@ enum Source<R> {
         columns: Vec<Vec<f64>>,
         next: usize,
     },
+}
+
+/// What a reader is opened for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Mode {
+    /// Rows of the selected columns (all, or the triple named for `sensor`).
+    Rows,
+    /// Three columns, x, y, z: without `columns`, the one triple the names allow.
+    Three,
+    /// A look at the file (`inspect`): a log of several record kinds without `record` is
+    /// read as its first kind, to count them all, instead of being refused.
+    List,
+}
+
+/// What the layout sample says before its layout is detected: NMEA sentences, record
+/// kinds, the kind read, and the lines to detect the layout from.
+struct Prepared {
+    nmea: bool,
+    kinds: Vec<Kind>,
+    read: Option<usize>,
+    /// The sample with checksums cut off and other kinds' lines left out (`None`: as read).
+    sample: Option<Vec<(usize, Vec<u8>)>>,
+}
+
+/// The sample lines of kind `read` (all kinds for `None`), checksums checked and cut off
+/// when `nmea` (a sentence that fails is left out).
+fn sample_of(
+    sample: &[(usize, Vec<u8>)],
+    nmea: bool,
+    kinds: &[Kind],
+    read: Option<usize>,
+) -> Vec<(usize, Vec<u8>)> {
+    sample
+        .iter()
+        .filter_map(|(n, l)| {
+            let l = match nmea.then(|| nmea_checksum(l)).flatten() {
+                Some(Ok(star)) => &l[..star],
+                Some(Err(_)) => return None,
+                None => &l[..],
+            };
+            let other = read.is_some_and(|k| {
+                record_label(l).is_some_and(|lab| lab != kinds[k].label.as_bytes())
+            });
+            (!other).then(|| (*n, l.to_vec()))
+        })
+        .collect()
+}
+
+/// Each kind with the names of its columns (detected from its lines of the sample).
+fn kinds_listed(name: &str, sample: &[(usize, Vec<u8>)], p: &Prepared) -> Vec<RecordKind> {
+    (0..p.kinds.len())
+        .map(|k| {
+            let lines = sample_of(sample, p.nmea, &p.kinds, Some(k));
+            let columns = match detect(name, &lines) {
+                Ok(Some(l)) => l.names,
+                _ => Vec::new(),
+            };
+            RecordKind {
+                label: p.kinds[k].label.clone(),
+                lines: p.kinds[k].lines,
+                columns,
+            }
+        })
+        .collect()
+}
+
+/// `time (250 lines: time), Gyro (250 lines: x, y, z)`.
+fn describe_kinds(kinds: &[RecordKind]) -> String {
+    kinds
+        .iter()
+        .map(|k| {
+            format!(
+                "{} ({}: {})",
+                k.label,
+                counted(k.lines, "line"),
+                if k.columns.is_empty() {
+                    "no numeric columns".to_string()
+                } else {
+                    k.columns.join(", ")
+                }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl Prepared {
+    /// Looks at the sample: NMEA sentences, record kinds and the one `opts.record` names
+    /// (`mode` [`Mode::List`] takes the first of several when none is named).
+    ///
+    /// Errors: `opts.record` names no kind of the log, or the log holds several kinds and
+    /// none is named (outside [`Mode::List`]).
+    fn new(
+        name: &str,
+        sample: &[(usize, Vec<u8>)],
+        opts: &ReadOptions,
+        mode: Mode,
+        whole: bool,
+    ) -> Result<Prepared> {
+        let nmea = is_nmea(sample);
+        let found = kinds(&sample_of(sample, nmea, &[], None));
+        let mut p = Prepared {
+            nmea,
+            kinds: found,
+            read: None,
+            sample: None,
+        };
+        let within = if whole {
+            String::new()
+        } else {
+            format!(" in the first {}", counted(sample.len(), "line"))
+        };
+        match &opts.record {
+            Some(want) => {
+                let exact = p.kinds.iter().position(|k| k.label == *want);
+                p.read =
+                    exact.or_else(|| p.kinds.iter().position(|k| label_matches(&k.label, want)));
+                if p.read.is_none() {
+                    let listed = kinds_listed(name, sample, &p);
+                    return Err(ReadError::new(
+                        name,
+                        None,
+                        if listed.is_empty() {
+                            format!(
+                                "--record {want}: no label starts the lines of this \
+                                 log{within} (record kinds are labels such as `Gyro:` or \
+                                 `$VNYMR` that start many lines); read it without --record"
+                            )
+                        } else {
+                            format!(
+                                "--record {want}: no record kind {want:?}{within}; the \
+                                 kinds are {}",
+                                describe_kinds(&listed)
+                            )
+                        },
+                    )
+                    .into());
+                }
+            }
+            None if p.kinds.len() >= 2 && mode == Mode::List => p.read = Some(0),
+            None if p.kinds.len() >= 2 => {
+                let listed = kinds_listed(name, sample, &p);
+                return Err(ReadError::new(
+                    name,
+                    None,
+                    format!(
+                        "lines of {} kinds of record, each starting with its \
+                         label{within}: {}; read one kind at a time with --record LABEL \
+                         (e.g. --record {})",
+                        listed.len(),
+                        describe_kinds(&listed),
+                        listed
+                            .iter()
+                            .find(|k| k.columns.len() >= 3)
+                            .unwrap_or(&listed[0])
+                            .label
+                    ),
+                )
+                .into());
+            }
+            None => {}
+        }
+        if nmea || p.read.is_some() {
+            p.sample = Some(sample_of(sample, nmea, &p.kinds, p.read));
+        }
+        Ok(p)
+    }
+
+    /// The filter rows of this log pass, if any.
+    fn filter(&self) -> Option<Box<Filter>> {
+        (self.nmea || self.read.is_some()).then(|| {
+            Box::new(Filter {
+                nmea: self.nmea,
+                kinds: self
+                    .kinds
+                    .iter()
+                    .map(|k| k.label.as_bytes().to_vec())
+                    .collect(),
+                record: self.read,
+            })
+        })
+    }
 }
 
 /// Reads rows from any [`Read`]. Use [`RowReader::next_row`] in a loop, then
@@ -103,6 +288,16 @@ impl<R: Read> RowReader<R> {
     /// Starts reading `reader`; `name` is used in messages. Detects the layout and resolves
     /// the column selection, so names and errors about columns come before any row.
     pub fn new(name: &str, reader: R, opts: &ReadOptions) -> Result<RowReader<R>> {
+        Self::open(name, reader, opts, Mode::Rows)
+    }
+
+    /// [`RowReader::new`] for what `mode` says.
+    pub(super) fn open(
+        name: &str,
+        reader: R,
+        opts: &ReadOptions,
+        mode: Mode,
+    ) -> Result<RowReader<R>> {
         let decoded = Decoded::new(reader);
         let encoding = decoded.encoding().describe();
         let mut lines = LineReader::new(decoded);
@@ -110,7 +305,7 @@ impl<R: Read> RowReader<R> {
         let mut bytes = 0usize;
         let mut eof = false;
         let mut limit = SAMPLE_BYTES;
-        let layout = loop {
+        let (mut layout, prepared, listed) = loop {
             while !eof && sample.len() < SAMPLE_LINES && bytes < limit {
                 match lines.next_line().map_err(|e| line_error(name, e))? {
                     Some((n, l)) => {
@@ -123,8 +318,17 @@ impl<R: Read> RowReader<R> {
             if sample.iter().any(|(_, l)| is_array_start(l)) {
                 return Self::matlab(name, lines, sample, opts, encoding);
             }
-            match detect(name, &sample)? {
-                Some(layout) => break layout,
+            let prepared = Prepared::new(name, &sample, opts, mode, eof)?;
+            let lines_for = prepared.sample.as_deref().unwrap_or(&sample);
+            match detect(name, lines_for)? {
+                Some(layout) => {
+                    let listed = if prepared.read.is_some() {
+                        kinds_listed(name, &sample, &prepared)
+                    } else {
+                        Vec::new()
+                    };
+                    break (layout, prepared, listed);
+                }
                 None if !eof && bytes < SAMPLE_MAX_BYTES => {
                     limit = (limit * 4).min(SAMPLE_MAX_BYTES);
                     // Keep reading lines past the line budget too.
@@ -138,9 +342,23 @@ impl<R: Read> RowReader<R> {
                         }
                     }
                 }
-                None => return Err(no_numbers(name, &sample, lines.line_number()).into()),
+                None => {
+                    let lines_for = prepared.sample.as_deref().unwrap_or(&sample);
+                    return Err(no_numbers(name, lines_for, lines.line_number()).into());
+                }
             }
         };
+        layout.shape.filter = prepared.filter();
+        // Counted again, over the whole file, as the lines are classified.
+        let records: Vec<RecordKind> = listed
+            .into_iter()
+            .map(|k| RecordKind { lines: 0, ..k })
+            .collect();
+        let record = opts
+            .record
+            .as_ref()
+            .and(prepared.read)
+            .map(|k| prepared.kinds[k].label.clone());
         let shape = &layout.shape;
         let report = ReadReport {
             format: layout.format().into(),
@@ -150,8 +368,12 @@ impl<R: Read> RowReader<R> {
                 shape.sep.describe().into()
             },
             file_columns: layout.names.clone(),
+            column_units: layout.units.clone(),
             column_fields: shape.data_fields().iter().map(|f| f + 1).collect(),
             fields: shape.fields,
+            records,
+            record,
+            checksums: prepared.nmea,
             skipped_columns: layout.skipped_columns.clone(),
             encoding: encoding.into(),
             header_line: layout.header_line,
@@ -163,7 +385,7 @@ impl<R: Read> RowReader<R> {
             replay: sample.into(),
             layout,
         };
-        Self::with_source(name, src, report, width, opts)
+        Self::with_source(name, src, report, width, opts, mode)
     }
 
     fn matlab(
@@ -224,15 +446,17 @@ impl<R: Read> RowReader<R> {
             report,
             width,
             opts,
+            Mode::Rows,
         )
     }
 
     fn with_source(
         name: &str,
         mut src: Source<R>,
-        report: ReadReport,
+        mut report: ReadReport,
         width: usize,
         opts: &ReadOptions,
+        mode: Mode,
     ) -> Result<RowReader<R>> {
         let resolve = |sel: &ColumnSel| -> Result<usize> {
             match sel {
@@ -257,7 +481,24 @@ impl<R: Read> RowReader<R> {
         let time_idx = opts.time_column.as_ref().map(resolve).transpose()?;
         let picked: Vec<usize> = match &opts.columns {
             Some(sel) => sel.iter().map(resolve).collect::<Result<_>>()?,
-            None => (0..width).filter(|i| Some(*i) != time_idx).collect(),
+            None => {
+                let data: Vec<usize> = (0..width).filter(|i| Some(*i) != time_idx).collect();
+                let three = mode == Mode::Three;
+                match pick(
+                    &report.file_columns,
+                    &report.column_fields,
+                    &data,
+                    opts.sensor,
+                    three,
+                ) {
+                    Ok(Some((at, why))) => {
+                        report.picked = Some(why);
+                        at.to_vec()
+                    }
+                    Ok(None) => data,
+                    Err(why) => return Err(ReadError::new(name, None, why).into()),
+                }
+            }
         };
         if picked.is_empty() {
             return Err(ReadError::new(name, None, "no data columns left to read").into());
@@ -325,6 +566,15 @@ impl<R: Read> RowReader<R> {
             .collect()
     }
 
+    /// The unit the header gives each selected column (`ns` for `timestamp [ns]`), empty
+    /// when it gives none.
+    pub fn units(&self) -> Vec<String> {
+        self.picked
+            .iter()
+            .map(|&c| self.report.column_units.get(c).cloned().unwrap_or_default())
+            .collect()
+    }
+
     /// The report so far (complete after [`RowReader::next_row`] returned `None`).
     pub fn report(&self) -> &ReadReport {
         &self.report
@@ -385,6 +635,7 @@ impl<R: Read> RowReader<R> {
                                 self.report.lines = lines.line_number();
                                 self.report.line_endings = lines.endings.describe().into();
                                 self.report.bom = lines.bom;
+                                add_records(&mut self.report, &mut self.scratch);
                                 return Ok(None);
                             }
                         },
@@ -481,6 +732,9 @@ impl<R: Read> RowReader<R> {
         };
         let (line, endings, bom) = (lines.line_number(), lines.endings, lines.bom);
         let read = lines.bytes;
+        let mut report = self.report;
+        let mut scratch = self.scratch;
+        add_records(&mut report, &mut scratch);
         let (pending, inner, eof) = (*lines).into_rest();
         Ok(Handoff {
             name: self.name,
@@ -495,7 +749,7 @@ impl<R: Read> RowReader<R> {
             picked: self.picked,
             time_idx: self.time_idx,
             opts: self.opts,
-            report: self.report,
+            report,
             at_start: self.at_start,
         })
     }
@@ -539,6 +793,14 @@ pub(super) struct Handoff<R> {
     pub at_start: bool,
 }
 
+/// Adds the lines of each record kind counted in `scratch` to the report's, and clears them.
+pub(super) fn add_records(report: &mut ReadReport, scratch: &mut Scratch) {
+    for (k, n) in report.records.iter_mut().zip(&scratch.records) {
+        k.lines += n;
+    }
+    scratch.records.clear();
+}
+
 /// The error for an input without data rows.
 pub(super) fn empty_error(name: &str, report: &ReadReport) -> ReadError {
     if report.leading_zero_rows > 0 {
@@ -560,6 +822,13 @@ pub(super) fn empty_error(name: &str, report: &ReadReport) -> ReadError {
 /// silently takes the first of two `ax` columns.
 fn column_by_name(source: &str, report: &ReadReport, n: &str) -> Result<Option<usize>> {
     let columns = &report.file_columns;
+    // `timestamp [ns]` or `timestamp(ms)` as the header wrote it names `timestamp`.
+    let (bare, _) = split_unit(n);
+    let n = if columns.iter().any(|c| c == n) {
+        n
+    } else {
+        bare.as_str()
+    };
     let field = |i: usize| report.column_fields.get(i).copied().unwrap_or(i + 1);
     let exact: Vec<usize> = (0..columns.len()).filter(|&i| columns[i] == *n).collect();
     let found = if exact.is_empty() {

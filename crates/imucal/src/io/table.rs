@@ -148,6 +148,12 @@ pub struct ReadOptions {
     pub keep_zeros: bool,
     /// Treat any skipped line as an error.
     pub strict: bool,
+    /// The record kind to read from a log that holds several (`--record`): the label that
+    /// starts its lines (`Gyro`, `$VNYMR`; case and a leading `$` do not matter).
+    pub record: Option<String>,
+    /// The sensor the columns are for, when the command knows it (`--sensor`, or the
+    /// command's own): without `columns`, the x, y, z columns named for it are read.
+    pub sensor: Option<crate::core::SensorKind>,
 }
 
 impl Default for ReadOptions {
@@ -161,6 +167,8 @@ impl Default for ReadOptions {
             rate_hz: None,
             keep_zeros: false,
             strict: false,
+            record: None,
+            sensor: None,
         }
     }
 }
@@ -219,6 +227,19 @@ pub struct SkippedColumn {
     pub sample: String,
 }
 
+/// A kind of record in a log that prints one line per sensor (`Gyro: x= ...`, `Mag: x= ...`)
+/// or per message (`$VNYMR,...`, `$VNINS,...`): the label starting its lines.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RecordKind {
+    /// The label as written (`Gyro`, `$VNYMR`).
+    pub label: String,
+    /// Lines that carry it: in the whole file when a kind was read (`--record`), else in the
+    /// layout sample (the first 1000 lines or 256 KiB).
+    pub lines: usize,
+    /// Names of its numeric columns.
+    pub columns: Vec<String>,
+}
+
 /// What the reader understood of a file.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct ReadReport {
@@ -233,6 +254,9 @@ pub struct ReadReport {
     /// the column's position); it differs from the position in `file_columns` after a
     /// skipped column.
     pub column_fields: Vec<usize>,
+    /// The unit the header gives each of `file_columns` (`ns` for `timestamp [ns]`), empty
+    /// when it gives none.
+    pub column_units: Vec<String>,
     /// Fields per row in the file, numeric or not (0 for MATLAB scripts).
     pub fields: usize,
     /// Columns that are not data (blank or text in every row), left out of the table.
@@ -266,6 +290,15 @@ pub struct ReadReport {
     pub arrays: Vec<ArrayInfo>,
     /// MATLAB scalar assignments in the file (`R = 1;`).
     pub scalars: Vec<Scalar>,
+    /// The record kinds of a log with several (see [`RecordKind`]); empty otherwise.
+    pub records: Vec<RecordKind>,
+    /// The record kind read (`--record`), as written in the file.
+    pub record: Option<String>,
+    /// Whether the lines are NMEA sentences whose `*hh` checksums were checked.
+    pub checksums: bool,
+    /// How the columns were chosen when no `--columns` was given and the file has more than
+    /// the three a sensor needs: which, and why.
+    pub picked: Option<String>,
 }
 
 /// `n` and the English noun, singular for one and with an `s` otherwise (`1 line`, `3 lines`).
@@ -309,7 +342,24 @@ impl ReadReport {
     /// was lost); `None` when the file has none. `source` names the file.
     pub fn note(&self, source: &str) -> Option<String> {
         let n = self.comment_lines;
-        (n > 0).then(|| format!("{source}: {} skipped", counted(n, "comment line")))
+        let mut parts = Vec::new();
+        if n > 0 {
+            parts.push(format!("{} skipped", counted(n, "comment line")));
+        }
+        if let (Some(r), true) = (&self.record, self.records.len() > 1) {
+            let others: usize = self
+                .records
+                .iter()
+                .filter(|k| k.label != *r)
+                .map(|k| k.lines)
+                .sum();
+            parts.push(format!(
+                "read the {r} records; passed over {} of other kinds",
+                counted(others, "line")
+            ));
+        }
+        parts.extend(self.picked.clone());
+        (!parts.is_empty()).then(|| format!("{source}: {}", parts.join("; ")))
     }
 
     /// The value of a MATLAB scalar, by name (case-sensitive, as in MATLAB).

@@ -220,6 +220,8 @@ impl InputOptions {
             rate_hz: self.rate,
             keep_zeros: self.keep_zeros.unwrap_or(false),
             strict: false,
+            record: None,
+            sensor: None,
         })
     }
 }
