@@ -260,7 +260,7 @@ fn header_and_label_names() {
         assert_eq!(
             n,
             [
-                "timestamp(ms)",
+                "timestamp",
                 "Mag_z",
                 "Accel_x",
                 "Accel_y",
@@ -273,7 +273,8 @@ fn header_and_label_names() {
     if let Some(n) = names("lab/kuipman_2022_BNO055/tumblea.txt") {
         assert_eq!(n, ["X", "Y", "Z"]);
     }
-    // Columns by name, in a different order from the file's.
+    // Columns by name, in a different order from the file's; the time column by the header's
+    // own spelling (`timestamp(ms)`: `timestamp` in `ms`).
     if let Some(p) = shared_file("lab/jameshuan_2025_BNO055/Lab4_AccelMagTumble2Min.csv") {
         let opts = ReadOptions {
             columns: Some(ColumnSel::parse_list("Mag_x,Mag_y,Mag_z").unwrap()),

@@ -10,8 +10,11 @@
 
 use std::path::{Path, PathBuf};
 
+use imucal::core::SensorKind;
 use imucal::io::inspect::inspect_path;
-use imucal::io::{for_each_row, open_path, read_path, ColumnSel, ReadOptions, Table};
+use imucal::io::{
+    for_each_row, open_path, read_bytes, read_path, read_path_vec3s, ColumnSel, ReadOptions, Table,
+};
 
 const ROWS: usize = 3000;
 
@@ -438,4 +441,458 @@ fn inspect_ranks_a_still_gyroscope_first_and_hints_nanoseconds() {
     let g = &i.groups[0];
     assert_eq!(g.ranked[0].sensor, "gyroscope", "{:?}", g.ranked);
     assert!(g.ranked.iter().any(|r| r.sensor == "magnetometer"));
+}
+
+/// Sizes of file each new class is written at: over the layout sample (the two-core block
+/// reader reads the rest) and within it (read row by row only).
+const SIZES: [usize; 2] = [ROWS, 40];
+
+fn cols(list: &str) -> Option<Vec<ColumnSel>> {
+    Some(ColumnSel::parse_list(list).unwrap())
+}
+
+/// `$` + `body` + `*hh`, the checksum the XOR of `body`'s bytes (NMEA 0183).
+fn sentence(body: &str) -> String {
+    let x = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{x:02X}")
+}
+
+/// A VN-100 `$VNYMR` body for row `i`: yaw, pitch, roll, mx, my, mz, ax, ay, az, gx, gy, gz
+/// (the six values of row `i` and their negatives, in thousandths).
+fn vnymr(i: usize) -> String {
+    let v = values(i);
+    let f: Vec<String> = (0..12)
+        .map(|k| {
+            let x = if k < 6 { v[k] } else { -v[k - 6] };
+            format!("{:+011.6}", x as f64 / 1000.0)
+        })
+        .collect();
+    format!("VNYMR,{}", f.join(","))
+}
+
+/// The mean of row values `c` (0..6 as in `values`, 6..12 their negatives) in thousandths.
+fn vn_mean(rows: impl Iterator<Item = usize> + Clone, c: usize) -> f64 {
+    let m = if c < 6 {
+        mean(rows, c)
+    } else {
+        -mean(rows, c - 6)
+    };
+    m / 1000.0
+}
+
+#[test]
+fn nmea_sentences_read_to_the_last_field_with_checksums_checked() {
+    for n in SIZES {
+        let mut text = String::new();
+        let mut bad = Vec::new();
+        for i in 0..n {
+            let mut line = sentence(&vnymr(i));
+            if i % 700 == 350 {
+                // A corrupted sentence: one digit changed after the checksum was taken.
+                line = line.replacen("+0", "+1", 1);
+                bad.push(i);
+            }
+            text += &line;
+            text += "\r\n";
+        }
+        let f = Scratch::new("vn100.txt", text.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        let r = &t.report;
+        assert!(r.checksums);
+        assert_eq!(t.columns.len(), 12, "{:?}", t.names);
+        assert_eq!(r.column_fields, (2..=13).collect::<Vec<_>>());
+        assert_eq!((t.rows(), r.skipped), (n - bad.len(), bad.len()));
+        for (k, s) in r.skipped_lines.iter().enumerate() {
+            assert_eq!(s.line, bad[k] + 1);
+            assert!(s.reason.starts_with("NMEA checksum *"), "{}", s.reason);
+            assert!(s.reason.contains("does not match"), "{}", s.reason);
+        }
+        let kept = (0..n).filter(|i| !bad.contains(i));
+        // The last field (gz, before `*hh`) is data like the others.
+        for c in 0..12 {
+            let want = vn_mean(kept.clone(), c);
+            assert!((col_mean(&t, c) - want).abs() < 1e-9, "column {c}");
+        }
+        // Fields as the file counts them, the label field 1: 11,12,13 are gx, gy, gz.
+        let g = read_both(
+            f.path(),
+            &ReadOptions {
+                columns: cols("11,12,13"),
+                ..ReadOptions::default()
+            },
+        );
+        for (k, c) in [9, 10, 11].into_iter().enumerate() {
+            assert!((col_mean(&g, k) - vn_mean(kept.clone(), c)).abs() < 1e-9);
+        }
+        if n == ROWS {
+            assert!(read_path(f.path(), &strict())
+                .unwrap_err()
+                .to_string()
+                .contains(&format!(":{}: NMEA checksum", bad[0] + 1)));
+        }
+    }
+}
+
+#[test]
+fn sentences_of_two_kinds_are_records() {
+    // `$VNYMR` at every row, `$VNINS` (six fields) at every tenth.
+    let mut text = String::new();
+    for i in 0..ROWS {
+        text += &sentence(&vnymr(i));
+        text += "\n";
+        if i % 10 == 0 {
+            text += &sentence(&format!("VNINS,{i},1.5,-2.25,3,4,5"));
+            text += "\n";
+        }
+    }
+    let f = Scratch::new("vn-two.txt", text.as_bytes());
+    let e = read_path(f.path(), &ReadOptions::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let m = e.to_string();
+    assert!(
+        m.contains("lines of 2 kinds of record") && m.contains("--record"),
+        "{m}"
+    );
+    assert!(
+        m.contains("$VNYMR (909 lines: c2, c3,") && m.contains("$VNINS (91 lines"),
+        "{m}"
+    );
+    let opts = ReadOptions {
+        record: Some("vnymr".into()),
+        ..ReadOptions::default()
+    };
+    let t = read_both(f.path(), &opts);
+    assert_eq!((t.rows(), t.columns.len(), t.report.skipped), (ROWS, 12, 0));
+    assert_eq!(t.report.record.as_deref(), Some("$VNYMR"));
+    let counts: Vec<(&str, usize)> = t
+        .report
+        .records
+        .iter()
+        .map(|k| (k.label.as_str(), k.lines))
+        .collect();
+    assert_eq!(counts, [("$VNYMR", ROWS), ("$VNINS", ROWS / 10)]);
+    assert!((col_mean(&t, 11) - vn_mean(0..ROWS, 11)).abs() < 1e-9);
+    let ins = read_both(
+        f.path(),
+        &ReadOptions {
+            record: Some("$VNINS".into()),
+            ..ReadOptions::default()
+        },
+    );
+    assert_eq!((ins.rows(), ins.columns.len()), (ROWS / 10, 6));
+    assert_eq!(ins.columns[2][7], -2.25);
+}
+
+#[test]
+fn commented_headers_name_the_columns_with_units() {
+    for n in SIZES {
+        // EuRoC / TUM-VI / Kalibr imu0/data.csv.
+        let mut euroc = String::from(
+            "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],\
+             a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+        );
+        for i in 0..n {
+            let v = values(i);
+            euroc += &format!(
+                "{},{},{},{},{},{},{}\n",
+                1_403_636_579_758_555_392u64 + 5_000_000 * i as u64,
+                v[0],
+                v[1],
+                v[2],
+                v[3],
+                v[4],
+                v[5]
+            );
+        }
+        let f = Scratch::new("data.csv", euroc.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        let r = &t.report;
+        assert_eq!(r.header_line, Some(1));
+        assert_eq!(r.comment_lines, 0);
+        assert_eq!(
+            t.names,
+            [
+                "timestamp",
+                "w_RS_S_x",
+                "w_RS_S_y",
+                "w_RS_S_z",
+                "a_RS_S_x",
+                "a_RS_S_y",
+                "a_RS_S_z"
+            ]
+        );
+        assert_eq!(
+            r.column_units,
+            ["ns", "rad s^-1", "rad s^-1", "rad s^-1", "m s^-2", "m s^-2", "m s^-2"]
+        );
+        let opts = ReadOptions {
+            columns: cols("w_RS_S_x,w_RS_S_y,w_RS_S_z"),
+            time_column: Some(ColumnSel::Name("timestamp".into())),
+            time_scale: 1e-9,
+            ..ReadOptions::default()
+        };
+        let g = read_both(f.path(), &opts);
+        assert_eq!(g.names, ["w_RS_S_x", "w_RS_S_y", "w_RS_S_z"]);
+        for c in 0..3 {
+            assert_eq!(col_mean(&g, c), mean(0..n, c));
+        }
+        let time = g.time_s.unwrap();
+        assert!((time[1] - time[0] - 0.005).abs() < 1e-6);
+        // The header's own spelling, unit and all, names the same column.
+        let same = ReadOptions {
+            columns: cols("a_RS_S_y [m s^-2]"),
+            ..ReadOptions::default()
+        };
+        assert_eq!(read_both(f.path(), &same).columns[0], t.columns[5]);
+
+        // ROS `rostopic echo -p`: `%` header, a text frame_id column.
+        let mut ros = String::from(
+            "%time,field.header.seq,field.header.stamp,field.header.frame_id,\
+             field.angular_velocity.x,field.angular_velocity.y,field.angular_velocity.z\n",
+        );
+        for i in 0..n {
+            let v = values(i);
+            ros += &format!(
+                "{},{i},{},imu_link,{},{},{}\n",
+                1_500_000_000_000_000_000u64 + 10_000_000 * i as u64,
+                1_500_000_000_000_000_000u64 + 10_000_000 * i as u64,
+                v[3],
+                v[4],
+                v[5]
+            );
+        }
+        let f = Scratch::new("imu.csv", ros.as_bytes());
+        let t = read_both(
+            f.path(),
+            &ReadOptions {
+                columns: cols(
+                    "field.angular_velocity.x,field.angular_velocity.y,field.angular_velocity.z",
+                ),
+                ..ReadOptions::default()
+            },
+        );
+        assert_eq!(t.report.header_line, Some(1));
+        assert_eq!(
+            t.report.skipped_columns[0].name.as_deref(),
+            Some("field.header.frame_id")
+        );
+        for c in 0..3 {
+            assert_eq!(col_mean(&t, c), mean(0..n, c + 3));
+        }
+
+        // A C++ logger: `# time tx ty tz wx wy wz`, spaces between values.
+        let mut cpp = String::from("# pose log\n# time tx ty tz wx wy wz\n");
+        for i in 0..n {
+            let v = values(i);
+            cpp += &format!(
+                "{i} {} {} {} {} {} {}\n",
+                v[0], v[1], v[2], v[3], v[4], v[5]
+            );
+        }
+        let f = Scratch::new("pose.txt", cpp.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        assert_eq!(t.names, ["time", "tx", "ty", "tz", "wx", "wy", "wz"]);
+        assert_eq!((t.report.header_line, t.report.comment_lines), (Some(2), 1));
+        assert!(t.report.column_units.iter().all(String::is_empty));
+    }
+}
+
+/// An Arduino sketch's serial output: a banner, then per sample a `time` line and one line
+/// per sensor, `key= value |` pairs; every 997th sample a line the sketch printed by hand.
+fn arduino(samples: usize) -> String {
+    let mut text = String::from("MPU9250 + BNO055 test sketch\n");
+    for i in 0..samples {
+        let v = values(i);
+        text += &format!("time : {}\n", 30709 + 10 * i);
+        text += &format!("Gyro:\tx= {}.00 |\ty= {}.50 |\tz= {} |\n", v[0], v[1], v[2]);
+        text += &format!("Linear:\tx= {} |\ty= {} |\tz= {} |\n", v[3], v[4], v[5]);
+        text += &format!("Mag:\tx= {} |\ty= {} |\tz= {} |\n", v[2], v[1], v[0]);
+        if i % 997 == 500 {
+            text += "recalibrating...\n";
+        }
+    }
+    text
+}
+
+#[test]
+fn serial_logs_of_several_records_are_read_one_kind_at_a_time() {
+    for n in SIZES {
+        let f = Scratch::new("serial.txt", arduino(n).as_bytes());
+        let e = read_path(f.path(), &ReadOptions::default()).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let m = e.to_string();
+        for want in [
+            "lines of 4 kinds of record",
+            "time (",
+            "Gyro (",
+            ": x, y, z)",
+            "Linear (",
+            "Mag (",
+            "--record LABEL (e.g. --record Gyro)",
+        ] {
+            assert!(m.contains(want), "{want:?} in {m}");
+        }
+        let gyro = ReadOptions {
+            record: Some("gyro".into()),
+            columns: cols("x,y,z"),
+            ..ReadOptions::default()
+        };
+        let t = read_both(f.path(), &gyro);
+        let r = &t.report;
+        assert_eq!(t.names, ["x", "y", "z"]);
+        assert_eq!(t.rows(), n);
+        // The banner and the hand-printed lines stay skipped lines; the other kinds are not.
+        let junk = 1 + (0..n).filter(|i| i % 997 == 500).count();
+        assert_eq!(r.skipped, junk, "{:?}", r.skipped_lines);
+        let counts: Vec<(&str, usize)> = r
+            .records
+            .iter()
+            .map(|k| (k.label.as_str(), k.lines))
+            .collect();
+        assert_eq!(
+            counts,
+            [("time", n), ("Gyro", n), ("Linear", n), ("Mag", n)]
+        );
+        assert_eq!(mean_of(&t, 0), mean(0..n, 0));
+        assert_eq!(mean_of(&t, 1), mean(0..n, 1) + 0.5);
+        assert_eq!(mean_of(&t, 2), mean(0..n, 2));
+        assert_eq!(
+            r.note("serial.txt").as_deref(),
+            Some(
+                format!(
+                    "serial.txt: read the Gyro records; passed over {} lines of other kinds",
+                    3 * n
+                )
+                .as_str()
+            )
+        );
+        let time = read_both(
+            f.path(),
+            &ReadOptions {
+                record: Some("time".into()),
+                ..ReadOptions::default()
+            },
+        );
+        assert_eq!(time.names, ["time"]);
+        assert_eq!(time.columns[0][n - 1], (30709 + 10 * (n - 1)) as f64);
+        let e = read_path(
+            f.path(),
+            &ReadOptions {
+                record: Some("Accel".into()),
+                ..ReadOptions::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("no record kind \"Accel\""), "{e}");
+        assert_eq!(e.exit_code(), 2);
+    }
+}
+
+fn mean_of(t: &Table, c: usize) -> f64 {
+    // Sums of values exact in binary (integers and halves) divided once.
+    t.columns[c].iter().sum::<f64>() / t.rows() as f64
+}
+
+#[test]
+fn one_label_on_every_line_reads_as_before() {
+    // `Gyro: 1 2 3` on every line and `X: 0, Y: 0, Z: 0` are one kind: no --record needed.
+    for n in SIZES {
+        let mut plain = String::new();
+        let mut xyz = String::from("=~=~=~= PuTTY log 2022.05.13 19:12:20 =~=~=~=\n");
+        for i in 0..n {
+            let v = values(i);
+            plain += &format!("Gyro: {} {} {}\n", v[0], v[1], v[2]);
+            xyz += &format!("X: {}, Y: {}, Z: {}\n", v[0], v[1], v[3]);
+        }
+        let f = Scratch::new("gyro.txt", plain.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        assert!(t.report.records.is_empty());
+        assert_eq!((t.rows(), t.columns.len()), (n, 3));
+        assert_eq!(col_mean(&t, 2), mean(0..n, 2));
+        let f = Scratch::new("tumble.txt", xyz.as_bytes());
+        let t = read_both(f.path(), &ReadOptions::default());
+        assert_eq!(t.names, ["X", "Y", "Z"]);
+        assert_eq!((t.rows(), t.report.skipped), (n, 1));
+        assert_eq!(col_mean(&t, 2), mean(0..n, 3));
+    }
+}
+
+#[test]
+fn columns_named_for_the_sensor_are_picked() {
+    let mut text = String::from("t,ax,ay,az,gx,gy,gz,mx,my,mz\n");
+    for i in 0..ROWS {
+        let v = values(i);
+        text += &format!(
+            "{i},{},{},{},{},{},{},{},{},{}\n",
+            v[0], v[1], v[2], v[3], v[4], v[5], v[2], v[0], v[4]
+        );
+    }
+    let f = Scratch::new("nine.csv", text.as_bytes());
+    let by = |sensor| ReadOptions {
+        sensor: Some(sensor),
+        time_column: Some(ColumnSel::Index(1)),
+        ..ReadOptions::default()
+    };
+    let g = read_path_vec3s(f.path(), &by(SensorKind::Gyro)).unwrap();
+    assert_eq!(g.names, ["gx", "gy", "gz"]);
+    let n = g.samples.len() as f64;
+    assert_eq!(
+        g.samples.iter().map(|s| s[1]).sum::<f64>() / n,
+        mean(0..ROWS, 4)
+    );
+    let why = g.report.picked.as_deref().unwrap();
+    assert!(
+        why.contains("gx, gy, gz (fields 5, 6, 7) of 9: named for the gyroscope"),
+        "{why}"
+    );
+    assert!(g.report.note("nine.csv").unwrap().contains(why));
+    let t = read_both(f.path(), &by(SensorKind::Mag));
+    assert_eq!(t.names, ["mx", "my", "mz"]);
+    assert_eq!(col_mean(&t, 2), mean(0..ROWS, 4));
+    // No sensor and three columns needed: two triples or more, refused naming them.
+    let e = read_path_vec3s(f.path(), &ReadOptions::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let m = e.to_string();
+    assert!(
+        m.contains("3 column triples could be the x, y, z read: ax,ay,az (--columns 2,3,4) and gx,gy,gz (--columns 5,6,7) and mx,my,mz (--columns 8,9,10)")
+            && m.contains("--sensor"),
+        "{m}"
+    );
+    // No sensor, a table: every column, as before.
+    assert_eq!(
+        read_both(f.path(), &ReadOptions::default()).columns.len(),
+        10
+    );
+    // Two triples named for the same sensor.
+    let two = "ax,ay,az,acc_x,acc_y,acc_z\n1,2,3,4,5,6\n2,3,4,5,6,7\n";
+    let accel = ReadOptions {
+        sensor: Some(SensorKind::Accel),
+        ..ReadOptions::default()
+    };
+    let e = read_bytes("two.csv", two.as_bytes(), &accel).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("2 column triples are named for the accelerometer: ax,ay,az (--columns 1,2,3) and acc_x,acc_y,acc_z (--columns 4,5,6)"),
+        "{e}"
+    );
+    // The only x, y, z of a record, whatever the sensor.
+    let f = Scratch::new("serial.txt", arduino(ROWS).as_bytes());
+    let m = read_path_vec3s(
+        f.path(),
+        &ReadOptions {
+            record: Some("Mag".into()),
+            sensor: Some(SensorKind::Mag),
+            ..ReadOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(m.names, ["x", "y", "z"]);
+    assert_eq!(
+        m.samples[3],
+        [
+            values(3)[2] as f64,
+            values(3)[1] as f64,
+            values(3)[0] as f64
+        ]
+    );
 }
