@@ -15,6 +15,7 @@ mod multipos_cli;
 mod platform;
 mod plots;
 mod provenance;
+mod reader_cli;
 mod record;
 mod sim_cli;
 
