@@ -1,7 +1,7 @@
 //! What the label starting a line says: its record kind, and NMEA sentences' checksums.
 //!
 //! Serial sketches often print one line per sensor per sample (`time : 30709`, then
-//! `Gyro:	x= 0.00 |	y= -0.01 |	z= 0.00 |`, `Linear:	x= ...`, `Mag:	x= ...`), and
+//! `Gyro:<TAB>x= 0.00 |<TAB>y= -0.01 |<TAB>z= 0.00 |`, `Linear:<TAB>x= ...`, `Mag:<TAB>x= ...`), and
 //! NMEA-style devices a sentence per message (`$VNYMR,...*68`, `$VNINS,...*1C`). The label
 //! starting such a line ([`record_label`]) is its *record kind*: a label that recurs on many
 //! lines of the layout sample, with a steady count of numbers ([`kinds`]). A log with two or
@@ -107,6 +107,13 @@ pub struct Kind {
     pub lines: usize,
 }
 
+/// A label seen in the sample: its lines, and how many of them hold each count of numbers.
+struct Seen<'a> {
+    label: &'a [u8],
+    lines: usize,
+    counts: Vec<(usize, usize)>,
+}
+
 /// How many numbers a line holds after its label (fields split at separators, `:` and `=`).
 fn numbers(line: &[u8]) -> usize {
     line.split(|&b| matches!(b, b',' | b';' | b'\t' | b' ' | b'|' | b':' | b'=' | b'*'))
@@ -118,8 +125,7 @@ fn numbers(line: &[u8]) -> usize {
 /// that start at least [`MIN_KIND_LINES`] lines and a fiftieth of the labelled lines, most of
 /// them with the same count of numbers. One kind (every line `X: ...`) is a plain labelled log.
 pub fn kinds(sample: &[(usize, Vec<u8>)]) -> Vec<Kind> {
-    // label -> (lines, counts of numbers per line, first seen)
-    let mut seen: Vec<(&[u8], usize, Vec<(usize, usize)>)> = Vec::new();
+    let mut seen: Vec<Seen> = Vec::new();
     let mut labelled = 0;
     for (_, l) in sample {
         if is_comment(l) || is_banner(l) {
@@ -130,28 +136,32 @@ pub fn kinds(sample: &[(usize, Vec<u8>)]) -> Vec<Kind> {
         };
         labelled += 1;
         let n = numbers(l);
-        let at = match seen.iter().position(|s| s.0 == label) {
+        let at = match seen.iter().position(|s| s.label == label) {
             Some(i) => i,
             None => {
-                seen.push((label, 0, Vec::new()));
+                seen.push(Seen {
+                    label,
+                    lines: 0,
+                    counts: Vec::new(),
+                });
                 seen.len() - 1
             }
         };
         let s = &mut seen[at];
-        s.1 += 1;
-        match s.2.iter_mut().find(|c| c.0 == n) {
+        s.lines += 1;
+        match s.counts.iter_mut().find(|c| c.0 == n) {
             Some(c) => c.1 += 1,
-            None => s.2.push((n, 1)),
+            None => s.counts.push((n, 1)),
         }
     }
     seen.into_iter()
-        .filter(|(_, lines, counts)| {
-            let steady = counts.iter().map(|c| c.1).max().unwrap_or(0);
-            *lines >= MIN_KIND_LINES && *lines * 50 >= labelled && steady * 2 > *lines
+        .filter(|s| {
+            let steady = s.counts.iter().map(|c| c.1).max().unwrap_or(0);
+            s.lines >= MIN_KIND_LINES && s.lines * 50 >= labelled && steady * 2 > s.lines
         })
-        .map(|(label, lines, _)| Kind {
-            label: String::from_utf8_lossy(label).into_owned(),
-            lines,
+        .map(|s| Kind {
+            label: String::from_utf8_lossy(s.label).into_owned(),
+            lines: s.lines,
         })
         .collect()
 }
