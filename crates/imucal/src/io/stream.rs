@@ -149,7 +149,11 @@ impl Prepared {
         whole: bool,
     ) -> Result<Prepared> {
         let nmea = is_nmea(sample);
-        let found = kinds(&sample_of(sample, nmea, &[], None));
+        let found = if nmea {
+            kinds(&sample_of(sample, nmea, &[], None))
+        } else {
+            kinds(sample)
+        };
         let mut p = Prepared {
             nmea,
             kinds: found,
