@@ -151,17 +151,25 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     Ok(())
 }
 
-/// `--init DIR`: writes DIR/lab.toml guessed from the logs.
+/// `--init DIR`: writes DIR/lab.toml guessed from the logs; each file it could not place is
+/// a note on stderr with its reason (also a comment in lab.toml).
 fn init(dir: &Path, force: bool, ctx: &Ctx) -> Result<()> {
-    let (path, text) = lab::init::write(dir, force)?;
+    let (path, guessed) = lab::init::write(dir, force)?;
+    for u in &guessed.unplaced {
+        ctx.note(&format!("--init: not placed: {}: {}", u.file, u.reason));
+    }
     ctx.note(&format!(
         "wrote {}: check every guess in it, then run `imucal lab --data {}`",
         path.display(),
         dir.display()
     ));
     ctx.emit(
-        &serde_json::json!({ "manifest": path.display().to_string(), "text": text }),
-        || text.clone(),
+        &serde_json::json!({
+            "manifest": path.display().to_string(),
+            "text": guessed.text,
+            "unplaced": guessed.unplaced,
+        }),
+        || guessed.text.clone(),
     )
 }
 

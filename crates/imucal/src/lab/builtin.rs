@@ -149,7 +149,7 @@ fn six_position_steps(lab: &mut Lab) {
                         kind,
                         [&plus[0], &plus[1], &plus[2]],
                         [&minus[0], &minus[1], &minus[2]],
-                        sensor.field,
+                        Some(sensor.field),
                         s,
                     )?;
                     if let Some(t) = six.truth.sensor(kind) {

@@ -101,8 +101,12 @@ impl Reader<'_> {
         match load(&path, &opts) {
             Ok(t) => {
                 let (source, r) = parts(&t);
-                lab.terminal_info.extend(r.note(source));
-                if let Some(w) = r.warning(source) {
+                if let Some(what) = routine_only(r) {
+                    if !what.is_empty() {
+                        lab.routine(format!("{source}: {}", what.join(", ")));
+                    }
+                } else if let Some(w) = r.warning(source) {
+                    lab.terminal_info.extend(r.note(source));
                     if outside {
                         lab.terminal_notes.push(w);
                         let zeros = if r.zeros_dropped {
@@ -142,6 +146,44 @@ impl Reader<'_> {
             Err(e) => Err(e),
         }
     }
+}
+
+/// What a read passed over, in words, when all of it is routine: lines before the first
+/// row of data (a PuTTY or Tera Term banner, a title), the file's last line (cut short when
+/// the logger stopped), comment lines, leading all-zero rows dropped (the sensor not ready).
+/// `None` when a skipped line lies among the data, or when there were too many to list: that
+/// can change a result, and stays a warning.
+fn routine_only(r: &ReadReport) -> Option<Vec<String>> {
+    let header = usize::from(r.header_line.is_some());
+    let top = r.skipped + r.comment_lines + header;
+    let listed = r.skipped_lines.len() == r.skipped;
+    let routine = r
+        .skipped_lines
+        .iter()
+        .all(|l| l.line <= top || l.line >= r.lines);
+    if !(listed && routine) {
+        return None;
+    }
+    let mut what = Vec::new();
+    if r.skipped > 0 {
+        let first = &r.skipped_lines[0];
+        what.push(format!(
+            "{} before or after the data (first: line {}: {})",
+            crate::io::counted(r.skipped, "line"),
+            first.line,
+            first.reason
+        ));
+    }
+    if r.comment_lines > 0 {
+        what.push(crate::io::counted(r.comment_lines, "comment line"));
+    }
+    if r.zeros_dropped && r.leading_zero_rows > 0 {
+        what.push(format!(
+            "{} dropped (sensor not ready)",
+            crate::io::counted(r.leading_zero_rows, "leading all-zero row")
+        ));
+    }
+    Some(what)
 }
 
 /// The samples and times of `t`, taken out of it (its name and report stay).
@@ -376,7 +418,13 @@ fn six_position_steps(cx: &Steps, lab: &mut Lab) {
                 vals.push(c.clone());
             }
             let opts = s.input.or(&cx.m.defaults).read_options(Some(kind))?;
-            let field = s.field.unwrap_or(1.0);
+            // A magnetometer's reference is the local field: `field`, else the mean of the
+            // six half-ranges (never 1, which would read µT as g).
+            let field = match (s.field, kind) {
+                (Some(f), _) => Some(f),
+                (None, SensorKind::Accel) => Some(1.0),
+                (None, _) => None,
+            };
             steps::six_position(
                 lab,
                 kind,

@@ -36,6 +36,7 @@ pub mod data;
 mod file;
 pub mod init;
 pub mod manifest;
+mod names;
 pub mod outdir;
 pub mod output;
 pub mod steps;
@@ -201,6 +202,9 @@ pub struct Lab {
     current: Option<String>,
     /// Warnings of the current step.
     pending: Vec<String>,
+    /// Routine things the current step's reads passed over (a banner, comment lines, a
+    /// logger's leading zeros), one entry per file: one note for the step when it ends.
+    routine: Vec<String>,
     /// Figure files rendered ahead of [`output::files`] (which then takes them as they are).
     rendered: Vec<file::LabFile>,
 }
@@ -279,6 +283,7 @@ impl Lab {
             timings: Vec::new(),
             current: None,
             pending: Vec::new(),
+            routine: Vec::new(),
             rendered: Vec::new(),
         }
     }
@@ -307,6 +312,7 @@ impl Lab {
         self.terminal_info.extend(part.terminal_info);
         self.timings.extend(part.timings);
         self.pending.extend(part.pending);
+        self.routine.extend(part.routine);
         self.rendered.extend(part.rendered);
     }
 
@@ -446,6 +452,17 @@ impl Lab {
         self.report.warning(text);
     }
 
+    /// Records a routine thing a read of the current step passed over (`file: what`): the
+    /// step's one note on the terminal lists them all when it ends ([`Lab::run_step`]);
+    /// outside a step it is a note of its own.
+    pub fn routine(&mut self, text: String) {
+        if self.current.is_some() {
+            self.routine.push(text);
+        } else {
+            self.terminal_info.push(text);
+        }
+    }
+
     /// One interpretation sentence of the current step: `parts` (text and figures) then the
     /// rating. Recorded in the summary's verdicts and printed in the report.
     pub fn verdict(&mut self, name: &str, good: bool, fair: bool, parts: Vec<Inline>) {
@@ -501,6 +518,13 @@ impl Lab {
         let start = std::time::Instant::now();
         let r = f(self);
         self.timings.push((step.to_string(), start.elapsed()));
+        if !self.routine.is_empty() {
+            let files = std::mem::take(&mut self.routine);
+            self.terminal_info.push(format!(
+                "{step}: passed over routine lines, nothing that changes a result: {}",
+                files.join("; ")
+            ));
+        }
         match r {
             Ok(()) => self.status(step, "ran", ""),
             Err(e) => self.fail(step, Failure::of(&e), &format!("step {step}: {e}")),

@@ -185,14 +185,19 @@ pub fn ellipse(
 }
 
 /// A naive six-position calibration: `plus[i]`/`minus[i]` are axis i's readings (input
-/// units) along and against the reference of magnitude `field`; `scale` converts counts to
-/// input units (for the calibration file).
+/// units) along and against the reference; `scale` converts counts to input units (for the
+/// calibration file and the table in counts). The reference is `field` (1 g; the local
+/// field in µT) when given, else the mean of the six half-ranges (a magnetometer's local
+/// field, unknown to the lab: the scale errors are then each axis's against the others').
+///
+/// When the inputs are raw counts (`scale` is not 1) the table gives the offsets in LSB and
+/// the scale factors in LSB per reference unit (LSB per g), two decimals.
 pub fn six_position(
     lab: &mut Lab,
     kind: SensorKind,
     plus: [&[f64]; 3],
     minus: [&[f64]; 3],
-    field: f64,
+    field: Option<f64>,
     scale: f64,
 ) -> Result<CalibrationFile> {
     let opts = SixPositionOptions {
@@ -201,10 +206,32 @@ pub fn six_position(
     let fit = naive::six_position(plus, minus, opts)?;
     let name = kind.name();
     let unit = Profile::unit(kind);
+    let (field, reference) = match field {
+        Some(f) => (f, "reference".to_string()),
+        None => (
+            fit.scale.iter().map(|s| s.abs()).sum::<f64>() / 3.0,
+            "reference (no field given: the mean of the six half-ranges)".to_string(),
+        ),
+    };
     let file = naive_file(kind, &fit, field, scale, "six-position")?;
     let scale_error = fit.scale.map(|s| 100.0 * (s / field - 1.0));
     let offset_lsb = fit.offset.map(|o| o / scale);
-    let rows = vec![
+    let two = |lab: &mut Lab, fig: &str, v: [f64; 3], unit: &str| {
+        lab.value3(fig, v);
+        let mut out = Vec::new();
+        for (k, x) in v.iter().enumerate() {
+            if k > 0 {
+                out.push(Inline::text(", "));
+            }
+            out.push(Inline::value(
+                &format!("{fig}.{}", AXES[k]),
+                &format!("{x:.2}"),
+            ));
+        }
+        out.push(Inline::text(&format!(" {unit}")));
+        out
+    };
+    let mut rows = vec![
         (
             "scale (half the +/− difference)".to_string(),
             lab.fig3(&format!("naive.{name}.scale"), fit.scale, unit),
@@ -221,18 +248,32 @@ pub fn six_position(
             "null shift".to_string(),
             lab.fig3(&format!("naive.{name}.offset"), fit.offset, unit),
         ),
-        (
-            "null shift in counts".to_string(),
-            lab.fig3(&format!("naive.{name}.offset_lsb"), offset_lsb, "LSB"),
-        ),
-        (
-            "reference".to_string(),
-            vec![
-                lab.fig(&format!("naive.{name}.field"), field),
-                Inline::text(&format!(" {unit}")),
-            ],
-        ),
     ];
+    if scale != 1.0 {
+        let per = fit.scale.map(|s| s / scale / field);
+        rows.push((
+            "offset in counts".to_string(),
+            two(lab, &format!("naive.{name}.offset_lsb"), offset_lsb, "LSB"),
+        ));
+        rows.push((
+            format!("scale factor in counts (LSB per {unit})"),
+            two(
+                lab,
+                &format!("naive.{name}.scale_lsb_per_unit"),
+                per,
+                &format!("LSB per {unit}"),
+            ),
+        ));
+    } else {
+        lab.value3(&format!("naive.{name}.offset_lsb"), offset_lsb);
+    }
+    rows.push((
+        reference,
+        vec![
+            lab.fig(&format!("naive.{name}.field"), field),
+            Inline::text(&format!(" {unit}")),
+        ],
+    ));
     let fig = plot::naive(&plot::NaivePlot {
         scale: fit.scale,
         ideal_scale: Some(field),
