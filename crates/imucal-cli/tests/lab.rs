@@ -797,8 +797,7 @@ fn init_guesses_a_manifest_for_the_mpu9250_logs_whose_run_passes() {
     assert_eq!(stdout.trim_end(), text.trim_end());
     for want in [
         "profile = \"mpu9250\"",
-        "rate = 50",
-        "GUESSED",
+        "rate = 50   # Hz: 180001 rows in 1 hr (GYRO_1HR.csv's name)",
         "[gyro_bias]\nfile = \"GYRO_DATA.csv\"",
         "[gyro_drift]\nfile = \"GYRO_1HR.csv\"",
         "[allan]\nfile = \"GYRO_1HR.csv\"",

@@ -11,6 +11,7 @@ mod gyro_cli;
 mod help;
 mod hostile;
 mod lab;
+mod lab_init;
 mod multipos_cli;
 mod platform;
 mod plots;

@@ -86,14 +86,16 @@ impl Cand {
         ))
     }
 
-    /// The duration to rank still logs by: the name's, else the rows.
+    /// The duration (s) to rank still logs by: the name's; else an hour for a name that says
+    /// `hour`, `drift` or `long` without a number; else the rows at 50 Hz. (The rows break
+    /// ties.)
     fn length(&self) -> f64 {
-        self.n
-            .duration
-            .as_ref()
-            .map_or(self.rows() as f64 * 1e-9, |d| {
-                d.0 + self.rows() as f64 * 1e-9
-            })
+        let rows = self.rows() as f64;
+        match &self.n.duration {
+            Some(d) => d.0 + rows * 1e-9,
+            None if self.n.long => 3600.0 + rows * 1e-9,
+            None => rows / 50.0,
+        }
     }
 
     /// The session this log belongs to: its part number, else its name's first word.
@@ -625,7 +627,11 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
                 } else if let Some(ins) = &c.ins {
                     format!("not recognised as a lab log ({})", seen(ins))
                 } else {
-                    "no sensor, axis or step in its name".to_string()
+                    out.not_used(
+                        &c.name,
+                        format!("not readable as a log: {}", err.as_deref().unwrap_or("")),
+                    );
+                    continue;
                 };
                 unread(&mut out, &what);
             }
@@ -836,7 +842,7 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
     bias_order.sort_by(|&a, &b| {
         let key = |i: usize| {
             (
-                Some(i) == long_i && still.len() > 1,
+                Some(i) == long_i && still.len() > 1 && long_i.is_some_and(is_long),
                 long_session.as_deref() != Some(c(i).session().as_str()),
                 !c(i).n.still,
             )
@@ -866,7 +872,11 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
         );
         out.own_rate(bc);
         out.use_file(&bc.name, "gyro_bias");
-        if let Some(l) = long_i.filter(|&l| l != b || is_long(l)) {
+        // A drift log is long: a name that says so (5 min or more, `hour`), or ten times the
+        // bias log.
+        let drift =
+            long_i.filter(|&l| is_long(l) || (l != b && c(l).length() >= 10.0 * bc.length()));
+        if let Some(l) = drift {
             let lc = c(l);
             for step in ["gyro_drift", "allan"] {
                 let _ = write!(

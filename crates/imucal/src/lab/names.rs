@@ -392,7 +392,7 @@ pub fn read(stem: &str) -> NameInfo {
             }
             Tok::Word(w) => {
                 let w = w.as_str();
-                let after_num = i > 0 && matches!(toks[i - 1].tok, Tok::Num(..));
+                let after_num = i > 0 && toks[i].glued && matches!(toks[i - 1].tok, Tok::Num(..));
                 let sensor = if ACCEL.contains(&w) {
                     Some(Sensor::Accel)
                 } else if MAG.contains(&w) && !(w == "m" && after_num) {

@@ -216,7 +216,9 @@ pub fn six_position(
     let file = naive_file(kind, &fit, field, scale, "six-position")?;
     let scale_error = fit.scale.map(|s| 100.0 * (s / field - 1.0));
     let offset_lsb = fit.offset.map(|o| o / scale);
+    // Counts to two decimals, recorded as printed.
     let two = |lab: &mut Lab, fig: &str, v: [f64; 3], unit: &str| {
+        let v = v.map(|x| (x * 100.0).round() / 100.0);
         lab.value3(fig, v);
         let mut out = Vec::new();
         for (k, x) in v.iter().enumerate() {
