@@ -1013,7 +1013,7 @@ fn turns_section<'a>(
     };
     let mut lines = Vec::new();
     let mut signed_one: Option<f64> = None;
-    for axis in 0..3 {
+    for (axis, name) in AXES.iter().enumerate() {
         let on: Vec<&Turn> = turns.iter().filter(|t| t.axis == axis && fits(t)).collect();
         if on.is_empty() {
             continue;
@@ -1041,7 +1041,7 @@ fn turns_section<'a>(
                     format!(
                         "{}   # named like a gyroscope turned about {}{}",
                         quote(&t.c.name),
-                        AXES[axis],
+                        name,
                         t.c.ins
                             .as_ref()
                             .map(|i| format!(" ({})", seen(i)))
@@ -1052,7 +1052,7 @@ fn turns_section<'a>(
             }
             (None, None) => continue,
         };
-        lines.push(format!("{} = {}", AXES[axis], shown(&text)));
+        lines.push(format!("{} = {}", name, shown(&text)));
         used.extend(files);
     }
     out.t += "\n[gyro_turns]\n";
