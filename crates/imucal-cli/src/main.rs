@@ -58,6 +58,7 @@ enum Command {
     /// Multi-position calibration of accelerometer and gyroscope together (imu_tk's method):
     /// still poses and hand-held turns between them, from one session.
     Multipos(Box<cmd::multipos::Args>),
+    Align(Box<cmd::align::Args>),
     /// Simulated raw logs with known truth (tumble, six-position, gyro, turns, multipos) and a simulated device.
     Sim(cmd::sim::Args),
     Record(cmd::record::Args),
@@ -101,6 +102,7 @@ fn main() {
         Command::Gyro(a) => cmd::gyro::run(*a, &ctx),
         Command::Allan(a) => cmd::allan::run(*a, &ctx),
         Command::Multipos(a) => cmd::multipos::run(*a, &ctx),
+        Command::Align(a) => cmd::align::run(*a, &ctx),
         Command::Sim(a) => cmd::sim::run(a, &ctx),
         Command::Record(a) => cmd::record::run(a, &ctx),
         Command::Lab(a) => cmd::lab::run(a, &ctx),

@@ -1,5 +1,6 @@
 //! The integration tests of `imucal-cli`, one binary (tests as modules: one link, not one per file).
 
+mod align_cli;
 mod allan_cli;
 mod bad_input;
 mod common;

@@ -89,6 +89,7 @@
 
 pub use imucal_core as core;
 
+pub mod align;
 pub mod allan;
 pub mod apply;
 pub mod calfile;
@@ -104,6 +105,7 @@ pub mod multipos;
 pub mod plot;
 pub mod profile;
 pub mod report;
+pub mod rotation;
 pub mod serial;
 pub mod sim;
 pub mod sphere;

@@ -20,6 +20,7 @@
 
 use crate::core::SensorKind;
 use crate::error::{Error, Result};
+use crate::rotation::AxisMap;
 
 /// Datasheet figures of one IMU at the configured range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +54,10 @@ pub struct Profile {
     pub accel_gain_tolerance: Option<f64>,
     /// The magnetometer's initial sensitivity tolerance, relative, as `accel_gain_tolerance`.
     pub mag_gain_tolerance: Option<f64>,
+    /// How the magnetometer's axes lie against the accelerometer's, from the data sheet's
+    /// figure of the axes of sensitivity: `accel frame = mag_axes.matrix() · mag frame`
+    /// (`None` for parts without a magnetometer). `imucal align` compares what it finds with it.
+    pub mag_axes: Option<AxisMap>,
 }
 
 /// The profiles imucal knows, by name.
@@ -74,6 +79,11 @@ pub const PROFILES: &[Profile] = &[
         // level); table 3 gives the AK09916's 0.15 µT/LSB without a tolerance.
         accel_gain_tolerance: Some(0.005),
         mag_gain_tolerance: None,
+        // DS-000189 rev 1.3, figure 13 (orientation of axes of sensitivity): the AK09916's x
+        // is the accelerometer's x, its y and z point the other way.
+        mag_axes: Some(AxisMap {
+            axes: [(0, 1), (1, -1), (2, -1)],
+        }),
     },
     Profile {
         name: "mpu9250",
@@ -93,6 +103,11 @@ pub const PROFILES: &[Profile] = &[
         // per-part sensitivity adjustments).
         accel_gain_tolerance: Some(0.03),
         mag_gain_tolerance: None,
+        // PS-MPU-9250A-01 rev 1.0, section 9.1 (orientation of axes of sensitivity): the
+        // AK8963's x lies along the accelerometer's y, its y along x, its z against z.
+        mag_axes: Some(AxisMap {
+            axes: [(1, 1), (0, 1), (2, -1)],
+        }),
     },
     Profile {
         name: "mpu6050",
@@ -110,6 +125,7 @@ pub const PROFILES: &[Profile] = &[
         // PS-MPU-6000A-00 rev 3.4, section 6.2: accelerometer initial calibration tolerance ±3 %.
         accel_gain_tolerance: Some(0.03),
         mag_gain_tolerance: None,
+        mag_axes: None,
     },
     Profile {
         name: "bno055",
@@ -127,10 +143,22 @@ pub const PROFILES: &[Profile] = &[
         // No sensitivity tolerance taken from the BNO055 data sheet (none at hand).
         accel_gain_tolerance: None,
         mag_gain_tolerance: None,
+        // The BNO055 reports all three sensors in one frame (data sheet 3.4, axis remap).
+        mag_axes: Some(AxisMap::IDENTITY),
     },
 ];
 
 impl Profile {
+    /// [`Profile::find`], or an [`Error::Input`] naming the known profiles.
+    pub fn named(name: &str) -> Result<&'static Profile> {
+        Profile::find(name).ok_or_else(|| {
+            Error::Input(format!(
+                "unknown profile {name:?}; known profiles: {}",
+                Profile::names().join(", ")
+            ))
+        })
+    }
+
     /// Looks a profile up by name (case-insensitive; `-` and `_` ignored, so `ICM-20948` works).
     pub fn find(name: &str) -> Option<&'static Profile> {
         let key: String = name
@@ -212,12 +240,7 @@ pub fn resolve_scale(
     let Some(name) = profile else {
         return Ok(1.0);
     };
-    let p = Profile::find(name).ok_or_else(|| {
-        Error::Input(format!(
-            "unknown profile {name:?}; known profiles: {}",
-            Profile::names().join(", ")
-        ))
-    })?;
+    let p = Profile::named(name)?;
     let kind = kind.ok_or_else(|| {
         Error::Input(format!(
             "profile {} needs to know the sensor (accel, gyro or mag), or give a scale",

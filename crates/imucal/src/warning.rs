@@ -189,6 +189,37 @@ pub enum Warning {
         /// The rate given, Hz.
         given_hz: f64,
     },
+    /// Alignment: samples left out because the accelerometer's norm was off 1 g (the board
+    /// moved) or the magnetometer's off the local field (a disturbance).
+    AlignSamplesDropped {
+        /// Samples whose accelerometer norm was off.
+        moving: usize,
+        /// Samples whose magnetometer norm was off.
+        disturbed: usize,
+        /// Samples given.
+        of: usize,
+    },
+    /// Alignment: the axes found differ from the sensor profile's data-sheet axes.
+    AlignAxesDiffer {
+        /// The axes found (`+x,-y,-z`).
+        found: String,
+        /// The profile's axes.
+        expected: String,
+        /// The profile's name.
+        profile: String,
+    },
+    /// Alignment: the rotation is poorly determined about one direction.
+    AlignWeak {
+        /// Standard deviation about the worst direction, degrees.
+        std_deg: f64,
+        /// That direction in the accelerometer's frame (unit).
+        direction: [f64; 3],
+    },
+    /// Alignment: the angle between up and the field still varies after alignment.
+    AlignSpread {
+        /// Standard deviation of the up–field angle, degrees.
+        spread_deg: f64,
+    },
 }
 
 impl Warning {
@@ -211,6 +242,10 @@ impl Warning {
             Warning::Trending { .. } => "trending",
             Warning::NoisierThanDatasheet { .. } => "noisier_than_datasheet",
             Warning::RateMismatch { .. } => "rate_mismatch",
+            Warning::AlignSamplesDropped { .. } => "align_samples_dropped",
+            Warning::AlignAxesDiffer { .. } => "align_axes_differ",
+            Warning::AlignWeak { .. } => "align_weak",
+            Warning::AlignSpread { .. } => "align_spread",
         }
     }
 }
@@ -382,6 +417,39 @@ impl fmt::Display for Warning {
                 "the time stamps give {measured_hz:.3} Hz but --rate is {given_hz} Hz; using \
                  the time stamps"
             ),
+            Warning::AlignSamplesDropped {
+                moving,
+                disturbed,
+                of,
+            } => write!(
+                f,
+                "{moving} of {of} samples left out because the accelerometer's norm was off its \
+                 median (the board was moving) and {disturbed} because the magnetometer's was \
+                 (a magnetic disturbance); turn the board slowly, away from iron and motors"
+            ),
+            Warning::AlignAxesDiffer {
+                found,
+                expected,
+                profile,
+            } => write!(
+                f,
+                "the magnetometer's axes map to the accelerometer's as {found}, but the \
+                 {profile} data sheet says {expected}: check --accel-columns and \
+                 --mag-columns, or whether the board remaps its axes"
+            ),
+            Warning::AlignWeak { std_deg, direction } => write!(
+                f,
+                "the rotation about the direction ({:.2}, {:.2}, {:.2}) of the \
+                 accelerometer's frame is uncertain by {std_deg:.2} deg: tilt the board so \
+                 that gravity takes more directions, then align again",
+                direction[0], direction[1], direction[2]
+            ),
+            Warning::AlignSpread { spread_deg } => write!(
+                f,
+                "the angle between up and the field still varies by {spread_deg:.2} deg (std) \
+                 after alignment: motion, magnetic disturbances or a calibration that does not \
+                 fit; the standard errors include this scatter"
+            ),
         }
     }
 }
@@ -461,6 +529,21 @@ mod tests {
                 measured_hz: 1.0,
                 given_hz: 2.0,
             },
+            Warning::AlignSamplesDropped {
+                moving: 1,
+                disturbed: 2,
+                of: 9,
+            },
+            Warning::AlignAxesDiffer {
+                found: "+x,+y,+z".into(),
+                expected: "+x,-y,-z".into(),
+                profile: "icm20948".into(),
+            },
+            Warning::AlignWeak {
+                std_deg: 2.0,
+                direction: [0.0, 0.0, 1.0],
+            },
+            Warning::AlignSpread { spread_deg: 3.0 },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();
         assert_eq!(kinds.len(), all.len());

@@ -1,5 +1,6 @@
 //! The integration tests of `imucal`, one binary (tests as modules: one link, not one per file).
 
+mod align;
 mod allan;
 mod ellipsoid;
 mod export;

@@ -1,5 +1,6 @@
 //! One module per subcommand: each has an `Args` (clap) and a `run`.
 
+pub mod align;
 pub mod allan;
 pub mod apply;
 pub mod compare;

@@ -226,6 +226,17 @@ pub struct TumbleArgs {
     #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
     pub outliers: f64,
 
+    /// Mount the magnetometer turned by this rotation vector, radians (`RX,RY,RZ`): the
+    /// rotation from its frame onto the accelerometer's, which `imucal align` recovers
+    /// (recorded in the truth as mag_to_accel_rotation).
+    #[arg(long, value_name = "RX,RY,RZ", value_parser = parse_rotation_vector, allow_hyphen_values = true)]
+    pub mag_misalignment: Option<[f64; 3]>,
+
+    /// Mount the magnetometer with these axes against the accelerometer's (`accel = P ·
+    /// mag`, e.g. `+x,-y,-z` as in the ICM-20948), or `datasheet` for the profile's.
+    #[arg(long, value_name = "AXES", allow_hyphen_values = true)]
+    pub mag_axes: Option<String>,
+
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -669,6 +680,22 @@ fn run_tumble(a: TumbleArgs, ctx: &Ctx) -> Result<()> {
     cfg.profile = profile(&a.profile)?;
     cfg.cap_deg = a.cap;
     cfg.outliers = a.outliers;
+    if let Some(w) = a.mag_misalignment {
+        cfg.mag_misalignment_rad = w;
+    }
+    if let Some(axes) = &a.mag_axes {
+        cfg.mag_axes = if axes == "datasheet" {
+            cfg.profile.mag_axes.ok_or_else(|| {
+                imucal::Error::Input(format!(
+                    "--mag-axes datasheet: profile {} gives no magnetometer axes",
+                    cfg.profile.name
+                ))
+            })?
+        } else {
+            imucal::rotation::AxisMap::parse(axes)
+                .map_err(|e| imucal::Error::Input(format!("--mag-axes {e}")))?
+        };
+    }
     let data = tumble::generate(&cfg)?;
     for w in data.warnings() {
         ctx.warn(&w.to_string());
@@ -719,4 +746,14 @@ fn device(a: DeviceArgs, ctx: &Ctx) -> anyhow::Result<()> {
             summary.samples_sent, summary.garbage_lines, summary.partial_lines, summary.duration_s
         )
     })
+}
+
+/// Parses `RX,RY,RZ` (three numbers) for clap.
+fn parse_rotation_vector(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{s:?}: expected three numbers RX,RY,RZ (radians)"))?;
+    <[f64; 3]>::try_from(v).map_err(|_| format!("{s:?}: expected three numbers RX,RY,RZ (radians)"))
 }

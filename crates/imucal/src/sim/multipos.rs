@@ -26,6 +26,7 @@ use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
 use crate::error::{Error, Result};
 use crate::profile::Profile;
+use crate::rotation::log;
 use crate::sim::motion::tilted;
 use crate::sim::rng::SimRng;
 use crate::sim::sensor::{Quantise, SimSensor};
@@ -145,51 +146,6 @@ impl MultiposData {
         }
         w.finish()
     }
-}
-
-/// The rotation vector of `r` (angle in `[0, π]`), through its quaternion.
-fn log(r: &Mat3) -> Vec3 {
-    let tr = r[0][0] + r[1][1] + r[2][2];
-    let q = if tr > 0.0 {
-        let s = 2.0 * (1.0 + tr).sqrt();
-        [
-            0.25 * s,
-            (r[2][1] - r[1][2]) / s,
-            (r[0][2] - r[2][0]) / s,
-            (r[1][0] - r[0][1]) / s,
-        ]
-    } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
-        let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
-        [
-            (r[2][1] - r[1][2]) / s,
-            0.25 * s,
-            (r[0][1] + r[1][0]) / s,
-            (r[0][2] + r[2][0]) / s,
-        ]
-    } else if r[1][1] > r[2][2] {
-        let s = 2.0 * (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt();
-        [
-            (r[0][2] - r[2][0]) / s,
-            (r[0][1] + r[1][0]) / s,
-            0.25 * s,
-            (r[1][2] + r[2][1]) / s,
-        ]
-    } else {
-        let s = 2.0 * (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt();
-        [
-            (r[1][0] - r[0][1]) / s,
-            (r[0][2] + r[2][0]) / s,
-            (r[1][2] + r[2][1]) / s,
-            0.25 * s,
-        ]
-    };
-    let q = if q[0] < 0.0 { q.map(|c| -c) } else { q };
-    let v = [q[1], q[2], q[3]];
-    let n = mat3::norm(v);
-    if n < 1e-15 {
-        return mat3::scale(v, 2.0);
-    }
-    mat3::scale(v, 2.0 * n.atan2(q[0]) / n)
 }
 
 fn unit(rng: &mut SimRng) -> Vec3 {
@@ -451,20 +407,6 @@ pub fn generate(c: &Config) -> Result<MultiposData> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The rotation vector round-trips through `exp`, also near a half turn.
-    #[test]
-    fn log_inverts_exp() {
-        for w in [
-            [0.3, -0.2, 0.1],
-            [3.0, 0.5, -0.2],
-            [0.0, 3.1, 0.0],
-            [1e-9, 0.0, 0.0],
-        ] {
-            let back = log(&rotation::exp(w));
-            assert!(mat3::norm(mat3::sub(back, w)) < 1e-9, "{w:?} -> {back:?}");
-        }
-    }
 
     /// Noiseless: integrating the simulated rate over each motion carries the first pose's
     /// up direction onto the next's (the trajectory and its rate agree).

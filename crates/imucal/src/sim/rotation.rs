@@ -6,44 +6,10 @@
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::sim::rng::SimRng;
 
+pub use crate::rotation::{angle, exp};
+
 /// The identity rotation.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-/// The rotation by the rotation vector `w` (axis `w/|w|`, angle `|w|` rad), by Rodrigues'
-/// formula `R = I + sin θ K + (1 − cos θ) K²` with `K` the cross-product matrix of the unit axis.
-pub fn exp(w: Vec3) -> Mat3 {
-    let theta = mat3::norm(w);
-    if theta < 1e-12 {
-        // First order: I + [w]×.
-        return [[1.0, -w[2], w[1]], [w[2], 1.0, -w[0]], [-w[1], w[0], 1.0]];
-    }
-    let k = mat3::scale(w, 1.0 / theta);
-    let (s, c) = theta.sin_cos();
-    let v = 1.0 - c;
-    [
-        [
-            c + k[0] * k[0] * v,
-            k[0] * k[1] * v - k[2] * s,
-            k[0] * k[2] * v + k[1] * s,
-        ],
-        [
-            k[1] * k[0] * v + k[2] * s,
-            c + k[1] * k[1] * v,
-            k[1] * k[2] * v - k[0] * s,
-        ],
-        [
-            k[2] * k[0] * v - k[1] * s,
-            k[2] * k[1] * v + k[0] * s,
-            c + k[2] * k[2] * v,
-        ],
-    ]
-}
-
-/// The rotation angle of `r`, in radians in `[0, π]`: `acos((trace − 1)/2)`.
-pub fn angle(r: &Mat3) -> f64 {
-    let t = (r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0;
-    t.clamp(-1.0, 1.0).acos()
-}
 
 /// The rotation of the unit quaternion `(w, x, y, z)` (normalised here).
 pub fn from_quaternion(q: [f64; 4]) -> Mat3 {

@@ -19,6 +19,7 @@
 use crate::core::mat3::{self, Vec3};
 use crate::error::{Error, Result};
 use crate::profile::Profile;
+use crate::rotation::AxisMap;
 use crate::sim::motion::{self, Pose};
 use crate::sim::rng::SimRng;
 use crate::sim::sensor::{self, SimSensor};
@@ -70,6 +71,13 @@ pub struct Config {
     pub outliers: f64,
     /// The Earth field, µT, NED (realistic model; the course model uses its own).
     pub field_ut: Vec3,
+    /// The magnetometer's mounting error: the rotation vector, radians, of the rotation `R`
+    /// that takes the magnetometer's frame onto the accelerometer's (`imucal align`'s
+    /// answer); the magnetometer then senses `Rᵀ h` where the accelerometer's frame has `h`.
+    pub mag_misalignment_rad: Vec3,
+    /// The magnetometer's axes against the accelerometer's (`accel = P · mag`), before the
+    /// misalignment: the full mounting is `R = exp(mag_misalignment_rad) · P`.
+    pub mag_axes: AxisMap,
 }
 
 impl Config {
@@ -86,6 +94,8 @@ impl Config {
             cap_deg: None,
             outliers: 0.0,
             field_ut: course::FIELD_UT,
+            mag_misalignment_rad: [0.0; 3],
+            mag_axes: AxisMap::IDENTITY,
         }
     }
 }
@@ -112,7 +122,8 @@ pub struct TumbleData {
     pub time_s: Option<Vec<f64>>,
     /// The true specific force in the body frame, g (without outlier spikes).
     pub accel_true: Vec<Vec3>,
-    /// The true field in the body frame, µT (without outlier disturbances).
+    /// The true field in the magnetometer's frame, µT (without outlier disturbances): the
+    /// body (accelerometer) frame's field turned by the mounting misalignment.
     pub mag_true: Vec<Vec3>,
     /// Which samples carry an outlier.
     pub outlier: Vec<Outlier>,
@@ -177,6 +188,16 @@ fn validate(c: &Config) -> Result<()> {
             )));
         }
     }
+    if !c
+        .mag_misalignment_rad
+        .iter()
+        .all(|w| w.is_finite() && w.abs() <= std::f64::consts::PI)
+    {
+        return Err(Error::Input(format!(
+            "sim tumble: --mag-misalignment is a rotation vector in radians, each component in [-pi, pi], got {:?}",
+            c.mag_misalignment_rad
+        )));
+    }
     if let Model::Course { .. } = c.model {
         if c.cap_deg.is_some() || c.outliers > 0.0 || c.motion != Motion::Uniform {
             return Err(Error::Input(
@@ -220,6 +241,11 @@ pub fn generate(c: &Config) -> Result<TumbleData> {
             (acc, mag, poses, c.field_ut, false)
         }
     };
+    let mount = mat3::mul(
+        &crate::rotation::exp(c.mag_misalignment_rad),
+        &c.mag_axes.matrix(),
+    );
+    let mount_t = mat3::transpose(&mount);
     let mut outlier_rng = rng.fork();
     let mut data = TumbleData {
         accel_raw: Vec::with_capacity(n),
@@ -244,6 +270,7 @@ pub fn generate(c: &Config) -> Result<TumbleData> {
             let specific = mat3::sub(pose.accel_g, course::GRAVITY_G);
             (mat3::mul_vec(&rt, specific), mat3::mul_vec(&rt, field))
         };
+        let h_b = mat3::mul_vec(&mount_t, h_b);
         let mut f_meas = f_b;
         let mut h_meas = h_b;
         let mut kind = Outlier::None;
@@ -292,6 +319,9 @@ pub fn generate(c: &Config) -> Result<TumbleData> {
         }
     }
     t.set("field_ut", field.to_vec());
+    t.set("mag_misalignment_rad", c.mag_misalignment_rad.to_vec());
+    t.set("mag_axes", c.mag_axes.to_string());
+    t.set("mag_to_accel_rotation", mount.map(|r| r.to_vec()).to_vec());
     t.set("gravity_g", course::GRAVITY_G.to_vec());
     t.set("accel_noise_g", data.accel_sensor.noise_sigma);
     t.set("mag_noise_ut", data.mag_sensor.noise_sigma);
@@ -326,6 +356,13 @@ fn describe(c: &Config) -> String {
                 s += &format!(" --outliers {}", c.outliers);
             }
         }
+    }
+    if c.mag_axes != AxisMap::IDENTITY {
+        s += &format!(" --mag-axes {}", c.mag_axes);
+    }
+    if c.mag_misalignment_rad != [0.0; 3] {
+        let [x, y, z] = c.mag_misalignment_rad;
+        s += &format!(" --mag-misalignment {x},{y},{z}");
     }
     s
 }
