@@ -295,3 +295,170 @@ fn unscaled_float_values_are_input_units_not_lsb() {
     let o = imucal(&["gyro", "bias", p(&f)]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("bias (LSB)"));
 }
+
+/// The first column of [`still_counts`] alone: one axis with the bias −376 LSB.
+fn one_axis_still(rows: usize) -> String {
+    still_counts(rows)
+        .lines()
+        .map(|l| format!("{}\n", l.split(',').next().unwrap()))
+        .collect()
+}
+
+#[test]
+fn one_axis_bias_names_its_one_column() {
+    let d = Dir::new("one-bias");
+    let f = d.file("gyro_y.txt", &one_axis_still(400));
+    let o = imucal(&["--json", "gyro", "bias", p(&f), "--scale", "0.5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["axes"], serde_json::json!(["c1"]));
+    assert_eq!(v["bias"].as_array().unwrap().len(), 1);
+    assert!(
+        (v["bias"][0].as_f64().unwrap() + 188.0).abs() < 1e-12,
+        "{v}"
+    );
+    assert_eq!(v["still"]["wander_ratio"].as_array().unwrap().len(), 1);
+    assert_eq!(v["bias_option"], "--bias -188.000000");
+    let o = imucal(&["gyro", "bias", p(&f), "--scale", "0.5"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("one axis, column c1"), "{out}");
+    assert!(out.lines().any(|l| l == "--bias -188.000000"), "{out}");
+    assert!(
+        !out.lines()
+            .any(|l| l.starts_with("x ") || l.starts_with("y ")),
+        "{out}"
+    );
+}
+
+#[test]
+fn one_axis_drift_takes_one_bias_number() {
+    let d = Dir::new("one-drift");
+    // 1 deg/s above the bias 10 for 4 s at 2 Hz: 4 deg, 3600 deg/h.
+    let f = d.file("z.txt", &"11\n".repeat(9));
+    let out = d.path("series.csv");
+    let args = |bias: &'static str| {
+        let mut a = vec!["--json", "gyro", "drift", p(&f), "--scale", "1"];
+        a.extend(["--rate", "2", "--bias", bias]);
+        a
+    };
+    let o = imucal(&[&args("10")[..], &["-o", p(&out)]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["final_angle"], serde_json::json!([4.0]));
+    assert!((v["drift_rate"][0].as_f64().unwrap() - 3600.0).abs() < 1e-9);
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(csv.lines().next(), Some("time_s,rate_c1_dps,angle_c1_deg"));
+    assert_eq!(csv.lines().last(), Some("4,1,4"));
+    let o = imucal(&args("10,0,0"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("one finite number"), "{}", stderr(&o));
+    // A still log of three axes cannot give the bias of one unnamed axis.
+    let still = d.file("still.csv", &still_counts(100));
+    let o = imucal(&[
+        "gyro",
+        "drift",
+        p(&f),
+        "--rate",
+        "2",
+        "--bias-from",
+        p(&still),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("has 3 axes but the log has 1"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn one_axis_turn_gives_the_scale_of_its_axis() {
+    let d = Dir::new("one-turn");
+    // The z column of turn_log alone: the turn's rate with bias 2.
+    let z: String = turn_log(180.0, 1.05, true)
+        .lines()
+        .map(|l| format!("{}\n", l.rsplit(',').next().unwrap()))
+        .collect();
+    let f = d.file("xing.txt", &z);
+    let scale = |bias: &[&str]| {
+        let a = ["gyro", "scale", p(&f), "--axis", "z", "--angle", "180"];
+        imucal(&[&a[..], &["--rate", "10", "--scale", "1", "--json"], bias].concat())
+    };
+    let o = scale(&["--bias", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["axis"], "z");
+    assert!((v["scale_factor"].as_f64().unwrap() - 1.0 / 1.05).abs() < 1e-12);
+    assert_eq!(v["max_abs_angle"].as_array().unwrap().len(), 1);
+    // A three-axis still log gives the turn its --axis component (bias 2 on z).
+    let still = d.file("still.csv", &"5,-3,2\n".repeat(50));
+    let o = scale(&["--bias-from", p(&still)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["scale_factor"].as_f64().unwrap() - 1.0 / 1.05).abs() < 1e-12);
+    assert!(stderr(&o).contains("the z component"), "{}", stderr(&o));
+}
+
+#[test]
+fn two_columns_are_neither_three_axes_nor_one() {
+    let d = Dir::new("two-cols");
+    let f = d.file("two.csv", &"1,2\n".repeat(50));
+    let o = imucal(&["gyro", "bias", p(&f)]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("two.csv") && e.contains("three (x, y, z) or one"),
+        "{e}"
+    );
+}
+
+/// A log judged not still prints no `--bias` line to paste, and says why; `--json` has no
+/// `bias_option` and `still.still` false.
+#[test]
+fn a_log_that_is_not_still_gives_no_bias_line() {
+    let d = Dir::new("no-bias-line");
+    // 10 s at 50 Hz with a 90 deg turn about y between 4 and 6 s (counts of 1/131 deg/s).
+    let text: String = (0..500)
+        .map(|i| {
+            let t = i as f64 / 50.0;
+            let w = if (4.0..6.0).contains(&t) {
+                45.0 * (1.0 - (std::f64::consts::PI * (t - 4.0)).cos())
+            } else {
+                0.0
+            };
+            format!(
+                "{},{},{}\n",
+                -376 + i % 3,
+                165 + (131.0 * w).round() as i64,
+                4 - i % 2
+            )
+        })
+        .collect();
+    let f = d.file("turned.csv", &text);
+    let args = [
+        "gyro",
+        "bias",
+        p(&f),
+        "--profile",
+        "mpu9250",
+        "--rate",
+        "50",
+    ];
+    let o = imucal(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!out.lines().any(|l| l.starts_with("--bias")), "{out}");
+    assert!(
+        out.contains("no --bias line: the log is not still") && out.contains("record the board"),
+        "{out}"
+    );
+    let o = imucal(&[&["--json"][..], &args].concat());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["still"]["still"], false);
+    assert!(v["bias_option"].is_null(), "{v}");
+    // A still log gets its line.
+    let f = d.file("still.csv", &still_counts(400));
+    let o = imucal(&["gyro", "bias", p(&f)]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.lines().any(|l| l.starts_with("--bias -376")), "{out}");
+}

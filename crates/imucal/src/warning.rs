@@ -152,8 +152,8 @@ pub enum Warning {
     },
     /// Still gyro log: the rate wanders far more than its sample-to-sample noise.
     Wanders {
-        /// `x`, `y` or `z`.
-        axis: char,
+        /// `x`, `y` or `z`, or the one axis of a single-axis log.
+        axis: String,
         /// `std / diff_noise`.
         ratio: f64,
         /// The rate's standard deviation.
@@ -163,8 +163,8 @@ pub enum Warning {
     },
     /// Still gyro log: the rate trends over the log (warm-up, slow rotation).
     Trending {
-        /// `x`, `y` or `z`.
-        axis: char,
+        /// `x`, `y` or `z`, or the one axis of a single-axis log.
+        axis: String,
         /// The rate's change over the log.
         change: f64,
         /// `|change| / std`.
@@ -172,8 +172,8 @@ pub enum Warning {
     },
     /// Still gyro log: the noise is far above the datasheet's.
     NoisierThanDatasheet {
-        /// `x`, `y` or `z`.
-        axis: char,
+        /// `x`, `y` or `z`, or the one axis of a single-axis log.
+        axis: String,
         /// The rate's standard deviation.
         std: f64,
         /// `std / datasheet`.
@@ -441,18 +441,18 @@ mod tests {
                 settings: Settings::Options,
             },
             Warning::Wanders {
-                axis: 'x',
+                axis: "x".into(),
                 ratio: 9.0,
                 std: 1.0,
                 diff_noise: 0.1,
             },
             Warning::Trending {
-                axis: 'y',
+                axis: "y".into(),
                 change: 1.0,
                 ratio: 9.0,
             },
             Warning::NoisierThanDatasheet {
-                axis: 'z',
+                axis: "z".into(),
                 std: 1.0,
                 ratio: 9.0,
                 datasheet: 0.1,

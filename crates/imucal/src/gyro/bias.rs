@@ -11,13 +11,15 @@ use crate::stats::Running;
 pub const MIN_BIAS_SAMPLES: usize = 10;
 
 /// The bias of a gyro measured over a still period, in the rate unit of the input
-/// (deg/s after `--profile` / `--scale`).
+/// (deg/s after `--profile` / `--scale`), for each of its `N` axes: three (x, y, z), or one
+/// for a log of a single axis.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BiasEstimate {
+#[serde(bound(serialize = "[f64; N]: Serialize"))]
+pub struct BiasEstimate<const N: usize = 3> {
     /// Per-axis mean rate: the bias to subtract, `b = (1/N) Σ ω_i`.
-    pub bias: [f64; 3],
+    pub bias: [f64; N],
     /// Per-axis sample standard deviation (`N − 1`) of the rate: the noise of one sample.
-    pub std: [f64; 3],
+    pub std: [f64; N],
     /// Samples used.
     pub samples: usize,
     /// Time covered, `t_N − t_1` in seconds, when the log has a time base.
@@ -25,24 +27,25 @@ pub struct BiasEstimate {
     /// Standard deviation of the first differences divided by √2, per axis: what the
     /// standard deviation would be if the samples were independent noise around a constant.
     /// Motion raises [`std`](Self::std) far above it; white noise leaves the two equal.
-    pub diff_noise: [f64; 3],
+    pub diff_noise: [f64; N],
     /// Change of the rate over the log from a least-squares line, `slope · (t_N − t_1)`, per
     /// axis, in the rate unit (sample index stands in for time when there is no time base).
-    pub trend_change: [f64; 3],
+    pub trend_change: [f64; N],
     /// Standard error of the bias assuming white noise, `std / √N`, per axis.
-    pub std_error: [f64; 3],
+    pub std_error: [f64; N],
 }
 
-/// Estimates the bias of a still log `samples` (x, y, z rates); `time_s` optional time stamps
-/// (validated by the caller). `source` names the log in errors.
+/// Estimates the bias of a still log `samples` (the rates of its `N` axes: x, y, z, or one
+/// axis); `time_s` optional time stamps (validated by the caller). `source` names the log in
+/// errors.
 ///
 /// Fails with [`Error::Degenerate`] when fewer than [`MIN_BIAS_SAMPLES`] samples are given or
 /// a value is not finite.
-pub fn estimate_bias(
+pub fn estimate_bias<const N: usize>(
     source: &str,
-    samples: &[[f64; 3]],
+    samples: &[[f64; N]],
     time_s: Option<&[f64]>,
-) -> Result<BiasEstimate> {
+) -> Result<BiasEstimate<N>> {
     let n = samples.len();
     if n < MIN_BIAS_SAMPLES {
         return Err(Error::Degenerate(format!(
@@ -59,10 +62,10 @@ pub fn estimate_bias(
             i + 1
         )));
     }
-    let mut acc = [Running::new(); 3];
-    let mut dacc = [Running::new(); 3];
+    let mut acc = [Running::new(); N];
+    let mut dacc = [Running::new(); N];
     for (i, v) in samples.iter().enumerate() {
-        for k in 0..3 {
+        for k in 0..N {
             acc[k].push(v[k]);
             if i > 0 {
                 dacc[k].push(v[k] - samples[i - 1][k]);
@@ -78,18 +81,18 @@ pub fn estimate_bias(
         }
     };
     let span = t[n - 1] - t[0];
-    let mut trend_change = [0.0; 3];
+    let mut trend_change = [0.0; N];
     for (k, tc) in trend_change.iter_mut().enumerate() {
         let y: Vec<f64> = samples.iter().map(|v| v[k]).collect();
         *tc = linear_fit(t, &y).map_or(0.0, |f| f.slope * span);
     }
-    let std = [acc[0].std(), acc[1].std(), acc[2].std()];
+    let std = acc.map(|a| a.std());
     Ok(BiasEstimate {
-        bias: [acc[0].mean(), acc[1].mean(), acc[2].mean()],
+        bias: acc.map(|a| a.mean()),
         std,
         samples: n,
         duration_s: time_s.filter(|t| t.len() == n).map(|_| span),
-        diff_noise: [0, 1, 2].map(|k| dacc[k].std() / std::f64::consts::SQRT_2),
+        diff_noise: dacc.map(|d| d.std() / std::f64::consts::SQRT_2),
         trend_change,
         std_error: std.map(|s| s / (n as f64).sqrt()),
     })
@@ -117,6 +120,23 @@ mod tests {
         assert_eq!(b.std[2], 0.0);
         assert_eq!(b.samples, 20);
         assert_eq!(b.duration_s, None);
+    }
+
+    /// One axis: the same figures as that axis of a three-axis log.
+    #[test]
+    fn one_axis_gives_the_figures_of_that_axis() {
+        let s: Vec<[f64; 3]> = (0..50)
+            .map(|i| [(i % 7) as f64, 0.1 * i as f64 + (i % 3) as f64, -2.0])
+            .collect();
+        let t: Vec<f64> = (0..50).map(|i| 0.02 * i as f64).collect();
+        let three = estimate_bias("t", &s, Some(&t)).unwrap();
+        let y: Vec<[f64; 1]> = s.iter().map(|v| [v[1]]).collect();
+        let one = estimate_bias("t", &y, Some(&t)).unwrap();
+        assert_eq!(one.bias, [three.bias[1]]);
+        assert_eq!(one.std, [three.std[1]]);
+        assert_eq!(one.diff_noise, [three.diff_noise[1]]);
+        assert_eq!(one.trend_change, [three.trend_change[1]]);
+        assert_eq!(one.duration_s, three.duration_s);
     }
 
     #[test]

@@ -9,39 +9,46 @@ use crate::error::{Error, Result};
 use crate::gyro::integrate::check_time_stamps;
 use crate::gyro::trend::linear_fits;
 
-/// The bias-corrected rate, its integral, and summary figures.
+/// The bias-corrected rate, its integral, and summary figures, for each of the log's `N`
+/// axes (x, y, z, or one).
 ///
 /// Units: rates in the input's unit (deg/s after `--profile`/`--scale`), angles in that unit
 /// times seconds (deg), drift rates in angle unit per hour (deg/h).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Drift {
+#[serde(bound(serialize = "[f64; N]: Serialize"))]
+pub struct Drift<const N: usize = 3> {
     /// `t_N − t_1`, seconds.
     pub duration_s: f64,
     /// Integrated angle at the end of the log, per axis.
-    pub final_angle: [f64; 3],
+    pub final_angle: [f64; N],
     /// Largest `|angle|` reached anywhere in the log, per axis.
-    pub max_abs_angle: [f64; 3],
+    pub max_abs_angle: [f64; N],
     /// Slope of a least-squares line through `angle(t)`, times 3600: the residual bias the
     /// subtraction left, per axis, in angle unit per hour.
-    pub drift_rate_per_h: [f64; 3],
+    pub drift_rate_per_h: [f64; N],
     /// The bias that was subtracted, per axis.
-    pub bias: [f64; 3],
+    pub bias: [f64; N],
     /// Time of each sample, seconds from the start of the log.
     #[serde(skip)]
     pub time_s: Vec<f64>,
     /// Bias-corrected rate `ω_i − b`, per sample.
     #[serde(skip)]
-    pub rate: Vec<[f64; 3]>,
+    pub rate: Vec<[f64; N]>,
     /// Trapezoid integral of the corrected rate, per sample (0 at the first).
     #[serde(skip)]
-    pub angle: Vec<[f64; 3]>,
+    pub angle: Vec<[f64; N]>,
 }
 
 /// Integrates the bias-corrected rate of `samples` at times `time_s` (seconds).
 ///
 /// Errors: [`Error::Input`] when the lengths differ or the time stamps repeat or go backwards
 /// (naming the row); [`Error::Degenerate`] for fewer than two samples.
-pub fn drift(source: &str, samples: &[[f64; 3]], time_s: &[f64], bias: [f64; 3]) -> Result<Drift> {
+pub fn drift<const N: usize>(
+    source: &str,
+    samples: &[[f64; N]],
+    time_s: &[f64],
+    bias: [f64; N],
+) -> Result<Drift<N>> {
     let n = samples.len();
     if time_s.len() != n {
         return Err(Error::Input(format!(
@@ -60,19 +67,19 @@ pub fn drift(source: &str, samples: &[[f64; 3]], time_s: &[f64], bias: [f64; 3])
     let t: Vec<f64> = time_s.iter().map(|x| x - t0).collect();
     // One pass: the corrected rate, its running trapezoid integral (as `cumtrapz`, term for
     // term) and the largest |angle|, with no per-axis copies.
-    let mut rate: Vec<[f64; 3]> = Vec::with_capacity(n);
-    let mut angle: Vec<[f64; 3]> = Vec::with_capacity(n);
-    let mut acc = [0.0; 3];
-    let mut max_abs_angle = [0.0f64; 3];
+    let mut rate: Vec<[f64; N]> = Vec::with_capacity(n);
+    let mut angle: Vec<[f64; N]> = Vec::with_capacity(n);
+    let mut acc = [0.0; N];
+    let mut max_abs_angle = [0.0f64; N];
     for (i, v) in samples.iter().enumerate() {
-        let r = [v[0] - bias[0], v[1] - bias[1], v[2] - bias[2]];
+        let r: [f64; N] = std::array::from_fn(|k| v[k] - bias[k]);
         if let Some(p) = rate.last() {
             let h = t[i] - t[i - 1];
-            for k in 0..3 {
+            for k in 0..N {
                 acc[k] += 0.5 * h * (r[k] + p[k]);
             }
         }
-        for k in 0..3 {
+        for k in 0..N {
             max_abs_angle[k] = max_abs_angle[k].max(acc[k].abs());
         }
         rate.push(r);
@@ -96,23 +103,38 @@ impl Drift {
     /// (`time_s,rate_x_<rate_unit>,...,angle_z_<angle_unit>`), then one row per sample.
     pub fn write_csv(
         &self,
-        mut w: impl Write,
+        w: impl Write,
         rate_unit: &str,
         angle_unit: &str,
     ) -> std::io::Result<()> {
-        writeln!(
-            w,
-            "time_s,rate_x_{r},rate_y_{r},rate_z_{r},angle_x_{a},angle_y_{a},angle_z_{a}",
-            r = rate_unit,
-            a = angle_unit
-        )?;
+        self.write_csv_axes(w, ["x", "y", "z"], rate_unit, angle_unit)
+    }
+}
+
+impl<const N: usize> Drift<N> {
+    /// Writes the series as CSV with the axes named `axes`: `time_s`, then
+    /// `rate_<axis>_<rate_unit>` for each axis, then `angle_<axis>_<angle_unit>` for each, then
+    /// one row per sample.
+    pub fn write_csv_axes(
+        &self,
+        mut w: impl Write,
+        axes: [&str; N],
+        rate_unit: &str,
+        angle_unit: &str,
+    ) -> std::io::Result<()> {
+        let mut header = String::from("time_s");
+        for (kind, unit) in [("rate", rate_unit), ("angle", angle_unit)] {
+            for a in axes {
+                header += &format!(",{kind}_{a}_{unit}");
+            }
+        }
+        writeln!(w, "{header}")?;
         for i in 0..self.time_s.len() {
-            let (r, a) = (self.rate[i], self.angle[i]);
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{}",
-                self.time_s[i], r[0], r[1], r[2], a[0], a[1], a[2]
-            )?;
+            write!(w, "{}", self.time_s[i])?;
+            for v in self.rate[i].iter().chain(&self.angle[i]) {
+                write!(w, ",{v}")?;
+            }
+            writeln!(w)?;
         }
         w.flush()
     }

@@ -42,5 +42,5 @@ pub use bias::{estimate_bias, BiasEstimate, MIN_BIAS_SAMPLES};
 pub use drift::{drift, Drift};
 pub use integrate::{check_time_stamps, cumtrapz, cumtrapz_uniform, rate_mismatch};
 pub use scale::{scale_factor_warning, turn_scale, Axis, Turn, TurnKind, TurnPair};
-pub use still::{check_still, Stillness};
+pub use still::{check_still, check_still_axes, Stillness};
 pub use trend::{linear_fit, LineFit};

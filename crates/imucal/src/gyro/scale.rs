@@ -73,9 +73,11 @@ pub const MIN_PEAK_FRACTION: f64 = 0.25;
 /// turning.
 pub const END_RATE_FRACTION: f64 = 0.1;
 
-/// One analysed turn. Angles in the rate unit times seconds (deg for deg/s).
+/// One analysed turn of a log of `N` axes (x, y, z, or the turning axis alone). Angles in
+/// the rate unit times seconds (deg for deg/s).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Turn {
+#[serde(bound(serialize = "[f64; N]: Serialize"))]
+pub struct Turn<const N: usize = 3> {
     /// The turning axis.
     pub axis: Axis,
     /// The true angle of the turn, signed (+180 or −180).
@@ -90,9 +92,9 @@ pub struct Turn {
     pub final_angle: f64,
     /// To the angle and back, or one way.
     pub kind: TurnKind,
-    /// Largest `|angle|` on each axis over the log (the other two show misalignment or a
-    /// tilted turn).
-    pub max_abs_angle: [f64; 3],
+    /// Largest `|angle|` on each axis of the log (with three axes, the other two show
+    /// misalignment or a tilted turn).
+    pub max_abs_angle: [f64; N],
     /// `t_N − t_1`, seconds.
     pub duration_s: f64,
 }
@@ -106,22 +108,22 @@ pub fn scale_factor_warning(scale_factor: f64, settings: Settings) -> Option<War
     })
 }
 
-/// Analyses a turn log: `samples` (x, y, z rates) at `time_s` (seconds), `bias` subtracted,
-/// turning about `axis` through the signed `angle`.
+/// Analyses a turn log: `samples` (x, y, z rates, or with `N = 1` the rate of `axis` alone)
+/// at `time_s` (seconds), `bias` subtracted, turning about `axis` through the signed `angle`.
 ///
 /// The peak is the extreme of the integrated angle in the direction of `angle`.
 /// Errors: [`Error::Input`] for bad time stamps or a zero/non-finite angle;
 /// [`Error::Degenerate`] when the log is shorter than 3 samples, the integrated angle never
 /// gets to [`MIN_PEAK_FRACTION`] of `angle` in its direction (wrong axis, sign, bias or
 /// scale), or the log ends while the axis is still turning (no peak reached).
-pub fn turn_scale(
+pub fn turn_scale<const N: usize>(
     source: &str,
-    samples: &[[f64; 3]],
+    samples: &[[f64; N]],
     time_s: &[f64],
-    bias: [f64; 3],
+    bias: [f64; N],
     axis: Axis,
     angle: f64,
-) -> Result<Turn> {
+) -> Result<Turn<N>> {
     if !(angle.is_finite() && angle != 0.0) {
         return Err(Error::Input(format!(
             "the turn angle {angle} must be a non-zero number of degrees"
@@ -141,13 +143,15 @@ pub fn turn_scale(
     }
     check_time_stamps(source, time_s)?;
     let t: Vec<f64> = time_s.iter().map(|x| x - time_s[0]).collect();
-    let mut angles = [Vec::new(), Vec::new(), Vec::new()];
-    for (k, a) in angles.iter_mut().enumerate() {
+    let angles: [Vec<f64>; N] = std::array::from_fn(|k| {
         let y: Vec<f64> = samples.iter().map(|v| v[k] - bias[k]).collect();
-        *a = cumtrapz(&t, &y);
-    }
-    let max_abs_angle = [0, 1, 2].map(|k| angles[k].iter().fold(0.0f64, |m, x| m.max(x.abs())));
-    let k = axis.index();
+        cumtrapz(&t, &y)
+    });
+    let max_abs_angle = angles
+        .each_ref()
+        .map(|a| a.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    // A single-axis log holds the turning axis alone.
+    let k = if N == 1 { 0 } else { axis.index() };
     let theta = &angles[k];
     let sign = angle.signum();
     let (p, &peak) = theta
@@ -195,19 +199,20 @@ pub fn turn_scale(
 
 /// A pair of turns, to `+A` and to `−A`, about the same axis.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TurnPair {
+#[serde(bound(serialize = "[f64; N]: Serialize"))]
+pub struct TurnPair<const N: usize = 3> {
     /// The turn to `+A`.
-    pub plus: Turn,
+    pub plus: Turn<N>,
     /// The turn to `−A`.
-    pub minus: Turn,
+    pub minus: Turn<N>,
     /// Mean of the two scale factors.
     pub scale_factor: f64,
 }
 
-impl TurnPair {
+impl<const N: usize> TurnPair<N> {
     /// Pairs two turns; an [`Error::Input`] unless they are about the same axis with
     /// opposite angles.
-    pub fn new(plus: Turn, minus: Turn) -> Result<TurnPair> {
+    pub fn new(plus: Turn<N>, minus: Turn<N>) -> Result<TurnPair<N>> {
         if plus.axis != minus.axis || plus.angle <= 0.0 || minus.angle >= 0.0 {
             return Err(Error::Input(format!(
                 "a turn pair needs +A and −A about one axis; got {} about {} and {} about {}",
@@ -270,6 +275,19 @@ mod tests {
         assert!((turn.scale_factor - 1.0 / 1.02).abs() < 1e-12);
         assert_eq!(turn.kind, TurnKind::OneWay);
         assert_eq!(turn.max_abs_angle[0], 0.0);
+    }
+
+    /// The turning axis alone gives the turn that axis gives in a three-axis log.
+    #[test]
+    fn one_axis_log_gives_the_turn_of_its_axis() {
+        let (t, s) = one_way(1.02);
+        let three = turn_scale("sim", &s, &t, [0.5, 0.25, -0.1], Axis::Y, 180.0).unwrap();
+        let y: Vec<[f64; 1]> = s.iter().map(|v| [v[1]]).collect();
+        let one = turn_scale("sim", &y, &t, [0.25], Axis::Y, 180.0).unwrap();
+        assert_eq!(one.peak_angle, three.peak_angle);
+        assert_eq!(one.scale_factor, three.scale_factor);
+        assert_eq!(one.axis, Axis::Y);
+        assert_eq!(one.max_abs_angle, [three.max_abs_angle[1]]);
     }
 
     #[test]

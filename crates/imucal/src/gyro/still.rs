@@ -32,20 +32,21 @@ pub fn datasheet_noise(noise_density: f64, rate_hz: f64) -> f64 {
     noise_density * (rate_hz / 2.0).sqrt()
 }
 
-/// The verdict on a still log.
+/// The verdict on a still log of `N` axes (three, or one).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Stillness {
+#[serde(bound(serialize = "[f64; N]: Serialize"))]
+pub struct Stillness<const N: usize = 3> {
     /// True when neither the wander nor the trend test fired.
     pub still: bool,
     /// True when the noise test fired (far noisier than the datasheet; the log may still
     /// be still, e.g. a wrong profile or a noisier part than its datasheet).
     pub noisy: bool,
     /// Per-axis `std / diff_noise`.
-    pub wander_ratio: [f64; 3],
+    pub wander_ratio: [f64; N],
     /// Per-axis `|trend change| / std`.
-    pub trend_ratio: [f64; 3],
+    pub trend_ratio: [f64; N],
     /// Per-axis `std / σ_datasheet`, when an expected noise was given.
-    pub noise_ratio: Option<[f64; 3]>,
+    pub noise_ratio: Option<[f64; N]>,
     /// One warning per test that fired, naming the axis and the figures.
     pub warnings: Vec<Warning>,
 }
@@ -60,12 +61,21 @@ fn ratio(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Checks a bias estimate for stillness; `expected_std` is the datasheet's per-sample noise
-/// in the same unit (see [`datasheet_noise`]), if known.
+/// Checks a bias estimate of the x, y and z axes for stillness; `expected_std` is the
+/// datasheet's per-sample noise in the same unit (see [`datasheet_noise`]), if known.
 pub fn check_still(est: &BiasEstimate, expected_std: Option<f64>) -> Stillness {
-    const AXES: [char; 3] = ['x', 'y', 'z'];
-    let wander_ratio = [0, 1, 2].map(|k| ratio(est.std[k], est.diff_noise[k]));
-    let trend_ratio = [0, 1, 2].map(|k| {
+    check_still_axes(est, expected_std, ["x", "y", "z"])
+}
+
+/// [`check_still`] for a log of `N` axes named `axes` in the warnings (`["x", "y", "z"]`, or
+/// the one axis of a single-axis log).
+pub fn check_still_axes<const N: usize>(
+    est: &BiasEstimate<N>,
+    expected_std: Option<f64>,
+    axes: [&str; N],
+) -> Stillness<N> {
+    let wander_ratio: [f64; N] = std::array::from_fn(|k| ratio(est.std[k], est.diff_noise[k]));
+    let trend_ratio: [f64; N] = std::array::from_fn(|k| {
         if est.std[k] > 0.0 {
             est.trend_change[k].abs() / est.std[k]
         } else {
@@ -78,11 +88,11 @@ pub fn check_still(est: &BiasEstimate, expected_std: Option<f64>) -> Stillness {
     let mut warnings = Vec::new();
     let mut moving = false;
     let mut noisy = false;
-    for k in 0..3 {
+    for k in 0..N {
         if wander_ratio[k] > WANDER_LIMIT {
             moving = true;
             warnings.push(Warning::Wanders {
-                axis: AXES[k],
+                axis: axes[k].to_string(),
                 ratio: wander_ratio[k],
                 std: est.std[k],
                 diff_noise: est.diff_noise[k],
@@ -91,7 +101,7 @@ pub fn check_still(est: &BiasEstimate, expected_std: Option<f64>) -> Stillness {
         if trend_ratio[k] > TREND_LIMIT {
             moving = true;
             warnings.push(Warning::Trending {
-                axis: AXES[k],
+                axis: axes[k].to_string(),
                 change: est.trend_change[k],
                 ratio: trend_ratio[k],
             });
@@ -100,7 +110,7 @@ pub fn check_still(est: &BiasEstimate, expected_std: Option<f64>) -> Stillness {
             if r[k] > NOISE_LIMIT {
                 noisy = true;
                 warnings.push(Warning::NoisierThanDatasheet {
-                    axis: AXES[k],
+                    axis: axes[k].to_string(),
                     std: est.std[k],
                     ratio: r[k],
                     datasheet: s,
@@ -161,7 +171,7 @@ mod tests {
         assert!(v
             .warnings
             .iter()
-            .any(|w| matches!(w, Warning::Wanders { axis: 'y', .. })));
+            .any(|w| matches!(w, Warning::Wanders { axis, .. } if axis == "y")));
         assert!(v
             .warnings
             .iter()
@@ -184,7 +194,7 @@ mod tests {
         assert!(v
             .warnings
             .iter()
-            .any(|w| matches!(w, Warning::Trending { axis: 'z', .. })));
+            .any(|w| matches!(w, Warning::Trending { axis, .. } if axis == "z")));
         assert!(v
             .warnings
             .iter()
