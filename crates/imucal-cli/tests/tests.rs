@@ -12,6 +12,7 @@ mod help;
 mod hostile;
 mod lab;
 mod multipos_cli;
+mod naive_cli;
 mod platform;
 mod plots;
 mod provenance;

@@ -51,6 +51,15 @@ pub enum SaturationRemedy {
     LowerPeakRate,
 }
 
+/// What a six-position log's scatter was judged against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScatterReference {
+    /// The datasheet's noise of one reading (the profile's noise figure at the log's rate).
+    Datasheet,
+    /// The median scatter of the other five positions.
+    OtherPositions,
+}
+
 /// The side of the sphere no sample of a tumble faced, in words.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MissingSide {
@@ -189,6 +198,58 @@ pub enum Warning {
         /// The rate given, Hz.
         given_hz: f64,
     },
+    /// Six-position: one position scatters far more than a resting sensor (the sensor moved
+    /// or vibrated during part of it, which shifts its mean).
+    PositionNotStill {
+        /// `x+`, `x−`, ... `z−`.
+        position: &'static str,
+        /// The position's standard deviation, input units.
+        std: f64,
+        /// What it is compared with, input units.
+        reference: f64,
+        /// `std / reference`.
+        ratio: f64,
+        /// Whether `reference` is the datasheet's noise or the other positions' scatter.
+        against: ScatterReference,
+    },
+    /// Naive min/max: the calibrated norm varies more (relative to its mean) than the raw
+    /// norm did.
+    NormSpreadWorse {
+        /// `std / mean` of the raw norm.
+        before: f64,
+        /// `std / mean` of the calibrated norm.
+        after: f64,
+    },
+    /// Allan deviation of a "still" log: the rate follows a straight line over the log far
+    /// beyond the scatter of its block means about it (warm-up, temperature drift).
+    AllanTrend {
+        /// The axis.
+        axis: String,
+        /// The line's change of rate over the log, in `unit`.
+        change: f64,
+        /// `|change|` over the scatter of the block means about the line.
+        ratio: f64,
+        /// The rate unit.
+        unit: String,
+    },
+    /// Allan deviation of a "still" log: the mean rate jumps between neighbouring blocks far
+    /// beyond how such jumps scatter elsewhere in the log (motion, a knock, spikes).
+    AllanMotion {
+        /// The axis.
+        axis: String,
+        /// Blocks whose jump is beyond the limit.
+        blocks: usize,
+        /// Length of a block, s.
+        block_s: f64,
+        /// Start of the largest jump, s from the start of the log.
+        at_s: f64,
+        /// The largest jump, in `unit`.
+        jump: f64,
+        /// The largest jump over the robust standard deviation of the jumps.
+        ratio: f64,
+        /// The rate unit.
+        unit: String,
+    },
 }
 
 impl Warning {
@@ -211,6 +272,10 @@ impl Warning {
             Warning::Trending { .. } => "trending",
             Warning::NoisierThanDatasheet { .. } => "noisier_than_datasheet",
             Warning::RateMismatch { .. } => "rate_mismatch",
+            Warning::PositionNotStill { .. } => "position_not_still",
+            Warning::NormSpreadWorse { .. } => "norm_spread_worse",
+            Warning::AllanTrend { .. } => "allan_trend",
+            Warning::AllanMotion { .. } => "allan_motion",
         }
     }
 }
@@ -382,6 +447,63 @@ impl fmt::Display for Warning {
                 "the time stamps give {measured_hz:.3} Hz but --rate is {given_hz} Hz; using \
                  the time stamps"
             ),
+            Warning::PositionNotStill {
+                position,
+                std,
+                reference,
+                ratio,
+                against,
+            } => {
+                let what = match against {
+                    ScatterReference::Datasheet => "the datasheet's noise",
+                    ScatterReference::OtherPositions => "the other positions' median scatter",
+                };
+                write!(
+                    f,
+                    "position {position} is not still: it scatters {ratio:.1}x {what} (std \
+                     {std:.4} against {reference:.4} input units): the sensor moved or \
+                     vibrated while it was recorded, which shifts its mean; record \
+                     {position} again with the board at rest"
+                )
+            }
+            Warning::NormSpreadWorse { before, after } => write!(
+                f,
+                "the min/max calibration makes the norm spread worse: std/mean of |v| is \
+                 {:.2} % after it against {:.2} % in the raw data; one spike or saturated \
+                 sample set a min or a max, or an axis never reached ±field: look at the log \
+                 (imucal inspect) and calibrate with imucal fit",
+                100.0 * after,
+                100.0 * before
+            ),
+            Warning::AllanTrend {
+                axis,
+                change,
+                ratio,
+                unit,
+            } => write!(
+                f,
+                "axis {axis}: not still: the rate changes by {change:.4e} {unit} over the log \
+                 along a straight line, {ratio:.0}x the scatter of its block means about that \
+                 line (more than a random walk of the bias gives): warm-up or temperature \
+                 drift; the long-tau end of the curve measures that trend, not the sensor's \
+                 noise; record after warm-up, at a steady temperature"
+            ),
+            Warning::AllanMotion {
+                axis,
+                blocks,
+                block_s,
+                at_s,
+                jump,
+                ratio,
+                unit,
+            } => write!(
+                f,
+                "axis {axis}: not still: the {block_s:.3} s mean rate jumps by {jump:.4e} \
+                 {unit} at {at_s:.1} s, {ratio:.0}x the robust std of such jumps over the \
+                 log ({blocks} block(s) beyond the limit): the sensor moved or was knocked, or \
+                 the log holds spikes; record the sensor untouched (or cut those stretches \
+                 out)"
+            ),
         }
     }
 }
@@ -460,6 +582,32 @@ mod tests {
             Warning::RateMismatch {
                 measured_hz: 1.0,
                 given_hz: 2.0,
+            },
+            Warning::PositionNotStill {
+                position: "x+",
+                std: 1.0,
+                reference: 0.1,
+                ratio: 10.0,
+                against: ScatterReference::OtherPositions,
+            },
+            Warning::NormSpreadWorse {
+                before: 0.01,
+                after: 0.02,
+            },
+            Warning::AllanTrend {
+                axis: "x".into(),
+                change: 1.0,
+                ratio: 30.0,
+                unit: "deg/s".into(),
+            },
+            Warning::AllanMotion {
+                axis: "x".into(),
+                blocks: 1,
+                block_s: 1.0,
+                at_s: 3.0,
+                jump: 1.0,
+                ratio: 30.0,
+                unit: "deg/s".into(),
             },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();

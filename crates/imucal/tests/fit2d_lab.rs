@@ -176,15 +176,17 @@ fn six_position_jakerevino_accel() {
     }
 }
 
-/// Six-position on JakeRevino's magnetometer arrays (BNO055 raw). numpy:
-/// x: scale 879.5493951612902, offset −764.789314516129;
-/// y: 1071.8956043956043, −323.529304029304; z: 252.8387096774194, −47.947580645161295.
+/// Six-position on JakeRevino's magnetometer arrays (BNO055 raw): the board was swept, not
+/// still, in each "position" (numpy: the arrays' standard deviations are 59 to 427 LSB, their
+/// ranges 280 to 1330 LSB, against a half-range of about 900 LSB and a BNO055 noise of about
+/// 5 LSB), so the means (numpy: x+ 114.76, x− −1644.34) are no readings of the field and the
+/// calibration is refused (exit 3), naming the first moving position.
 #[test]
 #[cfg_attr(
     imucal_shared_absent,
     ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
 )]
-fn six_position_jakerevino_mag() {
+fn six_position_jakerevino_mag_is_refused_as_moving() {
     let Some(text) = read_m("lab/jakerevino_2022_BNO055/MagnetometerXYZData.m") else {
         return;
     };
@@ -197,18 +199,17 @@ fn six_position_jakerevino_mag() {
         col("magZPos"),
         col("magZNeg"),
     );
-    let f = six_position(
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    close(mean(&xp), 114.7600806451613, 1e-9, "x+ mean");
+    close(mean(&xm), -1644.3387096774193, 1e-9, "x− mean");
+    let e = six_position(
         [&xp, &yp, &zp],
         [&xm, &ym, &zm],
         SixPositionOptions::default(),
     )
-    .unwrap();
-    let want_s = [879.5493951612902, 1071.8956043956043, 252.8387096774194];
-    let want_o = [-764.789314516129, -323.529304029304, -47.947580645161295];
-    for i in 0..3 {
-        close(f.scale[i], want_s[i], 1e-9, "scale");
-        close(f.offset[i], want_o[i], 1e-9, "offset");
-    }
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 3);
+    assert!(e.to_string().contains("position x− is not still"), "{e}");
 }
 
 /// Kuipman's single-column files hold both positions of one axis (positive run, then

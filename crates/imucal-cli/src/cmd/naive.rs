@@ -7,8 +7,10 @@ use anyhow::{bail, Context};
 use imucal::calfile::CalibrationFile;
 use imucal::core::SensorKind;
 use imucal::fit::naive::{
-    minmax, six_position, split_by_sign, NaiveFit, OffsetRule, SixPositionOptions,
+    minmax, norm_spread_warning, six_position, split_by_sign, NaiveFit, OffsetRule,
+    SixPositionOptions,
 };
+use imucal::fit::naive_still;
 use imucal::io::{read_path, read_path_vec3s, ColumnSel, ReadOptions};
 use imucal::profile::Profile;
 use imucal::stats::{norm_stats, MeanStd};
@@ -43,6 +45,12 @@ pub enum NaiveCommand {
     /// z) unless --columns names the x, y, z columns. A MATLAB .m file holding several arrays
     /// is given as FILE.m:ARRAY. --x/--y/--z take one file holding both positions of an axis
     /// (one run with the axis up, one with it down): readings are split by sign.
+    ///
+    /// Each position must be still: one whose readings scatter by more than 5 % of the field
+    /// is refused (exit 3), and so are --x/--y/--z files that are the x, y and z columns of
+    /// one tumble (calibrate that with imucal fit); one that scatters far more than the
+    /// datasheet's noise (--profile, and --rate for the accelerometer) or than the other
+    /// positions is warned of.
     #[command(verbatim_doc_comment, mut_arg("columns", |a| a.alias("column")), after_help = "Examples:\n  imucal naive six-position --x-plus xup.csv --x-minus xdown.csv --y-plus yup.csv \\\n      --y-minus ydown.csv --z-plus zup.csv --z-minus zdown.csv --profile bno055 --sensor accel\n  imucal naive six-position --x-plus Accel.m:xpos --x-minus Accel.m:xneg ... -o accel.json\n  imucal naive six-position --x accelx.txt --y accely.txt --z accelz.txt --plot six.png")]
     SixPosition(SixArgs),
 
@@ -272,6 +280,7 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
     let mut plus: Vec<Vec<f64>> = Vec::new();
     let mut minus: Vec<Vec<f64>> = Vec::new();
     let mut inputs: Vec<String> = Vec::new();
+    let mut whole: Vec<Vec<f64>> = Vec::new();
     for i in 0..3 {
         let ax = names[i];
         if let Some(f) = singles[i] {
@@ -281,6 +290,7 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
             plus.push(p);
             minus.push(m);
             inputs.push(f.clone());
+            whole.push(v);
             continue;
         }
         for (list, sign, slot) in [(pluses, "plus", &mut plus), (minuses, "minus", &mut minus)] {
@@ -295,13 +305,22 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
             inputs.push(f.clone());
         }
     }
+    if let [x, y, z] = &whole[..] {
+        let files = [&inputs[0], &inputs[1], &inputs[2]].map(|f| short_name(f));
+        naive_still::check_split_tumble(files, [x, y, z])?;
+    }
+    let noise = datasheet_noise(&a.input, kind);
     let fit = six_position(
         [&plus[0], &plus[1], &plus[2]],
         [&minus[0], &minus[1], &minus[2]],
         SixPositionOptions {
             allow_same_sign: a.allow_same_sign,
+            noise,
         },
     )?;
+    for w in &fit.warnings {
+        ctx.warn(&w.to_string());
+    }
     a.common.plot.save(ctx, || {
         let cal = fit.calibration(a.common.field, 1.0).map_err(|e| {
             imucal::Error::Degenerate(format!("the six-position calibration is unusable: {e}"))
@@ -343,6 +362,24 @@ fn run_six(a: SixArgs, ctx: &Ctx) -> anyhow::Result<()> {
     )
 }
 
+/// A position file's name without its directory, for messages that name the three files.
+fn short_name(spec: &str) -> &str {
+    std::path::Path::new(spec)
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or(spec)
+}
+
+/// The datasheet's noise of one reading in input units, when the profile gives the input
+/// units (--profile without --scale) and, for the accelerometer and gyro, --rate is given.
+fn datasheet_noise(input: &InputArgs, kind: Option<SensorKind>) -> Option<f64> {
+    if input.scale.is_some() {
+        return None;
+    }
+    let profile = Profile::find(input.profile.as_deref()?)?;
+    naive_still::datasheet_noise(profile, kind?, input.rate)
+}
+
 fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
     check_field(a.common.field)?;
     a.common
@@ -358,7 +395,7 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
     } else {
         OffsetRule::Midrange
     };
-    let fit = minmax(samples, rule).with_context(|| format!("min/max of {}", table.source))?;
+    let mut fit = minmax(samples, rule).with_context(|| format!("min/max of {}", table.source))?;
     let cal = fit.calibration(a.common.field, 1.0)?;
     let calibrated: Vec<[f64; 3]> = samples.iter().map(|s| cal.apply(*s)).collect();
     a.common.plot.save(ctx, || {
@@ -382,7 +419,12 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
             "at each axis's extreme",
         )
     })?;
-    let norms = Some((norm_stats(samples), norm_stats(&calibrated)));
+    let (before, after) = (norm_stats(samples), norm_stats(&calibrated));
+    if let Some(w) = norm_spread_warning(before, after) {
+        ctx.warn(&format!("{}: {w}", table.source));
+        fit.warnings.push(w);
+    }
+    let norms = Some((before, after));
     finish(
         &fit,
         &a.common,
@@ -526,9 +568,10 @@ fn text(r: &Report) -> String {
         }
     }
     if let (Some(b), Some(a)) = (r.norm_before, r.norm_after) {
+        let rel = |m: MeanStd| 100.0 * m.std / m.mean;
         s += &format!(
-            "  norm before: mean {:.6} std {:.6}\n  norm after:  mean {:.6} std {:.6}\n",
-            b.mean, b.std, a.mean, a.std
+            "  norm before: mean {:.6} std {:.6} ({:.2} % of the mean)\n  norm after:  mean {:.6} std {:.6} ({:.2} % of the mean)\n",
+            b.mean, b.std, rel(b), a.mean, a.std, rel(a)
         );
     }
     s

@@ -30,6 +30,7 @@ pub mod ellipsoid;
 pub mod lm;
 mod model;
 pub mod naive;
+pub mod naive_still;
 mod orthogonal;
 mod parallel;
 pub mod quadric;

@@ -22,7 +22,9 @@ use serde::Serialize;
 
 use crate::core::{Calibration, CoreError};
 use crate::error::{Error, Result};
+use crate::fit::naive_still;
 use crate::stats::{mean_std, MeanStd};
+use crate::warning::Warning;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -43,6 +45,10 @@ pub struct NaiveFit {
     /// Six-position only: mean and `N − 1` std of each axis's `−` position, input units.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub minus: Option<[MeanStd; 3]>,
+    /// Verdicts on the data: a six-position log that scatters far more than a resting sensor
+    /// ([`naive_still::scatter_warnings`]), a min/max calibration that spreads the norm
+    /// ([`norm_spread_warning`]).
+    pub warnings: Vec<Warning>,
 }
 
 impl NaiveFit {
@@ -74,14 +80,20 @@ pub struct SixPositionOptions {
     /// accelerometer that means the axis was not turned over; a magnetometer with a hard-iron
     /// offset larger than the field can legitimately need it.
     pub allow_same_sign: bool,
+    /// The datasheet's noise of one reading, input units
+    /// ([`naive_still::datasheet_noise`]), to judge each position's scatter against; `None`
+    /// judges it against the other positions'.
+    pub noise: Option<f64>,
 }
 
 /// Six-position calibration from the readings of each axis with the axis along (`plus[i]`)
 /// and against (`minus[i]`) the reference field; values in input units.
 ///
 /// Errors ([`Error::Degenerate`], naming the axis): a position with no samples, non-finite
-/// samples, `+` and `−` means of the same sign (the axis was not flipped) unless allowed, a
-/// `+` mean not above the `−` mean (swapped files), and a zero scale.
+/// samples, a position of a moving sensor ([`naive_still::check_moving`]), `+` and `−` means
+/// of the same sign (the axis was not flipped) unless allowed, a `+` mean not above the `−`
+/// mean (swapped files), and a zero scale. A position that scatters far more than a resting
+/// sensor is a warning in [`NaiveFit::warnings`].
 pub fn six_position(
     plus: [&[f64]; 3],
     minus: [&[f64]; 3],
@@ -94,6 +106,7 @@ pub fn six_position(
         samples: [0; 3],
         plus: None,
         minus: None,
+        warnings: Vec::new(),
     };
     let mut plus_stats = [MeanStd {
         mean: 0.0,
@@ -101,9 +114,13 @@ pub fn six_position(
     }; 3];
     let mut minus_stats = plus_stats;
     for i in 0..3 {
+        plus_stats[i] = position_stats(plus[i], AXES[i], '+')?;
+        minus_stats[i] = position_stats(minus[i], AXES[i], '−')?;
+    }
+    naive_still::check_moving([plus[0], minus[0], plus[1], minus[1], plus[2], minus[2]])?;
+    for i in 0..3 {
         let ax = AXES[i];
-        let p = position_stats(plus[i], ax, '+')?;
-        let m = position_stats(minus[i], ax, '−')?;
+        let (p, m) = (plus_stats[i], minus_stats[i]);
         let scale = (p.mean - m.mean) / 2.0;
         if scale == 0.0 {
             return Err(Error::Degenerate(format!(
@@ -126,9 +143,10 @@ pub fn six_position(
         fit.scale[i] = scale;
         fit.offset[i] = (p.mean + m.mean) / 2.0;
         fit.samples[i] = plus[i].len() + minus[i].len();
-        plus_stats[i] = p;
-        minus_stats[i] = m;
     }
+    let (p, m) = (plus_stats, minus_stats);
+    fit.warnings =
+        naive_still::scatter_warnings(&[p[0], m[0], p[1], m[1], p[2], m[2]], fit.scale, opts.noise);
     fit.plus = Some(plus_stats);
     fit.minus = Some(minus_stats);
     Ok(fit)
@@ -198,6 +216,7 @@ pub fn minmax(samples: &[[f64; 3]], rule: OffsetRule) -> Result<NaiveFit> {
         samples: [samples.len(); 3],
         plus: None,
         minus: None,
+        warnings: Vec::new(),
     };
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for v in samples {
@@ -220,6 +239,23 @@ pub fn minmax(samples: &[[f64; 3]], rule: OffsetRule) -> Result<NaiveFit> {
         };
     }
     Ok(fit)
+}
+
+/// A calibrated norm spreading more than the raw one by this factor (relative spreads,
+/// `std / mean`) is warned of.
+pub const NORM_WORSE_FACTOR: f64 = 1.1;
+
+/// The warning for a min/max calibration whose calibrated norm (`after`, output units)
+/// varies relatively more than the raw norm (`before`, input units) by over
+/// [`NORM_WORSE_FACTOR`]: the min and max came from spikes or saturation, not from the
+/// field along each axis.
+pub fn norm_spread_warning(before: MeanStd, after: MeanStd) -> Option<Warning> {
+    let rel = |m: MeanStd| (m.mean > 0.0).then(|| m.std / m.mean);
+    let (b, a) = (rel(before)?, rel(after)?);
+    (a > NORM_WORSE_FACTOR * b).then_some(Warning::NormSpreadWorse {
+        before: b,
+        after: a,
+    })
 }
 
 #[cfg(test)]
@@ -273,6 +309,7 @@ mod tests {
             [&down, &down, &not_flipped],
             SixPositionOptions {
                 allow_same_sign: true,
+                noise: None,
             },
         )
         .unwrap();
@@ -308,6 +345,20 @@ mod tests {
         let e = minmax(&flat, OffsetRule::Midrange).unwrap_err().to_string();
         assert!(e.contains("axis y") && e.contains("does not tumble"), "{e}");
         assert!(minmax(&flat[..1], OffsetRule::Midrange).is_err());
+    }
+
+    #[test]
+    fn a_norm_spread_beyond_the_raw_one_is_warned_of() {
+        let m = |mean, std| MeanStd { mean, std };
+        // Relative spreads 2 % raw, 2.1 % after: within the factor 1.1, no warning.
+        assert_eq!(norm_spread_warning(m(500.0, 10.0), m(1.0, 0.021)), None);
+        let w = norm_spread_warning(m(500.0, 10.0), m(1.0, 0.03)).expect("3 % against 2 %");
+        assert_eq!(w.kind(), "norm_spread_worse");
+        assert!(
+            w.to_string().contains("3.00 % after it against 2.00 %"),
+            "{w}"
+        );
+        assert_eq!(norm_spread_warning(m(0.0, 1.0), m(1.0, 0.5)), None);
     }
 
     #[test]

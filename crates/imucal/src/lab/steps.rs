@@ -197,8 +197,12 @@ pub fn six_position(
 ) -> Result<CalibrationFile> {
     let opts = SixPositionOptions {
         allow_same_sign: kind == SensorKind::Mag,
+        ..SixPositionOptions::default()
     };
     let fit = naive::six_position(plus, minus, opts)?;
+    for w in &fit.warnings {
+        lab.warn(&w.to_string());
+    }
     let name = kind.name();
     let unit = Profile::unit(kind);
     let file = naive_file(kind, &fit, field, scale, "six-position")?;
