@@ -144,3 +144,95 @@ fn comment_lines_are_a_note_and_junk_lines_a_warning() {
         (Some(3), Some(1))
     );
 }
+
+/// `imucal allan` judges a rate log still first: an hour of `sim gyro` (its bias instability
+/// and rate random walk) passes without a warning; the same log with a turn in it, or with
+/// the rate ramping, is warned of, naming the axis and the test (`warnings` in `--json`).
+#[test]
+fn a_log_that_is_not_still_is_warned_of() {
+    let dir = Dir::new("allan-still");
+    let log = dir.path("still.csv");
+    let p = |f: &PathBuf| f.to_str().unwrap().to_string();
+    let (code, _, err) = imucal(&[
+        "sim",
+        "gyro",
+        "--duration",
+        "3600",
+        "--rate",
+        "50",
+        "--seed",
+        "8",
+        "-o",
+        &p(&log),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let allan = |f: &PathBuf| {
+        imucal(&[
+            "--json",
+            "allan",
+            &p(f),
+            "--time-column",
+            "t_s",
+            "--columns",
+            "gx,gy,gz",
+            "--profile",
+            "icm20948",
+            "--sensor",
+            "gyro",
+            "--taus",
+            "decade",
+        ])
+    };
+    let (code, out, err) = allan(&log);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["warnings"], serde_json::json!([]));
+    // A turn of about 90 deg about y (60 deg/s for 1.5 s, counts of 1/131 deg/s) at 1000 s,
+    // and, in another copy, the x rate ramping by 0.2 deg/s over the hour.
+    let edit = |name: &str, f: &dyn Fn(f64, &mut [f64])| {
+        let mut s = String::new();
+        for (i, line) in text.lines().enumerate() {
+            if i == 0 {
+                s += line;
+            } else {
+                let mut v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+                f(v[0], &mut v[1..]);
+                s += &v
+                    .iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",");
+            }
+            s.push('\n');
+        }
+        let path = dir.path(name);
+        std::fs::write(&path, s).unwrap();
+        path
+    };
+    let turned = edit("turned.csv", &|t, g| {
+        if (1000.0..1001.5).contains(&t) {
+            g[1] += (60.0 * 131.0f64).round();
+        }
+    });
+    let (code, out, err) = allan(&turned);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("warning:")
+            && err.contains("axis gy: not still")
+            && err.contains("mean rate jumps"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{v}");
+    let ramped = edit("ramped.csv", &|t, g| {
+        g[0] += (0.2 * 131.0 * t / 3600.0).round()
+    });
+    let (code, _, err) = allan(&ramped);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("axis gx: not still") && err.contains("straight line"),
+        "{err}"
+    );
+}

@@ -482,7 +482,7 @@ impl fmt::Display for Warning {
                 unit,
             } => write!(
                 f,
-                "axis {axis}: not still: the rate changes by {change:.4e} {unit} over the log \
+                "axis {axis}: not still: the rate changes by {change:.4} {unit} over the log \
                  along a straight line, {ratio:.0}x the scatter of its block means about that \
                  line (more than a random walk of the bias gives): warm-up or temperature \
                  drift; the long-tau end of the curve measures that trend, not the sensor's \
@@ -498,11 +498,11 @@ impl fmt::Display for Warning {
                 unit,
             } => write!(
                 f,
-                "axis {axis}: not still: the {block_s:.3} s mean rate jumps by {jump:.4e} \
-                 {unit} at {at_s:.1} s, {ratio:.0}x the robust std of such jumps over the \
-                 log ({blocks} block(s) beyond the limit): the sensor moved or was knocked, or \
-                 the log holds spikes; record the sensor untouched (or cut those stretches \
-                 out)"
+                "axis {axis}: not still: the {block_s:.2} s mean rate jumps by {jump:.4} \
+                 {unit} at {at_s:.1} s, {ratio:.0}x the spread such jumps have while the \
+                 sensor rests (from the log's jumps and its sample-to-sample noise; \
+                 {blocks} jump(s) beyond 10x): the sensor moved or was knocked, or the log \
+                 holds spikes; record the sensor untouched (or cut those stretches out)"
             ),
         }
     }

@@ -346,3 +346,24 @@ fn bad_input_is_a_clear_error() {
         }
     }
 }
+
+/// The lab's one-hour still log (MPU-9250, 50 Hz, raw counts) is still: neither the motion
+/// nor the trend test of `allan::still` fires on any axis (its jumps of 1 s means stay within
+/// 3.4 to 4.4 robust spreads, measured with numpy).
+#[test]
+#[cfg_attr(
+    imucal_shared_absent,
+    ignore = "needs the shared data (IMUCAL_SHARED_DATA)"
+)]
+fn the_lab_hour_log_is_judged_still() {
+    let Some(path) = imucal_testdata::shared_file("lab/xingyuzhou_2020_MPU9250/GYRO_1HR.csv")
+    else {
+        return;
+    };
+    let t = imucal::io::read_path(&path, &imucal::io::ReadOptions::default()).unwrap();
+    assert_eq!(t.rows(), 180_001);
+    for (c, axis) in t.columns.iter().zip(["x", "y", "z"]) {
+        let w = imucal::allan::still::check_still(c, 0.02, axis, "LSB");
+        assert!(w.is_empty(), "{axis}: {w:?}");
+    }
+}

@@ -28,6 +28,10 @@ use crate::output::Ctx;
 /// random walk N (slope -1/2, read at tau = 1 s), bias instability B (minimum / 0.664), rate
 /// random walk K (slope +1/2, read at tau = 3 s), rate ramp R (slope +1), each with its unit
 /// and the tau range it was read from.
+///
+/// A rate log is judged still first: a warning names the axis and the test when the mean rate
+/// over 1 s blocks jumps far beyond how such jumps scatter elsewhere in the log (motion, a
+/// knock, spikes), or follows a straight line far beyond its blocks' scatter (warm-up).
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
@@ -131,6 +135,8 @@ struct Output<'a> {
     edf: Vec<&'a [Option<f64>]>,
     alpha: Vec<&'a [Option<i32>]>,
     noise: Vec<Option<&'a NoiseParams>>,
+    /// Verdicts on the log: a "still" log that moved or trends (rate input only).
+    warnings: &'a [imucal::warning::Warning],
 }
 
 /// The grid as `--taus` spells it, for messages.
@@ -216,6 +222,16 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     } else {
         table.names.clone()
     };
+    // A rate log is judged still or not before its columns go to the analysis.
+    let mut warnings = Vec::new();
+    if args.input_kind == InputKind::Rate {
+        for (c, name) in table.columns.iter().zip(&names) {
+            for w in al::still::check_still(c, tau0, name, unit.name()) {
+                ctx.warn(&format!("{file}: {w}"));
+                warnings.push(w);
+            }
+        }
+    }
     let bar = if ctx.quiet || ms.len() * axes_n < 8 {
         indicatif::ProgressBar::hidden()
     } else {
@@ -280,6 +296,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         edf: result.axes.iter().map(|a| a.edf.as_slice()).collect(),
         alpha: result.axes.iter().map(|a| a.alpha.as_slice()).collect(),
         noise: result.axes.iter().map(|a| a.noise.as_ref()).collect(),
+        warnings: &warnings,
     };
     ctx.emit(&out, || text(&out))
 }

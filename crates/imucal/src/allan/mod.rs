@@ -35,6 +35,7 @@ pub mod dev;
 pub mod edf;
 pub mod kalibr;
 pub mod noise;
+pub mod still;
 pub mod taus;
 pub mod timebase;
 
