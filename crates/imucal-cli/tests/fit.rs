@@ -460,3 +460,62 @@ fn the_report_figure_draws_the_coverage_of_a_hemisphere() {
     assert!((40..=55).contains(&empty), "{empty} empty regions");
     assert!(text[at..].starts_with(&format!("{empty} of 100 equal-area regions empty")));
 }
+
+/// A tumble fitted, its calibration applied, and the calibrated values fitted again: the
+/// second fit says the values look already calibrated (exit 0, a warning, the JSON field),
+/// the first does not.
+#[test]
+fn calibrated_values_fitted_again_look_already_calibrated() {
+    let dir = crate::common::Dir::new("fit-already-calibrated");
+    let (log, cal, applied) = (dir.path("t.csv"), dir.path("cal.json"), dir.path("g.csv"));
+    simulated_tumble(&log, &[], "3000");
+    let p = crate::common::p;
+    let raw = crate::common::imucal(&[
+        "--json",
+        "fit",
+        p(&log),
+        "--sensor",
+        "accel",
+        "--columns",
+        "ax,ay,az",
+        "--profile",
+        "mpu9250",
+        "-o",
+        p(&cal),
+    ]);
+    succeeded(&raw);
+    assert!(!String::from_utf8_lossy(&raw.stderr).contains("already calibrated"));
+    let json: serde_json::Value = serde_json::from_slice(&raw.stdout).unwrap();
+    assert!(json["already_calibrated"].is_null(), "{json}");
+    let apply = crate::common::imucal(&[
+        "apply",
+        p(&log),
+        "--cal",
+        p(&cal),
+        "--columns",
+        "ax,ay,az",
+        "-o",
+        p(&applied),
+    ]);
+    succeeded(&apply);
+    let again = crate::common::imucal(&[
+        "--json",
+        "fit",
+        p(&applied),
+        "--sensor",
+        "accel",
+        "--columns",
+        "1,2,3",
+        "--scale",
+        "1",
+    ]);
+    succeeded(&again);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("warning: these values look already calibrated")
+            && err.contains("log its raw values"),
+        "{err}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(json["already_calibrated"]["reference"], 1.0, "{json}");
+}

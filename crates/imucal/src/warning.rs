@@ -189,6 +189,22 @@ pub enum Warning {
         /// The rate given, Hz.
         given_hz: f64,
     },
+    /// Ellipsoid fit: the raw values look already calibrated (the fit is a pure scale
+    /// within its standard errors and their length is a reference's).
+    AlreadyCalibrated {
+        /// The raw values' radius, `unit`.
+        radius: f64,
+        /// The raw values' unit.
+        unit: String,
+        /// The reference length it matches, in words.
+        reference: String,
+        /// The fit's largest departure from a pure scale, standard errors (the offset's
+        /// alone when `scatter` is set).
+        sigmas: f64,
+        /// When the matrix was judged by the norms' scatter: the relative scatter (std/mean)
+        /// of the calibrated and of the raw norms.
+        scatter: Option<[f64; 2]>,
+    },
 }
 
 impl Warning {
@@ -211,6 +227,7 @@ impl Warning {
             Warning::Trending { .. } => "trending",
             Warning::NoisierThanDatasheet { .. } => "noisier_than_datasheet",
             Warning::RateMismatch { .. } => "rate_mismatch",
+            Warning::AlreadyCalibrated { .. } => "already_calibrated",
         }
     }
 }
@@ -382,8 +399,55 @@ impl fmt::Display for Warning {
                 "the time stamps give {measured_hz:.3} Hz but --rate is {given_hz} Hz; using \
                  the time stamps"
             ),
+            Warning::AlreadyCalibrated {
+                radius,
+                unit,
+                reference,
+                sigmas,
+                scatter,
+            } => {
+                let length = format!(
+                    "the raw values have length {} {unit}, {reference}",
+                    five_digits(*radius)
+                );
+                match scatter {
+                    None => write!(
+                        f,
+                        "these values look already calibrated: the fit is a pure scale (no \
+                         offset, equal gains, no cross-coupling) within {sigmas:.1} standard \
+                         errors, and {length}; they were calibrated or normalised before they \
+                         were logged, so this calibration is the identity and says nothing of \
+                         the sensor's own errors: to calibrate the sensor, log its raw values \
+                         (before any on-board or logger calibration); to use these values, apply \
+                         no calibration"
+                    ),
+                    Some([after, before]) => write!(
+                        f,
+                        "these values look already calibrated: the fitted offset is zero within \
+                         {sigmas:.1} standard errors, the fitted matrix leaves the norms as \
+                         scattered as they were ({:.1} % of their length, {:.1} % raw), and \
+                         {length}; they were calibrated before they were logged, or the log's \
+                         motion hides the sensor's errors, and this calibration is no better \
+                         than none: fit only still samples (--still 20) to tell; to calibrate \
+                         the sensor, log its raw values (before any on-board or logger \
+                         calibration)",
+                        100.0 * after,
+                        100.0 * before
+                    ),
+                }
+            }
         }
     }
+}
+
+/// `x` to five significant digits (no exponent): `1.0002`, `41306`.
+fn five_digits(x: f64) -> String {
+    let mag = if x == 0.0 || !x.is_finite() {
+        0
+    } else {
+        x.abs().log10().floor() as i32
+    };
+    format!("{x:.*}", (4 - mag).clamp(0, 12) as usize)
 }
 
 /// A warning serialises as its text (the `warnings` fields of `--json` output are lists of
@@ -460,6 +524,13 @@ mod tests {
             Warning::RateMismatch {
                 measured_hz: 1.0,
                 given_hz: 2.0,
+            },
+            Warning::AlreadyCalibrated {
+                radius: 1.0,
+                unit: "g".into(),
+                reference: "1".into(),
+                sigmas: 0.5,
+                scatter: None,
             },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();

@@ -7,8 +7,8 @@ use clap::ValueEnum;
 use imucal::core::{Calibration, SensorKind};
 use imucal::fit::coverage::Coverage;
 use imucal::fit::ellipsoid::{
-    self, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, Robust, Saturation,
-    TargetTolerance,
+    self, AlreadyCalibrated, EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model,
+    Robust, Saturation, TargetTolerance,
 };
 use imucal::fit::naive::{minmax, OffsetRule};
 use imucal::io::counted;
@@ -252,6 +252,9 @@ struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     target_tolerance: Option<ToleranceReport>,
     coverage: Coverage,
+    /// Set when the raw values look already calibrated (the fit is a pure scale within its
+    /// standard errors, their length a reference's): the fit is then the identity.
+    already_calibrated: Option<AlreadyCalibrated>,
     output: Option<String>,
 }
 
@@ -337,6 +340,14 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         Field::Value(_) if converted => Profile::unit(kind).to_string(),
         Field::Value(_) => "field units".to_string(),
     };
+    let given_field = match opts.field {
+        Field::Value(f) => Some(f),
+        Field::Auto => None,
+    };
+    let already_calibrated = fit.already_calibrated(kind, given_field);
+    if let Some(a) = &already_calibrated {
+        ctx.warn(&a.warning(&input_unit).to_string());
+    }
     args.plot.save(ctx, || {
         tumble_figure(&samples, &fit, &input_unit, &output_unit)
     })?;
@@ -383,6 +394,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             relative: fit.target_tolerance,
         }),
         coverage: fit.coverage.clone(),
+        already_calibrated,
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
     ctx.emit(&report, || text(&report))

@@ -78,7 +78,10 @@ use options::check_options;
 pub use options::{
     Field, FieldConstraint, FitOptions, Method, Robust, Saturation, MAX_COURSE_ITERATIONS,
 };
-pub use result::{EllipsoidFit, MAX_RELATIVE_STD, OUTLIER_SIGMAS, RESOLUTION_FLOOR};
+pub use result::{
+    AlreadyCalibrated, EllipsoidFit, ALREADY_CALIBRATED_SIGMAS, MAX_RELATIVE_STD, NO_BETTER,
+    OUTLIER_SIGMAS, REFERENCE_TOLERANCE, RESOLUTION_FLOOR,
+};
 use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame};
 pub use uncertainty::{crlb, Bound};
 use uncertainty::{sandwich_covariance, uncertainty, undetermined, Uncertainty, SANDWICH_NOISE};

@@ -103,6 +103,53 @@ pub const OUTLIER_SIGMAS: f64 = 5.0;
 /// distance is floating-point rounding (a 30-bit sensor would resolve 1e-9 of its range).
 pub const RESOLUTION_FLOOR: f64 = 1e-9;
 
+/// Raw values that look already calibrated ([`EllipsoidFit::already_calibrated`]): the
+/// fitted calibration is a pure scale within its own standard errors, and the raw values
+/// have the length of a reference (1, the field, gravity in m/s², the Earth's field).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AlreadyCalibrated {
+    /// The raw samples' radius, input units: the field over the fitted matrix's mean gain,
+    /// `F / det(M)^(1/3)`.
+    pub radius: f64,
+    /// The reference that radius matches, in input units.
+    pub reference: f64,
+    /// What the reference is, e.g. `1 (g, or vectors normalised to length 1)`.
+    pub reference_name: String,
+    /// The largest departure of the fit from a pure scale (an offset component, or a matrix
+    /// entry off `g·I`), in its standard errors (at most [`ALREADY_CALIBRATED_SIGMAS`]; the
+    /// offset's alone when the matrix passed by leaving the norms' scatter as it was).
+    pub sigmas: f64,
+    /// When the matrix passed by the norms' scatter, not its standard errors: the relative
+    /// scatter (std/mean) of the calibrated and of the raw norms.
+    pub scatter: Option<[f64; 2]>,
+}
+
+/// A fit whose offset and matrix lie within this many standard errors of a pure scale
+/// `g·I` (and no offset) cannot be told from no calibration at all.
+pub const ALREADY_CALIBRATED_SIGMAS: f64 = 3.0;
+
+impl AlreadyCalibrated {
+    /// The warning ([`Warning::AlreadyCalibrated`]), the raw radius in `input_unit`.
+    pub fn warning(&self, input_unit: &str) -> Warning {
+        Warning::AlreadyCalibrated {
+            radius: self.radius,
+            unit: input_unit.to_string(),
+            reference: self.reference_name.clone(),
+            sigmas: self.sigmas,
+            scatter: self.scatter,
+        }
+    }
+}
+
+/// A matrix whose calibrated norms keep at least this share of the raw norms' relative
+/// scatter (std/mean) does not correct anything the data can see.
+pub const NO_BETTER: f64 = 0.9;
+
+/// How far, as a fraction, the raw radius may be from a reference and still match it: an
+/// on-board calibration or a unit conversion leaves the length within a few percent (local
+/// gravity is 9.78 to 9.83 m/s²).
+pub const REFERENCE_TOLERANCE: f64 = 0.03;
+
 impl EllipsoidFit {
     /// The verdicts on this fit, in the order the command line prints them: a constrained
     /// fit's standard error that the target's tolerance dominates, gaps in the coverage,
@@ -127,6 +174,100 @@ impl EllipsoidFit {
             });
         }
         out
+    }
+
+    /// Whether the raw values look already calibrated (on board, or normalised before they
+    /// were logged), so that this fit only confirms that calibration: every offset component
+    /// within [`ALREADY_CALIBRATED_SIGMAS`] standard errors of zero; every entry of `M − g·I`
+    /// (`g = det(M)^(1/3)`) within as many standard errors of zero, or else a matrix that
+    /// leaves the calibrated norms' relative scatter at [`NO_BETTER`] of the raw norms' or
+    /// more (it corrects nothing the data can see); a millionth of the radius or gain is
+    /// allowed for rounding; and the raw radius `F/g` within [`REFERENCE_TOLERANCE`] (or 3 standard errors of `g`, when
+    /// larger) of a reference length:
+    ///
+    /// * 1 (an accelerometer in g, or vectors normalised to length 1), any sensor;
+    /// * `given_field`, the field the fit was asked for (the values are already in its unit);
+    /// * an accelerometer's 9.80665 (m/s²);
+    /// * a magnetometer's Earth field, 25 to 65 µT, read as µT, nT (×1000) or gauss (×0.01).
+    ///
+    /// `None` when the fit is a real correction or the length matches no reference.
+    pub fn already_calibrated(
+        &self,
+        kind: SensorKind,
+        given_field: Option<f64>,
+    ) -> Option<AlreadyCalibrated> {
+        let g = crate::core::mat3::det(&self.matrix).cbrt();
+        if !(g.is_finite() && g > 0.0) {
+            return None;
+        }
+        let radius = self.field / g;
+        // A departure from zero in standard errors, beyond a rounding floor.
+        let off = |value: f64, std: f64, floor: f64| {
+            let excess = value.abs() - floor;
+            match excess > 0.0 {
+                false => 0.0,
+                true if std > 0.0 => excess / std,
+                true => f64::INFINITY,
+            }
+        };
+        let centred = (0..3)
+            .map(|k| off(self.offset[k], self.offset_std[k], 1e-6 * radius))
+            .fold(0.0, f64::max);
+        let sigmas = (0..9)
+            .map(|i| {
+                let (k, j) = (i / 3, i % 3);
+                let pure = if j == k { g } else { 0.0 };
+                off(self.matrix[k][j] - pure, self.matrix_std[k][j], 1e-6 * g)
+            })
+            .fold(centred, f64::max);
+        // Errors correlated from sample to sample (a hand's motion) make the standard errors
+        // optimistic; a matrix that leaves the norms as scattered as they were is no better
+        // than a pure scale either.
+        let relative = |n: &MeanStd| n.std / n.mean;
+        let no_better = relative(&self.norm_after) >= NO_BETTER * relative(&self.norm_before);
+        if centred > ALREADY_CALIBRATED_SIGMAS || (sigmas > ALREADY_CALIBRATED_SIGMAS && !no_better)
+        {
+            return None;
+        }
+        // Which test the matrix passed: its standard errors, or the norms' scatter.
+        let (sigmas, scatter) = if sigmas > ALREADY_CALIBRATED_SIGMAS {
+            let r = [relative(&self.norm_after), relative(&self.norm_before)];
+            (centred, Some(r))
+        } else {
+            (sigmas, None)
+        };
+        let gain_std = (0..3).map(|k| self.matrix_std[k][k]).fold(0.0, f64::max) / g;
+        let tolerance = REFERENCE_TOLERANCE.max(3.0 * gain_std);
+        let near = |r: f64| (radius / r - 1.0).abs() <= tolerance;
+        let mut references: Vec<(f64, String)> =
+            vec![(1.0, "1 (g, or vectors normalised to length 1)".into())];
+        if let Some(f) = given_field {
+            references.push((
+                f,
+                format!("the field {f} asked for (values already in its unit)"),
+            ));
+        }
+        match kind {
+            SensorKind::Accel => references.push((9.80665, "1 g in m/s^2 (9.80665)".into())),
+            SensorKind::Mag => {
+                for (per_ut, unit) in [(1.0, "µT"), (1000.0, "nT"), (0.01, "gauss")] {
+                    let ut = radius / per_ut;
+                    if (25.0..=65.0).contains(&ut) {
+                        references
+                            .push((radius, format!("the Earth's field in {unit} ({ut:.1} µT)")));
+                    }
+                }
+            }
+            SensorKind::Gyro => {}
+        }
+        let (reference, reference_name) = references.into_iter().find(|(r, _)| near(*r))?;
+        Some(AlreadyCalibrated {
+            radius,
+            reference,
+            reference_name,
+            sigmas,
+            scatter,
+        })
     }
 
     /// Warnings on the residuals: samples that look like outliers, and a residual far above
@@ -210,5 +351,116 @@ impl EllipsoidFit {
             file.quality.extra.insert(key.into(), serde_json::json!(v));
         }
         Ok(file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{fit, Field, FitOptions};
+    use super::*;
+    use crate::sim::rng::SimRng;
+
+    /// `n` directions on a Fibonacci spiral, mapped by `raw(direction)` and noised by
+    /// `noise` per axis.
+    fn tumble(n: usize, noise: f64, seed: u64, mut raw: impl FnMut(Vec3) -> Vec3) -> Vec<Vec3> {
+        let mut rng = SimRng::new(seed);
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        (0..n)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let a = golden * i as f64;
+                let v = raw([r * a.cos(), r * a.sin(), z]);
+                let e = rng.gaussian3();
+                [0, 1, 2].map(|k| v[k] + noise * e[k])
+            })
+            .collect()
+    }
+
+    fn fitted(samples: &[Vec3], field: Field) -> EllipsoidFit {
+        fit(
+            samples,
+            &FitOptions {
+                field,
+                ..FitOptions::default()
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn unit_vectors_and_calibrated_values_look_already_calibrated() {
+        // Normalised before logging: exactly unit vectors.
+        let unit = tumble(2000, 0.0, 1, |d| d);
+        let f = fitted(&unit, Field::Value(1.0));
+        let a = f.already_calibrated(SensorKind::Accel, Some(1.0)).unwrap();
+        assert_eq!(a.reference, 1.0);
+        assert!(a.scatter.is_none(), "{a:?}");
+        // On-board calibrated in g with noise and a tiny offset well inside its errors.
+        let g = tumble(3000, 0.01, 2, |d| [d[0] + 1e-4, d[1], d[2]]);
+        let a = fitted(&g, Field::Value(1.0))
+            .already_calibrated(SensorKind::Accel, Some(1.0))
+            .unwrap();
+        assert!(a.sigmas <= ALREADY_CALIBRATED_SIGMAS, "{a:?}");
+        // In m/s^2, fitted with --field auto.
+        let si = tumble(3000, 0.05, 3, |d| d.map(|v| 9.80665 * v));
+        let a = fitted(&si, Field::Auto)
+            .already_calibrated(SensorKind::Accel, None)
+            .unwrap();
+        assert_eq!(a.reference, 9.80665, "{a:?}");
+        // A magnetometer calibrated in µT (45 µT), --field auto: the Earth's field.
+        let ut = tumble(3000, 0.2, 4, |d| d.map(|v| 45.0 * v));
+        let f = fitted(&ut, Field::Auto);
+        let a = f.already_calibrated(SensorKind::Mag, None).unwrap();
+        assert!(a.reference_name.contains("µT"), "{a:?}");
+        assert!(f.already_calibrated(SensorKind::Accel, None).is_none());
+        let w = a.warning("LSB").to_string();
+        assert!(w.starts_with("these values look already calibrated"), "{w}");
+        assert!(w.contains("log its raw values"), "{w}");
+    }
+
+    #[test]
+    fn a_real_correction_or_an_unknown_length_is_not_already_calibrated() {
+        // A raw accelerometer in g by its nominal scale: 2 % gain error, 30 mg offset.
+        let raw = tumble(3000, 0.005, 5, |d| {
+            [1.02 * d[0] + 0.03, d[1], 0.99 * d[2] - 0.01]
+        });
+        let f = fitted(&raw, Field::Value(1.0));
+        assert!(f.already_calibrated(SensorKind::Accel, Some(1.0)).is_none());
+        // A small offset the data resolves (5 mg at 1 mg noise over 3000 samples).
+        let off = tumble(3000, 0.001, 6, |d| [d[0] + 0.005, d[1], d[2]]);
+        let f = fitted(&off, Field::Value(1.0));
+        assert!(f.already_calibrated(SensorKind::Accel, Some(1.0)).is_none());
+        // A perfect sphere of 16384 counts (raw, no offset): no reference has that length.
+        let counts = tumble(3000, 5.0, 7, |d| d.map(|v| 16384.0 * v));
+        let f = fitted(&counts, Field::Auto);
+        assert!(f.already_calibrated(SensorKind::Accel, None).is_none());
+    }
+
+    #[test]
+    fn motion_that_hides_the_matrix_is_judged_by_the_norms_scatter() {
+        // Calibrated values whose errors are correlated from sample to sample (a hand's
+        // linear acceleration, slow against the sampling): the matrix's standard errors are
+        // optimistic, the norms' scatter is not improved by it.
+        let mut rng = SimRng::new(8);
+        let mut push = [0.0; 3];
+        let shaky = tumble(3000, 0.0, 9, |d| {
+            for p in &mut push {
+                *p = 0.8 * *p + 0.1 * rng.gaussian();
+            }
+            [0, 1, 2].map(|k| d[k] + push[k])
+        });
+        let f = fitted(&shaky, Field::Value(1.0));
+        if let Some(a) = f.already_calibrated(SensorKind::Accel, Some(1.0)) {
+            assert!(a.sigmas <= ALREADY_CALIBRATED_SIGMAS, "{a:?}");
+            let [after, before] = a.scatter.expect("judged by the norms' scatter");
+            assert!(after >= NO_BETTER * before, "{a:?}");
+            assert!(a.warning("g").to_string().contains("--still 20"));
+        } else {
+            panic!(
+                "shaky calibrated values: {:?} {:?} {:?} {:?} {:?} {:?}",
+                f.offset, f.offset_std, f.matrix, f.matrix_std, f.norm_before, f.norm_after
+            );
+        }
     }
 }
