@@ -519,3 +519,61 @@ fn calibrated_values_fitted_again_look_already_calibrated() {
     let json: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(json["already_calibrated"]["reference"], 1.0, "{json}");
 }
+
+/// A file of 30 averaged still poses (one row each, in g) within 70 deg of +z: `fit`
+/// judges them as poses ("30 poses cover ..."), not as a tumble with 70 % gaps; spread
+/// over the sphere, the same 30 poses draw no coverage warning.
+#[test]
+fn pose_mean_files_are_judged_by_the_spread_of_their_directions() {
+    let dir = crate::common::Dir::new("fit-poses");
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let write = |name: &str, cap_deg: f64| {
+        let low = cap_deg.to_radians().cos();
+        let mut text = String::from("ax,ay,az\n");
+        for i in 0..30 {
+            let z = 1.0 - (1.0 - low) * (i as f64 + 0.5) / 30.0;
+            let (r, a) = ((1.0 - z * z).sqrt(), golden * i as f64);
+            // A raw accelerometer: offset and gains, a little noise from the pose's index.
+            let e = 1e-4 * ((i * 7919 % 13) as f64 - 6.0);
+            text += &format!(
+                "{:.6},{:.6},{:.6}\n",
+                1.02 * r * a.cos() + 0.03 + e,
+                0.98 * r * a.sin() - 0.02 - e,
+                z + 0.01 + e
+            );
+        }
+        dir.file(name, &text)
+    };
+    let one_side = write("hemi.csv", 70.0);
+    let fit = |path: &std::path::Path| {
+        crate::common::imucal(&[
+            "fit",
+            crate::common::p(path),
+            "--sensor",
+            "accel",
+            "--scale",
+            "1",
+            "--model",
+            "diag",
+        ])
+    };
+    let out = fit(&one_side);
+    succeeded(&out);
+    let (err, text) = (
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout),
+    );
+    assert!(
+        err.contains("warning: 30 poses cover the directions within")
+            && err.contains("deg of the sensor's +z axis: no pose had the field within")
+            && err.contains("add poses with that side facing the field"),
+        "{err}"
+    );
+    assert!(!err.contains("% gaps"), "{err}");
+    assert!(text.contains("coverage: 30 still poses"), "{text}");
+    let spread = write("sphere.csv", 180.0);
+    let out = fit(&spread);
+    succeeded(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("poses cover") && !err.contains("% gaps"), "{err}");
+}

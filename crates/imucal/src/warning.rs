@@ -205,6 +205,17 @@ pub enum Warning {
         /// of the calibrated and of the raw norms.
         scatter: Option<[f64; 2]>,
     },
+    /// A log of still poses leaves a wide cap of directions without a pose.
+    PoseGap {
+        /// Distinct poses.
+        poses: usize,
+        /// The angular radius of the largest cap without a pose, degrees.
+        gap_deg: f64,
+        /// The centre of that cap, and the rotation that brings it in.
+        missing: MissingSide,
+        /// The opposite direction, in words, about which the poses lie.
+        covered: String,
+    },
 }
 
 impl Warning {
@@ -228,6 +239,7 @@ impl Warning {
             Warning::NoisierThanDatasheet { .. } => "noisier_than_datasheet",
             Warning::RateMismatch { .. } => "rate_mismatch",
             Warning::AlreadyCalibrated { .. } => "already_calibrated",
+            Warning::PoseGap { .. } => "pose_gap",
         }
     }
 }
@@ -436,6 +448,20 @@ impl fmt::Display for Warning {
                     ),
                 }
             }
+            Warning::PoseGap {
+                poses,
+                gap_deg,
+                missing,
+                covered,
+            } => write!(
+                f,
+                "{poses} poses cover the directions within {:.0} deg of the sensor's {covered}: \
+                 no pose had the field within {gap_deg:.0} deg of its {}; add poses with that \
+                 side facing the field ({}, holding it still in each)",
+                180.0 - gap_deg,
+                missing.direction,
+                missing.rotation.trim_end_matches(',')
+            ),
         }
     }
 }
@@ -531,6 +557,15 @@ mod tests {
                 reference: "1".into(),
                 sigmas: 0.5,
                 scatter: None,
+            },
+            Warning::PoseGap {
+                poses: 30,
+                gap_deg: 110.0,
+                missing: MissingSide {
+                    direction: "-z axis".into(),
+                    rotation: "rotate the sensor about its x or y axis".into(),
+                },
+                covered: "+z axis".into(),
             },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();

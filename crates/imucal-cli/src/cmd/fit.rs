@@ -749,12 +749,19 @@ fn text(r: &Report) -> String {
         r.input_unit,
         counted(r.outliers, "outlier")
     );
-    s += &format!(
-        "coverage: {} of {} equal-area sphere regions without a sample ({:.0} % gaps)\n",
-        r.coverage.empty,
-        r.coverage.regions,
-        100.0 * r.coverage.gap_share
-    );
+    s += &match &r.coverage.poses {
+        Some(p) => format!(
+            "coverage: {} still poses; the farthest direction from every pose is {:.0} deg from \
+             the nearest\n",
+            p.count, p.largest_gap_deg
+        ),
+        None => format!(
+            "coverage: {} of {} equal-area sphere regions without a sample ({:.0} % gaps)\n",
+            r.coverage.empty,
+            r.coverage.regions,
+            100.0 * r.coverage.gap_share
+        ),
+    };
     if r.field_constrained {
         let known = r.target_tolerance.as_ref().map_or(0.0, |t| t.relative);
         s += &format!(

@@ -156,6 +156,84 @@ pub struct Coverage {
     /// the occupied regions' centres, normalised; `None` without gaps or when the recorded
     /// directions do not lean one way (their mean is under 0.3: a band, say).
     pub missing_towards: Option<Vec3>,
+    /// Set when the samples are a few distinct still poses ([`poses`]), whose coverage is
+    /// judged by the spread of their directions rather than by the regions they fill.
+    pub poses: Option<Poses>,
+}
+
+/// Directions closer than this (degrees) are one pose: a pose held still scatters by far
+/// less, and a continuous tumble leaves many more such clusters than [`MAX_POSES`].
+pub const POSE_CLUSTER_DEG: f64 = 5.0;
+
+/// At most this many distinct directions make a log of poses: fewer than the
+/// [`REGIONS`] regions (less 10 % of them, the gaps at which a tumble is warned of), so a
+/// set of poses could never fill the regions however well spread it is.
+pub const MAX_POSES: usize = 90;
+
+/// Poses leaving a cap of directions of this angular radius (degrees) or more without a
+/// pose are warned of. The six positions of the six-position method (every axis up and
+/// down) leave no direction farther than 54.7° from a pose.
+pub const POSE_GAP_DEG: f64 = 60.0;
+
+/// The coverage of a log of distinct still poses (pose means, one row each, or still
+/// intervals of many samples), by the spread of their directions.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Poses {
+    /// Distinct directions: clusters of directions within [`POSE_CLUSTER_DEG`].
+    pub count: usize,
+    /// The angular radius of the largest cap of directions that holds no pose, degrees:
+    /// how far the direction farthest from every pose is from the nearest one (to about 2°).
+    pub largest_gap_deg: f64,
+    /// The centre of that cap, the direction farthest from every pose (sensor axes, unit).
+    pub gap_towards: Vec3,
+}
+
+/// The poses among `directions` (calibrated samples, any length): `None` when they form
+/// more than [`MAX_POSES`] clusters of [`POSE_CLUSTER_DEG`] (a tumble, whose coverage the
+/// regions measure). Each pose's direction is the mean of its cluster's; the largest empty
+/// cap is searched over 5000 directions evenly spread on a Fibonacci spiral (about 2.9°
+/// apart).
+pub fn poses(directions: impl IntoIterator<Item = Vec3>) -> Option<Poses> {
+    let cos = POSE_CLUSTER_DEG.to_radians().cos();
+    // (first direction, sum of the cluster's unit directions)
+    let mut clusters: Vec<(Vec3, Vec3)> = Vec::new();
+    for v in directions {
+        let n = mat3::norm(v);
+        if !(n.is_finite() && n > 0.0) {
+            continue;
+        }
+        let u = mat3::scale(v, 1.0 / n);
+        match clusters.iter().position(|(first, _)| mat3::dot(*first, u) > cos) {
+            Some(k) => clusters[k].1 = mat3::add(clusters[k].1, u),
+            None if clusters.len() == MAX_POSES => return None,
+            None => clusters.push((u, u)),
+        }
+    }
+    if clusters.is_empty() {
+        return None;
+    }
+    let poses: Vec<Vec3> = clusters
+        .iter()
+        .map(|(_, sum)| mat3::scale(*sum, 1.0 / mat3::norm(*sum)))
+        .collect();
+    const GRID: usize = 5000;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let (mut best, mut towards) = (1.0f64, [0.0, 0.0, 1.0]);
+    for i in 0..GRID {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / GRID as f64;
+        let r = (1.0 - z * z).sqrt();
+        let a = golden * i as f64;
+        let g = [r * a.cos(), r * a.sin(), z];
+        let nearest = poses.iter().map(|p| mat3::dot(*p, g)).fold(-1.0, f64::max);
+        if nearest < best {
+            (best, towards) = (nearest, g);
+        }
+    }
+    Some(Poses {
+        count: poses.len(),
+        largest_gap_deg: best.clamp(-1.0, 1.0).acos().to_degrees(),
+        gap_towards: towards,
+    })
 }
 
 impl Coverage {
@@ -179,6 +257,20 @@ impl Coverage {
             gap_share: empty as f64 / occupied.len().max(1) as f64,
             occupied,
             missing_towards,
+            poses: None,
+        }
+    }
+
+    /// The same, judged as poses ([`poses`]) when the regions have gaps (10 % or more) and
+    /// the calibrated `directions` are few distinct poses; the directions are only looked at
+    /// then.
+    pub fn with_poses<I: IntoIterator<Item = Vec3>>(self, directions: impl FnOnce() -> I) -> Coverage {
+        if self.gap_share < 0.1 {
+            return self;
+        }
+        Coverage {
+            poses: poses(directions()),
+            ..self
         }
     }
 
@@ -189,8 +281,21 @@ impl Coverage {
     }
 
     /// The warning on the gaps ([`Warning::CoverageGaps`]), naming the side no sample faced
-    /// and the rotation that brings it in; `None` under 10 % gaps.
+    /// and the rotation that brings it in; `None` under 10 % gaps. For poses
+    /// ([`Coverage::poses`]), [`Warning::PoseGap`] when a cap of [`POSE_GAP_DEG`] or more
+    /// holds no pose, else `None`.
     pub fn warning(&self) -> Option<Warning> {
+        if let Some(p) = &self.poses {
+            return (p.largest_gap_deg >= POSE_GAP_DEG).then(|| Warning::PoseGap {
+                poses: p.count,
+                gap_deg: p.largest_gap_deg,
+                missing: MissingSide {
+                    direction: direction_words(p.gap_towards),
+                    rotation: rotation_words(p.gap_towards),
+                },
+                covered: direction_words(mat3::scale(p.gap_towards, -1.0)),
+            });
+        }
         if self.gap_share < 0.1 {
             return None;
         }

@@ -303,7 +303,10 @@ fn fit_one(
     let volume = solved.volume;
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
-    let coverage = Coverage::of(summary.occupied);
+    let coverage = Coverage::of(summary.occupied).with_poses(|| {
+        used.iter()
+            .map(|x| mat3::mul_vec(&unit.a, mat3::sub(*x, unit.b)))
+    });
     // The information's covariance; the sandwich's (see [`sandwich_covariance`]) for a fit
     // from a minimum of its cost (ml) at high noise, where the information understates the
     // errors of least squares, and always with a robust loss, whose IRLS information

@@ -463,4 +463,80 @@ mod tests {
             );
         }
     }
+
+    /// `n` pose directions: a Fibonacci spiral over the cap within `cap_deg` of +z (180:
+    /// the whole sphere), each held for `hold` noisy samples of a raw sensor (offset, gains).
+    fn poses(n: usize, cap_deg: f64, hold: usize, seed: u64) -> Vec<Vec3> {
+        let mut rng = SimRng::new(seed);
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let low = cap_deg.to_radians().cos();
+        let mut out = Vec::new();
+        for i in 0..n {
+            let z = 1.0 - (1.0 - low) * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            let d = [r * a.cos(), r * a.sin(), z];
+            for _ in 0..hold {
+                let e = rng.gaussian3();
+                out.push([
+                    1.02 * d[0] + 0.03 + 1e-3 * e[0],
+                    0.98 * d[1] - 0.02 + 1e-3 * e[1],
+                    d[2] + 0.01 + 1e-3 * e[2],
+                ]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn well_spread_poses_are_not_a_tumble_with_gaps() {
+        for hold in [1, 200] {
+            let f = fitted(&poses(30, 180.0, hold, 11), Field::Value(1.0));
+            let p = f.coverage.poses.as_ref().expect("30 poses");
+            assert_eq!(p.count, 30, "{p:?}");
+            assert!(p.largest_gap_deg < 40.0, "{p:?}");
+            assert!(f.coverage.gap_share > 0.5, "the regions alone see gaps");
+            assert!(f.coverage.warning().is_none(), "{:?}", f.coverage.warning());
+        }
+    }
+
+    #[test]
+    fn poses_on_one_side_are_warned_of_in_words_for_poses() {
+        for hold in [1, 100] {
+            let f = fitted(&poses(30, 70.0, hold, 12), Field::Value(1.0));
+            let p = f.coverage.poses.as_ref().expect("30 poses");
+            assert_eq!(p.count, 30);
+            // The farthest direction from the cap within 70 deg of +z is -z, 110 deg away.
+            assert!((p.largest_gap_deg - 110.0).abs() < 3.0, "{p:?}");
+            let w = f.coverage.warning().expect("a pose gap").to_string();
+            let covered = format!("within {:.0} deg of the sensor's +z axis", 180.0 - p.largest_gap_deg);
+            assert!(w.starts_with("30 poses cover the directions "), "{w}");
+            assert!(w.contains(&covered), "{w}");
+            assert!(w.contains(&format!("within {:.0} deg of its -z axis", p.largest_gap_deg)), "{w}");
+            assert!(w.contains("rotate the sensor about its x or y axis"), "{w}");
+            assert!(!w.contains("% gaps"), "{w}");
+        }
+        // A continuous tumble is judged by its regions, as before.
+        let half = tumble(3000, 1e-3, 13, |d| [d[0], d[1], d[2].abs()]);
+        let f = fitted(&half, Field::Value(1.0));
+        assert!(f.coverage.poses.is_none());
+        assert!(f.coverage.warning().unwrap().to_string().contains("% gaps"));
+    }
+
+    #[test]
+    fn the_largest_empty_cap_of_six_positions_is_the_cube_corner() {
+        let six = [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ];
+        let p = crate::fit::coverage::poses(six).unwrap();
+        assert_eq!(p.count, 6);
+        // acos(1/sqrt 3) = 54.74 deg, found on the grid to within its spacing.
+        assert!((p.largest_gap_deg - 54.74).abs() < 2.0, "{p:?}");
+        assert!(p.largest_gap_deg < crate::fit::coverage::POSE_GAP_DEG);
+    }
 }
