@@ -575,5 +575,8 @@ fn pose_mean_files_are_judged_by_the_spread_of_their_directions() {
     let out = fit(&spread);
     succeeded(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("poses cover") && !err.contains("% gaps"), "{err}");
+    assert!(
+        !err.contains("poses cover") && !err.contains("% gaps"),
+        "{err}"
+    );
 }

@@ -203,7 +203,10 @@ pub fn poses(directions: impl IntoIterator<Item = Vec3>) -> Option<Poses> {
             continue;
         }
         let u = mat3::scale(v, 1.0 / n);
-        match clusters.iter().position(|(first, _)| mat3::dot(*first, u) > cos) {
+        match clusters
+            .iter()
+            .position(|(first, _)| mat3::dot(*first, u) > cos)
+        {
             Some(k) => clusters[k].1 = mat3::add(clusters[k].1, u),
             None if clusters.len() == MAX_POSES => return None,
             None => clusters.push((u, u)),
@@ -264,7 +267,10 @@ impl Coverage {
     /// The same, judged as poses ([`poses`]) when the regions have gaps (10 % or more) and
     /// the calibrated `directions` are few distinct poses; the directions are only looked at
     /// then.
-    pub fn with_poses<I: IntoIterator<Item = Vec3>>(self, directions: impl FnOnce() -> I) -> Coverage {
+    pub fn with_poses<I: IntoIterator<Item = Vec3>>(
+        self,
+        directions: impl FnOnce() -> I,
+    ) -> Coverage {
         if self.gap_share < 0.1 {
             return self;
         }

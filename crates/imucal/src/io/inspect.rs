@@ -228,6 +228,17 @@ fn norm_candidates(m: f64) -> Vec<Guess> {
     if earth(m) {
         push(mag, 1.5, format!("magnetometer in µT: |B| ≈ {m:.1} µT"));
     }
+    if earth(m * 100.0) {
+        push(
+            mag,
+            1.5,
+            format!(
+                "magnetometer in gauss: |B| ≈ {:.3} G ({:.1} µT)",
+                m,
+                m * 100.0
+            ),
+        );
+    }
     if earth(m / 1000.0) {
         push(
             mag,
@@ -296,7 +307,7 @@ fn named_sensor(name: &str) -> Option<&'static str> {
         Some("gyroscope")
     } else if l.contains("acc") || short('a') {
         Some("accelerometer")
-    } else if l.contains("mag") || short('m') {
+    } else if l.contains("mag") || l.contains("gauss") || short('m') {
         Some("magnetometer")
     } else {
         None
@@ -486,11 +497,16 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             .collect()
     };
     let candidates: Vec<[usize; 3]> = if by_name.is_empty() {
-        positional(0).into_iter().chain(positional(1)).collect()
+        positional(0)
+            .into_iter()
+            .chain(positional(1))
+            .chain(positional(2))
+            .collect()
     } else {
         by_name.clone()
     };
     let mut norms: Vec<Running> = vec![Running::new(); candidates.len()];
+    let mut subset = Subset::new(candidates.len());
     let width = names.len();
     let block_rows = (BLOCK_VALUES / width.max(1)).clamp(1, BLOCK);
     let chunk = block_rows * width;
@@ -508,6 +524,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
                 let (x, y, z) = (row[c[0]], row[c[1]], row[c[2]]);
                 (x * x + y * y + z * z).sqrt()
             }));
+            subset.push(row, &candidates);
         }
         Running::push_rows(&mut norms, &norm_rows, &mut scratch);
         time_block.clear();
@@ -538,7 +555,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     flush(&pending, &mut time_block);
     let stats: Vec<ColumnStats> = acc.iter().zip(&names).map(|(a, n)| a.stats(n)).collect();
     let rows = report.data_rows;
-    let mut notes = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
     // A time column: the one given, else the first strictly increasing column.
     let time_guess = if time.run.count() > 1 {
         Some(time_of(0, "time (--time-column / --rate)", &time, true))
@@ -555,15 +572,28 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         pick.map(|(i, a)| time_of(fields[i], &names[i], a, false))
     };
     let is_time = |i: usize| time_guess.as_ref().is_some_and(|t| t.column == fields[i]);
-    let data_idx: Vec<usize> = (0..names.len()).filter(|&i| !is_time(i)).collect();
-    let is_data = |c: usize| !is_time(c);
+    let reference: Vec<bool> = stats.iter().map(reference_field).collect();
+    for (c, _) in stats.iter().zip(&reference).filter(|(_, r)| **r) {
+        notes.push(format!(
+            "column {} is constant at {}: a reference field in nT (a geomagnetic model's total \
+             intensity, e.g. WMM or IGRF, {:.1} µT), not sensor data",
+            c.name,
+            c.min,
+            c.min.abs() / 1000.0
+        ));
+    }
+    let is_data = |c: usize| !is_time(c) && !reference[c];
+    let data_idx: Vec<usize> = (0..names.len()).filter(|&i| is_data(i)).collect();
     let mut groups = Vec::new();
-    let after_time = is_time(0);
-    for (cols, n) in candidates.iter().zip(&norms) {
+    // Positional triples start after the leading columns that are not data (time, a
+    // reference field).
+    let lead = (0..names.len().min(2)).take_while(|&c| !is_data(c)).count();
+    let spheres = subset.spheres();
+    for ((cols, n), sphere) in candidates.iter().zip(&norms).zip(spheres) {
         if !cols.iter().all(|&c| is_data(c)) {
             continue;
         }
-        if by_name.is_empty() && (cols[0] % 3 == 1) != after_time {
+        if by_name.is_empty() && cols[0] % 3 != lead {
             continue;
         }
         let mut g = group_guess(
@@ -571,7 +601,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             n,
             &cols.map(|c| (acc[c].run.mean(), acc[c].run.std(), acc[c].whiteness())),
             opts.scale,
-            name,
+            sphere,
         );
         if cols
             .iter()
@@ -591,6 +621,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
         }
         groups.push(g);
     }
+    file_clue(&mut groups, name);
     if groups.is_empty() && data_idx.len() >= 3 {
         notes.push(format!(
             "{} data columns: not grouped as x,y,z; choose three with --columns to see their norm",
@@ -734,6 +765,199 @@ fn time_of(column: usize, name: &str, a: &Acc, given: bool) -> TimeGuess {
     }
 }
 
+/// `x` to four significant digits.
+fn short(x: f64) -> String {
+    let mag = if x == 0.0 || !x.is_finite() {
+        0
+    } else {
+        x.abs().log10().floor() as i32
+    };
+    format!("{x:.*}", (3 - mag).clamp(0, 12) as usize)
+}
+
+/// Adds the clue that `what` (the columns, the file) is named like `sensor` to its guess, or
+/// a guess of its own.
+fn add_clue(ranked: &mut Vec<Guess>, sensor: &str, weight: f64, what: &str) {
+    let why = format!("{what} named like {}", with_article(sensor));
+    match ranked.iter_mut().find(|g| g.sensor == sensor) {
+        Some(g) => {
+            g.score += weight;
+            g.text += &format!("; {why}");
+        }
+        None => ranked.push(Guess {
+            sensor: sensor.into(),
+            score: weight,
+            text: why,
+        }),
+    }
+}
+
+/// The file name's clue (`mag_raw.csv`, `GYRO_DATA.csv`: a name that names one sensor, not
+/// `AccelMag.csv`), given to the groups it names: those whose columns are named like that
+/// sensor, else the one group whose columns name no sensor when no other group is named like
+/// it; with several unnamed groups the name cannot say which it means, and counts for none.
+fn file_clue(groups: &mut [GroupGuess], source: &str) {
+    let file = Path::new(source)
+        .file_name()
+        .map(|f| f.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let keys = ["gyr", "acc", "mag"]
+        .iter()
+        .filter(|k| file.contains(*k))
+        .count();
+    let Some(sensor) = named_sensor(&file).filter(|_| keys == 1) else {
+        return;
+    };
+    let named: Vec<Option<&str>> = groups
+        .iter()
+        .map(|g| g.columns.first().and_then(|c| named_sensor(c)))
+        .collect();
+    let same: Vec<usize> = (0..groups.len())
+        .filter(|&i| named[i] == Some(sensor))
+        .collect();
+    let unnamed: Vec<usize> = (0..groups.len()).filter(|&i| named[i].is_none()).collect();
+    let targets = match (same.is_empty(), unnamed.len()) {
+        (false, _) => same,
+        (true, 1) => unnamed,
+        _ => Vec::new(),
+    };
+    for i in targets {
+        let g = &mut groups[i];
+        add_clue(&mut g.ranked, sensor, 2.0, "file");
+        g.ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
+        g.guesses = g.ranked.iter().map(|r| r.text.clone()).collect();
+    }
+}
+
+/// Whether a column is a reference field in nT, not sensor data: constant over its rows
+/// (a sensor's axis scatters), not a whole number (raw counts are), and between 20,000 and
+/// 70,000 (the Earth's field in nT, as a geomagnetic model such as WMM or IGRF gives it).
+fn reference_field(c: &ColumnStats) -> bool {
+    c.count >= 2
+        && c.min == c.max
+        && c.min.fract() != 0.0
+        && (20_000.0..=70_000.0).contains(&c.min.abs())
+}
+
+/// Rows kept of each candidate triple for its sphere: an evenly spaced subset of at most
+/// [`SUBSET_ROWS`] rows (every row, then every second, fourth, ... as the log grows), for
+/// at most [`SUBSET_TRIPLES`] triples.
+struct Subset {
+    rows: Vec<Vec<[f64; 3]>>,
+    seen: u64,
+    stride: u64,
+}
+
+/// Most rows [`Subset`] keeps per triple.
+const SUBSET_ROWS: usize = 4096;
+/// Most triples [`Subset`] keeps rows of (a wider log gets no spheres).
+const SUBSET_TRIPLES: usize = 64;
+
+impl Subset {
+    fn new(triples: usize) -> Subset {
+        Subset {
+            rows: if triples <= SUBSET_TRIPLES {
+                vec![Vec::new(); triples]
+            } else {
+                Vec::new()
+            },
+            seen: 0,
+            stride: 1,
+        }
+    }
+
+    /// Offers the next row of the log.
+    fn push(&mut self, row: &[f64], candidates: &[[usize; 3]]) {
+        if self.rows.is_empty() {
+            return;
+        }
+        if self.seen % self.stride == 0 {
+            for (kept, c) in self.rows.iter_mut().zip(candidates) {
+                kept.push([row[c[0]], row[c[1]], row[c[2]]]);
+            }
+            if self.rows[0].len() == SUBSET_ROWS {
+                for kept in &mut self.rows {
+                    let mut i = 0;
+                    kept.retain(|_| {
+                        i += 1;
+                        i % 2 == 1
+                    });
+                }
+                self.stride *= 2;
+            }
+        }
+        self.seen += 1;
+    }
+
+    /// Each triple's sphere (`None` for all when the log was too wide).
+    fn spheres(&self) -> impl Iterator<Item = Option<Sphere>> + '_ {
+        (0..).map(|k| self.rows.get(k).and_then(|v| Sphere::fit(v)))
+    }
+}
+
+/// The sphere a triple's samples lie on: the algebraic least-squares sphere.
+#[derive(Debug, Clone, Copy)]
+struct Sphere {
+    /// Radius, the log's units.
+    radius: f64,
+    /// Distance of its centre from zero (the offset), the log's units.
+    centre: f64,
+    /// RMS of `|x − c| − r`, the log's units.
+    rms: f64,
+}
+
+impl Sphere {
+    /// Fits `|x − c|² = r²` by linear least squares on `2(x − x̄)·c' + d = |x − x̄|²`;
+    /// `None` for fewer than 10 samples or a singular system.
+    fn fit(v: &[[f64; 3]]) -> Option<Sphere> {
+        if v.len() < 10 {
+            return None;
+        }
+        let n = v.len() as f64;
+        let mean: [f64; 3] = [0, 1, 2].map(|k| v.iter().map(|x| x[k]).sum::<f64>() / n);
+        let mut ata = nalgebra::Matrix4::<f64>::zeros();
+        let mut atb = nalgebra::Vector4::<f64>::zeros();
+        for x in v {
+            let d = [0, 1, 2].map(|k| x[k] - mean[k]);
+            let row = nalgebra::Vector4::new(2.0 * d[0], 2.0 * d[1], 2.0 * d[2], 1.0);
+            ata += row * row.transpose();
+            atb += row * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        }
+        let t = ata.lu().solve(&atb)?;
+        let c = [t[0], t[1], t[2]];
+        let r2 = t[3] + c.iter().map(|c| c * c).sum::<f64>();
+        if !(r2.is_finite() && r2 > 0.0) {
+            return None;
+        }
+        let radius = r2.sqrt();
+        let centre = [0, 1, 2].map(|k| mean[k] + c[k]);
+        let rms = (v
+            .iter()
+            .map(|x| {
+                let d = (0..3).map(|k| (x[k] - centre[k]).powi(2)).sum::<f64>();
+                (d.sqrt() - radius).powi(2)
+            })
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        Some(Sphere {
+            radius,
+            centre: centre.iter().map(|c| c * c).sum::<f64>().sqrt(),
+            rms,
+        })
+    }
+
+    /// Whether the samples turn over this sphere: spread over it (an axis scatters by a
+    /// fifth of the radius or more, `axis_std_max`) and within 10 % of its radius of it, or
+    /// within 35 % (a real magnetometer's ellipsoid, soft iron) when every axis changes
+    /// smoothly (`smooth`: successive differences under half the white-noise figure). A
+    /// still blob of noise is white, and a sphere of its own size fits it to about 42 %.
+    fn turning(&self, axis_std_max: f64, smooth: bool) -> bool {
+        axis_std_max >= 0.2 * self.radius
+            && (self.rms <= 0.1 * self.radius || (smooth && self.rms <= 0.35 * self.radius))
+    }
+}
+
 /// What a column triple looks like, from every clue: the norm against each sensor's scale,
 /// whether the axes are zero-mean noise (a still gyroscope), the still scatter against each
 /// profile's noise, a plausible gyro bias, and the column and file names. Guesses are ranked
@@ -743,14 +967,20 @@ fn group_guess(
     n: &Running,
     axes: &[(f64, f64, f64)],
     scale: f64,
-    source: &str,
+    sphere: Option<Sphere>,
 ) -> GroupGuess {
     let m = n.mean();
     let axis_std_max = axes.iter().map(|a| a.1).fold(0.0, f64::max);
     let noise = axes.iter().map(|a| a.1).sum::<f64>() / axes.len().max(1) as f64;
     let spread = axis_std_max / m;
     let rel = n.std() / m;
-    let motion = if spread < 0.05 {
+    // Samples on a sphere about any centre turn: an offset (hard iron) that keeps the norm
+    // large and steady does not make them still; still is judged on the axes otherwise.
+    let smooth = axes.iter().all(|a| a.2 < 0.5);
+    let on_sphere = sphere.filter(|s| s.turning(axis_std_max, smooth));
+    let motion = if on_sphere.is_some() {
+        "rotating"
+    } else if spread < 0.05 {
         "still"
     } else if rel < 0.25 && spread > 0.2 {
         "rotating"
@@ -758,11 +988,25 @@ fn group_guess(
         "varying"
     };
     // Uncalibrated magnetometers (hard-iron offsets) and tumbles with hand motion have
-    // unsteady norms, so the scale table is consulted up to a 40% spread of the norm.
-    let mut ranked = if rel < 0.4 {
-        norm_candidates(m)
-    } else {
-        Vec::new()
+    // unsteady norms: the scale table is read at the radius of the sphere the samples lie
+    // on, or at the norm up to a 40% spread of it.
+    let mut ranked = match on_sphere {
+        Some(s) => {
+            let mut c = norm_candidates(s.radius);
+            if s.centre > 0.2 * s.radius {
+                for g in &mut c {
+                    g.text += &format!(
+                        "; the samples lie on a sphere of radius {} about a centre {} from \
+                         zero (an offset: hard iron, or a null shift)",
+                        short(s.radius),
+                        short(s.centre)
+                    );
+                }
+            }
+            c
+        }
+        None if rel < 0.4 => norm_candidates(m),
+        None => Vec::new(),
     };
     // Zero-mean axes whose scatter is white noise (a tumbling sensor's axes are zero-mean
     // too, but they change smoothly from sample to sample).
@@ -771,7 +1015,10 @@ fn group_guess(
         && axes
             .iter()
             .all(|&(mean, std, white)| mean.abs() <= 3.0 * std && white >= 0.5);
-    if motion == "still" || zero_mean {
+    // A still gyroscope's bias is a few deg/s: above 50 deg/s even at the most sensitive
+    // usual scale (131 LSB/(deg/s)) the steady values are something else.
+    let plausible_bias = m * scale.abs() / 131.0 <= 50.0;
+    if (motion == "still" || zero_mean) && (zero_mean || plausible_bias) {
         let mut text = if zero_mean && motion != "still" {
             "a still gyroscope: every axis is zero-mean noise around a small bias (a still accelerometer or magnetometer reads gravity or the field)".to_string()
         } else {
@@ -800,7 +1047,7 @@ fn group_guess(
             }
         }
     }
-    if rel >= 0.15 {
+    if rel >= 0.15 && on_sphere.is_none() {
         ranked.push(Guess {
             sensor: "unknown".into(),
             score: 0.5,
@@ -810,32 +1057,8 @@ fn group_guess(
             ),
         });
     }
-    let file = Path::new(source)
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let by_columns = columns.first().and_then(|c| named_sensor(c));
-    // A file name counts when it names one sensor (`GYRO_DATA.csv`, not `AccelMag.csv`).
-    let lower = file.to_ascii_lowercase();
-    let keys = ["gyr", "acc", "mag"]
-        .iter()
-        .filter(|k| lower.contains(*k))
-        .count();
-    let by_file = named_sensor(&file).filter(|_| keys == 1);
-    for (named, weight, what) in [(by_columns, 3.0, "columns"), (by_file, 2.0, "file")] {
-        let Some(sensor) = named else { continue };
-        let why = format!("{what} named like {}", with_article(sensor));
-        match ranked.iter_mut().find(|g| g.sensor == sensor) {
-            Some(g) => {
-                g.score += weight;
-                g.text += &format!("; {why}");
-            }
-            None => ranked.push(Guess {
-                sensor: sensor.into(),
-                score: weight,
-                text: why,
-            }),
-        }
+    if let Some(sensor) = columns.first().and_then(|c| named_sensor(c)) {
+        add_clue(&mut ranked, sensor, 3.0, "columns");
     }
     ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
     GroupGuess {
@@ -896,13 +1119,23 @@ fn inspect_matlab<R: Read>(
                 .iter()
                 .map(|a| (a.run.mean(), a.run.std(), a.whiteness()))
                 .collect();
-            groups.push(group_guess(names.clone(), &norm, &axes, opts.scale, name));
+            let v: Vec<[f64; 3]> = (0..a.samples())
+                .map(|i| [0, 1, 2].map(|k| cols[k][i] * opts.scale))
+                .collect();
+            groups.push(group_guess(
+                names.clone(),
+                &norm,
+                &axes,
+                opts.scale,
+                Sphere::fit(&v),
+            ));
         }
         notes.push(format!(
             "array {} (line {}): {} x {}",
             a.name, a.line, a.rows, a.cols
         ));
     }
+    file_clue(&mut groups, name);
     let one_axis: Vec<&ColumnStats> = stats.iter().filter(|s| s.count > 1).collect();
     let still = one_axis
         .iter()
@@ -1018,5 +1251,179 @@ mod tests {
         assert!(norm_guesses(320.0)[0].contains("0.15"));
         assert!(norm_guesses(45000.0)[0].contains("nT"));
         assert!(norm_guesses(3.0).is_empty());
+    }
+
+    /// A slow tumble of `n` rows: `f(direction)` per row, written with `header` and an index
+    /// time column first when `time`.
+    fn tumble_text(header: &str, n: usize, f: impl Fn([f64; 3]) -> String) -> String {
+        let mut text = format!("{header}\n");
+        for i in 0..n {
+            let (th, ph) = (i as f64 * 0.013, 0.3 + i as f64 * 0.0011);
+            text += &f([th.cos() * ph.sin(), th.sin() * ph.sin(), ph.cos()]);
+            text += "\n";
+        }
+        text
+    }
+
+    fn inspect_text(name: &str, text: &str) -> Inspection {
+        inspect_reader(name, text.as_bytes(), &ReadOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn a_gauss_magnetometer_is_a_magnetometer() {
+        let text = tumble_text("x,y,z", 3000, |d| {
+            format!(
+                "{:.4},{:.4},{:.4}",
+                0.48 * d[0] + 0.05,
+                0.48 * d[1] - 0.03,
+                0.48 * d[2] + 0.02
+            )
+        });
+        let g = &inspect_text("log.csv", &text).groups[0];
+        assert_eq!(g.ranked[0].sensor, "magnetometer", "{:?}", g.ranked);
+        assert!(g.guesses[0].contains("gauss"), "{:?}", g.guesses);
+        assert!(!g.guesses.iter().any(|t| t.contains("accelerometer in g")));
+        // An accelerometer in g beside it is still one.
+        let text = tumble_text("x,y,z", 3000, |d| {
+            format!("{:.4},{:.4},{:.4}", d[0] + 0.01, d[1], d[2])
+        });
+        let g = &inspect_text("log.csv", &text).groups[0];
+        assert!(
+            g.guesses[0].contains("accelerometer in g"),
+            "{:?}",
+            g.guesses
+        );
+    }
+
+    #[test]
+    fn a_constant_reference_column_is_a_field_in_nanotesla_not_a_still_gyroscope() {
+        for (header, row) in [
+            ("t,mx,my,mz,F", "{t},{x},{y},{z},48123.4"),
+            ("F,a,b,c", "48123.4,{x},{y},{z}"),
+            ("t,F,a,b,c", "{t},48123.4,{x},{y},{z}"),
+        ] {
+            let text = tumble_text(header, 3000, |d| {
+                row.replace("{t}", "0")
+                    .replace("{x}", &format!("{:.3}", 45.0 * d[0] + 8.0))
+                    .replace("{y}", &format!("{:.3}", 45.0 * d[1]))
+                    .replace("{z}", &format!("{:.3}", 45.0 * d[2]))
+            });
+            let i = inspect_text("log.csv", &text);
+            assert!(
+                i.notes.iter().any(|n| n.contains("column F is constant at 48123.4: a reference field in nT")),
+                "{header}: {:?}",
+                i.notes
+            );
+            assert!(
+                !i.groups
+                    .iter()
+                    .any(|g| g.columns.contains(&"F".to_string())),
+                "{header}"
+            );
+            assert!(
+                !i.groups
+                    .iter()
+                    .flat_map(|g| &g.guesses)
+                    .any(|t| t.contains("still gyroscope")),
+                "{header}: {:?}",
+                i.groups
+            );
+            assert_eq!(i.groups.len(), 1, "{header}: {:?}", i.groups);
+            assert!(
+                i.groups[0].guesses[0].contains("magnetometer in µT"),
+                "{header}: {:?}",
+                i.groups[0]
+            );
+        }
+    }
+
+    #[test]
+    fn microtesla_with_a_large_offset_is_judged_by_its_sphere_and_turns() {
+        // 45 µT about a hard-iron offset of (600, -400, 300) µT: the norm is about 780 and
+        // steady to 3 % (a BNO055's 16 LSB/µT would call it 49 µT), the axes turn.
+        let text = tumble_text("c1,c2,c3", 3000, |d| {
+            format!(
+                "{:.3},{:.3},{:.3}",
+                45.0 * d[0] + 600.0,
+                45.0 * d[1] - 400.0,
+                45.0 * d[2] + 300.0
+            )
+        });
+        let g = &inspect_text("log.csv", &text).groups[0];
+        assert_eq!(g.motion, "rotating", "{g:?}");
+        assert!(
+            g.guesses[0].starts_with("magnetometer in µT: |B| ≈ 45.0 µT"),
+            "{:?}",
+            g.guesses
+        );
+        assert!(
+            g.guesses[0].contains("about a centre 781.0 from zero"),
+            "{:?}",
+            g.guesses
+        );
+        assert!(
+            !g.guesses.iter().any(|t| t.contains("BNO055")),
+            "{:?}",
+            g.guesses
+        );
+        // A still sensor with the same offset stays still.
+        let mut still = String::from("c1,c2,c3\n");
+        let mut r = 7u64;
+        for _ in 0..3000 {
+            let mut e = || {
+                r = r
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((r >> 33) % 100) as f64 / 100.0 - 0.5
+            };
+            still += &format!(
+                "{:.3},{:.3},{:.3}\n",
+                620.0 + e(),
+                -380.0 + e(),
+                310.0 + e()
+            );
+        }
+        assert_eq!(inspect_text("log.csv", &still).groups[0].motion, "still");
+    }
+
+    #[test]
+    fn a_file_name_clue_applies_to_the_columns_it_names() {
+        let six = |header: &str| {
+            tumble_text(header, 3000, |d| {
+                format!(
+                    "{:.0},{:.0},{:.0},{:.1},{:.1},{:.1}",
+                    16384.0 * d[0],
+                    16384.0 * d[1],
+                    16384.0 * d[2],
+                    45.0 * d[2],
+                    45.0 * d[0],
+                    45.0 * d[1]
+                )
+            })
+        };
+        let file = "file named like a magnetometer";
+        let i = inspect_text("mag_raw.csv", &six("ax,ay,az,mx,my,mz"));
+        let [acc, mag] = [&i.groups[0], &i.groups[1]];
+        assert_eq!(acc.ranked[0].sensor, "accelerometer", "{:?}", acc.ranked);
+        assert!(
+            !acc.guesses.iter().any(|t| t.contains(file)),
+            "{:?}",
+            acc.guesses
+        );
+        assert!(mag.guesses[0].contains(file), "{:?}", mag.guesses);
+        // Two unnamed groups: the name cannot say which it means.
+        let i = inspect_text("mag_raw.csv", &six("c1,c2,c3,c4,c5,c6"));
+        assert_eq!(i.groups.len(), 2);
+        assert!(!i
+            .groups
+            .iter()
+            .flat_map(|g| &g.guesses)
+            .any(|t| t.contains(file)));
+        // One unnamed group: it is the one the name means.
+        let text = tumble_text("c1,c2,c3", 3000, |d| {
+            format!("{:.1},{:.1},{:.1}", 45.0 * d[0], 45.0 * d[1], 45.0 * d[2])
+        });
+        let g = &inspect_text("mag_raw.csv", &text).groups[0];
+        assert!(g.guesses[0].contains(file), "{:?}", g.guesses);
     }
 }

@@ -509,10 +509,19 @@ mod tests {
             // The farthest direction from the cap within 70 deg of +z is -z, 110 deg away.
             assert!((p.largest_gap_deg - 110.0).abs() < 3.0, "{p:?}");
             let w = f.coverage.warning().expect("a pose gap").to_string();
-            let covered = format!("within {:.0} deg of the sensor's +z axis", 180.0 - p.largest_gap_deg);
+            let covered = format!(
+                "within {:.0} deg of the sensor's +z axis",
+                180.0 - p.largest_gap_deg
+            );
             assert!(w.starts_with("30 poses cover the directions "), "{w}");
             assert!(w.contains(&covered), "{w}");
-            assert!(w.contains(&format!("within {:.0} deg of its -z axis", p.largest_gap_deg)), "{w}");
+            assert!(
+                w.contains(&format!(
+                    "within {:.0} deg of its -z axis",
+                    p.largest_gap_deg
+                )),
+                "{w}"
+            );
             assert!(w.contains("rotate the sensor about its x or y axis"), "{w}");
             assert!(!w.contains("% gaps"), "{w}");
         }
