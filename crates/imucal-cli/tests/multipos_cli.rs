@@ -188,3 +188,128 @@ fn no_rotation_between_poses_is_refused() {
     );
     refused(&o, &["shows no rotation between the still poses"]);
 }
+
+/// Runs `multipos` on `file` in `dir` (the simulated columns), `--json` when asked.
+fn run_multipos(dir: &Path, file: &str, json: bool, extra: &[&str]) -> (String, String) {
+    let mut args = vec!["multipos", file];
+    args.extend(COLUMNS);
+    args.push("10");
+    args.extend(extra);
+    if json {
+        args.insert(0, "--json");
+    }
+    let o = imucal(&args, dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Ten poses for the accelerometer's nine parameters: a warning that its standard errors
+/// rest on one degree of freedom (exit 0); 24 poses: none.
+#[test]
+fn barely_more_poses_than_parameters_are_warned_of() {
+    let d = Dir::new("mp-dof");
+    sim(&d.0, "10");
+    let (_, err) = run_multipos(&d.0, "s.csv", false, &[]);
+    assert!(
+        err.contains(
+            "warning: the accelerometer's standard errors rest on 1 degree of freedom (10 still \
+             poses for its 9 parameters)"
+        ),
+        "{err}"
+    );
+    let d = Dir::new("mp-dof-24");
+    sim(&d.0, "24");
+    let (_, err) = run_multipos(&d.0, "s.csv", false, &[]);
+    assert!(!err.contains("degree"), "{err}");
+}
+
+/// Fast turns clip the simulated gyro at its ±250 deg/s: a warning counts the clipped samples
+/// inside turns, by the profile's full scale and by runs of equal extreme values alike.
+#[test]
+fn clipped_gyro_samples_inside_turns_are_warned_of() {
+    let d = Dir::new("mp-clip");
+    let o = imucal(
+        &[
+            "sim",
+            "multipos",
+            "--poses",
+            "20",
+            "--init-still",
+            "10",
+            "--seed",
+            "3",
+            "--move-min",
+            "0.25",
+            "--move-max",
+            "0.3",
+            "-o",
+            "fast.csv",
+        ],
+        &d.0,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for extra in [&["--profile", "mpu9250"][..], &[]] {
+        let (out, err) = run_multipos(&d.0, "fast.csv", true, extra);
+        assert!(
+            err.contains(
+                "reached the gyroscope's full scale (clipped) and were integrated as if true"
+            ),
+            "{err}"
+        );
+        let r: Value = serde_json::from_str(&out).unwrap();
+        assert!(r["fit"]["saturated_samples"].as_u64().unwrap() > 0, "{out}");
+        assert_eq!(r["warnings"].as_array().unwrap().len(), 1, "{out}");
+    }
+    sim(&d.0, "20");
+    let (_, err) = run_multipos(&d.0, "s.csv", false, &["--profile", "mpu9250"]);
+    assert!(!err.contains("clipped"), "{err}");
+}
+
+/// The same session converted to g and deg/s before it is logged: the offsets print in
+/// those units with their standard errors (not `0.00` in LSB), the JSON and the calibration
+/// files name the input unit.
+#[test]
+fn offsets_of_physical_unit_inputs_print_in_those_units() {
+    let d = Dir::new("mp-units");
+    sim(&d.0, "24");
+    let raw = std::fs::read_to_string(&d.0.join("s.csv")).unwrap();
+    let mut lines = raw.lines();
+    let mut text = format!("{}\n", lines.next().unwrap());
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        text += &format!(
+            "{},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5}\n",
+            v[0],
+            v[1] / 16384.0,
+            v[2] / 16384.0,
+            v[3] / 16384.0,
+            v[4] / 131.0,
+            v[5] / 131.0,
+            v[6] / 131.0
+        );
+    }
+    std::fs::write(&d.0.join("phys.csv"), text).unwrap();
+    let (out, _) = run_multipos(&d.0, "phys.csv", false, &["-o", "cal"]);
+    assert!(
+        out.contains("b (g):") && out.contains("b (deg/s):"),
+        "{out}"
+    );
+    assert!(!out.contains("LSB"), "{out}");
+    assert!(!out.contains("± 0.00\n"), "{out}");
+    let (json, _) = run_multipos(&d.0, "phys.csv", true, &[]);
+    let r: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(r["accel"]["input_unit"], "g");
+    assert_eq!(r["gyro"]["input_unit"], "deg/s");
+    assert!(r["accel"]["bias_lsb_se"][0].as_f64().unwrap() > 0.0);
+    let cal: Value =
+        serde_json::from_str(&std::fs::read_to_string(&d.0.join("cal/accel.json")).unwrap())
+            .unwrap();
+    assert!(cal.to_string().contains("\"input_unit\":\"g\""), "{cal}");
+    // Raw counts stay LSB.
+    let (json, _) = run_multipos(&d.0, "s.csv", true, &[]);
+    let r: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(r["accel"]["input_unit"], "LSB");
+}

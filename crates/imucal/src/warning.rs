@@ -216,6 +216,30 @@ pub enum Warning {
         /// The opposite direction, in words, about which the poses lie.
         covered: String,
     },
+    /// A fit's standard errors rest on few degrees of freedom (barely more equations than
+    /// parameters): the residual scatter that scales them is itself poorly known.
+    FewDegreesOfFreedom {
+        /// The sensor fitted (`accelerometer`, `gyroscope`).
+        sensor: &'static str,
+        /// What gave the equations, counted (`10 still poses`, `9 turns`).
+        from: String,
+        /// The fit's parameters.
+        params: usize,
+        /// Equations less parameters.
+        dof: usize,
+        /// What to record instead.
+        advice: &'static str,
+    },
+    /// Multi-position: gyro samples inside the turns between poses reached the gyroscope's
+    /// full scale (clipped) and were integrated as if true.
+    SaturatedInTurns {
+        /// Samples clipped.
+        samples: usize,
+        /// Turns holding one or more.
+        turns: usize,
+        /// Turns in all.
+        of: usize,
+    },
 }
 
 impl Warning {
@@ -240,6 +264,8 @@ impl Warning {
             Warning::RateMismatch { .. } => "rate_mismatch",
             Warning::AlreadyCalibrated { .. } => "already_calibrated",
             Warning::PoseGap { .. } => "pose_gap",
+            Warning::FewDegreesOfFreedom { .. } => "few_degrees_of_freedom",
+            Warning::SaturatedInTurns { .. } => "saturated_in_turns",
         }
     }
 }
@@ -462,6 +488,28 @@ impl fmt::Display for Warning {
                 missing.direction,
                 missing.rotation.trim_end_matches(',')
             ),
+            Warning::FewDegreesOfFreedom {
+                sensor,
+                from,
+                params,
+                dof,
+                advice,
+            } => write!(
+                f,
+                "the {sensor}'s standard errors rest on {dof} degree{} of freedom ({from} for \
+                 its {params} parameters): the residual scatter that scales them is itself \
+                 known only to about {:.0} %, so they may be several times too small; {advice}",
+                if *dof == 1 { "" } else { "s" },
+                100.0 / (2.0 * (*dof).max(1) as f64).sqrt()
+            ),
+            Warning::SaturatedInTurns { samples, turns, of } => write!(
+                f,
+                "{samples} gyro sample{} in {turns} of the {of} turns reached the gyroscope's \
+                 full scale (clipped) and were integrated as if true: those turns come out \
+                 short and bias the gyroscope's scale; turn more slowly between poses (or \
+                 choose a wider gyro range) and record again",
+                if *samples == 1 { "" } else { "s" }
+            ),
         }
     }
 }
@@ -566,6 +614,18 @@ mod tests {
                     rotation: "rotate the sensor about its x or y axis".into(),
                 },
                 covered: "+z axis".into(),
+            },
+            Warning::FewDegreesOfFreedom {
+                sensor: "accelerometer",
+                from: "10 still poses".into(),
+                params: 9,
+                dof: 1,
+                advice: "record more",
+            },
+            Warning::SaturatedInTurns {
+                samples: 3,
+                turns: 1,
+                of: 9,
             },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();

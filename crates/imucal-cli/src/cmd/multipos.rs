@@ -86,6 +86,11 @@ pub struct Args {
     /// Fail on any line that is not data, instead of skipping it.
     #[arg(long)]
     strict: bool,
+    /// The sensor's profile (e.g. mpu9250), for the gyroscope's full scale in raw counts:
+    /// samples at it inside a turn are clipped (without one, a run of equal values at an
+    /// axis's extreme counts as clipped).
+    #[arg(long, value_name = "NAME")]
+    profile: Option<String>,
 
     /// Write accel.json and gyro.json (calibration files) into this directory.
     #[arg(short, long, value_name = "DIR")]
@@ -232,6 +237,9 @@ fn read(a: &Args, ctx: &Ctx) -> Result<Read> {
 #[derive(Debug, Serialize)]
 struct SensorOut {
     unit: String,
+    /// The unit of the raw values (and of `bias_lsb`): `LSB` for raw counts, else the
+    /// physical unit the fitted scale shows they were already in.
+    input_unit: String,
     /// `T`, row-major.
     misalignment_t: [[f64; 3]; 3],
     misalignment_t_se: [[f64; 3]; 3],
@@ -255,6 +263,8 @@ struct Out<'a> {
     /// The fit in full: poses, motions, sweep, parameters in the fit's units (gyro rad/s).
     fit: &'a Multipos,
     files: Vec<String>,
+    /// The verdicts on the data (as printed after `warning:`).
+    warnings: Vec<imucal::warning::Warning>,
 }
 
 fn sensor_outputs(r: &Multipos, si: bool) -> (SensorOut, SensorOut) {
@@ -264,8 +274,11 @@ fn sensor_outputs(r: &Multipos, si: bool) -> (SensorOut, SensorOut) {
         [0.0, 0.0, a.t_se[2]],
         [0.0, 0.0, 0.0],
     ];
+    let acc_unit = if si { "m/s^2" } else { "g" };
+    let acc_in = multipos::input_unit(a.k, acc_unit, &multipos::ACCEL_UNITS).unwrap_or("LSB");
     let acc = SensorOut {
-        unit: if si { "m/s^2" } else { "g" }.into(),
+        unit: acc_unit.into(),
+        input_unit: acc_in.into(),
         misalignment_t: a.t,
         misalignment_t_se: t_se,
         scale_k: a.k,
@@ -284,8 +297,11 @@ fn sensor_outputs(r: &Multipos, si: bool) -> (SensorOut, SensorOut) {
         180.0 / std::f64::consts::PI
     };
     let k = g.k.map(|k| k * f);
+    let gyro_unit = if si { "rad/s" } else { "deg/s" };
+    let gyro_in = multipos::input_unit(k, gyro_unit, &multipos::GYRO_UNITS).unwrap_or("LSB");
     let gyro = SensorOut {
-        unit: if si { "rad/s" } else { "deg/s" }.into(),
+        unit: gyro_unit.into(),
+        input_unit: gyro_in.into(),
         misalignment_t: g.t,
         misalignment_t_se: g.t_se,
         scale_k: k,
@@ -311,7 +327,15 @@ fn file_for(
     let cal = Calibration::new(s.matrix, s.bias_lsb, 1.0).map_err(|e| {
         imucal::Error::Degenerate(format!("the {kind} calibration is unusable: {e}"))
     })?;
-    let mut f = CalibrationFile::new(kind, "multipos", "imu_tk-lm", &cal, "LSB", &s.unit, field);
+    let mut f = CalibrationFile::new(
+        kind,
+        "multipos",
+        "imu_tk-lm",
+        &cal,
+        &s.input_unit,
+        &s.unit,
+        field,
+    );
     f.quality.samples = Some(samples);
     f.quality.residual_rms = Some(rms);
     f.quality.offset_std = s.bias_lsb_se;
@@ -367,11 +391,19 @@ fn human(o: &Out) -> String {
     let r = o.fit;
     let mut s = String::new();
     match (r.multiplier, r.threshold) {
-        (Some(m), Some(t)) => s += &format!(
-            "still intervals: {} (threshold {m} x initial variance = {t:.4} LSB^2, window {} samples)\n",
+        (Some(m), Some(t)) => {
+            s += &format!(
+            "still intervals: {} (threshold {m} x initial variance = {} {}^2, window {} samples)\n",
             r.poses.len(),
+            if o.accel.input_unit == "LSB" {
+                format!("{t:.4}")
+            } else {
+                format!("{t:.4e}")
+            },
+            o.accel.input_unit,
             r.window
-        ),
+        )
+        }
         _ => s += &format!("still intervals: {} (given by hand)\n", r.poses.len()),
     }
     for t in &r.sweep {
@@ -389,11 +421,17 @@ fn human(o: &Out) -> String {
     for (name, x) in [("accelerometer", &o.accel), ("gyroscope", &o.gyro)] {
         s += &format!("{name} ({} = T K (raw - b)):\n  T =\n", x.unit);
         s += &mat(&x.misalignment_t, &x.misalignment_t_se);
-        s += "  K (unit/LSB)  1/K (LSB/unit)  b (LSB):\n";
+        let input = &x.input_unit;
+        s += &if input == "LSB" {
+            "  K (unit/LSB)  1/K (LSB/unit)  b (LSB):\n".to_string()
+        } else {
+            format!("  K ({} per {input})  1/K  b ({input}):\n", x.unit)
+        };
         for i in 0..3 {
             let b = match x.bias_lsb_se {
-                Some(e) => format!("{:.2} ± {:.2}", x.bias_lsb[i], e[i]),
-                None => format!("{:.2}", x.bias_lsb[i]),
+                Some(e) if input == "LSB" => format!("{:.2} ± {:.2}", x.bias_lsb[i], e[i]),
+                Some(e) => format!("{} ± {:.2e}", imucal::report::sig(x.bias_lsb[i], 4), e[i]),
+                None => imucal::report::sig(x.bias_lsb[i], 4),
             };
             s += &format!(
                 "    {:.6e} ± {:.1e}   {:>10.3}   {b}\n",
@@ -455,6 +493,17 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         still: a.still.as_deref().map(parse_still).transpose()?,
         gravity: field,
         gyro_bias: a.gyro_bias,
+        gyro_full_scale: match &a.profile {
+            Some(name) => {
+                let p = imucal::profile::Profile::find(name).ok_or_else(|| {
+                    imucal::Error::Input(format!(
+                        "--profile {name:?}: no such profile (imucal profiles lists them)"
+                    ))
+                })?;
+                Some(f64::from((1u32 << (p.bits - 1)) - 1))
+            }
+            None => None,
+        },
     };
     let logs = Logs {
         acc: &d.acc,
@@ -463,6 +512,10 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         gyro_t: &d.gyro_t,
     };
     let r = multipos::calibrate(&logs, &opts)?;
+    let warnings = r.warnings();
+    for w in &warnings {
+        ctx.warn(&w.to_string());
+    }
     let (acc, gyro) = sensor_outputs(&r, a.si);
     let input = inputs
         .iter()
@@ -520,6 +573,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<()> {
         gyro,
         fit: &r,
         files,
+        warnings,
     };
     ctx.emit(&out, || human(&out))
 }

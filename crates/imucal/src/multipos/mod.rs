@@ -74,6 +74,9 @@ pub struct Options {
     pub gravity: f64,
     /// Gyro bias source.
     pub gyro_bias: BiasMode,
+    /// The gyroscope's full scale in raw counts, when known (a profile's `2^(bits−1) − 1`):
+    /// samples at or beyond it are clipped ([`clipped`]).
+    pub gyro_full_scale: Option<f64>,
 }
 
 impl Default for Options {
@@ -88,6 +91,7 @@ impl Default for Options {
             still: None,
             gravity: 1.0,
             gyro_bias: BiasMode::First,
+            gyro_full_scale: None,
         }
     }
 }
@@ -179,6 +183,115 @@ pub struct Multipos {
     pub gyro: GyroFit,
     /// The motions between poses.
     pub motions: Vec<MotionReport>,
+    /// Gyro samples inside the motions that reached full scale ([`clipped`]).
+    pub saturated_samples: usize,
+    /// Motions holding such samples.
+    pub saturated_turns: usize,
+}
+
+/// Fewest degrees of freedom (equations less parameters) whose standard errors pass without
+/// a warning: from 6 up the residual scatter is known to 30 % (`1/√(2ν)`) or better.
+pub const MIN_DOF: usize = 6;
+
+/// How close (a fraction) every axis's fitted scale must be to a unit conversion for the
+/// raw values to count as already in that unit: 5 % (an uncalibrated sensor's scale error
+/// is a few percent; raw counts are tens to thousands per unit).
+pub const UNIT_TOLERANCE: f64 = 0.05;
+
+/// The accelerometer's units its raw values may already be in.
+pub const ACCEL_UNITS: [&str; 2] = ["g", "m/s^2"];
+/// The gyroscope's units its raw values may already be in.
+pub const GYRO_UNITS: [&str; 2] = ["deg/s", "rad/s"];
+
+/// The physical unit the raw values were already in, judged from the fitted scale `k`
+/// (`output` unit per input unit, per axis): the first of `units` whose conversion factor to
+/// `output` every axis is within [`UNIT_TOLERANCE`] of; `None` for raw counts (LSB).
+pub fn input_unit(k: Vec3, output: &str, units: &[&'static str]) -> Option<&'static str> {
+    units.iter().copied().find(|u| {
+        crate::units::factor(u, output)
+            .is_ok_and(|f| k.iter().all(|k| (k / f - 1.0).abs() <= UNIT_TOLERANCE))
+    })
+}
+
+/// A run of at least this many equal samples at an axis's extreme over the log is clipping.
+pub const CLIP_RUN: usize = 3;
+
+/// Which gyro samples (raw counts) are clipped at full scale: a component at or beyond
+/// `limit` in magnitude (the gyroscope's full scale in counts, when known), or in a run of
+/// [`CLIP_RUN`] or more equal values at the axis's largest or smallest value over the whole
+/// log (a true rate does not hold its extreme exactly).
+pub fn clipped(gyro: &[Vec3], limit: Option<f64>) -> Vec<bool> {
+    let mut out: Vec<bool> = gyro
+        .iter()
+        .map(|v| limit.is_some_and(|l| v.iter().any(|c| c.abs() >= l)))
+        .collect();
+    for k in 0..3 {
+        let (lo, hi) = gyro
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v[k]), hi.max(v[k]))
+            });
+        let mut i = 0;
+        while i < gyro.len() {
+            let x = gyro[i][k];
+            let mut j = i + 1;
+            while j < gyro.len() && gyro[j][k] == x {
+                j += 1;
+            }
+            if (x == lo || x == hi) && lo < hi && j - i >= CLIP_RUN {
+                out[i..j].iter_mut().for_each(|c| *c = true);
+            }
+            i = j;
+        }
+    }
+    out
+}
+
+impl Multipos {
+    /// The verdicts on this calibration: standard errors on fewer than [`MIN_DOF`] degrees
+    /// of freedom (accelerometer: poses less 9; gyroscope: two equations per turn less its
+    /// parameters), and clipped gyro samples inside the turns.
+    pub fn warnings(&self) -> Vec<crate::warning::Warning> {
+        use crate::warning::Warning;
+        let mut out = Vec::new();
+        let advice = "record more poses (imu_tk's protocol uses 30 to 50)";
+        let n = self.poses.len();
+        let dof = n.saturating_sub(accel::PARAMS);
+        if dof < MIN_DOF {
+            out.push(Warning::FewDegreesOfFreedom {
+                sensor: "accelerometer",
+                from: format!("{n} still poses"),
+                params: accel::PARAMS,
+                dof,
+                advice,
+            });
+        }
+        let p = gyro::PARAMS
+            + if self.gyro_bias_mode == BiasMode::Fit {
+                3
+            } else {
+                0
+            };
+        let m = self.motions.len();
+        let dof = (2 * m).saturating_sub(p);
+        if dof < MIN_DOF {
+            out.push(Warning::FewDegreesOfFreedom {
+                sensor: "gyroscope",
+                from: format!("{m} turns of two equations each"),
+                params: p,
+                dof,
+                advice,
+            });
+        }
+        if self.saturated_samples > 0 {
+            out.push(Warning::SaturatedInTurns {
+                samples: self.saturated_samples,
+                turns: self.saturated_turns,
+                of: m,
+            });
+        }
+        out
+    }
 }
 
 fn mean(v: &[Vec3]) -> Vec3 {
@@ -424,11 +537,16 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
     };
     let mut motions = Vec::new();
     let mut reports = Vec::new();
+    let clip = clipped(logs.gyro, opts.gyro_full_scale);
+    let (mut saturated_samples, mut saturated_turns) = (0, 0);
     for (j, w) in poses.windows(2).enumerate() {
         let g = range_of(gyro_t, w[0].end_s, w[1].start_s);
         if g.len() < 2 {
             continue;
         }
+        let c = clip[g.start..g.end].iter().filter(|c| **c).count();
+        saturated_samples += c;
+        saturated_turns += usize::from(c > 0);
         let raw = logs.gyro[g.start..g.end].to_vec();
         let dt = gyro_t[g.start..g.end]
             .windows(2)
@@ -493,5 +611,7 @@ pub fn calibrate(logs: &Logs, opts: &Options) -> Result<Multipos> {
         gyro_bias_samples: bias_samples,
         gyro: gfit,
         motions: reports,
+        saturated_samples,
+        saturated_turns,
     })
 }
