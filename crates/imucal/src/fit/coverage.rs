@@ -165,6 +165,11 @@ pub struct Coverage {
 /// less, and a continuous tumble leaves many more such clusters than [`MAX_POSES`].
 pub const POSE_CLUSTER_DEG: f64 = 5.0;
 
+/// A pose's samples scatter about its direction by at most about this much (degrees, the
+/// root mean square angle): a sensor held still scatters by its noise, a fraction of a
+/// degree; a slow tumble over a small cap fills its clusters out to [`POSE_CLUSTER_DEG`].
+pub const POSE_SCATTER_DEG: f64 = 1.5;
+
 /// At most this many distinct directions make a log of poses: fewer than the
 /// [`REGIONS`] regions (less 10 % of them, the gaps at which a tumble is warned of), so a
 /// set of poses could never fill the regions however well spread it is.
@@ -189,20 +194,24 @@ pub struct Poses {
 }
 
 /// The poses among `directions` (calibrated samples, any length): `None` when they form
-/// more than [`MAX_POSES`] clusters of [`POSE_CLUSTER_DEG`] (a tumble, whose coverage the
-/// regions measure). Each pose's direction is the mean of its cluster's; the largest empty
+/// more than [`MAX_POSES`] clusters of [`POSE_CLUSTER_DEG`], or clusters whose samples
+/// scatter about their mean direction by more than about [`POSE_SCATTER_DEG`] (the mean
+/// resultant length of the unit directions under `cos` of it): a tumble, whose coverage the
+/// regions measure. Each pose's direction is the mean of its cluster's; the largest empty
 /// cap is searched over 5000 directions evenly spread on a Fibonacci spiral (about 2.9°
 /// apart).
 pub fn poses(directions: impl IntoIterator<Item = Vec3>) -> Option<Poses> {
     let cos = POSE_CLUSTER_DEG.to_radians().cos();
     // (first direction, sum of the cluster's unit directions)
     let mut clusters: Vec<(Vec3, Vec3)> = Vec::new();
+    let mut samples = 0usize;
     for v in directions {
         let n = mat3::norm(v);
         if !(n.is_finite() && n > 0.0) {
             continue;
         }
         let u = mat3::scale(v, 1.0 / n);
+        samples += 1;
         match clusters
             .iter()
             .position(|(first, _)| mat3::dot(*first, u) > cos)
@@ -212,7 +221,10 @@ pub fn poses(directions: impl IntoIterator<Item = Vec3>) -> Option<Poses> {
             None => clusters.push((u, u)),
         }
     }
-    if clusters.is_empty() {
+    // Still poses: the samples lie within about POSE_SCATTER_DEG of their pose's direction
+    // (a cap tumble's clusters are filled evenly out to POSE_CLUSTER_DEG).
+    let resultant: f64 = clusters.iter().map(|(_, s)| mat3::norm(*s)).sum();
+    if clusters.is_empty() || resultant < samples as f64 * POSE_SCATTER_DEG.to_radians().cos() {
         return None;
     }
     let poses: Vec<Vec3> = clusters

@@ -871,7 +871,7 @@ impl Subset {
         if self.rows.is_empty() {
             return;
         }
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             for (kept, c) in self.rows.iter_mut().zip(candidates) {
                 kept.push([row[c[0]], row[c[1]], row[c[2]]]);
             }
@@ -1018,7 +1018,7 @@ fn group_guess(
     // A still gyroscope's bias is a few deg/s: above 50 deg/s even at the most sensitive
     // usual scale (131 LSB/(deg/s)) the steady values are something else.
     let plausible_bias = m * scale.abs() / 131.0 <= 50.0;
-    if (motion == "still" || zero_mean) && (zero_mean || plausible_bias) {
+    if zero_mean || (motion == "still" && plausible_bias) {
         let mut text = if zero_mean && motion != "still" {
             "a still gyroscope: every axis is zero-mean noise around a small bias (a still accelerometer or magnetometer reads gravity or the field)".to_string()
         } else {
