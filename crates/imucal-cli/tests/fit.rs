@@ -460,3 +460,123 @@ fn the_report_figure_draws_the_coverage_of_a_hemisphere() {
     assert!((40..=55).contains(&empty), "{empty} empty regions");
     assert!(text[at..].starts_with(&format!("{empty} of 100 equal-area regions empty")));
 }
+
+/// A tumble fitted, its calibration applied, and the calibrated values fitted again: the
+/// second fit says the values look already calibrated (exit 0, a warning, the JSON field),
+/// the first does not.
+#[test]
+fn calibrated_values_fitted_again_look_already_calibrated() {
+    let dir = crate::common::Dir::new("fit-already-calibrated");
+    let (log, cal, applied) = (dir.path("t.csv"), dir.path("cal.json"), dir.path("g.csv"));
+    simulated_tumble(&log, &[], "3000");
+    let p = crate::common::p;
+    let raw = crate::common::imucal(&[
+        "--json",
+        "fit",
+        p(&log),
+        "--sensor",
+        "accel",
+        "--columns",
+        "ax,ay,az",
+        "--profile",
+        "mpu9250",
+        "-o",
+        p(&cal),
+    ]);
+    succeeded(&raw);
+    assert!(!String::from_utf8_lossy(&raw.stderr).contains("already calibrated"));
+    let json: serde_json::Value = serde_json::from_slice(&raw.stdout).unwrap();
+    assert!(json["already_calibrated"].is_null(), "{json}");
+    let apply = crate::common::imucal(&[
+        "apply",
+        p(&log),
+        "--cal",
+        p(&cal),
+        "--columns",
+        "ax,ay,az",
+        "-o",
+        p(&applied),
+    ]);
+    succeeded(&apply);
+    let again = crate::common::imucal(&[
+        "--json",
+        "fit",
+        p(&applied),
+        "--sensor",
+        "accel",
+        "--columns",
+        "1,2,3",
+        "--scale",
+        "1",
+    ]);
+    succeeded(&again);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("warning: these values look already calibrated")
+            && err.contains("log its raw values"),
+        "{err}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(json["already_calibrated"]["reference"], 1.0, "{json}");
+}
+
+/// A file of 30 averaged still poses (one row each, in g) within 70 deg of +z: `fit`
+/// judges them as poses ("30 poses cover ..."), not as a tumble with 70 % gaps; spread
+/// over the sphere, the same 30 poses draw no coverage warning.
+#[test]
+fn pose_mean_files_are_judged_by_the_spread_of_their_directions() {
+    let dir = crate::common::Dir::new("fit-poses");
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let write = |name: &str, cap_deg: f64| {
+        let low = cap_deg.to_radians().cos();
+        let mut text = String::from("ax,ay,az\n");
+        for i in 0..30 {
+            let z = 1.0 - (1.0 - low) * (i as f64 + 0.5) / 30.0;
+            let (r, a) = ((1.0 - z * z).sqrt(), golden * i as f64);
+            // A raw accelerometer: offset and gains, a little noise from the pose's index.
+            let e = 1e-4 * ((i * 7919 % 13) as f64 - 6.0);
+            text += &format!(
+                "{:.6},{:.6},{:.6}\n",
+                1.02 * r * a.cos() + 0.03 + e,
+                0.98 * r * a.sin() - 0.02 - e,
+                z + 0.01 + e
+            );
+        }
+        dir.file(name, &text)
+    };
+    let one_side = write("hemi.csv", 70.0);
+    let fit = |path: &std::path::Path| {
+        crate::common::imucal(&[
+            "fit",
+            crate::common::p(path),
+            "--sensor",
+            "accel",
+            "--scale",
+            "1",
+            "--model",
+            "diag",
+        ])
+    };
+    let out = fit(&one_side);
+    succeeded(&out);
+    let (err, text) = (
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout),
+    );
+    assert!(
+        err.contains("warning: 30 poses cover the directions within")
+            && err.contains("deg of the sensor's +z axis: no pose had the field within")
+            && err.contains("add poses with that side facing the field"),
+        "{err}"
+    );
+    assert!(!err.contains("% gaps"), "{err}");
+    assert!(text.contains("coverage: 30 still poses"), "{text}");
+    let spread = write("sphere.csv", 180.0);
+    let out = fit(&spread);
+    succeeded(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("poses cover") && !err.contains("% gaps"),
+        "{err}"
+    );
+}

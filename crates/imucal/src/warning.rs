@@ -281,6 +281,57 @@ pub enum Warning {
         /// The rate unit.
         unit: String,
     },
+    /// Ellipsoid fit: the raw values look already calibrated (the fit is a pure scale
+    /// within its standard errors and their length is a reference's).
+    AlreadyCalibrated {
+        /// The raw values' radius, `unit`.
+        radius: f64,
+        /// The raw values' unit.
+        unit: String,
+        /// The reference length it matches, in words.
+        reference: String,
+        /// The fit's largest departure from a pure scale, standard errors (the offset's
+        /// alone when `scatter` is set).
+        sigmas: f64,
+        /// When the matrix was judged by the norms' scatter: the relative scatter (std/mean)
+        /// of the calibrated and of the raw norms.
+        scatter: Option<[f64; 2]>,
+    },
+    /// A log of still poses leaves a wide cap of directions without a pose.
+    PoseGap {
+        /// Distinct poses.
+        poses: usize,
+        /// The angular radius of the largest cap without a pose, degrees.
+        gap_deg: f64,
+        /// The centre of that cap, and the rotation that brings it in.
+        missing: MissingSide,
+        /// The opposite direction, in words, about which the poses lie.
+        covered: String,
+    },
+    /// A fit's standard errors rest on few degrees of freedom (barely more equations than
+    /// parameters): the residual scatter that scales them is itself poorly known.
+    FewDegreesOfFreedom {
+        /// The sensor fitted (`accelerometer`, `gyroscope`).
+        sensor: &'static str,
+        /// What gave the equations, counted (`10 still poses`, `9 turns`).
+        from: String,
+        /// The fit's parameters.
+        params: usize,
+        /// Equations less parameters.
+        dof: usize,
+        /// What to record instead.
+        advice: &'static str,
+    },
+    /// Multi-position: gyro samples inside the turns between poses reached the gyroscope's
+    /// full scale (clipped) and were integrated as if true.
+    SaturatedInTurns {
+        /// Samples clipped.
+        samples: usize,
+        /// Turns holding one or more.
+        turns: usize,
+        /// Turns in all.
+        of: usize,
+    },
 }
 
 impl Warning {
@@ -311,6 +362,10 @@ impl Warning {
             Warning::NormSpreadWorse { .. } => "norm_spread_worse",
             Warning::AllanTrend { .. } => "allan_trend",
             Warning::AllanMotion { .. } => "allan_motion",
+            Warning::AlreadyCalibrated { .. } => "already_calibrated",
+            Warning::PoseGap { .. } => "pose_gap",
+            Warning::FewDegreesOfFreedom { .. } => "few_degrees_of_freedom",
+            Warning::SaturatedInTurns { .. } => "saturated_in_turns",
         }
     }
 }
@@ -572,8 +627,91 @@ impl fmt::Display for Warning {
                  {blocks} jump(s) beyond 10x): the sensor moved or was knocked, or the log \
                  holds spikes; record the sensor untouched (or cut those stretches out)"
             ),
+            Warning::AlreadyCalibrated {
+                radius,
+                unit,
+                reference,
+                sigmas,
+                scatter,
+            } => {
+                let length = format!(
+                    "the raw values have length {} {unit}, {reference}",
+                    five_digits(*radius)
+                );
+                match scatter {
+                    None => write!(
+                        f,
+                        "these values look already calibrated: the fit is a pure scale (no \
+                         offset, equal gains, no cross-coupling) within {sigmas:.1} standard \
+                         errors, and {length}; they were calibrated or normalised before they \
+                         were logged, so this calibration is the identity and says nothing of \
+                         the sensor's own errors: to calibrate the sensor, log its raw values \
+                         (before any on-board or logger calibration); to use these values, apply \
+                         no calibration"
+                    ),
+                    Some([after, before]) => write!(
+                        f,
+                        "these values look already calibrated: the fitted offset is zero within \
+                         {sigmas:.1} standard errors, the fitted matrix leaves the norms as \
+                         scattered as they were ({:.1} % of their length, {:.1} % raw), and \
+                         {length}; they were calibrated before they were logged, or the log's \
+                         motion hides the sensor's errors, and this calibration is no better \
+                         than none: fit only still samples (--still 20) to tell; to calibrate \
+                         the sensor, log its raw values (before any on-board or logger \
+                         calibration)",
+                        100.0 * after,
+                        100.0 * before
+                    ),
+                }
+            }
+            Warning::PoseGap {
+                poses,
+                gap_deg,
+                missing,
+                covered,
+            } => write!(
+                f,
+                "{poses} poses cover the directions within {:.0} deg of the sensor's {covered}: \
+                 no pose had the field within {gap_deg:.0} deg of its {}; add poses with that \
+                 side facing the field ({}, holding it still in each)",
+                180.0 - gap_deg,
+                missing.direction,
+                missing.rotation.trim_end_matches(',')
+            ),
+            Warning::FewDegreesOfFreedom {
+                sensor,
+                from,
+                params,
+                dof,
+                advice,
+            } => write!(
+                f,
+                "the {sensor}'s standard errors rest on {dof} degree{} of freedom ({from} for \
+                 its {params} parameters): the residual scatter that scales them is itself \
+                 known only to about {:.0} %, so they may be several times too small; {advice}",
+                if *dof == 1 { "" } else { "s" },
+                100.0 / (2.0 * (*dof).max(1) as f64).sqrt()
+            ),
+            Warning::SaturatedInTurns { samples, turns, of } => write!(
+                f,
+                "{samples} gyro sample{} in {turns} of the {of} turns reached the gyroscope's \
+                 full scale (clipped) and were integrated as if true: those turns come out \
+                 short and bias the gyroscope's scale; turn more slowly between poses (or \
+                 choose a wider gyro range) and record again",
+                if *samples == 1 { "" } else { "s" }
+            ),
         }
     }
+}
+
+/// `x` to five significant digits (no exponent): `1.0002`, `41306`.
+fn five_digits(x: f64) -> String {
+    let mag = if x == 0.0 || !x.is_finite() {
+        0
+    } else {
+        x.abs().log10().floor() as i32
+    };
+    format!("{x:.*}", (4 - mag).clamp(0, 12) as usize)
 }
 
 /// A warning serialises as its text (the `warnings` fields of `--json` output are lists of
@@ -691,6 +829,34 @@ mod tests {
                 jump: 1.0,
                 ratio: 30.0,
                 unit: "deg/s".into(),
+            },
+            Warning::AlreadyCalibrated {
+                radius: 1.0,
+                unit: "g".into(),
+                reference: "1".into(),
+                sigmas: 0.5,
+                scatter: None,
+            },
+            Warning::PoseGap {
+                poses: 30,
+                gap_deg: 110.0,
+                missing: MissingSide {
+                    direction: "-z axis".into(),
+                    rotation: "rotate the sensor about its x or y axis".into(),
+                },
+                covered: "+z axis".into(),
+            },
+            Warning::FewDegreesOfFreedom {
+                sensor: "accelerometer",
+                from: "10 still poses".into(),
+                params: 9,
+                dof: 1,
+                advice: "record more",
+            },
+            Warning::SaturatedInTurns {
+                samples: 3,
+                turns: 1,
+                of: 9,
             },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();

@@ -78,7 +78,10 @@ use options::check_options;
 pub use options::{
     Field, FieldConstraint, FitOptions, Method, Robust, Saturation, MAX_COURSE_ITERATIONS,
 };
-pub use result::{EllipsoidFit, MAX_RELATIVE_STD, OUTLIER_SIGMAS, RESOLUTION_FLOOR};
+pub use result::{
+    AlreadyCalibrated, EllipsoidFit, ALREADY_CALIBRATED_SIGMAS, MAX_RELATIVE_STD, NO_BETTER,
+    OUTLIER_SIGMAS, REFERENCE_TOLERANCE, RESOLUTION_FLOOR,
+};
 use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame};
 pub use uncertainty::{crlb, Bound};
 use uncertainty::{sandwich_covariance, uncertainty, undetermined, Uncertainty, SANDWICH_NOISE};
@@ -300,7 +303,10 @@ fn fit_one(
     let volume = solved.volume;
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
-    let coverage = Coverage::of(summary.occupied);
+    let coverage = Coverage::of(summary.occupied).with_poses(|| {
+        used.iter()
+            .map(|x| mat3::mul_vec(&unit.a, mat3::sub(*x, unit.b)))
+    });
     // The information's covariance; the sandwich's (see [`sandwich_covariance`]) for a fit
     // from a minimum of its cost (ml) at high noise, where the information understates the
     // errors of least squares, and always with a robust loss, whose IRLS information
