@@ -125,7 +125,9 @@ fn a_manifest_lab_on_two_threads_gives_the_one_thread_lab() {
         .warnings
         .iter()
         .any(|w| w.contains("still.csv: skipped 1 line")));
-    assert_eq!(one.terminal_info.len(), 2, "{:?}", one.terminal_info);
+    // still.csv's comment line (read twice), and one routine-lines note for each of the two
+    // steps whose MPU-9250 logs end with a line cut short.
+    assert_eq!(one.terminal_info.len(), 4, "{:?}", one.terminal_info);
     assert!(!one.terminal_notes.is_empty());
     assert!(one.figures.len() >= 5);
     // Two threads: the same lab.
