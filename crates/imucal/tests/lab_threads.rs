@@ -128,7 +128,12 @@ fn a_manifest_lab_on_two_threads_gives_the_one_thread_lab() {
     // still.csv's comment line (read twice), and one routine-lines note for each of the two
     // steps whose MPU-9250 logs end with a line cut short.
     assert_eq!(one.terminal_info.len(), 4, "{:?}", one.terminal_info);
-    assert!(!one.terminal_notes.is_empty());
+    // Those cut-short lines of files outside the directory are routine: their details are a
+    // terminal note, not a warning.
+    assert!(one
+        .terminal_info
+        .iter()
+        .any(|n| n.contains("part6_gyroZ90.csv: 1 line before or after the data")));
     assert!(one.figures.len() >= 5);
     // Two threads: the same lab.
     let (a, b) = (outcome(one), outcome(two));
