@@ -564,7 +564,11 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             .enumerate()
             .filter(|(i, a)| (a.increasing || named(&names[*i])) && a.run.count() > 2)
             .max_by_key(|(i, _)| (named(&names[*i]), std::cmp::Reverse(*i)));
-        pick.map(|(i, a)| time_of(fields[i], &names[i], a, false))
+        // The header's unit says the time's unit (`timestamp(ms)`, `timestamp [ns]`).
+        pick.map(|(i, a)| match units[i].as_str() {
+            "" => time_of(fields[i], &names[i], a, false),
+            u => time_of(fields[i], &format!("{}({u})", names[i]), a, false),
+        })
     };
     let is_time = |i: usize| time_guess.as_ref().is_some_and(|t| t.column == fields[i]);
     let data_idx: Vec<usize> = (0..names.len()).filter(|&i| !is_time(i)).collect();
