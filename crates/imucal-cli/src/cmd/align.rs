@@ -32,7 +32,7 @@ use crate::output::Ctx;
     verbatim_doc_comment,
     mut_arg("columns", |a| a.hide(true)),
     mut_arg("scale", |a| a.hide(true)),
-    after_help = "Example:\n  imucal sim tumble -n 3000 --mag-misalignment 0.02,-0.01,0.03 -o tumble.csv --truth truth.json\n  imucal align tumble.csv --accel-columns ax,ay,az --mag-columns mx,my,mz --profile icm20948 -o align.json"
+    after_help = "Example:\n  imucal sim tumble -n 3000 --mag-axes datasheet --mag-misalignment 0.02,-0.01,0.03 -o t.csv\n  imucal align t.csv --accel-columns ax,ay,az --mag-columns mx,my,mz --profile icm20948\n  imucal align acc.csv --mag-file mag.csv --accel-columns 1,2,3 --mag-columns 1,2,3"
 )]
 pub struct Args {
     /// Log holding both sensors, one row per sample (`-` for stdin).
