@@ -275,7 +275,7 @@ fn clipped_gyro_samples_inside_turns_are_warned_of() {
 fn offsets_of_physical_unit_inputs_print_in_those_units() {
     let d = Dir::new("mp-units");
     sim(&d.0, "24");
-    let raw = std::fs::read_to_string(&d.0.join("s.csv")).unwrap();
+    let raw = std::fs::read_to_string(d.0.join("s.csv")).unwrap();
     let mut lines = raw.lines();
     let mut text = format!("{}\n", lines.next().unwrap());
     for line in lines {
@@ -291,7 +291,7 @@ fn offsets_of_physical_unit_inputs_print_in_those_units() {
             v[6] / 131.0
         );
     }
-    std::fs::write(&d.0.join("phys.csv"), text).unwrap();
+    std::fs::write(d.0.join("phys.csv"), text).unwrap();
     let (out, _) = run_multipos(&d.0, "phys.csv", false, &["-o", "cal"]);
     assert!(
         out.contains("b (g):") && out.contains("b (deg/s):"),
@@ -305,7 +305,7 @@ fn offsets_of_physical_unit_inputs_print_in_those_units() {
     assert_eq!(r["gyro"]["input_unit"], "deg/s");
     assert!(r["accel"]["bias_lsb_se"][0].as_f64().unwrap() > 0.0);
     let cal: Value =
-        serde_json::from_str(&std::fs::read_to_string(&d.0.join("cal/accel.json")).unwrap())
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("cal/accel.json")).unwrap())
             .unwrap();
     assert!(cal.to_string().contains("\"input_unit\":\"g\""), "{cal}");
     // Raw counts stay LSB.
