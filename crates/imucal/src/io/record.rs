@@ -122,7 +122,7 @@ fn numbers(line: &[u8]) -> usize {
 }
 
 /// The record kinds of the sample, in the order they first appear: the labels ([`record_label`])
-/// that start at least [`MIN_KIND_LINES`] lines and a fiftieth of the labelled lines, most of
+/// that start at least `MIN_KIND_LINES` (3) lines and a fiftieth of the labelled lines, most of
 /// them with the same count of numbers. One kind (every line `X: ...`) is a plain labelled log.
 pub fn kinds(sample: &[(usize, Vec<u8>)]) -> Vec<Kind> {
     let mut seen: Vec<Seen> = Vec::new();

@@ -1,6 +1,6 @@
 //! `imucal lab --init DIR`: a commented `lab.toml` guessed from the logs in DIR.
 //!
-//! Each file's name is read first ([`super::names`]: sensor, axis, sign, duration, angle,
+//! Each file's name is read first (`lab::names`: sensor, axis, sign, duration, angle,
 //! part number, `tumble`), then its contents ([`crate::io::inspect`]: columns, norm, motion,
 //! the sensor they look like):
 //!
