@@ -530,14 +530,22 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     let mut flush = |rows: &[f64], time_block: &mut Vec<f64>| {
         Acc::push_rows(&mut acc, rows, &mut scratch);
         time.push_block(time_block);
+        let k = candidates.len();
         norm_rows.clear();
-        for row in rows.chunks_exact(width.max(1)) {
-            norm_rows.extend(candidates.iter().map(|c| {
-                let (x, y, z) = (row[c[0]], row[c[1]], row[c[2]]);
-                (x * x + y * y + z * z).sqrt()
-            }));
-            subset.push(row, &candidates);
+        if k > 0 {
+            // Sized once and filled in place: the per-row loop stays a tight loop.
+            norm_rows.resize(rows.len() / width.max(1) * k, 0.0);
+            for (row, out) in rows
+                .chunks_exact(width.max(1))
+                .zip(norm_rows.chunks_exact_mut(k))
+            {
+                for (o, c) in out.iter_mut().zip(&candidates) {
+                    let (x, y, z) = (row[c[0]], row[c[1]], row[c[2]]);
+                    *o = (x * x + y * y + z * z).sqrt();
+                }
+            }
         }
+        subset.push_rows(rows, width, &candidates);
         Running::push_rows(&mut norms, &norm_rows, &mut scratch);
         time_block.clear();
     };
@@ -924,12 +932,24 @@ impl Subset {
         }
     }
 
-    /// Offers the next row of the log.
-    fn push(&mut self, row: &[f64], candidates: &[[usize; 3]]) {
-        if self.rows.is_empty() {
+    /// Offers the next rows of the log (`width` values each, row after row), visiting only
+    /// the rows the stride keeps.
+    fn push_rows(&mut self, rows: &[f64], width: usize, candidates: &[[usize; 3]]) {
+        let n = rows.len() / width.max(1);
+        if self.rows.is_empty() || width == 0 {
+            self.seen += n as u64;
             return;
         }
-        if self.seen.is_multiple_of(self.stride) {
+        let mut r = 0;
+        while r < n {
+            let rem = self.seen % self.stride;
+            if rem != 0 {
+                let skip = usize::try_from(self.stride - rem).map_or(n - r, |k| k.min(n - r));
+                r += skip;
+                self.seen += skip as u64;
+                continue;
+            }
+            let row = &rows[r * width..(r + 1) * width];
             for (kept, c) in self.rows.iter_mut().zip(candidates) {
                 kept.push([row[c[0]], row[c[1]], row[c[2]]]);
             }
@@ -943,8 +963,9 @@ impl Subset {
                 }
                 self.stride *= 2;
             }
+            self.seen += 1;
+            r += 1;
         }
-        self.seen += 1;
     }
 
     /// Each triple's sphere (`None` for all when the log was too wide).
