@@ -127,6 +127,13 @@ impl Ctx {
     }
 }
 
+/// A name the user gave (a file's path) for a line of text on stdout: shown as in a message
+/// on stderr (below), so a newline or terminal escape in a file name cannot forge a line of
+/// the result or drive the terminal. `--json` output needs none of this (JSON escapes).
+pub fn shown(name: &str) -> std::borrow::Cow<'_, str> {
+    one_line(name)
+}
+
 /// `msg` as one line of stderr: each control character but a tab (a newline or carriage return
 /// in a file name, a terminal escape) shown as its escape (`\n`, `\u{1b}`), so no name can
 /// end the message and forge a line of its own (`error: ...`) or drive the terminal.

@@ -1452,21 +1452,48 @@ fn a_fifo_named_in_a_lab_manifest_is_refused() {
     assert_eq!(names(&data), ["gyro.csv", "lab.toml"]);
 }
 
-/// One line of 400,000 fields: `inspect` takes linear time (it took 44 s), and so does
-/// `lab --init` on a directory holding it.
+/// One line of 400,000 fields (800 KB): `inspect` refused it only after 44 s and 439 MB.
+/// A log line has at most 4,096 columns (`io::MAX_COLUMNS`): wider lines never decide the
+/// layout, so the refusal names the line and its width at once, within 256 MiB of address
+/// space; a line of 120,000 text fields (whose fault tally was quadratic) likewise; one wide
+/// line among rows is a skipped line; and `lab --init` on a directory holding it says why the
+/// file is no lab log.
 #[test]
-fn a_line_of_400000_fields_is_inspected_in_linear_time() {
+fn a_line_of_400000_fields_is_refused_in_linear_time_and_bounded_memory() {
     let d = Dir::new("wide-line");
     let line = vec!["1"; 400_000].join(",");
     let f = d.file("wide.csv", &format!("{line}\n"));
     let (out, took) = timed(&["inspect", p(&f)]);
+    expect(&out, 2, &["wide.csv:1", "400,000 fields", "4,096 columns"]);
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    #[cfg(target_os = "linux")]
+    {
+        let out = Command::new("sh")
+            .args(["-c", "ulimit -v 262144; exec \"$0\" inspect \"$1\""])
+            .arg(env!("CARGO_BIN_EXE_imucal"))
+            .arg(&f)
+            .output()
+            .unwrap();
+        expect(&out, 2, &["400,000 fields"]);
+    }
+    let text = vec!["a"; 120_000].join(",");
+    let t = d.file("text.csv", &format!("{text}\n"));
+    let (out, took) = timed(&["inspect", p(&t)]);
+    expect(&out, 2, &["text.csv:1", "120,000 fields"]);
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    let rows: String = (0..50).map(|i| format!("{i},2,3\n")).collect();
+    let m = d.file("mixed.csv", &format!("{rows}{line}\n{rows}"));
+    let out = imucal(&["inspect", "--json", p(&m)]);
     expect(&out, 0, &[]);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("400000"));
-    assert!(took < Duration::from_secs(20), "{took:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["rows"], 100, "{v}");
+    assert_eq!(v["skipped"], 1, "{v}");
+    std::fs::remove_file(&t).unwrap();
+    std::fs::remove_file(&m).unwrap();
     let (out, took) = timed(&["lab", "--init", p(&d.0)]);
-    expect(&out, 0, &["lab.toml"]);
+    expect(&out, 2, &["wide.csv: not readable", "400,000 fields"]);
     assert!(took < Duration::from_secs(20), "{took:?}");
-    assert_eq!(names(&d.0), ["lab.toml", "wide.csv"]);
+    assert_eq!(names(&d.0), ["wide.csv"]);
 }
 
 /// An endless standard input is refused at the cap on values held (lowered here with
@@ -1610,4 +1637,74 @@ fn lab_init_on_a_file_or_a_missing_folder_is_exit_2() {
     let out = imucal(&["lab", "--init", p(&d.path("nowhere"))]);
     expect(&out, 2, &["no such directory"]);
     assert!(!d.path("nowhere").exists());
+}
+
+/// A file or directory name with a newline in it cannot forge a line of a command's result on
+/// stdout (`FAKE...` at the start of a line): the name is shown with its `\n` escaped, as in
+/// messages on stderr.
+#[test]
+fn a_newline_in_a_name_cannot_forge_a_line_of_the_result() {
+    let d = Dir::new("forged-name");
+    let tumble = d.0.join("t\nFAKE: tumble.csv");
+    let gyro = d.0.join("g\nFAKE: gyro.csv");
+    let cal = d.0.join("m.json");
+    let html = d.0.join("r\nFAKE.html");
+    let lab = d.0.join("lab\nFAKE: passed");
+    let header = d.0.join("cal\nFAKE.h");
+    let sim = d.0.join("s\nFAKE.csv");
+    let (t, g, c) = (p(&tumble), p(&gyro), p(&cal));
+    expect(&imucal(&["sim", "tumble", "-o", t]), 0, &[]);
+    expect(
+        &imucal(&["sim", "gyro", "--duration", "60", "-o", g]),
+        0,
+        &[],
+    );
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["inspect", t],
+        vec![
+            "fit",
+            t,
+            "--sensor",
+            "mag",
+            "--columns",
+            "mx,my,mz",
+            "-o",
+            c,
+        ],
+        vec![
+            "report",
+            t,
+            "--cal",
+            c,
+            "--columns",
+            "mx,my,mz",
+            "-o",
+            p(&html),
+        ],
+        vec!["ellipse", t, "--columns", "mx,my"],
+        vec![
+            "align",
+            t,
+            "--accel-columns",
+            "ax,ay,az",
+            "--mag-columns",
+            "mx,my,mz",
+        ],
+        vec!["allan", g, "--rate", "100"],
+        vec!["gyro", "bias", g],
+        vec!["gyro", "drift", g, "--bias-from", g, "--time-column", "t_s"],
+        vec!["lab", "-o", p(&lab)],
+        vec!["export", c, "--format", "c", "-o", p(&header)],
+        vec!["sim", "tumble", "-o", p(&sim)],
+    ];
+    for args in runs {
+        let out = imucal(&args);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !text.lines().any(|l| l.starts_with("FAKE")),
+            "{args:?} printed a forged line:\n{text}\nstderr: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains("\\nFAKE"), "{args:?}: {text}");
+    }
 }

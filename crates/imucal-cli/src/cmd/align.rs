@@ -10,7 +10,7 @@ use imucal::fit::ellipsoid::{fit_auto, FitOptions};
 use imucal::io::{read_path, ColumnSel, Table};
 
 use crate::args::InputArgs;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Align the magnetometer's frame with the accelerometer's: the rotation, the axes it swaps
 /// or reverses, the dip angle and the compass heading error before and after
@@ -255,8 +255,10 @@ fn text(a: &Alignment, source: &str) -> String {
         _ => String::new(),
     };
     let mut s = format!(
-        "magnetometer aligned onto the accelerometer from {source}: {} of {} samples used\n",
-        a.used, a.samples
+        "magnetometer aligned onto the accelerometer from {}: {} of {} samples used\n",
+        shown(source),
+        a.used,
+        a.samples
     );
     s += &format!("  axes: accel (x, y, z) = mag ({}){expected}\n", a.axes);
     s += &format!(

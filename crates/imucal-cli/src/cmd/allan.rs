@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::args::InputArgs;
 use crate::cmd::plotarg::PlotArg;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Allan deviation (and modified, Hadamard, total, time deviations) of a still log, with
 /// confidence intervals and the noise parameters a filter needs.
@@ -368,7 +368,7 @@ fn text(o: &Output) -> String {
     let mut s = format!(
         "{} of {} ({} samples at {} Hz, {} input, unit {}), {:.1}% intervals\n",
         o.kind,
-        o.file,
+        shown(&o.file),
         o.samples,
         o.rate_hz,
         match o.input {

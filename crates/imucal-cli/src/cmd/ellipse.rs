@@ -9,7 +9,7 @@ use imucal::io::{read_path, AtomicFile, ColumnSel};
 
 use crate::args::InputArgs;
 use crate::cmd::plotarg::PlotArg;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Fit a 2-D ellipse to points and map them onto a circle of radius R
 ///
@@ -180,8 +180,11 @@ fn write_corrected(
 
 fn text(f: &EllipseFit, source: &str) -> String {
     let mut s = format!(
-        "ellipse fit ({} method) of {source}: {} points, R = {}\n",
-        f.method, f.samples, f.radius
+        "ellipse fit ({} method) of {}: {} points, R = {}\n",
+        f.method,
+        shown(source),
+        f.samples,
+        f.radius
     );
     if let Some(k) = &f.k {
         let name = if f.method == "lab" {

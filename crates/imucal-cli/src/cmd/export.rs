@@ -8,7 +8,7 @@ use imucal::export::{self, ExportOptions, Format};
 use serde::Serialize;
 
 use crate::args::parse_format;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Write a calibration where it is used: firmware, autopilots, estimators, MATLAB
 ///
@@ -107,9 +107,9 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             ctx.emit(&summary, || {
                 format!(
                     "wrote {} ({} format) from {}\n",
-                    out.display(),
+                    shown(&out.display().to_string()),
                     args.format.name(),
-                    args.cal.display()
+                    shown(&args.cal.display().to_string())
                 )
             })
         }

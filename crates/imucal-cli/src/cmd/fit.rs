@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use crate::args::{command_line, InputArgs, OutputArg};
 use crate::cmd::plotarg::PlotArg;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Fit an ellipsoid calibration (offset and matrix) to a tumble log of an accelerometer or
 /// magnetometer: the calibrated vector matrix·(x·scale − offset) has magnitude --field.
@@ -695,7 +695,11 @@ fn write_calfile(
 fn text(r: &Report) -> String {
     let mut s = format!(
         "{}: {} model, {} method ({} samples, {} rejected)\n",
-        r.file, r.model, r.method, r.samples, r.rejected
+        shown(&r.file),
+        r.model,
+        r.method,
+        r.samples,
+        r.rejected
     );
     s += &format!(
         "calibrated = matrix * (x*{} - offset), |calibrated| = {} {}\n",

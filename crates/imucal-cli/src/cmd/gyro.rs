@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::args::InputArgs;
 use crate::cmd::plotarg::{relabel_y, PlotArg};
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Gyroscope bias, drift of the integrated angle, and scale factor from turns.
 #[derive(Debug, clap::Args)]
@@ -366,7 +366,7 @@ where
             .unwrap_or_default();
         let mut s = format!(
             "gyro bias of {} ({}{} samples{dur})\n",
-            out.file,
+            shown(out.file),
             axes_phrase(&log.axes),
             est.samples
         );
@@ -560,7 +560,7 @@ where
     ctx.emit(&out, || {
         let mut s = format!(
             "gyro drift of {} ({}{} samples, {:.1} s = {:.3} h)\n",
-            out.file,
+            shown(out.file),
             axes_phrase(&log.axes),
             out.samples,
             d.duration_s,
@@ -698,8 +698,9 @@ struct PairOut<'a, const N: usize> {
 
 fn turn_text<const N: usize>(file: &str, t: &Turn<N>) -> String {
     format!(
-        "{file}: turn to {} deg about {} ({}): peak {:.4} deg at {:.2} s, final {:.4} deg; \
+        "{}: turn to {} deg about {} ({}): peak {:.4} deg at {:.2} s, final {:.4} deg; \
          scale factor {:.6}\n",
+        shown(file),
         t.angle,
         t.axis,
         crate::output::json_name(&t.kind),

@@ -6,7 +6,7 @@ use imucal::io::inspect::{inspect_path, Inspection};
 use imucal::io::{counted, lines_not_data};
 
 use crate::args::InputArgs;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// What imucal understood of a log: format, columns, rows, skipped lines, statistics, and a
 /// guess of what the data is.
@@ -40,7 +40,7 @@ fn fmt_num(x: f64) -> String {
 }
 
 fn text(r: &Inspection) -> String {
-    let mut s = format!("file      {}\n", r.source);
+    let mut s = format!("file      {}\n", shown(&r.source));
     let sep = if r.format == "matlab" {
         String::new()
     } else {

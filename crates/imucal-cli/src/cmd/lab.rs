@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use imucal::lab::output::LabFile;
 use imucal::lab::{self, Lab};
 
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// Run the whole lab end to end and write the report, every plot, the calibrations and a summary.
 ///
@@ -212,7 +212,7 @@ impl Timings {
 
 fn text(lab: &Lab, out: &Path) -> String {
     let s = &lab.summary;
-    let mut t = format!("imucal lab on {}\n", s.source);
+    let mut t = format!("imucal lab on {}\n", shown(&s.source));
     for st in &s.steps {
         t += &format!("  {:<22} {}\n", st.step, st.status);
     }
@@ -238,7 +238,7 @@ fn text(lab: &Lab, out: &Path) -> String {
         if s.passed { "passed" } else { "NOT PASSED" },
         lab.figures.len(),
         lab.calfiles.len(),
-        out.display()
+        shown(&out.display().to_string())
     );
     t
 }

@@ -7,7 +7,7 @@ use imucal::calfile::CalibrationFile;
 use imucal::io::read_path_vec3s;
 
 use crate::args::InputArgs;
-use crate::output::Ctx;
+use crate::output::{shown, Ctx};
 
 /// A self-contained HTML report of one calibration applied to one raw log.
 ///
@@ -67,7 +67,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     ctx.emit(&summary, || {
         format!(
             "{}: {} samples, norm before {:.6} ± {:.6}, after {:.6} ± {:.6} {} (field {})\nwrote {}\n",
-            summary.file,
+            shown(&summary.file),
             summary.samples,
             summary.norm_before.mean,
             summary.norm_before.std,
@@ -75,7 +75,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
             summary.norm_after.std,
             cal.output_unit,
             imucal::report::sig(summary.field, 6),
-            args.output.display()
+            shown(&args.output.display().to_string())
         )
     })
 }

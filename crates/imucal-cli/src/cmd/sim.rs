@@ -16,7 +16,7 @@ use imucal::sim::truth::Truth;
 use imucal::sim::tumble;
 use serde::Serialize;
 
-use crate::output::{stdout_result, Ctx};
+use crate::output::{shown, stdout_result, Ctx};
 
 /// Arguments of `imucal sim`.
 #[derive(Debug, clap::Args)]
@@ -550,8 +550,8 @@ fn run_six_position(a: SixPositionArgs, ctx: &Ctx) -> Result<()> {
             "wrote {} files of {} rows to {}; truth in {}",
             w.files.len(),
             a.samples,
-            a.output.display(),
-            w.truth
+            shown(&a.output.display().to_string()),
+            shown(&w.truth)
         )
     })
 }
@@ -640,9 +640,9 @@ fn finish(out: &OutputArgs, csv: &str, rows: usize, truth: &Truth, ctx: &Ctx) ->
                 parameters: &truth.parameters,
             };
             ctx.emit(&w, || {
-                let mut s = format!("wrote {rows} rows to {}", p.display());
+                let mut s = format!("wrote {rows} rows to {}", shown(&p.display().to_string()));
                 if let Some(t) = &out.truth {
-                    s += &format!("; truth in {}", t.display());
+                    s += &format!("; truth in {}", shown(&t.display().to_string()));
                 }
                 s
             })

@@ -17,7 +17,7 @@ use super::line::{
     FieldKind, Sep,
 };
 use super::shape::{LineKind, Scratch, Shape};
-use super::table::{ReadError, SkippedColumn};
+use super::table::{ReadError, SkippedColumn, MAX_COLUMNS};
 
 /// What detection decided.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,7 +98,7 @@ fn groups(sample: &[(usize, Vec<u8>)], sep: Sep) -> (Vec<Group>, usize) {
         }
         let n = parse_fields(line, sep, &mut values, &mut kinds, None);
         let nums = kinds.iter().filter(|&&k| k == FieldKind::Num).count();
-        if n == 0 || nums == 0 {
+        if n == 0 || nums == 0 || n > MAX_COLUMNS {
             continue;
         }
         if nums == n {

@@ -367,7 +367,7 @@ pub fn parse_line(
 }
 
 /// What one field of a line holds (see [`parse_fields`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FieldKind {
     /// A finite number.
     Num,

@@ -66,5 +66,5 @@ pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
     check_rate, check_time_scale, counted, lines_not_data, max_values_from_env, set_max_values,
     ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, RecordKind, Scalar, SkippedColumn,
-    SkippedLine, Table, Vec3Log, MAX_VALUES, RATE_HZ, SKIPPED_KEPT, TIME_SCALE,
+    SkippedLine, Table, Vec3Log, MAX_COLUMNS, MAX_VALUES, RATE_HZ, SKIPPED_KEPT, TIME_SCALE,
 };

@@ -11,7 +11,7 @@
 //! which is also correctly rounded; all paths agree bit for bit.
 
 /// Why a field is not a usable number.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum NumError {
     /// Not a decimal number at all.
     NotNumber,

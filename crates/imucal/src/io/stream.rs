@@ -6,7 +6,7 @@
 //! rate is given. MATLAB scripts are the exception: they are read whole (they are small) and
 //! their arrays served as rows.
 
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 use std::io::Read;
 
 use super::decode::Decoded;
@@ -19,7 +19,7 @@ use super::record::{is_nmea, kinds, label_matches, nmea_checksum, record_label, 
 use super::shape::{Filter, LineKind, Scratch, Shape};
 use super::table::{
     counted, max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, RecordKind, SkippedLine,
-    SKIPPED_KEPT,
+    MAX_COLUMNS, SKIPPED_KEPT,
 };
 use crate::error::{Error, Result};
 
@@ -962,13 +962,31 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
             format!("no rows of numbers in {whole}"),
         );
     };
+    // Lines wider than a log may be never decide the layout.
+    let wide = text.iter().find_map(|(n, l)| {
+        let fields = parse_fields(l, sep, &mut values, &mut kinds, None);
+        (fields > MAX_COLUMNS).then_some((*n, fields))
+    });
+    if let Some((at, fields)) = wide {
+        return ReadError::new(
+            name,
+            Some(at),
+            format!(
+                "no rows of numbers in {whole}: line {at} has {} fields (separator {}), more \
+                 than the {} columns a log may have; is this a log of samples, one per line?",
+                grouped(fields),
+                sep.describe(),
+                grouped(MAX_COLUMNS)
+            ),
+        );
+    }
     // Among the lines with numbers, if any (else all), the commonest fault.
     let any_numbers = text.iter().any(|(_, l)| {
         parse_fields(l, sep, &mut values, &mut kinds, None);
         kinds.contains(&FieldKind::Num)
     });
     // (field, kind) -> (lines, first line)
-    let mut tally: Vec<((usize, FieldKind), usize, usize)> = Vec::new();
+    let mut tally: HashMap<(usize, FieldKind), (usize, usize)> = HashMap::new();
     let mut with_numbers = 0;
     for (n, l) in &text {
         parse_fields(l, sep, &mut values, &mut kinds, None);
@@ -979,15 +997,13 @@ fn no_numbers(name: &str, sample: &[(usize, Vec<u8>)], lines: usize) -> ReadErro
             if k == FieldKind::Num {
                 continue;
             }
-            match tally.iter_mut().find(|t| t.0 == (f + 1, k)) {
-                Some(t) => t.1 += counted,
-                None => tally.push(((f + 1, k), counted, *n)),
-            }
+            tally.entry((f + 1, k)).or_insert((0, *n)).0 += counted;
         }
     }
-    let Some(&((field, kind), count, at)) = tally
+    // The most lines; among equals the first field, then the kind met last.
+    let Some((&(field, kind), &(count, at))) = tally
         .iter()
-        .max_by_key(|t| (t.1, std::cmp::Reverse(t.0 .0)))
+        .max_by_key(|(&(f, _), &(c, first))| (c, std::cmp::Reverse(f), first))
     else {
         return ReadError::new(
             name,

@@ -15,6 +15,12 @@ pub const SKIPPED_KEPT: usize = 10;
 /// Streaming reads ([`super::for_each_row`], `inspect`) hold nothing and have no cap.
 pub const MAX_VALUES: usize = 1 << 28;
 
+/// The most fields a line of a log may have: 4,096. Wider lines never decide the layout
+/// (they are read as skipped lines), so the columns and what is kept per column (names,
+/// units, `inspect`'s statistics) stay within a few megabytes whatever the input; a file
+/// whose lines are all wider is refused, naming the line and its field count.
+pub const MAX_COLUMNS: usize = 4096;
+
 /// The cap in force ([`set_max_values`]).
 static MAX_VALUES_HELD: AtomicUsize = AtomicUsize::new(MAX_VALUES);
 
