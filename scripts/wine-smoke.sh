@@ -202,7 +202,11 @@ if [ -n "$linux_imucal" ]; then
     rec=$!
     for _ in $(seq 100); do [ "$(wc -l 2>/dev/null < ctrlc.csv || echo 0)" -gt 100 ] && break; sleep 0.1; done
     kill -INT "$rec"
-    wait "$rec"
+    status=0
+    wait "$rec" || status=$?
+    # A console program that Ctrl-C ends exits with STATUS_CONTROL_C_EXIT (0xC000013A); Wine
+    # reports its low byte.
+    if [ "$status" != 58 ]; then echo "FAIL: record stopped by Ctrl-C exited $status, not 0xC000013A"; exit 1; fi
     kill "$dev" 2>/dev/null || true
     cat ctrlc.json
     check '"stopped_by": "signal"' ctrlc.json

@@ -230,7 +230,14 @@ pub fn analyse(
     let n_phase = check(&columns, opts, threads)?;
     let ms = taus::factors(&opts.grid, opts.kind, n_phase, opts.tau0)?;
     if opts.input == InputKind::Rate {
-        // Each axis integrated on all workers (the result does not depend on their number).
+        // Each axis integrated on all workers (the result does not depend on their number),
+        // into a column one longer: its room is asked for first, fallibly.
+        for c in columns.iter_mut() {
+            c.try_reserve_exact(1).map_err(|_| {
+                let what = format!("the phase of an axis of {} samples", c.len());
+                crate::memory::out_of_memory(&what, (c.len() + 1) * 8)
+            })?;
+        }
         for c in columns.iter_mut() {
             dev::rate_to_phase_threads(c, opts.tau0, threads);
         }

@@ -86,6 +86,20 @@ use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame};
 pub use uncertainty::{crlb, Bound};
 use uncertainty::{sandwich_covariance, uncertainty, undetermined, Uncertainty, SANDWICH_NOISE};
 
+/// Working memory a fit holds at its peak beyond its samples, in bytes a sample: 16 (two
+/// `f64`), under the 17 measured (peak resident size less the input's, 10^6 samples), so that
+/// the check refuses no fit that would run.
+const WORK_BYTES_PER_SAMPLE: usize = 16;
+
+/// Fails with exit 1 (out of memory) before the work when the fit's working memory
+/// ([`WORK_BYTES_PER_SAMPLE`]) cannot be had.
+fn ensure_room(samples: &[Vec3]) -> Result<()> {
+    crate::memory::ensure_room(
+        &format!("the fit of {} samples", samples.len()),
+        samples.len().saturating_mul(WORK_BYTES_PER_SAMPLE),
+    )
+}
+
 /// Fits an ellipsoid calibration to `samples` (input units).
 ///
 /// Fails with [`Error::Degenerate`] when the samples cannot determine the model: too few,
@@ -95,6 +109,7 @@ use uncertainty::{sandwich_covariance, uncertainty, undetermined, Uncertainty, S
 /// or `diag`, a smaller model the data does determine. Fails with [`Error::Input`] on
 /// invalid options.
 pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
+    ensure_room(samples)?;
     match fit_constrained(samples, opts)? {
         Ok(f) => Ok(f),
         Err(msg) => Err(Error::Degenerate(msg + &reduced_advice(samples, opts))),
@@ -106,6 +121,7 @@ pub fn fit(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
 /// those the data determines (`opts.model` is ignored). Fails as [`fit`] does for `full` when
 /// no model is determined.
 pub fn fit_auto(samples: &[Vec3], opts: &FitOptions) -> Result<EllipsoidFit> {
+    ensure_room(samples)?;
     let mut best: Option<(f64, EllipsoidFit)> = None;
     let mut first_refusal = None;
     for model in [Model::Full, Model::Diag, Model::Sphere] {

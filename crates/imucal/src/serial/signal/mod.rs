@@ -32,7 +32,8 @@ pub fn stop_on_signals() -> std::io::Result<&'static AtomicBool> {
 /// signal stopped has finished its file; returns when no signal was received. On Unix the
 /// signal's default action is restored and the signal raised again, so the exit status says
 /// which it was (a shell shows 130 for Ctrl-C, 143 for SIGTERM), as for every other command.
-/// On Windows it returns: a console program stopped by Ctrl-C there exits with its code.
+/// On Windows, after Ctrl-C or Ctrl-Break, the process exits with `STATUS_CONTROL_C_EXIT`
+/// (0xC000013A), the code of a console program that Ctrl-C ended.
 pub fn end_by_received_signal() {
     backend::end_by(RECEIVED.load(Ordering::SeqCst));
 }

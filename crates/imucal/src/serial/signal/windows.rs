@@ -26,8 +26,18 @@ unsafe extern "system" fn on_control(event: u32) -> BOOL {
     1
 }
 
-/// The process goes on to exit with its own code: Windows has no signal to raise again.
-pub(super) fn end_by(_event: i32) {}
+/// `STATUS_CONTROL_C_EXIT`: the code of a console process that Ctrl-C or Ctrl-Break ended
+/// (cmd shows it as -1073741510).
+const CONTROL_C_EXIT: u32 = 0xC000_013A;
+
+/// Windows has no signal to raise again: a stop by Ctrl-C or Ctrl-Break (`event` is the
+/// console event plus one, 0 for none) exits with the code a process ended by Ctrl-C has.
+/// The other events (closing the console, log-off, shutdown) end the process anyway.
+pub(super) fn end_by(event: i32) {
+    if event == CTRL_C_EVENT as i32 + 1 || event == CTRL_BREAK_EVENT as i32 + 1 {
+        std::process::exit(CONTROL_C_EXIT as i32);
+    }
+}
 
 /// Adds the handler (it runs on its own thread, so it may sleep).
 pub(super) fn install() -> std::io::Result<()> {
