@@ -62,6 +62,7 @@ pub use super::constraint::{
     TargetTolerance, DEFAULT_GAIN_TOLERANCE, GRAVITY_TOLERANCE, MAGNETIC_FIELD_TOLERANCE,
 };
 use super::coverage::{self, Coverage};
+use super::lm::Normal;
 use super::model;
 pub use super::model::Model;
 use super::orthogonal::{self, Loss};
@@ -82,7 +83,7 @@ pub use result::{
     AlreadyCalibrated, EllipsoidFit, ALREADY_CALIBRATED_SIGMAS, MAX_RELATIVE_STD, NO_BETTER,
     OUTLIER_SIGMAS, REFERENCE_TOLERANCE, RESOLUTION_FLOOR,
 };
-use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame};
+use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame, Solved};
 pub use uncertainty::{crlb, Bound};
 use uncertainty::{sandwich_covariance, uncertainty, undetermined, Uncertainty, SANDWICH_NOISE};
 
@@ -182,93 +183,24 @@ fn fit_constrained(
     }
 }
 
-/// One fit, constrained by the known field (`constrained`) or not.
+/// One fit, constrained by the known field (`constrained`) or not: the samples are screened,
+/// solved (and solved again without the residual outliers), their standard errors computed at
+/// the solution and the data's determinacy judged, then the result put together.
 fn fit_one(
     samples: &[Vec3],
     opts: &FitOptions,
     constrained: bool,
 ) -> Result<std::result::Result<EllipsoidFit, String>> {
-    // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
-    // which huge finite values can also give, needs the sample-by-sample look.
-    let survey = coverage::survey(samples);
-    let total = survey.sum;
-    if !total.iter().all(|v| v.is_finite()) && samples.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(Error::Input(
-            "a sample is NaN or infinite; remove it from the log".into(),
-        ));
-    }
-    let mut kept = vec![true; samples.len()];
-    let mut rejected_saturated = 0;
-    // The count (and the raw-count test) need their own passes only when some component
-    // reaches the limit.
-    let reached = |limit: f64| survey.max_abs.iter().any(|m| *m >= limit);
-    let limit = match opts.saturation {
-        Saturation::Unknown => None,
-        Saturation::Limit(l) => Some(l),
-        Saturation::Raw16 { scale } => Some(32767.0 * scale.abs())
-            .filter(|l| reached(*l) && coverage::raw_16bit_counts(samples, scale)),
-    };
-    if let Some(limit) = limit.filter(|l| reached(*l)) {
-        let (count, per_axis) = coverage::count_saturated(samples, limit);
-        if !opts.drop_saturated {
-            return Err(coverage::saturated_error(
-                count,
-                per_axis,
-                samples.len(),
-                limit,
-            ));
-        }
-        for (k, v) in kept.iter_mut().zip(samples) {
-            if v.iter().any(|c| c.abs() >= limit) {
-                *k = false;
-            }
-        }
-        rejected_saturated = count;
-    }
-    let mut rejected_prefilter = 0;
-    if let Some(sig) = opts.prefilter_norm_sigma {
-        let norms: Vec<f64> = samples.iter().map(|v| mat3::norm(*v)).collect();
-        let ms = mean_std(
-            norms
-                .iter()
-                .zip(&kept)
-                .filter(|(_, k)| **k)
-                .map(|(n, _)| *n),
-        );
-        for (k, n) in kept.iter_mut().zip(&norms) {
-            if *k && (n - ms.mean).abs() > sig * ms.std {
-                *k = false;
-                rejected_prefilter += 1;
-            }
-        }
-    }
-    let (mut used, mut used_survey): (Cow<[Vec3]>, _) = if kept.iter().all(|k| *k) {
-        (Cow::Borrowed(samples), survey)
-    } else {
-        let used = select(samples, &kept);
-        let s = coverage::survey(&used);
-        (Cow::Owned(used), s)
-    };
-    let mut solved = solve(&used, opts, &used_survey, constrained)?;
-    let mut rejected_residual = 0;
-    if let Some(sig) = opts.reject_sigma {
-        let unit = solved.unit;
-        let res: Vec<f64> = used.iter().map(|x| radial(&unit, *x)).collect();
-        let ms = mean_std(res.iter().copied());
-        let mut it = res.iter();
-        for k in kept.iter_mut().filter(|k| **k) {
-            let r = it.next().copied().unwrap_or(0.0);
-            if (r - ms.mean).abs() > sig * ms.std {
-                *k = false;
-                rejected_residual += 1;
-            }
-        }
-        if rejected_residual > 0 {
-            used = Cow::Owned(select(samples, &kept));
-            used_survey = coverage::survey(&used);
-            solved = solve(&used, opts, &used_survey, constrained)?;
-        }
-    }
+    let screened = screen(samples, opts)?;
+    let Solution {
+        used,
+        used_survey,
+        mut solved,
+        kept,
+        rejected_residual,
+    } = solve_kept(samples, opts, constrained, screened.survey, screened.kept)?;
+    let (rejected_saturated, rejected_prefilter) =
+        (screened.rejected_saturated, screened.rejected_prefilter);
     let unit = solved.unit;
     let field = match opts.field {
         Field::Value(f) => f,
@@ -278,28 +210,9 @@ fn fit_one(
     let frame = solved.frame;
     let (a_u, b_u) = frame.unit_to_u(&unit);
     let theta = model::pack(opts.model, &a_u, b_u);
-    let not_converged = || {
-        Error::Degenerate(
-            "the fit did not converge to an ellipsoid: the samples do not cover enough \
-             orientations; record a tumble that turns every axis up and down"
-                .into(),
-        )
-    };
-    let loss = solved.loss;
-    // The normal equations at the solution come from the same pass over the foot points as
-    // the distances, unless the method computed them (ml).
-    let ne = solved.orthogonal.take();
-    let need = ne.is_none().then_some(loss);
-    let mut summary = match solved.summary.take() {
-        Some(s) => s,
-        None => orthogonal::summary(opts.model, &used, frame.origin, frame.scale, &theta, need)
-            .ok_or_else(not_converged)?,
-    };
-    let normal = match ne.or_else(|| summary.normal.take()) {
-        Some(ne) => ne,
-        None => orthogonal::normal(opts.model, &used, frame.origin, frame.scale, &theta, loss),
-    };
+    let (summary, normal) = at_solution(&used, opts, &mut solved, &theta)?;
     let n = used.len();
+    let loss = solved.loss;
     let volume = solved.volume;
     let free = opts.model.params() - usize::from(volume.is_some());
     let sigma2_u = noise_variance(&summary.d, frame.scale, loss, free);
@@ -307,155 +220,17 @@ fn fit_one(
         used.iter()
             .map(|x| mat3::mul_vec(&unit.a, mat3::sub(*x, unit.b)))
     });
-    // The information's covariance; the sandwich's (see [`sandwich_covariance`]) for a fit
-    // from a minimum of its cost (ml) at high noise, where the information understates the
-    // errors of least squares, and always with a robust loss, whose IRLS information
-    // `σ² (JᵀWJ)⁻¹` is not the M-estimator's covariance.
-    let Some(info_cov) = normal
-        .jtj
-        .clone()
-        .cholesky()
-        .map(|c| c.inverse() * sigma2_u)
-    else {
-        return Ok(Err(undetermined(opts, None, &coverage)));
+    let errors = match standard_errors(&used, opts, &solved, &theta, &normal, sigma2_u) {
+        Some(errors) => errors,
+        None => return Ok(Err(undetermined(opts, None, &coverage))),
     };
-    let g_fit = mat3::det(&model::unpack(opts.model, &theta).0).cbrt();
-    let sandwich = match loss {
-        Loss::Squares => sigma2_u.sqrt() * g_fit > SANDWICH_NOISE,
-        Loss::Huber(_) | Loss::Cauchy(_) => true,
-    };
-    let cov = match &solved.minimum {
-        Some(minimum) if sandwich => sandwich_covariance(
-            &used,
-            &frame,
-            opts.model,
-            minimum,
-            (loss, volume),
-            &info_cov,
-        )
-        .unwrap_or(info_cov),
-        _ => info_cov,
-    };
-    // By how much the covariance exceeds the information's on average over the parameters
-    // (`tr(C·JᵀJ)/(σ²p)`, at least 1): the sphere's judgement below is scaled by it.
-    let inflation =
-        ((&cov * &normal.jtj).trace() / (sigma2_u * opts.model.params() as f64)).max(1.0);
-    let sigma2_se = if inflation.is_finite() {
-        sigma2_u * inflation
-    } else {
-        sigma2_u
-    };
-    // The constraint target's own uncertainty goes into the reported standard errors, not into
-    // the determinacy judgement below (the data's, as without a tolerance). The sensitivity is
-    // taken where the normal equations' penalty row was formed (the minimum, before the bias
-    // correction's step): with `w²` of 10⁴·N, a gradient `∇c` from another point, however
-    // near, leaves a component across the row that `H⁻¹` amplifies.
-    let sigma_t = volume.map_or(0.0, |_| opts.target_tolerance.relative());
-    let at_minimum = solved.minimum.as_deref().unwrap_or(&theta);
-    let reported_cov = match volume {
-        Some(v) if sigma_t > 0.0 => match v.target_covariance(&normal.jtj, at_minimum, sigma_t) {
-            Some(extra) => Some(&cov + extra),
-            None => return Ok(Err(undetermined(opts, None, &coverage))),
-        },
-        _ => None,
-    };
-    let Some(unc) = uncertainty(cov, &frame, opts.model, &theta, opts.field) else {
-        return Ok(Err(undetermined(opts, None, &coverage)));
-    };
-    let reported = match reported_cov {
-        Some(c) => match uncertainty(c, &frame, opts.model, &theta, opts.field) {
-            Some(u) => u,
-            None => return Ok(Err(undetermined(opts, None, &coverage))),
-        },
-        None => unc.clone(),
-    };
-    // Judged by the model's standard errors at a reference that does not move with the fit's
-    // own error: the algebraic sphere fit (its centre and radius), which the data determines
-    // far better than the model where the model is weakly determined. The fit's own standard
-    // errors vary along its least determined direction (on a cap about z a fit whose centre
-    // lands too far from the cap sees less of its ellipsoid covered, and reports larger
-    // errors): judged by them, a coverage near the limit refuses the fits that erred one way
-    // and keeps the others, whose errors are then smaller than their standard errors (60°
-    // cap, 2000 samples, 2 % noise: 21 of 200 refused, reported over actual errors 1.22).
-    // A sphere also avoids the shapes the data informs better, which a barely determined
-    // matrix bends towards (and its own standard errors would come out too small there).
-    // Without a sphere fit, the sphere of the same volume about the fitted centre stands in.
-    let theta_iso = match solved.sphere.as_ref() {
-        Some(sphere) => {
-            let (a_s, b_s) = frame.unit_to_u(sphere);
-            model::pack(opts.model, &a_s, b_s)
-        }
-        None => {
-            let (a_fit, b_fit) = model::unpack(opts.model, &theta);
-            let g = mat3::det(&a_fit).cbrt();
-            model::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit)
-        }
-    };
-    // On many samples, the information of an evenly spaced subset scaled to their number: a
-    // judgement, which a fraction of a percent of statistical error in it does not change.
-    let iso_subset = subset(&used);
-    let iso_samples = iso_subset.as_deref().unwrap_or(&used);
-    let mut normal_iso = orthogonal::normal(
-        opts.model,
-        iso_samples,
-        frame.origin,
-        frame.scale,
-        &theta_iso,
-        loss,
-    );
-    // The subset's information scaled to all N samples, then the constraint's row (its
-    // weight is already for N).
-    normal_iso.jtj *= used.len() as f64 / iso_samples.len() as f64;
-    let normal_iso = match volume {
-        Some(v) => v.penalise(normal_iso, &theta_iso),
-        None => normal_iso,
-    };
-    let relative_iso = normal_iso
-        .jtj
-        .clone()
-        .cholesky()
-        .and_then(|c| {
-            uncertainty(
-                c.inverse() * sigma2_se,
-                &frame,
-                opts.model,
-                &theta_iso,
-                opts.field,
-            )
-        })
-        .map_or(f64::INFINITY, |u| u.relative);
-    // The fit's own standard errors still refuse it beyond twice the limit: there the
-    // sphere is no fair reference (a strongly non-spherical ellipsoid seen from one side),
-    // or the fit is too far off for its errors to be linear.
-    let mut judged = if unc.relative > 2.0 * MAX_RELATIVE_STD {
-        unc.relative
-    } else {
-        relative_iso
-    };
-    // Where the standard errors are not small, the linearisation they rest on is tested
-    // about the likelihood's minimum (ml): 3 standard errors along each of the three least
-    // determined directions of the parameters, the cost must rise by at least half the 9σ²
-    // the quadratic model predicts; a flatter likelihood means the data does not determine
-    // that combination (and the errors would be optimistic).
-    if solved.ambiguous {
-        judged = f64::INFINITY;
-    }
-    if let Some(minimum) = solved.minimum.as_ref() {
-        if judged > 0.2 * MAX_RELATIVE_STD && judged <= MAX_RELATIVE_STD {
-            let rise = likelihood_rise(
-                &used,
-                &frame,
-                opts.model,
-                minimum,
-                &unc.cov,
-                (loss, volume),
-                3.0,
-            );
-            if rise.is_nan() || rise < 0.5 * 9.0 * sigma2_u {
-                judged = f64::INFINITY;
-            }
-        }
-    }
+    let StandardErrors {
+        unc,
+        reported,
+        sigma2_se,
+        sigma_t,
+    } = errors;
+    let judged = judged_relative_std(&used, opts, &solved, &theta, &unc, sigma2_u, sigma2_se);
     if judged.is_nan() || judged > MAX_RELATIVE_STD {
         let worse = Uncertainty {
             relative: judged,
@@ -510,6 +285,363 @@ fn fit_one(
         field_constrained: volume.is_some(),
         target_tolerance: sigma_t,
     }))
+}
+
+/// The samples a fit starts from, after the finiteness check and the saturation and norm
+/// pre-filters.
+struct Screened {
+    /// The survey of all the samples.
+    survey: coverage::Survey,
+    /// Whether each sample is kept.
+    kept: Vec<bool>,
+    rejected_saturated: usize,
+    rejected_prefilter: usize,
+}
+
+/// Screens `samples`: refuses a non-finite one, refuses (or, with `opts.drop_saturated`,
+/// drops) the saturated ones, and drops those whose norm is beyond
+/// `opts.prefilter_norm_sigma` standard deviations of the kept norms' mean.
+fn screen(samples: &[Vec3], opts: &FitOptions) -> Result<Screened> {
+    // A finite sum means finite samples (NaN and ±inf propagate); only a non-finite sum,
+    // which huge finite values can also give, needs the sample-by-sample look.
+    let survey = coverage::survey(samples);
+    let total = survey.sum;
+    if !total.iter().all(|v| v.is_finite()) && samples.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(Error::Input(
+            "a sample is NaN or infinite; remove it from the log".into(),
+        ));
+    }
+    let mut kept = vec![true; samples.len()];
+    let mut rejected_saturated = 0;
+    // The count (and the raw-count test) need their own passes only when some component
+    // reaches the limit.
+    let reached = |limit: f64| survey.max_abs.iter().any(|m| *m >= limit);
+    let limit = match opts.saturation {
+        Saturation::Unknown => None,
+        Saturation::Limit(l) => Some(l),
+        Saturation::Raw16 { scale } => Some(32767.0 * scale.abs())
+            .filter(|l| reached(*l) && coverage::raw_16bit_counts(samples, scale)),
+    };
+    if let Some(limit) = limit.filter(|l| reached(*l)) {
+        let (count, per_axis) = coverage::count_saturated(samples, limit);
+        if !opts.drop_saturated {
+            return Err(coverage::saturated_error(
+                count,
+                per_axis,
+                samples.len(),
+                limit,
+            ));
+        }
+        for (k, v) in kept.iter_mut().zip(samples) {
+            if v.iter().any(|c| c.abs() >= limit) {
+                *k = false;
+            }
+        }
+        rejected_saturated = count;
+    }
+    let mut rejected_prefilter = 0;
+    if let Some(sig) = opts.prefilter_norm_sigma {
+        let norms: Vec<f64> = samples.iter().map(|v| mat3::norm(*v)).collect();
+        let ms = mean_std(
+            norms
+                .iter()
+                .zip(&kept)
+                .filter(|(_, k)| **k)
+                .map(|(n, _)| *n),
+        );
+        for (k, n) in kept.iter_mut().zip(&norms) {
+            if *k && (n - ms.mean).abs() > sig * ms.std {
+                *k = false;
+                rejected_prefilter += 1;
+            }
+        }
+    }
+    Ok(Screened {
+        survey,
+        kept,
+        rejected_saturated,
+        rejected_prefilter,
+    })
+}
+
+/// A solution on the kept samples.
+struct Solution<'s> {
+    /// The samples the solution is from (all of them, or the kept ones).
+    used: Cow<'s, [Vec3]>,
+    used_survey: coverage::Survey,
+    solved: Solved,
+    /// Whether each sample is kept, the residual outliers dropped.
+    kept: Vec<bool>,
+    rejected_residual: usize,
+}
+
+/// Solves on the kept samples (`survey` is that of all of `samples`); with
+/// `opts.reject_sigma`, drops the samples whose radial residual is beyond that many standard
+/// deviations of the residuals' mean and solves again.
+fn solve_kept<'s>(
+    samples: &'s [Vec3],
+    opts: &FitOptions,
+    constrained: bool,
+    survey: coverage::Survey,
+    mut kept: Vec<bool>,
+) -> Result<Solution<'s>> {
+    let (mut used, mut used_survey): (Cow<[Vec3]>, _) = if kept.iter().all(|k| *k) {
+        (Cow::Borrowed(samples), survey)
+    } else {
+        let used = select(samples, &kept);
+        let s = coverage::survey(&used);
+        (Cow::Owned(used), s)
+    };
+    let mut solved = solve(&used, opts, &used_survey, constrained)?;
+    let mut rejected_residual = 0;
+    if let Some(sig) = opts.reject_sigma {
+        let unit = solved.unit;
+        let res: Vec<f64> = used.iter().map(|x| radial(&unit, *x)).collect();
+        let ms = mean_std(res.iter().copied());
+        let mut it = res.iter();
+        for k in kept.iter_mut().filter(|k| **k) {
+            let r = it.next().copied().unwrap_or(0.0);
+            if (r - ms.mean).abs() > sig * ms.std {
+                *k = false;
+                rejected_residual += 1;
+            }
+        }
+        if rejected_residual > 0 {
+            used = Cow::Owned(select(samples, &kept));
+            used_survey = coverage::survey(&used);
+            solved = solve(&used, opts, &used_survey, constrained)?;
+        }
+    }
+    Ok(Solution {
+        used,
+        used_survey,
+        solved,
+        kept,
+        rejected_residual,
+    })
+}
+
+/// The orthogonal distances' summary and the normal equations at the solution `theta` (frame
+/// units), from the solver when it computed them; an error when the distances cannot be
+/// found (no ellipsoid).
+fn at_solution(
+    used: &[Vec3],
+    opts: &FitOptions,
+    solved: &mut Solved,
+    theta: &[f64],
+) -> Result<(orthogonal::Summary, Normal)> {
+    let frame = solved.frame;
+    let not_converged = || {
+        Error::Degenerate(
+            "the fit did not converge to an ellipsoid: the samples do not cover enough \
+             orientations; record a tumble that turns every axis up and down"
+                .into(),
+        )
+    };
+    let loss = solved.loss;
+    // The normal equations at the solution come from the same pass over the foot points as
+    // the distances, unless the method computed them (ml).
+    let ne = solved.orthogonal.take();
+    let need = ne.is_none().then_some(loss);
+    let mut summary = match solved.summary.take() {
+        Some(s) => s,
+        None => orthogonal::summary(opts.model, used, frame.origin, frame.scale, theta, need)
+            .ok_or_else(not_converged)?,
+    };
+    let normal = match ne.or_else(|| summary.normal.take()) {
+        Some(ne) => ne,
+        None => orthogonal::normal(opts.model, used, frame.origin, frame.scale, theta, loss),
+    };
+    Ok((summary, normal))
+}
+
+/// The standard errors of a fit, and the noise variances they rest on.
+struct StandardErrors {
+    /// From the data alone (for the determinacy judgement).
+    unc: Uncertainty,
+    /// Reported: with the constraint target's own uncertainty when it has one.
+    reported: Uncertainty,
+    /// The noise variance scaled by the covariance's inflation over the information's
+    /// (frame units²).
+    sigma2_se: f64,
+    /// The constraint target's relative standard deviation (0 without a constraint).
+    sigma_t: f64,
+}
+
+/// The standard errors at the solution `theta` from the normal equations `normal` and the
+/// noise variance `sigma2_u` (frame units²); `None` when the data does not determine a
+/// parameter at all.
+fn standard_errors(
+    used: &[Vec3],
+    opts: &FitOptions,
+    solved: &Solved,
+    theta: &[f64],
+    normal: &Normal,
+    sigma2_u: f64,
+) -> Option<StandardErrors> {
+    let frame = solved.frame;
+    let loss = solved.loss;
+    let volume = solved.volume;
+    // The information's covariance; the sandwich's (see [`sandwich_covariance`]) for a fit
+    // from a minimum of its cost (ml) at high noise, where the information understates the
+    // errors of least squares, and always with a robust loss, whose IRLS information
+    // `σ² (JᵀWJ)⁻¹` is not the M-estimator's covariance.
+    let info_cov = normal
+        .jtj
+        .clone()
+        .cholesky()
+        .map(|c| c.inverse() * sigma2_u)?;
+    let g_fit = mat3::det(&model::unpack(opts.model, theta).0).cbrt();
+    let sandwich = match loss {
+        Loss::Squares => sigma2_u.sqrt() * g_fit > SANDWICH_NOISE,
+        Loss::Huber(_) | Loss::Cauchy(_) => true,
+    };
+    let cov = match &solved.minimum {
+        Some(minimum) if sandwich => {
+            sandwich_covariance(used, &frame, opts.model, minimum, (loss, volume), &info_cov)
+                .unwrap_or(info_cov)
+        }
+        _ => info_cov,
+    };
+    // By how much the covariance exceeds the information's on average over the parameters
+    // (`tr(C·JᵀJ)/(σ²p)`, at least 1): the sphere's judgement below is scaled by it.
+    let inflation =
+        ((&cov * &normal.jtj).trace() / (sigma2_u * opts.model.params() as f64)).max(1.0);
+    let sigma2_se = if inflation.is_finite() {
+        sigma2_u * inflation
+    } else {
+        sigma2_u
+    };
+    // The constraint target's own uncertainty goes into the reported standard errors, not into
+    // the determinacy judgement below (the data's, as without a tolerance). The sensitivity is
+    // taken where the normal equations' penalty row was formed (the minimum, before the bias
+    // correction's step): with `w²` of 10⁴·N, a gradient `∇c` from another point, however
+    // near, leaves a component across the row that `H⁻¹` amplifies.
+    let sigma_t = volume.map_or(0.0, |_| opts.target_tolerance.relative());
+    let at_minimum = solved.minimum.as_deref().unwrap_or(theta);
+    let reported_cov = match volume {
+        Some(v) if sigma_t > 0.0 => {
+            Some(&cov + v.target_covariance(&normal.jtj, at_minimum, sigma_t)?)
+        }
+        _ => None,
+    };
+    let unc = uncertainty(cov, &frame, opts.model, theta, opts.field)?;
+    let reported = match reported_cov {
+        Some(c) => uncertainty(c, &frame, opts.model, theta, opts.field)?,
+        None => unc.clone(),
+    };
+    Some(StandardErrors {
+        unc,
+        reported,
+        sigma2_se,
+        sigma_t,
+    })
+}
+
+/// The largest relative standard error the fit is judged by (infinite when the data does
+/// not determine the model): the model's at the algebraic sphere fit, its own beyond twice
+/// [`MAX_RELATIVE_STD`], infinite for an ambiguous solution or a likelihood that rises too
+/// little about its minimum.
+fn judged_relative_std(
+    used: &[Vec3],
+    opts: &FitOptions,
+    solved: &Solved,
+    theta: &[f64],
+    unc: &Uncertainty,
+    sigma2_u: f64,
+    sigma2_se: f64,
+) -> f64 {
+    let frame = solved.frame;
+    let loss = solved.loss;
+    let volume = solved.volume;
+    // Judged by the model's standard errors at a reference that does not move with the fit's
+    // own error: the algebraic sphere fit (its centre and radius), which the data determines
+    // far better than the model where the model is weakly determined. The fit's own standard
+    // errors vary along its least determined direction (on a cap about z a fit whose centre
+    // lands too far from the cap sees less of its ellipsoid covered, and reports larger
+    // errors): judged by them, a coverage near the limit refuses the fits that erred one way
+    // and keeps the others, whose errors are then smaller than their standard errors (60°
+    // cap, 2000 samples, 2 % noise: 21 of 200 refused, reported over actual errors 1.22).
+    // A sphere also avoids the shapes the data informs better, which a barely determined
+    // matrix bends towards (and its own standard errors would come out too small there).
+    // Without a sphere fit, the sphere of the same volume about the fitted centre stands in.
+    let theta_iso = match solved.sphere.as_ref() {
+        Some(sphere) => {
+            let (a_s, b_s) = frame.unit_to_u(sphere);
+            model::pack(opts.model, &a_s, b_s)
+        }
+        None => {
+            let (a_fit, b_fit) = model::unpack(opts.model, theta);
+            let g = mat3::det(&a_fit).cbrt();
+            model::pack(opts.model, &mat3::IDENTITY.map(|r| r.map(|v| v * g)), b_fit)
+        }
+    };
+    // On many samples, the information of an evenly spaced subset scaled to their number: a
+    // judgement, which a fraction of a percent of statistical error in it does not change.
+    let iso_subset = subset(used);
+    let iso_samples = iso_subset.as_deref().unwrap_or(used);
+    let mut normal_iso = orthogonal::normal(
+        opts.model,
+        iso_samples,
+        frame.origin,
+        frame.scale,
+        &theta_iso,
+        loss,
+    );
+    // The subset's information scaled to all N samples, then the constraint's row (its
+    // weight is already for N).
+    normal_iso.jtj *= used.len() as f64 / iso_samples.len() as f64;
+    let normal_iso = match volume {
+        Some(v) => v.penalise(normal_iso, &theta_iso),
+        None => normal_iso,
+    };
+    let relative_iso = normal_iso
+        .jtj
+        .clone()
+        .cholesky()
+        .and_then(|c| {
+            uncertainty(
+                c.inverse() * sigma2_se,
+                &frame,
+                opts.model,
+                &theta_iso,
+                opts.field,
+            )
+        })
+        .map_or(f64::INFINITY, |u| u.relative);
+    // The fit's own standard errors still refuse it beyond twice the limit: there the
+    // sphere is no fair reference (a strongly non-spherical ellipsoid seen from one side),
+    // or the fit is too far off for its errors to be linear.
+    let mut judged = if unc.relative > 2.0 * MAX_RELATIVE_STD {
+        unc.relative
+    } else {
+        relative_iso
+    };
+    // Where the standard errors are not small, the linearisation they rest on is tested
+    // about the likelihood's minimum (ml): 3 standard errors along each of the three least
+    // determined directions of the parameters, the cost must rise by at least half the 9σ²
+    // the quadratic model predicts; a flatter likelihood means the data does not determine
+    // that combination (and the errors would be optimistic).
+    if solved.ambiguous {
+        judged = f64::INFINITY;
+    }
+    if let Some(minimum) = solved.minimum.as_ref() {
+        if judged > 0.2 * MAX_RELATIVE_STD && judged <= MAX_RELATIVE_STD {
+            let rise = likelihood_rise(
+                used,
+                &frame,
+                opts.model,
+                minimum,
+                &unc.cov,
+                (loss, volume),
+                3.0,
+            );
+            if rise.is_nan() || rise < 0.5 * 9.0 * sigma2_u {
+                judged = f64::INFINITY;
+            }
+        }
+    }
+    judged
 }
 
 /// The least rise of the cost `Σ 2ρ(d)` from `θ` to `θ ± k·√λ·v`, over the three largest
