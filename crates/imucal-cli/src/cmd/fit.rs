@@ -287,59 +287,19 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     };
     args.plot
         .check(&[&args.file], &[("-o", args.out.output.as_deref())])?;
-    let read = args.input.read_options(Some(kind))?;
-    let scale = read.scale;
-    let Samples {
-        source,
-        mut samples,
-        rates,
-    } = match &args.gyro_columns {
-        None => {
-            let table = imucal::io::read_path_vec3s(&args.file, &read)?;
-            ctx.read_report(&table.source, &table.report);
-            Samples {
-                source: table.source,
-                samples: table.samples,
-                rates: None,
-            }
-        }
-        Some(list) => read_with_gyro(&args, list, read, kind, ctx)?,
-    };
+    let (
+        Samples {
+            source,
+            mut samples,
+            rates,
+        },
+        scale,
+    ) = read_samples(&args, kind, ctx)?;
     let rejected_motion = gate_motion(&args, &mut samples, rates.as_deref(), ctx)?;
     let converted = args.input.scale.is_some() || args.input.profile.is_some();
     let opts = fit_options(&args, kind, converted, scale)?;
-    let auto = matches!(args.model, ModelArg::Auto);
-    let fit = if auto {
-        ellipsoid::fit_auto(&samples, &opts)
-    } else {
-        ellipsoid::fit(&samples, &opts)
-    }
-    .with_context(|| {
-        let name = if auto { "auto" } else { opts.model.name() };
-        format!("{}: cannot fit the {name} model", source)
-    })?;
-    if auto {
-        ctx.note(&format!(
-            "--model auto chose the {} model (least BIC among the determined models)",
-            fit.model.name()
-        ));
-    }
-    if fit.field_constrained {
-        ctx.note(&constraint_note(&args, kind, &opts, &fit));
-    }
-    for w in fit.warnings(args.reject.is_some() || opts.robust.is_some()) {
-        ctx.warn(&w.to_string());
-    }
-    let input_unit = if converted {
-        Profile::unit(kind).to_string()
-    } else {
-        "LSB".to_string()
-    };
-    let output_unit = match opts.field {
-        Field::Auto => input_unit.clone(),
-        Field::Value(_) if converted => Profile::unit(kind).to_string(),
-        Field::Value(_) => "field units".to_string(),
-    };
+    let fit = fit_samples(&args, kind, &samples, &opts, &source, ctx)?;
+    let (input_unit, output_unit) = units(converted, kind, opts.field);
     let given_field = match opts.field {
         Field::Value(f) => Some(f),
         Field::Auto => None,
@@ -398,6 +358,77 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         output: args.out.output.as_ref().map(|p| p.display().to_string()),
     };
     ctx.emit(&report, || text(&report))
+}
+
+/// Reads the log's samples (and the gyro's rates with `--gyro-columns`), and the samples'
+/// unit per raw count.
+fn read_samples(args: &Args, kind: SensorKind, ctx: &Ctx) -> Result<(Samples, f64)> {
+    let read = args.input.read_options(Some(kind))?;
+    let scale = read.scale;
+    let samples = match &args.gyro_columns {
+        None => {
+            let table = imucal::io::read_path_vec3s(&args.file, &read)?;
+            ctx.read_report(&table.source, &table.report);
+            Samples {
+                source: table.source,
+                samples: table.samples,
+                rates: None,
+            }
+        }
+        Some(list) => read_with_gyro(args, list, read, kind, ctx)?,
+    };
+    Ok((samples, scale))
+}
+
+/// Fits the model `--model` names (or the one `auto` chooses) to `samples` from `source`,
+/// and prints the notes and warnings the library's fit gives.
+fn fit_samples(
+    args: &Args,
+    kind: SensorKind,
+    samples: &[[f64; 3]],
+    opts: &FitOptions,
+    source: &str,
+    ctx: &Ctx,
+) -> Result<EllipsoidFit> {
+    let auto = matches!(args.model, ModelArg::Auto);
+    let fit = if auto {
+        ellipsoid::fit_auto(samples, opts)
+    } else {
+        ellipsoid::fit(samples, opts)
+    }
+    .with_context(|| {
+        let name = if auto { "auto" } else { opts.model.name() };
+        format!("{}: cannot fit the {name} model", source)
+    })?;
+    if auto {
+        ctx.note(&format!(
+            "--model auto chose the {} model (least BIC among the determined models)",
+            fit.model.name()
+        ));
+    }
+    if fit.field_constrained {
+        ctx.note(&constraint_note(args, kind, opts, &fit));
+    }
+    for w in fit.warnings(args.reject.is_some() || opts.robust.is_some()) {
+        ctx.warn(&w.to_string());
+    }
+    Ok(fit)
+}
+
+/// The unit of the samples and of the calibrated output, in words (`converted`: the samples
+/// are in the sensor's unit).
+fn units(converted: bool, kind: SensorKind, field: Field) -> (String, String) {
+    let input_unit = if converted {
+        Profile::unit(kind).to_string()
+    } else {
+        "LSB".to_string()
+    };
+    let output_unit = match field {
+        Field::Auto => input_unit.clone(),
+        Field::Value(_) if converted => Profile::unit(kind).to_string(),
+        Field::Value(_) => "field units".to_string(),
+    };
+    (input_unit, output_unit)
 }
 
 /// Drops the samples taken while the sensor moved, by the gyro gate (`rates`, from
