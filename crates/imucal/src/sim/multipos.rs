@@ -21,7 +21,7 @@
 //! gravity in the specific force `f = Rᵀ(a − g)`, `g = (0, 0, 1)` g. Both sensors add white
 //! noise at the profile's density, round to counts and saturate at its range.
 
-use crate::calfile::{CalibrationFile, Provenance};
+use crate::calfile::CalibrationFile;
 use crate::core::mat3::{self, Mat3, Vec3};
 use crate::core::{Calibration, SensorKind};
 use crate::error::{Error, Result};
@@ -29,7 +29,7 @@ use crate::profile::Profile;
 use crate::rotation::log;
 use crate::sim::motion::tilted;
 use crate::sim::rng::SimRng;
-use crate::sim::sensor::{Quantise, SimSensor};
+use crate::sim::sensor::{self, Quantise, SimSensor};
 use crate::sim::truth::Truth;
 use crate::sim::{csv, rotation};
 use crate::warning::{SaturationRemedy, Warning};
@@ -205,14 +205,7 @@ fn truth_file(
     let m = tkb.matrix().map(|row| row.map(|v| v * factor));
     let cal = Calibration::new(m, tkb.b, 1.0)
         .map_err(|e| Error::Degenerate(format!("simulated calibration is unusable: {e}")))?;
-    let mut f = CalibrationFile::new(kind, "truth", "simulated", &cal, "LSB", unit, 1.0);
-    f.provenance = Provenance {
-        input: None,
-        command: command.into(),
-        imucal_version: env!("CARGO_PKG_VERSION").into(),
-        created: String::new(),
-    };
-    Ok(f)
+    Ok(sensor::truth_file(kind, &cal, unit, 1.0, command))
 }
 
 /// Generates a session (see the module docs).

@@ -106,22 +106,13 @@ impl SimSensor {
     /// The file carries no creation time, so that the same seed writes the same bytes.
     pub fn truth_file(&self, command: &str) -> Result<CalibrationFile> {
         let cal = self.truth_calibration()?;
-        let mut f = CalibrationFile::new(
+        Ok(truth_file(
             self.kind,
-            "truth",
-            "simulated",
             &cal,
-            "LSB",
             Profile::unit(self.kind),
             self.field,
-        );
-        f.provenance = Provenance {
-            input: None,
-            command: command.into(),
-            imucal_version: env!("CARGO_PKG_VERSION").into(),
-            created: String::new(),
-        };
-        Ok(f)
+            command,
+        ))
     }
 
     /// Saturation limits of a profile's sensor in counts: the tighter of the sample width
@@ -218,6 +209,26 @@ fn coupling(rng: &mut SimRng, max: f64) -> Mat3 {
         }
     }
     m
+}
+
+/// The calibration file of a simulated truth `cal` (raw counts, `LSB`, to `unit`; field `field`
+/// in `unit`): model `truth`, method `simulated`, `command` as the provenance, and no creation
+/// time, so that the same seed writes the same bytes.
+pub(crate) fn truth_file(
+    kind: SensorKind,
+    cal: &Calibration,
+    unit: &str,
+    field: f64,
+    command: &str,
+) -> CalibrationFile {
+    let mut f = CalibrationFile::new(kind, "truth", "simulated", cal, "LSB", unit, field);
+    f.provenance = Provenance {
+        input: None,
+        command: command.into(),
+        imucal_version: env!("CARGO_PKG_VERSION").into(),
+        created: String::new(),
+    };
+    f
 }
 
 #[cfg(test)]
