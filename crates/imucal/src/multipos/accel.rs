@@ -361,17 +361,9 @@ pub fn fit(means: &[Vec3], g: f64) -> Result<AccelFit> {
 mod tests {
     use super::*;
 
+    /// Well spread pose directions: a Fibonacci spiral over the sphere.
     fn poses(n: usize) -> Vec<Vec3> {
-        // A Fibonacci spiral over the sphere: well spread directions.
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        (0..n)
-            .map(|i| {
-                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - z * z).sqrt();
-                let phi = golden * i as f64;
-                [r * phi.cos(), r * phi.sin(), z]
-            })
-            .collect()
+        crate::testing::spiral(n)
     }
 
     /// Noiseless poses of a known sensor: the fit returns its parameters.

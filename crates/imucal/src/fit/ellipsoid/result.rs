@@ -359,18 +359,16 @@ mod tests {
     use super::super::{fit, Field, FitOptions};
     use super::*;
     use crate::sim::rng::SimRng;
+    use crate::testing::spiral;
 
     /// `n` directions on a Fibonacci spiral, mapped by `raw(direction)` and noised by
     /// `noise` per axis.
     fn tumble(n: usize, noise: f64, seed: u64, mut raw: impl FnMut(Vec3) -> Vec3) -> Vec<Vec3> {
         let mut rng = SimRng::new(seed);
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        (0..n)
-            .map(|i| {
-                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - z * z).sqrt();
-                let a = golden * i as f64;
-                let v = raw([r * a.cos(), r * a.sin(), z]);
+        spiral(n)
+            .into_iter()
+            .map(|d| {
+                let v = raw(d);
                 let e = rng.gaussian3();
                 [0, 1, 2].map(|k| v[k] + noise * e[k])
             })
