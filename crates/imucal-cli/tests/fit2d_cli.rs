@@ -3,7 +3,7 @@
 use imucal_testdata::shared_file;
 use serde_json::Value;
 
-use crate::common::{imucal, p as s, six_position, Dir};
+use crate::common::{imucal, matlab_six_positions, p as s, six_position, Dir};
 
 fn json(args: &[&str]) -> Value {
     let mut all = vec!["--json"];
@@ -145,15 +145,7 @@ fn six_position_from_matlab_arrays() {
     let Some(f) = shared_file("lab/jakerevino_2022_BNO055/AccelerometerXYZData.m") else {
         return;
     };
-    let a = |n: &str| format!("{}:{n}", s(&f));
-    let (xp, xm, yp, ym, zp, zm) = (
-        a("xpos"),
-        a("xneg"),
-        a("ypos"),
-        a("yneg"),
-        a("zAccelUp"),
-        a("zAccelDwn"),
-    );
+    let [xp, xm, yp, ym, zp, zm] = matlab_six_positions(&f);
     let dir = Dir::new("fit2d-six");
     let cal = dir.path("accel.json");
     let v = json(

@@ -1364,8 +1364,14 @@ fn bounded(mut child: std::process::Child, limit: Duration) -> (Output, Duration
 
 /// `imucal args`, its standard streams piped, started.
 fn started(args: &[&str]) -> std::process::Child {
+    started_with(args, &[])
+}
+
+/// [`started`] with the variables `env` set.
+fn started_with(args: &[&str], env: &[(&str, &str)]) -> std::process::Child {
     crate::common::command()
         .args(args)
+        .envs(env.iter().copied())
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -1473,14 +1479,10 @@ fn a_line_of_400000_fields_is_inspected_in_linear_time() {
 /// `IMUCAL_MAX_VALUES`), with exit 2, instead of growing without bound; a bad cap is refused.
 #[test]
 fn an_endless_standard_input_is_refused_at_the_cap() {
-    let mut child = crate::common::command()
-        .args(["allan", "-", "--rate", "100"])
-        .env("IMUCAL_MAX_VALUES", "300000")
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = started_with(
+        &["allan", "-", "--rate", "100"],
+        &[("IMUCAL_MAX_VALUES", "300000")],
+    );
     let mut stdin = child.stdin.take().unwrap();
     let feeder = std::thread::spawn(move || {
         use std::io::Write;

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use imucal_testdata::shared_file;
 
-use crate::common::{imucal, p as s, six_position, Dir, Lcg};
+use crate::common::{imucal, matlab_six_positions, p as s, six_position, Dir, Lcg};
 
 /// Writes a file in `d` and returns its path as a string, for argument lists.
 fn file(d: &Dir, name: &str, text: &str) -> String {
@@ -183,15 +183,7 @@ fn ellipse_plots_real_and_simulated() {
 fn naive_plots_real_and_simulated() {
     let d = Dir::new("naive");
     if let Some(f) = shared_file("lab/jakerevino_2022_BNO055/AccelerometerXYZData.m") {
-        let a = |n: &str| format!("{}:{n}", s(&f));
-        let (xp, xm, yp, ym, zp, zm) = (
-            a("xpos"),
-            a("xneg"),
-            a("ypos"),
-            a("yneg"),
-            a("zAccelUp"),
-            a("zAccelDwn"),
-        );
+        let [xp, xm, yp, ym, zp, zm] = matlab_six_positions(&f);
         let args = [
             &six_position([&xp, &xm, &yp, &ym, &zp, &zm])[..],
             &["--profile", "bno055", "--sensor", "accel"],

@@ -125,3 +125,9 @@ pub fn six_position(files: [&str; 6]) -> Vec<&str> {
     args.extend(FLAGS.into_iter().zip(files).flat_map(|(f, v)| [f, v]));
     args
 }
+
+/// The six positions of the shared BNO055 MATLAB file (`AccelerometerXYZData.m`, at `f`) as
+/// `FILE:ARRAY` arguments, in the order [`six_position`] takes them: +x, −x, +y, −y, +z, −z.
+pub fn matlab_six_positions(f: &Path) -> [String; 6] {
+    ["xpos", "xneg", "ypos", "yneg", "zAccelUp", "zAccelDwn"].map(|n| format!("{}:{n}", p(f)))
+}
