@@ -47,7 +47,11 @@
 //! fit `M₁` (the radius of the sphere of equal volume, in input units), so that `det M = 1`.
 //!
 //! **Rooms.** This file is the driver: [`fit`], [`fit_auto`], the choice of method, the
-//! outlier pass and the likelihood-rise check, and what a refused fit says. Below it, each used
+//! outlier pass and the likelihood-rise check, and what a refused fit says. One fit runs in
+//! stages, a function each: `screen` (non-finite, saturated and pre-filtered samples),
+//! `solve_kept` (the solve, again without the residual outliers), `at_solution` (distances
+//! and normal equations), `standard_errors`, `judged_relative_std` (whether the data
+//! determines the model). Below it, each used
 //! only by the files above: `uncertainty.rs` (standard errors, the sandwich covariance, what an
 //! undetermined fit should add, [`crlb`]), `solve.rs` (the four solvers in the data's frame,
 //! and the noise figures), `result.rs` ([`EllipsoidFit`], its limits, its calibration file) and
