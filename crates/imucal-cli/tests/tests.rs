@@ -13,6 +13,7 @@ mod help;
 mod hostile;
 mod lab;
 mod lab_init;
+mod lab_verdicts;
 mod multipos_cli;
 mod naive_cli;
 mod platform;

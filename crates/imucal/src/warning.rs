@@ -332,6 +332,28 @@ pub enum Warning {
         /// Turns in all.
         of: usize,
     },
+    /// Tumble in the lab: the least-squares calibration's RMS norm error is not below the
+    /// naive (min/max) one's, which a tumble covering the sphere never gives.
+    LeastSquaresNotBetter {
+        /// RMS of `|v| − field` after the least-squares calibration, `unit`.
+        ls_rms: f64,
+        /// The same after the naive calibration, `unit`.
+        naive_rms: f64,
+        /// The calibrated unit (`g`, `µT`).
+        unit: String,
+    },
+    /// Allan deviation in the lab: the largest angle random walk is more than
+    /// [`crate::gyro::still::NOISE_LIMIT`] times the profile's datasheet noise density.
+    ArwAboveDatasheet {
+        /// The largest angle random walk of the three axes, (deg/s)/√Hz.
+        arw: f64,
+        /// `arw` over the datasheet's noise density.
+        ratio: f64,
+        /// The profile's name.
+        profile: String,
+        /// The datasheet's noise density, (deg/s)/√Hz.
+        datasheet: f64,
+    },
 }
 
 impl Warning {
@@ -366,6 +388,8 @@ impl Warning {
             Warning::PoseGap { .. } => "pose_gap",
             Warning::FewDegreesOfFreedom { .. } => "few_degrees_of_freedom",
             Warning::SaturatedInTurns { .. } => "saturated_in_turns",
+            Warning::LeastSquaresNotBetter { .. } => "least_squares_not_better",
+            Warning::ArwAboveDatasheet { .. } => "arw_above_datasheet",
         }
     }
 }
@@ -700,6 +724,26 @@ impl fmt::Display for Warning {
                  choose a wider gyro range) and record again",
                 if *samples == 1 { "" } else { "s" }
             ),
+            Warning::LeastSquaresNotBetter {
+                ls_rms,
+                naive_rms,
+                unit,
+            } => write!(
+                f,
+                "the least-squares calibration's RMS norm error ({ls_rms:.4} {unit}) is not below \
+                 the naive one ({naive_rms:.4} {unit}); the tumble may not cover enough directions"
+            ),
+            Warning::ArwAboveDatasheet {
+                arw,
+                ratio,
+                profile,
+                datasheet,
+            } => write!(
+                f,
+                "the angle random walk ({arw:.4} (deg/s)/√Hz) is {ratio:.1} times the {profile} \
+                 datasheet's {datasheet} (deg/s)/√Hz: check the profile or scale, or vibration \
+                 during the log"
+            ),
         }
     }
 }
@@ -858,12 +902,49 @@ mod tests {
                 turns: 1,
                 of: 9,
             },
+            Warning::LeastSquaresNotBetter {
+                ls_rms: 0.2,
+                naive_rms: 0.1,
+                unit: "g".into(),
+            },
+            Warning::ArwAboveDatasheet {
+                arw: 0.1,
+                ratio: 10.0,
+                profile: "mpu9250".into(),
+                datasheet: 0.01,
+            },
         ];
         let kinds: std::collections::BTreeSet<_> = all.iter().map(Warning::kind).collect();
         assert_eq!(kinds.len(), all.len());
         assert!(kinds
             .iter()
             .all(|k| k.chars().all(|c| c.is_ascii_lowercase() || c == '_')));
+    }
+
+    /// The lab's tumble and Allan verdicts keep the words they had when the lab wrote them.
+    #[test]
+    fn the_labs_least_squares_and_arw_verdicts_read_as_before() {
+        let ls = Warning::LeastSquaresNotBetter {
+            ls_rms: 0.12345,
+            naive_rms: 0.1,
+            unit: "g".into(),
+        };
+        assert_eq!(
+            ls.to_string(),
+            "the least-squares calibration's RMS norm error (0.1235 g) is not below the naive \
+             one (0.1000 g); the tumble may not cover enough directions"
+        );
+        let arw = Warning::ArwAboveDatasheet {
+            arw: 0.08,
+            ratio: 8.0,
+            profile: "mpu9250".into(),
+            datasheet: 0.01,
+        };
+        assert_eq!(
+            arw.to_string(),
+            "the angle random walk (0.0800 (deg/s)/√Hz) is 8.0 times the mpu9250 datasheet's \
+             0.01 (deg/s)/√Hz: check the profile or scale, or vibration during the log"
+        );
     }
 
     #[test]

@@ -86,6 +86,10 @@ pub struct Args {
     /// Fail on any line that is not data, instead of skipping it.
     #[arg(long)]
     strict: bool,
+    /// Read only the lines of this record kind, from logs that print one line per sensor or
+    /// message (`Accel: x= ...`, `$VNYMR,...`): the label starting its lines (both logs).
+    #[arg(long, value_name = "LABEL")]
+    record: Option<String>,
     /// The sensor's profile (e.g. mpu9250), for the gyroscope's full scale in raw counts:
     /// samples at it inside a turn are clipped (without one, a run of equal values at an
     /// axis's extreme counts as clipped).
@@ -158,7 +162,7 @@ fn options(a: &Args, columns: Option<&str>) -> Result<ReadOptions> {
         rate_hz: a.rate,
         keep_zeros: true,
         strict: a.strict,
-        record: None,
+        record: a.record.clone(),
         sensor: None,
     })
 }

@@ -151,6 +151,7 @@ fn six_position_steps(lab: &mut Lab) {
                         [&minus[0], &minus[1], &minus[2]],
                         Some(sensor.field),
                         s,
+                        None,
                     )?;
                     if let Some(t) = six.truth.sensor(kind) {
                         let c = compare(t, &file)?;

@@ -417,7 +417,14 @@ fn six_position_steps(cx: &Steps, lab: &mut Lab) {
                 })?;
                 vals.push(c.clone());
             }
-            let opts = s.input.or(&cx.m.defaults).read_options(Some(kind))?;
+            let input = s.input.or(&cx.m.defaults);
+            let opts = input.read_options(Some(kind))?;
+            // The datasheet's noise of one reading, when the profile gives the input units
+            // (as `imucal naive six-position` takes it: a profile without a `scale`).
+            let noise = match (&input.scale, profile_of(cx.m, &s.input)) {
+                (None, Some(p)) => crate::fit::naive_still::datasheet_noise(p, kind, input.rate),
+                _ => None,
+            };
             // A magnetometer's reference is the local field: `field`, else the mean of the
             // six half-ranges (never 1, which would read µT as g).
             let field = match (s.field, kind) {
@@ -432,6 +439,7 @@ fn six_position_steps(cx: &Steps, lab: &mut Lab) {
                 [&vals[1], &vals[3], &vals[5]],
                 field,
                 opts.scale,
+                noise,
             )?;
             Ok(())
         });
@@ -650,9 +658,13 @@ fn multipos_step(cx: &Steps, lab: &mut Lab, progress: &mut dyn FnMut(&str)) {
             };
             crate::gyro::check_time_stamps("multipos accelerometer", &acc_t)?;
             crate::gyro::check_time_stamps("multipos gyroscope", &gyro_t)?;
+            // The gyroscope's full scale in raw counts, from the profile (as `imucal multipos
+            // --profile`): clipped samples inside turns are a warning.
             let opts = crate::multipos::Options {
                 init_still_s: s.init_still.unwrap_or(30.0),
                 gravity: s.gravity.unwrap_or(1.0),
+                gyro_full_scale: profile_of(cx.m, &s.input)
+                    .map(|p| f64::from((1u32 << (p.bits - 1)) - 1)),
                 ..crate::multipos::Options::default()
             };
             let logs = crate::multipos::Logs {

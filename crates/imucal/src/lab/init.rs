@@ -61,6 +61,8 @@ struct Cand {
     n: NameInfo,
     /// Its contents, when it could be inspected.
     ins: Option<Inspection>,
+    /// In a log of several record kinds, the kind read (its label) and the kinds, in words.
+    record: Option<(String, String)>,
 }
 
 impl Cand {
@@ -111,6 +113,47 @@ fn group_sensor(g: &GroupGuess) -> Option<Sensor> {
         Some("magnetometer") => Some(Sensor::Mag),
         Some("gyroscope") => Some(Sensor::Gyro),
         _ => None,
+    }
+}
+
+/// A log of several record kinds (`Gyro:`, `Accel:` lines), inspected as the one kind a
+/// step reads: the kind whose label names a sensor the file name names, else the first with
+/// three columns or more, else the first. Returns that kind's inspection and `(label, the
+/// kinds in words)`; the inspection as it was when the kind cannot be read.
+fn one_kind(
+    path: &Path,
+    all: Inspection,
+    n: &NameInfo,
+) -> (Option<Inspection>, Option<(String, String)>) {
+    let kinds = &all.records;
+    let named = kinds.iter().find(|k| {
+        names::read(k.label.trim_start_matches(['$', '!']))
+            .sensors
+            .iter()
+            .any(|s| n.sensors.contains(s))
+    });
+    let Some(k) = named
+        .or_else(|| kinds.iter().find(|k| k.columns.len() >= 3))
+        .or(kinds.first())
+    else {
+        return (Some(all), None);
+    };
+    let words = format!(
+        "{} kinds of record ({})",
+        kinds.len(),
+        kinds
+            .iter()
+            .map(|k| k.label.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let opts = ReadOptions {
+        record: Some(k.label.clone()),
+        ..ReadOptions::default()
+    };
+    match inspect_path(path, &opts) {
+        Ok(one) => (Some(one), Some((k.label.clone(), words))),
+        Err(_) => (Some(all), None),
     }
 }
 
@@ -237,6 +280,19 @@ impl Out {
     fn not_used(&mut self, file: &str, reason: String) {
         if !self.used.contains_key(file) {
             self.unplaced.entry(file.to_string()).or_insert(reason);
+        }
+    }
+
+    /// A `record` line for a step reading `c`, when `c` holds several record kinds.
+    fn own_record(&mut self, c: &Cand) {
+        if let Some((label, kinds)) = &c.record {
+            let _ = writeln!(
+                self.t,
+                "record = {}   # the file holds {}; this step reads {}",
+                quote(label),
+                shown(kinds),
+                shown(label)
+            );
         }
     }
 
@@ -432,6 +488,7 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
             .and_then(|s| s.to_str())
             .unwrap_or(&name)
             .to_string();
+        let n = names::read(&stem);
         let (ins, err) = match inspect_path(&dir.join(&name), &ReadOptions::default()) {
             Ok(i) => (Some(i), None),
             Err(e) => {
@@ -439,11 +496,16 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
                 (None, Some(e.lines().next().unwrap_or("").to_string()))
             }
         };
+        let (ins, record) = match ins {
+            Some(i) if i.records.len() >= 2 => one_kind(&dir.join(&name), i, &n),
+            other => (other, None),
+        };
         cands.push((
             Cand {
-                n: names::read(&stem),
+                n,
                 ins,
                 name,
+                record,
             },
             err,
         ));
@@ -797,6 +859,10 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
             let _ = writeln!(out.t, "file = {}", quote(f));
             out.use_file(f, &step);
         }
+        let first = best.file.as_ref().unwrap_or(&best.positions[0]);
+        if let Some((c, _)) = cands.iter().find(|(c, _)| &c.name == first) {
+            out.own_record(c);
+        }
         for (k, p) in best.positions.iter().enumerate() {
             let _ = writeln!(out.t, "{} = {}", POSITIONS[k], quote(p));
             if best.file.is_none() {
@@ -870,6 +936,7 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
             },
             quote(&bc.name)
         );
+        out.own_record(bc);
         out.own_rate(bc);
         out.use_file(&bc.name, "gyro_bias");
         // A drift log is long: a name that says so (5 min or more, `hour`), or ten times the
@@ -889,6 +956,7 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
                         .unwrap_or_else(|| format!(" ({} rows)", lc.rows())),
                     quote(&lc.name)
                 );
+                out.own_record(lc);
                 out.own_rate(lc);
                 out.use_file(&lc.name, step);
             }
@@ -940,6 +1008,7 @@ pub fn guess(dir: &Path) -> Result<Guessed> {
                 "scale = {s}   # the values are already calibrated units, not raw counts"
             );
         }
+        out.own_record(t.c);
         out.own_rate(t.c);
         out.t += if sensor == Sensor::Accel {
             "field = 1.0   # g\n"
@@ -1088,6 +1157,7 @@ fn turns_section<'a>(
         used.push(s.name.clone());
     }
     if let Some(first) = turns.iter().find(|t| used.contains(&t.c.name)) {
+        out.own_record(first.c);
         out.own_rate(first.c);
     }
     for t in turns.iter().filter(|t| !used.contains(&t.c.name)) {

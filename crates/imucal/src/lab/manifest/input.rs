@@ -18,6 +18,7 @@ pub(super) const INPUT_KEYS: &[&str] = &[
     "time_column",
     "time_scale",
     "keep_zeros",
+    "record",
 ];
 
 /// How to read one input: every field optional, inherited from `[defaults]`.
@@ -40,6 +41,9 @@ pub struct InputOptions {
     pub time_scale: Option<f64>,
     /// Keep leading all-zero rows.
     pub keep_zeros: Option<bool>,
+    /// The record kind to read (`Gyro`, `$VNYMR`), in a log that prints one line per sensor
+    /// or message: `--record LABEL` of the commands.
+    pub record: Option<String>,
 }
 
 impl InputOptions {
@@ -63,6 +67,7 @@ impl InputOptions {
                 .or_else(|| defaults.time_column.clone()),
             time_scale: self.time_scale.or(defaults.time_scale),
             keep_zeros: self.keep_zeros.or(defaults.keep_zeros),
+            record: self.record.clone().or_else(|| defaults.record.clone()),
         }
     }
 
@@ -91,7 +96,7 @@ impl InputOptions {
             rate_hz: self.rate,
             keep_zeros: self.keep_zeros.unwrap_or(false),
             strict: false,
-            record: None,
+            record: self.record.clone(),
             sensor: None,
         })
     }

@@ -54,7 +54,8 @@
 //!
 //! Input options, accepted in `[defaults]` and in every step: `columns` (`"2,3,4"` or
 //! `"gx,gy,gz"`), `array`, `scale`, `profile`, `rate` (Hz), `time_column`, `time_scale`
-//! (seconds per unit), `keep_zeros`. Paths are relative to the manifest's directory; a path
+//! (seconds per unit), `keep_zeros`, `record` (the record kind read from a log that prints one
+//! line per sensor, `--record`). Paths are relative to the manifest's directory; a path
 //! that leads outside it (absolute, or through `..`) is read too, and listed in the report.
 //!
 //! The manifest's parts, each below the one before: this file (the [`Manifest`], read and

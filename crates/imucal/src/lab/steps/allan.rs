@@ -7,6 +7,7 @@ use crate::lab::Lab;
 use crate::plot;
 use crate::profile::Profile;
 use crate::report::Inline;
+use crate::warning::Warning;
 use crate::{allan, Result};
 
 use super::verdict::{judged, rating, AXES};
@@ -14,7 +15,9 @@ use super::verdict::{judged, rating, AXES};
 /// Allan deviation of a still gyro log (deg/s at `rate_hz`), with its noise parameters;
 /// `profile` gives the datasheet noise density the angle random walk is judged against.
 /// Returns `(arw, bias instability, rrw)` per axis in (deg/s)/√Hz, deg/s, (deg/s)·√Hz
-/// (NaN where a term could not be read).
+/// (NaN where a term could not be read). The log is judged still first, as `imucal allan`
+/// judges it ([`allan::still::check_still`]: a trend or motion is a warning naming the axis
+/// and the test).
 pub fn allan(
     lab: &mut Lab,
     rate: &[[f64; 3]],
@@ -26,6 +29,11 @@ pub fn allan(
         .collect();
     let mut opts = allan::Options::new(1.0 / rate_hz);
     opts.unit = allan::RateUnit::DegPerS;
+    for (c, axis) in columns.iter().zip(AXES) {
+        for w in allan::still::check_still(c, opts.tau0, axis, opts.unit.name()) {
+            lab.warn(&w.to_string());
+        }
+    }
     let res = allan::analyse(columns, &opts, &|| {})?;
     let mut params = [[f64::NAN; 3]; 3];
     let mut units = ["", "", ""].map(String::from);
@@ -74,10 +82,13 @@ pub fn allan(
         Some(p) if p.gyro_noise_dps_per_rthz > 0.0 && worst > 0.0 => {
             let ratio = worst / p.gyro_noise_dps_per_rthz;
             if ratio > still::NOISE_LIMIT {
-                lab.warn(&format!(
-                    "the angle random walk ({worst:.4} (deg/s)/√Hz) is {ratio:.1} times the {} datasheet's {} (deg/s)/√Hz: check the profile or scale, or vibration during the log",
-                    p.name, p.gyro_noise_dps_per_rthz
-                ));
+                let w = Warning::ArwAboveDatasheet {
+                    arw: worst,
+                    ratio,
+                    profile: p.name.to_string(),
+                    datasheet: p.gyro_noise_dps_per_rthz,
+                };
+                lab.warn(&w.to_string());
             }
             let name = "allan.noise.arw_datasheet_ratio";
             let (good, fair) = rating(ratio, 2.0, still::NOISE_LIMIT);

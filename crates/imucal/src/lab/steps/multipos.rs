@@ -7,7 +7,9 @@ use crate::Result;
 
 /// `[multipos]`: records the multi-position calibration (T, K, b of both sensors with their
 /// standard errors, the poses and residuals) and its figure. `gravity` is the local gravity
-/// in m/s² when the accelerometer was fitted in m/s² (else in g).
+/// in m/s² when the accelerometer was fitted in m/s² (else in g). The verdicts of `imucal
+/// multipos` ([`crate::multipos::Multipos::warnings`]: few degrees of freedom, clipped gyro
+/// samples inside turns) are the step's warnings, in their words.
 pub fn multipos(
     lab: &mut Lab,
     r: &crate::multipos::Multipos,
@@ -15,6 +17,9 @@ pub fn multipos(
     acc_t: &[f64],
     gravity: Option<f64>,
 ) -> Result<()> {
+    for w in r.warnings() {
+        lab.warn(&w.to_string());
+    }
     let (a, g) = (&r.accel, &r.gyro);
     lab.value("multipos.poses", r.poses.len());
     lab.value("multipos.accel.T", serde_json::json!(a.t));

@@ -22,6 +22,10 @@ use super::verdict::{verdict_on, Limits, AXES};
 ///
 /// When the inputs are raw counts (`scale` is not 1) the table gives the offsets in LSB and
 /// the scale factors in LSB per reference unit (LSB per g), two decimals.
+///
+/// `noise` is the datasheet's noise of one reading in input units, each position's scatter
+/// is judged against (`None`: against the other positions'), as `imucal naive six-position`
+/// judges it; a position of a moving sensor is refused, in that command's words.
 pub fn six_position(
     lab: &mut Lab,
     kind: SensorKind,
@@ -29,10 +33,11 @@ pub fn six_position(
     minus: [&[f64]; 3],
     field: Option<f64>,
     scale: f64,
+    noise: Option<f64>,
 ) -> Result<CalibrationFile> {
     let opts = SixPositionOptions {
         allow_same_sign: kind == SensorKind::Mag,
-        ..SixPositionOptions::default()
+        noise,
     };
     let fit = naive::six_position(plus, minus, opts)?;
     for w in &fit.warnings {

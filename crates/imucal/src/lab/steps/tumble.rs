@@ -10,6 +10,8 @@ use crate::lab::Lab;
 use crate::plot;
 use crate::profile::Profile;
 use crate::report::Inline;
+use crate::stats::norm_stats;
+use crate::warning::Warning;
 use crate::{Error, Result};
 
 use super::calfiles::{ls_file, naive_file};
@@ -26,7 +28,11 @@ pub struct TumbleResult {
 /// Naive min/max and least-squares ellipsoid fits of one tumble log (`samples` in input
 /// units, `scale` = input units per count); names under `prefix` (`tumble`, `real`...).
 /// Samples with a component at or beyond `saturation` (input units) are dropped from both
-/// fits, and said so.
+/// fits, and said so. The verdicts of `imucal naive minmax` and `imucal fit` are the step's
+/// warnings too, in their words: a min/max calibration that spreads the norm more than the raw
+/// data ([`Warning::NormSpreadWorse`]), values that look already calibrated
+/// ([`Warning::AlreadyCalibrated`]), a least-squares fit no better than the naive one
+/// ([`Warning::LeastSquaresNotBetter`]).
 pub fn tumble(
     lab: &mut Lab,
     prefix: &str,
@@ -81,6 +87,12 @@ pub fn tumble(
         (v.iter().map(|x| (norm(x) - nfield).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
     };
     let (nr, lr) = (rms_err(&naive_c), rms_err(&ls_c));
+    if let Some(w) = naive::norm_spread_warning(norm_stats(samples), norm_stats(&naive_c)) {
+        lab.warn(&w.to_string());
+    }
+    if let Some(a) = fit.already_calibrated(kind, field) {
+        lab.warn(&a.warning(unit).to_string());
+    }
     for (name, ms, r) in [("naive", na, nr), ("ls", la, lr)] {
         lab.value(&format!("{prefix}.{name}.norm_after.rms_error"), r);
         lab.value(
@@ -199,10 +211,12 @@ pub fn tumble(
     lab.report
         .figures("Least-squares calibration: v = M (x − b)", ls_rows);
     if lr >= nr {
-        lab.warn(&format!(
-            "the least-squares calibration's RMS norm error ({lr:.4} {unit}) is not below \
-             the naive one ({nr:.4} {unit}); the tumble may not cover enough directions"
-        ));
+        let w = Warning::LeastSquaresNotBetter {
+            ls_rms: lr,
+            naive_rms: nr,
+            unit: unit.to_string(),
+        };
+        lab.warn(&w.to_string());
     }
     // The part of the norm's spread that sample-to-sample noise does not explain: noise from
     // successive differences (neighbouring samples point almost the same way in a tumble).
