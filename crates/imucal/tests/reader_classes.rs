@@ -896,3 +896,68 @@ fn columns_named_for_the_sensor_are_picked() {
         ]
     );
 }
+
+/// A serial log of one record kind (`Gyro:` lines) for its first 5000 lines, then `Mag:` lines
+/// between them: both reader paths notice the new kind past the layout sample and refuse the
+/// log as they refuse one whose first lines hold two kinds (exit 2, naming the kinds, the line
+/// the new kind starts on and `--record`); `--record Gyro` reads every gyro line. A labelled
+/// line that recurs only now and then (three `Error: 5` lines in 12000) stays a skipped line.
+#[test]
+fn a_record_kind_that_starts_past_the_sample_is_refused_on_both_paths() {
+    let gyro_line = |i: usize| {
+        let v = values(i);
+        format!("Gyro:\tx= {} |\ty= {} |\tz= {} |\n", v[0], v[1], v[2])
+    };
+    let (mut text, mut line, mut first_mag) = (String::new(), 0, 0);
+    for i in 0..8000 {
+        text += &gyro_line(i);
+        line += 1;
+        if line >= 5000 {
+            let v = values(i);
+            text += &format!("Mag:\tx= {} |\ty= {} |\tz= {} |\n", v[3], v[4], v[5]);
+            line += 1;
+            if first_mag == 0 {
+                first_mag = line;
+            }
+        }
+    }
+    assert_eq!(first_mag, 5001);
+    let f = Scratch::new("late.txt", text.as_bytes());
+    let blocks = read_path(f.path(), &ReadOptions::default()).unwrap_err();
+    let (name, input) = open_path(f.path()).unwrap();
+    let rows = for_each_row(&name, input, &ReadOptions::default(), |_| Ok(())).unwrap_err();
+    assert_eq!(blocks.to_string(), rows.to_string(), "blocks vs row by row");
+    assert_eq!(blocks.exit_code(), 2);
+    let m = blocks.to_string();
+    for want in [
+        "5001",
+        "a new kind of record starts here: lines labelled Mag (3000 lines from line 5001 on)",
+        "after the first lines held only Gyro records",
+        "2 kinds of record (Gyro, Mag)",
+        "--record LABEL (e.g. --record Mag)",
+    ] {
+        assert!(m.contains(want), "{want:?} in {m}");
+    }
+    let t = read_both(
+        f.path(),
+        &ReadOptions {
+            record: Some("Gyro".into()),
+            columns: cols("x,y,z"),
+            ..ReadOptions::default()
+        },
+    );
+    assert_eq!(t.rows(), 8000);
+    assert_eq!(mean_of(&t, 2), mean(0..8000, 2));
+    // Now and then a labelled line: skipped, counted, not a kind.
+    let mut text = String::new();
+    for i in 0..12000 {
+        text += &gyro_line(i);
+        if i % 3000 == 2999 {
+            text += "Error: 5\n";
+        }
+    }
+    let f = Scratch::new("stray.txt", text.as_bytes());
+    let t = read_both(f.path(), &ReadOptions::default());
+    assert_eq!(t.rows(), 12000);
+    assert_eq!(t.report.skipped, 4, "{:?}", t.report.skipped_lines);
+}

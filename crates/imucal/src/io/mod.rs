@@ -65,6 +65,6 @@ pub use small::{not_a_file, read_small_file, SMALL_FILE_MAX};
 pub use stream::{for_each_row, Row, RowReader};
 pub use table::{
     check_rate, check_time_scale, counted, lines_not_data, max_values_from_env, set_max_values,
-    ArrayInfo, ColumnSel, ReadError, ReadOptions, ReadReport, RecordKind, Scalar, SkippedColumn,
-    SkippedLine, Table, Vec3Log, MAX_VALUES, RATE_HZ, SKIPPED_KEPT, TIME_SCALE,
+    ArrayInfo, ColumnSel, LateKinds, ReadError, ReadOptions, ReadReport, RecordKind, Scalar,
+    SkippedColumn, SkippedLine, Table, Vec3Log, MAX_VALUES, RATE_HZ, SKIPPED_KEPT, TIME_SCALE,
 };

@@ -35,7 +35,7 @@ use super::number::number_line;
 use super::shape::{LineKind, Scratch, Shape};
 use super::store::{with_room, Room, Store};
 use super::stream::{cut, empty_error, line_error, strict_error, Handoff};
-use super::table::{too_many_values, ReadReport, SkippedLine, SKIPPED_KEPT};
+use super::table::{too_many_values, LateKinds, ReadReport, SkippedLine, SKIPPED_KEPT};
 use crate::error::{Error, Result};
 
 /// Bytes per block: large enough that handing blocks between threads costs nothing, small
@@ -78,6 +78,8 @@ struct Parsed {
     comments: usize,
     /// Lines of each record kind (see [`super::shape::Filter`]).
     records: Vec<usize>,
+    /// Labelled lines of no record kind of the layout sample (lines counted in the block).
+    late: LateKinds,
     stop: Option<(usize, Stop)>,
 }
 
@@ -90,6 +92,7 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.endings = Endings::default();
     out.skipped = 0;
     out.comments = 0;
+    out.late.labels.clear();
     out.stop = None;
     let n = t.len();
     let shape = cx.shape;
@@ -166,7 +169,12 @@ fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
                     out.comments += 1;
                     continue;
                 }
-                k => shape.reason(&k),
+                k => {
+                    if let Some(label) = Shape::late_label(&k, text) {
+                        out.late.note(label, line);
+                    }
+                    shape.reason(&k)
+                }
             };
             if let Some(reason) = reason {
                 if cx.strict {
@@ -224,6 +232,9 @@ impl Merge {
             }));
         self.report.skipped += p.skipped;
         self.report.comment_lines += p.comments;
+        if self.report.late.watch {
+            self.report.late.merge(&p.late, self.line);
+        }
         for (k, n) in self.report.records.iter_mut().zip(&p.records) {
             k.lines += n;
         }
@@ -655,6 +666,9 @@ fn finish(merge: Merge, bom: bool) -> Result<ReadReport> {
     report.lines = merge.line;
     report.line_endings = merge.endings.describe().into();
     report.bom = bom;
+    if let Some(e) = report.late.refusal(&merge.name, report.lines) {
+        return Err(e.into());
+    }
     if report.data_rows == 0 {
         return Err(empty_error(&merge.name, &report).into());
     }

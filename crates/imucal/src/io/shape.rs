@@ -131,6 +131,15 @@ impl Shape {
         self.needed.get(value).is_none_or(|&n| n)
     }
 
+    /// The label of a line classified as `k` that may start a record kind the layout sample
+    /// did not hold (a line of another label, or one that is not a row); `None` for rows.
+    pub fn late_label<'a>(k: &LineKind, line: &'a [u8]) -> Option<&'a [u8]> {
+        match k {
+            LineKind::Label(_) | LineKind::Bad(_) | LineKind::Width(_) => record_label(line),
+            _ => None,
+        }
+    }
+
     /// Classifies `line`, filling `raw` with its values when it is a row.
     #[inline]
     pub fn classify(&self, line: &[u8], raw: &mut Vec<f64>, s: &mut Scratch) -> LineKind {
@@ -153,6 +162,12 @@ impl Shape {
                 Some(Ok(star)) => line = &line[..star],
                 Some(Err((found, computed))) => return LineKind::Checksum { found, computed },
                 None => {}
+            }
+        }
+        if f.record.is_none() && !f.kinds.is_empty() {
+            // One kind (or an NMEA log) read whole: a line of another label is no row of it.
+            if let Some(label) = record_label(line).filter(|l| !f.kinds.iter().any(|k| k == l)) {
+                return LineKind::Label(String::from_utf8_lossy(label).into_owned());
             }
         }
         if let (Some(read), Some(label)) = (f.record, record_label(line)) {

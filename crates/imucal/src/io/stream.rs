@@ -18,8 +18,8 @@ use super::pick::pick;
 use super::record::{is_nmea, kinds, label_matches, nmea_checksum, record_label, Kind};
 use super::shape::{Filter, LineKind, Scratch, Shape};
 use super::table::{
-    counted, max_rows_held, ColumnSel, ReadError, ReadOptions, ReadReport, RecordKind, SkippedLine,
-    SKIPPED_KEPT,
+    counted, max_rows_held, ColumnSel, LateKinds, ReadError, ReadOptions, ReadReport, RecordKind,
+    SkippedLine, SKIPPED_KEPT,
 };
 use crate::error::{Error, Result};
 
@@ -221,9 +221,10 @@ impl Prepared {
         Ok(p)
     }
 
-    /// The filter rows of this log pass, if any.
+    /// The filter rows of this log pass, if any (a log of one record kind has one too: a
+    /// line of another label is no row of it).
     fn filter(&self) -> Option<Box<Filter>> {
-        (self.nmea || self.read.is_some()).then(|| {
+        (self.nmea || self.read.is_some() || self.kinds.len() == 1).then(|| {
             Box::new(Filter {
                 nmea: self.nmea,
                 kinds: self
@@ -378,6 +379,11 @@ impl<R: Read> RowReader<R> {
             records,
             record,
             checksums: prepared.nmea,
+            late: LateKinds {
+                watch: prepared.read.is_none() && mode != Mode::List,
+                known: (prepared.kinds.len() == 1).then(|| prepared.kinds[0].label.clone()),
+                labels: Vec::new(),
+            },
             skipped_columns: layout.skipped_columns.clone(),
             encoding: encoding.into(),
             header_line: layout.header_line,
@@ -624,6 +630,8 @@ impl<R: Read> RowReader<R> {
                     layout,
                 } => {
                     let (lineno, owned);
+                    // A line of the layout sample: its labels were judged with the sample's.
+                    let sampled = !replay.is_empty();
                     let line: &[u8] = match replay.pop_front() {
                         Some((n, l)) => {
                             lineno = n;
@@ -640,6 +648,10 @@ impl<R: Read> RowReader<R> {
                                 self.report.line_endings = lines.endings.describe().into();
                                 self.report.bom = lines.bom;
                                 add_records(&mut self.report, &mut self.scratch);
+                                let lines = self.report.lines;
+                                if let Some(e) = self.report.late.refusal(&self.name, lines) {
+                                    return Err(e.into());
+                                }
                                 return Ok(None);
                             }
                         },
@@ -654,7 +666,14 @@ impl<R: Read> RowReader<R> {
                             self.report.comment_lines += 1;
                             continue;
                         }
-                        k => (lineno, layout.shape.reason(&k).map(|r| (r, line.to_vec()))),
+                        k => {
+                            if self.report.late.watch && !sampled {
+                                if let Some(label) = Shape::late_label(&k, line) {
+                                    self.report.late.note(label, lineno);
+                                }
+                            }
+                            (lineno, layout.shape.reason(&k).map(|r| (r, line.to_vec())))
+                        }
                     }
                 }
             };

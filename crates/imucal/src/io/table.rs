@@ -299,6 +299,94 @@ pub struct ReadReport {
     /// How the columns were chosen when no `--columns` was given and the file has more than
     /// the three a sensor needs: which, and why.
     pub picked: Option<String>,
+    /// Labelled lines past the layout sample whose label is no record kind of it, gathered
+    /// while the log is read without `--record` (not part of the JSON).
+    #[serde(skip)]
+    pub late: LateKinds,
+}
+
+/// Labels (`Mag`, `$VNINS`) that start lines of a log although its layout sample held no
+/// such record kind: a kind that starts late (after the first 1000 lines). Each with its
+/// first line and its lines; at most [`LateKinds::MAX`] labels are followed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LateKinds {
+    /// Whether lines are gathered: a log read without `--record`.
+    pub watch: bool,
+    /// The record kind of the layout sample (its label), when it held one.
+    pub known: Option<String>,
+    /// `(label, first line, lines)`, in the order the labels first appear.
+    pub labels: Vec<(String, usize, usize)>,
+}
+
+impl LateKinds {
+    /// Labels followed, at most.
+    pub const MAX: usize = 16;
+    /// Lines a late label needs to be a record kind, at least (as in the layout sample).
+    pub const MIN_LINES: usize = 3;
+
+    /// Counts one line labelled `label` at `line` (1-based).
+    pub fn note(&mut self, label: &[u8], line: usize) {
+        self.add(&String::from_utf8_lossy(label), line, 1);
+    }
+
+    /// Counts `lines` lines of `label`, the first at `first`.
+    fn add(&mut self, label: &str, first: usize, lines: usize) {
+        let full = self.labels.len() >= Self::MAX;
+        match self.labels.iter_mut().find(|l| l.0 == label) {
+            Some(l) => {
+                l.1 = l.1.min(first);
+                l.2 += lines;
+            }
+            None if !full => self.labels.push((label.to_string(), first, lines)),
+            None => {}
+        }
+    }
+
+    /// Adds the labels `other` gathered from a block that starts after line `offset`.
+    pub fn merge(&mut self, other: &LateKinds, offset: usize) {
+        for (label, first, lines) in &other.labels {
+            self.add(label, offset + first, *lines);
+        }
+    }
+
+    /// The refusal of a log of `lines` lines that holds two record kinds or more once its
+    /// late labels are counted, as a log whose layout sample holds them is refused: a late
+    /// label is a kind when it starts [`LateKinds::MIN_LINES`] lines or more, and a fiftieth
+    /// of the lines from its first on. `None` when the log holds one kind or none.
+    pub fn refusal(&self, name: &str, lines: usize) -> Option<ReadError> {
+        if !self.watch {
+            return None;
+        }
+        let late: Vec<&(String, usize, usize)> = self
+            .labels
+            .iter()
+            .filter(|(_, first, n)| {
+                *n >= Self::MIN_LINES && *n * 50 >= lines.saturating_sub(*first) + 1
+            })
+            .collect();
+        let &&(ref label, first, n) = late.first()?;
+        let mut kinds: Vec<String> = self.known.iter().cloned().collect();
+        kinds.extend(late.iter().map(|l| l.0.clone()));
+        if kinds.len() < 2 {
+            return None;
+        }
+        Some(ReadError::new(
+            name,
+            Some(first),
+            format!(
+                "a new kind of record starts here: lines labelled {label} ({} from line \
+                 {first} on), after the first lines held {}; the log holds {} kinds of record \
+                 ({}): read one kind at a time with --record LABEL (e.g. --record {label})",
+                counted(n, "line"),
+                match &self.known {
+                    Some(k) => format!("only {k} records"),
+                    None => "none".to_string(),
+                },
+                kinds.len(),
+                kinds.join(", ")
+            ),
+        ))
+    }
 }
 
 /// `n` and the English noun, singular for one and with an `s` otherwise (`1 line`, `3 lines`).
