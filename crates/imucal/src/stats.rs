@@ -257,9 +257,31 @@ pub fn norm_stats(samples: &[[f64; 3]]) -> MeanStd {
     mean_std(samples.iter().map(|v| mat3::norm(*v)))
 }
 
+/// `a / b` of two non-negative figures (a scatter over a noise): `a / b` when `b > 0`,
+/// infinite when only `b` is zero, and `zero_over_zero` when both are (a judgement's own
+/// convention: 0 for "no scatter at all", 1 for "as large as the noise").
+pub fn ratio(a: f64, b: f64, zero_over_zero: f64) -> f64 {
+    if b > 0.0 {
+        a / b
+    } else if a > 0.0 {
+        f64::INFINITY
+    } else {
+        zero_over_zero
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ratios_and_their_zero_over_zero() {
+        assert_eq!(ratio(3.0, 2.0, 0.0), 1.5);
+        assert_eq!(ratio(3.0, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(ratio(0.0, 0.0, 0.0), 0.0);
+        assert_eq!(ratio(0.0, 0.0, 1.0), 1.0);
+        assert_eq!(ratio(0.0, 2.0, 1.0), 0.0);
+    }
 
     #[test]
     fn merged_halves_equal_one_pass() {

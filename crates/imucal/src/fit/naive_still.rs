@@ -79,14 +79,9 @@ fn robust(values: &[f64]) -> (f64, f64) {
     (m, 1.4826 * median(&mut v))
 }
 
+/// `a / b`, and 0.0 for 0/0 (a position that does not scatter at all is still).
 fn ratio(a: f64, b: f64) -> f64 {
-    if b > 0.0 {
-        a / b
-    } else if a > 0.0 {
-        f64::INFINITY
-    } else {
-        0.0
-    }
+    crate::stats::ratio(a, b, 0.0)
 }
 
 /// Refuses ([`Error::Degenerate`], exit 3) positions of a moving sensor: the first position

@@ -51,14 +51,9 @@ pub struct Stillness<const N: usize = 3> {
     pub warnings: Vec<Warning>,
 }
 
+/// `a / b`, and 1.0 for 0/0 (no spread and no noise: the spread is the noise).
 fn ratio(a: f64, b: f64) -> f64 {
-    if b > 0.0 {
-        a / b
-    } else if a > 0.0 {
-        f64::INFINITY
-    } else {
-        1.0
-    }
+    crate::stats::ratio(a, b, 1.0)
 }
 
 /// Checks a bias estimate of the x, y and z axes for stillness; `expected_std` is the

@@ -15,6 +15,7 @@ use serde::Serialize;
 use super::decode::Decoded;
 use super::matlab::{is_array_start, parse_matlab};
 use super::parallel::BLOCK as PARALLEL_BLOCK;
+use super::pick::triples;
 use super::reader::{open_path, stream_runs};
 use super::stream::{Mode, RowReader};
 use super::table::{
@@ -578,7 +579,7 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
     let mut notes: Vec<String> = Vec::new();
     // A time column: the one given, else the first strictly increasing column.
     let time_guess = if time.run.count() > 1 {
-        Some(time_of(0, "time (--time-column / --rate)", &time, true))
+        Some(time_of(0, "time (--time-column / --rate)", "", &time, true))
     } else {
         let named = |n: &str| {
             let l = n.to_ascii_lowercase();
@@ -589,11 +590,9 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
             .enumerate()
             .filter(|(i, a)| (a.increasing || named(&names[*i])) && a.run.count() > 2)
             .max_by_key(|(i, _)| (named(&names[*i]), std::cmp::Reverse(*i)));
-        // The header's unit says the time's unit (`timestamp(ms)`, `timestamp [ns]`).
-        pick.map(|(i, a)| match units[i].as_str() {
-            "" => time_of(fields[i], &names[i], a, false),
-            u => time_of(fields[i], &format!("{}({u})", names[i]), a, false),
-        })
+        // The header's unit says the time's unit (`timestamp(ms)`, `timestamp [ns]`); the
+        // name shown is the one `--time-column` takes (`timestamp`).
+        pick.map(|(i, a)| time_of(fields[i], &names[i], &units[i], a, false))
     };
     let is_time = |i: usize| time_guess.as_ref().is_some_and(|t| t.column == fields[i]);
     let reference: Vec<bool> = stats.iter().map(reference_field).collect();
@@ -751,34 +750,16 @@ pub fn inspect_reader<R: Read>(name: &str, reader: R, opts: &ReadOptions) -> Res
 }
 
 /// Column triples named like `Accel_x`, `Accel_y`, `Accel_z` or `mx`, `my`, `mz`
-/// (the same prefix and a final x, y, z, in any case), as indices `[x, y, z]`.
+/// (the same prefix and a final x, y, z, in any case), as indices `[x, y, z]`: the triples
+/// the reader picks a sensor's columns from ([`super::pick::triples`]), among all columns.
 fn name_triples(names: &[String]) -> Vec<[usize; 3]> {
-    let split = |n: &str| -> Option<(String, char)> {
-        let l = n.to_ascii_lowercase();
-        let last = l.chars().last()?;
-        matches!(last, 'x' | 'y' | 'z').then(|| (l[..l.len() - 1].to_string(), last))
-    };
-    // The first column of each (prefix, axis), found in one pass.
-    let mut first = std::collections::HashMap::new();
-    for (i, n) in names.iter().enumerate() {
-        if let Some(key) = split(n) {
-            first.entry(key).or_insert(i);
-        }
-    }
-    let mut out = Vec::new();
-    for (i, n) in names.iter().enumerate() {
-        let Some((prefix, 'x')) = split(n) else {
-            continue;
-        };
-        let find = |axis: char| first.get(&(prefix.clone(), axis)).copied();
-        if let (Some(y), Some(z)) = (find('y'), find('z')) {
-            out.push([i, y, z]);
-        }
-    }
-    out
+    let all: Vec<usize> = (0..names.len()).collect();
+    triples(names, &all).into_iter().map(|t| t.at).collect()
 }
 
-fn time_of(column: usize, name: &str, a: &Acc, given: bool) -> TimeGuess {
+/// The time guess of column `column` named `name`, whose header gives it `unit` (empty for
+/// none: then the name's own marks, `_ms`, `(us)`, say the unit).
+fn time_of(column: usize, name: &str, unit: &str, a: &Acc, given: bool) -> TimeGuess {
     let n = a.run.count();
     let span = a.last - a.first;
     let rate = (n as f64 - 1.0) / span;
@@ -790,7 +771,11 @@ fn time_of(column: usize, name: &str, a: &Acc, given: bool) -> TimeGuess {
     } else {
         let mut h = format!("strictly increasing, {rate:.4} rows per unit");
         // The unit that gives a plausible rate; a column named in a unit is taken at its word.
-        let lower = name.to_ascii_lowercase();
+        let lower = if unit.is_empty() {
+            name.to_ascii_lowercase()
+        } else {
+            format!("{name}({unit})").to_ascii_lowercase()
+        };
         let units: [(&str, f64, &str, &[&str]); 4] = [
             ("seconds", 1.0, "", &["(s)", "_s", "sec"]),
             (
@@ -1350,6 +1335,31 @@ mod tests {
 
     fn inspect_text(name: &str, text: &str) -> Inspection {
         inspect_reader(name, text.as_bytes(), &ReadOptions::default()).unwrap()
+    }
+
+    /// A time column whose header gives its unit (`timestamp(ms)`, `t [ns]`) is named as
+    /// `--time-column` takes it (`timestamp`, `t`), and its unit still picks the rate.
+    #[test]
+    fn the_time_hint_names_the_column_as_time_column_takes_it() {
+        for (header, name, unit) in [
+            ("timestamp(ms),x,y,z", "timestamp", "milliseconds"),
+            ("t [ns],x,y,z", "t", "nanoseconds"),
+            ("time_ms,x,y,z", "time_ms", "milliseconds"),
+        ] {
+            let per = if unit == "nanoseconds" { 2e7 } else { 20.0 };
+            let mut text = format!("{header}\n");
+            for i in 0..3000 {
+                text += &format!("{},{},{},{}\n", i as f64 * per, i % 7, 3 - i % 5, i % 3);
+            }
+            let ins = inspect_text("t.csv", &text);
+            let t = ins.time.expect("a time guess");
+            assert_eq!((t.column, t.name.as_str()), (1, name), "{header}");
+            assert!(
+                t.hint.contains(&format!("50.00 Hz if in {unit}")),
+                "{header}: {}",
+                t.hint
+            );
+        }
     }
 
     #[test]
