@@ -241,3 +241,62 @@ fn minmax_warns_when_it_spreads_the_norm() {
         "{v}"
     );
 }
+
+/// A tumble whose extremes are clipped at the sensor's full scale (the simulated tumble at
+/// 2.2 times its counts, clipped to ±32767, as a ±2 g part at 16384 LSB per g records a
+/// tumble with a 2.2x gain): `naive minmax` refuses it with exit 3, naming the axes and the
+/// limit, with the profile and by the raw 16-bit counts alike; unclipped, it runs.
+#[test]
+fn a_min_max_of_saturated_extremes_is_refused() {
+    let d = Dir::new("naive-sat");
+    let o = imucal(&[
+        "sim",
+        "tumble",
+        "-n",
+        "3000",
+        "--seed",
+        "7",
+        "-o",
+        p(&d.path("t.csv")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let raw = std::fs::read_to_string(d.path("t.csv")).unwrap();
+    let mut text = String::from("ax,ay,az\n");
+    for line in raw.lines().skip(1) {
+        let v: Vec<f64> = line
+            .split(',')
+            .take(3)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let c = v
+            .iter()
+            .map(|x| (2.2 * x).round().clamp(-32767.0, 32767.0).to_string());
+        text += &format!("{}\n", c.collect::<Vec<_>>().join(","));
+    }
+    let f = d.file("clipped.csv", &text);
+    for unit in [&["--profile", "mpu9250"][..], &["--scale", "1"]] {
+        let mut args = vec!["naive", "minmax", p(&f), "--sensor", "accel"];
+        args.extend_from_slice(unit);
+        let (code, _, err) = imucal_text(&args);
+        assert_eq!(code, 3, "{unit:?}: {err}");
+        assert!(
+            err.contains("samples are saturated (a component at the full-scale limit")
+                && err.contains("the min/max calibration takes each axis's extremes")
+                && err.contains("x (")
+                && err.contains("imucal fit --drop-saturated"),
+            "{unit:?}: {err}"
+        );
+    }
+    let (code, _, err) = imucal_text(&[
+        "naive",
+        "minmax",
+        p(&d.path("t.csv")),
+        "--columns",
+        "1,2,3",
+        "--profile",
+        "mpu9250",
+        "--sensor",
+        "accel",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

@@ -7,8 +7,8 @@ use anyhow::{bail, Context};
 use imucal::calfile::CalibrationFile;
 use imucal::core::SensorKind;
 use imucal::fit::naive::{
-    minmax, norm_spread_warning, six_position, split_by_sign, NaiveFit, OffsetRule,
-    SixPositionOptions,
+    check_saturated_extremes, minmax, norm_spread_warning, six_position, split_by_sign, NaiveFit,
+    OffsetRule, SixPositionOptions,
 };
 use imucal::fit::naive_still;
 use imucal::io::{read_path, read_path_vec3s, ColumnSel, ReadOptions};
@@ -395,6 +395,17 @@ fn run_minmax(a: MinmaxArgs, ctx: &Ctx) -> anyhow::Result<()> {
     } else {
         OffsetRule::Midrange
     };
+    // Saturated extremes, as `imucal fit` finds saturated samples: the profile's full scale,
+    // else a 16-bit sensor's when the values are its raw counts.
+    let limit = match a.input.profile.as_deref().and_then(Profile::find) {
+        Some(p) => Some(f64::from((1u32 << (p.bits - 1)) - 1) * opts.scale.abs()),
+        None => imucal::fit::coverage::raw_16bit_counts(samples, opts.scale)
+            .then(|| 32767.0 * opts.scale.abs()),
+    };
+    if let Some(limit) = limit {
+        check_saturated_extremes(samples, limit)
+            .with_context(|| format!("min/max of {}", table.source))?;
+    }
     let mut fit = minmax(samples, rule).with_context(|| format!("min/max of {}", table.source))?;
     let cal = fit.calibration(a.common.field, 1.0)?;
     let calibrated: Vec<[f64; 3]> = samples.iter().map(|s| cal.apply(*s)).collect();

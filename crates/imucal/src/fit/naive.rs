@@ -241,6 +241,39 @@ pub fn minmax(samples: &[[f64; 3]], rule: OffsetRule) -> Result<NaiveFit> {
     Ok(fit)
 }
 
+/// Refuses a min/max calibration of `samples` (input units) whose extremes are saturated:
+/// samples with a component at or beyond the full-scale `limit` (input units), counted as
+/// [`crate::fit::coverage::count_saturated`] counts them for `imucal fit`. A min or a max at
+/// the limit is not the field along that axis but the sensor's range, so the scale and the
+/// offset of that axis would be wrong (too small, and shifted).
+///
+/// Errors: [`Error::Degenerate`] naming each axis that reached the limit and how often.
+pub fn check_saturated_extremes(samples: &[[f64; 3]], limit: f64) -> Result<()> {
+    let (count, per_axis) = crate::fit::coverage::count_saturated(samples, limit);
+    if count == 0 {
+        return Ok(());
+    }
+    let axes: Vec<String> = (0..3)
+        .filter(|k| per_axis[*k] > 0)
+        .map(|k| {
+            format!(
+                "{} ({})",
+                AXES[k],
+                crate::io::counted(per_axis[k], "sample")
+            )
+        })
+        .collect();
+    Err(Error::Degenerate(format!(
+        "{count} of {} samples are saturated (a component at the full-scale limit ±{limit}: \
+         {}): the min/max calibration takes each axis's extremes, and there they are the \
+         sensor's range, not the field, so that axis's scale and offset would be wrong; record \
+         again with a larger full-scale range or gentler motion, or calibrate with imucal fit \
+         --drop-saturated",
+        samples.len(),
+        axes.join(", ")
+    )))
+}
+
 /// A calibrated norm spreading more than the raw one by this factor (relative spreads,
 /// `std / mean`) is warned of.
 pub const NORM_WORSE_FACTOR: f64 = 1.1;
