@@ -931,7 +931,7 @@ fn a_record_kind_that_starts_past_the_sample_is_refused_on_both_paths() {
     let m = blocks.to_string();
     for want in [
         "5001",
-        "a new kind of record starts here: lines labelled Mag (3000 lines from line 5001 on)",
+        "a new kind of record starts here: lines labelled Mag (3001 lines from line 5001 on)",
         "after the first lines held only Gyro records",
         "2 kinds of record (Gyro, Mag)",
         "--record LABEL (e.g. --record Mag)",
