@@ -43,6 +43,9 @@ impl Merge {
             }));
         self.report.skipped += p.skipped;
         self.report.comment_lines += p.comments;
+        if self.report.late.watch {
+            self.report.late.merge(&p.late, self.line);
+        }
         for (k, n) in self.report.records.iter_mut().zip(&p.records) {
             k.lines += n;
         }

@@ -203,6 +203,9 @@ fn finish(merge: Merge, bom: bool) -> Result<ReadReport> {
     report.lines = merge.line;
     report.line_endings = merge.endings.describe().into();
     report.bom = bom;
+    if let Some(e) = report.late.refusal(&merge.name, report.lines) {
+        return Err(e.into());
+    }
     if report.data_rows == 0 {
         return Err(empty_error(&merge.name, &report).into());
     }

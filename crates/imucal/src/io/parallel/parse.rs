@@ -15,7 +15,7 @@ use crate::io::number::number_line;
 use crate::io::number_lines;
 use crate::io::shape::{LineKind, Scratch, Shape};
 use crate::io::stream::cut;
-use crate::io::table::{SkippedLine, SKIPPED_KEPT};
+use crate::io::table::{LateKinds, SkippedLine, SKIPPED_KEPT};
 
 /// How one block is parsed.
 pub(super) struct Ctx<'a> {
@@ -53,6 +53,8 @@ pub(super) struct Parsed {
     pub(super) comments: usize,
     /// Lines of each record kind (see [`crate::io::shape::Filter`]).
     pub(super) records: Vec<usize>,
+    /// Labelled lines of no record kind of the layout sample (lines counted in the block).
+    pub(super) late: LateKinds,
     pub(super) stop: Option<(usize, Stop)>,
 }
 
@@ -65,6 +67,7 @@ pub(super) fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
     out.endings = Endings::default();
     out.skipped = 0;
     out.comments = 0;
+    out.late.labels.clear();
     out.stop = None;
     let n = t.len();
     let shape = cx.shape;
@@ -141,7 +144,12 @@ pub(super) fn parse_block(t: &[u8], cx: &Ctx, out: &mut Parsed) {
                     out.comments += 1;
                     continue;
                 }
-                k => shape.reason(&k),
+                k => {
+                    if let Some(label) = Shape::late_label(&k, text) {
+                        out.late.note(label, line);
+                    }
+                    shape.reason(&k)
+                }
             };
             if let Some(reason) = reason {
                 if cx.strict {
