@@ -82,6 +82,7 @@
 //! * [`allan`]: Allan-family deviations, confidence intervals, noise parameters;
 //! * [`sim`]: simulators with known truth;
 //! * [`serial`]: recording from a device's serial port, and a simulated device;
+//! * [`serve`]: the browser view of a live session (an HTTP server on loopback, a page);
 //! * [`plot`], [`report`], [`lab`]: figures, HTML reports and the whole lab workflow;
 //! * [`warning`]: the verdicts on data (outliers, gaps, motion, ...) results carry.
 //!
@@ -107,6 +108,7 @@ pub mod profile;
 pub mod report;
 pub mod rotation;
 pub mod serial;
+pub mod serve;
 pub mod sim;
 pub mod sphere;
 pub mod stats;

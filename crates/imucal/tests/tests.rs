@@ -17,6 +17,7 @@ mod plot;
 mod reader_classes;
 mod report;
 mod robust_fit;
+mod serve;
 mod sim_compare;
 mod sim_gyro;
 mod sim_tumble;
