@@ -18,6 +18,7 @@ mod reader_classes;
 mod report;
 mod robust_fit;
 mod serve;
+mod serve_browser;
 mod sim_compare;
 mod sim_gyro;
 mod sim_tumble;

@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests.
 
 pub mod demo_data;
+pub mod live_snapshot;
 
 /// The tests' deterministic random generator: a 64-bit LCG (Knuth's MMIX constants), seeded
 /// by its field, so every run draws the same data. (`demo_data` keeps its own xorshift
