@@ -62,6 +62,7 @@ enum Command {
     /// Simulated raw logs with known truth (tumble, six-position, gyro, turns, multipos) and a simulated device.
     Sim(cmd::sim::Args),
     Record(cmd::record::Args),
+    Live(Box<cmd::live::Args>),
     Lab(cmd::lab::Args),
     Report(cmd::report::Args),
     /// List the serial ports (path, driver, description) that `record --port` accepts.
@@ -105,6 +106,7 @@ fn main() {
         Command::Align(a) => cmd::align::run(*a, &ctx),
         Command::Sim(a) => cmd::sim::run(a, &ctx),
         Command::Record(a) => cmd::record::run(a, &ctx),
+        Command::Live(a) => cmd::live::run(*a, &ctx),
         Command::Lab(a) => cmd::lab::run(a, &ctx),
         Command::Report(a) => cmd::report::run(a, &ctx),
         Command::Ports(a) => cmd::ports::run(a, &ctx),

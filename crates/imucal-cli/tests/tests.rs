@@ -13,6 +13,7 @@ mod help;
 mod hostile;
 mod lab;
 mod lab_init;
+mod live_cli;
 mod multipos_cli;
 mod naive_cli;
 mod platform;

@@ -101,6 +101,7 @@ pub mod fit;
 pub mod gyro;
 pub mod io;
 pub mod lab;
+pub mod live;
 pub mod multipos;
 pub mod plot;
 pub mod profile;

@@ -10,6 +10,7 @@ pub mod fit;
 pub mod gyro;
 pub mod inspect;
 pub mod lab;
+pub mod live;
 pub mod multipos;
 pub mod naive;
 pub mod plotarg;

@@ -161,6 +161,10 @@ pub struct Coverage {
     pub poses: Option<Poses>,
 }
 
+/// The share of the [`REGIONS`] regions that may be empty before a tumble's coverage is
+/// warned of ([`Coverage::warning`]): 10 %.
+pub const MAX_GAP_SHARE: f64 = 0.1;
+
 /// Directions closer than this (degrees) are one pose: a pose held still scatters by far
 /// less, and a continuous tumble leaves many more such clusters than [`MAX_POSES`].
 pub const POSE_CLUSTER_DEG: f64 = 5.0;
@@ -283,7 +287,7 @@ impl Coverage {
         self,
         directions: impl FnOnce() -> I,
     ) -> Coverage {
-        if self.gap_share < 0.1 {
+        if self.gap_share < MAX_GAP_SHARE {
             return self;
         }
         Coverage {
@@ -314,7 +318,7 @@ impl Coverage {
                 covered: direction_words(mat3::scale(p.gap_towards, -1.0)),
             });
         }
-        if self.gap_share < 0.1 {
+        if self.gap_share < MAX_GAP_SHARE {
             return None;
         }
         Some(Warning::CoverageGaps {

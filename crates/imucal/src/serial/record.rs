@@ -211,7 +211,8 @@ fn lock_alone(file: File, path: &Path) -> Result<File> {
 }
 
 struct Log {
-    out: BufWriter<File>,
+    /// `None`: rows are only handed to the caller ([`record_rows`] without `keep`).
+    out: Option<BufWriter<File>>,
     path: PathBuf,
     width: Option<usize>,
     names: Option<Vec<String>>,
@@ -293,7 +294,7 @@ impl Log {
             }
         };
         let mut log = Log {
-            out: BufWriter::with_capacity(1 << 16, file),
+            out: Some(BufWriter::with_capacity(1 << 16, file)),
             path: path.clone(),
             width: names.as_ref().map(Vec::len),
             names: None,
@@ -309,9 +310,22 @@ impl Log {
         Ok(log)
     }
 
+    /// A log that writes nothing: only its width and names are kept.
+    fn discard(opts: &RecordOptions) -> Log {
+        Log {
+            out: None,
+            path: opts.output.clone(),
+            width: opts.columns.as_ref().map(Vec::len),
+            names: opts.columns.clone(),
+            last_sync: Instant::now(),
+        }
+    }
+
     fn write_header(&mut self, names: &[String]) -> Result<()> {
-        writeln!(self.out, "{TIME_COLUMN},{}", names.join(","))
-            .map_err(|e| Error::io(&self.path, e))
+        let Some(out) = self.out.as_mut() else {
+            return Ok(());
+        };
+        writeln!(out, "{TIME_COLUMN},{}", names.join(",")).map_err(|e| Error::io(&self.path, e))
     }
 
     /// Writes a row if it has the log's width (locking the width on the first row).
@@ -326,22 +340,26 @@ impl Log {
                 self.names = Some(names);
             }
         }
+        let Some(out) = self.out.as_mut() else {
+            return Ok(true);
+        };
         let io = |e| Error::io(&self.path, e);
-        self.out.write_all(time.as_bytes()).map_err(io)?;
+        out.write_all(time.as_bytes()).map_err(io)?;
         for f in fields {
-            self.out.write_all(b",").map_err(io)?;
-            self.out.write_all(f.as_bytes()).map_err(io)?;
+            out.write_all(b",").map_err(io)?;
+            out.write_all(f.as_bytes()).map_err(io)?;
         }
-        self.out.write_all(b"\n").map_err(io)?;
+        out.write_all(b"\n").map_err(io)?;
         Ok(true)
     }
 
     fn sync(&mut self) -> Result<()> {
-        self.out.flush().map_err(|e| Error::io(&self.path, e))?;
-        self.out
-            .get_ref()
-            .sync_data()
-            .map_err(|e| Error::io(&self.path, e))?;
+        if let Some(out) = self.out.as_mut() {
+            out.flush().map_err(|e| Error::io(&self.path, e))?;
+            out.get_ref()
+                .sync_data()
+                .map_err(|e| Error::io(&self.path, e))?;
+        }
         self.last_sync = Instant::now();
         Ok(())
     }
@@ -382,6 +400,8 @@ fn host_time() -> String {
 struct Recorder<'a> {
     opts: &'a RecordOptions,
     log: Log,
+    /// Gets the fields of each row as it is written.
+    on_row: &'a mut dyn FnMut(&[&str]),
     splitter: LineSplitter,
     /// The next line may have been cut at its start (a port just opened).
     first_line: bool,
@@ -394,10 +414,20 @@ struct Recorder<'a> {
 }
 
 impl<'a> Recorder<'a> {
-    fn new(opts: &'a RecordOptions, first_line: bool) -> Result<Recorder<'a>> {
+    fn new(
+        opts: &'a RecordOptions,
+        first_line: bool,
+        keep: bool,
+        on_row: &'a mut dyn FnMut(&[&str]),
+    ) -> Result<Recorder<'a>> {
         Ok(Recorder {
             opts,
-            log: Log::open(opts)?,
+            log: if keep {
+                Log::open(opts)?
+            } else {
+                Log::discard(opts)
+            },
+            on_row,
             splitter: LineSplitter::new(),
             first_line,
             samples: 0,
@@ -435,6 +465,7 @@ impl<'a> Recorder<'a> {
         let Recorder {
             opts,
             log,
+            on_row,
             splitter,
             first_line,
             samples,
@@ -464,7 +495,10 @@ impl<'a> Recorder<'a> {
             }
             match kind {
                 LineKind::Values(fields) => match log.row(&time, &fields) {
-                    Ok(true) => *samples += 1,
+                    Ok(true) => {
+                        *samples += 1;
+                        on_row(&fields);
+                    }
                     Ok(false) => *bad += 1,
                     Err(e) => result = Err(e),
                 },
@@ -505,11 +539,11 @@ impl<'a> Recorder<'a> {
     /// Syncs the log for good and sums up.
     fn finish(mut self, reason: StopReason) -> Result<RecordSummary> {
         self.log.sync()?;
-        self.log
-            .out
-            .get_ref()
-            .sync_all()
-            .map_err(|e| Error::io(&self.log.path, e))?;
+        if let Some(out) = &self.log.out {
+            out.get_ref()
+                .sync_all()
+                .map_err(|e| Error::io(&self.log.path, e))?;
+        }
         let duration_s = self.start.elapsed().as_secs_f64();
         Ok(RecordSummary {
             output: self.opts.output.clone(),
@@ -542,21 +576,40 @@ pub fn record(
     stop: &AtomicBool,
     status: &mut dyn FnMut(&Status),
 ) -> Result<RecordSummary> {
+    record_rows(opts, true, stop, status, &mut |_| {})
+}
+
+/// [`record`], handing the fields of every row written to `on_row` as it is written (`imucal
+/// live` follows a recording so). With `keep` false nothing is written to `opts.output`
+/// (its mode is not looked at): the rows are only handed over, checked and counted as a
+/// recording checks and counts them.
+pub fn record_rows(
+    opts: &RecordOptions,
+    keep: bool,
+    stop: &AtomicBool,
+    status: &mut dyn FnMut(&Status),
+    on_row: &mut dyn FnMut(&[&str]),
+) -> Result<RecordSummary> {
     match &opts.source {
-        Source::Port { path, baud } => record_port(path, *baud, opts, stop, status),
-        Source::Stream(path) => record_stream(path, opts, stop, status),
+        Source::Port { path, baud } => {
+            let port = SerialPort::open(path, *baud)?;
+            let r = Recorder::new(opts, true, keep, on_row)?;
+            record_port(port, r, path, *baud, opts, stop, status)
+        }
+        Source::Stream(path) => record_stream(path, opts, stop, status, keep, on_row),
     }
 }
 
 fn record_port(
+    port: SerialPort,
+    mut r: Recorder<'_>,
     path: &Path,
     baud: Option<u32>,
     opts: &RecordOptions,
     stop: &AtomicBool,
     status: &mut dyn FnMut(&Status),
 ) -> Result<RecordSummary> {
-    let mut port = Some(SerialPort::open(path, baud)?);
-    let mut r = Recorder::new(opts, true)?;
+    let mut port = Some(port);
     let mut buf = vec![0u8; 1 << 16];
     let reason = loop {
         if let Some(reason) = r.limit_reached(stop) {
@@ -610,17 +663,19 @@ fn drain(port: &mut SerialPort, buf: &mut [u8], r: &mut Recorder<'_>) -> Result<
 
 /// Records a file, or standard input for `-`, to its end ([`StreamInput`]: every wait,
 /// opening the input included, ends on time for `--duration` and a stop request).
-fn record_stream(
+fn record_stream<'a>(
     path: &Path,
     opts: &RecordOptions,
     stop: &AtomicBool,
     status: &mut dyn FnMut(&Status),
+    keep: bool,
+    on_row: &'a mut dyn FnMut(&[&str]),
 ) -> Result<RecordSummary> {
     let start = Instant::now();
     let over =
         || stop.load(Ordering::SeqCst) || opts.duration.is_some_and(|d| start.elapsed() >= d);
     let input = StreamInput::open(path, &over)?;
-    let mut r = Recorder::new(opts, false)?;
+    let mut r = Recorder::new(opts, false, keep, on_row)?;
     r.start = start;
     let Some(mut input) = input else {
         let reason = r.limit_reached(stop).unwrap_or(StopReason::Signal);
@@ -801,7 +856,8 @@ mod tests {
             samples: Some(3),
             reconnect: false,
         };
-        let mut r = Recorder::new(&opts, false).unwrap();
+        let mut on_row = |_: &[&str]| {};
+        let mut r = Recorder::new(&opts, false, true, &mut on_row).unwrap();
         let stop = AtomicBool::new(false);
         assert_eq!(r.limit_reached(&stop), None);
         stop.store(true, Ordering::SeqCst);

@@ -79,8 +79,8 @@ pub use options::{
     Field, FieldConstraint, FitOptions, Method, Robust, Saturation, MAX_COURSE_ITERATIONS,
 };
 pub use result::{
-    AlreadyCalibrated, EllipsoidFit, ALREADY_CALIBRATED_SIGMAS, MAX_RELATIVE_STD, NO_BETTER,
-    OUTLIER_SIGMAS, REFERENCE_TOLERANCE, RESOLUTION_FLOOR,
+    AlreadyCalibrated, EllipsoidFit, ALREADY_CALIBRATED_SIGMAS, MAX_RELATIVE_STD,
+    MAX_RESIDUAL_OVER_NOISE, NO_BETTER, OUTLIER_SIGMAS, REFERENCE_TOLERANCE, RESOLUTION_FLOOR,
 };
 use solve::{noise_variance, radial, robust_sigma, select, solve, subset, Frame};
 pub use uncertainty::{crlb, Bound};

@@ -95,6 +95,11 @@ pub struct EllipsoidFit {
 /// refused with the rotation that would determine it.
 pub const MAX_RELATIVE_STD: f64 = 0.04;
 
+/// A fit whose RMS orthogonal distance is more than this many times the noise the samples
+/// show ([`EllipsoidFit::noise`]) is warned of ([`Warning::ResidualAboveNoise`]): motion,
+/// spikes or a wrong model.
+pub const MAX_RESIDUAL_OVER_NOISE: f64 = 3.0;
+
 /// A sample farther from the ellipsoid than this many robust noise standard deviations counts
 /// as an outlier in [`EllipsoidFit::outliers`].
 pub const OUTLIER_SIGMAS: f64 = 5.0;
@@ -281,19 +286,26 @@ impl EllipsoidFit {
                 sigmas: OUTLIER_SIGMAS,
             });
         }
-        // The noise the data itself shows: the typical sample's distance (median-based), and
-        // the local scatter of successive samples when the log is a continuous recording.
+        if let Some((noise, local)) = self.noise() {
+            if self.distance_rms > MAX_RESIDUAL_OVER_NOISE * noise {
+                out.push(Warning::ResidualAboveNoise {
+                    residual: self.distance_rms,
+                    noise,
+                    local,
+                });
+            }
+        }
+        out
+    }
+
+    /// The noise per axis the data itself shows, input units, and whether it is the local
+    /// scatter of successive samples (a continuous recording) rather than the typical
+    /// sample's distance (median-based): the smaller of the two; `None` when zero.
+    pub fn noise(&self) -> Option<(f64, bool)> {
         let typical = self.typical_noise;
         let local = self.local_noise.filter(|n| *n > 0.0 && *n < typical);
         let noise = local.unwrap_or(typical);
-        if noise > 0.0 && self.distance_rms > 3.0 * noise {
-            out.push(Warning::ResidualAboveNoise {
-                residual: self.distance_rms,
-                noise,
-                local: local.is_some(),
-            });
-        }
-        out
+        (noise > 0.0).then_some((noise, local.is_some()))
     }
 
     /// The fit as a calibration file for `kind`: `input_scale` is the unit per raw LSB the

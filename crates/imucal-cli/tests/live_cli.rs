@@ -1,0 +1,224 @@
+//! `imucal live` on logs replayed with `--from`: the final calibration is `imucal fit`'s
+//! (byte for byte apart from provenance), the events follow the session, a log that never
+//! shows one side of the sensor names that side and ends not good (exit 3), and bad options
+//! are refused before any work (exit 2).
+
+use std::path::Path;
+
+use serde_json::Value;
+
+use crate::common::{imucal, p, Dir};
+
+/// A simulated tumble of `n` samples (raw counts, `ax,ay,az,mx,my,mz`) and its truth.
+fn tumble(dir: &Dir, n: usize, seed: u64) -> (std::path::PathBuf, std::path::PathBuf) {
+    let (log, truth) = (dir.path("t.csv"), dir.path("truth.json"));
+    let o = imucal(&[
+        "sim",
+        "tumble",
+        "-n",
+        &n.to_string(),
+        "--seed",
+        &seed.to_string(),
+        "-o",
+        p(&log),
+        "--truth",
+        p(&truth),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (log, truth)
+}
+
+fn json_without_provenance(path: &Path) -> Value {
+    let mut v: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("provenance");
+    v
+}
+
+fn events(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// Every sample replayed (`--until samples:N`, N the log's rows): the calibration file is
+/// the one `imucal fit` writes for the same log, apart from provenance.
+#[test]
+fn fast_replay_writes_fits_calibration() {
+    let dir = Dir::new("live-fast");
+    let (log, _) = tumble(&dir, 4000, 5);
+    let (live, fit) = (dir.path("live.json"), dir.path("fit.json"));
+    let common = ["--columns", "mx,my,mz", "--profile", "icm20948"];
+    let o = imucal(
+        &[
+            &["live", "--from", p(&log), "--fast", "--rate", "100"][..],
+            &common,
+            &["--until", "samples:4000", "-o", p(&live)],
+        ]
+        .concat(),
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = imucal(
+        &[
+            &["fit", p(&log), "--sensor", "mag"][..],
+            &common,
+            &["-o", p(&fit)],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        json_without_provenance(&live),
+        json_without_provenance(&fit)
+    );
+    // The bytes too: the same keys in the same order, the same numbers.
+    let strip = |path: &Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        let at = text.find("\"provenance\"").unwrap();
+        text[..at].to_string()
+    };
+    assert_eq!(strip(&live), strip(&fit));
+}
+
+/// With `--until good` a full tumble ends by itself before the log does: the gaps fall in
+/// the events, the last event is good with every criterion met, and the calibration is
+/// within 1 degree of the truth.
+#[test]
+fn until_good_stops_by_itself_and_matches_the_truth() {
+    let dir = Dir::new("live-good");
+    let (log, truth) = tumble(&dir, 20000, 8);
+    let (cal, ev) = (dir.path("mag.json"), dir.path("ev.jsonl"));
+    let o = imucal(&[
+        "--json",
+        "live",
+        "--from",
+        p(&log),
+        "--fast",
+        "--rate",
+        "100",
+        "--columns",
+        "mx,my,mz",
+        "--profile",
+        "icm20948",
+        "--events",
+        p(&ev),
+        "-o",
+        p(&cal),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["state"], "good");
+    let n = summary["samples"].as_u64().unwrap();
+    assert!(n < 20000, "stopped at {n} samples");
+    let ev = events(&ev);
+    let gaps: Vec<f64> = ev
+        .iter()
+        .map(|e| e["gaps_percent"].as_f64().unwrap())
+        .collect();
+    assert!(gaps[0] > 50.0 && *gaps.last().unwrap() < 10.0, "{gaps:?}");
+    let last = ev.last().unwrap();
+    assert_eq!(last["state"], "good");
+    assert_eq!(last["unit"], "uT");
+    assert_eq!(last["regions"].as_array().unwrap().len(), 100);
+    for c in last["criteria"].as_array().unwrap() {
+        assert_eq!(c["met"], true, "{c}");
+    }
+    let o = imucal(&["--json", "compare", p(&truth), p(&cal), "--sensor", "mag"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cmp: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(cmp["max_angle_error_deg"].as_f64().unwrap() < 1.0, "{cmp}");
+}
+
+/// A log whose magnetometer never pointed its -z side at the field: the advice names -z,
+/// the session ends with the input, not good (exit 3), and says so.
+#[test]
+fn a_missing_side_is_named_and_ends_not_good() {
+    let dir = Dir::new("live-missing");
+    let (log, _) = tumble(&dir, 8000, 11);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines = text.lines();
+    let mut kept = vec![lines.next().unwrap().to_string()];
+    // mz (raw counts) below -150: the -z side faced the field (the truth's offset is small).
+    kept.extend(
+        lines
+            .filter(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap() > -150.0)
+            .map(str::to_string),
+    );
+    let cut = dir.file("cut.csv", &(kept.join("\n") + "\n"));
+    let (cal, ev) = (dir.path("mag.json"), dir.path("ev.jsonl"));
+    let o = imucal(&[
+        "live",
+        "--from",
+        p(&cut),
+        "--fast",
+        "--rate",
+        "100",
+        "--columns",
+        "mx,my,mz",
+        "--profile",
+        "icm20948",
+        "--events",
+        p(&ev),
+        "-o",
+        p(&cal),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("ended before good"), "{err}");
+    let last = events(&ev).pop().unwrap();
+    assert_eq!(last["state"], "stopped");
+    assert_eq!(last["missing"], "-z", "{last}");
+    let advice = last["advice"].as_str().unwrap();
+    assert!(advice.contains("-z side faces the field"), "{advice}");
+}
+
+/// Bad options are refused before any work, naming the option.
+#[test]
+fn bad_options_are_refused() {
+    let dir = Dir::new("live-bad");
+    let (log, _) = tumble(&dir, 300, 1);
+    for (args, want) in [
+        (vec!["--until", "soon"], "--until"),
+        (vec!["--until", "samples:0"], "--until"),
+        (vec!["--timeout", "ten"], "duration"),
+        (vec![], "--rate"),
+    ] {
+        let o = imucal(
+            &[
+                &["live", "--from", p(&log), "--columns", "mx,my,mz"][..],
+                &args,
+            ]
+            .concat(),
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    let o = imucal(&[
+        "live",
+        "--from",
+        p(&log),
+        "--fast",
+        "--rate",
+        "100",
+        "-o",
+        p(&log),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
