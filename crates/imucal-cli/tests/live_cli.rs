@@ -222,3 +222,134 @@ fn bad_options_are_refused() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `imucal live --port` against `imucal sim device` on a pseudo-terminal (Unix only).
+#[cfg(unix)]
+mod pty {
+    use std::io::{BufRead, BufReader};
+    use std::path::{Path, PathBuf};
+    use std::process::{Child, Command, Stdio};
+    use std::time::{Duration, Instant};
+
+    use serde_json::Value;
+
+    use super::events;
+    use crate::common::{imucal, p, Dir, BIN};
+
+    /// A distorted device with its truth, turned by hand (`--motion hand`), on a pty.
+    fn device(dir: &Dir, extra: &[&str]) -> (Child, PathBuf, PathBuf) {
+        let truth = dir.path("truth.json");
+        let mut child = Command::new(BIN)
+            .args([
+                "sim",
+                "device",
+                "--format",
+                "9",
+                "--motion",
+                "hand",
+                "--duration",
+                "200",
+            ])
+            .args(["--truth", p(&truth)])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        (child, PathBuf::from(first.trim()), truth)
+    }
+
+    fn live(port: &Path, dir: &Dir, more: &[&str]) -> (Option<i32>, Vec<Value>, String) {
+        let (ev, cal) = (dir.path("ev.jsonl"), dir.path("mag.json"));
+        let mut child = Command::new(BIN)
+            .args([
+                "live",
+                "--port",
+                p(port),
+                "--sensor",
+                "mag",
+                "--columns",
+                "7,8,9",
+            ])
+            .args(["--profile", "icm20948", "--events", p(&ev), "-o", p(&cal)])
+            .args(["--save-raw", p(&dir.path("raw.csv"))])
+            .args(more)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t.elapsed() > Duration::from_secs(190) {
+                let _ = child.kill();
+                panic!("imucal live did not end within 190 s");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        (status.code(), events(&ev), err)
+    }
+
+    /// `--until good` ends by itself as the gaps fall; the calibration is within 1 degree of
+    /// the device's truth, and every sample taken is in the raw log.
+    #[test]
+    fn a_device_session_stops_when_good_and_matches_the_truth() {
+        let dir = Dir::new("live-pty-good");
+        let (mut dev, port, truth) = device(&dir, &[]);
+        let (code, ev, err) = live(&port, &dir, &["--until", "good"]);
+        let _ = dev.kill();
+        let _ = dev.wait();
+        assert_eq!(code, Some(0), "{err}");
+        let gaps: Vec<f64> = ev
+            .iter()
+            .map(|e| e["gaps_percent"].as_f64().unwrap())
+            .collect();
+        assert!(gaps[0] > 50.0 && *gaps.last().unwrap() < 10.0, "{gaps:?}");
+        assert!(
+            gaps.windows(50).any(|w| w[49] < w[0]),
+            "the gaps never fell"
+        );
+        let last = ev.last().unwrap();
+        assert_eq!(last["state"], "good");
+        let raw = std::fs::read_to_string(dir.path("raw.csv")).unwrap();
+        assert!(
+            raw.starts_with("host_time_s,c1,"),
+            "{}",
+            &raw[..40.min(raw.len())]
+        );
+        assert!(raw.lines().count() > last["samples"].as_u64().unwrap() as usize);
+        let cal = dir.path("mag.json");
+        let o = imucal(&["--json", "compare", p(&truth), p(&cal), "--sensor", "mag"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let cmp: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(cmp["max_angle_error_deg"].as_f64().unwrap() < 1.0, "{cmp}");
+    }
+
+    /// A device whose -z side never faces the field: the advice names -z, and the session
+    /// is not good when --timeout passes (exit 3), the raw lines and the determined
+    /// calibration still written.
+    #[test]
+    fn an_avoided_side_is_named_and_times_out_not_good() {
+        let dir = Dir::new("live-pty-avoid");
+        let (mut dev, port, _) = device(&dir, &["--avoid", "-z"]);
+        let (code, ev, err) = live(&port, &dir, &["--timeout", "40"]);
+        let _ = dev.kill();
+        let _ = dev.wait();
+        assert_eq!(code, Some(3), "{err}");
+        let last = ev.last().unwrap();
+        assert_eq!(last["state"], "timeout");
+        assert_eq!(last["missing"], "-z", "{last}");
+        let advice = last["advice"].as_str().unwrap();
+        assert!(advice.contains("its -z side faces the field"), "{advice}");
+        assert!(dir.path("raw.csv").exists());
+        assert!(err.contains("ended before good"), "{err}");
+    }
+}

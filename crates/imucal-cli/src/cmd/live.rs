@@ -37,7 +37,7 @@ use crate::output::Ctx;
 #[derive(Debug, clap::Args)]
 #[command(
     verbatim_doc_comment,
-    after_help = "Examples:\n  imucal live --port /dev/ttyACM0 --columns 7,8,9 --profile icm20948 -o mag.json\n  imucal live --from tumble.csv --fast --sensor accel --profile mpu9250 -o accel.json"
+    after_help = "Examples:\n  imucal live --port /dev/ttyACM0 --columns 7,8,9 --profile icm20948 -o mag.json\n  imucal live --from tumble.csv --rate 100 --fast --sensor accel --profile mpu9250"
 )]
 pub struct Args {
     /// The serial port: /dev/ttyACM0, COM3 (see `imucal ports`).

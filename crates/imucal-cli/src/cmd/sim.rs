@@ -7,7 +7,10 @@ use anyhow::{bail, Context, Result};
 use clap::{Subcommand, ValueEnum};
 use imucal::profile::Profile;
 #[cfg(unix)]
-use imucal::serial::device::{parse_pause, parse_vanish, run_device, DeviceOptions};
+use imucal::serial::device::{
+    parse_pause, parse_side, parse_vanish, run_device, DeviceOptions, ACCEL_LSB_PER_G, DISTORTION,
+    FIELD_NED_UT, MAG_UT_PER_LSB,
+};
 #[cfg(unix)]
 use imucal::serial::record::parse_duration;
 #[cfg(unix)]
@@ -150,6 +153,23 @@ pub struct DeviceArgs {
     /// Keep a symlink at PATH to the current pty (removed while unplugged).
     #[arg(long, value_name = "PATH")]
     pub link: Option<PathBuf>,
+
+    /// Give the sensors fixed errors (offsets, gains, soft and hard iron) and write their
+    /// perfect calibration to FILE (the truth format of `sim tumble --truth`), for `imucal
+    /// compare` (accelerometer counts at 16384 LSB/g, magnetometer at 0.15 uT/LSB).
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+
+    /// How the board is turned: `random` (default: rates up to 1 rad/s about each axis,
+    /// redrawn every second) or `hand` (up to 2 rad/s: the sphere is covered in about a
+    /// minute at 100 Hz).
+    #[arg(long, value_name = "MOTION", default_value = "random", value_parser = ["random", "hand"])]
+    pub motion: String,
+
+    /// Never let this side of the board face gravity or the magnetic field (within 60
+    /// degrees): +x, -x, +y, -y, +z or -z.
+    #[arg(long, value_name = "SIDE", allow_hyphen_values = true)]
+    pub avoid: Option<String>,
 }
 
 /// Options shared by every simulator's outputs.
@@ -731,7 +751,15 @@ fn device(a: DeviceArgs, ctx: &Ctx) -> anyhow::Result<()> {
         samples: a.samples,
         duration: a.duration.as_deref().map(parse_duration).transpose()?,
         link: a.link,
+        distorted: a.truth.is_some(),
+        hand: a.motion == "hand",
+        avoid: a.avoid.as_deref().map(parse_side).transpose()?,
     };
+    if let Some(path) = &a.truth {
+        device_truth(a.seed, a.rate, a.avoid.as_deref())
+            .write(path)
+            .with_context(|| format!("writing truth file {}", path.display()))?;
+    }
     let stop = stop_on_signals()?;
     let mut on_pty = |p: &std::path::Path| -> imucal::Result<()> {
         let mut out = std::io::stdout().lock();
@@ -746,6 +774,40 @@ fn device(a: DeviceArgs, ctx: &Ctx) -> anyhow::Result<()> {
             summary.samples_sent, summary.garbage_lines, summary.partial_lines, summary.duration_s
         )
     })
+}
+
+/// The perfect calibration of a distorted `sim device`: `M = A⁻¹`, offset `b`, for the
+/// sensors' `A·v + b` ([`DISTORTION`]).
+#[cfg(unix)]
+fn device_truth(seed: u64, rate_hz: f64, avoid: Option<&str>) -> Truth {
+    use imucal::core::{mat3, Calibration, SensorKind};
+    let d = DISTORTION;
+    let file = |kind, a: &mat3::Mat3, b: mat3::Vec3, scale: f64, unit: &str, field: f64| {
+        let m = mat3::inverse(a).unwrap_or(*a);
+        let cal = Calibration::new(m, b, scale).unwrap_or_else(|_| Calibration::identity());
+        imucal::calfile::CalibrationFile::new(kind, "truth", "simulated", &cal, "LSB", unit, field)
+    };
+    let mut t = Truth::new("device", seed);
+    t.set("rate_hz", rate_hz);
+    t.set("avoid", avoid.map(str::to_string));
+    t.set("field_ut", FIELD_NED_UT.to_vec());
+    t.accel = Some(file(
+        SensorKind::Accel,
+        &d.accel_matrix,
+        d.accel_offset,
+        1.0 / ACCEL_LSB_PER_G,
+        "g",
+        1.0,
+    ));
+    t.mag = Some(file(
+        SensorKind::Mag,
+        &d.mag_matrix,
+        d.mag_offset,
+        MAG_UT_PER_LSB,
+        "µT",
+        mat3::norm(FIELD_NED_UT),
+    ));
+    t
 }
 
 /// Parses `RX,RY,RZ` (three numbers) for clap.

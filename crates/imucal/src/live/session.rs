@@ -23,8 +23,8 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 pub const VIEW_POINTS: usize = 2000;
 
 /// The empty regions name a missing side when the mean of their centre directions is at
-/// least this long (they lie within about 60° of one direction).
-pub const MISSING_CLUSTER: f64 = 0.75;
+/// least this long (as long as a hemisphere's: they lean to one side).
+pub const MISSING_CLUSTER: f64 = 0.5;
 
 /// Seconds of session time between two running fits.
 pub const REFIT_INTERVAL_S: f64 = 1.0;

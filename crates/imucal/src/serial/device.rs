@@ -75,7 +75,58 @@ pub struct DeviceOptions {
     pub duration: Option<Duration>,
     /// Keep a symlink here to the current pty (removed while vanished).
     pub link: Option<PathBuf>,
+    /// Give the sensors the fixed errors of [`DISTORTION`] (offsets, gains, soft iron),
+    /// whose perfect calibration `imucal sim device --truth` writes.
+    pub distorted: bool,
+    /// Turn as a hand tumbling the board does, at up to [`HAND_RATE`] rad/s about each axis
+    /// (instead of 1 rad/s): the magnetometer's directions cover the sphere in about a
+    /// minute.
+    pub hand: bool,
+    /// A side of the board (a unit vector in its axes) that never faces a field: a turn
+    /// that would bring gravity or the magnetic field within [`AVOID_DEG`] of it is turned
+    /// back (the angular rate reversed).
+    pub avoid: Option<[f64; 3]>,
 }
+
+/// The fixed sensor errors of a distorted device ([`DeviceOptions::distorted`]): a sensor
+/// reads `A·v + b` (physical units, then counts), `v` the true field in the board's axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Distortion {
+    /// The accelerometer's `A` (symmetric: gains and cross-axis coupling).
+    pub accel_matrix: [[f64; 3]; 3],
+    /// The accelerometer's `b`, g.
+    pub accel_offset: [f64; 3],
+    /// The magnetometer's `A` (soft iron, gains).
+    pub mag_matrix: [[f64; 3]; 3],
+    /// The magnetometer's `b` (hard iron), µT.
+    pub mag_offset: [f64; 3],
+}
+
+/// The errors of a distorted device.
+pub const DISTORTION: Distortion = Distortion {
+    accel_matrix: [
+        [1.01, 0.005, 0.0],
+        [0.005, 0.99, -0.004],
+        [0.0, -0.004, 1.015],
+    ],
+    accel_offset: [0.02, -0.015, 0.03],
+    mag_matrix: [[1.05, 0.03, -0.02], [0.03, 0.97, 0.04], [-0.02, 0.04, 1.02]],
+    mag_offset: [12.0, -8.0, 5.0],
+};
+
+/// The largest angular rate about each axis of the hand motion ([`DeviceOptions::hand`]),
+/// rad/s.
+pub const HAND_RATE: f64 = 2.0;
+
+/// How close (degrees) a field comes at most to the side [`DeviceOptions::avoid`] names.
+pub const AVOID_DEG: f64 = 60.0;
+
+/// The accelerometer's counts per g (ICM-20948, MPU-9250 at ±2 g).
+pub const ACCEL_LSB_PER_G: f64 = 16384.0;
+/// The magnetometer's µT per count (AK09916, AK8963).
+pub const MAG_UT_PER_LSB: f64 = 0.15;
+/// The magnetic field the board turns in (north, east, down), µT.
+pub const FIELD_NED_UT: [f64; 3] = [22.770, 5.329, 41.5102];
 
 impl DeviceOptions {
     fn check(&self) -> Result<()> {
@@ -120,6 +171,28 @@ pub struct DeviceSummary {
     pub duration_s: f64,
 }
 
+/// Parses a side of the board for [`DeviceOptions::avoid`]: `+x`, `-x`, ... `-z` (a unit
+/// vector in the board's axes).
+pub fn parse_side(text: &str) -> Result<[f64; 3]> {
+    let t = text.trim();
+    let (sign, axis) = match t.split_at_checked(1) {
+        Some(("+", a)) => (1.0, a),
+        Some(("-", a)) => (-1.0, a),
+        _ => (1.0, t),
+    };
+    let k = ["x", "y", "z"]
+        .iter()
+        .position(|a| *a == axis)
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "--avoid {text:?}: expected a side of the board: +x, -x, +y, -y, +z or -z"
+            ))
+        })?;
+    let mut v = [0.0; 3];
+    v[k] = sign;
+    Ok(v)
+}
+
 /// Parses `SECONDS@AT` (a pause: `0.5@2` pauses for 0.5 s at 2 s).
 pub fn parse_pause(text: &str) -> Result<Window> {
     parse_window(text, '@', true)
@@ -154,15 +227,29 @@ struct Tumble {
     dt: f64,
     per_second: u64,
     k: u64,
+    distorted: bool,
+    avoid: Option<[f64; 3]>,
+    /// The largest angular rate about each axis, rad/s.
+    turn: f64,
 }
 
-const ACCEL_LSB_PER_G: f64 = 16384.0;
+/// What changes a tumble from the default one.
+#[derive(Debug, Clone, Copy, Default)]
+struct TumbleOptions {
+    distorted: bool,
+    avoid: Option<[f64; 3]>,
+    hand: bool,
+}
+
+/// `A·v + b`.
+fn affine(a: &[[f64; 3]; 3], v: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (0..3).map(|j| a[i][j] * v[j]).sum::<f64>() + b[i])
+}
+
 const GYRO_LSB_PER_DPS: f64 = 131.0;
-const MAG_UT_PER_LSB: f64 = 0.15;
-const FIELD_NED_UT: [f64; 3] = [22.770, 5.329, 41.5102];
 
 impl Tumble {
-    fn new(seed: u64, rate_hz: f64) -> Tumble {
+    fn new(seed: u64, rate_hz: f64, opts: &TumbleOptions) -> Tumble {
         Tumble {
             rng: ChaCha8Rng::seed_from_u64(seed),
             r: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -170,6 +257,9 @@ impl Tumble {
             dt: 1.0 / rate_hz,
             per_second: (rate_hz.round() as u64).max(1),
             k: 0,
+            distorted: opts.distorted,
+            avoid: opts.avoid,
+            turn: if opts.hand { HAND_RATE } else { 1.0 },
         }
     }
 
@@ -177,16 +267,27 @@ impl Tumble {
     fn next(&mut self) -> [i64; 9] {
         if self.k.is_multiple_of(self.per_second) {
             for w in &mut self.w {
-                *w = self.rng.random_range(-1.0..=1.0);
+                *w = self.rng.random_range(-1.0..=1.0) * self.turn;
             }
         }
         self.k += 1;
-        self.r = mat_mul(&self.r, &rodrigues(self.w.map(|w| w * self.dt)));
+        let next = mat_mul(&self.r, &rodrigues(self.w.map(|w| w * self.dt)));
+        match self.avoid {
+            Some(side) if refuse(&self.r, &next, side) => {
+                self.w = self.w.map(|w| -w);
+            }
+            _ => self.r = next,
+        }
         if self.k.is_multiple_of(1024) {
             orthonormalize(&mut self.r);
         }
-        let g_body = mat_t_vec(&self.r, [0.0, 0.0, 1.0]);
-        let m_body = mat_t_vec(&self.r, FIELD_NED_UT);
+        let mut g_body = mat_t_vec(&self.r, [0.0, 0.0, 1.0]);
+        let mut m_body = mat_t_vec(&self.r, FIELD_NED_UT);
+        if self.distorted {
+            let d = DISTORTION;
+            g_body = affine(&d.accel_matrix, g_body, d.accel_offset);
+            m_body = affine(&d.mag_matrix, m_body, d.mag_offset);
+        }
         let noise = |rng: &mut ChaCha8Rng, sd: f64| {
             Normal::new(0.0, sd)
                 .map(|n| n.sample(rng))
@@ -201,6 +302,26 @@ impl Tumble {
         }
         out
     }
+}
+
+/// The cosine of the angle between `side` and the nearer of gravity and the magnetic
+/// field, in the board's axes at attitude `r`.
+fn closeness(r: &[[f64; 3]; 3], side: [f64; 3]) -> f64 {
+    [[0.0, 0.0, 1.0], FIELD_NED_UT]
+        .iter()
+        .map(|f| {
+            let v = mat_t_vec(r, *f);
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            (v[0] * side[0] + v[1] * side[1] + v[2] * side[2]) / n
+        })
+        .fold(-1.0, f64::max)
+}
+
+/// Whether the turn from `r` to `next` is refused: it brings a field within [`AVOID_DEG`]
+/// of `side`, and nearer to it than before (a start inside that cap turns out of it).
+fn refuse(r: &[[f64; 3]; 3], next: &[[f64; 3]; 3], side: [f64; 3]) -> bool {
+    let c = closeness(next, side);
+    c > AVOID_DEG.to_radians().cos() && c > closeness(r, side)
 }
 
 fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
@@ -472,7 +593,11 @@ impl Lines {
     /// The tail of a line, as seen when a port opens mid-line.
     fn fragment(&mut self) -> Vec<u8> {
         let mut t = String::new();
-        let mut other = Tumble::new(self.faults.random(), self.opts.rate_hz);
+        let mut other = Tumble::new(
+            self.faults.random(),
+            self.opts.rate_hz,
+            &TumbleOptions::default(),
+        );
         let v = other.next();
         for x in &v[..self.opts.fields] {
             t.push_str(&format!("{x}, "));
@@ -494,7 +619,15 @@ pub fn run_device(
 ) -> Result<DeviceSummary> {
     opts.check()?;
     let mut lines = Lines {
-        tumble: Tumble::new(opts.seed, opts.rate_hz),
+        tumble: Tumble::new(
+            opts.seed,
+            opts.rate_hz,
+            &TumbleOptions {
+                distorted: opts.distorted,
+                avoid: opts.avoid,
+                hand: opts.hand,
+            },
+        ),
         faults: ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed_fa17),
         opts: opts.clone(),
         k: 0,
@@ -649,8 +782,8 @@ mod tests {
     /// 51.5 µT / 0.15 within the noise, whatever the attitude, and the same seed repeats.
     #[test]
     fn tumble_counts_are_physical_and_seeded() {
-        let mut a = Tumble::new(7, 1000.0);
-        let mut b = Tumble::new(7, 1000.0);
+        let mut a = Tumble::new(7, 1000.0, &TumbleOptions::default());
+        let mut b = Tumble::new(7, 1000.0, &TumbleOptions::default());
         let field = FIELD_NED_UT.iter().map(|x| x * x).sum::<f64>().sqrt() / MAG_UT_PER_LSB;
         let mut tilt_seen = 0.0f64;
         for _ in 0..5000 {
@@ -665,5 +798,38 @@ mod tests {
             tilt_seen > 0.5,
             "the board does not tumble: {tilt_seen} rad"
         );
+    }
+
+    /// With `avoid` neither gravity nor the magnetic field comes within [`AVOID_DEG`] of
+    /// that side (beyond the counts' noise), while a free tumble does.
+    #[test]
+    fn an_avoided_side_never_faces_a_field() {
+        let side = parse_side("-z").unwrap();
+        assert_eq!(side, [0.0, 0.0, -1.0]);
+        assert!(parse_side("up").is_err());
+        let nearest = |avoid| {
+            let opts = TumbleOptions {
+                avoid,
+                hand: true,
+                ..TumbleOptions::default()
+            };
+            let mut t = Tumble::new(3, 100.0, &opts);
+            let mut worst = -1.0f64;
+            for _ in 0..30_000 {
+                let c = t.next();
+                for v in [[c[0], c[1], c[2]], [c[6], c[7], c[8]]] {
+                    let v = v.map(|x| x as f64);
+                    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    worst = worst.max(-v[2] / n);
+                }
+            }
+            worst.acos().to_degrees()
+        };
+        let kept = nearest(Some(side));
+        assert!(
+            kept > AVOID_DEG - 2.0,
+            "a field came within {kept} deg of -z"
+        );
+        assert!(nearest(None) < 20.0, "a free tumble faces -z too");
     }
 }
