@@ -14,6 +14,7 @@ mod hostile;
 mod lab;
 mod lab_init;
 mod lab_verdicts;
+mod live_cli;
 mod multipos_cli;
 mod naive_cli;
 mod platform;

@@ -102,6 +102,7 @@ pub mod fit;
 pub mod gyro;
 pub mod io;
 pub mod lab;
+pub mod live;
 pub mod memory;
 pub mod multipos;
 pub mod plot;
