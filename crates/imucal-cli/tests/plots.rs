@@ -199,13 +199,14 @@ fn naive_plots_real_and_simulated() {
         .concat();
         check_both(&d, "six-real", &args, &NAIVE_SIX);
     }
-    if let Some(f) = shared_file("lab/xingyuzhou_2020_MPU9250/part8_tumble_accel_3min.csv") {
+    // A real hand-held tumble that stays within range (a saturated one is refused).
+    if let Some(f) = shared_file("lab/jakerevino_2022_BNO055/AccelTumbleData.csv") {
         let args = [
             "naive",
             "minmax",
             s(&f),
             "--profile",
-            "mpu9250",
+            "bno055",
             "--sensor",
             "accel",
         ];
