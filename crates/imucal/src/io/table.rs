@@ -360,9 +360,7 @@ impl LateKinds {
         let late: Vec<&(String, usize, usize)> = self
             .labels
             .iter()
-            .filter(|(_, first, n)| {
-                *n >= Self::MIN_LINES && *n * 50 >= lines.saturating_sub(*first) + 1
-            })
+            .filter(|(_, first, n)| *n >= Self::MIN_LINES && *n * 50 > lines.saturating_sub(*first))
             .collect();
         let &&(ref label, first, n) = late.first()?;
         let mut kinds: Vec<String> = self.known.iter().cloned().collect();
