@@ -188,7 +188,9 @@ fn a_missing_side_is_named_and_ends_not_good() {
 fn bad_options_are_refused() {
     let dir = Dir::new("live-bad");
     let (log, _) = tumble(&dir, 300, 1);
+    let kept = dir.file("kept.jsonl", "the user's own lines\n");
     for (args, want) in [
+        (vec!["--rate", "100", "--events", p(&kept)], "--force"),
         (vec!["--until", "soon"], "--until"),
         (vec!["--until", "samples:0"], "--until"),
         (vec!["--timeout", "ten"], "duration"),
@@ -205,6 +207,10 @@ fn bad_options_are_refused() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
     }
+    assert_eq!(
+        std::fs::read_to_string(&kept).unwrap(),
+        "the user's own lines\n"
+    );
     let o = imucal(&[
         "live",
         "--from",
@@ -352,4 +358,132 @@ mod pty {
         assert!(dir.path("raw.csv").exists());
         assert!(err.contains("ended before good"), "{err}");
     }
+}
+
+/// One HTTP/1.1 request to the page's server; the whole answer (status line, head and body)
+/// up to `limit` bytes.
+fn http(addr: &str, request: &str, limit: usize) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+        .unwrap();
+    s.write_all(request.as_bytes()).unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 4096];
+    while got.len() < limit {
+        match s.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => got.extend_from_slice(&buf[..n]),
+        }
+    }
+    String::from_utf8_lossy(&got).into_owned()
+}
+
+/// `--serve`: the URL is printed on stderr; with its token the page (200) and the event
+/// stream (the session's updates, the page snapshot with its view) answer, without it 403; the
+/// page's Stop button (POST /stop) ends the session as Ctrl-C would (stopped, exit 3), and a
+/// remote address is refused without --allow-remote (exit 2) before any work.
+#[test]
+fn the_browser_view_serves_the_session_and_its_stop_button_ends_it() {
+    use std::io::BufRead;
+    let d = Dir::new("live-serve");
+    let (log, _) = tumble(&d, 6000, 5);
+    let cal = d.path("mag.json");
+    let mut child = crate::common::command()
+        .args([
+            "live",
+            "--from",
+            p(&log),
+            "--rate",
+            "100",
+            "--columns",
+            "mx,my,mz",
+        ])
+        .args([
+            "--until",
+            "samples:1000000",
+            "--timeout",
+            "50",
+            "-o",
+            p(&cal),
+        ])
+        .args(["--serve", "127.0.0.1:0", "--no-browser", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let url = loop {
+        line.clear();
+        assert!(err.read_line(&mut line).unwrap() > 0, "no URL printed");
+        if let Some(u) = line.trim().strip_prefix("the session's page: ") {
+            break u.to_string();
+        }
+    };
+    let rest = url.strip_prefix("http://").unwrap();
+    let (addr, query) = rest.split_once('/').unwrap();
+    let host = format!("Host: {addr}\r\nConnection: close\r\n\r\n");
+    let page = http(addr, &format!("GET /{query} HTTP/1.1\r\n{host}"), 1 << 22);
+    assert!(
+        page.starts_with("HTTP/1.1 200"),
+        "{}",
+        &page[..page.len().min(200)]
+    );
+    assert!(page.contains("id=\"coverage\""));
+    let refused = http(addr, &format!("GET / HTTP/1.1\r\n{host}"), 4096);
+    assert!(refused.starts_with("HTTP/1.1 403"), "{refused}");
+    let token = query.trim_start_matches("?token=");
+    let stream = http(
+        addr,
+        &format!("GET /events?token={token} HTTP/1.1\r\n{host}"),
+        1 << 16,
+    );
+    let data = stream
+        .lines()
+        .find_map(|l| l.strip_prefix("data: "))
+        .unwrap_or_else(|| panic!("no event in {}", &stream[..stream.len().min(300)]));
+    let snap: Value = match serde_json::from_str(data) {
+        Ok(v) => v,
+        Err(_) => {
+            // A snapshot longer than what was read: its start is still the page's object.
+            assert!(
+                data.starts_with("{\"t_s\":"),
+                "{}",
+                &data[..data.len().min(200)]
+            );
+            Value::Null
+        }
+    };
+    if !snap.is_null() {
+        assert_eq!(snap["mode"], "tumble");
+        assert!(snap["view"]["raw"].as_array().is_some(), "{snap}");
+    }
+    let stop = format!(
+        "POST /stop?token={token} HTTP/1.1\r\n{}",
+        host.replace("\r\n\r\n", "\r\nContent-Length: 0\r\n\r\n")
+    );
+    let answer = http(addr, &stop, 4096);
+    assert!(answer.starts_with("HTTP/1.1 2"), "{answer}");
+    let start = std::time::Instant::now();
+    let status = child.wait().unwrap();
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
+    assert_eq!(status.code(), Some(3));
+    let mut out = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut out).unwrap();
+    let summary: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["state"], "stopped", "{summary}");
+    let o = imucal(&[
+        "live",
+        "--from",
+        p(&log),
+        "--fast",
+        "--rate",
+        "100",
+        "--serve",
+        "0.0.0.0:0",
+        "--no-browser",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--allow-remote"));
 }

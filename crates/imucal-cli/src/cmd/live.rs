@@ -15,6 +15,7 @@ use imucal::live::{
 };
 use imucal::profile::Profile;
 use imucal::serial::record::{parse_duration, OutputMode, RecordOptions, Source};
+use imucal::serve::{PageRequest, ServeOptions, Server};
 use serde::Serialize;
 
 use crate::args::{command_line, InputArgs, OutputArg};
@@ -65,7 +66,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub save_raw: Option<PathBuf>,
 
-    /// Overwrite an existing --save-raw file.
+    /// Overwrite an existing --save-raw or --events file.
     #[arg(long)]
     pub force: bool,
 
@@ -93,6 +94,20 @@ pub struct Args {
     /// Write every update as one JSON object per line to FILE (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub events: Option<PathBuf>,
+
+    /// Show the session in a browser too, served at ADDR (`127.0.0.1:0`: a free port): the
+    /// samples in 3-D, the coverage sphere, the numbers and the advice, with Stop and Save
+    /// buttons. Loopback only unless --allow-remote; the printed URL carries a token.
+    #[arg(long, value_name = "ADDR")]
+    pub serve: Option<String>,
+
+    /// With --serve: accept other machines (the token is then the page's only guard).
+    #[arg(long, requires = "serve")]
+    pub allow_remote: bool,
+
+    /// With --serve: print the page's URL but do not open a browser.
+    #[arg(long, requires = "serve")]
+    pub no_browser: bool,
 
     #[command(flatten)]
     pub input: InputArgs,
@@ -222,6 +237,8 @@ struct Out<'a> {
     status_at: Option<Instant>,
     signal: &'static std::sync::atomic::AtomicBool,
     save: &'a dyn Fn(&Session) -> Result<()>,
+    /// The browser view (--serve).
+    server: Option<Server>,
 }
 
 impl Hooks for Out<'_> {
@@ -229,9 +246,20 @@ impl Hooks for Out<'_> {
         if self.signal.load(std::sync::atomic::Ordering::SeqCst) {
             control.request(Request::Stop);
         }
+        if let Some(server) = &self.server {
+            while let Some(r) = server.take_request() {
+                control.request(match r {
+                    PageRequest::Stop => Request::Stop,
+                    PageRequest::Save => Request::Save,
+                });
+            }
+        }
     }
 
-    fn update(&mut self, _session: &Session, s: &Snapshot) -> imucal::Result<()> {
+    fn update(&mut self, session: &Session, s: &Snapshot) -> imucal::Result<()> {
+        if let Some(server) = &self.server {
+            server.publish(&imucal::live::page_snapshot(session, s)?);
+        }
         if let Some(w) = self.events.as_mut() {
             let line = serde_json::to_string(s)
                 .map_err(|e| imucal::Error::Input(format!("cannot render an update: {e}")))?;
@@ -300,6 +328,14 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     }
     if let Some(e) = &args.events {
         outputs.push(("--events", e));
+        // A stream written as the session goes (a FIFO or a terminal is fine), but a file of
+        // the user's is not replaced unasked.
+        if !args.force && std::fs::metadata(e).is_ok_and(|m| m.is_file()) {
+            bail!(imucal::Error::Input(format!(
+                "--events {} exists; pass --force to replace it",
+                e.display()
+            )));
+        }
     }
     if let Some(r) = &args.save_raw {
         outputs.push(("--save-raw", r));
@@ -384,6 +420,10 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         until,
         timeout_s,
     };
+    let server = match &args.serve {
+        Some(addr) => Some(serve(addr, &args, ctx)?),
+        None => None,
+    };
     let mut session = Session::new(session_opts);
     let control = Control::new();
     let events: Option<Box<dyn Write>> = match &args.events {
@@ -423,6 +463,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         status_at: None,
         signal: imucal::serial::signal::stop_on_signals()?,
         save: &save,
+        server,
     };
     let feed: &mut dyn Feed = match &mut input {
         Input::Replay(r) => r,
@@ -435,6 +476,30 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     };
     let last = last?;
     finish(&args, ctx, &session, &last, raw, &write_cal)
+}
+
+/// Starts the browser view at `addr`, prints its URL on stderr (always: it holds the token)
+/// and opens it unless --no-browser.
+fn serve(addr: &str, args: &Args, ctx: &Ctx) -> Result<Server> {
+    let server = Server::start(&ServeOptions {
+        addr: addr.to_string(),
+        allow_remote: args.allow_remote,
+    })?;
+    if args.allow_remote {
+        ctx.warn(
+            "--allow-remote: other machines can open the page; its token is its only guard \
+             and HTTP is not encrypted",
+        );
+    }
+    eprintln!("the session's page: {}", server.url());
+    if !args.no_browser {
+        if let Err(e) = imucal::serve::open_browser(server.url()) {
+            ctx.warn(&format!(
+                "could not open a browser ({e}); open the page's address above by hand"
+            ));
+        }
+    }
+    Ok(server)
 }
 
 fn finish(
