@@ -77,6 +77,18 @@ imucal fit "$(win "$work/tumble_crlf.csv")" --columns ax,ay,az --sensor accel --
 test -s out/accel.json
 if grep -q $'\r' out/accel.json; then echo "FAIL: CR in the calibration file"; exit 1; fi
 
+echo "-- imucal live --from the CRLF log --fast, all its samples: the calibration imucal fit writes"
+imucal --json live --from "$(win "$work/tumble_crlf.csv")" --rate 100 --fast --columns mx,my,mz \
+    --until samples:2000 -o "$(win "$work/out/live.json")" > live.json
+cat live.json
+check '"samples": 2000' live.json
+test -s out/live.json
+imucal fit "$(win "$work/tumble_crlf.csv")" --columns mx,my,mz --sensor mag \
+    -o "$(win "$work/out/mag.json")" > /dev/null
+grep -v '"input"\|"command"\|"created"' out/live.json > live_body.json
+grep -v '"input"\|"command"\|"created"' out/mag.json > fit_body.json
+if ! cmp -s live_body.json fit_body.json; then echo "FAIL: live and fit differ"; diff live_body.json fit_body.json; exit 1; fi
+
 echo "-- imucal allan (a simulated still gyro)"
 imucal sim gyro --duration 600 --rate 50 --seed 2 -o gyro.csv --truth gyro_truth.json
 imucal allan gyro.csv --columns gx,gy,gz --time-column t_s | tee allan.txt
