@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde_json::Value;
 
-use crate::common::{imucal, p, Dir};
+use crate::common::{imucal, lab_step_status as status, p, Dir};
 
 fn summary(out: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
@@ -19,19 +19,6 @@ fn num(s: &Value, name: &str) -> f64 {
     s["values"][name]
         .as_f64()
         .unwrap_or_else(|| panic!("summary.json has no number {name}"))
-}
-
-fn status<'a>(s: &'a Value, step: &str) -> (&'a str, &'a str) {
-    let st = s["steps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["step"] == step)
-        .unwrap_or_else(|| panic!("no step {step} in {}", s["steps"]));
-    (
-        st["status"].as_str().unwrap(),
-        st["message"].as_str().unwrap(),
-    )
 }
 
 /// Every one of `steps` ran, by the summary `s` (else its message).

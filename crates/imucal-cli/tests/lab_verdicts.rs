@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::common::{imucal, imucal_in, p, Dir, Lcg};
+use crate::common::{imucal, imucal_in, lab_step_status as status, p, Dir, Lcg};
 
 /// A scratch directory with an empty `data` directory in it.
 fn data_dir(name: &str) -> (Dir, PathBuf) {
@@ -38,20 +38,6 @@ fn warning<'a>(s: &'a Value, step: &str, words: &str) -> &'a str {
         .filter_map(Value::as_str)
         .find(|w| w.starts_with(&format!("{step}: ")) && w.contains(words))
         .unwrap_or_else(|| panic!("no {step} warning with {words:?} in {all:?}"))
-}
-
-/// The step's status and message.
-fn status<'a>(s: &'a Value, step: &str) -> (&'a str, &'a str) {
-    let st = s["steps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|x| x["step"] == step)
-        .unwrap_or_else(|| panic!("no step {step} in {}", s["steps"]));
-    (
-        st["status"].as_str().unwrap(),
-        st["message"].as_str().unwrap(),
-    )
 }
 
 /// The report shows `text` (HTML-escaped as the report writes it).

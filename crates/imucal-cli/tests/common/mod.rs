@@ -131,3 +131,18 @@ pub fn six_position(files: [&str; 6]) -> Vec<&str> {
 pub fn matlab_six_positions(f: &Path) -> [String; 6] {
     ["xpos", "xneg", "ypos", "yneg", "zAccelUp", "zAccelDwn"].map(|n| format!("{}:{n}", p(f)))
 }
+
+/// A lab step's status and message in a `summary.json` (`s`); panics naming the steps when
+/// `step` is not among them.
+pub fn lab_step_status<'a>(s: &'a serde_json::Value, step: &str) -> (&'a str, &'a str) {
+    let st = s["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["step"] == step)
+        .unwrap_or_else(|| panic!("no step {step} in {}", s["steps"]));
+    (
+        st["status"].as_str().unwrap(),
+        st["message"].as_str().unwrap(),
+    )
+}
