@@ -12,6 +12,7 @@
 
 mod args;
 mod cmd;
+mod live_view;
 mod output;
 
 use clap::{Parser, Subcommand};

@@ -222,12 +222,16 @@ struct Out<'a> {
     status_at: Option<Instant>,
     signal: &'static std::sync::atomic::AtomicBool,
     save: &'a dyn Fn(&Session) -> Result<()>,
+    view: Option<crate::live_view::View>,
 }
 
 impl Hooks for Out<'_> {
     fn poll(&mut self, control: &Control) {
         if self.signal.load(std::sync::atomic::Ordering::SeqCst) {
             control.request(Request::Stop);
+        }
+        if let Some(v) = self.view.as_mut() {
+            v.keys(control);
         }
     }
 
@@ -239,7 +243,10 @@ impl Hooks for Out<'_> {
                 .and_then(|()| w.flush())
                 .map_err(|e| imucal::Error::io(&self.events_name, e))?;
         }
-        if !self.ctx.quiet
+        if let Some(v) = self.view.as_mut() {
+            v.draw(s)
+                .map_err(|e| imucal::Error::io("the terminal", e))?;
+        } else if !self.ctx.quiet
             && self
                 .status_at
                 .is_none_or(|t| t.elapsed().as_secs_f64() >= 1.0)
@@ -413,6 +420,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         }
         Ok(())
     };
+    let events_to_stdout = args.events.as_deref().is_some_and(imucal::io::is_stdio);
     let mut out = Out {
         ctx,
         events,
@@ -423,12 +431,16 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         status_at: None,
         signal: imucal::serial::signal::stop_on_signals()?,
         save: &save,
+        view: (crate::live_view::wanted() && !ctx.json && !ctx.quiet && !events_to_stdout)
+            .then(crate::live_view::View::enter)
+            .transpose()?,
     };
     let feed: &mut dyn Feed = match &mut input {
         Input::Replay(r) => r,
         Input::Port(p) => p,
     };
     let last = imucal::live::run(&mut session, feed, &control, &mut out);
+    drop(out);
     let raw = match input {
         Input::Port(p) => Some(p.finish()?),
         Input::Replay(_) => None,
