@@ -353,3 +353,126 @@ mod pty {
         assert!(err.contains("ended before good"), "{err}");
     }
 }
+
+/// The full-screen view on a pseudo-terminal: `live --from` with standard input, output and
+/// error on a pty enters the alternate screen, draws the coverage map, stops on `q` (exit 3:
+/// stopped before good) and leaves the terminal as it found it.
+#[cfg(unix)]
+mod terminal_view {
+    use std::io::{Read, Write};
+    use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
+    use std::process::{Command, Stdio};
+    use std::sync::{Arc, Mutex};
+    use std::time::{Duration, Instant};
+
+    use super::tumble;
+    use crate::common::{p, Dir, BIN};
+
+    /// A pty of 80 x 24: (master, slave).
+    fn pty() -> (OwnedFd, OwnedFd) {
+        let (mut master, mut slave) = (-1, -1);
+        let size = libc::winsize {
+            ws_row: 24,
+            ws_col: 80,
+            ws_xpixel: 0,
+            ws_ypixel: 0,
+        };
+        // SAFETY: openpty writes two descriptors; the name pointer may be null, the termios
+        // pointer is null (defaults) and the winsize pointer points to a live value.
+        let rc = unsafe {
+            libc::openpty(
+                &mut master,
+                &mut slave,
+                std::ptr::null_mut(),
+                std::ptr::null_mut(),
+                &size as *const libc::winsize as *mut libc::winsize,
+            )
+        };
+        assert_eq!(rc, 0, "openpty: {}", std::io::Error::last_os_error());
+        // SAFETY: openpty returned two new descriptors that nothing else owns.
+        unsafe { (OwnedFd::from_raw_fd(master), OwnedFd::from_raw_fd(slave)) }
+    }
+
+    fn local_flags(fd: &OwnedFd) -> libc::tcflag_t {
+        // SAFETY: termios is plain data; tcgetattr fills it for a valid descriptor.
+        let mut t: libc::termios = unsafe { std::mem::zeroed() };
+        assert_eq!(unsafe { libc::tcgetattr(fd.as_raw_fd(), &mut t) }, 0);
+        t.c_lflag
+    }
+
+    fn seen(screen: &Mutex<Vec<u8>>, want: &str) -> bool {
+        let s = screen.lock().unwrap();
+        String::from_utf8_lossy(&s).contains(want)
+    }
+
+    #[test]
+    fn the_view_draws_the_map_stops_on_q_and_restores_the_terminal() {
+        let dir = Dir::new("live-terminal-view");
+        let (log, _) = tumble(&dir, 20_000, 11);
+        let (master, slave) = pty();
+        let before = local_flags(&slave);
+        assert_ne!(before & libc::ICANON, 0);
+        let mut child = Command::new(BIN)
+            .args(["live", "--from", p(&log), "--rate", "100"])
+            .args(["--columns", "mx,my,mz", "--profile", "icm20948"])
+            .stdin(Stdio::from(slave.try_clone().unwrap()))
+            .stdout(Stdio::from(slave.try_clone().unwrap()))
+            .stderr(Stdio::from(slave.try_clone().unwrap()))
+            .spawn()
+            .unwrap();
+        let screen = Arc::new(Mutex::new(Vec::new()));
+        let mut reader = std::fs::File::from(master.try_clone().unwrap());
+        let sink = Arc::clone(&screen);
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            while let Ok(n) = reader.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                sink.lock().unwrap().extend_from_slice(&buf[..n]);
+            }
+        });
+        let t = Instant::now();
+        while !(seen(&screen, "\x1b[?1049h") && seen(&screen, "+z ") && seen(&screen, "samples ")) {
+            assert!(
+                t.elapsed() < Duration::from_secs(60),
+                "no view within 60 s:\n{}",
+                String::from_utf8_lossy(&screen.lock().unwrap())
+            );
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "imucal live ended before q"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        // Raw mode while the view is up.
+        assert_eq!(local_flags(&slave) & (libc::ICANON | libc::ECHO), 0);
+        std::fs::File::from(master.try_clone().unwrap())
+            .write_all(b"q")
+            .unwrap();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t.elapsed() > Duration::from_secs(90) {
+                let _ = child.kill();
+                panic!("imucal live did not stop on q");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        std::thread::sleep(Duration::from_millis(200));
+        let text = String::from_utf8_lossy(&screen.lock().unwrap()).into_owned();
+        assert_eq!(status.code(), Some(3), "{text}");
+        let left = text
+            .rfind("\x1b[?1049l")
+            .expect("the alternate screen was not left");
+        assert!(left > text.rfind("\x1b[?1049h").unwrap());
+        assert!(
+            text[left..].contains("ended before good (stopped)"),
+            "the message after the view: {text}"
+        );
+        assert!(text.contains("\x1b[?25h"), "the cursor was not shown again");
+        // Raw mode off: the terminal's line discipline is as it was.
+        assert_eq!(local_flags(&slave), before);
+    }
+}
