@@ -658,4 +658,89 @@ mod tests {
         assert!(lines.last().unwrap().text().starts_with("q or Ctrl-C"));
         assert!(render(&s, 0, 0).is_empty());
     }
+
+    /// A snapshot read back from one line of `--events` (the screenshot's input).
+    fn from_event(v: &serde_json::Value) -> Snapshot {
+        let f = |k: &str| v[k].as_f64().unwrap();
+        let u = |k: &str| v[k].as_u64().unwrap();
+        let m = &v["motioncal"];
+        let known = |name: &str| -> &'static str {
+            ["gaps", "determinacy", "residual"]
+                .into_iter()
+                .find(|n| *n == name)
+                .unwrap()
+        };
+        let state = match v["state"].as_str().unwrap() {
+            "collecting" => State::Collecting,
+            "good" => State::Good,
+            "timeout" => State::Timeout,
+            "samples" => State::Samples,
+            _ => State::Stopped,
+        };
+        Snapshot {
+            t_s: f("t_s"),
+            mode: Mode::Tumble,
+            sensor: if v["sensor"] == "accel" {
+                "accel"
+            } else {
+                "mag"
+            },
+            unit: v["unit"].as_str().unwrap().into(),
+            state,
+            samples: u("samples"),
+            bad_lines: u("bad_lines"),
+            saturated: u("saturated"),
+            gaps_percent: f("gaps_percent"),
+            regions: v["regions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_u64().unwrap())
+                .collect(),
+            motioncal: MotionCal {
+                gaps_percent: m["gaps_percent"].as_f64().unwrap(),
+                variance_percent: m["variance_percent"].as_f64().unwrap(),
+                wobble_percent: m["wobble_percent"].as_f64().unwrap(),
+                fit_error_percent: m["fit_error_percent"].as_f64().unwrap(),
+                send_cal: m["send_cal"].as_bool().unwrap(),
+            },
+            fit: v["fit"].as_object().map(|x| FitView {
+                residual_percent: x["residual_percent"].as_f64().unwrap(),
+                max_relative_std: x["max_relative_std"].as_f64().unwrap(),
+                determinacy: x["determinacy"].as_str().unwrap().into(),
+                offset: [0.0; 3],
+                matrix: [[0.0; 3]; 3],
+            }),
+            criteria: v["criteria"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| Criterion {
+                    name: known(c["name"].as_str().unwrap()),
+                    value: c["value"].as_f64(),
+                    limit: c["limit"].as_f64().unwrap(),
+                    met: c["met"].as_bool().unwrap(),
+                })
+                .collect(),
+            missing: v["missing"].as_str().map(String::from),
+            advice: v["advice"].as_str().unwrap().into(),
+            poses: None,
+        }
+    }
+
+    /// Writes the 80 x 24 frame of the event in `$IMUCAL_TERMINAL_SHOT_EVENT` as plain
+    /// text to `$IMUCAL_TERMINAL_SHOT_OUT` (run by `scripts/live-terminal-shot.sh`).
+    #[test]
+    #[ignore = "run by scripts/live-terminal-shot.sh"]
+    fn write_the_terminal_shot() {
+        let event = std::env::var("IMUCAL_TERMINAL_SHOT_EVENT").unwrap();
+        let out = std::env::var("IMUCAL_TERMINAL_SHOT_OUT").unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(event).unwrap()).unwrap();
+        let text: String = render(&from_event(&v), 80, 24)
+            .iter()
+            .map(|l| l.text().trim_end().to_string() + "\n")
+            .collect();
+        std::fs::write(out, text).unwrap();
+    }
 }
