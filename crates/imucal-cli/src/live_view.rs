@@ -350,10 +350,18 @@ pub fn wanted() -> bool {
 pub struct Guard(());
 
 impl Guard {
-    /// Raw mode on, the alternate screen entered, the cursor hidden.
+    /// Raw mode on, the alternate screen entered, the cursor hidden (and a panic hook that
+    /// restores the terminal before the panic's message is printed).
     pub fn enter() -> std::io::Result<Guard> {
         terminal::enable_raw_mode()?;
         let guard = Guard(());
+        // A panic's message is printed before the unwinding drops the guard: restore first,
+        // so that the message lands on the normal screen and stays readable.
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            restore();
+            previous(info);
+        }));
         let mut out = std::io::stdout();
         out.queue(terminal::EnterAlternateScreen)?
             .queue(cursor::Hide)?
@@ -362,15 +370,20 @@ impl Guard {
     }
 }
 
+/// Leaves the alternate screen, shows the cursor and turns raw mode off; each step is tried
+/// even when the one before failed (nothing else can be done about a failure here).
+fn restore() {
+    let mut out = std::io::stdout();
+    let _ = out.queue(ResetColor);
+    let _ = out.queue(terminal::LeaveAlternateScreen);
+    let _ = out.queue(cursor::Show);
+    let _ = out.flush();
+    let _ = terminal::disable_raw_mode();
+}
+
 impl Drop for Guard {
     fn drop(&mut self) {
-        let mut out = std::io::stdout();
-        // Each step is tried even when the one before failed: nothing else can be done.
-        let _ = out.queue(ResetColor);
-        let _ = out.queue(terminal::LeaveAlternateScreen);
-        let _ = out.queue(cursor::Show);
-        let _ = out.flush();
-        let _ = terminal::disable_raw_mode();
+        restore();
     }
 }
 
