@@ -355,7 +355,8 @@ mod pty {
 }
 
 /// The full-screen view on a pseudo-terminal: `live --from` with standard input, output and
-/// error on a pty enters the alternate screen, draws the coverage map, stops on `q` (exit 3:
+/// error on a pty enters the alternate screen, draws the coverage map at least 5 times a
+/// second, stops on `q` (exit 3:
 /// stopped before good) and leaves the terminal as it found it.
 #[cfg(unix)]
 mod terminal_view {
@@ -365,8 +366,7 @@ mod terminal_view {
     use std::sync::{Arc, Mutex};
     use std::time::{Duration, Instant};
 
-    use super::tumble;
-    use crate::common::{p, Dir, BIN};
+    use crate::common::{imucal, p, Dir, BIN};
 
     /// A pty of 80 x 24: (master, slave).
     fn pty() -> (OwnedFd, OwnedFd) {
@@ -408,7 +408,17 @@ mod terminal_view {
     #[test]
     fn the_view_draws_the_map_stops_on_q_and_restores_the_terminal() {
         let dir = Dir::new("live-terminal-view");
-        let (log, _) = tumble(&dir, 20_000, 11);
+        // Directions within 90 degrees of one: half the sphere stays empty, never good.
+        let log = dir.path("half.csv");
+        let o = imucal(
+            &[
+                "sim", "tumble", "-n", "20000", "--cap", "90", "--seed", "11",
+            ]
+            .into_iter()
+            .chain(["-o", p(&log)])
+            .collect::<Vec<_>>(),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let (master, slave) = pty();
         let before = local_flags(&slave);
         assert_ne!(before & libc::ICANON, 0);
@@ -445,6 +455,16 @@ mod terminal_view {
             );
             std::thread::sleep(Duration::from_millis(50));
         }
+        // At least 5 frames a second (one synchronized update each) while collecting.
+        let frames = |screen: &Mutex<Vec<u8>>| {
+            String::from_utf8_lossy(&screen.lock().unwrap())
+                .matches("\x1b[?2026h")
+                .count()
+        };
+        let (n0, t0) = (frames(&screen), Instant::now());
+        std::thread::sleep(Duration::from_secs(2));
+        let rate = (frames(&screen) - n0) as f64 / t0.elapsed().as_secs_f64();
+        assert!(rate >= 5.0, "{rate:.1} frames a second");
         // Raw mode while the view is up.
         assert_eq!(local_flags(&slave) & (libc::ICANON | libc::ECHO), 0);
         std::fs::File::from(master.try_clone().unwrap())
