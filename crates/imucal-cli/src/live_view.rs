@@ -181,8 +181,12 @@ fn map_lines(s: &Snapshot) -> Vec<Line> {
             _ => "   ",
         };
         let mut line = Line(vec![(Tone::Dim, label.to_string())]);
+        // One span per run of equal marks: fewer colour changes to send per frame.
         for &c in row {
-            line.0.push((tone_of(c), c.to_string()));
+            match line.0.last_mut() {
+                Some((tone, run)) if *tone == tone_of(c) && run.ends_with(c) => run.push(c),
+                _ => line.0.push((tone_of(c), c.to_string())),
+            }
         }
         lines.push(line);
     }
@@ -641,13 +645,14 @@ mod tests {
             variance.ends_with(" met") && !variance.ends_with("not met"),
             "{variance}"
         );
-        // The map's ten bands are all there: 10 lines carry map cells beside figures.
+        // The map's ten bands are all there: 10 lines carry 34 map cells after their label.
         let band_lines = lines
             .iter()
+            .map(Line::text)
             .filter(|l| {
-                l.0.iter().any(|(t, x)| {
-                    x.len() == 1 && matches!(t, Tone::Good | Tone::Bad | Tone::Sparse)
-                })
+                let cells: String = l.chars().skip(3).take(MAP_COLUMNS).collect();
+                cells.len() == MAP_COLUMNS
+                    && cells.chars().all(|c| [EMPTY, SPARSE, FILLED].contains(&c))
             })
             .count();
         assert_eq!(band_lines, 10);
