@@ -486,6 +486,8 @@ fn the_browser_view_serves_the_session_and_its_stop_button_ends_it() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--allow-remote"));
+}
+
 /// The full-screen view on a pseudo-terminal: `live --from` with standard input, output and
 /// error on a pty enters the alternate screen, draws the coverage map at least 5 times a
 /// second, stops on `q` (exit 3:
