@@ -45,13 +45,18 @@ fn block_means(rate: &[f64], m: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The median of `v` (reordered), by selection in linear time: the middle element, or the
+/// mean of the two middle ones, exactly as after a sort (a sort of every first difference of
+/// an hour at 1 kHz took most of `allan`'s time).
 fn median(v: &mut [f64]) -> f64 {
     let n = v.len();
-    v.sort_unstable_by(f64::total_cmp);
+    let (low, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let mid = *mid;
     if n % 2 == 1 {
-        v[n / 2]
+        mid
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let below = low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (below + mid)
     }
 }
 
@@ -236,6 +241,31 @@ mod tests {
             "{w:?}"
         );
         assert!(check_still(&x, 0.02, "x", "deg/s").is_empty());
+    }
+
+    /// The selection gives the sorted median exactly, for odd and even lengths, repeated
+    /// values and signed data.
+    #[test]
+    fn the_median_by_selection_is_the_sorted_one() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for n in [1usize, 2, 3, 4, 15, 16, 1001, 1000] {
+            let v: Vec<f64> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    ((x % 41) as f64 - 20.0) * 0.25
+                })
+                .collect();
+            let mut sorted = v.clone();
+            sorted.sort_unstable_by(f64::total_cmp);
+            let want = if n % 2 == 1 {
+                sorted[n / 2]
+            } else {
+                0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+            };
+            assert_eq!(median(&mut v.clone()), want, "n = {n}");
+        }
     }
 
     #[test]
