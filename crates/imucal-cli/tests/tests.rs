@@ -15,6 +15,7 @@ mod lab;
 mod lab_init;
 mod lab_verdicts;
 mod live_cli;
+mod live_modes_cli;
 mod multipos_cli;
 mod naive_cli;
 mod platform;

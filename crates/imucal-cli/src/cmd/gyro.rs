@@ -260,7 +260,10 @@ fn time_base<'a, const N: usize>(
 }
 
 /// The datasheet's per-sample noise for the chosen profile at the log's rate, if both known.
-fn expected_noise<const N: usize>(input: &InputArgs, est: &BiasEstimate<N>) -> Option<f64> {
+pub(crate) fn expected_noise<const N: usize>(
+    input: &InputArgs,
+    est: &BiasEstimate<N>,
+) -> Option<f64> {
     let profile = Profile::find(input.profile.as_deref()?)?;
     let duration = est.duration_s.filter(|d| *d > 0.0)?;
     let rate_hz = (est.samples - 1) as f64 / duration;
@@ -293,21 +296,33 @@ fn estimate<const N: usize>(
 
 #[derive(Serialize)]
 #[serde(bound(serialize = "[f64; N]: Serialize"))]
-struct BiasOut<'a, const N: usize> {
-    file: &'a str,
-    unit: &'a str,
-    axes: &'a [String],
-    bias: [f64; N],
-    std: [f64; N],
-    samples: usize,
-    std_error: [f64; N],
-    duration_s: Option<f64>,
-    trend_change: [f64; N],
-    leading_zero_rows_dropped: usize,
-    still: &'a Stillness<N>,
+pub(crate) struct BiasOut<'a, const N: usize> {
+    pub(crate) file: &'a str,
+    pub(crate) unit: &'a str,
+    pub(crate) axes: &'a [String],
+    pub(crate) bias: [f64; N],
+    pub(crate) std: [f64; N],
+    pub(crate) samples: usize,
+    pub(crate) std_error: [f64; N],
+    pub(crate) duration_s: Option<f64>,
+    pub(crate) trend_change: [f64; N],
+    pub(crate) leading_zero_rows_dropped: usize,
+    pub(crate) still: &'a Stillness<N>,
     /// The `--bias` option to paste into `gyro drift` / `gyro scale`; `None` when the log was
     /// judged not still (its mean is then no bias).
-    bias_option: Option<String>,
+    pub(crate) bias_option: Option<String>,
+}
+
+/// The option for `gyro drift` / `gyro scale`, to the table's six decimals (far below the
+/// standard error; `--json` keeps every digit). A log judged not still gives none.
+pub(crate) fn bias_option<const N: usize>(
+    est: &BiasEstimate<N>,
+    verdict: &Stillness<N>,
+) -> Option<String> {
+    verdict.still.then(|| {
+        let v: Vec<String> = est.bias.iter().map(|b| format!("{b:.6}")).collect();
+        format!("--bias {}", v.join(","))
+    })
 }
 
 /// Whether every value of the samples is a whole number (raw counts).
@@ -339,12 +354,7 @@ where
     if expected_noise(&a.input, &est).is_none() && a.input.profile.is_some() {
         ctx.note("give --rate HZ (or --time-column) to compare the noise with the datasheet");
     }
-    // The option for `gyro drift` / `gyro scale`, to the table's six decimals (far below the
-    // standard error; `--json` keeps every digit). A log judged not still gives none.
-    let bias_option = verdict.still.then(|| {
-        let v: Vec<String> = est.bias.iter().map(|b| format!("{b:.6}")).collect();
-        format!("--bias {}", v.join(","))
-    });
+    let bias_option = bias_option(&est, &verdict);
     let out = BiasOut {
         file: &log.source,
         unit: u.rate,

@@ -9,6 +9,8 @@ use imucal::core::SensorKind;
 use imucal::fit::ellipsoid::{
     EllipsoidFit, Field, FieldConstraint, FitOptions, Method, Model, Saturation, TargetTolerance,
 };
+use imucal::gyro::{BiasEstimate, Stillness};
+use imucal::live::gyro_bias::DEFAULT_MAX_BIAS_SE;
 use imucal::live::{
     Control, Feed, Hooks, Pace, PortFeed, Replay, Request, RowPick, Session, SessionOptions,
     Snapshot, State, Until,
@@ -69,9 +71,19 @@ pub struct Args {
     #[arg(long)]
     pub force: bool,
 
-    /// The sensor turned: mag (default) or accel.
+    /// The sensor turned: mag (default) or accel (tumble mode).
     #[arg(long, value_enum, default_value_t = SensorArg::Mag)]
     pub sensor: SensorArg,
+
+    /// What the session calibrates: tumble (turn the sensor through every direction) or
+    /// gyro-bias (hold the board still until the gyro's bias is known to --max-bias-se).
+    #[arg(long, value_enum, default_value_t = ModeArg::Tumble)]
+    pub mode: ModeArg,
+
+    /// gyro-bias: the limit of the bias's largest per-axis standard error, in the rate unit
+    /// (deg/s with --profile or --scale, else the input's).
+    #[arg(long, value_name = "DEG_S", default_value_t = DEFAULT_MAX_BIAS_SE)]
+    pub max_bias_se: f64,
 
     /// When to end by itself: `good` (every criterion met) or `samples:N`.
     #[arg(long, value_name = "good|samples:N", default_value = "good")]
@@ -99,6 +111,15 @@ pub struct Args {
 
     #[command(flatten)]
     pub out: OutputArg,
+}
+
+/// `--mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Turn the sensor through every direction (the sphere; --sensor mag|accel).
+    Tumble,
+    /// A still gyro until its bias's standard error is at most --max-bias-se.
+    GyroBias,
 }
 
 /// Where the samples come from.
@@ -278,10 +299,19 @@ fn status_line(s: &Snapshot) -> String {
 
 /// Runs `imucal live`.
 pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
-    let kind = match args.sensor {
-        SensorArg::Accel => SensorKind::Accel,
-        SensorArg::Mag => SensorKind::Mag,
+    let gyro_mode = args.mode == ModeArg::GyroBias;
+    let kind = match (gyro_mode, args.sensor) {
+        (true, _) => SensorKind::Gyro,
+        (false, SensorArg::Accel) => SensorKind::Accel,
+        (false, SensorArg::Mag) => SensorKind::Mag,
     };
+    if !(args.max_bias_se.is_finite() && args.max_bias_se > 0.0) {
+        bail!(imucal::Error::Input(format!(
+            "--max-bias-se {}: expected a positive number (the rate unit: deg/s with \
+             --profile or --scale)",
+            args.max_bias_se
+        )));
+    }
     let until = parse_until(&args.until)?;
     let timeout_s = args
         .timeout
@@ -321,6 +351,7 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
     } else {
         "LSB".to_string()
     };
+    let mut replay_times = None;
     let output_unit = match fit.field {
         Field::Auto => input_unit.clone(),
         Field::Value(_) if converted => Profile::unit(kind).to_string(),
@@ -341,6 +372,9 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
                     table.source
                 )));
             };
+            if gyro_mode {
+                replay_times = Some(time_s.clone());
+            }
             let pace = if args.fast {
                 Pace::Fast
             } else {
@@ -384,7 +418,19 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         until,
         timeout_s,
     };
-    let mut session = Session::new(session_opts);
+    let mut session = if gyro_mode {
+        Session::gyro_bias(session_opts, args.max_bias_se)
+    } else {
+        Session::new(session_opts)
+    };
+    let source = input_path.display().to_string();
+    let gyro = GyroOut {
+        args: &args,
+        ctx,
+        file: &source,
+        unit: &input_unit,
+        time_s: replay_times.as_deref(),
+    };
     let control = Control::new();
     let events: Option<Box<dyn Write>> = match &args.events {
         None => None,
@@ -404,6 +450,9 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         let Some(path) = &args.out.output else {
             return Ok(());
         };
+        if gyro_mode {
+            return gyro.save(session, path, "bias so far").map(|_| ());
+        }
         match session.final_fit() {
             Ok(f) => {
                 write_cal(&f, path)?;
@@ -434,7 +483,176 @@ pub fn run(args: Args, ctx: &Ctx) -> Result<()> {
         Input::Replay(_) => None,
     };
     let last = last?;
+    if gyro_mode {
+        return gyro.finish(&session, &last, raw);
+    }
     finish(&args, ctx, &session, &last, raw, &write_cal)
+}
+
+/// The end of a gyro-bias session: the bias of the samples taken, as `imucal gyro bias
+/// --json` gives it.
+struct GyroOut<'a> {
+    args: &'a Args,
+    ctx: &'a Ctx,
+    /// The input, as `gyro bias` names its file.
+    file: &'a str,
+    /// The rate unit: deg/s after --profile / --scale, else LSB.
+    unit: &'a str,
+    /// The replayed log's time stamps (from its first row): the trend and the duration
+    /// are then `gyro bias`'s; a port gives none (the trend is fitted against the index).
+    time_s: Option<&'a [f64]>,
+}
+
+/// The JSON `imucal gyro bias --json` gives.
+type BiasJson<'a> = crate::cmd::gyro::BiasOut<'a, 3>;
+
+impl GyroOut<'_> {
+    /// The bias and the still judgement of every sample taken, as `gyro bias` makes them
+    /// (the datasheet noise test with --profile and a time base).
+    fn estimate(&self, session: &Session) -> imucal::Result<(BiasEstimate, Stillness)> {
+        let samples = session.samples();
+        let time_s = self.time_s.map(|t| &t[..samples.len().min(t.len())]);
+        let est = imucal::gyro::estimate_bias(self.file, samples, time_s)?;
+        let expected = crate::cmd::gyro::expected_noise(&self.args.input, &est);
+        let verdict = imucal::gyro::check_still(&est, expected);
+        Ok((est, verdict))
+    }
+
+    fn json(&self, est: &BiasEstimate, verdict: &Stillness, axes: &[String]) -> Result<String> {
+        let out = BiasJson {
+            file: self.file,
+            unit: self.unit,
+            axes,
+            bias: est.bias,
+            std: est.std,
+            samples: est.samples,
+            std_error: est.std_error,
+            duration_s: est.duration_s,
+            trend_change: est.trend_change,
+            leading_zero_rows_dropped: 0,
+            still: verdict,
+            bias_option: crate::cmd::gyro::bias_option(est, verdict),
+        };
+        Ok(serde_json::to_string_pretty(&out)? + "\n")
+    }
+
+    /// Writes the bias of the samples so far to `path` (atomically); the estimate, or
+    /// `None` (with a warning) when there are too few samples.
+    fn save(
+        &self,
+        session: &Session,
+        path: &Path,
+        what: &str,
+    ) -> Result<Option<(BiasEstimate, Stillness)>> {
+        match self.estimate(session) {
+            Ok((est, verdict)) => {
+                let json = self.json(&est, &verdict, &AXES.map(String::from))?;
+                imucal::io::write_atomic(path, json.as_bytes())?;
+                self.ctx.wrote(what, path);
+                Ok(Some((est, verdict)))
+            }
+            Err(e) => {
+                self.ctx.warn(&format!("no bias written: {e}"));
+                Ok(None)
+            }
+        }
+    }
+
+    fn finish(
+        &self,
+        session: &Session,
+        last: &Snapshot,
+        raw: Option<imucal::serial::record::RecordSummary>,
+    ) -> Result<()> {
+        let good = last.criteria.iter().all(|c| c.met);
+        let estimate = match &self.args.out.output {
+            Some(path) => self.save(session, path, "bias")?,
+            None => self.estimate(session).ok(),
+        };
+        if let Some((_, verdict)) = &estimate {
+            for w in &verdict.warnings {
+                self.ctx.warn(&format!("{}: {w}", self.file));
+            }
+        }
+        if let (Some(r), Some(path)) = (&raw, &self.args.save_raw) {
+            self.ctx.wrote(&format!("{} raw lines", r.samples), path);
+        }
+        let axes = AXES.map(String::from);
+        let summary = GyroSummary {
+            state: last.state,
+            good,
+            samples: last.samples,
+            bad_lines: last.bad_lines,
+            saturated: last.saturated,
+            advice: last.advice.clone(),
+            bias: estimate
+                .as_ref()
+                .map(|(e, v)| self.json(e, v, &axes))
+                .transpose()?
+                .map(|j| serde_json::from_str(&j))
+                .transpose()?,
+            output: self
+                .args
+                .out
+                .output
+                .as_ref()
+                .filter(|_| estimate.is_some())
+                .map(|p| p.display().to_string()),
+            raw: self.args.save_raw.as_ref().map(|p| p.display().to_string()),
+        };
+        self.ctx.emit(&summary, || {
+            gyro_text(&summary, estimate.as_ref(), self.unit)
+        })?;
+        if !good {
+            bail!(imucal::Error::Degenerate(format!(
+                "the session ended before good ({}): {}",
+                state_words(last.state),
+                last.advice
+            )));
+        }
+        Ok(())
+    }
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The summary a gyro-bias session prints at the end.
+#[derive(Serialize)]
+struct GyroSummary {
+    state: State,
+    good: bool,
+    samples: u64,
+    bad_lines: u64,
+    saturated: u64,
+    advice: String,
+    /// `imucal gyro bias --json`'s object for the samples taken.
+    bias: Option<serde_json::Value>,
+    output: Option<String>,
+    raw: Option<String>,
+}
+
+fn gyro_text(s: &GyroSummary, est: Option<&(BiasEstimate, Stillness)>, unit: &str) -> String {
+    let mut t = format!(
+        "{} samples ({} bad lines, {} saturated): {}\n",
+        s.samples,
+        s.bad_lines,
+        s.saturated,
+        if s.good { "good" } else { "not good" }
+    );
+    if let Some((e, v)) = est {
+        t += &format!(
+            "bias {:.6} {:.6} {:.6} {unit}, standard error {:.6} {:.6} {:.6} {unit}, still: {}\n",
+            e.bias[0],
+            e.bias[1],
+            e.bias[2],
+            e.std_error[0],
+            e.std_error[1],
+            e.std_error[2],
+            if v.still { "yes" } else { "no" }
+        );
+    }
+    t += &format!("{}\n", s.advice);
+    t
 }
 
 fn finish(

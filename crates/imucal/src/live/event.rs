@@ -90,6 +90,23 @@ pub struct Pose {
     pub samples: u64,
 }
 
+/// The figures of a gyro-bias update (the snapshot's `gyro_bias`), in the input's rate unit
+/// (deg/s after `--profile` / `--scale`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GyroBiasView {
+    /// Per-axis mean rate over every sample so far: the bias.
+    pub bias: Vec3,
+    /// Per-axis sample standard deviation (`N − 1`).
+    pub std: Vec3,
+    /// Per-axis standard error of the bias, `std / √N`.
+    pub std_error: Vec3,
+    /// The limit of the largest standard error (`--max-bias-se`).
+    pub max_std_error: f64,
+    /// Whether the samples are still (neither the wander nor the trend test of
+    /// `imucal gyro bias` fired).
+    pub still: bool,
+}
+
 /// One update of a live session (see `docs/live.md`, field by field).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Snapshot {
@@ -125,4 +142,7 @@ pub struct Snapshot {
     pub advice: String,
     /// The poses (pose modes only).
     pub poses: Option<Vec<Pose>>,
+    /// The bias so far (gyro-bias mode only; absent from the other modes' updates).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias: Option<GyroBiasView>,
 }

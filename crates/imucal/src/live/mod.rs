@@ -8,7 +8,8 @@
 //! [`Request`]s through a [`Control`] and handing each [`Snapshot`] to [`Hooks`] (a terminal
 //! view, an events file, a browser page). Below it: `session.rs` (the samples, the running
 //! fit, the criteria, the advice), `feed.rs` (a replayed log or a recorded device),
-//! `refit.rs` (the background refit), `control.rs`, and at the bottom `event.rs` (the
+//! `refit.rs` (the background refit), `gyro_bias.rs` (the gyro-bias mode's judgement, on
+//! `gyro`), `control.rs`, and at the bottom `event.rs` (the
 //! snapshot's fields) and `motioncal.rs` (MotionCal's figures). On the workflow floor: it
 //! uses `serial` for the stream, `fit` for the answers and `sphere` for the regions; nothing
 //! below imports it.
@@ -16,12 +17,13 @@
 mod control;
 mod event;
 mod feed;
+pub mod gyro_bias;
 pub mod motioncal;
 mod refit;
 mod session;
 
 pub use control::{Control, Request};
-pub use event::{Criterion, FitView, Mode, Pose, Snapshot, State};
+pub use event::{Criterion, FitView, GyroBiasView, Mode, Pose, Snapshot, State};
 pub use feed::{Feed, Pace, PortFeed, Replay, RowPick, UPDATE_INTERVAL_S};
 pub use refit::{thin, RUNNING_FIT_SAMPLES};
 pub use session::{

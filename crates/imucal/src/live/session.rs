@@ -2,7 +2,8 @@
 //! region counts and MotionCal's sums under the current calibration, the running fit, and
 //! the judgement of `--until good` ([`Session::tick`] makes each [`Snapshot`]).
 
-use super::event::{Criterion, FitView, Mode, Snapshot, State};
+use super::event::{Criterion, FitView, GyroBiasView, Mode, Snapshot, State};
+use super::gyro_bias;
 use super::motioncal::MotionCalSums;
 use super::refit::{thin, Outcome, Refitter};
 use crate::core::mat3::{self, Mat3, Vec3};
@@ -74,6 +75,17 @@ pub struct Session {
     saturated: u64,
     bad_lines: u64,
     state: State,
+    guide: Guide,
+}
+
+/// How a session guides: the tumble's sphere, or a still mode's own judgement.
+#[derive(Debug, Clone, Copy)]
+enum Guide {
+    Tumble,
+    /// `max_se`: the limit of the bias's standard error, input rate unit.
+    GyroBias {
+        max_se: f64,
+    },
 }
 
 const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -95,6 +107,25 @@ impl Session {
             saturated: 0,
             bad_lines: 0,
             state: State::Collecting,
+            guide: Guide::Tumble,
+        }
+    }
+
+    /// A gyro-bias session (`--mode gyro-bias`): the samples are gyro rates; it is good
+    /// when they are still and the largest standard error of the bias is at most `max_se`
+    /// (input rate unit; see [`crate::live::gyro_bias`]). No running fit is made.
+    pub fn gyro_bias(opts: SessionOptions, max_se: f64) -> Session {
+        Session {
+            guide: Guide::GyroBias { max_se },
+            ..Session::new(opts)
+        }
+    }
+
+    /// The session's mode.
+    pub fn mode(&self) -> Mode {
+        match self.guide {
+            Guide::Tumble => Mode::Tumble,
+            Guide::GyroBias { .. } => Mode::GyroBias,
         }
     }
 
@@ -209,6 +240,9 @@ impl Session {
     /// [`REFIT_INTERVAL_S`] of session time `t_s`), judges the criteria and returns the
     /// update.
     pub fn tick(&mut self, t_s: f64) -> Snapshot {
+        if let Guide::GyroBias { max_se } = self.guide {
+            return self.tick_gyro_bias(t_s, max_se);
+        }
         if let Some(o) = self.refitter.poll() {
             self.take(o);
         } else if self.fit.is_none() {
@@ -225,18 +259,7 @@ impl Session {
             }
         }
         let criteria = self.criteria();
-        if self.state == State::Collecting {
-            let n = self.all.len() as u64;
-            if criteria.iter().all(|c| c.met) && self.opts.until == Until::Good {
-                self.state = State::Good;
-            } else if matches!(self.opts.until, Until::Samples(m) if n >= m)
-                || self.all.len() >= MAX_SAMPLES
-            {
-                self.state = State::Samples;
-            } else if self.opts.timeout_s.is_some_and(|t| t_s >= t) {
-                self.state = State::Timeout;
-            }
-        }
+        self.judge_end(&criteria, t_s);
         let regions = self.sums.regions().to_vec();
         let empty = regions.iter().filter(|c| **c == 0).count();
         let missing = self.missing(&regions);
@@ -266,6 +289,59 @@ impl Session {
             missing,
             regions,
             poses: None,
+            gyro_bias: None,
+        }
+    }
+
+    /// Ends the session when every criterion is met (`--until good`), at `--until
+    /// samples:N` or [`MAX_SAMPLES`], or at `--timeout`.
+    fn judge_end(&mut self, criteria: &[Criterion], t_s: f64) {
+        if self.state == State::Collecting {
+            let n = self.all.len() as u64;
+            if criteria.iter().all(|c| c.met) && self.opts.until == Until::Good {
+                self.state = State::Good;
+            } else if matches!(self.opts.until, Until::Samples(m) if n >= m)
+                || self.all.len() >= MAX_SAMPLES
+            {
+                self.state = State::Samples;
+            } else if self.opts.timeout_s.is_some_and(|t| t_s >= t) {
+                self.state = State::Timeout;
+            }
+        }
+    }
+
+    /// A gyro-bias update: the bias and the still judgement of every sample so far. The
+    /// tumble's fields describe no sphere here: `gaps_percent` 100, `regions` and `fit`
+    /// empty, MotionCal's figures those of no samples.
+    fn tick_gyro_bias(&mut self, t_s: f64, max_se: f64) -> Snapshot {
+        let judged = gyro_bias::judge(&self.all);
+        let criteria = gyro_bias::criteria(judged.as_ref(), max_se);
+        self.judge_end(&criteria, t_s);
+        let unit = self.opts.unit.replace('µ', "u");
+        Snapshot {
+            t_s,
+            mode: Mode::GyroBias,
+            sensor: SensorKind::Gyro.name(),
+            state: self.state,
+            samples: self.all.len() as u64,
+            bad_lines: self.bad_lines,
+            saturated: self.saturated,
+            gaps_percent: 100.0,
+            regions: Vec::new(),
+            motioncal: MotionCalSums::new(1.0).figures(),
+            fit: None,
+            advice: gyro_bias::advice(judged.as_ref(), self.all.len(), max_se, &unit),
+            criteria,
+            missing: None,
+            poses: None,
+            gyro_bias: judged.map(|(e, s)| GyroBiasView {
+                bias: e.bias,
+                std: e.std,
+                std_error: e.std_error,
+                max_std_error: max_se,
+                still: s.still,
+            }),
+            unit,
         }
     }
 
