@@ -525,6 +525,7 @@ mod tests {
             advice: "turn the board so that its -z side faces the field: rotate about x or y"
                 .into(),
             poses: None,
+            gyro_bias: None,
         }
     }
 
@@ -743,6 +744,7 @@ mod tests {
             missing: v["missing"].as_str().map(String::from),
             advice: v["advice"].as_str().unwrap().into(),
             poses: None,
+            gyro_bias: None,
         }
     }
 
