@@ -465,10 +465,18 @@ fn gate_motion(
     Ok(dropped)
 }
 
-/// The fit's options from the command line; `converted`: the samples are in the sensor's
-/// unit (`--profile` or `--scale`), `scale` their unit per raw count.
-fn fit_options(args: &Args, kind: SensorKind, converted: bool, scale: f64) -> Result<FitOptions> {
-    let field = match args.field.as_deref() {
+/// `--field` and `--saturation` as `imucal fit` reads them (`live` too): the field a number
+/// or `auto` (1 for an accelerometer in g, else auto); the full-scale limit in raw counts, else
+/// the profile's, else 16-bit counts. `scale` is the samples' unit per raw count.
+pub(crate) fn field_and_saturation(
+    field: Option<&str>,
+    saturation: Option<f64>,
+    profile: Option<&str>,
+    kind: SensorKind,
+    converted: bool,
+    scale: f64,
+) -> Result<(Field, Saturation)> {
+    let field = match field {
         Some("auto") => Field::Auto,
         Some(s) => Field::Value(imucal::calfile::check_field(
             "--field",
@@ -479,13 +487,27 @@ fn fit_options(args: &Args, kind: SensorKind, converted: bool, scale: f64) -> Re
         None if matches!(kind, SensorKind::Accel) && converted => Field::Value(1.0),
         None => Field::Auto,
     };
-    let saturation = match (args.saturation, &args.input.profile) {
+    let saturation = match (saturation, profile) {
         (Some(l), _) => Saturation::Limit(l * scale.abs()),
         (None, Some(name)) => Profile::find(name).map_or(Saturation::Unknown, |p| {
             Saturation::Limit(f64::from((1u32 << (p.bits - 1)) - 1) * scale.abs())
         }),
         (None, None) => Saturation::Raw16 { scale },
     };
+    Ok((field, saturation))
+}
+
+/// The fit's options from the command line; `converted`: the samples are in the sensor's
+/// unit (`--profile` or `--scale`), `scale` their unit per raw count.
+fn fit_options(args: &Args, kind: SensorKind, converted: bool, scale: f64) -> Result<FitOptions> {
+    let (field, saturation) = field_and_saturation(
+        args.field.as_deref(),
+        args.saturation,
+        args.input.profile.as_deref(),
+        kind,
+        converted,
+        scale,
+    )?;
     let model = match args.model {
         ModelArg::Sphere => Model::Sphere,
         ModelArg::Diag => Model::Diag,

@@ -192,24 +192,14 @@ fn parse_until(s: &str) -> Result<Until> {
 /// `imucal fit`'s options with its defaults (full model, ml, the field constraint when
 /// needed), for --field and --saturation as `imucal fit` reads them.
 fn fit_options(args: &Args, kind: SensorKind, converted: bool, scale: f64) -> Result<FitOptions> {
-    let field = match args.field.as_deref() {
-        Some("auto") => Field::Auto,
-        Some(s) => Field::Value(imucal::calfile::check_field(
-            "--field",
-            s.trim().parse::<f64>().map_err(|_| {
-                imucal::Error::Input(format!("--field {s:?}: expected a number or `auto`"))
-            })?,
-        )?),
-        None if matches!(kind, SensorKind::Accel) && converted => Field::Value(1.0),
-        None => Field::Auto,
-    };
-    let saturation = match (args.saturation, &args.input.profile) {
-        (Some(l), _) => Saturation::Limit(l * scale.abs()),
-        (None, Some(name)) => Profile::find(name).map_or(Saturation::Unknown, |p| {
-            Saturation::Limit(f64::from((1u32 << (p.bits - 1)) - 1) * scale.abs())
-        }),
-        (None, None) => Saturation::Raw16 { scale },
-    };
+    let (field, saturation) = crate::cmd::fit::field_and_saturation(
+        args.field.as_deref(),
+        args.saturation,
+        args.input.profile.as_deref(),
+        kind,
+        converted,
+        scale,
+    )?;
     let profile = args.input.profile.as_deref().and_then(Profile::find);
     Ok(FitOptions {
         field_constraint: if converted {
