@@ -40,8 +40,10 @@ use super::blocks::BlockReader;
 use super::fused_row::int_row_sse2;
 #[cfg(test)]
 use super::fused_row::{digits8, float_row, int_row};
+#[cfg(all(test, target_arch = "x86_64"))]
+use super::lines::find_eol;
 #[cfg(test)]
-use super::lines::{find_eol, MAX_LINE};
+use super::lines::MAX_LINE;
 use super::store::{with_room, Store};
 use super::stream::{empty_error, Handoff};
 use super::table::ReadReport;

@@ -19,14 +19,13 @@ pub(super) fn resolve(dir: &Path, file: &Path) -> PathBuf {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, unix))]
 mod tests {
     use crate::lab::manifest::Manifest;
     use std::path::Path;
 
     /// Off Windows, `logs\gyro.csv` from a Windows-written manifest finds `logs/gyro.csv`;
     /// a file really named with a backslash is still found as written.
-    #[cfg(unix)]
     #[test]
     fn backslash_paths_resolve_off_windows() {
         let dir = std::env::temp_dir().join(format!("imucal-manifest-{}", std::process::id()));
