@@ -19,13 +19,16 @@ pub(super) fn resolve(dir: &Path, file: &Path) -> PathBuf {
     }
 }
 
-#[cfg(all(test, unix))]
+#[cfg(test)]
 mod tests {
+    #[cfg(unix)]
     use crate::lab::manifest::Manifest;
+    #[cfg(unix)]
     use std::path::Path;
 
     /// Off Windows, `logs\gyro.csv` from a Windows-written manifest finds `logs/gyro.csv`;
     /// a file really named with a backslash is still found as written.
+    #[cfg(unix)]
     #[test]
     fn backslash_paths_resolve_off_windows() {
         let dir = std::env::temp_dir().join(format!("imucal-manifest-{}", std::process::id()));
